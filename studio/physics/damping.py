@@ -1,0 +1,167 @@
+"""Default damping and lift/drag estimates from hull geometry.
+
+These are documented engineering estimates for a design study; a preset or a designer overrides any
+coefficient with a measured or CFD value (the paper's vehicle does, for surge).
+
+Sources
+-------
+- Hoerner, S. F. (1965), *Fluid-Dynamic Drag*, ch. 3 and 6: sphere C_D ≈ 0.47 and disc ≈ 1.17 at
+  subcritical Reynolds numbers; streamlined bodies of revolution
+  C_D,frontal = C_f·(3·l/d + 4.5·(d/l)^½ + 21·(d/l)²); cross-flow drag of a circular section ≈ 1.2.
+- ITTC 1957 friction line C_f = 0.075 / (log₁₀Re − 2)².
+- Fossen 2021, §6.4 (linear + quadratic damping, SNAME names) and the time-constant approach of his
+  MSS/PythonVehicleSimulator models for linear damping (T = 20 s in translation, 5 s in rotation here).
+- Allen, H. J. & Perkins, E. W. (1951), NACA TR 1048: viscous cross-flow lift ∝ sin²α·cos α.
+
+Sign convention: D(ν) = −diag(X_u, ...) − diag(X_u|u|·|u|, ...) with X_u, X_u|u| ≤ 0 (Fossen).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "LINEAR_DAMPING_NAMES",
+    "QUADRATIC_DAMPING_NAMES",
+    "body_drag_coefficient",
+    "cross_flow_lift_table",
+    "linear_damping_from_time_constants",
+    "paper_lift_drag_ratios",
+    "rotational_quadratic_damping",
+    "stall_angle_deg",
+    "translational_quadratic_damping",
+]
+
+LINEAR_DAMPING_NAMES: tuple[str, ...] = ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")
+QUADRATIC_DAMPING_NAMES: tuple[str, ...] = ("X_u|u|", "Y_v|v|", "Z_w|w|", "K_p|p|", "M_q|q|", "N_r|r|")
+
+SPHERE_DRAG = 0.47
+DISC_DRAG = 1.17
+CROSS_FLOW_DRAG = 1.2
+TRANSLATION_TIME_CONSTANT_S = 20.0
+ROTATION_TIME_CONSTANT_S = 5.0
+
+
+def ittc_friction(reynolds: float) -> float:
+    """Return the ITTC 1957 skin-friction coefficient C_f = 0.075/(log₁₀Re − 2)²."""
+    return 0.075 / (math.log10(max(reynolds, 1e3)) - 2.0) ** 2
+
+
+def body_drag_coefficient(fineness: float, reynolds_length: float, *, flat_front: bool = False) -> float:
+    """Return the frontal-area drag coefficient of a smooth body of fineness l/d along the flow.
+
+    l/d ≥ 2: Hoerner's streamlined-body formula with the ITTC friction coefficient; l/d = 1: the
+    sphere (0.47); l/d → 0: the disc (1.17); linear blends between. A flat front face (a flat-ended
+    cylinder end-on) separates like a disc-fronted body: Hoerner gives ≈ 0.82 for l/d of 2–4.
+    """
+    if flat_front:
+        return 0.82 if fineness >= 1.0 else DISC_DRAG - (DISC_DRAG - 0.82) * fineness
+    if fineness <= 1.0:
+        return DISC_DRAG + (SPHERE_DRAG - DISC_DRAG) * max(fineness, 0.0)
+    cf = ittc_friction(reynolds_length)
+    inv = 1.0 / max(fineness, 2.0)
+    streamlined = cf * (3.0 / inv + 4.5 * math.sqrt(inv) + 21.0 * inv * inv)
+    if fineness >= 2.0:
+        return streamlined
+    return SPHERE_DRAG + (streamlined - SPHERE_DRAG) * (fineness - 1.0)
+
+
+def translational_quadratic_damping(
+    drag_coefficients: np.ndarray, projected_areas_m2: np.ndarray, rho_kg_m3: float
+) -> np.ndarray:
+    """Return (3,) X_u|u|, Y_v|v|, Z_w|w| = −½·ρ·C_D·A (Fossen 2021, Eq. 6.78), all ≤ 0."""
+    return -0.5 * rho_kg_m3 * np.asarray(drag_coefficients) * np.asarray(projected_areas_m2)
+
+
+def rotational_quadratic_damping(
+    face_centroids_m: np.ndarray,
+    face_normals: np.ndarray,
+    face_areas_m2: np.ndarray,
+    rho_kg_m3: float,
+    *,
+    drag_coefficient: float = CROSS_FLOW_DRAG,
+) -> np.ndarray:
+    """Return (3,) K_p|p|, M_q|q|, N_r|r| (≤ 0) from a panel cross-flow estimate over the hull.
+
+    For a unit rate about axis k each surface panel moves at v = e_k × r. A panel advancing into the
+    water (n·v > 0) feels the pressure drag ½ρ·C_D·A·(n·v)² against its normal; the moments of
+    those panel forces about axis k add up to the quadratic coefficient. A body of revolution
+    spinning about its own axis has n·v = 0 everywhere and gets zero, as it should (skin friction is
+    left to the linear term).
+    """
+    r = np.asarray(face_centroids_m, dtype=float)
+    n = np.asarray(face_normals, dtype=float)
+    area = np.asarray(face_areas_m2, dtype=float)
+    out = np.empty(3)
+    for k in range(3):
+        axis = np.zeros(3)
+        axis[k] = 1.0
+        v = np.cross(axis, r)
+        vn = np.einsum("ij,ij->i", n, v)
+        advancing = vn > 0.0
+        force = -0.5 * rho_kg_m3 * drag_coefficient * (area * vn * vn)[:, None] * n
+        moment = np.cross(r[advancing], force[advancing])
+        out[k] = float(moment[:, k].sum())
+    return np.minimum(out, 0.0)
+
+
+def linear_damping_from_time_constants(mass_matrix_diag: np.ndarray) -> np.ndarray:
+    """Return (6,) X_u … N_r = −(M_ii)/T with T = 20 s in translation and 5 s in rotation.
+
+    ``mass_matrix_diag`` is the diagonal of M_RB + M_A. This is Fossen's practical choice when no
+    test data exist: it only sets how fast a slow, coasting motion dies away.
+    """
+    t = np.array([TRANSLATION_TIME_CONSTANT_S] * 3 + [ROTATION_TIME_CONSTANT_S] * 3)
+    return -np.asarray(mass_matrix_diag, dtype=float) / t
+
+
+def cross_flow_lift_table(
+    alpha_deg: np.ndarray,
+    *,
+    drag_zero: float,
+    frontal_area_m2: float,
+    plan_area_m2: float,
+    reference_area_m2: float,
+    cross_flow_drag: float = CROSS_FLOW_DRAG,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return (C_L, C_D) at the angles of attack ``alpha_deg`` in the vertical (pitch) plane.
+
+    Viscous cross-flow (Allen & Perkins 1951): the flow component normal to the hull,
+    U·sin α, meets the plan area with cross-flow drag C_dc, giving a normal force
+    C_N = C_dc·(A_plan/A_ref)·sin²α; lift is its component normal to the flow, C_N·cos α. Axial
+    drag grows with the frontal area seen by the flow,
+    C_D = C_D0·(A_front·cos α + A_plan·sin α)/A_front·|cos α| + C_N·sin α.
+    Coefficients refer to ``reference_area_m2`` (V^(2/3) by default in the design).
+    """
+    a = np.radians(np.asarray(alpha_deg, dtype=float))
+    s, c = np.sin(a), np.cos(a)
+    normal = cross_flow_drag * plan_area_m2 / reference_area_m2 * s * np.abs(s)
+    lift = normal * c
+    axial = drag_zero * np.abs(c) * (frontal_area_m2 * np.abs(c) + plan_area_m2 * np.abs(s)) / frontal_area_m2
+    drag = axial + normal * s
+    return lift, drag
+
+
+def paper_lift_drag_ratios() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Return (alpha_deg, C_L/C_L(10°), C_D/C_D(0°)) read from the paper's Figs. 12–14.
+
+    The paper gives C_L rising by 41, 156, 203 and 214 % from 10° to 20, 30, 40 and 50°, a stall dip
+    between 15° and 20°, and C_D rising by 7.82, 32, 48, 91 and 123 % from 0° to 10…50°. The 15° value
+    (the peak before the stall dip) is not printed; 1.6·C_L(10°) is read off the shape of Fig. 12.
+    Beyond 50° the paper gives no numbers, so the tables stop at 50°.
+    """
+    alpha = np.array([0.0, 10.0, 15.0, 20.0, 30.0, 40.0, 50.0])
+    lift = np.array([0.0, 1.0, 1.6, 1.41, 2.56, 3.03, 3.14])
+    drag = np.array([1.0, 1.0782, 1.15, 1.32, 1.48, 1.91, 2.23])
+    return alpha, lift, drag
+
+
+def stall_angle_deg(alpha_deg: np.ndarray, lift_coefficient: np.ndarray) -> float | None:
+    """Return the angle of the first local maximum of C_L(α) (the stall), or None if it only rises."""
+    cl = np.asarray(lift_coefficient, dtype=float)
+    for i in range(1, len(cl) - 1):
+        if cl[i] > cl[i - 1] and cl[i] > cl[i + 1]:
+            return float(alpha_deg[i])
+    return None
