@@ -1,0 +1,50 @@
+"""Checks of a design against its hull: thrusters mounted on or outside it, plausible scale.
+
+These need the hull geometry, so they live beside the design rather than in its dataclasses. The
+YAML loader and the studio run them before accepting a design.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import trimesh
+
+from studio.design import Design
+from studio.errors import DesignError
+
+__all__ = ["INSIDE_TOLERANCE_M", "check_design", "depth_inside_hull_m"]
+
+#: A thruster may sit this far below the hull surface (mounting tolerance, mesh faceting).
+INSIDE_TOLERANCE_M = 0.002
+#: Thrusters farther than this many hull sizes from the hull are taken for a unit mistake.
+FAR_FACTOR = 10.0
+
+
+def depth_inside_hull_m(mesh: trimesh.Trimesh, points_m: np.ndarray) -> np.ndarray:
+    """Return how deep each point lies inside the hull (m; ≤ 0 when on or outside it)."""
+    return np.asarray(trimesh.proximity.signed_distance(mesh, np.asarray(points_m, dtype=float)), dtype=float)
+
+
+def check_design(design: Design) -> None:
+    """Raise DesignError if a thruster is inside the hull or implausibly far from it."""
+    from studio.analysis import vehicle_hull
+
+    hull = vehicle_hull(design)
+    size = float(hull.extents_m.max())
+    positions = np.array([t.position_m for t in design.thrusters], dtype=float)
+    distance = np.linalg.norm(positions - hull.centroid_m, axis=1)
+    for i, d in enumerate(distance):
+        if d > FAR_FACTOR * size:
+            raise DesignError(
+                f"thrusters[{i}].position_m",
+                f"is {d:.4g} m from the hull centre, {d / size:.0f}× the hull's size ({size:.3g} m); positions are "
+                "in metres — is this in millimetres?",
+            )
+    depth = depth_inside_hull_m(hull.mesh, positions)
+    for i, dep in enumerate(depth):
+        if dep > INSIDE_TOLERANCE_M:
+            raise DesignError(
+                f"thrusters[{i}].position_m",
+                f"{list(design.thrusters[i].position_m)} is inside the hull ({dep * 1e3:.1f} mm below its surface); "
+                "thrusters mount on or outside the hull",
+            )

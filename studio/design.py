@@ -1,0 +1,443 @@
+"""The vehicle design: hull, mass, thrusters, water and hydrodynamic overrides, as frozen dataclasses.
+
+Conventions (see README "Conventions"): SI units; body frame x forward, y starboard, z down, with
+its origin stated in ``Design.body_origin``; positions in metres in that frame. A design stores what
+the designer gave; everything derived (volume, added mass, allocation, ...) is computed by
+``studio.analysis`` and never stored twice. Each dataclass checks its own fields on construction and
+raises ``DesignError`` naming the field, so a design built in the UI is checked like one read from YAML.
+Edits make a new value with ``dataclasses.replace``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import Literal
+
+from studio.errors import DesignError
+from studio.physics.added_mass import ADDED_MASS_NAMES
+from studio.physics.damping import LINEAR_DAMPING_NAMES, QUADRATIC_DAMPING_NAMES
+
+__all__ = [
+    "DEFAULT_SPEEDS_M_S",
+    "FRESH_WATER",
+    "MAX_THRUSTERS",
+    "SCHEMA_VERSION",
+    "SEA_WATER",
+    "SHAPE_FIELDS",
+    "AnalysisSettings",
+    "Design",
+    "Hull",
+    "HullShape",
+    "Hydrodynamics",
+    "LiftDragTable",
+    "MassSpec",
+    "PointMass",
+    "Thruster",
+    "Water",
+    "at_field",
+]
+
+SCHEMA_VERSION = 1
+MAX_THRUSTERS = 64
+
+Vec3 = tuple[float, float, float]
+HullShape = Literal["oval", "sphere", "cylinder", "saucer", "mesh"]
+WaterKind = Literal["fresh", "sea", "custom"]
+
+#: Which dimension fields each hull shape takes (all required, no others allowed).
+SHAPE_FIELDS: dict[str, tuple[str, ...]] = {
+    "oval": ("length_m", "width_m", "height_m"),
+    "sphere": ("diameter_m",),
+    "cylinder": ("length_m", "diameter_m", "ends"),
+    "saucer": ("diameter_m", "height_m"),
+    "mesh": ("file", "scale_m_per_unit"),
+}
+_DIMENSION_FIELDS = ("length_m", "width_m", "height_m", "diameter_m", "ends", "file", "scale_m_per_unit")
+
+#: (density kg/m³, kinematic viscosity m²/s): fresh water at 20 °C (293.2 K, the paper's Table 2) and
+#: sea water at 15 °C, 35 g/kg (ITTC 7.5-02-01-03).
+FRESH_WATER = (998.19, 1.002e-6)
+SEA_WATER = (1025.0, 1.1883e-6)
+_WATER_KINDS: dict[str, tuple[float, float]] = {"fresh": FRESH_WATER, "sea": SEA_WATER}
+
+DEFAULT_SPEEDS_M_S: tuple[float, ...] = (0.4, 0.8, 1.2)
+
+
+@contextmanager
+def at_field(prefix: str) -> Iterator[None]:
+    """Prefix the field path of any DesignError raised inside with ``prefix`` (``thrusters[2]``)."""
+    try:
+        yield
+    except DesignError as err:
+        inner = err.field
+        joined = prefix if not inner else (f"{prefix}{inner}" if inner.startswith("[") else f"{prefix}.{inner}")
+        raise DesignError(joined, err.problem) from None
+
+
+def _finite(name: str, value: float, unit: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise DesignError(name, f"must be a number in {unit}, got {value!r}")
+    if not math.isfinite(value):
+        raise DesignError(name, f"must be finite, got {value!r}")
+
+
+def _positive(name: str, value: float, unit: str) -> None:
+    _finite(name, value, unit)
+    if value <= 0.0:
+        raise DesignError(name, f"must be > 0 {unit}, got {value!r}")
+
+
+def _non_negative(name: str, value: float, unit: str) -> None:
+    _finite(name, value, unit)
+    if value < 0.0:
+        raise DesignError(name, f"must be ≥ 0 {unit}, got {value!r}")
+
+
+def _vec3(name: str, value: Vec3, unit: str) -> None:
+    if not isinstance(value, tuple) or len(value) != 3:
+        raise DesignError(name, f"must be 3 numbers [x, y, z] in {unit}, got {value!r}")
+    for i, v in enumerate(value):
+        _finite(f"{name}[{i}]", v, unit)
+
+
+def _name(name: str, value: str) -> None:
+    if not isinstance(value, str) or not value.strip():
+        raise DesignError(name, f"must be a non-empty string, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Hull:
+    """The hull: a parametric shape or a watertight mesh file, placed in the body frame.
+
+    Shapes (the paper's Table 1): ``oval`` — tri-axial ellipsoid of full length × width × height;
+    ``sphere`` — diameter; ``cylinder`` — overall length and diameter along x, ``ends`` rounded
+    (hemispheres, counted in the length) or flat; ``saucer`` — oblate spheroid of diameter and
+    height (height < diameter); ``mesh`` — an STL/OBJ/GLB/PLY file, vertices × ``scale_m_per_unit``.
+    """
+
+    shape: HullShape = "oval"
+    length_m: float | None = None
+    width_m: float | None = None
+    height_m: float | None = None
+    diameter_m: float | None = None
+    ends: Literal["rounded", "flat"] | None = None
+    file: str | None = None
+    """Absolute path once loaded (a YAML design gives it relative to the design file)."""
+    scale_m_per_unit: float | None = None
+    centre_m: Vec3 = (0.0, 0.0, 0.0)
+    """Where the shape's own centre (the mesh's coordinate origin) sits in the body frame."""
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPE_FIELDS:
+            raise DesignError("shape", f"must be one of {', '.join(SHAPE_FIELDS)}, got {self.shape!r}")
+        wanted = SHAPE_FIELDS[self.shape]
+        for name in _DIMENSION_FIELDS:
+            value = getattr(self, name)
+            if name in wanted and value is None:
+                raise DesignError(name, f"is required for shape {self.shape!r} (it takes {', '.join(wanted)})")
+            if name not in wanted and value is not None:
+                raise DesignError(name, f"does not apply to shape {self.shape!r} (it takes {', '.join(wanted)})")
+        for name in ("length_m", "width_m", "height_m", "diameter_m", "scale_m_per_unit"):
+            if getattr(self, name) is not None:
+                _positive(name, getattr(self, name), "m" if name.endswith("_m") else "m per unit")
+        if self.ends is not None and self.ends not in ("rounded", "flat"):
+            raise DesignError("ends", f"must be 'rounded' or 'flat', got {self.ends!r}")
+        if self.shape == "cylinder" and self.ends == "rounded" and self.length_m < self.diameter_m:
+            raise DesignError(
+                "length_m",
+                f"a rounded cylinder's overall length ({self.length_m} m) must be at least its diameter "
+                f"({self.diameter_m} m), the two hemispherical ends",
+            )
+        if self.shape == "saucer" and self.height_m >= self.diameter_m:
+            raise DesignError(
+                "height_m",
+                f"a saucer (oblate spheroid) must be flatter than wide: height {self.height_m} m ≥ diameter "
+                f"{self.diameter_m} m; use 'sphere' or 'oval'",
+            )
+        if self.file is not None:
+            _name("file", self.file)
+        _vec3("centre_m", self.centre_m, "m")
+
+    @property
+    def semi_axes_m(self) -> Vec3 | None:
+        """The ellipsoid semi-axes (a, b, c) along x, y, z, or None for cylinder and mesh hulls."""
+        if self.shape == "oval":
+            return (self.length_m / 2, self.width_m / 2, self.height_m / 2)
+        if self.shape == "sphere":
+            return (self.diameter_m / 2,) * 3
+        if self.shape == "saucer":
+            return (self.diameter_m / 2, self.diameter_m / 2, self.height_m / 2)
+        return None
+
+
+@dataclass(frozen=True)
+class PointMass:
+    """A component lumped at a point (battery, electronics pod, ballast), for computed CG and inertia."""
+
+    name: str
+    mass_kg: float
+    position_m: Vec3
+
+    def __post_init__(self) -> None:
+        _name("name", self.name)
+        _non_negative("mass_kg", self.mass_kg, "kg")
+        _vec3("position_m", self.position_m, "m")
+
+
+@dataclass(frozen=True)
+class MassSpec:
+    """Total mass, and either a given CG and inertia or the components to compute them from.
+
+    When ``centre_of_gravity_m`` or ``inertia_kg_m2`` is omitted it is computed from the hull as a
+    uniform-density solid carrying the mass not accounted for by ``components`` and thruster masses.
+    ``inertia_kg_m2`` is about the CG, in body axes.
+    """
+
+    mass_kg: float
+    centre_of_gravity_m: Vec3 | None = None
+    inertia_kg_m2: tuple[Vec3, Vec3, Vec3] | None = None
+    components: tuple[PointMass, ...] = ()
+
+    def __post_init__(self) -> None:
+        _positive("mass_kg", self.mass_kg, "kg")
+        if self.centre_of_gravity_m is not None:
+            _vec3("centre_of_gravity_m", self.centre_of_gravity_m, "m")
+        if self.inertia_kg_m2 is not None:
+            self._check_inertia()
+        for i, comp in enumerate(self.components):
+            if not isinstance(comp, PointMass):
+                raise DesignError(f"components[{i}]", f"must be a point mass, got {comp!r}")
+        names = [c.name for c in self.components]
+        for i, n in enumerate(names):
+            if n in names[:i]:
+                raise DesignError(f"components[{i}].name", f"duplicate component name {n!r}")
+
+    def _check_inertia(self) -> None:
+        rows = self.inertia_kg_m2
+        if not isinstance(rows, tuple) or len(rows) != 3:
+            raise DesignError("inertia_kg_m2", f"must be a 3×3 matrix in kg·m², got {rows!r}")
+        for i, row in enumerate(rows):
+            _vec3(f"inertia_kg_m2[{i}]", row, "kg·m²")
+        for i in range(3):
+            for j in range(i):
+                if abs(rows[i][j] - rows[j][i]) > 1e-9 * (abs(rows[i][j]) + abs(rows[j][i]) + 1e-12):
+                    raise DesignError(f"inertia_kg_m2[{i}][{j}]", f"must equal [{j}][{i}] (symmetric), "
+                                      f"got {rows[i][j]!r} vs {rows[j][i]!r}")
+        import numpy as np
+
+        eig = np.linalg.eigvalsh(np.array(rows, dtype=float))
+        if eig[0] <= 0.0:
+            raise DesignError("inertia_kg_m2", f"must be positive definite; its eigenvalues are {eig.tolist()}")
+        if eig[2] > eig[0] + eig[1] + 1e-9 * eig[2]:
+            raise DesignError("inertia_kg_m2", f"violates the triangle inequality of principal moments "
+                              f"({eig.tolist()}): no physical body has it")
+
+
+@dataclass(frozen=True)
+class Thruster:
+    """One thruster: where it is, which way it pushes, and how hard.
+
+    Thrust f ∈ [−max_reverse_n, +max_forward_n] acts along ``direction`` (unit, body frame) at
+    ``position_m``; first-order lag with ``time_constant_s``. ``model`` names the catalog entry that
+    filled the limits, kept for the record.
+    """
+
+    name: str
+    position_m: Vec3
+    direction: Vec3
+    max_forward_n: float
+    max_reverse_n: float
+    time_constant_s: float = 0.1
+    mass_kg: float = 0.0
+    volume_m3: float = 0.0
+    """Displaced volume of the thruster body, added to the hull's buoyancy."""
+    model: str | None = None
+
+    def __post_init__(self) -> None:
+        _name("name", self.name)
+        _vec3("position_m", self.position_m, "m")
+        _vec3("direction", self.direction, "(unit vector)")
+        norm = math.sqrt(sum(v * v for v in self.direction))
+        if norm < 1e-9:
+            raise DesignError("direction", f"must not be zero-length, got {list(self.direction)}")
+        if abs(norm - 1.0) > 1e-12:
+            object.__setattr__(self, "direction", tuple(float(v) / norm for v in self.direction))
+        _positive("max_forward_n", self.max_forward_n, "N")
+        _non_negative("max_reverse_n", self.max_reverse_n, "N")
+        _positive("time_constant_s", self.time_constant_s, "s")
+        _non_negative("mass_kg", self.mass_kg, "kg")
+        _non_negative("volume_m3", self.volume_m3, "m³")
+        if self.model is not None:
+            _name("model", self.model)
+
+
+@dataclass(frozen=True)
+class Water:
+    """The water the vehicle works in. ``kind`` fresh (998.19 kg/m³, 20 °C) or sea (1025) sets the
+    density and viscosity; ``custom`` takes both as given."""
+
+    kind: WaterKind = "fresh"
+    density_kg_m3: float = FRESH_WATER[0]
+    kinematic_viscosity_m2_s: float = FRESH_WATER[1]
+    gravity_m_s2: float = 9.81
+    current_ned_m_s: Vec3 = (0.0, 0.0, 0.0)
+    """Water velocity in the NED earth frame."""
+    max_depth_m: float = 50.0
+    surface_pressure_pa: float = 101325.0
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("fresh", "sea", "custom"):
+            raise DesignError("kind", f"must be 'fresh', 'sea' or 'custom', got {self.kind!r}")
+        _positive("density_kg_m3", self.density_kg_m3, "kg/m³")
+        if not 500.0 <= self.density_kg_m3 <= 1500.0:
+            raise DesignError("density_kg_m3", f"must be in kg/m³ (fresh water 998.19, sea water 1025), got "
+                              f"{self.density_kg_m3!r} — is it in g/cm³?")
+        _positive("kinematic_viscosity_m2_s", self.kinematic_viscosity_m2_s, "m²/s")
+        if self.kinematic_viscosity_m2_s > 1e-3:
+            raise DesignError("kinematic_viscosity_m2_s", f"must be in m²/s (water ≈ 1.0e-6), got "
+                              f"{self.kinematic_viscosity_m2_s!r} — is it in mm²/s (cSt)?")
+        if self.kind != "custom":
+            expected = _WATER_KINDS[self.kind]
+            for name, value, exp in (("density_kg_m3", self.density_kg_m3, expected[0]),
+                                     ("kinematic_viscosity_m2_s", self.kinematic_viscosity_m2_s, expected[1])):
+                if value != exp:
+                    raise DesignError(name, f"{value!r} conflicts with kind {self.kind!r} ({exp!r}); "
+                                      "set kind: custom to give your own values")
+        _positive("gravity_m_s2", self.gravity_m_s2, "m/s²")
+        _vec3("current_ned_m_s", self.current_ned_m_s, "m/s")
+        _non_negative("max_depth_m", self.max_depth_m, "m")
+        if self.max_depth_m > 11000.0:
+            raise DesignError("max_depth_m", f"must be in metres (the deepest ocean is ~11 000 m), got "
+                              f"{self.max_depth_m!r}")
+        _positive("surface_pressure_pa", self.surface_pressure_pa, "Pa")
+
+    @classmethod
+    def of_kind(cls, kind: WaterKind, **changes: object) -> Water:
+        """Return water of ``kind`` with its standard density and viscosity."""
+        rho, nu = _WATER_KINDS[kind]
+        return cls(kind=kind, density_kg_m3=rho, kinematic_viscosity_m2_s=nu, **changes)
+
+
+@dataclass(frozen=True)
+class LiftDragTable:
+    """C_L(α) and C_D(α) in the vertical (pitch) plane, on ``reference_area_m2`` (V^(2/3) if None)."""
+
+    alpha_deg: tuple[float, ...]
+    lift_coefficient: tuple[float, ...]
+    drag_coefficient: tuple[float, ...]
+    reference_area_m2: float | None = None
+
+    def __post_init__(self) -> None:
+        n = len(self.alpha_deg)
+        if n < 2:
+            raise DesignError("alpha_deg", f"needs at least 2 angles, got {n}")
+        for name in ("lift_coefficient", "drag_coefficient"):
+            if len(getattr(self, name)) != n:
+                raise DesignError(name, f"needs one value per angle ({n}), got {len(getattr(self, name))}")
+        for name in ("alpha_deg", "lift_coefficient", "drag_coefficient"):
+            for i, v in enumerate(getattr(self, name)):
+                _finite(f"{name}[{i}]", v, "deg" if name == "alpha_deg" else "(dimensionless)")
+        for i in range(1, n):
+            if self.alpha_deg[i] <= self.alpha_deg[i - 1]:
+                raise DesignError(f"alpha_deg[{i}]", f"angles must increase, got {self.alpha_deg[i - 1]!r} "
+                                  f"then {self.alpha_deg[i]!r}")
+        if self.alpha_deg[0] < 0.0 or self.alpha_deg[-1] > 90.0:
+            raise DesignError("alpha_deg", "angles must lie in 0…90° (the table is mirrored for negative α)")
+        for i, v in enumerate(self.drag_coefficient):
+            if v < 0.0:
+                raise DesignError(f"drag_coefficient[{i}]", f"must be ≥ 0, got {v!r}")
+        if self.reference_area_m2 is not None:
+            _positive("reference_area_m2", self.reference_area_m2, "m²")
+
+
+_OVERRIDE_NAMES = {
+    "added_mass": ADDED_MASS_NAMES,
+    "linear_damping": LINEAR_DAMPING_NAMES,
+    "quadratic_damping": QUADRATIC_DAMPING_NAMES,
+}
+
+
+@dataclass(frozen=True)
+class Hydrodynamics:
+    """Per-coefficient overrides of the values computed from the hull (SNAME names, Fossen's signs).
+
+    ``added_mass``: X_udot … N_rdot (≤ 0); ``linear_damping``: X_u … N_r (≤ 0);
+    ``quadratic_damping``: X_u|u| … N_r|r| (≤ 0). Any coefficient not given is computed.
+    """
+
+    added_mass: Mapping[str, float] = field(default_factory=dict)
+    linear_damping: Mapping[str, float] = field(default_factory=dict)
+    quadratic_damping: Mapping[str, float] = field(default_factory=dict)
+    lift_drag: LiftDragTable | None = None
+
+    def __post_init__(self) -> None:
+        for group, names in _OVERRIDE_NAMES.items():
+            values = getattr(self, group)
+            for key, value in values.items():
+                if key not in names:
+                    raise DesignError(f"{group}.{key}", f"unknown coefficient; known: {', '.join(names)}")
+                _finite(f"{group}.{key}", value, "SI units")
+                if value > 0.0:
+                    raise DesignError(f"{group}.{key}", f"must be ≤ 0 in Fossen's sign convention (a positive "
+                                      f"value would feed energy in), got {value!r}")
+            object.__setattr__(self, group, dict(values))
+
+
+@dataclass(frozen=True)
+class AnalysisSettings:
+    """How the analysis reports: the length that scales moment rows, and the speeds for Re_V."""
+
+    reference_length_m: float | None = None
+    """Moment rows of B are divided by this before the SVD; None = half the hull's largest extent."""
+    speeds_m_s: tuple[float, ...] = DEFAULT_SPEEDS_M_S
+
+    def __post_init__(self) -> None:
+        if self.reference_length_m is not None:
+            _positive("reference_length_m", self.reference_length_m, "m")
+        if not self.speeds_m_s:
+            raise DesignError("speeds_m_s", "needs at least one speed")
+        for i, v in enumerate(self.speeds_m_s):
+            _positive(f"speeds_m_s[{i}]", v, "m/s")
+
+
+@dataclass(frozen=True)
+class Design:
+    """A whole vehicle design. ``body_origin`` states in words where the body-frame origin is."""
+
+    name: str
+    hull: Hull
+    mass: MassSpec
+    thrusters: tuple[Thruster, ...]
+    water: Water = field(default_factory=Water)
+    hydrodynamics: Hydrodynamics = field(default_factory=Hydrodynamics)
+    analysis: AnalysisSettings = field(default_factory=AnalysisSettings)
+    description: str = ""
+    body_origin: str = "centre of the hull"
+
+    def __post_init__(self) -> None:
+        _name("name", self.name)
+        if not isinstance(self.thrusters, tuple):
+            object.__setattr__(self, "thrusters", tuple(self.thrusters))
+        n = len(self.thrusters)
+        if n == 0:
+            raise DesignError("thrusters", "needs at least one thruster; a vehicle with none cannot move")
+        if n > MAX_THRUSTERS:
+            raise DesignError("thrusters", f"has {n} thrusters; at most {MAX_THRUSTERS} are supported "
+                              "(is this a generated list gone wrong?)")
+        seen: dict[str, int] = {}
+        for i, t in enumerate(self.thrusters):
+            if t.name in seen:
+                raise DesignError(f"thrusters[{i}].name", f"duplicate name {t.name!r} (also thrusters[{seen[t.name]}])")
+            seen[t.name] = i
+        carried = sum(t.mass_kg for t in self.thrusters) + sum(c.mass_kg for c in self.mass.components)
+        if carried > self.mass.mass_kg * (1.0 + 1e-12):
+            raise DesignError("mass.mass_kg", f"{self.mass.mass_kg!r} kg is less than the thrusters and "
+                              f"components it must include ({carried:.6g} kg)")
+
+    @property
+    def thruster_names(self) -> tuple[str, ...]:
+        """Names in thruster (column) order."""
+        return tuple(t.name for t in self.thrusters)

@@ -1,0 +1,426 @@
+"""Read and write designs as YAML (schema version 1), the serialisation of ``studio.design``.
+
+Reading uses ``yaml.safe_load``, rejects unknown keys, checks every value's type and unit, and
+raises ``DesignError`` naming the field path (``thrusters[2].max_forward_n``). A thruster may name a
+catalog ``model`` whose data-sheet values fill the fields it leaves out. ``save`` → ``load`` is an
+exact round trip. The schema is documented field by field in ``docs/design-schema.md``.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from studio import catalog
+from studio.design import (
+    SCHEMA_VERSION,
+    SHAPE_FIELDS,
+    AnalysisSettings,
+    Design,
+    Hull,
+    Hydrodynamics,
+    LiftDragTable,
+    MassSpec,
+    PointMass,
+    Thruster,
+    Water,
+    at_field,
+)
+from studio.errors import DesignError
+
+__all__ = ["design_from_dict", "design_to_dict", "dumps", "load_design", "loads", "save_design"]
+
+_MISSING = object()
+
+
+class _Section:
+    """A YAML mapping being read: typed getters that name the field, and an unknown-key check."""
+
+    def __init__(self, data: Any, path: str) -> None:
+        if not isinstance(data, dict):
+            raise DesignError(path, f"must be a mapping of keys to values, got {_kind(data)}")
+        self.data = data
+        self.path = path
+        self.used: set[str] = set()
+
+    def field(self, key: str) -> str:
+        return f"{self.path}.{key}" if self.path else key
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, default: Any = _MISSING) -> Any:
+        self.used.add(key)
+        if key in self.data:
+            return self.data[key]
+        if default is _MISSING:
+            raise DesignError(self.field(key), "is missing (required)")
+        return default
+
+    def number(self, key: str, unit: str, default: Any = _MISSING) -> Any:
+        value = self.raw(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        return _as_number(value, self.field(key), unit)
+
+    def vec3(self, key: str, unit: str, default: Any = _MISSING) -> Any:
+        value = self.raw(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        return _as_vector(value, self.field(key), unit, 3)
+
+    def string(self, key: str, default: Any = _MISSING) -> Any:
+        value = self.raw(key, default)
+        if value is default and default is not _MISSING:
+            return value
+        if not isinstance(value, str):
+            raise DesignError(self.field(key), f"must be text, got {_kind(value)} {value!r}")
+        return value
+
+    def section(self, key: str, default: Any = _MISSING) -> _Section | None:
+        value = self.raw(key, default)
+        if value is default and default is not _MISSING:
+            return None
+        return _Section(value, self.field(key))
+
+    def items(self, key: str, default: Any = _MISSING) -> list[Any]:
+        value = self.raw(key, default)
+        if value is default and default is not _MISSING:
+            return []
+        if not isinstance(value, list):
+            raise DesignError(self.field(key), f"must be a list, got {_kind(value)}")
+        return value
+
+    def finish(self, allowed: tuple[str, ...] | None = None) -> None:
+        """Reject keys that were not read (typos, fields of another schema)."""
+        unknown = [k for k in self.data if k not in self.used]
+        if unknown:
+            known = allowed if allowed is not None else tuple(sorted(self.used))
+            raise DesignError(self.field(str(unknown[0])), f"unknown key; allowed here: {', '.join(known)}")
+
+
+def _kind(value: Any) -> str:
+    return {dict: "a mapping", list: "a list", str: "text", bool: "true/false", type(None): "nothing"}.get(
+        type(value), type(value).__name__
+    )
+
+
+def _as_number(value: Any, path: str, unit: str) -> float:
+    if isinstance(value, bool) or value is None:
+        raise DesignError(path, f"must be a number in {unit}, got {_kind(value)}")
+    if isinstance(value, str):
+        head = value.strip().split()[0] if value.strip() else ""
+        try:
+            float(head)
+        except ValueError:
+            raise DesignError(path, f"must be a number in {unit}, got text {value!r}") from None
+        raise DesignError(path, f"must be a plain number in {unit}, got {value!r}: write the value in {unit} "
+                          "without a unit (YAML reads it as text)")
+    if not isinstance(value, (int, float)):
+        raise DesignError(path, f"must be a number in {unit}, got {_kind(value)}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise DesignError(path, f"must be finite, got {value!r}")
+    return value
+
+
+def _as_vector(value: Any, path: str, unit: str, n: int) -> tuple[float, ...]:
+    if not isinstance(value, list) or len(value) != n:
+        raise DesignError(path, f"must be a list of {n} numbers in {unit}, got {value!r}")
+    return tuple(_as_number(v, f"{path}[{i}]", unit) for i, v in enumerate(value))
+
+
+def _build(path: str, factory: Callable[..., Any], **kwargs: Any) -> Any:
+    with at_field(path):
+        return factory(**kwargs)
+
+
+_HULL_UNITS = {"length_m": "m", "width_m": "m", "height_m": "m", "diameter_m": "m", "scale_m_per_unit": "m per unit"}
+
+
+def _hull(s: _Section, base_dir: Path) -> Hull:
+    shape = s.string("shape", "oval")
+    if shape not in SHAPE_FIELDS:
+        raise DesignError(s.field("shape"), f"must be one of {', '.join(SHAPE_FIELDS)}, got {shape!r}")
+    kwargs: dict[str, Any] = {"shape": shape}
+    for key in SHAPE_FIELDS[shape]:
+        if key in _HULL_UNITS:
+            kwargs[key] = s.number(key, _HULL_UNITS[key], None)
+        elif key == "ends":
+            kwargs[key] = s.string(key, None)
+        elif key == "file":
+            name = s.string(key, None)
+            kwargs[key] = None if name is None else str((base_dir / name).resolve())
+    kwargs["centre_m"] = s.vec3("centre_m", "m", (0.0, 0.0, 0.0))
+    s.finish(("shape", *SHAPE_FIELDS[shape], "centre_m"))
+    return _build(s.path, Hull, **kwargs)
+
+
+def _mass(s: _Section) -> MassSpec:
+    inertia = s.raw("inertia_kg_m2", None)
+    if inertia is not None:
+        if not isinstance(inertia, list) or len(inertia) != 3:
+            raise DesignError(s.field("inertia_kg_m2"), f"must be a 3×3 matrix (3 rows of 3) in kg·m², got {inertia!r}")
+        inertia = tuple(_as_vector(row, f"{s.field('inertia_kg_m2')}[{i}]", "kg·m²", 3) for i, row in enumerate(inertia))
+    components = []
+    for i, item in enumerate(s.items("components", [])):
+        c = _Section(item, f"{s.field('components')}[{i}]")
+        comp = _build(c.path, PointMass, name=c.string("name"), mass_kg=c.number("mass_kg", "kg"),
+                      position_m=c.vec3("position_m", "m"))
+        c.finish(("name", "mass_kg", "position_m"))
+        components.append(comp)
+    spec = _build(
+        s.path, MassSpec, mass_kg=s.number("mass_kg", "kg"),
+        centre_of_gravity_m=s.vec3("centre_of_gravity_m", "m", None),
+        inertia_kg_m2=inertia, components=tuple(components),
+    )
+    s.finish(("mass_kg", "centre_of_gravity_m", "inertia_kg_m2", "components"))
+    return spec
+
+
+_THRUSTER_KEYS = ("name", "model", "position_m", "direction", "max_forward_n", "max_reverse_n", "time_constant_s",
+                  "mass_kg", "volume_m3")
+
+
+def _thruster(s: _Section) -> Thruster:
+    model_name = s.string("model", None)
+    fill: dict[str, float] = {}
+    if model_name is not None:
+        try:
+            entry = catalog.lookup(model_name)
+        except KeyError as err:
+            raise DesignError(s.field("model"), str(err.args[0])) from None
+        fill = {"max_forward_n": entry.max_forward_n, "max_reverse_n": entry.max_reverse_n,
+                "time_constant_s": entry.time_constant_s, "mass_kg": entry.mass_kg, "volume_m3": entry.volume_m3}
+    defaults = {"time_constant_s": 0.1, "mass_kg": 0.0, "volume_m3": 0.0}
+    units = {"max_forward_n": "N", "max_reverse_n": "N", "time_constant_s": "s", "mass_kg": "kg", "volume_m3": "m³"}
+    values = {}
+    for key, unit in units.items():
+        default = fill.get(key, defaults.get(key, _MISSING))
+        if default is _MISSING and not s.has(key):
+            raise DesignError(s.field(key), "is missing (required unless a catalog model is given; known models: "
+                              f"{', '.join(sorted(catalog.CATALOG))})")
+        values[key] = s.number(key, unit, default)
+    direction = s.vec3("direction", "(unit vector)")
+    thruster = _build(s.path, Thruster, name=s.string("name"), position_m=s.vec3("position_m", "m"),
+                      direction=direction, model=model_name, **values)
+    s.finish(_THRUSTER_KEYS)
+    return thruster
+
+
+def _water(s: _Section | None) -> Water:
+    if s is None:
+        return Water()
+    kind = s.string("kind", "fresh")
+    if kind not in ("fresh", "sea", "custom"):
+        raise DesignError(s.field("kind"), f"must be 'fresh', 'sea' or 'custom', got {kind!r}")
+    base = Water.of_kind(kind) if kind != "custom" else Water()
+    water = _build(
+        s.path, Water, kind=kind,
+        density_kg_m3=s.number("density_kg_m3", "kg/m³", base.density_kg_m3 if kind != "custom" else _MISSING),
+        kinematic_viscosity_m2_s=s.number("kinematic_viscosity_m2_s", "m²/s",
+                                          base.kinematic_viscosity_m2_s if kind != "custom" else _MISSING),
+        gravity_m_s2=s.number("gravity_m_s2", "m/s²", base.gravity_m_s2),
+        current_ned_m_s=s.vec3("current_ned_m_s", "m/s", base.current_ned_m_s),
+        max_depth_m=s.number("max_depth_m", "m", base.max_depth_m),
+        surface_pressure_pa=s.number("surface_pressure_pa", "Pa", base.surface_pressure_pa),
+    )
+    s.finish(("kind", "density_kg_m3", "kinematic_viscosity_m2_s", "gravity_m_s2", "current_ned_m_s", "max_depth_m",
+              "surface_pressure_pa"))
+    return water
+
+
+def _coefficients(s: _Section | None) -> dict[str, float]:
+    if s is None:
+        return {}
+    out = {}
+    for key in s.data:
+        out[str(key)] = s.number(str(key), "SI units")
+    return out
+
+
+def _hydrodynamics(s: _Section | None) -> Hydrodynamics:
+    if s is None:
+        return Hydrodynamics()
+    groups = {g: _coefficients(s.section(g, None)) for g in ("added_mass", "linear_damping", "quadratic_damping")}
+    table = None
+    t = s.section("lift_drag", None)
+    if t is not None:
+        def series(key: str) -> tuple[float, ...]:
+            values = t.items(key)
+            return tuple(_as_number(v, f"{t.field(key)}[{i}]", "deg" if key == "alpha_deg" else "(dimensionless)")
+                         for i, v in enumerate(values))
+
+        table = _build(t.path, LiftDragTable, alpha_deg=series("alpha_deg"),
+                       lift_coefficient=series("lift_coefficient"), drag_coefficient=series("drag_coefficient"),
+                       reference_area_m2=t.number("reference_area_m2", "m²", None))
+        t.finish(("alpha_deg", "lift_coefficient", "drag_coefficient", "reference_area_m2"))
+    hydro = _build(s.path, Hydrodynamics, lift_drag=table, **groups)
+    s.finish(("added_mass", "linear_damping", "quadratic_damping", "lift_drag"))
+    return hydro
+
+
+def _analysis(s: _Section | None) -> AnalysisSettings:
+    if s is None:
+        return AnalysisSettings()
+    speeds = s.raw("speeds_m_s", None)
+    kwargs: dict[str, Any] = {"reference_length_m": s.number("reference_length_m", "m", None)}
+    if speeds is not None:
+        if not isinstance(speeds, list):
+            raise DesignError(s.field("speeds_m_s"), f"must be a list of speeds in m/s, got {speeds!r}")
+        kwargs["speeds_m_s"] = tuple(_as_number(v, f"{s.field('speeds_m_s')}[{i}]", "m/s") for i, v in enumerate(speeds))
+    settings = _build(s.path, AnalysisSettings, **kwargs)
+    s.finish(("reference_length_m", "speeds_m_s"))
+    return settings
+
+
+_TOP_KEYS = ("schema_version", "name", "description", "body_origin", "hull", "mass", "thrusters", "water",
+             "hydrodynamics", "analysis")
+
+
+def design_from_dict(data: Any, *, base_dir: str | Path = ".") -> Design:
+    """Build a Design from parsed YAML data; mesh paths resolve against ``base_dir``."""
+    top = _Section(data, "")
+    version = top.raw("schema_version")
+    if version != SCHEMA_VERSION:
+        raise DesignError("schema_version", f"must be {SCHEMA_VERSION} (this version of AUV Studio reads schema "
+                          f"{SCHEMA_VERSION}), got {version!r}")
+    hull = _hull(top.section("hull"), Path(base_dir))
+    mass = _mass(top.section("mass"))
+    raw_thrusters = top.items("thrusters")
+    thrusters = tuple(_thruster(_Section(item, f"thrusters[{i}]")) for i, item in enumerate(raw_thrusters))
+    design = Design(
+        name=top.string("name"),
+        description=top.string("description", ""),
+        body_origin=top.string("body_origin", "centre of the hull"),
+        hull=hull,
+        mass=mass,
+        thrusters=thrusters,
+        water=_water(top.section("water", None)),
+        hydrodynamics=_hydrodynamics(top.section("hydrodynamics", None)),
+        analysis=_analysis(top.section("analysis", None)),
+    )
+    top.finish(_TOP_KEYS)
+    return design
+
+
+def loads(text: str, *, base_dir: str | Path = ".", check: bool = True) -> Design:
+    """Parse a design from YAML text; with ``check`` also test it against its hull (see check_design)."""
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise DesignError("", f"not valid YAML{where}: {problem}") from None
+    design = design_from_dict(data, base_dir=base_dir)
+    if check:
+        from studio.checks import check_design
+
+        check_design(design)
+    return design
+
+
+def load_design(path: str | Path, *, check: bool = True) -> Design:
+    """Read the design file ``path``; a missing or unreadable file is a DesignError too."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as err:
+        raise DesignError("", f"cannot read design file {str(path)!r}: {err}") from None
+    return loads(text, base_dir=path.parent, check=check)
+
+
+def _floats(v: tuple[float, ...]) -> list[float]:
+    return [float(x) for x in v]
+
+
+def design_to_dict(design: Design, *, base_dir: str | Path | None = None) -> dict[str, Any]:
+    """Return the YAML-ready dict of ``design``; mesh paths relative to ``base_dir`` when given."""
+    h = design.hull
+    hull: dict[str, Any] = {"shape": h.shape}
+    for key in SHAPE_FIELDS[h.shape]:
+        value = getattr(h, key)
+        if key == "file" and base_dir is not None:
+            value = os.path.relpath(value, Path(base_dir).resolve())
+        hull[key] = value
+    hull["centre_m"] = _floats(h.centre_m)
+    m = design.mass
+    mass: dict[str, Any] = {"mass_kg": m.mass_kg}
+    if m.centre_of_gravity_m is not None:
+        mass["centre_of_gravity_m"] = _floats(m.centre_of_gravity_m)
+    if m.inertia_kg_m2 is not None:
+        mass["inertia_kg_m2"] = [_floats(row) for row in m.inertia_kg_m2]
+    if m.components:
+        mass["components"] = [{"name": c.name, "mass_kg": c.mass_kg, "position_m": _floats(c.position_m)}
+                              for c in m.components]
+    thrusters = []
+    for t in design.thrusters:
+        item: dict[str, Any] = {"name": t.name}
+        if t.model is not None:
+            item["model"] = t.model
+        item.update(position_m=_floats(t.position_m), direction=_floats(t.direction), max_forward_n=t.max_forward_n,
+                    max_reverse_n=t.max_reverse_n, time_constant_s=t.time_constant_s, mass_kg=t.mass_kg,
+                    volume_m3=t.volume_m3)
+        thrusters.append(item)
+    w = design.water
+    water = {"kind": w.kind, "density_kg_m3": w.density_kg_m3, "kinematic_viscosity_m2_s": w.kinematic_viscosity_m2_s,
+             "gravity_m_s2": w.gravity_m_s2, "current_ned_m_s": _floats(w.current_ned_m_s),
+             "max_depth_m": w.max_depth_m, "surface_pressure_pa": w.surface_pressure_pa}
+    hd = design.hydrodynamics
+    hydro: dict[str, Any] = {}
+    for group in ("added_mass", "linear_damping", "quadratic_damping"):
+        if getattr(hd, group):
+            hydro[group] = {k: float(v) for k, v in getattr(hd, group).items()}
+    if hd.lift_drag is not None:
+        t = hd.lift_drag
+        hydro["lift_drag"] = {"alpha_deg": _floats(t.alpha_deg), "lift_coefficient": _floats(t.lift_coefficient),
+                              "drag_coefficient": _floats(t.drag_coefficient)}
+        if t.reference_area_m2 is not None:
+            hydro["lift_drag"]["reference_area_m2"] = t.reference_area_m2
+    a = design.analysis
+    analysis: dict[str, Any] = {"speeds_m_s": _floats(a.speeds_m_s)}
+    if a.reference_length_m is not None:
+        analysis["reference_length_m"] = a.reference_length_m
+    out: dict[str, Any] = {
+        "schema_version": SCHEMA_VERSION,
+        "name": design.name,
+        "description": design.description,
+        "body_origin": design.body_origin,
+        "hull": hull,
+        "mass": mass,
+        "thrusters": thrusters,
+        "water": water,
+    }
+    if hydro:
+        out["hydrodynamics"] = hydro
+    out["analysis"] = analysis
+    return out
+
+
+def dumps(design: Design, *, base_dir: str | Path | None = None, derived: dict[str, Any] | None = None) -> str:
+    """Return the YAML text of ``design``.
+
+    ``derived`` (analysis figures) is written after the design as a clearly marked comment block, so
+    the file stays a design and nothing derived is ever read back as input.
+    """
+    text = yaml.safe_dump(design_to_dict(design, base_dir=base_dir), sort_keys=False, allow_unicode=True)
+    if derived:
+        lines = yaml.safe_dump(derived, sort_keys=False, allow_unicode=True).splitlines()
+        text += "# --- derived (informational; recomputed from the design above, ignored on load) ---\n"
+        text += "".join(f"# {line}\n" for line in lines)
+    return text
+
+
+def save_design(design: Design, path: str | Path, *, derived: dict[str, Any] | None = None) -> None:
+    """Write ``design`` to ``path`` (atomically: a failed write never leaves half a file)."""
+    path = Path(path)
+    text = dumps(design, base_dir=path.parent, derived=derived)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
