@@ -1,0 +1,344 @@
+"""The analysis of a design: every number the studio shows about a layout, in one call.
+
+``analyze(design)`` combines the hull-only model (cached per hull) with what depends on mass and
+thrusters: buoyancy and trim, added mass and damping (computed or overridden), the allocation matrix
+and its rank and conditioning, the wrench envelope, the N−1 check and the centre-of-thrust versus
+centre-of-drag alignment. It runs on every drag in the browser, so it stays within a millisecond or
+two (see ``benchmarks/analysis.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from studio.design import Design, LiftDragTable
+from studio.hull_model import HullModel, hull_model
+from studio.physics import damping
+from studio.physics.added_mass import ADDED_MASS_NAMES
+from studio.physics.alignment import AxisAlignment, thrust_drag_alignment
+from studio.physics.allocation import DOF_NAMES, AllocationReport, allocation_matrix, analyze_allocation, n_minus_one
+from studio.physics.envelope import WrenchEnvelope, force_torque_hulls, wrench_envelope
+from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydrostatics, volumetric_reynolds
+from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matrix
+
+__all__ = ["Analysis", "MassAnalysis", "analyze", "vehicle_hull"]
+
+TRANSLATION_NAMES = DOF_NAMES[:3]
+#: Net buoyancy within this fraction of the weight counts as neutral.
+NEUTRAL_TOLERANCE = 0.01
+#: A thrust line farther than this from the drag line is flagged (m).
+OFFSET_WARNING_M = 0.005
+CONDITION_WARNING = 100.0
+
+
+@dataclass(frozen=True)
+class MassAnalysis:
+    """Mass, CG and inertia as used by the model, with where each came from."""
+
+    mass_kg: float
+    centre_of_gravity_m: np.ndarray
+    inertia_cg_kg_m2: np.ndarray
+    cg_computed: bool
+    inertia_computed: bool
+    rigid_body_mass_matrix: np.ndarray
+    """(6, 6) M_RB about the body origin."""
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """Everything the studio reports about one design. SI units, body frame; see field docs."""
+
+    design: Design
+    hull: HullModel
+    mass: MassAnalysis
+    displaced_volume_m3: float
+    """Hull plus thruster bodies."""
+    centre_of_buoyancy_m: np.ndarray
+    hydrostatics: Hydrostatics
+    added_mass: np.ndarray
+    """(6, 6) about the body origin."""
+    added_mass_source: tuple[str, ...]
+    """Per diagonal term: 'given' or how it was computed."""
+    linear_damping: np.ndarray
+    """(6,) X_u … N_r (≤ 0)."""
+    quadratic_damping: np.ndarray
+    """(6,) X_u|u| … N_r|r| (≤ 0)."""
+    damping_source: tuple[tuple[str, str], ...]
+    """Per coefficient (name, 'given' | 'estimate')."""
+    lift_drag: LiftDragTable
+    lift_drag_given: bool
+    stall_angle_deg: float | None
+    reynolds_volumetric: dict[float, float]
+    """Speed (m/s) → Re_V = U·V^(1/3)/ν on the hull's volume, as the paper's CFD of the bare hull."""
+    pressure_at_max_depth_pa: float
+    reference_length_m: float
+    allocation_matrix: np.ndarray
+    allocation: AllocationReport
+    thrust_min_n: np.ndarray
+    thrust_max_n: np.ndarray
+    envelope: WrenchEnvelope
+    n_minus_one: tuple
+    alignment: tuple[AxisAlignment, AxisAlignment, AxisAlignment]
+    warnings: tuple[str, ...]
+
+    @property
+    def max_wrench(self) -> np.ndarray:
+        """(6, 2): per axis the most negative and most positive pure force/torque (N, N·m)."""
+        return self.envelope.max_wrench
+
+    def force_torque_hulls(self):
+        """Return the 3-D force and torque envelopes for drawing (computed on demand)."""
+        return force_torque_hulls(self.allocation_matrix, self.thrust_min_n, self.thrust_max_n)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Return a JSON-ready dict of the analysis (``auv-studio analyze --json``)."""
+        return _to_dict(self)
+
+
+def vehicle_hull(design: Design) -> HullModel:
+    """Return the cached hull model of ``design`` in its water."""
+    w = design.water
+    return hull_model(design.hull, w.density_kg_m3, w.kinematic_viscosity_m2_s)
+
+
+def _mass(design: Design, hull: HullModel) -> MassAnalysis:
+    spec = design.mass
+    points_m = [t.mass_kg for t in design.thrusters] + [c.mass_kg for c in spec.components]
+    points_r = [t.position_m for t in design.thrusters] + [c.position_m for c in spec.components]
+    m_pts = np.asarray(points_m, dtype=float)
+    r_pts = np.asarray(points_r, dtype=float).reshape(-1, 3)
+    hull_mass = spec.mass_kg - float(m_pts.sum())
+    dist_cg = (hull_mass * hull.centroid_m + m_pts @ r_pts) / spec.mass_kg
+    cg = dist_cg if spec.centre_of_gravity_m is None else np.asarray(spec.centre_of_gravity_m, dtype=float)
+    if spec.inertia_kg_m2 is None:
+        # Uniform solid hull plus point masses, each moved to the CG by the parallel-axis theorem.
+        d_hull = hull.centroid_m - cg
+        inertia = hull_mass * hull.unit_inertia_m2 + hull_mass * (d_hull @ d_hull * np.eye(3) - np.outer(d_hull, d_hull))
+        d = r_pts - cg
+        inertia = inertia + float(m_pts @ np.einsum("ki,ki->k", d, d)) * np.eye(3) - (d.T * m_pts) @ d
+    else:
+        inertia = np.asarray(spec.inertia_kg_m2, dtype=float)
+    return MassAnalysis(
+        mass_kg=spec.mass_kg,
+        centre_of_gravity_m=cg,
+        inertia_cg_kg_m2=inertia,
+        cg_computed=spec.centre_of_gravity_m is None,
+        inertia_computed=spec.inertia_kg_m2 is None,
+        rigid_body_mass_matrix=rigid_body_mass_matrix(spec.mass_kg, cg, inertia),
+    )
+
+
+def _added_mass(design: Design, hull: HullModel) -> tuple[np.ndarray, tuple[str, ...]]:
+    given = design.hydrodynamics.added_mass
+    a = np.array(hull.added_mass)
+    source = []
+    for i, name in enumerate(ADDED_MASS_NAMES):
+        if name in given:
+            a[i, i] = -given[name]
+            source.append("given")
+        else:
+            source.append(hull.added_mass_method)
+    return a, tuple(source)
+
+
+def _damping(design: Design, hull: HullModel, inertia_diag: np.ndarray):
+    hd = design.hydrodynamics
+    linear = damping.linear_damping_from_time_constants(inertia_diag)
+    quadratic = np.array(hull.quadratic_damping)
+    source = []
+    for values, names, given in ((linear, damping.LINEAR_DAMPING_NAMES, hd.linear_damping),
+                                 (quadratic, damping.QUADRATIC_DAMPING_NAMES, hd.quadratic_damping)):
+        for i, name in enumerate(names):
+            if name in given:
+                values[i] = given[name]
+            source.append((name, "given" if name in given else "estimate"))
+    return linear, quadratic, tuple(source)
+
+
+def _warnings(a_mass: MassAnalysis, hs: Hydrostatics, alloc: AllocationReport,
+              alignment: tuple[AxisAlignment, ...], losses: tuple) -> tuple[str, ...]:
+    out = []
+    if abs(hs.net_buoyancy_n) > NEUTRAL_TOLERANCE * hs.weight_n:
+        word = "floats up" if hs.net_buoyancy_n > 0 else "sinks"
+        fix = (f"add {hs.ballast_for_neutral_kg:.3g} kg of ballast" if hs.net_buoyancy_n > 0
+               else f"add {hs.volume_change_for_neutral_m3 * 1e3:.3g} L of foam")
+        out.append(f"not neutrally buoyant: net buoyancy {hs.net_buoyancy_n:+.3g} N, the vehicle {word}; {fix}")
+    if not hs.statically_stable:
+        out.append(f"CG is not below CB (BG = {hs.metacentric_height_m * 1e3:.3g} mm): roll and pitch have no "
+                   "restoring moment")
+    out.extend(alloc.describe())
+    if alloc.rank == 6 and alloc.condition_number > CONDITION_WARNING:
+        out.append(f"allocation is ill-conditioned (condition number {alloc.condition_number:.3g})")
+    for al in alignment:
+        name = TRANSLATION_NAMES[al.axis]
+        if not al.attainable:
+            continue
+        if al.offset_distance_m is not None and al.offset_distance_m > OFFSET_WARNING_M:
+            out.append(f"{name} thrust acts {al.offset_distance_m * 1e3:.3g} mm off the centre of drag: "
+                       f"{np.linalg.norm(al.parasitic_moment_nm_per_n):.3g} N·m of parasitic moment per N of drag")
+    single_points = [loss for loss in losses if loss.lost_dofs]
+    for loss in single_points:
+        out.append(f"losing thruster {loss.name!r} loses {', '.join(loss.lost_dofs)}")
+    return tuple(out)
+
+
+def analyze(design: Design) -> Analysis:
+    """Return the full analysis of ``design`` (see the module docstring)."""
+    hull = vehicle_hull(design)
+    water = design.water
+    thrusters = design.thrusters
+    positions = np.array([t.position_m for t in thrusters], dtype=float)
+    directions = np.array([t.direction for t in thrusters], dtype=float)
+    f_max = np.array([t.max_forward_n for t in thrusters], dtype=float)
+    f_min = -np.array([t.max_reverse_n for t in thrusters], dtype=float)
+    volumes = np.array([t.volume_m3 for t in thrusters], dtype=float)
+
+    a_mass = _mass(design, hull)
+    displaced = hull.volume_m3 + float(volumes.sum())
+    cb = (hull.volume_m3 * hull.centroid_m + volumes @ positions) / displaced
+    added, added_source = _added_mass(design, hull)
+    inertia_o = inertia_about_origin(a_mass.mass_kg, a_mass.centre_of_gravity_m, a_mass.inertia_cg_kg_m2)
+    hs = hydrostatics(
+        mass_kg=a_mass.mass_kg,
+        displaced_volume_m3=displaced,
+        cg_m=a_mass.centre_of_gravity_m,
+        cb_m=cb,
+        rho_kg_m3=water.density_kg_m3,
+        gravity_m_s2=water.gravity_m_s2,
+        roll_inertia_kg_m2=float(inertia_o[0, 0] + added[3, 3]),
+        pitch_inertia_kg_m2=float(inertia_o[1, 1] + added[4, 4]),
+    )
+    total_diag = np.diag(a_mass.rigid_body_mass_matrix) + np.diag(added)
+    linear, quadratic, damping_source = _damping(design, hull, total_diag)
+    table = design.hydrodynamics.lift_drag
+    lift_drag = table if table is not None else hull.default_lift_drag(
+        -2.0 * quadratic[0] / (water.density_kg_m3 * hull.reference_area_m2))
+
+    ref_len = design.analysis.reference_length_m or 0.5 * float(hull.extents_m.max())
+    b = allocation_matrix(positions, directions)
+    alloc = analyze_allocation(b, reference_length_m=ref_len)
+    env = wrench_envelope(b, f_min, f_max, reference_length_m=ref_len)
+    losses = n_minus_one(b, f_min, f_max, reference_length_m=ref_len, envelope=env)
+    losses = tuple(_named(loss, t.name) for loss, t in zip(losses, thrusters))
+    alignment = thrust_drag_alignment(b, hull.drag_centres_m)
+
+    return Analysis(
+        design=design,
+        hull=hull,
+        mass=a_mass,
+        displaced_volume_m3=displaced,
+        centre_of_buoyancy_m=cb,
+        hydrostatics=hs,
+        added_mass=added,
+        added_mass_source=added_source,
+        linear_damping=linear,
+        quadratic_damping=quadratic,
+        damping_source=damping_source,
+        lift_drag=lift_drag,
+        lift_drag_given=table is not None,
+        stall_angle_deg=damping.stall_angle_deg(np.array(lift_drag.alpha_deg), np.array(lift_drag.lift_coefficient)),
+        reynolds_volumetric={
+            s: volumetric_reynolds(s, hull.volume_m3, water.kinematic_viscosity_m2_s) for s in design.analysis.speeds_m_s
+        },
+        pressure_at_max_depth_pa=absolute_pressure_pa(
+            water.max_depth_m, rho_kg_m3=water.density_kg_m3, gravity_m_s2=water.gravity_m_s2,
+            surface_pressure_pa=water.surface_pressure_pa,
+        ),
+        reference_length_m=ref_len,
+        allocation_matrix=b,
+        allocation=alloc,
+        thrust_min_n=f_min,
+        thrust_max_n=f_max,
+        envelope=env,
+        n_minus_one=losses,
+        alignment=alignment,
+        warnings=_warnings(a_mass, hs, alloc, alignment, losses),
+    )
+
+
+@dataclass(frozen=True)
+class NamedLoss:
+    """One row of the N−1 check, with the thruster's name."""
+
+    name: str
+    rank: int
+    lost_dofs: tuple[str, ...]
+    sigma_min: float
+    capacity_ratio: np.ndarray
+    worst_capacity_ratio: float
+
+
+def _named(loss: Any, name: str) -> NamedLoss:
+    return NamedLoss(name, loss.rank, tuple(loss.lost_dofs), float(loss.sigma_min),
+                     np.asarray(loss.capacity_ratio), float(loss.worst_capacity_ratio))
+
+
+def _num(x: float | None) -> float | None:
+    """JSON has no inf/nan: report them as None."""
+    if x is None or not math.isfinite(x):
+        return None
+    return float(x)
+
+
+def _vec(v: np.ndarray | None) -> list[float] | None:
+    return None if v is None else [float(x) for x in v]
+
+
+def _to_dict(a: Analysis) -> dict[str, Any]:
+    hs = a.hydrostatics
+    per_axis = {name: al for name, al in zip(TRANSLATION_NAMES, a.alignment)}
+    return {
+        "design": a.design.name,
+        "thrusters": list(a.design.thruster_names),
+        "rank": a.allocation.rank,
+        "controllable_dofs": list(a.allocation.controllable_dofs),
+        "uncontrollable_dofs": list(a.allocation.uncontrollable_dofs),
+        "lost_dofs_described": list(a.allocation.describe()),
+        "singular_values": [float(s) for s in a.allocation.singular_values],
+        "condition_number": _num(a.allocation.condition_number),
+        "reference_length_m": a.reference_length_m,
+        "redundancy": a.allocation.redundancy,
+        "allocation_matrix": a.allocation_matrix.tolist(),
+        "max_wrench": {name: [float(a.max_wrench[k, 0]), float(a.max_wrench[k, 1])] for k, name in enumerate(DOF_NAMES)},
+        "n_minus_one": [
+            {"removed": loss.name, "rank": loss.rank, "lost_dofs": list(loss.lost_dofs),
+             "sigma_min": _num(loss.sigma_min), "worst_capacity_ratio": _num(loss.worst_capacity_ratio)}
+            for loss in a.n_minus_one
+        ],
+        "mass_kg": a.mass.mass_kg,
+        "displaced_volume_m3": a.displaced_volume_m3,
+        "hull_volume_m3": a.hull.volume_m3,
+        "neutral_volume_m3": hs.neutral_volume_m3,
+        "weight_n": hs.weight_n,
+        "buoyancy_n": hs.buoyancy_n,
+        "net_buoyancy_n": hs.net_buoyancy_n,
+        "foam_volume_for_neutral_m3": hs.volume_change_for_neutral_m3,
+        "ballast_for_neutral_kg": hs.ballast_for_neutral_kg,
+        "centre_of_gravity_m": _vec(a.mass.centre_of_gravity_m),
+        "centre_of_buoyancy_m": _vec(a.centre_of_buoyancy_m),
+        "inertia_cg_kg_m2": a.mass.inertia_cg_kg_m2.tolist(),
+        "metacentric_height_bg_m": hs.metacentric_height_m,
+        "trim_roll_rad": hs.trim_roll_rad,
+        "trim_pitch_rad": hs.trim_pitch_rad,
+        "roll_period_s": hs.roll_period_s,
+        "pitch_period_s": hs.pitch_period_s,
+        "added_mass": a.added_mass.tolist(),
+        "linear_damping": dict(zip(damping.LINEAR_DAMPING_NAMES, map(float, a.linear_damping))),
+        "quadratic_damping": dict(zip(damping.QUADRATIC_DAMPING_NAMES, map(float, a.quadratic_damping))),
+        "projected_areas_m2": dict(zip(TRANSLATION_NAMES, map(float, a.hull.projected_areas_m2))),
+        "lift_drag": {"alpha_deg": list(a.lift_drag.alpha_deg), "lift_coefficient": list(a.lift_drag.lift_coefficient),
+                      "drag_coefficient": list(a.lift_drag.drag_coefficient), "given": a.lift_drag_given},
+        "stall_angle_deg": a.stall_angle_deg,
+        "reynolds_volumetric": {f"{s:g}": float(re) for s, re in a.reynolds_volumetric.items()},
+        "pressure_at_max_depth_pa": a.pressure_at_max_depth_pa,
+        "centre_of_thrust_m": {n: _vec(al.centre_of_thrust_m) for n, al in per_axis.items()},
+        "centre_of_drag_m": {n: _vec(al.centre_of_drag_m) for n, al in per_axis.items()},
+        "thrust_drag_offset_m": {n: al.offset_distance_m for n, al in per_axis.items()},
+        "parasitic_moment_nm_per_n": {n: _vec(al.parasitic_moment_nm_per_n) for n, al in per_axis.items()},
+        "extra_thrust_n_per_n": {n: al.extra_thrust_n_per_n for n, al in per_axis.items()},
+        "warnings": list(a.warnings),
+    }

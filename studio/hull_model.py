@@ -1,0 +1,179 @@
+"""What depends only on the hull: its mesh, volume, centre of buoyancy, projected areas, added mass and
+damping estimates — computed once per hull (and water density), not on every thruster drag."""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from studio.design import Hull, LiftDragTable
+from studio.geometry import (
+    cylinder_mesh,
+    cylinder_projected_areas_m2,
+    cylinder_volume_m3,
+    ellipsoid_mesh,
+    ellipsoid_projected_areas_m2,
+    ellipsoid_volume_m3,
+    load_hull_mesh,
+    projected_areas,
+)
+from studio.physics import damping
+from studio.physics.added_mass import cylinder_added_mass, ellipsoid_added_mass
+from studio.physics.rigid_body import skew
+
+__all__ = ["HullModel", "hull_model", "transform_to_origin"]
+
+#: Reference speed for the Reynolds number of the default drag estimate (m/s).
+DRAG_REFERENCE_SPEED_M_S = 1.0
+#: Angles of the default lift/drag tables (deg).
+DEFAULT_ALPHA_DEG = tuple(float(a) for a in range(0, 91, 5))
+
+
+@dataclass(frozen=True)
+class HullModel:
+    """Hull-only quantities in the body frame. Volumes m³, areas m², lengths m, matrices SI.
+
+    The mesh is already placed at ``Hull.centre_m``. ``added_mass`` is about the body origin.
+    """
+
+    hull: Hull
+    rho_kg_m3: float
+    mesh: trimesh.Trimesh
+    volume_m3: float
+    centroid_m: np.ndarray
+    """Centre of the displaced volume: the hull's centre of buoyancy."""
+    extents_m: np.ndarray
+    """Bounding-box size along x, y, z."""
+    projected_areas_m2: np.ndarray
+    """Shadow areas for flow along x, y, z."""
+    drag_centres_m: np.ndarray
+    """(3, 3): row k is the centroid of the shadow for flow along axis k — the centre of drag."""
+    added_mass: np.ndarray
+    """(6, 6) about the body origin, positive definite (A = −[X_udot ...])."""
+    added_mass_method: str
+    drag_coefficients: np.ndarray
+    """(3,) frontal-area C_D along x, y, z (the default estimate)."""
+    quadratic_damping: np.ndarray
+    """(6,) default X_u|u| … N_r|r| (≤ 0)."""
+    unit_inertia_m2: np.ndarray
+    """(3, 3) inertia about the centroid of the hull as a solid of unit mass."""
+
+    @property
+    def reference_area_m2(self) -> float:
+        """V^(2/3), the area the paper's volumetric coefficients refer to."""
+        return self.volume_m3 ** (2.0 / 3.0)
+
+    def default_lift_drag(self, drag_zero: float | None = None) -> LiftDragTable:
+        """Return the cross-flow estimate of C_L(α), C_D(α) for this hull on V^(2/3).
+
+        ``drag_zero`` is C_D at α = 0 on V^(2/3); by default the one implied by the surge quadratic
+        damping, so the table and the damping agree at zero incidence.
+        """
+        if drag_zero is None:
+            drag_zero = -2.0 * self.quadratic_damping[0] / (self.rho_kg_m3 * self.reference_area_m2)
+        lift, drag = damping.cross_flow_lift_table(
+            np.array(DEFAULT_ALPHA_DEG),
+            drag_zero=drag_zero,
+            frontal_area_m2=float(self.projected_areas_m2[0]),
+            plan_area_m2=float(self.projected_areas_m2[2]),
+            reference_area_m2=self.reference_area_m2,
+        )
+        return LiftDragTable(DEFAULT_ALPHA_DEG, tuple(lift.tolist()), tuple(drag.tolist()), None)
+
+
+def transform_to_origin(matrix_at_point: np.ndarray, point_m: np.ndarray) -> np.ndarray:
+    """Move a (6, 6) inertia-like matrix from ``point_m`` to the body origin: Mₒ = Hᵀ·M_c·H.
+
+    H(r) = [[I, S(r)ᵀ], [0, I]] maps origin velocities to velocities at r (Fossen 2021, Eq. 3.42).
+    """
+    h = np.eye(6)
+    h[:3, 3:] = skew(point_m).T
+    return h.T @ matrix_at_point @ h
+
+
+def _shape_mesh(hull: Hull) -> trimesh.Trimesh:
+    if hull.semi_axes_m is not None:
+        return ellipsoid_mesh(hull.semi_axes_m)
+    if hull.shape == "cylinder":
+        return cylinder_mesh(hull.length_m, hull.diameter_m, ends=hull.ends)
+    return load_hull_mesh(hull.file, scale_m_per_unit=hull.scale_m_per_unit, field="hull.file")
+
+
+def _equivalent_semi_axes(extents: np.ndarray, volume: float) -> tuple[float, float, float]:
+    """Semi-axes of the ellipsoid with the mesh's extent ratios and the mesh's volume."""
+    ratio = extents / extents.max()
+    scale = (volume / (4.0 / 3.0 * math.pi * float(np.prod(ratio)))) ** (1.0 / 3.0)
+    return tuple(float(r * scale) for r in ratio)
+
+
+@functools.lru_cache(maxsize=32)
+def hull_model(hull: Hull, rho_kg_m3: float, kinematic_viscosity_m2_s: float) -> HullModel:
+    """Build (and cache) the hull-only model for ``hull`` in water of the given properties."""
+    mesh = _shape_mesh(hull).copy()
+    centre = np.asarray(hull.centre_m, dtype=float)
+    mesh.apply_translation(centre)
+    # A faceted mesh sits inside the true surface (0.2 % less volume at 5k faces), so parametric hulls
+    # take their volume and shadow areas from the closed forms; the mesh serves for drawing, ray
+    # queries and what has no closed form. Their three symmetry planes put every shadow centroid on
+    # the centre, which also spares the ~0.1 s shadow union on every hull edit.
+    centres = np.tile(centre, (3, 1))
+    if hull.semi_axes_m is not None:
+        volume = ellipsoid_volume_m3(hull.semi_axes_m)
+        areas = ellipsoid_projected_areas_m2(hull.semi_axes_m)
+    elif hull.shape == "cylinder":
+        volume = cylinder_volume_m3(hull.length_m, hull.diameter_m, hull.ends)
+        areas = cylinder_projected_areas_m2(hull.length_m, hull.diameter_m, hull.ends)
+    else:
+        volume = float(mesh.volume)
+        areas, centres = projected_areas(mesh)
+    areas = np.asarray(areas, dtype=float)
+    centroid = np.asarray(mesh.center_mass, dtype=float) if hull.shape == "mesh" else centre.copy()
+    extents = np.asarray(mesh.extents, dtype=float)
+
+    if hull.semi_axes_m is not None:
+        a_centre = ellipsoid_added_mass(hull.semi_axes_m, rho_kg_m3)
+        method = "Lamb (1932) §§114–115, ellipsoid"
+    elif hull.shape == "cylinder":
+        a_centre = cylinder_added_mass(hull.length_m, hull.diameter_m, rounded_ends=hull.ends == "rounded",
+                                       rho_kg_m3=rho_kg_m3)
+        method = "strip theory + Lamb's spheroid in surge (estimate, see studio.physics.added_mass)"
+    else:
+        a_centre = ellipsoid_added_mass(_equivalent_semi_axes(extents, volume), rho_kg_m3)
+        method = "Lamb's ellipsoid of equal volume and extent ratios (estimate for a mesh hull)"
+    added = transform_to_origin(a_centre, centroid)
+
+    cd = np.empty(3)
+    flat_ends = hull.shape == "cylinder" and hull.ends == "flat"
+    for k in range(3):
+        others = [extents[j] for j in range(3) if j != k]
+        d = math.sqrt(others[0] * others[1])
+        reynolds = DRAG_REFERENCE_SPEED_M_S * extents[k] / kinematic_viscosity_m2_s
+        cd[k] = damping.body_drag_coefficient(extents[k] / d, reynolds, flat_front=flat_ends and k == 0)
+    quadratic = np.empty(6)
+    quadratic[:3] = damping.translational_quadratic_damping(cd, areas, rho_kg_m3)
+    quadratic[3:] = damping.rotational_quadratic_damping(
+        mesh.triangles_center - centroid, mesh.face_normals, mesh.area_faces, rho_kg_m3
+    )
+    unit_inertia = np.asarray(mesh.moment_inertia, dtype=float) / float(mesh.volume)
+
+    for arr in (centroid, extents, areas, centres, added, cd, quadratic, unit_inertia):
+        arr.setflags(write=False)
+    return HullModel(
+        hull=hull,
+        rho_kg_m3=rho_kg_m3,
+        mesh=mesh,
+        volume_m3=volume,
+        centroid_m=centroid,
+        extents_m=extents,
+        projected_areas_m2=areas,
+        drag_centres_m=centres,
+        added_mass=added,
+        added_mass_method=method,
+        drag_coefficients=cd,
+        quadratic_damping=quadratic,
+        unit_inertia_m2=unit_inertia,
+    )

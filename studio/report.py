@@ -1,0 +1,88 @@
+"""A readable text report of an analysis (``auv-studio analyze``)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from studio.analysis import TRANSLATION_NAMES, Analysis
+from studio.physics.allocation import DOF_NAMES
+
+__all__ = ["text_report"]
+
+
+def _deg(rad: float | None) -> str:
+    return "—" if rad is None else f"{math.degrees(rad):+.2f}°"
+
+
+def _opt(x: float | None, fmt: str, unit: str = "") -> str:
+    return "—" if x is None or not math.isfinite(x) else f"{x:{fmt}}{unit}"
+
+
+def _v(v: np.ndarray | None, scale: float = 1e3, fmt: str = "+.1f") -> str:
+    return "—" if v is None else "[" + ", ".join(f"{x * scale:{fmt}}" for x in v) + "]"
+
+
+def text_report(a: Analysis) -> str:
+    """Return the analysis of one design as a plain-text report."""
+    d = a.design
+    hs = a.hydrostatics
+    al = a.allocation
+    lines = [
+        f"AUV Studio analysis — {d.name}",
+        f"  {d.description}" if d.description else "",
+        f"  body origin: {d.body_origin}; body axes x forward, y starboard, z down; SI units",
+        "",
+        "Mass and buoyancy",
+        f"  mass {a.mass.mass_kg:.3f} kg, weight {hs.weight_n:.2f} N",
+        f"  displaced volume {a.displaced_volume_m3 * 1e3:.3f} L (hull {a.hull.volume_m3 * 1e3:.3f} L), "
+        f"buoyancy {hs.buoyancy_n:.2f} N",
+        f"  neutral volume V = m/ρ = {hs.neutral_volume_m3 * 1e3:.3f} L "
+        f"({1.0 / d.water.density_kg_m3 * 1e3:.4f} L per kg at ρ = {d.water.density_kg_m3:g} kg/m³)",
+        f"  net buoyancy B − W = {hs.net_buoyancy_n:+.3f} N; for neutral: {hs.volume_change_for_neutral_m3 * 1e6:+.1f} cm³ "
+        f"of foam or {hs.ballast_for_neutral_kg * 1e3:+.1f} g of ballast",
+        f"  CG {_v(a.mass.centre_of_gravity_m)} mm ({'computed' if a.mass.cg_computed else 'given'}), "
+        f"CB {_v(a.centre_of_buoyancy_m)} mm",
+        f"  BG {hs.metacentric_height_m * 1e3:+.1f} mm ({'stable' if hs.statically_stable else 'NOT stable'}); "
+        f"static trim roll {_deg(hs.trim_roll_rad)}, pitch {_deg(hs.trim_pitch_rad)}",
+        f"  natural periods roll {_opt(hs.roll_period_s, '.2f', ' s')}, pitch {_opt(hs.pitch_period_s, '.2f', ' s')}",
+        "",
+        "Hydrodynamics",
+        "  added mass diag (kg, kg·m²): " + ", ".join(f"{x:.4g}" for x in np.diag(a.added_mass)),
+        "  linear damping X_u…N_r: " + ", ".join(f"{x:.4g}" for x in a.linear_damping),
+        "  quadratic damping X_u|u|…N_r|r|: " + ", ".join(f"{x:.4g}" for x in a.quadratic_damping),
+        "  projected areas (x, y, z): " + ", ".join(f"{x * 1e4:.1f} cm²" for x in a.hull.projected_areas_m2),
+        f"  stall angle (C_L table): {_opt(a.stall_angle_deg, '.0f', '°')}",
+        "  Re_V: " + ", ".join(f"{re:.3g} at {s:g} m/s" for s, re in a.reynolds_volumetric.items()),
+        f"  absolute pressure at {d.water.max_depth_m:g} m: {a.pressure_at_max_depth_pa / 1e3:.0f} kPa "
+        f"({a.pressure_at_max_depth_pa:.0f} Pa)",
+        "",
+        f"Allocation ({len(d.thrusters)} thrusters)",
+        f"  rank {al.rank}; controllable: {', '.join(al.controllable_dofs) or 'none'}",
+        f"  not controllable: {', '.join(al.uncontrollable_dofs) or 'none'}",
+        *(f"  ! {s}" for s in al.describe()),
+        "  singular values (moments / " + f"{a.reference_length_m:.3g} m): " + ", ".join(f"{s:.3g}" for s in al.singular_values),
+        f"  condition number {_opt(al.condition_number, '.3g')}; redundancy {al.redundancy}",
+        "  max pure wrench (negative / positive):",
+        *(f"    {name:<6} {a.max_wrench[k, 0]:9.2f} / {a.max_wrench[k, 1]:8.2f} {'N' if k < 3 else 'N·m'}"
+          for k, name in enumerate(DOF_NAMES)),
+        "  N−1 (one thruster lost):",
+        *(f"    without {loss.name:<14} rank {loss.rank}, worst capacity {_opt(loss.worst_capacity_ratio * 100, '.0f', ' %')}"
+          + (f", loses {', '.join(loss.lost_dofs)}" if loss.lost_dofs else "") for loss in a.n_minus_one),
+        "",
+        "Centre of thrust vs centre of drag (mm; per N of drag)",
+    ]
+    for name, ax in zip(TRANSLATION_NAMES, a.alignment):
+        if not ax.attainable:
+            lines.append(f"  {name:<6} no thrust along this axis is attainable; drag centre {_v(ax.centre_of_drag_m)}")
+            continue
+        extra = "unattainable" if ax.extra_thrust_n_per_n is None else f"{ax.extra_thrust_n_per_n:.3f} N/N"
+        lines.append(
+            f"  {name:<6} thrust {_v(ax.centre_of_thrust_m)} drag {_v(ax.centre_of_drag_m)} offset "
+            f"{ax.offset_distance_m * 1e3:.1f} mm, parasitic moment {_v(ax.parasitic_moment_nm_per_n, 1.0, '+.4f')} N·m/N, "
+            f"extra thrust {extra}"
+        )
+    if a.warnings:
+        lines += ["", "Warnings", *(f"  - {w}" for w in a.warnings)]
+    return "\n".join(lines) + "\n"
