@@ -1,4 +1,4 @@
-"""The ``auv-studio`` command: serve (the default), analyze."""
+"""The ``auv-studio`` command: serve (the default), analyze, simulate."""
 
 from __future__ import annotations
 
@@ -34,6 +34,57 @@ def _analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+def _floats(text: str, n: int, name: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        raise DesignError(name, f"must be {n} comma-separated numbers, got {text!r}") from None
+    if len(values) != n:
+        raise DesignError(name, f"must be {n} comma-separated numbers, got {len(values)}: {text!r}")
+    return values
+
+
+def _simulate(args: argparse.Namespace) -> int:
+    import math
+
+    from studio.sim.simulate import simulate
+
+    if args.hold_attitude and args.wrench is None:
+        raise DesignError("--hold-attitude", "needs --wrench (the forces to apply while the attitude is held)")
+    target = None
+    if args.target is not None:
+        x, y, z, roll, pitch, yaw = _floats(args.target, 6, "--target")
+        target = (x, y, z, math.radians(roll), math.radians(pitch), math.radians(yaw))
+    result = simulate(
+        _design_from_args(args),
+        duration_s=args.duration,
+        dt=args.dt,
+        wrench=None if args.wrench is None else _floats(args.wrench, 6, "--wrench"),
+        hold_attitude=args.hold_attitude,
+        target=target,
+        current_ned_m_s=None if args.current is None else _floats(args.current, 3, "--current"),
+    )
+    if args.json:
+        json.dump(result.to_dict(), sys.stdout, allow_nan=False)
+        sys.stdout.write("\n")
+        return 0
+    s = result.summary
+    deg = [math.degrees(a) for a in s["final_attitude_rpy_rad"]]
+    print(f"{result.mode}, {s['duration_s']:.2f} s at dt {s['dt_s']} s" + (" — DIVERGED" if s["diverged"] else ""))
+    print("  final position (NED, m): " + ", ".join(f"{v:+.4f}" for v in s["final_position_m"]))
+    print("  final attitude (roll, pitch, yaw, deg): " + ", ".join(f"{v:+.2f}" for v in deg))
+    print("  mean velocity over the last 1 s (u v w m/s, p q r rad/s): "
+          + ", ".join(f"{v:+.4f}" for v in s["mean_velocity_last_1s"]))
+    print(f"  peak thrust: {s['max_thrust_fraction'] * 100:.0f} % of the limit")
+    for name, m in s.get("manoeuvre", {}).items():
+        if m["rise_time_s"] is not None or m["settling_time_s"] is not None:
+            print(f"  {name}: rise {m['rise_time_s']} s, overshoot {m['overshoot_percent']:.1f} %, settling "
+                  f"{m['settling_time_s']} s, steady-state error {m['steady_state_error']:+.4f}")
+    for w in result.warnings:
+        print(f"  warning: {w}")
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from studio.ui.app import serve
 
@@ -58,15 +109,46 @@ def _parser() -> argparse.ArgumentParser:
     analyze.add_argument("--preset", help="analyze a preset by name instead of a file")
     analyze.add_argument("--json", action="store_true", help="print JSON instead of the text report")
     analyze.set_defaults(run=_analyze)
+
+    sim = sub.add_parser("simulate", help="simulate a design in 6 DoF")
+    sim.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
+    sim.add_argument("--preset", help="simulate a preset by name instead of a file")
+    sim.add_argument("--duration", type=float, required=True, help="simulated time, s")
+    sim.add_argument("--dt", type=float, default=0.01, help="RK4 step, s (default 0.01)")
+    drive = sim.add_mutually_exclusive_group()
+    drive.add_argument("--wrench", help="body wrench X,Y,Z,K,M,N (N, N·m) applied through the allocator")
+    drive.add_argument("--target", help="pose target x,y,z (m, NED), roll,pitch,yaw (deg) for pose tracking")
+    sim.add_argument("--hold-attitude", action="store_true", help="hold the initial attitude while --wrench acts")
+    sim.add_argument("--current", help="water velocity in NED, VN,VE,VD (m/s)")
+    sim.add_argument("--json", action="store_true", help="print the run as JSON")
+    sim.set_defaults(run=_simulate)
     return parser
+
+
+_VECTOR_OPTIONS = ("--wrench", "--target", "--current")
+
+
+def _join_vector_values(argv: list[str]) -> list[str]:
+    """Write ``--current -0.4,0,0`` as ``--current=-0.4,0,0``: argparse takes a leading minus for an option."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        if argv[i] in _VECTOR_OPTIONS and i + 1 < len(argv):
+            out.append(f"{argv[i]}={argv[i + 1]}")
+            i += 2
+        else:
+            out.append(argv[i])
+            i += 1
+    return out
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; a bad design prints its error and exits with status 2."""
     parser = _parser()
+    argv = _join_vector_values(sys.argv[1:] if argv is None else list(argv))
     args = parser.parse_args(argv)
     if args.command is None:
-        args = parser.parse_args(["serve", *(argv or [])])
+        args = parser.parse_args(["serve", *argv])
     try:
         return args.run(args)
     except DesignError as err:

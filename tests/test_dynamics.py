@@ -163,3 +163,24 @@ def test_rotation_matrix_is_zyx() -> None:
     ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
     rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
     np.testing.assert_allclose(rotation_matrix(quat_from_euler(roll, pitch, yaw)), rz @ ry @ rx, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6), st.tuples(*[st.floats(-1.5, 1.5)] * 3))
+def test_written_out_terms_match_the_reference_functions(nu, rpy) -> None:
+    """The derivative writes Coriolis and restoring out for speed; they must equal the reference forms."""
+    from studio.sim.dynamics import restoring
+
+    model = _paper_model().without(damping=True, lift=True)
+    q = quat_from_euler(*rpy)
+    x = initial_state(model.n_thrusters, quaternion=q, velocity=nu)
+    out = np.empty_like(x)
+    state_derivative(x, np.zeros(model.n_thrusters), np.zeros(6), *model.dynamics_args(), out, np.empty(48))
+    nu = np.array(nu)
+    c_rb, c_a, g = np.empty(6), np.empty(6), np.empty(6)
+    coriolis_times_velocity(model.m_rb, nu, c_rb, np.empty(9))
+    coriolis_times_velocity(model.m_a, nu, c_a, np.empty(9))
+    restoring(rotation_matrix(q), model.scalars[0], model.scalars[1], model.r_g, model.r_b, g)
+    expected = model.m_inv @ (-c_rb - c_a - g)
+    np.testing.assert_allclose(out[7:13], expected, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out[0:3], rotation_matrix(q) @ nu[:3], atol=1e-12)

@@ -49,7 +49,7 @@ def rotation_matrix(q: np.ndarray) -> np.ndarray:
     return r
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def rotation_matrix_into(q: np.ndarray, r: np.ndarray) -> None:
     """Write R(q) into the (3, 3) array ``r`` (no allocation, for the integrator's inner loop)."""
     w, x, y, z = q[0], q[1], q[2], q[3]

@@ -29,7 +29,6 @@ import math
 import numpy as np
 from numba import njit
 
-from studio.physics.quaternion import rotation_matrix_into
 
 __all__ = ["coriolis_times_velocity", "lift_force", "restoring", "state_derivative", "STATE_BASE"]
 
@@ -37,36 +36,37 @@ __all__ = ["coriolis_times_velocity", "lift_force", "restoring", "state_derivati
 STATE_BASE = 13
 
 
-@njit(cache=True)
-def _cross(a0, a1, a2, b0, b1, b2, out, k):
-    out[k] = a1 * b2 - a2 * b1
-    out[k + 1] = a2 * b0 - a0 * b2
-    out[k + 2] = a0 * b1 - a1 * b0
+@njit(cache=True, inline="always")
+def _matvec6(m, v0, v1, v2, v3, v4, v5):
+    """Return M·v for a (6, 6) matrix and a vector given as six scalars, as six scalars."""
+    return (
+        m[0, 0] * v0 + m[0, 1] * v1 + m[0, 2] * v2 + m[0, 3] * v3 + m[0, 4] * v4 + m[0, 5] * v5,
+        m[1, 0] * v0 + m[1, 1] * v1 + m[1, 2] * v2 + m[1, 3] * v3 + m[1, 4] * v4 + m[1, 5] * v5,
+        m[2, 0] * v0 + m[2, 1] * v1 + m[2, 2] * v2 + m[2, 3] * v3 + m[2, 4] * v4 + m[2, 5] * v5,
+        m[3, 0] * v0 + m[3, 1] * v1 + m[3, 2] * v2 + m[3, 3] * v3 + m[3, 4] * v4 + m[3, 5] * v5,
+        m[4, 0] * v0 + m[4, 1] * v1 + m[4, 2] * v2 + m[4, 3] * v3 + m[4, 4] * v4 + m[4, 5] * v5,
+        m[5, 0] * v0 + m[5, 1] * v1 + m[5, 2] * v2 + m[5, 3] * v3 + m[5, 4] * v4 + m[5, 5] * v5,
+    )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def coriolis_times_velocity(m: np.ndarray, nu: np.ndarray, out: np.ndarray, scratch: np.ndarray) -> None:
-    """Write C(ν)·ν for the symmetric mass matrix ``m`` into ``out`` (6,); ``scratch`` is (≥ 9,).
+    """Write C(ν)·ν for the symmetric mass matrix ``m`` into ``out`` (6,). (``scratch`` is unused,
+    kept so the signature matches the other kernels.)
 
-    With a = (Mν)[0:3] and b = (Mν)[3:6]: C(ν)ν = [ω × a; v × a + ω × b].
+    With a = (Mν)[0:3] and c = (Mν)[3:6]: C(ν)ν = [ω × a; v × a + ω × c].
     """
-    mv = scratch[0:6]
-    tmp = scratch[3:9]
-    for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += m[i, j] * nu[j]
-        mv[i] = s
-    a0, a1, a2, b0, b1, b2 = mv[0], mv[1], mv[2], mv[3], mv[4], mv[5]
-    _cross(nu[3], nu[4], nu[5], a0, a1, a2, out, 0)
-    _cross(nu[0], nu[1], nu[2], a0, a1, a2, tmp, 0)
-    _cross(nu[3], nu[4], nu[5], b0, b1, b2, tmp, 3)
-    out[3] = tmp[0] + tmp[3]
-    out[4] = tmp[1] + tmp[4]
-    out[5] = tmp[2] + tmp[5]
+    u, v, w, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    a0, a1, a2, c0, c1, c2 = _matvec6(m, u, v, w, p, q, r)
+    out[0] = q * a2 - r * a1
+    out[1] = r * a0 - p * a2
+    out[2] = p * a1 - q * a0
+    out[3] = (v * a2 - w * a1) + (q * c2 - r * c1)
+    out[4] = (w * a0 - u * a2) + (r * c0 - p * c2)
+    out[5] = (u * a1 - v * a0) + (p * c1 - q * c0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def restoring(rot: np.ndarray, weight: float, buoyancy: float, r_g: np.ndarray, r_b: np.ndarray,
               out: np.ndarray) -> None:
     """Write g(q) (6,) for rotation matrix ``rot`` (body → NED) into ``out``."""
@@ -83,7 +83,7 @@ def restoring(rot: np.ndarray, weight: float, buoyancy: float, r_g: np.ndarray, 
     out[5] = -((r_g[0] * gy - r_g[1] * gx) + (r_b[0] * by - r_b[1] * bx))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _lift_coefficient(alpha: float, table_alpha: np.ndarray, table_cl: np.ndarray) -> float:
     """C_L at α (rad), odd in α; beyond the table's last angle it tapers linearly to 0 at 90°
     (a body with fore–aft symmetry has no lift broadside on)."""
@@ -104,7 +104,7 @@ def _lift_coefficient(alpha: float, table_alpha: np.ndarray, table_cl: np.ndarra
     return cl if alpha >= 0.0 else -cl
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lift_force(u_r: float, w_r: float, half_rho_area: float, table_alpha: np.ndarray, table_cl: np.ndarray,
                out: np.ndarray) -> float:
     """Write the lift force [X, Z] in the vertical plane into ``out`` (2,); return the angle of attack.
@@ -126,7 +126,7 @@ def lift_force(u_r: float, w_r: float, half_rho_area: float, table_alpha: np.nda
     return alpha
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=True)
 def state_derivative(
     x: np.ndarray,
     f_cmd: np.ndarray,
@@ -153,65 +153,114 @@ def state_derivative(
 
     ``f_cmd`` (N,) is the commanded thrust (saturated here), ``tau_ext`` (6,) a body wrench applied
     directly (a disturbance, or an ideal actuator in tests). ``scratch`` is working memory the
-    caller owns (≥ 41,), so the hot loop allocates nothing.
+    caller owns (≥ 2,), so the hot loop allocates nothing.
+    Coriolis and restoring terms are written out here (the same formulas as
+    ``coriolis_times_velocity`` and ``restoring``; a test checks they agree) so that the compiler
+    keeps everything in registers: this halves the time of a step.
     """
     n = f_cmd.shape[0]
-    q = x[3:7]
-    nu = x[7:13]
-    rot = scratch[32:41].reshape((3, 3))
-    rotation_matrix_into(q, rot)
+    q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
+    u, v, w, p, qq, r = x[7], x[8], x[9], x[10], x[11], x[12]
+    # R(q), body → NED (Fossen 2021, Eq. 2.72; the same as quaternion.rotation_matrix). Values are kept
+    # in locals, not arrays, so the compiler holds them in registers (stores to scratch arrays force
+    # reloads: they might alias the inputs).
+    r00 = 1.0 - 2.0 * (q2 * q2 + q3 * q3)
+    r01 = 2.0 * (q1 * q2 - q3 * q0)
+    r02 = 2.0 * (q1 * q3 + q2 * q0)
+    r10 = 2.0 * (q1 * q2 + q3 * q0)
+    r11 = 1.0 - 2.0 * (q1 * q1 + q3 * q3)
+    r12 = 2.0 * (q2 * q3 - q1 * q0)
+    r20 = 2.0 * (q1 * q3 - q2 * q0)
+    r21 = 2.0 * (q2 * q3 + q1 * q0)
+    r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
     # Current in the body frame: v_c^b = Rᵀ v_c^n.
-    vc0 = rot[0, 0] * current_ned[0] + rot[1, 0] * current_ned[1] + rot[2, 0] * current_ned[2]
-    vc1 = rot[0, 1] * current_ned[0] + rot[1, 1] * current_ned[1] + rot[2, 1] * current_ned[2]
-    vc2 = rot[0, 2] * current_ned[0] + rot[1, 2] * current_ned[1] + rot[2, 2] * current_ned[2]
-    nu_r = scratch[0:6]
-    rhs = scratch[6:12]
-    work = scratch[12:18]
-    lift = scratch[18:20]
-    dvc = scratch[20:23]
-    for i in range(6):
-        nu_r[i] = nu[i]
-    nu_r[0] -= vc0
-    nu_r[1] -= vc1
-    nu_r[2] -= vc2
+    cn0, cn1, cn2 = current_ned[0], current_ned[1], current_ned[2]
+    vc0 = r00 * cn0 + r10 * cn1 + r20 * cn2
+    vc1 = r01 * cn0 + r11 * cn1 + r21 * cn2
+    vc2 = r02 * cn0 + r12 * cn1 + r22 * cn2
+    ur, vr, wr = u - vc0, v - vc1, w - vc2
 
-    for i in range(6):
-        s = tau_ext[i]
-        for j in range(n):
-            s += b[i, j] * x[STATE_BASE + j]
-        rhs[i] = s
-    coriolis_times_velocity(m_rb, nu, work, scratch[23:32])
-    for i in range(6):
-        rhs[i] -= work[i]
-    coriolis_times_velocity(m_a, nu_r, work, scratch[23:32])
-    for i in range(6):
-        rhs[i] -= work[i] + d_lin[i] * nu_r[i] + d_quad[i] * abs(nu_r[i]) * nu_r[i]
-    restoring(rot, scalars[0], scalars[1], r_g, r_b, work)
-    for i in range(6):
-        rhs[i] -= work[i]
-    lift_force(nu_r[0], nu_r[2], scalars[2], table_alpha, table_cl, lift)
-    rhs[0] += lift[0]
-    rhs[2] += lift[1]
-    rhs[3] += r_b[1] * lift[1]
-    rhs[4] += r_b[2] * lift[0] - r_b[0] * lift[1]
-    rhs[5] += -r_b[1] * lift[0]
+    # Applied wrench: external + thrust (actual thruster states).
+    t0, t1, t2, t3, t4, t5 = tau_ext[0], tau_ext[1], tau_ext[2], tau_ext[3], tau_ext[4], tau_ext[5]
+    for j in range(n):
+        f = x[STATE_BASE + j]
+        t0 += b[0, j] * f
+        t1 += b[1, j] * f
+        t2 += b[2, j] * f
+        t3 += b[3, j] * f
+        t4 += b[4, j] * f
+        t5 += b[5, j] * f
+    # Rigid-body Coriolis, absolute velocity: with a = (M_RB ν)[0:3], c = (M_RB ν)[3:6],
+    # C_RB(ν)ν = [ω × a; v × a + ω × c].
+    a0, a1, a2, c0, c1, c2 = _matvec6(m_rb, u, v, w, p, qq, r)
+    t0 -= qq * a2 - r * a1
+    t1 -= r * a0 - p * a2
+    t2 -= p * a1 - qq * a0
+    t3 -= (v * a2 - w * a1) + (qq * c2 - r * c1)
+    t4 -= (w * a0 - u * a2) + (r * c0 - p * c2)
+    t5 -= (u * a1 - v * a0) + (p * c1 - qq * c0)
+    # Added-mass Coriolis, relative velocity.
+    a0, a1, a2, c0, c1, c2 = _matvec6(m_a, ur, vr, wr, p, qq, r)
+    t0 -= qq * a2 - r * a1
+    t1 -= r * a0 - p * a2
+    t2 -= p * a1 - qq * a0
+    t3 -= (vr * a2 - wr * a1) + (qq * c2 - r * c1)
+    t4 -= (wr * a0 - ur * a2) + (r * c0 - p * c2)
+    t5 -= (ur * a1 - vr * a0) + (p * c1 - qq * c0)
+    # Damping, relative velocity.
+    t0 -= (d_lin[0] + d_quad[0] * abs(ur)) * ur
+    t1 -= (d_lin[1] + d_quad[1] * abs(vr)) * vr
+    t2 -= (d_lin[2] + d_quad[2] * abs(wr)) * wr
+    t3 -= (d_lin[3] + d_quad[3] * abs(p)) * p
+    t4 -= (d_lin[4] + d_quad[4] * abs(qq)) * qq
+    t5 -= (d_lin[5] + d_quad[5] * abs(r)) * r
+    # Restoring, −g(q) (as ``restoring``): gravity along the NED down axis seen in the body, Rᵀ·e_z.
+    weight, buoyancy = scalars[0], scalars[1]
+    net = weight - buoyancy
+    t0 += net * r20
+    t1 += net * r21
+    t2 += net * r22
+    gx, gy, gz = weight * r20, weight * r21, weight * r22
+    bx, by, bz = -buoyancy * r20, -buoyancy * r21, -buoyancy * r22
+    t3 += (r_g[1] * gz - r_g[2] * gy) + (r_b[1] * bz - r_b[2] * by)
+    t4 += (r_g[2] * gx - r_g[0] * gz) + (r_b[2] * bx - r_b[0] * bz)
+    t5 += (r_g[0] * gy - r_g[1] * gx) + (r_b[0] * by - r_b[1] * bx)
+    # Lift in the vertical plane, acting at the centre of buoyancy.
+    lift = scratch[0:2]
+    lift_force(ur, wr, scalars[2], table_alpha, table_cl, lift)
+    lx, lz = lift[0], lift[1]
+    t0 += lx
+    t2 += lz
+    t3 += r_b[1] * lz
+    t4 += r_b[2] * lx - r_b[0] * lz
+    t5 -= r_b[1] * lx
     # + M_A·ν̇_c with ν̇_c = [−ω × v_c^b; 0].
-    _cross(nu[3], nu[4], nu[5], vc0, vc1, vc2, dvc, 0)
-    for i in range(6):
-        rhs[i] -= m_a[i, 0] * dvc[0] + m_a[i, 1] * dvc[1] + m_a[i, 2] * dvc[2]
+    e0 = -(qq * vc2 - r * vc1)
+    e1 = -(r * vc0 - p * vc2)
+    e2 = -(p * vc1 - qq * vc0)
+    if e0 != 0.0 or e1 != 0.0 or e2 != 0.0:
+        a0, a1, a2, c0, c1, c2 = _matvec6(m_a, e0, e1, e2, 0.0, 0.0, 0.0)
+        t0 += a0
+        t1 += a1
+        t2 += a2
+        t3 += c0
+        t4 += c1
+        t5 += c2
 
-    for i in range(3):
-        out[i] = rot[i, 0] * nu[0] + rot[i, 1] * nu[1] + rot[i, 2] * nu[2]
-    p, qq, r = nu[3], nu[4], nu[5]
-    out[3] = 0.5 * (-q[1] * p - q[2] * qq - q[3] * r)
-    out[4] = 0.5 * (q[0] * p + q[2] * r - q[3] * qq)
-    out[5] = 0.5 * (q[0] * qq + q[3] * p - q[1] * r)
-    out[6] = 0.5 * (q[0] * r + q[1] * qq - q[2] * p)
-    for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += m_inv[i, j] * rhs[j]
-        out[7 + i] = s
+    out[0] = r00 * u + r01 * v + r02 * w
+    out[1] = r10 * u + r11 * v + r12 * w
+    out[2] = r20 * u + r21 * v + r22 * w
+    out[3] = 0.5 * (-q1 * p - q2 * qq - q3 * r)
+    out[4] = 0.5 * (q0 * p + q2 * r - q3 * qq)
+    out[5] = 0.5 * (q0 * qq + q3 * p - q1 * r)
+    out[6] = 0.5 * (q0 * r + q1 * qq - q2 * p)
+    a0, a1, a2, c0, c1, c2 = _matvec6(m_inv, t0, t1, t2, t3, t4, t5)
+    out[7] = a0
+    out[8] = a1
+    out[9] = a2
+    out[10] = c0
+    out[11] = c1
+    out[12] = c2
     for j in range(n):
         target = min(max(f_cmd[j], f_min[j]), f_max[j])
         out[STATE_BASE + j] = (target - x[STATE_BASE + j]) / time_constant[j]

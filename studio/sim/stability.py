@@ -1,0 +1,96 @@
+"""Open-loop stability at a cruising speed: eigenvalues of the linearised pitch and yaw planes.
+
+The Munk moment, (Z_ẇ − X_u̇)·u·w in pitch and (X_u̇ − Y_v̇)·u·v in yaw, turns a streamlined hull
+broadside to the flow: in yaw at any speed (nothing restores heading), in pitch above the speed where
+it beats the metacentric restoring moment W·BG (Fossen 2021, §7.5 on straight-line stability). The
+terms stay in the model; this indicator says whether the open-loop vehicle can hold a course.
+
+The linearisation is taken numerically (central differences) from the same compiled equations of
+motion the simulator integrates, about steady straight motion at speed U through still water with the
+surge force that balances the drag, so it can never disagree with the simulation.
+Pitch plane states (w, q, θ); yaw plane states (v, r) — heading ψ has no restoring term and only adds a
+zero eigenvalue, so it is left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from studio.physics.quaternion import quat_from_euler
+from studio.sim.dynamics import state_derivative
+from studio.sim.integrator import initial_state
+from studio.sim.model import SimModel
+
+__all__ = ["PlaneStability", "plane_stability"]
+
+STEP = 1e-6
+
+
+@dataclass(frozen=True)
+class PlaneStability:
+    """Eigenvalues (1/s) of the linearised pitch (w, q, θ) and yaw (v, r) planes at ``speed_m_s``."""
+
+    speed_m_s: float
+    pitch_eigenvalues: np.ndarray
+    yaw_eigenvalues: np.ndarray
+
+    @property
+    def pitch_stable(self) -> bool:
+        """All pitch-plane eigenvalues in the open left half-plane."""
+        return bool(np.all(self.pitch_eigenvalues.real < 0.0))
+
+    @property
+    def yaw_stable(self) -> bool:
+        """All yaw-plane eigenvalues in the open left half-plane."""
+        return bool(np.all(self.yaw_eigenvalues.real < 0.0))
+
+    def describe(self) -> list[str]:
+        """Sentences for the designer, e.g. 'open-loop unstable in yaw at 1 m/s (time to double 0.8 s)'."""
+        out = []
+        for name, eig, stable in (("pitch", self.pitch_eigenvalues, self.pitch_stable),
+                                  ("yaw", self.yaw_eigenvalues, self.yaw_stable)):
+            worst = float(eig.real.max())
+            if stable:
+                out.append(f"open-loop stable in {name} at {self.speed_m_s:g} m/s (slowest mode decays with "
+                           f"time constant {1.0 / -worst:.2g} s)")
+            else:
+                doubling = np.log(2.0) / worst if worst > 0 else float("inf")
+                out.append(f"open-loop unstable in {name} at {self.speed_m_s:g} m/s (Munk moment; a disturbance "
+                           f"doubles every {doubling:.2g} s): needs active {name} control")
+        return out
+
+
+def _nu_dot(model: SimModel, x: np.ndarray, tau_ext: np.ndarray) -> np.ndarray:
+    out = np.empty_like(x)
+    state_derivative(x, np.zeros(model.n_thrusters), tau_ext, *model.dynamics_args(), out, np.empty(48))
+    return out[7:13]
+
+
+def plane_stability(model: SimModel, speed_m_s: float) -> PlaneStability:
+    """Return the pitch- and yaw-plane eigenvalues of ``model`` moving straight ahead at ``speed_m_s``."""
+    still = model.with_current(np.zeros(3))
+    u = float(speed_m_s)
+    drag = still.d_lin[0] * u + still.d_quad[0] * abs(u) * u
+    tau = np.array([drag, 0.0, 0.0, 0.0, 0.0, 0.0])
+    base = initial_state(still.n_thrusters, velocity=(u, 0, 0, 0, 0, 0))
+
+    def perturbed(kind: str, h: float) -> np.ndarray:
+        x = base.copy()
+        if kind == "theta":
+            x[3:7] = quat_from_euler(0.0, h, 0.0)
+        else:
+            x[7 + {"v": 1, "w": 2, "q": 4, "r": 5}[kind]] += h
+        return _nu_dot(still, x, tau)
+
+    def jacobian(kinds: tuple[str, ...], rows: tuple[int, ...]) -> np.ndarray:
+        cols = [(perturbed(k, STEP) - perturbed(k, -STEP))[list(rows)] / (2 * STEP) for k in kinds]
+        return np.array(cols).T
+
+    # Pitch plane: d/dt [w, q, θ] = [J_w,q,θ of (ẇ, q̇); θ̇ = q].
+    a_pitch = np.zeros((3, 3))
+    a_pitch[0:2, :] = jacobian(("w", "q", "theta"), (2, 4))
+    a_pitch[2, 1] = 1.0
+    a_yaw = jacobian(("v", "r"), (1, 5))
+    return PlaneStability(u, np.linalg.eigvals(a_pitch), np.linalg.eigvals(a_yaw))

@@ -1,0 +1,233 @@
+"""The 6-DoF simulator: the paper's Fig. 11 case, its 1-DoF model, pose tracking against a current,
+warnings (stall, saturation, unachieved wrench, divergence), stability, manoeuvres and the CLI."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from studio.analysis import analyze
+from studio.design import Design, Hull, MassSpec, Thruster
+from studio.presets import load_preset
+from studio.sim.manoeuvres import standard_manoeuvres
+from studio.sim.model import SimModel
+from studio.sim.simulate import simulate
+from studio.sim.stability import plane_stability
+from studio.sim.surge_1dof import SurgeModel, steady_surge_speed
+
+from .conftest import ROOT
+
+OPPOSING = (-0.4, 0.0, 0.0)  # the vehicle heads north, the water flows south at 0.4 m/s
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return analyze(load_preset())
+
+
+def test_fig_11_surge_case_settles_at_plus_0_18_m_s(paper) -> None:
+    run = simulate(paper, duration_s=30.0, wrench=[1.5, 0, 0, 0, 0, 0], hold_attitude=True, current_ned_m_s=OPPOSING)
+    u_final = np.mean(run.velocity_body[-100:, 0])
+    assert u_final == pytest.approx(0.18, abs=0.005)
+    assert run.warnings == ()
+    assert np.abs(run.attitude_rpy_rad).max() < math.radians(1.0)  # the attitude really was held
+
+
+def test_fig_11_without_thrust_the_vehicle_drifts_backwards(paper) -> None:
+    run = simulate(paper, duration_s=10.0, hold_attitude=True, wrench=[0, 0, 0, 0, 0, 0], current_ned_m_s=OPPOSING)
+    assert run.position_m[-1, 0] < -0.5
+    assert np.all(np.diff(run.position_m[1:, 0]) < 0)  # negative displacement all along the first 10 s
+
+
+def test_the_papers_1dof_model_agrees_with_the_full_model(paper) -> None:
+    surge = SurgeModel.from_analysis(paper)
+    t, u, x = surge.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=30.0)
+    assert steady_surge_speed(surge, 1.5, -0.4) == pytest.approx(0.18, abs=0.005)
+    assert surge.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=60.0)[1][-1] == pytest.approx(
+        steady_surge_speed(surge, 1.5, -0.4), abs=1e-5)
+    full = simulate(paper, duration_s=30.0, wrench=[1.5, 0, 0, 0, 0, 0], hold_attitude=True, current_ned_m_s=OPPOSING)
+    # The full model's thrust lags by the thrusters' 0.1 s; otherwise the two are the same surge motion.
+    assert np.abs(full.velocity_body[:, 0] - u).max() < 0.01
+    assert np.abs(full.position_m[:, 0] - x).max() < 0.01 * abs(x[-1])  # within 1 % of the 4.6 m travelled
+    # The paper's literal Eq. 11 (rigid-body mass only) changes the transient, not the steady state.
+    literal = SurgeModel.from_analysis(paper, include_added_mass=False)
+    assert literal.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=60.0)[1][-1] == pytest.approx(
+        steady_surge_speed(surge, 1.5, -0.4), abs=1e-5)
+
+
+def _heavy8() -> Design:
+    """A BlueROV2-Heavy-like 6-DoF layout (4 vectored horizontal + 4 vertical at the corners)."""
+    hull = Hull(shape="cylinder", length_m=0.5, diameter_m=0.2, ends="rounded")
+    s = 1 / math.sqrt(2)
+    ts = []
+    for name, x, y, dx, dy in (("hfs", 0.2, 0.16, s, -s), ("hfp", 0.2, -0.16, s, s), ("has", -0.2, 0.16, s, s),
+                               ("hap", -0.2, -0.16, s, -s)):
+        ts.append(Thruster(name, (x, y, 0.0), (dx, dy, 0.0), 36.4, 28.6, 0.1, 0.344, 0.000188, "T200-12V"))
+    for name, x, y in (("vfs", 0.18, 0.16), ("vfp", 0.18, -0.16), ("vas", -0.18, 0.16), ("vap", -0.18, -0.16)):
+        ts.append(Thruster(name, (x, y, -0.05), (0.0, 0.0, 1.0), 36.4, 28.6, 0.1, 0.344, 0.000188, "T200-12V"))
+    volume = math.pi * 0.1**2 * 0.3 + 4 / 3 * math.pi * 0.1**3 + 8 * 0.000188
+    mass = MassSpec(mass_kg=998.19 * volume, centre_of_gravity_m=(0.0, 0.0, 0.01))
+    return Design(name="heavy8", hull=hull, mass=mass, thrusters=tuple(ts))
+
+
+@pytest.mark.parametrize("which", ["paper", "heavy8"])
+def test_pose_tracking_reaches_and_holds_a_target_against_a_current(which) -> None:
+    design = load_preset() if which == "paper" else _heavy8()
+    a = analyze(design)
+    assert a.allocation.rank == 6
+    target = (1.0, 0.0, 0.0, 0.0, 0.0, math.pi / 2)  # 1 m ahead and a 90° turn
+    run = simulate(a, duration_s=60.0, target=target, current_ned_m_s=(0.0, 0.4, 0.0))
+    last = run.t_s > 45.0
+    err_pos = np.linalg.norm(run.position_m[last] - np.array(target[:3]), axis=1)
+    err_yaw = np.abs((run.attitude_rpy_rad[last, 2] - target[5] + math.pi) % (2 * math.pi) - math.pi)
+    assert err_pos.max() < 0.02 and err_yaw.max() < math.radians(1.0), run.summary["final_pose_error"]
+    assert np.abs(run.attitude_rpy_rad[last, :2]).max() < math.radians(1.0)
+    assert not run.diverged and not any("did not settle" in w for w in run.warnings)
+
+
+def test_rank_deficient_layout_says_which_dof_it_cannot_follow(paper) -> None:
+    design = load_preset()
+    horizontal = tuple(t for t in design.thrusters if t.name.startswith("h-"))
+    a = analyze(dataclasses.replace(design, thrusters=horizontal))
+    run = simulate(a, duration_s=2.0, wrench=[5.0, 0, 3.0, 0, 0, 0])
+    text = " ".join(run.warnings)
+    assert "not achieved" in text and "heave" in text
+    assert np.abs(run.wrench_residual[:, 2]).min() == pytest.approx(3.0)
+    assert np.abs(run.wrench_residual[:, 0]).max() < 1e-9  # surge is delivered
+
+
+def test_saturation_and_unachieved_wrench_are_reported(paper) -> None:
+    run = simulate(paper, duration_s=2.0, wrench=[500.0, 0, 0, 0, 0, 0], hold_attitude=True)
+    text = " ".join(run.warnings)
+    assert "saturated" in text and "not achieved" in text
+    fwd = run.thrust_command_n.max(axis=0)
+    assert np.all(run.thrust_command_n <= paper.thrust_max_n + 1e-9)
+    assert np.all(run.thrust_command_n >= paper.thrust_min_n - 1e-9)
+    assert fwd[:4] == pytest.approx(paper.thrust_max_n[:4])
+
+
+def test_pitch_beyond_the_stall_angle_is_reported(paper) -> None:
+    run = simulate(paper, duration_s=10.0, wrench=[6.0, 0, 0, 0, 0, 0], hold_attitude=True,
+                   initial_rpy_rad=(0.0, math.radians(25.0), 0.0))
+    assert any("stall" in w for w in run.warnings)
+
+
+def test_divergence_stops_the_run_and_says_so(paper) -> None:
+    design = load_preset()
+    fast = tuple(dataclasses.replace(t, time_constant_s=0.01) for t in design.thrusters)
+    a = analyze(dataclasses.replace(design, thrusters=fast))
+    # RK4 is unstable for a 10 ms lag at dt = 0.1 s (dt/T = 10 > 2.8): the run must stop, not return garbage.
+    run = simulate(a, duration_s=20.0, dt=0.1, wrench=[20.0, 0, 0, 0, 0, 0])
+    assert run.diverged and any("diverged" in w for w in run.warnings)
+    assert np.isfinite(run.velocity_body).all() and np.isfinite(run.position_m).all()
+    assert run.t_s[-1] < 20.0
+
+
+def test_stability_indicator_finds_the_munk_instability(paper) -> None:
+    model = SimModel.from_analysis(paper)
+    cruising = plane_stability(model, 1.0)
+    assert not cruising.yaw_stable  # a streamlined hull is open-loop unstable in yaw
+    assert not cruising.pitch_stable  # and, at 1 m/s, in pitch: the Munk moment beats W·BG
+    slow = plane_stability(model, 0.05)
+    assert slow.pitch_stable  # at a crawl the metacentric restoring moment wins
+    assert any("unstable in yaw" in s for s in cruising.describe())
+
+
+def test_a_sphere_has_no_munk_moment() -> None:
+    hull = Hull(shape="sphere", diameter_m=0.3)
+    design = Design(name="ball", hull=hull, mass=MassSpec(mass_kg=998.19 * math.pi / 6 * 0.027,
+                                                          centre_of_gravity_m=(0.0, 0.0, 0.01)),
+                    thrusters=(Thruster("t", (0.0, 0.16, 0.0), (1.0, 0.0, 0.0), 10.0, 8.0),))
+    st = plane_stability(SimModel.from_analysis(analyze(design)), 1.0)
+    assert st.pitch_stable and st.yaw_stable
+
+
+def test_standard_manoeuvres_give_metrics_for_every_dof(paper) -> None:
+    results = {m.dof: m for m in standard_manoeuvres(paper)}
+    assert set(results) == {"surge", "sway", "heave", "roll", "pitch", "yaw"}
+    for dof, m in results.items():
+        assert m.skipped_because is None
+        assert m.metrics.rise_time_s is not None and m.metrics.rise_time_s > 0.0
+        assert m.metrics.settling_time_s is not None and m.metrics.overshoot_percent < 10.0, dof
+        assert abs(m.metrics.steady_state_error) < 0.01 * abs(m.step)
+
+
+def test_manoeuvres_skip_a_dof_the_layout_cannot_control() -> None:
+    design = load_preset()
+    horizontal = tuple(t for t in design.thrusters if t.name.startswith("h-"))
+    results = {m.dof: m for m in standard_manoeuvres(dataclasses.replace(design, thrusters=horizontal),
+                                                     duration_s=5.0)}
+    assert results["pitch"].metrics is None and "cannot be controlled" in results["pitch"].skipped_because
+    assert results["surge"].metrics is not None
+
+
+def test_bad_arguments_name_the_field(paper) -> None:
+    from studio.errors import DesignError
+
+    with pytest.raises(DesignError, match="duration_s"):
+        simulate(paper, duration_s=-1.0)
+    with pytest.raises(DesignError, match="wrench"):
+        simulate(paper, duration_s=1.0, wrench=[1, 2, 3])
+    with pytest.raises(DesignError, match="target"):
+        simulate(paper, duration_s=1.0, target=(0, 0, 0, 0, 0, 0), wrench=[0] * 6)
+
+
+def test_state_derivative_does_not_mutate_its_inputs(paper) -> None:
+    from studio.sim.dynamics import state_derivative
+    from studio.sim.integrator import initial_state
+
+    model = SimModel.from_analysis(paper).with_current(np.array([0.3, 0.1, 0.0]))
+    x = initial_state(model.n_thrusters, velocity=(0.2, 0.1, 0.0, 0.1, 0.2, 0.3))
+    f = np.linspace(-5, 5, model.n_thrusters)
+    tau = np.array([1.0, 0, 0, 0, 0, 0])
+    args = model.dynamics_args()
+    before = [a.copy() for a in (x, f, tau, *args)]
+    state_derivative(x, f, tau, *args, np.empty_like(x), np.empty(48))
+    for a, b in zip((x, f, tau, *args), before):
+        assert np.array_equal(a, b)
+
+
+def test_cli_simulate_json() -> None:
+    preset = ROOT / "presets" / "paper-oval-hover.yaml"
+    out = subprocess.run([sys.executable, "-m", "studio", "simulate", str(preset), "--duration", "30", "--wrench",
+                          "1.5,0,0,0,0,0", "--hold-attitude", "--current", "-0.4,0,0", "--json"],
+                         capture_output=True, text=True, check=True)
+    d = json.loads(out.stdout)
+    assert {"t_s", "position_m", "attitude_rpy_rad", "velocity_body", "thrust_n", "warnings", "summary"} <= set(d)
+    assert d["summary"]["mean_velocity_last_1s"][0] == pytest.approx(0.18, abs=0.005)
+    assert len(d["thrust_n"]) == 8 and len(d["t_s"]) == 3001
+    text = subprocess.run([sys.executable, "-m", "studio", "simulate", str(preset), "--duration", "20", "--target",
+                           "1,0,0,0,0,90"], capture_output=True, text=True, check=True).stdout
+    assert "pose tracking" in text and "yaw" in text
+
+
+def test_cli_simulate_rejects_a_bad_vector() -> None:
+    out = subprocess.run([sys.executable, "-m", "studio", "simulate", "--duration", "1", "--wrench", "1,2"],
+                         capture_output=True, text=True)
+    assert out.returncode == 2 and "--wrench" in out.stderr and "6 comma-separated" in out.stderr
+
+
+def test_batch_preview_matches_single_runs(paper) -> None:
+    from studio.sim.allocator import BoundedAllocator
+    from studio.sim.batch import preview_batch
+    from studio.sim.integrator import initial_state, run_open_loop
+
+    design = load_preset()
+    small = analyze(dataclasses.replace(design, thrusters=design.thrusters[:6]))
+    models = [SimModel.from_analysis(paper), SimModel.from_analysis(small)]
+    wrench = np.array([3.0, 1.0, 0.0, 0.0, 0.0, 0.2])
+    batch = preview_batch(models, wrench, duration_s=5.0)
+    assert not batch.diverged.any()
+    for i, m in enumerate(models):
+        f = BoundedAllocator.from_layout(m.b, m.f_min, m.f_max, reference_length_m=m.reference_length_m).allocate(
+            wrench).thrust_n
+        states = np.empty((501, 13 + m.n_thrusters))
+        run_open_loop(initial_state(m.n_thrusters), f.reshape(1, -1), np.zeros((1, 6)), 0.01, *m.dynamics_args(),
+                      states)
+        np.testing.assert_allclose(batch.final_states[i, :13 + m.n_thrusters], states[-1], rtol=1e-12, atol=1e-12)
