@@ -22,71 +22,17 @@ from studio.physics.allocation import (
 )
 from studio.physics.envelope import wrench_envelope
 
-C45 = math.sqrt(0.5)
-L_REF_M = 0.3
-
-# ----------------------------------------------------------------------------------------------------
-# Hand-built layouts. Column i of B is [d_i; r_i x d_i] with r x d = (ry dz - rz dy, rz dx - rx dz,
-# rx dy - ry dx); each B below is that product worked out by hand.
-
-# 4 thrusters: surge at y = ±0.15 pointing +x, heave at x = ±0.2 pointing +z (down).
-FOUR_POSITIONS_M = np.array([[0.0, 0.15, 0.0], [0.0, -0.15, 0.0], [0.2, 0.0, 0.0], [-0.2, 0.0, 0.0]])
-FOUR_DIRECTIONS = np.array([[1.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]])
-FOUR_B = np.array(
-    [
-        [1.0, 1.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 1.0, 1.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, -0.2, 0.2],
-        [-0.15, 0.15, 0.0, 0.0],
-    ]
-)
-
-# 4 vectored horizontal thrusters at the corners (±0.2, ±0.1, 0) of a rectangle, at 45 degrees.
-HORIZONTAL_POSITIONS_M = np.array([[0.2, 0.1, 0.0], [0.2, -0.1, 0.0], [-0.2, 0.1, 0.0], [-0.2, -0.1, 0.0]])
-HORIZONTAL_DIRECTIONS = np.array([[C45, -C45, 0.0], [C45, C45, 0.0], [C45, C45, 0.0], [C45, -C45, 0.0]])
-# For these, N = rx dy - ry dx = ±0.3 c and K = M = 0 (they lie in z = 0 and push in it).
-HORIZONTAL_B = np.array(
-    [
-        [C45, C45, C45, C45],
-        [-C45, C45, C45, -C45],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [0.0, 0.0, 0.0, 0.0],
-        [-0.3 * C45, 0.3 * C45, -0.3 * C45, 0.3 * C45],
-    ]
-)
-
-# 6 thrusters (BlueROV2 standard): the 4 vectored + 2 vertical at (0, ±0.15, 0): K = ry, M = -rx = 0.
-SIX_POSITIONS_M = np.vstack([HORIZONTAL_POSITIONS_M, [[0.0, 0.15, 0.0], [0.0, -0.15, 0.0]]])
-SIX_DIRECTIONS = np.vstack([HORIZONTAL_DIRECTIONS, [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]])
-SIX_B = np.hstack(
-    [
-        HORIZONTAL_B,
-        np.array([[0, 0], [0, 0], [1.0, 1.0], [0.15, -0.15], [0.0, 0.0], [0, 0]]),
-    ]
-)
-
-# 8 thrusters (BlueROV2 heavy): the 4 vectored + 4 vertical at (±0.1, ±0.2, 0): K = ry, M = -rx.
-HEAVY_POSITIONS_M = np.vstack(
-    [HORIZONTAL_POSITIONS_M, [[0.1, 0.2, 0.0], [0.1, -0.2, 0.0], [-0.1, 0.2, 0.0], [-0.1, -0.2, 0.0]]]
-)
-HEAVY_DIRECTIONS = np.vstack([HORIZONTAL_DIRECTIONS, np.tile([0.0, 0.0, 1.0], (4, 1))])
-HEAVY_B = np.hstack(
-    [
-        HORIZONTAL_B,
-        np.array(
-            [
-                [0, 0, 0, 0],
-                [0, 0, 0, 0],
-                [1.0, 1.0, 1.0, 1.0],
-                [0.2, -0.2, 0.2, -0.2],
-                [-0.1, -0.1, 0.1, 0.1],
-                [0, 0, 0, 0],
-            ]
-        ),
-    ]
+from .layouts import (
+    L_REF_M,
+    FOUR_POSITIONS_M,
+    FOUR_DIRECTIONS,
+    FOUR_B,
+    SIX_POSITIONS_M,
+    SIX_DIRECTIONS,
+    SIX_B,
+    HEAVY_POSITIONS_M,
+    HEAVY_DIRECTIONS,
+    HEAVY_B,
 )
 
 F_MAX_N = 40.0

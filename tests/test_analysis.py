@@ -15,7 +15,6 @@ from hypothesis import strategies as st
 
 from studio.analysis import analyze
 from studio.design import Design, Hull, MassSpec, Thruster
-from studio.io.design_yaml import design_from_dict
 from studio.physics.allocation import DOF_NAMES
 from studio.presets import load_preset
 
