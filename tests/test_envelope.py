@@ -20,8 +20,6 @@ from studio.physics import allocation, envelope
 from studio.physics.allocation import allocation_matrix, moment_scaling
 from studio.physics.envelope import force_torque_hulls, wrench_envelope
 
-# Hand-built layouts, the same as in test_allocation.py (kept here so each file stands alone).
-
 from .layouts import (
     C45,
     L_REF_M,
