@@ -3,3 +3,7 @@
 from __future__ import annotations
 
 __version__ = "0.1.0"
+
+from studio._numba_cache import drop_stale_numba_cache as _drop_stale_numba_cache
+
+_drop_stale_numba_cache()

@@ -80,6 +80,8 @@ def _simulate(args: argparse.Namespace) -> int:
         if m["rise_time_s"] is not None or m["settling_time_s"] is not None:
             print(f"  {name}: rise {m['rise_time_s']} s, overshoot {m['overshoot_percent']:.1f} %, settling "
                   f"{m['settling_time_s']} s, steady-state error {m['steady_state_error']:+.4f}")
+    for line in s["stability"]["described"]:
+        print(f"  stability: {line}")
     for w in result.warnings:
         print(f"  warning: {w}")
     return 0

@@ -184,3 +184,21 @@ def test_written_out_terms_match_the_reference_functions(nu, rpy) -> None:
     expected = model.m_inv @ (-c_rb - c_a - g)
     np.testing.assert_allclose(out[7:13], expected, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(out[0:3], rotation_matrix(q) @ nu[:3], atol=1e-12)
+
+
+def test_stale_numba_cache_is_dropped_when_a_compiled_module_changes(tmp_path, monkeypatch) -> None:
+    import studio._numba_cache as cache
+
+    (tmp_path / "sim" / "__pycache__").mkdir(parents=True)
+    (tmp_path / "physics").mkdir()
+    source = tmp_path / "sim" / "dynamics.py"
+    source.write_text("x = 1\n")
+    (tmp_path / "physics" / "quaternion.py").write_text("y = 2\n")
+    kernel = tmp_path / "sim" / "__pycache__" / "closed_loop.run-1.py311.nbi"
+    monkeypatch.setattr(cache, "_ROOT", tmp_path)
+    monkeypatch.setattr(cache, "_STAMP", tmp_path / "__pycache__" / "numba-sources.sha1")
+    assert cache.drop_stale_numba_cache()  # first sight: no stamp, so nothing cached is trusted
+    kernel.write_text("cached")
+    assert not cache.drop_stale_numba_cache() and kernel.exists()  # unchanged sources keep the cache
+    source.write_text("x = 3\n")
+    assert cache.drop_stale_numba_cache() and not kernel.exists()  # an edit drops it

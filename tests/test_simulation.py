@@ -231,3 +231,22 @@ def test_batch_preview_matches_single_runs(paper) -> None:
         run_open_loop(initial_state(m.n_thrusters), f.reshape(1, -1), np.zeros((1, 6)), 0.01, *m.dynamics_args(),
                       states)
         np.testing.assert_allclose(batch.final_states[i, :13 + m.n_thrusters], states[-1], rtol=1e-12, atol=1e-12)
+
+
+def test_a_scheduled_wrench_switches_at_its_times(paper) -> None:
+    schedule = [(0.0, [0.0] * 6), (2.0, [10.0, 0, 0, 0, 0, 0]), (4.0, [0.0] * 6)]
+    run = simulate(paper, duration_s=6.0, wrench=schedule, hold_attitude=True)
+    t = run.t_s[:-1]
+    surge = run.wrench_command[:, 0]
+    assert np.all(surge[t < 2.0 - 1e-9] == 0.0) and np.all(surge[(t >= 2.0) & (t < 4.0 - 1e-9)] == 10.0)
+    assert np.all(surge[t >= 4.0] == 0.0)
+    k2, k4 = np.searchsorted(run.t_s, [2.0, 4.0])
+    assert abs(run.position_m[k2, 0]) < 1e-3 < run.position_m[k4, 0]
+
+
+def test_summary_reports_stability_at_the_operating_speed(paper) -> None:
+    run = simulate(paper, duration_s=30.0, wrench=[1.5, 0, 0, 0, 0, 0], hold_attitude=True, current_ned_m_s=OPPOSING)
+    st = run.summary["stability"]
+    assert st["speed_m_s"] == pytest.approx(0.58, abs=0.01)
+    assert st["yaw_stable"] is False  # the held attitude is what keeps this run straight
+    json.dumps(run.summary, allow_nan=False)

@@ -18,13 +18,14 @@ from studio.analysis import Analysis, analyze
 from studio.design import Design
 from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
-from studio.physics.quaternion import quat_from_euler, quat_to_euler
+from studio.physics.quaternion import quat_from_euler, quat_to_euler, rotation_matrix
 from studio.sim.allocator import BoundedAllocator, fwork_size, iwork_size
 from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, run_closed_loop
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
 from studio.sim.integrator import initial_state
 from studio.sim.metrics import step_metrics
 from studio.sim.model import SimModel
+from studio.sim.stability import plane_stability
 
 __all__ = ["SimulationResult", "simulate"]
 
@@ -129,6 +130,10 @@ def _angle_of_attack(quat: np.ndarray, nu: np.ndarray, current_ned: np.ndarray) 
     u_r = nu[:, 0] - vc_b[:, 0]
     w_r = nu[:, 2] - vc_b[:, 2]
     return np.arctan2(w_r, np.abs(u_r)), np.hypot(u_r, w_r)
+
+
+def _body_current(q: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
+    return rotation_matrix(q).T @ current_ned
 
 
 def _runs_of(mask: np.ndarray, dt: float) -> float:
@@ -246,6 +251,17 @@ def simulate(
         "mean_velocity_last_1s": nu[max(0, k - int(round(1.0 / dt))):].mean(axis=0).tolist(),
         "max_thrust_fraction": float(np.max(np.abs(states[:, 13:]) / np.maximum(model.f_max, -model.f_min), initial=0.0)),
         "current_ned_m_s": model.current_ned.tolist(),
+    }
+    # Open-loop stability at the run's operating speed: its final speed through the water.
+    operating = float(np.hypot(*(nu[-1, 0:3] - _body_current(quat[-1], model.current_ned))[[0, 1]]))
+    stability = plane_stability(model, operating)
+    summary["stability"] = {
+        "speed_m_s": operating,
+        "pitch_eigenvalues": [[float(e.real), float(e.imag)] for e in stability.pitch_eigenvalues],
+        "yaw_eigenvalues": [[float(e.real), float(e.imag)] for e in stability.yaw_eigenvalues],
+        "pitch_stable": stability.pitch_stable,
+        "yaw_stable": stability.yaw_stable,
+        "described": stability.describe(),
     }
     if mode == MODE_POSE:
         start = np.concatenate([x0[0:3], quat_to_euler(x0[3:7])])

@@ -1,0 +1,40 @@
+"""Keep numba's on-disk cache honest across edits of the compiled modules.
+
+numba keys a cached function on its own source file only: when a compiled function inlines code from
+another module (the RK4 loop inlines the equations of motion), editing that module leaves the caller's
+cache stale and the old physics runs silently. This drops every cached kernel of the package when any
+compiled module changed since the cache was written. It runs at package import, before any kernel is
+loaded, and costs a hash of a few source files.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+__all__ = ["drop_stale_numba_cache"]
+
+_ROOT = Path(__file__).resolve().parent
+_COMPILED = ("sim/*.py", "physics/quaternion.py")
+_STAMP = _ROOT / "__pycache__" / "numba-sources.sha1"
+
+
+def drop_stale_numba_cache() -> bool:
+    """Delete cached numba kernels if the compiled sources changed; return True if it did."""
+    digest = hashlib.sha1()
+    for pattern in _COMPILED:
+        for path in sorted(_ROOT.glob(pattern)):
+            digest.update(path.name.encode())
+            digest.update(path.read_bytes())
+    current = digest.hexdigest()
+    try:
+        if _STAMP.is_file() and _STAMP.read_text() == current:
+            return False
+        for cached in list(_ROOT.rglob("__pycache__/*.nbi")) + list(_ROOT.rglob("__pycache__/*.nbc")):
+            cached.unlink(missing_ok=True)
+        _STAMP.parent.mkdir(exist_ok=True)
+        _STAMP.write_text(current)
+    except OSError:
+        # A read-only install cannot hold a cache either; numba then compiles in memory.
+        return False
+    return True
