@@ -42,9 +42,10 @@ def check_design(design: Design) -> None:
             )
     depth = depth_inside_hull_m(hull.mesh, positions)
     for i, dep in enumerate(depth):
-        if dep > INSIDE_TOLERANCE_M:
+        if dep > INSIDE_TOLERANCE_M and design.thrusters[i].mount == "external":
             raise DesignError(
                 f"thrusters[{i}].position_m",
                 f"{list(design.thrusters[i].position_m)} is inside the hull ({dep * 1e3:.1f} mm below its surface); "
-                "thrusters mount on or outside the hull",
+                "external thrusters mount on or outside the hull (a thruster in a tunnel through the hull "
+                "takes mount: tunnel)",
             )

@@ -255,9 +255,14 @@ class Thruster:
     volume_m3: float = 0.0
     """Displaced volume of the thruster body, added to the hull's buoyancy."""
     model: str | None = None
+    mount: Literal["external", "tunnel"] = "external"
+    """``external`` thrusters sit on or outside the hull; ``tunnel`` thrusters run through it (the
+    cross-body tunnels of a torpedo AUV), so their position may lie inside the hull."""
 
     def __post_init__(self) -> None:
         _name("name", self.name)
+        if self.mount not in ("external", "tunnel"):
+            raise DesignError("mount", f"must be 'external' or 'tunnel', got {self.mount!r}")
         _vec3("position_m", self.position_m, "m")
         _vec3("direction", self.direction, "(unit vector)")
         norm = math.sqrt(sum(v * v for v in self.direction))

@@ -181,3 +181,13 @@ def test_construction_checks_apply_outside_yaml_too() -> None:
     with pytest.raises(DesignError, match="width_m"):
         Hull(shape="oval", length_m=0.5, height_m=0.2)
     assert isinstance(load_preset(), Design)
+
+
+def test_a_tunnel_thruster_may_run_through_the_hull(edited, tmp_path) -> None:
+    data = edited(lambda d: d["thrusters"][5].update(position_m=[0.15, 0.0, 0.0], direction=[0, 1, 0], mount="tunnel"))
+    design = loads(yaml.safe_dump(data), base_dir=preset_path("paper-oval-hover").parent)
+    assert design.thrusters[5].mount == "tunnel"
+    save_design(design, tmp_path / "t.yaml")
+    assert load_design(tmp_path / "t.yaml") == design
+    data["thrusters"][5]["mount"] = "glued"
+    assert _error(data).field == "thrusters[5].mount"

@@ -183,8 +183,8 @@ def _mass(s: _Section) -> MassSpec:
     return spec
 
 
-_THRUSTER_KEYS = ("name", "model", "position_m", "direction", "max_forward_n", "max_reverse_n", "time_constant_s",
-                  "mass_kg", "volume_m3")
+_THRUSTER_KEYS = ("name", "model", "mount", "position_m", "direction", "max_forward_n", "max_reverse_n",
+                  "time_constant_s", "mass_kg", "volume_m3")
 
 
 def _thruster(s: _Section) -> Thruster:
@@ -208,7 +208,7 @@ def _thruster(s: _Section) -> Thruster:
         values[key] = s.number(key, unit, default)
     direction = s.vec3("direction", "(unit vector)")
     thruster = _build(s.path, Thruster, name=s.string("name"), position_m=s.vec3("position_m", "m"),
-                      direction=direction, model=model_name, **values)
+                      direction=direction, model=model_name, mount=s.string("mount", "external"), **values)
     s.finish(_THRUSTER_KEYS)
     return thruster
 
@@ -364,6 +364,8 @@ def design_to_dict(design: Design, *, base_dir: str | Path | None = None) -> dic
         item: dict[str, Any] = {"name": t.name}
         if t.model is not None:
             item["model"] = t.model
+        if t.mount != "external":
+            item["mount"] = t.mount
         item.update(position_m=_floats(t.position_m), direction=_floats(t.direction), max_forward_n=t.max_forward_n,
                     max_reverse_n=t.max_reverse_n, time_constant_s=t.time_constant_s, mass_kg=t.mass_kg,
                     volume_m3=t.volume_m3)
