@@ -1,4 +1,4 @@
-"""The ``auv-studio`` command: serve (the default), analyze, simulate."""
+"""The ``auv-studio`` command: serve (the default), analyze, simulate, compare, export."""
 
 from __future__ import annotations
 
@@ -10,6 +10,9 @@ from pathlib import Path
 from studio.errors import DesignError
 
 __all__ = ["main"]
+
+#: studio.compare.FORMATS, spelled out so building the parser does not import the simulator.
+COMPARE_FORMATS = ("table", "markdown", "csv", "json", "html")
 
 
 def _design_from_args(args: argparse.Namespace):
@@ -87,6 +90,22 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _compare(args: argparse.Namespace) -> int:
+    from studio.compare import compare, render
+    from studio.io.design_yaml import load_design
+    from studio.presets import load_preset
+
+    designs = [load_design(Path(p)) for p in args.designs] + [load_preset(n) for n in args.preset or []]
+    if len(designs) < 2:
+        raise DesignError("designs", f"compare needs at least two designs, got {len(designs)}")
+    text = render(compare(designs, simulate_rows=not args.no_simulation), args.format)
+    if args.output:
+        Path(args.output).write_text(text, encoding="utf-8")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from studio.ui.app import serve
 
@@ -124,6 +143,14 @@ def _parser() -> argparse.ArgumentParser:
     sim.add_argument("--current", help="water velocity in NED, VN,VE,VD (m/s)")
     sim.add_argument("--json", action="store_true", help="print the run as JSON")
     sim.set_defaults(run=_simulate)
+
+    cmp = sub.add_parser("compare", help="compare designs side by side")
+    cmp.add_argument("designs", nargs="*", help="design YAML files")
+    cmp.add_argument("--preset", action="append", help="add a preset by name (repeatable)")
+    cmp.add_argument("--format", choices=COMPARE_FORMATS, default="table", help="output format (default table)")
+    cmp.add_argument("-o", "--output", help="write to this file instead of standard output")
+    cmp.add_argument("--no-simulation", action="store_true", help="skip the simulated rows (faster)")
+    cmp.set_defaults(run=_compare)
     return parser
 
 

@@ -1,0 +1,100 @@
+"""Comparison: the documented rows, correct best-marking, and each output format."""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from studio.cli import COMPARE_FORMATS
+from studio.compare import FORMATS, _mark, compare, render
+from studio.errors import DesignError
+from studio.presets import load_preset
+
+from .conftest import ROOT
+
+
+@pytest.fixture(scope="module")
+def two():
+    paper = load_preset()
+    # The same vehicle with its two bottom (roll) thrusters removed: it loses roll and capacity.
+    fewer = dataclasses.replace(paper, name="no-bottom-pair", thrusters=paper.thrusters[:6])
+    return compare([paper, fewer])
+
+
+def _row(c, name):
+    return next(r for r in c.rows if r.name == name)
+
+
+def test_the_documented_rows_are_there(two) -> None:
+    names = {r.name for r in two.rows}
+    for expected in ("mass", "displaced volume", "|net buoyancy B − W|", "rank", "lost DoF", "σ_min (scaled)",
+                     "condition number", "BG (CG below CB)", "roll period", "pitch period",
+                     "max surge speed (full thrust)", "surge drag at 1 m/s",
+                     "thrust in 0.4 m/s current", "margin in 0.8 m/s current", "margin in 1.2 m/s current"):
+        assert expected in names, expected
+    for dof in ("surge", "sway", "heave", "roll", "pitch", "yaw"):
+        assert f"{dof} +" in names and f"{dof} −" in names
+        assert f"{dof} rise time" in names and f"{dof} settling time" in names and f"{dof} overshoot" in names
+    for dof in ("surge", "sway", "heave"):
+        assert f"{dof} thrust–drag offset" in names
+
+
+def test_values_and_best_marking(two) -> None:
+    assert _row(two, "rank").values == (6, 5) and _row(two, "rank").best == {0}
+    assert _row(two, "lost DoF").values == ("none", "roll") and not _row(two, "lost DoF").best
+    heave = _row(two, "heave +")
+    assert heave.values[0] == pytest.approx(2 * heave.values[1]) and heave.best == {0}
+    surge = _row(two, "surge +")
+    assert surge.values[0] == pytest.approx(surge.values[1]) and surge.best == {0, 1}  # a tie marks both
+    assert _row(two, "mass").best == frozenset()  # no better direction: information only
+    assert _row(two, "roll rise time").values[1] == "n/a"
+    speed = _row(two, "max surge speed (full thrust)").values[0]
+    assert 0.4 < speed < 0.7  # full T200-12V surge thrust on the 13.6 L oval
+
+
+def test_mark_ignores_text_and_respects_direction() -> None:
+    assert _mark((1.0, "n/a", 3.0), "higher") == {2}
+    assert _mark((1.0, "n/a", 3.0), "lower") == {0}
+    assert _mark((None, 2.0), "lower") == frozenset()  # one number alone is not a comparison
+    assert _mark((2.0, 2.0 + 1e-13), "higher") == {0, 1}
+
+
+def test_formats(two) -> None:
+    assert COMPARE_FORMATS == FORMATS
+    md = render(two, "markdown")
+    rank_line = next(line for line in md.splitlines() if line.startswith("| rank"))
+    assert re.search(r"\| 6 \*\*★\*\* \| 5 \|", rank_line)
+    rows = list(csv.reader(io.StringIO(render(two, "csv"))))
+    assert rows[0] == ["group", "row", "unit", "paper-oval-hover", "no-bottom-pair", "best"]
+    rank = next(r for r in rows if r[1] == "rank")
+    assert rank[3:] == ["6", "5", "paper-oval-hover"]
+    data = json.loads(render(two, "json"))
+    assert next(r for r in data["rows"] if r["row"] == "rank")["best"] == ["paper-oval-hover"]
+    page = render(two, "html")
+    assert page.count("<svg") >= 2 and "<script" not in page
+    assert not re.search(r"(src|href)=\"https?://", page)  # works offline: nothing fetched
+    assert 'class="best"' in page
+    assert "rank" in render(two, "table")
+
+
+def test_duplicate_names_are_refused() -> None:
+    with pytest.raises(DesignError, match="appears twice"):
+        compare([load_preset(), load_preset()], simulate_rows=False)
+
+
+def test_cli_compare_writes_a_report(tmp_path) -> None:
+    out = tmp_path / "cmp.html"
+    fewer = tmp_path / "fewer.yaml"
+    text = (ROOT / "presets" / "paper-oval-hover.yaml").read_text().replace("name: paper-oval-hover", "name: other")
+    fewer.write_text(text)
+    subprocess.run([sys.executable, "-m", "studio", "compare", str(fewer), "--preset", "paper-oval-hover",
+                    "--format", "html", "-o", str(out), "--no-simulation"], check=True, capture_output=True)
+    assert "<table" in out.read_text() and "other" in out.read_text()
+
