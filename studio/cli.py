@@ -11,8 +11,10 @@ from studio.errors import DesignError
 
 __all__ = ["main"]
 
-#: studio.compare.FORMATS, spelled out so building the parser does not import the simulator.
+#: studio.compare.FORMATS and studio.io.exports.EXPORT_FORMATS, spelled out so that building the
+#: parser imports neither the simulator nor trimesh (a test keeps them equal).
 COMPARE_FORMATS = ("table", "markdown", "csv", "json", "html")
+EXPORT_FORMATS = ("yaml", "csv", "tam-yaml", "ardusub", "ardusub-json", "glb", "stl")
 
 
 def _design_from_args(args: argparse.Namespace):
@@ -106,6 +108,21 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export(args: argparse.Namespace) -> int:
+    from studio.analysis import analyze
+    from studio.io.exports import EXPORT_SUFFIXES, export_design
+
+    design = _design_from_args(args)
+    out = Path(args.output) if args.output else Path(f"{design.name}{EXPORT_SUFFIXES[args.to]}")
+    data = export_design(analyze(design), args.to, base_dir=out.parent)
+    if args.output == "-":
+        sys.stdout.buffer.write(data)
+        return 0
+    out.write_bytes(data)
+    print(f"wrote {out} ({args.to}, {len(data)} bytes)")
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from studio.ui.app import serve
 
@@ -151,6 +168,13 @@ def _parser() -> argparse.ArgumentParser:
     cmp.add_argument("-o", "--output", help="write to this file instead of standard output")
     cmp.add_argument("--no-simulation", action="store_true", help="skip the simulated rows (faster)")
     cmp.set_defaults(run=_compare)
+
+    exp = sub.add_parser("export", help="export a design for other tools (see docs/exports.md)")
+    exp.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
+    exp.add_argument("--preset", help="export a preset by name instead of a file")
+    exp.add_argument("--to", required=True, choices=EXPORT_FORMATS, help="output format")
+    exp.add_argument("-o", "--output", help="output file ('-' for standard output; default NAME.suffix)")
+    exp.set_defaults(run=_export)
     return parser
 
 

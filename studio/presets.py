@@ -7,15 +7,26 @@ from pathlib import Path
 from studio.design import Design
 from studio.errors import DesignError
 
-__all__ = ["DEFAULT_PRESET", "PRESETS_DIR", "load_preset", "preset_names", "preset_path"]
+__all__ = ["DEFAULT_PRESET", "PRESETS_DIR", "USER_PRESETS_DIR", "load_preset", "preset_files", "preset_names",
+           "preset_path"]
 
 PRESETS_DIR = Path(__file__).resolve().parent.parent / "presets"
+#: Where the studio's "save current as preset" writes: the designer's own library, kept apart from
+#: the shipped, sourced presets (and out of version control, see .gitignore).
+USER_PRESETS_DIR = PRESETS_DIR / "user"
 DEFAULT_PRESET = "paper-oval-hover"
 
 
 def preset_names() -> list[str]:
     """Return the names of the shipped presets (file stems), sorted."""
     return sorted(p.stem for p in PRESETS_DIR.glob("*.yaml"))
+
+
+def preset_files(shipped_dir: Path = PRESETS_DIR, user_dir: Path = USER_PRESETS_DIR) -> dict[str, Path]:
+    """Return label → file for every preset: shipped ones by name, the designer's as ``user/NAME``."""
+    files = {p.stem: p for p in sorted(shipped_dir.glob("*.yaml"))}
+    files.update({f"user/{p.stem}": p for p in sorted(user_dir.glob("*.yaml"))})
+    return files
 
 
 def preset_path(name: str) -> Path:

@@ -1,21 +1,25 @@
 """The studio's viewer: the design in a viser scene with its analysis beside it.
 
-This first version shows a design and its analysis read-only: the hull, body axes, thrusters with
-their thrust axes and names, CG, CB, and the centres of thrust and drag. Editing, the live simulation
-and files arrive with the studio issue (see the README's roadmap).
+This version shows a design and its analysis: the hull, body axes, thrusters with their thrust axes
+and names, CG and CB; an Analysis tab with the full report; and a Compare tab that compares the open
+design with any presets and saves it as a preset. Dragging thrusters, the live simulation and file
+upload/download belong to the studio issue (#4) and are not here yet.
 """
 
 from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import viser
 
 from studio.analysis import Analysis, analyze
 from studio.design import Design
+from studio.presets import PRESETS_DIR, USER_PRESETS_DIR
 from studio.report import text_report
+from studio.ui.compare_panel import ComparePanel, build_compare_panel
 
 __all__ = ["SceneHandles", "build_scene", "serve"]
 
@@ -31,6 +35,7 @@ class SceneHandles:
     hull: viser.GlbHandle
     thrusters: viser.ArrowsHandle
     report: viser.GuiMarkdownHandle
+    compare: ComparePanel
 
 
 def _thrust_segments(design: Design) -> np.ndarray:
@@ -39,8 +44,10 @@ def _thrust_segments(design: Design) -> np.ndarray:
     return np.stack([starts, ends], axis=1)
 
 
-def build_scene(server: viser.ViserServer, analysis: Analysis) -> SceneHandles:
-    """Draw ``analysis.design`` into ``server`` and return the handles."""
+def build_scene(server: viser.ViserServer, analysis: Analysis, *, presets_dir: Path = PRESETS_DIR,
+                user_presets_dir: Path = USER_PRESETS_DIR) -> SceneHandles:
+    """Draw ``analysis.design`` into ``server`` and return the handles (shipped presets in
+    ``presets_dir``, the designer's saved ones in ``user_presets_dir``)."""
     design = analysis.design
     scene = server.scene
     scene.set_up_direction("-z")  # NED: z down, so the scene's up is −z and body coordinates go in as they are
@@ -65,8 +72,13 @@ def build_scene(server: viser.ViserServer, analysis: Analysis) -> SceneHandles:
                         cast_shadow=False)
     scene.add_label("/vehicle/labels/cg", "CG", position=analysis.mass.centre_of_gravity_m)
     scene.add_label("/vehicle/labels/cb", "CB", position=analysis.centre_of_buoyancy_m)
-    report = server.gui.add_markdown("```\n" + text_report(analysis) + "```")
-    return SceneHandles(hull=hull, thrusters=arrows, report=report)
+    tabs = server.gui.add_tab_group()
+    with tabs.add_tab("Analysis"):
+        report = server.gui.add_markdown("```\n" + text_report(analysis) + "```")
+    with tabs.add_tab("Compare"):
+        compare = build_compare_panel(server.gui, lambda: design, presets_dir=presets_dir,
+                                      user_dir=user_presets_dir)
+    return SceneHandles(hull=hull, thrusters=arrows, report=report, compare=compare)
 
 
 def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080, design_path: str | None = None,

@@ -1,0 +1,51 @@
+# paper-sphere-hover — the paper's 8-thruster hovering layout on its 13.6 L sphere (Table 1), twin of paper-oval-hover.
+#
+# Sources and derivations (see docs/design-schema.md and presets/paper-oval-hover.yaml):
+# - Hull: the sphere of the paper's Table 1 at the common 13.6 L, diameter 0.2962 m as in
+#   meshes/meshes.yaml (V = π/6·0.2962³ = 13.607 L, 0.05 % below the oval's 13.614 L).
+# - Water: fresh, 998.19 kg/m³ (the paper's Eq. 10), rated to 50 m, as paper-oval-hover.
+# - Thrusters: paper-oval-hover's philosophy and models (Blue Robotics T200 data sheet at 12 V, catalog
+#   model T200-12V: 36.4 N forward, 28.6 N reverse, 344 g, 0.188 L each). Four vectored horizontal
+#   thrusters at ±45° in the plane z = 0 of the drag centre, at x = ±0.10 m and 35 mm outboard of the
+#   hull side (y = ±0.144 m); two verticals on the top mounting fore and aft and two on the bottom
+#   mounting port and starboard, 6 mm above or below the surface. On a sphere the oval's x = ±0.12 m top
+#   positions lie where the surface slopes 54°, so the top pair moves to x = ±0.09 m (37°, like the
+#   bottom pair at y = ±0.09 m). By symmetry every thrust line of surge, sway and heave passes through
+#   the centre of drag.
+# - Mass: 15.09 kg, the same as paper-oval-hover, with the same battery and electronics. The hull volume
+#   equals the oval's and the thrusters are the same, so it stays neutral: 13.607 L + 8 × 0.188 L =
+#   15.111 L of displacement, B − W = −0.065 N (0.04 % of the weight). The battery 50 mm below the centre
+#   puts the CG about 10 mm below the CB.
+# - Hydrodynamics: none given. paper-oval-hover's calibrated surge damping and its lift/drag table belong
+#   to the oval, so this preset lets the hull-based estimates apply: Lamb's added mass of a sphere,
+#   Fossen's time-constant linear damping, Hoerner's drag coefficients and the cross-flow lift table.
+#   That table is a slender-body estimate: a sphere has no lift by symmetry, so its C_L(α) (and the
+#   "stall angle" of 55°, the peak of sin²α·cos α) means nothing here.
+# - Analysis warnings: none expected (full rank 6, every single thruster loss keeps rank 6).
+schema_version: 1
+name: paper-sphere-hover
+description: The paper's 8-thruster hovering layout on its 13.6 L sphere hull — equal-volume twin of paper-oval-hover
+body_origin: centre of the spherical hull
+hull:
+  shape: sphere
+  diameter_m: 0.2962
+  centre_m: [0.0, 0.0, 0.0]
+mass:
+  mass_kg: 15.09
+  components:
+  - {name: battery, mass_kg: 3.0, position_m: [0.0, 0.0, 0.05]}
+  - {name: electronics, mass_kg: 1.2, position_m: [0.0, 0.0, 0.0]}
+thrusters:
+- {name: h-front-starboard, model: T200-12V, position_m: [0.1, 0.144, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
+- {name: h-front-port, model: T200-12V, position_m: [0.1, -0.144, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-aft-starboard, model: T200-12V, position_m: [-0.1, 0.144, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-aft-port, model: T200-12V, position_m: [-0.1, -0.144, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
+- {name: v-top-front, model: T200-12V, position_m: [0.09, 0.0, -0.124], direction: [0.0, 0.0, 1.0]}
+- {name: v-top-aft, model: T200-12V, position_m: [-0.09, 0.0, -0.124], direction: [0.0, 0.0, 1.0]}
+- {name: v-bottom-starboard, model: T200-12V, position_m: [0.0, 0.09, 0.124], direction: [0.0, 0.0, 1.0]}
+- {name: v-bottom-port, model: T200-12V, position_m: [0.0, -0.09, 0.124], direction: [0.0, 0.0, 1.0]}
+water:
+  kind: fresh
+  max_depth_m: 50.0
+analysis:
+  speeds_m_s: [0.4, 0.8, 1.2]

@@ -1,0 +1,54 @@
+# vectored-6-rov — a BlueROV2-like ROV: 4 vectored horizontal + 2 vertical thrusters; pitch not controllable.
+#
+# Sources and derivations (an approximation, not Blue Robotics' own model; see docs/design-schema.md):
+# - Layout: Blue Robotics BlueROV2, standard configuration (public product documentation): four
+#   horizontal thrusters at the frame corners angled 45° ("vectored"), two vertical thrusters in the side
+#   panels on the transverse centre line. Positions follow community simulation models of the vehicle
+#   (horizontals at x = ±0.15 m, y = ±0.10 m; verticals at y = ±0.105 m): approximate, all in one plane
+#   z = 0 through the hull centre.
+# - Thrusters: Blue Robotics T200 data sheet at 16 V (catalog model T200-16V: 51.5 N forward, 40.2 N
+#   reverse, 344 g, 0.188 L each). The BlueROV2 runs on a 14.8 V battery, so its real bollard thrust is
+#   somewhat lower; the 16 V sheet is the nearest catalog entry.
+# - Hull: the open frame cannot be a watertight hull, so the hull here is an approximation of the frame's
+#   buoyancy block — a flat-ended cylinder as long as the vehicle (0.457 m) whose volume is what the
+#   vehicle displaces: diameter 0.164 m, V = π/4·0.164²·0.457 = 9.654 L. The real frame is 0.457 ×
+#   0.338 × 0.254 m; a solid of that size would displace 20–40 L and ask for twice the real mass. The
+#   hull-based drag and added-mass estimates are therefore those of this cylinder, not of the open frame
+#   (whose drag is higher).
+# - Water: sea, 1025 kg/m³, rated to 100 m (the standard acrylic enclosure).
+# - Mass: 11.051 kg, close to the real vehicle's roughly 10–11 kg in air, chosen for neutral buoyancy:
+#   m = ρ·V = 1025 × (9.654 L + 6 × 0.188 L) = 11.051 kg (B − W ≈ 0). The battery tube below the main
+#   tube and lead ballast on the skids put the CG below the CB (BG ≈ 18 mm); the real vehicle's foam on
+#   top raises its CB further, which this uniform block leaves out.
+# - Analysis warnings, all expected for this layout: "pitch cannot be controlled" (both verticals sit on
+#   the transverse centre line and the horizontals push in the plane z = 0, so no thruster makes a pitch
+#   moment: rank 5; the vehicle relies on its BG to stay level), and "losing thruster 'v-starboard' /
+#   'v-port' loses heave, roll" (one vertical alone makes heave and roll only together).
+schema_version: 1
+name: vectored-6-rov
+description: BlueROV2-like open-frame ROV (approximate) — 4 vectored horizontal + 2 vertical T200s, pitch not controllable
+body_origin: centre of the buoyancy block, in the plane of the horizontal thrusters
+hull:
+  shape: cylinder
+  length_m: 0.457
+  diameter_m: 0.164
+  ends: flat
+  centre_m: [0.0, 0.0, 0.0]
+mass:
+  mass_kg: 11.051
+  components:
+  - {name: battery, mass_kg: 1.1, position_m: [0.0, 0.0, 0.09]}
+  - {name: electronics, mass_kg: 1.0, position_m: [0.0, 0.0, 0.0]}
+  - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12]}
+thrusters:
+- {name: h-front-starboard, model: T200-16V, position_m: [0.15, 0.1, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
+- {name: h-front-port, model: T200-16V, position_m: [0.15, -0.1, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-aft-starboard, model: T200-16V, position_m: [-0.15, 0.1, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-aft-port, model: T200-16V, position_m: [-0.15, -0.1, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
+- {name: v-starboard, model: T200-16V, position_m: [0.0, 0.105, 0.0], direction: [0.0, 0.0, 1.0]}
+- {name: v-port, model: T200-16V, position_m: [0.0, -0.105, 0.0], direction: [0.0, 0.0, 1.0]}
+water:
+  kind: sea
+  max_depth_m: 100.0
+analysis:
+  speeds_m_s: [0.4, 0.8, 1.2]

@@ -1,0 +1,36 @@
+"""The studio's compare logic, without a browser: compare with presets, save as a user preset."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from studio.errors import DesignError
+from studio.io.design_yaml import load_design
+from studio.presets import PRESETS_DIR, load_preset, preset_files, preset_path
+from studio.ui.compare_panel import compare_markdown, save_as_preset
+
+
+def test_compare_markdown_puts_the_open_design_first() -> None:
+    md = compare_markdown(load_preset(), [preset_path("paper-oval-hover")], simulate_rows=False)
+    header = md.splitlines()[0]
+    assert header.index("paper-oval-hover (open)") < header.rindex("paper-oval-hover |")
+    assert "rank" in md and "★" in md
+
+
+def test_save_as_preset_writes_a_sourced_user_preset_and_refuses_bad_names(tmp_path) -> None:
+    design = load_preset()
+    user = tmp_path / "user"
+    path = save_as_preset(design, "my-rov", user_dir=user, shipped_dir=PRESETS_DIR)
+    assert load_design(path) == dataclasses.replace(design, name="my-rov")
+    text = path.read_text()
+    assert text.startswith("# my-rov — ") and "# Sources: saved from AUV Studio" in text
+    assert preset_files(PRESETS_DIR, user)["user/my-rov"] == path
+    with pytest.raises(DesignError, match="already exists"):
+        save_as_preset(design, "my-rov", user_dir=user, shipped_dir=PRESETS_DIR)
+    with pytest.raises(DesignError, match="already exists"):  # a shipped name is taken too
+        save_as_preset(design, "paper-oval-hover", user_dir=user, shipped_dir=PRESETS_DIR)
+    with pytest.raises(DesignError, match="lower-case"):
+        save_as_preset(design, "My ROV!", user_dir=user, shipped_dir=PRESETS_DIR)
+    assert sorted(p.name for p in user.iterdir()) == ["my-rov.yaml"]
