@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from studio.design import Design, LiftDragTable
-from studio.hull_model import HullModel, hull_model
+from studio.hull_model import HullModel, hull_model, transform_to_origin
 from studio.physics import damping
 from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.alignment import AxisAlignment, thrust_drag_alignment
@@ -70,6 +70,7 @@ class Analysis:
     damping_source: tuple[tuple[str, str], ...]
     """Per coefficient (name, 'given' | 'estimate')."""
     lift_drag: LiftDragTable
+    """The design's C_L/C_D table, or (not given) the coefficients the damping model itself produces."""
     lift_drag_given: bool
     stall_angle_deg: float | None
     reynolds_volumetric: dict[float, float]
@@ -133,8 +134,13 @@ def _mass(design: Design, hull: HullModel) -> MassAnalysis:
 
 
 def _added_mass(design: Design, hull: HullModel) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Added mass about the body origin. Given coefficients refer to the hull's centroid (where the
+    diagonal form holds) and replace the computed ones there, before the move to the origin — so the
+    coupling terms of an offset hull follow the given values and M_A stays positive definite."""
     given = design.hydrodynamics.added_mass
-    a = np.array(hull.added_mass)
+    if not given:
+        return np.array(hull.added_mass), (hull.added_mass_method,) * 6
+    a = np.array(hull.added_mass_centre)
     source = []
     for i, name in enumerate(ADDED_MASS_NAMES):
         if name in given:
@@ -142,7 +148,7 @@ def _added_mass(design: Design, hull: HullModel) -> tuple[np.ndarray, tuple[str,
             source.append("given")
         else:
             source.append(hull.added_mass_method)
-    return a, tuple(source)
+    return transform_to_origin(a, hull.centroid_m), tuple(source)
 
 
 def _damping(design: Design, hull: HullModel, inertia_diag: np.ndarray):
@@ -215,8 +221,7 @@ def analyze(design: Design) -> Analysis:
     total_diag = np.diag(a_mass.rigid_body_mass_matrix) + np.diag(added)
     linear, quadratic, damping_source = _damping(design, hull, total_diag)
     table = design.hydrodynamics.lift_drag
-    lift_drag = table if table is not None else hull.default_lift_drag(
-        -2.0 * quadratic[0] / (water.density_kg_m3 * hull.reference_area_m2))
+    lift_drag = table if table is not None else hull.default_lift_drag(-quadratic[0], -quadratic[2])
 
     ref_len = design.analysis.reference_length_m or 0.5 * float(hull.extents_m.max())
     b = allocation_matrix(positions, directions)
@@ -240,7 +245,9 @@ def analyze(design: Design) -> Analysis:
         damping_source=damping_source,
         lift_drag=lift_drag,
         lift_drag_given=table is not None,
-        stall_angle_deg=damping.stall_angle_deg(np.array(lift_drag.alpha_deg), np.array(lift_drag.lift_coefficient)),
+        # Only a measured (given) table can show a stall: the damping model has no flow separation.
+        stall_angle_deg=(damping.stall_angle_deg(np.array(lift_drag.alpha_deg), np.array(lift_drag.lift_coefficient))
+                         if table is not None else None),
         reynolds_volumetric={
             s: volumetric_reynolds(s, hull.volume_m3, water.kinematic_viscosity_m2_s) for s in design.analysis.speeds_m_s
         },

@@ -4,7 +4,9 @@ Every number comes from the same analysis and simulator the studio uses. Rows th
 direction (more capacity, less drag, faster settling) mark their best value; rows without one (mass,
 volume) are information. Simulated rows use the model-derived controller:
 
-- max surge speed: attitude hold with the full forward surge capacity, 60 s, the speed reached;
+- max surge speed: attitude hold with the full forward surge capacity for 60 s; if pitch and yaw
+  cannot be held at that speed (the Munk moment outgrows the moment authority), the largest thrust
+  at which they can, found by bisection — the speed a designer can actually use;
 - step responses: the standard manoeuvres (1 m, 20°, 45° steps) with rise, overshoot and settling;
 - station keeping: pose tracking at the origin heading into a current of 0.4, 0.8 and 1.2 m/s (the
   paper's range) for 40 s; the steady total thrust Σ|fᵢ| and the margin 1 − max |fᵢ|/limitᵢ (the share
@@ -29,11 +31,15 @@ from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
 from studio.sim.manoeuvres import STEP_SIZES, standard_manoeuvres
 from studio.sim.model import SimModel
+from studio.sim.control import Gains
 from studio.sim.simulate import simulate
 
 __all__ = ["FORMATS", "Comparison", "Row", "compare", "render"]
 
 FORMATS = ("table", "markdown", "csv", "json", "html")
+#: A straight run counts only while roll, pitch and yaw stay within this of level (rad, ≈ 3°).
+HELD_ATTITUDE_RAD = math.radians(3.0)
+SPEED_BISECTIONS = 8
 CURRENTS_M_S = (0.4, 0.8, 1.2)
 Better = Literal["higher", "lower"] | None
 
@@ -79,13 +85,37 @@ def _row(group: str, name: str, unit: str, values: list[Any], better: Better = N
     return Row(group, name, unit, vals, better, _mark(vals, better))
 
 
-def _max_surge_speed(a: Analysis, model: SimModel) -> float | None:
-    thrust = float(a.max_wrench[0, 1])
-    if thrust <= 0.0:
-        return None
+def _surge_run(a: Analysis, model: SimModel, thrust: float) -> tuple[float, bool]:
+    """Speed reached in 60 s of attitude hold under ``thrust`` of surge force, and whether the
+    attitude was held (within HELD_ATTITUDE_RAD) all along."""
+    d_l, d_q = model.d_lin[0], model.d_quad[0]
+    u_est = thrust / d_l if d_q == 0.0 else (-d_l + math.sqrt(d_l * d_l + 4.0 * d_q * thrust)) / (2.0 * d_q)
+    gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=max(u_est, 0.6))
     run = simulate(a, duration_s=60.0, wrench=[thrust, 0, 0, 0, 0, 0], hold_attitude=True, model=model,
-                   current_ned_m_s=(0.0, 0.0, 0.0))
-    return None if run.diverged else float(run.velocity_body[-100:, 0].mean())
+                   current_ned_m_s=(0.0, 0.0, 0.0), gains=gains)
+    held = not run.diverged and float(np.abs(run.attitude_rpy_rad).max()) < HELD_ATTITUDE_RAD
+    return float(run.velocity_body[-100:, 0].mean()), held
+
+
+def _max_surge_speed(a: Analysis, model: SimModel) -> float | None:
+    """The fastest straight run: full forward surge thrust if the attitude holds at that speed, else
+    the largest thrust (found by bisection) at which pitch and yaw can still be held against the Munk
+    moment — the real limit of a streamlined hull with little moment authority."""
+    full = float(a.max_wrench[0, 1])
+    if full <= 0.0:
+        return None
+    speed, held = _surge_run(a, model, full)
+    if held:
+        return speed
+    lo, hi, best = 0.0, full, 0.0
+    for _ in range(SPEED_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        speed, held = _surge_run(a, model, mid)
+        if held:
+            lo, best = mid, speed
+        else:
+            hi = mid
+    return best
 
 
 def _station_keeping(a: Analysis, model: SimModel, speed: float) -> tuple[float | None, float | str]:
@@ -149,7 +179,7 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
 
     traces: list[dict[str, tuple[np.ndarray, np.ndarray]]] = [{} for _ in analyses]
     if simulate_rows:
-        rows.append(_row("simulation", "max surge speed (full thrust)", "m/s",
+        rows.append(_row("simulation", "max surge speed (attitude held)", "m/s",
                          [_max_surge_speed(a, m) for a, m in zip(analyses, models)], "higher"))
         manoeuvres = [standard_manoeuvres(a) for a in analyses]
         for k, dof in enumerate(DOF_NAMES):

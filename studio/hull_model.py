@@ -52,8 +52,10 @@ class HullModel:
     """Shadow areas for flow along x, y, z."""
     drag_centres_m: np.ndarray
     """(3, 3): row k is the centroid of the shadow for flow along axis k — the centre of drag."""
+    added_mass_centre: np.ndarray
+    """(6, 6) about the hull's centroid, where it is diagonal for the parametric shapes."""
     added_mass: np.ndarray
-    """(6, 6) about the body origin, positive definite (A = −[X_udot ...])."""
+    """(6, 6) the same about the body origin, positive definite (A = −[X_udot ...])."""
     added_mass_method: str
     drag_coefficients: np.ndarray
     """(3,) frontal-area C_D along x, y, z (the default estimate)."""
@@ -67,21 +69,20 @@ class HullModel:
         """V^(2/3), the area the paper's volumetric coefficients refer to."""
         return self.volume_m3 ** (2.0 / 3.0)
 
-    def default_lift_drag(self, drag_zero: float | None = None) -> LiftDragTable:
-        """Return the cross-flow estimate of C_L(α), C_D(α) for this hull on V^(2/3).
+    def default_lift_drag(self, d_quad_surge: float, d_quad_heave: float) -> LiftDragTable:
+        """Return C_L(α), C_D(α) on V^(2/3) as the damping model produces them (no table given).
 
-        ``drag_zero`` is C_D at α = 0 on V^(2/3); by default the one implied by the surge quadratic
-        damping, so the table and the damping agree at zero incidence.
+        With F = −[d_u·u|u|, d_w·w|w|] at u = U·cos α, w = U·sin α, drag is −F along the flow and lift
+        F along the normal (sin α, −cos α); both scale with U², so the coefficients do not depend on
+        speed. This is what the simulator does without a table; it has no separation, hence no stall.
+        ``d_quad_*`` are the positive quadratic coefficients −X_u|u| and −Z_w|w|.
         """
-        if drag_zero is None:
-            drag_zero = -2.0 * self.quadratic_damping[0] / (self.rho_kg_m3 * self.reference_area_m2)
-        lift, drag = damping.cross_flow_lift_table(
-            np.array(DEFAULT_ALPHA_DEG),
-            drag_zero=drag_zero,
-            frontal_area_m2=float(self.projected_areas_m2[0]),
-            plan_area_m2=float(self.projected_areas_m2[2]),
-            reference_area_m2=self.reference_area_m2,
-        )
+        alpha = np.radians(np.array(DEFAULT_ALPHA_DEG))
+        c, s = np.cos(alpha), np.sin(alpha)
+        fx, fz = -d_quad_surge * c * c, -d_quad_heave * s * s
+        q_area = 0.5 * self.rho_kg_m3 * self.reference_area_m2
+        drag = -(fx * c + fz * s) / q_area
+        lift = (fx * s - fz * c) / q_area
         return LiftDragTable(DEFAULT_ALPHA_DEG, tuple(lift.tolist()), tuple(drag.tolist()), None)
 
 
@@ -160,7 +161,7 @@ def hull_model(hull: Hull, rho_kg_m3: float, kinematic_viscosity_m2_s: float) ->
     )
     unit_inertia = np.asarray(mesh.moment_inertia, dtype=float) / float(mesh.volume)
 
-    for arr in (centroid, extents, areas, centres, added, cd, quadratic, unit_inertia):
+    for arr in (centroid, extents, areas, centres, a_centre, added, cd, quadratic, unit_inertia):
         arr.setflags(write=False)
     return HullModel(
         hull=hull,
@@ -171,6 +172,7 @@ def hull_model(hull: Hull, rho_kg_m3: float, kinematic_viscosity_m2_s: float) ->
         extents_m=extents,
         projected_areas_m2=areas,
         drag_centres_m=centres,
+        added_mass_centre=a_centre,
         added_mass=added,
         added_mass_method=method,
         drag_coefficients=cd,

@@ -62,7 +62,7 @@ def text_report(a: Analysis) -> str:
         f"  rank {al.rank}; controllable: {', '.join(al.controllable_dofs) or 'none'}",
         f"  not controllable: {', '.join(al.uncontrollable_dofs) or 'none'}",
         *(f"  ! {s}" for s in al.describe()),
-        "  singular values (moments / " + f"{a.reference_length_m:.3g} m): " + ", ".join(f"{s:.3g}" for s in al.singular_values),
+        "  singular values (moments / " + f"{a.reference_length_m:.3g} m): " + ", ".join(f"{s + 0.0:.3g}" for s in al.singular_values),
         f"  condition number {_opt(al.condition_number, '.3g')}; redundancy {al.redundancy}",
         "  max pure wrench (negative / positive):",
         *(f"    {name:<6} {a.max_wrench[k, 0]:9.2f} / {a.max_wrench[k, 1]:8.2f} {'N' if k < 3 else 'N·m'}"

@@ -36,7 +36,7 @@ def test_the_documented_rows_are_there(two) -> None:
     names = {r.name for r in two.rows}
     for expected in ("mass", "displaced volume", "|net buoyancy B − W|", "rank", "lost DoF", "σ_min (scaled)",
                      "condition number", "BG (CG below CB)", "roll period", "pitch period",
-                     "max surge speed (full thrust)", "surge drag at 1 m/s",
+                     "max surge speed (attitude held)", "surge drag at 1 m/s",
                      "thrust in 0.4 m/s current", "margin in 0.8 m/s current", "margin in 1.2 m/s current"):
         assert expected in names, expected
     for dof in ("surge", "sway", "heave", "roll", "pitch", "yaw"):
@@ -55,8 +55,10 @@ def test_values_and_best_marking(two) -> None:
     assert surge.values[0] == pytest.approx(surge.values[1]) and surge.best == {0, 1}  # a tie marks both
     assert _row(two, "mass").best == frozenset()  # no better direction: information only
     assert _row(two, "roll rise time").values[1] == "n/a"
-    speed = _row(two, "max surge speed (full thrust)").values[0]
-    assert 0.4 < speed < 0.7  # full T200-12V surge thrust on the 13.6 L oval
+    speed = _row(two, "max surge speed (attitude held)").values[0]
+    # 103 N of surge thrust would drive the oval to 5.8 m/s, but its 7.8 N·m of pitch authority loses
+    # to the Munk moment long before: the usable straight-line speed is a couple of m/s.
+    assert 1.0 < speed < 5.0
 
 
 def test_mark_ignores_text_and_respects_direction() -> None:

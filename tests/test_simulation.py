@@ -113,9 +113,13 @@ def test_saturation_and_unachieved_wrench_are_reported(paper) -> None:
 
 
 def test_pitch_beyond_the_stall_angle_is_reported(paper) -> None:
-    run = simulate(paper, duration_s=10.0, wrench=[6.0, 0, 0, 0, 0, 0], hold_attitude=True,
-                   initial_rpy_rad=(0.0, math.radians(25.0), 0.0))
+    # Holding station nose-up 25° in a horizontal current: the water meets the hull at 25° (the paper's
+    # "pitching angle" in its CFD), beyond the 15° stall of its C_L table.
+    run = simulate(paper, duration_s=20.0, target=(0.0, 0.0, 0.0, 0.0, math.radians(25.0), 0.0),
+                   current_ned_m_s=OPPOSING)
     assert any("stall" in w for w in run.warnings)
+    level = simulate(paper, duration_s=20.0, target=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), current_ned_m_s=OPPOSING)
+    assert not any("stall" in w for w in level.warnings)
 
 
 def test_divergence_stops_the_run_and_says_so(paper) -> None:
@@ -250,3 +254,66 @@ def test_summary_reports_stability_at_the_operating_speed(paper) -> None:
     assert st["speed_m_s"] == pytest.approx(0.58, abs=0.01)
     assert st["yaw_stable"] is False  # the held attitude is what keeps this run straight
     json.dumps(run.summary, allow_nan=False)
+
+
+def _offset_hull(dz: float = 0.05):
+    design = load_preset()
+    hull = dataclasses.replace(design.hull, centre_m=(0.0, 0.0, dz))
+    thrusters = tuple(dataclasses.replace(t, position_m=(t.position_m[0], t.position_m[1], t.position_m[2] + dz))
+                      if t.direction[2] != 0 else t for t in design.thrusters)
+    return dataclasses.replace(design, hull=hull, thrusters=thrusters)
+
+
+def test_drag_acts_at_the_drag_centre_as_the_analysis_says() -> None:
+    from studio.sim.dynamics import state_derivative
+    from studio.sim.integrator import initial_state
+
+    a = analyze(_offset_hull(0.05))
+    surge = a.alignment[0]
+    assert surge.parasitic_moment_nm_per_n[1] == pytest.approx(-0.05)  # thrust at z = 0, drag at z = 0.05
+    model = SimModel.from_analysis(a).without(restoring=True, lift=True)
+    u = 0.5
+    drag = model.d_lin[0] * u + model.d_quad[0] * u * u
+    x = initial_state(model.n_thrusters, velocity=(u, 0, 0, 0, 0, 0))
+    out = np.empty_like(x)
+    state_derivative(x, np.zeros(model.n_thrusters), np.array([drag, 0, 0, 0, 0, 0]), *model.dynamics_args(), out,
+                     np.empty(48))
+    wrench = model.mass_matrix @ out[7:13]
+    assert wrench[0] == pytest.approx(0.0, abs=1e-9)
+    # The same parasitic moment per newton of drag as the analysis reports.
+    assert wrench[4] == pytest.approx(surge.parasitic_moment_nm_per_n[1] * drag, rel=1e-9)
+
+
+def test_given_added_mass_refers_to_the_hull_centre_and_keeps_m_a_positive_definite() -> None:
+    design = _offset_hull(0.05)
+    computed = analyze(design)
+    lamb = np.diag(computed.hull.added_mass_centre)
+    given = dataclasses.replace(design, hydrodynamics=dataclasses.replace(
+        design.hydrodynamics, added_mass={"Y_vdot": -float(lamb[1]), "K_pdot": -float(lamb[3])}))
+    a = analyze(given)
+    np.testing.assert_allclose(a.added_mass, computed.added_mass, rtol=1e-12, atol=1e-12)
+    assert np.linalg.eigvalsh(a.added_mass).min() > 0.0
+
+
+def test_total_lift_is_the_tables_lift(paper) -> None:
+    from studio.sim.dynamics import state_derivative
+    from studio.sim.integrator import initial_state
+
+    model = SimModel.from_analysis(paper).without(restoring=True)
+    table = paper.lift_drag
+    speed, alpha = 0.58, math.radians(10.0)
+    u, w = speed * math.cos(alpha), speed * math.sin(alpha)
+    x = initial_state(model.n_thrusters, velocity=(u, 0, w, 0, 0, 0))
+    out = np.empty_like(x)
+    state_derivative(x, np.zeros(model.n_thrusters), np.zeros(6), *model.dynamics_args(), out, np.empty(48))
+    force = (model.mass_matrix @ out[7:13])[[0, 2]]
+    normal = np.array([math.sin(alpha), -math.cos(alpha)])
+    expected = 0.5 * 998.19 * paper.hull.reference_area_m2 * speed**2 * table.lift_coefficient[1]
+    assert force @ normal == pytest.approx(expected, rel=1e-9)
+
+
+def test_station_keeping_in_the_papers_strongest_current(paper) -> None:
+    run = simulate(paper, duration_s=60.0, target=(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), current_ned_m_s=(-1.2, 0.0, 0.0))
+    assert not any("did not settle" in w for w in run.warnings), run.warnings
+    assert np.abs(run.attitude_rpy_rad).max() < math.radians(5.0)
+    assert abs(run.summary["final_velocity_body"][0]) < 1e-3  # held in place, not drifting

@@ -11,7 +11,6 @@ Sources
 - ITTC 1957 friction line C_f = 0.075 / (log₁₀Re − 2)².
 - Fossen 2021, §6.4 (linear + quadratic damping, SNAME names) and the time-constant approach of his
   MSS/PythonVehicleSimulator models for linear damping (T = 20 s in translation, 5 s in rotation here).
-- Allen, H. J. & Perkins, E. W. (1951), NACA TR 1048: viscous cross-flow lift ∝ sin²α·cos α.
 
 Sign convention: D(ν) = −diag(X_u, ...) − diag(X_u|u|·|u|, ...) with X_u, X_u|u| ≤ 0 (Fossen).
 """
@@ -26,7 +25,6 @@ __all__ = [
     "LINEAR_DAMPING_NAMES",
     "QUADRATIC_DAMPING_NAMES",
     "body_drag_coefficient",
-    "cross_flow_lift_table",
     "linear_damping_from_time_constants",
     "paper_lift_drag_ratios",
     "rotational_quadratic_damping",
@@ -115,33 +113,6 @@ def linear_damping_from_time_constants(mass_matrix_diag: np.ndarray) -> np.ndarr
     """
     t = np.array([TRANSLATION_TIME_CONSTANT_S] * 3 + [ROTATION_TIME_CONSTANT_S] * 3)
     return -np.asarray(mass_matrix_diag, dtype=float) / t
-
-
-def cross_flow_lift_table(
-    alpha_deg: np.ndarray,
-    *,
-    drag_zero: float,
-    frontal_area_m2: float,
-    plan_area_m2: float,
-    reference_area_m2: float,
-    cross_flow_drag: float = CROSS_FLOW_DRAG,
-) -> tuple[np.ndarray, np.ndarray]:
-    """Return (C_L, C_D) at the angles of attack ``alpha_deg`` in the vertical (pitch) plane.
-
-    Viscous cross-flow (Allen & Perkins 1951): the flow component normal to the hull,
-    U·sin α, meets the plan area with cross-flow drag C_dc, giving a normal force
-    C_N = C_dc·(A_plan/A_ref)·sin²α; lift is its component normal to the flow, C_N·cos α. Axial
-    drag grows with the frontal area seen by the flow,
-    C_D = C_D0·(A_front·cos α + A_plan·sin α)/A_front·|cos α| + C_N·sin α.
-    Coefficients refer to ``reference_area_m2`` (V^(2/3) by default in the design).
-    """
-    a = np.radians(np.asarray(alpha_deg, dtype=float))
-    s, c = np.sin(a), np.cos(a)
-    normal = cross_flow_drag * plan_area_m2 / reference_area_m2 * s * np.abs(s)
-    lift = normal * c
-    axial = drag_zero * np.abs(c) * (frontal_area_m2 * np.abs(c) + plan_area_m2 * np.abs(s)) / frontal_area_m2
-    drag = axial + normal * s
-    return lift, drag
 
 
 def paper_lift_drag_ratios() -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -27,8 +27,8 @@ STATUS_ALLOCATOR_FAILED = 2
 @njit(cache=True)
 def run_closed_loop(
     x0, dt, mode, wrench_steps, target_pos, target_q, kp, kd, ki, integral_limit,
-    m_rb, m_a, m_inv, d_lin, d_quad, scalars, r_g, r_b, current_ned, table_alpha, table_cl, b, f_min, f_max,
-    time_constant,
+    m_rb, m_a, m_inv, d_lin, d_quad, scalars, r_g, r_b, drag_centres, current_ned, table_alpha, table_cl, b, f_min,
+    f_max, time_constant,
     h, btw, eps, max_iter, max_refine, fwork, iwork,
     states, f_cmd_out, tau_cmd_out, residual_out,
 ):
@@ -74,7 +74,8 @@ def run_closed_loop(
             f_cmd_out[k, j] = f_cmd[j]
         update_integral(mode, x, target_pos, target_q, integral, dt, shortfall > 1e-6 * scale, integral_limit,
                         ctrl_scratch)
-        rk4_step(x, f_cmd, zero_ext, dt, m_rb, m_a, m_inv, d_lin, d_quad, scalars, r_g, r_b, current_ned, table_alpha,
+        rk4_step(x, f_cmd, zero_ext, dt, m_rb, m_a, m_inv, d_lin, d_quad, scalars, r_g, r_b, drag_centres, current_ned,
+                 table_alpha,
                  table_cl, b, f_min, f_max, time_constant, states[k + 1], work)
         if not state_is_sane(states[k + 1]):
             return k, STATUS_DIVERGED

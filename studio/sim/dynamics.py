@@ -9,10 +9,13 @@ the relative one. Both Coriolis terms come from the skew-symmetric parametrisati
 C(ν) = [[0, −S(M₁₁ν₁ + M₁₂ν₂)], [−S(M₁₁ν₁ + M₁₂ν₂), −S(M₂₁ν₁ + M₂₂ν₂)]] (Fossen 2021, Thm 3.2),
 so νᵀC(ν)ν = 0 and the Munk moment of a streamlined hull is kept, as it must be.
 
-Damping: D(ν_r)ν_r = d_l ⊙ ν_r + d_q ⊙ |ν_r| ⊙ ν_r with d = −(X_u …) ≥ 0. Lift in the vertical plane
-from the design's C_L(α) table, α = atan2(w_r, |u_r|), acting at the centre of buoyancy. The drag table
-describes the same physics as D(ν_r) (it is its α-dependence), so drag is taken from D alone and is
-never counted twice.
+Damping: D(ν_r)ν_r = d_l ⊙ ν_r + d_q ⊙ |ν_r| ⊙ ν_r with d = −(X_u …) ≥ 0, each translational term
+taken at its own drag centre (the centroid of the hull's shadow for flow along that axis, as the
+analysis reports it), rotational terms as pure moments. Lift in the vertical plane: when the design
+gives a C_L(α) table (α = atan2(w_r, |u_r|)), the part of D's force normal to the flow is topped up
+or cut back to the table's lift, so the total lift is the table's. Drag along the flow is D's: the drag
+table describes the same physics, and counting both would count it twice. Without a table, lift is
+what D gives (``scalars[2]`` = 0 then).
 
 Restoring: g(q) = −[f_g + f_b; r_g × f_g + r_b × f_b] with f_g = Rᵀ[0, 0, W], f_b = −Rᵀ[0, 0, B]
 (Fossen 2021, Eq. 4.6, written with the rotation matrix instead of Euler angles).
@@ -139,6 +142,7 @@ def state_derivative(
     scalars: np.ndarray,
     r_g: np.ndarray,
     r_b: np.ndarray,
+    drag_centres: np.ndarray,
     current_ned: np.ndarray,
     table_alpha: np.ndarray,
     table_cl: np.ndarray,
@@ -207,10 +211,24 @@ def state_derivative(
     t3 -= (vr * a2 - wr * a1) + (qq * c2 - r * c1)
     t4 -= (wr * a0 - ur * a2) + (r * c0 - p * c2)
     t5 -= (ur * a1 - vr * a0) + (p * c1 - qq * c0)
-    # Damping, relative velocity.
-    t0 -= (d_lin[0] + d_quad[0] * abs(ur)) * ur
-    t1 -= (d_lin[1] + d_quad[1] * abs(vr)) * vr
-    t2 -= (d_lin[2] + d_quad[2] * abs(wr)) * wr
+    # Damping, relative velocity, each translational part at its own drag centre c_k (the centroid of
+    # the shadow for flow along e_k), so thrust that misses the drag line leaves the moment it should.
+    cx0, cx1, cx2 = drag_centres[0, 0], drag_centres[0, 1], drag_centres[0, 2]
+    cy0, cy2 = drag_centres[1, 0], drag_centres[1, 2]
+    cz0, cz1 = drag_centres[2, 0], drag_centres[2, 1]
+    vx = ur + qq * cx2 - r * cx1  # (v_r + ω × c_x)·e_x
+    vy = vr + r * cy0 - p * cy2  # (v_r + ω × c_y)·e_y
+    vz = wr + p * cz1 - qq * cz0  # (v_r + ω × c_z)·e_z
+    fx = -(d_lin[0] + d_quad[0] * abs(vx)) * vx
+    fy = -(d_lin[1] + d_quad[1] * abs(vy)) * vy
+    fz = -(d_lin[2] + d_quad[2] * abs(vz)) * vz
+    t0 += fx
+    t1 += fy
+    t2 += fz
+    # c × F for F along each axis: c_x × (fx·e_x), c_y × (fy·e_y), c_z × (fz·e_z).
+    t3 += -cy2 * fy + cz1 * fz
+    t4 += cx2 * fx - cz0 * fz
+    t5 += -cx1 * fx + cy0 * fy
     t3 -= (d_lin[3] + d_quad[3] * abs(p)) * p
     t4 -= (d_lin[4] + d_quad[4] * abs(qq)) * qq
     t5 -= (d_lin[5] + d_quad[5] * abs(r)) * r
@@ -225,15 +243,23 @@ def state_derivative(
     t3 += (r_g[1] * gz - r_g[2] * gy) + (r_b[1] * bz - r_b[2] * by)
     t4 += (r_g[2] * gx - r_g[0] * gz) + (r_b[2] * bx - r_b[0] * bz)
     t5 += (r_g[0] * gy - r_g[1] * gx) + (r_b[0] * by - r_b[1] * bx)
-    # Lift in the vertical plane, acting at the centre of buoyancy.
+    # Lift in the vertical plane from the C_L table, acting at the surge drag centre. D(ν_r) above
+    # already pushes normal to the flow (its per-axis terms are not parallel to ν_r); only the table's
+    # excess over that is added, so the total lift is the table's and nothing is counted twice.
     lift = scratch[0:2]
-    lift_force(ur, wr, scalars[2], table_alpha, table_cl, lift)
-    lx, lz = lift[0], lift[1]
-    t0 += lx
-    t2 += lz
-    t3 += r_b[1] * lz
-    t4 += r_b[2] * lx - r_b[0] * lz
-    t5 -= r_b[1] * lx
+    if scalars[2] > 0.0:
+        lift_force(ur, wr, scalars[2], table_alpha, table_cl, lift)
+        speed = math.sqrt(ur * ur + wr * wr)
+        if speed > 1e-9:
+            s_u = 1.0 if ur >= 0.0 else -1.0
+            nx, nz = s_u * wr / speed, -abs(ur) / speed  # unit normal along which positive lift acts
+            along = fx * nx + fz * nz
+            lx, lz = lift[0] - along * nx, lift[1] - along * nz
+            t0 += lx
+            t2 += lz
+            t3 += cx1 * lz
+            t4 += cx2 * lx - cx0 * lz
+            t5 -= cx1 * lx
     # + M_A·ν̇_c with ν̇_c = [−ω × v_c^b; 0].
     e0 = -(qq * vc2 - r * vc1)
     e1 = -(r * vc0 - p * vc2)

@@ -39,9 +39,11 @@ class SimModel:
     d_quad: np.ndarray
     """(6,) quadratic damping, positive: −[X_u|u|, …]."""
     scalars: np.ndarray
-    """[W (N), B (N), ½ρ·A_ref (kg/m)]."""
+    """[W (N), B (N), ½ρ·A_ref (kg/m), 0 when the design gives no lift table]."""
     r_g: np.ndarray
     r_b: np.ndarray
+    drag_centres: np.ndarray
+    """(3, 3): row k is where the drag for flow along axis k acts (the centroid of that shadow)."""
     current_ned: np.ndarray
     table_alpha: np.ndarray
     """Lift table angles (rad), increasing, ≥ 0."""
@@ -79,9 +81,12 @@ class SimModel:
             m_inv=_frozen(np.linalg.inv(mass)),
             d_lin=_frozen(-analysis.linear_damping),
             d_quad=_frozen(-analysis.quadratic_damping),
-            scalars=_frozen(np.array([hs.weight_n, hs.buoyancy_n, 0.5 * d.water.density_kg_m3 * ref_area])),
+            # Lift from a table only when the design gives one (see dynamics); otherwise D(ν_r) alone.
+            scalars=_frozen(np.array([hs.weight_n, hs.buoyancy_n,
+                                      0.5 * d.water.density_kg_m3 * ref_area if analysis.lift_drag_given else 0.0])),
             r_g=_frozen(analysis.mass.centre_of_gravity_m),
             r_b=_frozen(analysis.centre_of_buoyancy_m),
+            drag_centres=_frozen(analysis.hull.drag_centres_m),
             current_ned=_frozen(np.array(d.water.current_ned_m_s)),
             table_alpha=_frozen(np.radians(table.alpha_deg)),
             table_cl=_frozen(np.array(table.lift_coefficient)),
@@ -112,4 +117,4 @@ class SimModel:
     def dynamics_args(self) -> tuple[np.ndarray, ...]:
         """Return the arrays in the order ``state_derivative`` takes them after (x, f_cmd, tau_ext)."""
         return (self.m_rb, self.m_a, self.m_inv, self.d_lin, self.d_quad, self.scalars, self.r_g, self.r_b,
-                self.current_ned, self.table_alpha, self.table_cl, self.b, self.f_min, self.f_max, self.time_constant)
+                self.drag_centres, self.current_ned, self.table_alpha, self.table_cl, self.b, self.f_min, self.f_max, self.time_constant)

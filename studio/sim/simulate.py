@@ -21,7 +21,7 @@ from studio.physics.allocation import DOF_NAMES
 from studio.physics.quaternion import quat_from_euler, quat_to_euler, rotation_matrix
 from studio.sim.allocator import BoundedAllocator, fwork_size, iwork_size
 from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, run_closed_loop
-from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
+from studio.sim.control import CRUISE_SPEED_M_S, MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
 from studio.sim.integrator import initial_state
 from studio.sim.metrics import step_metrics
 from studio.sim.model import SimModel
@@ -175,7 +175,11 @@ def simulate(
     model = model or SimModel.from_analysis(analysis)
     if current_ned_m_s is not None:
         model = model.with_current(_vector("current", current_ned_m_s, 3))
-    gains = gains or Gains.from_model(model.mass_matrix, model.d_lin, model.m_a)
+    if gains is None:
+        # Size the Munk compensation for the water speed this run will see: holding station in a
+        # 1.2 m/s current needs pitch and yaw stiffness a 0.6 m/s design would not have.
+        cruise = max(CRUISE_SPEED_M_S, 1.1 * float(np.linalg.norm(model.current_ned)))
+        gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=cruise)
 
     x0 = initial_state(model.n_thrusters, position_m=_vector("initial_position_m", initial_position_m, 3),
                        quaternion=quat_from_euler(*_vector("initial_rpy_rad", initial_rpy_rad, 3)),
@@ -249,7 +253,8 @@ def simulate(
         "final_attitude_rpy_rad": rpy[-1].tolist(),
         "final_velocity_body": nu[-1].tolist(),
         "mean_velocity_last_1s": nu[max(0, k - int(round(1.0 / dt))):].mean(axis=0).tolist(),
-        "max_thrust_fraction": float(np.max(np.abs(states[:, 13:]) / np.maximum(model.f_max, -model.f_min), initial=0.0)),
+        "max_thrust_fraction": float(np.max(np.abs(states[:, 13:]) / np.maximum(
+            np.where(states[:, 13:] >= 0.0, model.f_max, -model.f_min), 1e-12), initial=0.0)),
         "current_ned_m_s": model.current_ned.tolist(),
     }
     # Open-loop stability at the run's operating speed: its final speed through the water.
