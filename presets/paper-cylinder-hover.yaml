@@ -18,8 +18,8 @@
 #   below the CB.
 # - Hydrodynamics: none given. paper-oval-hover's calibrated surge damping and its lift/drag table belong
 #   to the oval, so this preset lets the hull-based estimates apply: strip-theory added mass (Lamb's
-#   spheroid in surge), Fossen's time-constant linear damping, Hoerner's drag coefficients and the
-#   cross-flow lift table.
+#   spheroid in surge), Fossen's time-constant linear damping and Hoerner's drag coefficients; with no
+#   lift table, lift is what the damping terms give and no stall angle is claimed.
 # - Analysis warnings: none expected (full rank 6, every single thruster loss keeps rank 6).
 schema_version: 1
 name: paper-cylinder-hover

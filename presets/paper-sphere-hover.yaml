@@ -18,9 +18,9 @@
 #   puts the CG about 10 mm below the CB.
 # - Hydrodynamics: none given. paper-oval-hover's calibrated surge damping and its lift/drag table belong
 #   to the oval, so this preset lets the hull-based estimates apply: Lamb's added mass of a sphere,
-#   Fossen's time-constant linear damping, Hoerner's drag coefficients and the cross-flow lift table.
-#   That table is a slender-body estimate: a sphere has no lift by symmetry, so its C_L(α) (and the
-#   "stall angle" of 55°, the peak of sin²α·cos α) means nothing here.
+#   Fossen's time-constant linear damping and Hoerner's drag coefficients. With no lift table the
+#   simulator's lift is what the damping terms give and no stall angle is claimed; the per-axis
+#   (diagonal) quadratic damping leaves a small spurious lift at oblique flow that a real sphere lacks.
 # - Analysis warnings: none expected (full rank 6, every single thruster loss keeps rank 6).
 schema_version: 1
 name: paper-sphere-hover
