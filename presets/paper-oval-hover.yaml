@@ -19,8 +19,10 @@
 #   X_u = −0.87 N·s/m is the time-constant estimate −(m − X_udot)/20 s; then X_u|u| = −2.959 kg/m.
 # - Lift/drag tables: the paper's Figs. 12–14 — C_D grows 7.82, 32, 48, 91, 123 % from 0° to 10…50°; C_L
 #   grows 41, 156, 203, 214 % from 10° to 20…50°, with the stall between 15° and 20°. C_D(0) = 0.1041 on
-#   V^(2/3) follows from X_u|u|; C_L(10°) = 0.0638 is the viscous cross-flow estimate for this hull (the
-#   paper prints no absolute value); C_L(15°) = 1.6·C_L(10°) is read off the shape of Fig. 12.
+#   V^(2/3) follows from X_u|u|; C_L(10°) = 0.0638 is the viscous cross-flow estimate for this hull,
+#   C_dc·(A_plan/V^(2/3))·sin²α·cos α with C_dc = 1.2 (Allen & Perkins 1951, NACA TR 1048), since the paper
+#   prints no absolute value; C_L(15°) = 1.6·C_L(10°) is read off the shape of Fig. 12. In simulation the
+#   lift follows this table; drag comes from the damping terms (the C_D column is for reference).
 schema_version: 1
 name: paper-oval-hover
 description: The paper's 6-DoF hovering AUV — 13.6 L oval hull, neutrally buoyant, 50 m rating, 8 thrusters
