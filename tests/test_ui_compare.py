@@ -34,3 +34,17 @@ def test_save_as_preset_writes_a_sourced_user_preset_and_refuses_bad_names(tmp_p
     with pytest.raises(DesignError, match="lower-case"):
         save_as_preset(design, "My ROV!", user_dir=user, shipped_dir=PRESETS_DIR)
     assert sorted(p.name for p in user.iterdir()) == ["my-rov.yaml"]
+
+
+def test_export_file_names_and_refuses_unknown_formats() -> None:
+    from studio.analysis import analyze
+    from studio.ui.export_panel import FORMAT_HELP, export_file
+
+    from studio.io.exports import EXPORT_FORMATS
+
+    a = analyze(load_preset())
+    assert set(FORMAT_HELP) == set(EXPORT_FORMATS)  # every format is explained in the menu
+    name, data = export_file(a, "csv")
+    assert name == "paper-oval-hover.csv" and data.startswith(b"dof,")
+    with pytest.raises(DesignError, match="format"):
+        export_file(a, "dxf")

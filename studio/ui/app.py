@@ -1,8 +1,8 @@
 """The studio's viewer: the design in a viser scene with its analysis beside it.
 
 This version shows a design and its analysis: the hull, body axes, thrusters with their thrust axes
-and names, CG and CB; an Analysis tab with the full report; and a Compare tab that compares the open
-design with any presets and saves it as a preset. Dragging thrusters, the live simulation and file
+and names, CG and CB; an Analysis tab with the full report; a Compare tab that compares the open
+design with any presets and saves it as a preset; and an Export tab (the download menu). Dragging thrusters, the live simulation and file
 upload/download belong to the studio issue (#4) and are not here yet.
 """
 
@@ -20,6 +20,7 @@ from studio.design import Design
 from studio.presets import PRESETS_DIR, USER_PRESETS_DIR
 from studio.report import text_report
 from studio.ui.compare_panel import ComparePanel, build_compare_panel
+from studio.ui.export_panel import ExportPanel, build_export_panel
 
 __all__ = ["SceneHandles", "build_scene", "serve"]
 
@@ -36,6 +37,7 @@ class SceneHandles:
     thrusters: viser.ArrowsHandle
     report: viser.GuiMarkdownHandle
     compare: ComparePanel
+    export: ExportPanel
 
 
 def _thrust_segments(design: Design) -> np.ndarray:
@@ -78,7 +80,9 @@ def build_scene(server: viser.ViserServer, analysis: Analysis, *, presets_dir: P
     with tabs.add_tab("Compare"):
         compare = build_compare_panel(server.gui, lambda: design, presets_dir=presets_dir,
                                       user_dir=user_presets_dir)
-    return SceneHandles(hull=hull, thrusters=arrows, report=report, compare=compare)
+    with tabs.add_tab("Export"):
+        export = build_export_panel(server.gui, lambda: analysis)
+    return SceneHandles(hull=hull, thrusters=arrows, report=report, compare=compare, export=export)
 
 
 def serve(design: Design, *, host: str = "127.0.0.1", port: int = 8080, design_path: str | None = None,

@@ -1,0 +1,65 @@
+"""The studio's download menu: the open design in every export format (``studio.io.exports``)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import viser
+
+from studio.analysis import Analysis
+from studio.errors import DesignError
+from studio.io.exports import EXPORT_FORMATS, EXPORT_SUFFIXES, export_design
+
+__all__ = ["ExportPanel", "build_export_panel", "export_file"]
+
+#: What each format is for, shown beside the menu.
+FORMAT_HELP = {
+    "yaml": "the design file (loads back into the studio)",
+    "csv": "allocation matrix B, body frame FRD",
+    "tam-yaml": "uuv_simulator thruster manager TAM.yaml (FLU frame)",
+    "ardusub": "ArduSub add_motor_raw_6dof factors (C++ snippet)",
+    "ardusub-json": "ArduSub motor factors as JSON",
+    "glb": "vehicle mesh, hull + thrusters (glTF binary)",
+    "stl": "vehicle mesh as one STL, metres",
+}
+
+
+@dataclass(frozen=True)
+class ExportPanel:
+    """Handles of the export controls."""
+
+    fmt: viser.GuiDropdownHandle
+    download: viser.GuiButtonHandle
+    status: viser.GuiMarkdownHandle
+
+
+def export_file(analysis: Analysis, fmt: str) -> tuple[str, bytes]:
+    """Return (file name, content) of the open design in ``fmt``."""
+    if fmt not in EXPORT_FORMATS:
+        raise DesignError("format", f"must be one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
+    return f"{analysis.design.name}{EXPORT_SUFFIXES[fmt]}", export_design(analysis, fmt)
+
+
+def build_export_panel(gui: viser.GuiApi, current: Callable[[], Analysis]) -> ExportPanel:
+    """Add the download menu to ``gui``; each click sends the file to the tab that clicked."""
+    fmt = gui.add_dropdown("format", EXPORT_FORMATS, initial_value="yaml")
+    download = gui.add_button("Download")
+    status = gui.add_markdown(FORMAT_HELP["yaml"])
+
+    @fmt.on_update
+    def _(_event) -> None:
+        status.content = FORMAT_HELP[fmt.value]
+
+    @download.on_click
+    def _(event) -> None:
+        try:
+            name, data = export_file(current(), fmt.value)
+        except DesignError as err:
+            status.content = f"**Not exported:** {err}"
+            return
+        if event.client is not None:
+            event.client.send_file_download(name, data, save_immediately=True)
+        status.content = f"Sent `{name}` ({len(data)} bytes): {FORMAT_HELP[fmt.value]}."
+
+    return ExportPanel(fmt, download, status)
