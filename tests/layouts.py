@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from hypothesis import strategies as st
 
 C45 = math.sqrt(0.5)
 L_REF_M = 0.3
@@ -72,3 +73,32 @@ HEAVY_B = np.hstack(
         ),
     ]
 )
+
+
+@st.composite
+def layouts(draw: st.DrawFn, max_n: int = 10) -> tuple[np.ndarray, np.ndarray]:
+    """Thruster positions (N, 3) in m and unit directions (N, 3), optionally planar.
+
+    Coordinates and direction components below 1 mm (1e-3) are snapped to exactly 0: exact
+    symmetries (a thruster on the centre line) are kept, while "almost symmetric" layouts, where rank
+    and reachability sit within rounding of any threshold and the LP oracle's own 1e-7 tolerance,
+    are left out.
+    """
+    n = draw(st.integers(1, max_n))
+    coord = st.floats(-0.5, 0.5, allow_nan=False)
+    positions = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=n, max_size=n)))
+    positions[np.abs(positions) < 1e-3] = 0.0
+    angle = st.floats(-math.pi, math.pi, allow_nan=False)
+    angles = np.array(draw(st.lists(st.tuples(angle, angle), min_size=n, max_size=n)))
+    polar, azimuth = angles[:, 0], angles[:, 1]
+    directions = np.stack(
+        [np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)], axis=1
+    )
+    if draw(st.booleans()):
+        # Everything in the z = 0 plane: a structurally rank-deficient layout.
+        positions[:, 2] = 0.0
+        directions[:, 2] = 0.0
+    directions[np.abs(directions) < 1e-3] = 0.0
+    directions[np.linalg.norm(directions, axis=1) < 1e-3] = [1.0, 0.0, 0.0]
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    return positions, directions

@@ -23,6 +23,7 @@ from studio.physics.allocation import (
 from studio.physics.envelope import wrench_envelope
 
 from .layouts import (
+    layouts,
     L_REF_M,
     FOUR_POSITIONS_M,
     FOUR_DIRECTIONS,
@@ -296,35 +297,6 @@ def test_n_minus_one_matches_direct_recomputation_on_random_layouts(seed):
 
 # ----------------------------------------------------------------------------------------------------
 # Properties
-
-
-@st.composite
-def layouts(draw: st.DrawFn, max_n: int = 10) -> tuple[np.ndarray, np.ndarray]:
-    """Thruster positions (N, 3) in m and unit directions (N, 3), optionally planar.
-
-    Coordinates and direction components below 1 mm (1e-3) are snapped to exactly 0: exact
-    symmetries (a thruster on the centre line) are kept, while "almost symmetric" layouts, where rank
-    and reachability sit within rounding of any threshold and the LP oracle's own 1e-7 tolerance,
-    are left out.
-    """
-    n = draw(st.integers(1, max_n))
-    coord = st.floats(-0.5, 0.5, allow_nan=False)
-    positions = np.array(draw(st.lists(st.tuples(coord, coord, coord), min_size=n, max_size=n)))
-    positions[np.abs(positions) < 1e-3] = 0.0
-    angle = st.floats(-math.pi, math.pi, allow_nan=False)
-    angles = np.array(draw(st.lists(st.tuples(angle, angle), min_size=n, max_size=n)))
-    polar, azimuth = angles[:, 0], angles[:, 1]
-    directions = np.stack(
-        [np.sin(polar) * np.cos(azimuth), np.sin(polar) * np.sin(azimuth), np.cos(polar)], axis=1
-    )
-    if draw(st.booleans()):
-        # Everything in the z = 0 plane: a structurally rank-deficient layout.
-        positions[:, 2] = 0.0
-        directions[:, 2] = 0.0
-    directions[np.abs(directions) < 1e-3] = 0.0
-    directions[np.linalg.norm(directions, axis=1) < 1e-3] = [1.0, 0.0, 0.0]
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    return positions, directions
 
 
 def clear_rank_gap(B: np.ndarray, length_m: float = L_REF_M) -> bool:
