@@ -29,14 +29,17 @@ def run_closed_loop(
     x0, dt, mode, wrench_steps, target_pos, target_q, kp, kd, ki, integral_limit,
     m_rb, m_a, m_inv, d_lin, d_quad, scalars, r_g, r_b, drag_centres, current_ned, table_alpha, table_cl, b, f_min,
     f_max, time_constant,
-    h, btw, eps, max_iter, max_refine, fwork, iwork,
+    h, btw, eps, max_iter, max_refine, fwork, iwork, integral, f_cmd, alloc_state,
     states, f_cmd_out, tau_cmd_out, residual_out,
 ):
     """Run ``states.shape[0] − 1`` steps from ``x0``; return (steps done, status).
 
     ``wrench_steps`` (K or 1, 6) is the scheduled wrench (open loop) or the commanded forces and
     extra moments (attitude hold). ``fwork``/``iwork`` are the allocator's work arrays
-    (``allocator.fwork_size(N)``, ``allocator.iwork_size(N)``). Outputs: ``states`` (K + 1, 13 + N), ``f_cmd_out`` (K, N),
+    (``allocator.fwork_size(N)``, ``allocator.iwork_size(N)``). ``integral`` (6,), ``f_cmd`` (N,) and
+    ``alloc_state`` (N, int64) carry the controller's integrals, the last thrust command (the
+    allocator's warm start) and its active set from one call to the next, so a live simulation can
+    run in chunks exactly as in one piece; pass zeros to start fresh. Outputs: ``states`` (K + 1, 13 + N), ``f_cmd_out`` (K, N),
     ``tau_cmd_out`` (K, 6), ``residual_out`` (K, 6). A run that diverges or whose allocation fails
     stops at that step; the outputs past the returned count are not meaningful.
     """
@@ -45,19 +48,16 @@ def run_closed_loop(
     states[0, :] = x0
     work = np.empty((6, max(x0.shape[0], 48)))
     ctrl_scratch = np.empty(32)
-    integral = np.zeros(6)
     tau = np.empty(6)
     zero_ext = np.zeros(6)
-    f_cmd = np.zeros(n)
-    state = np.zeros(n, dtype=np.int64)
     for k in range(n_steps):
         x = states[k]
         kw = k if wrench_steps.shape[0] > 1 else 0
         control_wrench(mode, x, wrench_steps[kw], target_pos, target_q, integral, kp, kd, ki, scalars, r_g, r_b, tau,
                        ctrl_scratch)
         # From the second step on H is the same, so the allocator may reuse its factorisation.
-        it = allocate_prepared(h, btw, eps, f_min, f_max, tau, f_cmd, state, fwork, iwork, max_iter, max_refine,
-                               k > 0)
+        it = allocate_prepared(h, btw, eps, f_min, f_max, tau, f_cmd, alloc_state, fwork, iwork, max_iter,
+                               max_refine, k > 0)
         if it < 0:
             return k, STATUS_ALLOCATOR_FAILED
         shortfall = 0.0

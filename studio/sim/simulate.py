@@ -208,6 +208,7 @@ def simulate(
         x0, dt, mode, steps, target_pos, target_q, gains.kp, gains.kd, gains.ki, integral_limit,
         *model.dynamics_args(), h, btw, eps, allocator.max_iterations, allocator.max_refinements,
         np.zeros(fwork_size(n)), np.zeros(iwork_size(n), dtype=np.int64),
+        np.zeros(6), np.zeros(n), np.zeros(n, dtype=np.int64),
         states, f_cmd, tau_cmd, residual,
     )
     k = done + 1  # samples that are valid
