@@ -199,9 +199,10 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; a bad design prints its error and exits with status 2."""
     parser = _parser()
     argv = _join_vector_values(sys.argv[1:] if argv is None else list(argv))
+    # Plain `auv-studio` (or `auv-studio --port 9000`) is `auv-studio serve …`.
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        argv = ["serve", *argv]
     args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["serve", *argv])
     try:
         return args.run(args)
     except DesignError as err:

@@ -1,4 +1,5 @@
-"""One headless Debian chromium per test session, driven by Playwright (never `playwright install`)."""
+"""One headless Debian chromium per test session, driven by Playwright (never `playwright install`),
+and one studio server per test module."""
 
 from __future__ import annotations
 
@@ -6,6 +7,9 @@ import shutil
 from collections.abc import Iterator
 
 import pytest
+import viser
+
+from studio.presets import PRESETS_DIR, load_preset
 
 CHROMIUM_ARGS = [
     "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -38,3 +42,30 @@ def page(browser) -> Iterator[object]:
     p = context.new_page()
     yield p
     context.close()
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    """A studio on the default preset, with its own copy of the presets and its own working file."""
+    from studio.ui.session import DesignSession
+    from studio.ui.studio import Studio
+
+    root = tmp_path_factory.mktemp("studio")
+    presets = root / "presets"
+    presets.mkdir()
+    for p in PRESETS_DIR.glob("*.yaml"):
+        shutil.copy(p, presets / p.name)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    session = DesignSession(load_preset(), working_file=root / "work.yaml")
+    st = Studio(server, session, presets_dir=presets, user_presets_dir=presets / "user")
+    st.url = f"http://127.0.0.1:{server.get_port()}"
+    st.preset_copy = presets
+    yield st
+    st.close()
+    server.stop()
+
+
+def open_studio(page, studio) -> None:
+    """Load the studio page and wait until it is connected."""
+    page.goto(studio.url)
+    page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)

@@ -3,33 +3,18 @@
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import numpy as np
-import pytest
-import viser
 
-from studio.analysis import analyze
-from studio.presets import load_preset
-from studio.ui.app import build_scene
-
-SHOTS = Path(__file__).resolve().parents[2] / "docs"
+from .conftest import open_studio
 
 
-@pytest.fixture(scope="module")
-def studio_url():
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    build_scene(server, analyze(load_preset()))
-    yield f"http://127.0.0.1:{server.get_port()}"
-    server.stop()
-
-
-def test_page_connects_shows_the_analysis_and_renders_the_hull(page, studio_url) -> None:
+def test_page_connects_shows_the_analysis_and_renders_the_hull(page, studio) -> None:
     from PIL import Image
 
-    page.goto(studio_url)
-    page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
-    page.get_by_text("rank 6", exact=False).first.wait_for(timeout=60_000)
+    open_studio(page, studio)
+    page.get_by_role("tab", name="Analysis").click()
+    page.wait_for_function("() => document.body.innerText.includes('rank 6')", timeout=60_000)
     page.wait_for_function(
         "() => window.__viserMutable && window.__viserMutable.nodeRefFromName['/vehicle/hull'] !== undefined",
         timeout=60_000,

@@ -1,0 +1,326 @@
+"""The one open design shared by every browser tab: current design, its analysis, undo/redo, autosave.
+
+Every tab of the studio edits the same vehicle, and viser runs GUI callbacks on a thread pool, so all
+state lives here behind one re-entrant lock. A change is all-or-nothing: the new design is checked
+against its hull (``check_design``) and analysed before anything is touched, then written atomically to
+the working file, and only then made current; a ``DesignError`` anywhere leaves the design, the history
+and the file exactly as they were. Listeners are told of each change, in order, while the lock is held,
+so each sees the state that change produced.
+
+The working file is what makes a browser refresh or a server restart resume where the designer was:
+``DesignSession.resume`` opens it again, or falls back (keeping a corrupt file aside for inspection).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import logging
+import os
+import threading
+from collections import deque
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+from studio.analysis import Analysis, analyze
+from studio.checks import check_design
+from studio.design import Design, Hull
+from studio.errors import DesignError
+from studio.geometry.mesh_io import mesh_from_bytes
+from studio.io.design_yaml import load_design, loads, save_design
+
+__all__ = ["MAX_UNDO_STEPS", "MESH_DIR_NAME", "DesignSession", "Listener"]
+
+log = logging.getLogger(__name__)
+
+#: How many changes can be undone; older ones are forgotten first.
+MAX_UNDO_STEPS = 200
+#: Uploaded hull meshes are stored in this folder beside the working file.
+MESH_DIR_NAME = "meshes"
+
+Listener = Callable[["DesignSession", str], None]
+
+
+class DesignSession:
+    """Hold the open design, its cached analysis and its undo/redo history, safely across threads.
+
+    Parameters
+    ----------
+    design : Design
+        The design to start from; it is checked against its hull like any edit.
+    working_file : Path
+        The YAML file the session autosaves to after every change (and once on creation).
+    autosave : bool
+        Write ``working_file`` after every change; off, the session never writes the design.
+
+    Raises
+    ------
+    DesignError
+        If ``design`` fails ``check_design`` or cannot be analysed, or the working file cannot be written.
+    """
+
+    def __init__(self, design: Design, *, working_file: Path, autosave: bool = True) -> None:
+        self._lock = threading.RLock()
+        self._working_file = Path(working_file).resolve()
+        self._autosave = autosave
+        analysis = self._validated(design)
+        self._design = design
+        self._analysis = analysis
+        self._revision = 0
+        # Each entry is (design, label of the change that left it / leads back to it).
+        self._undo: deque[tuple[Design, str]] = deque(maxlen=MAX_UNDO_STEPS)
+        self._redo: list[tuple[Design, str]] = []
+        self._listeners: list[Listener] = []
+        # Written at once so the working file always holds the current design, even before the first
+        # edit (after a fallback it replaces the missing or corrupt file).
+        self._save(design)
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def design(self) -> Design:
+        """The current design."""
+        with self._lock:
+            return self._design
+
+    @property
+    def analysis(self) -> Analysis:
+        """The analysis of the current design, computed once per change."""
+        with self._lock:
+            return self._analysis
+
+    @property
+    def revision(self) -> int:
+        """A counter that increases by one on every change (edit, undo, redo, open)."""
+        with self._lock:
+            return self._revision
+
+    @property
+    def working_file(self) -> Path:
+        """The file the session autosaves to (absolute)."""
+        return self._working_file
+
+    @property
+    def can_undo(self) -> bool:
+        """Whether there is a change to undo."""
+        with self._lock:
+            return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        """Whether there is an undone change to redo."""
+        with self._lock:
+            return bool(self._redo)
+
+    @property
+    def history_labels(self) -> tuple[str, ...]:
+        """Labels of the changes that can be undone, oldest first (the last is undone next)."""
+        with self._lock:
+            return tuple(label for _, label in self._undo)
+
+    @property
+    def redo_labels(self) -> tuple[str, ...]:
+        """Labels of the undone changes, the one redone next first."""
+        with self._lock:
+            return tuple(label for _, label in reversed(self._redo))
+
+    # ---------------------------------------------------------------- changes
+
+    def apply(self, new_design: Design, *, label: str) -> Design:
+        """Make ``new_design`` current as one undoable step labelled ``label`` and return it.
+
+        The design is checked against its hull and analysed first; on ``DesignError`` nothing changes
+        and the error is re-raised. A design equal to the current one is not a change (no step, no
+        notification), so a GUI that echoes a value back does not fill the history.
+        """
+        if not isinstance(new_design, Design):
+            raise TypeError(f"apply needs a Design, got {type(new_design).__name__}")
+        if not isinstance(label, str) or not label.strip():
+            raise ValueError(f"label must be a non-empty string, got {label!r}")
+        with self._lock:
+            if new_design == self._design:
+                return self._design
+            analysis = self._validated(new_design)
+            self._save(new_design)
+            self._undo.append((self._design, label))
+            self._redo.clear()
+            self._commit(new_design, analysis, label)
+            return new_design
+
+    def edit(self, fn: Callable[[Design], Design], *, label: str) -> Design:
+        """Apply ``fn(current)`` as one step; ``fn`` runs under the lock, so concurrent edits never race.
+
+        A ``DesignError`` raised by ``fn`` itself (a dataclass rejecting a field) changes nothing either.
+        """
+        with self._lock:
+            return self.apply(fn(self._design), label=label)
+
+    def undo(self) -> bool:
+        """Go back one step; return False when there is nothing to undo."""
+        with self._lock:
+            if not self._undo:
+                return False
+            previous, label = self._undo[-1]
+            analysis = self._analysis_of(previous)
+            self._save(previous)
+            self._undo.pop()
+            self._redo.append((self._design, label))
+            self._commit(previous, analysis, f"undo {label}")
+            return True
+
+    def redo(self) -> bool:
+        """Redo the last undone step; return False when there is nothing to redo."""
+        with self._lock:
+            if not self._redo:
+                return False
+            following, label = self._redo[-1]
+            analysis = self._analysis_of(following)
+            self._save(following)
+            self._redo.pop()
+            self._undo.append((self._design, label))
+            self._commit(following, analysis, f"redo {label}")
+            return True
+
+    def load_text(self, text: str | bytes, *, base_dir: Path) -> Design:
+        """Open a design from YAML text (or uploaded UTF-8 bytes) as one undoable step, "open NAME".
+
+        Mesh paths in the file resolve against ``base_dir``. A file that is not UTF-8, not valid YAML or
+        not a valid design raises ``DesignError`` and changes nothing.
+        """
+        if isinstance(text, (bytes, bytearray, memoryview)):
+            try:
+                text = bytes(text).decode("utf-8")
+            except UnicodeDecodeError as err:
+                raise DesignError(
+                    "upload", f"is not UTF-8 text (byte {err.start}: {err.reason}); upload a design YAML file"
+                ) from None
+        design = loads(text, base_dir=base_dir, check=True)
+        return self.apply(design, label=f"open {design.name}")
+
+    def replace_hull_mesh(self, data: bytes, *, file_name: str, scale_m_per_unit: float) -> Design:
+        """Make an uploaded mesh the hull (keeping its centre) as one undoable step.
+
+        The mesh is checked (``mesh_from_bytes``, errors name ``hull.file``) before anything is written,
+        then stored beside the working file as ``meshes/<stem>-<sha256 prefix><suffix>``. The content
+        hash in the name means a path always holds the same bytes, so earlier designs in the history
+        keep their own hull and the hull-model cache (keyed by path) never serves a stale mesh.
+        """
+        name = Path(str(file_name)).name  # Drop any folders a browser or a crafted request put in.
+        suffix = Path(name).suffix
+        if not Path(name).stem or not suffix:
+            raise DesignError("hull.file", f"uploaded file name {file_name!r} needs a name and an extension "
+                              "such as .stl")
+        mesh_from_bytes(data, file_type=suffix, scale_m_per_unit=scale_m_per_unit, field="hull.file")
+        digest = hashlib.sha256(bytes(data)).hexdigest()[:12]
+        target = self._working_file.parent / MESH_DIR_NAME / f"{Path(name).stem}-{digest}{suffix.lower()}"
+        with self._lock:
+            current = self._design
+            hull = Hull(shape="mesh", file=str(target), scale_m_per_unit=float(scale_m_per_unit),
+                        centre_m=current.hull.centre_m)
+            created = not target.exists()
+            if created:
+                try:
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    _write_atomically(target, bytes(data))
+                except OSError as err:
+                    raise DesignError("hull.file", f"cannot store the mesh as {str(target)!r}: {err}") from None
+            try:
+                return self.apply(replace(current, hull=hull), label=f"replace hull with {name}")
+            except DesignError:
+                # The mesh is fine but the design is not (a thruster now inside the hull): leave no trace.
+                if created:
+                    target.unlink(missing_ok=True)
+                raise
+
+    # -------------------------------------------------------------- listeners
+
+    def subscribe(self, callback: Listener) -> Callable[[], None]:
+        """Call ``callback(session, label)`` after every change; return the function that unsubscribes."""
+        with self._lock:
+            self._listeners.append(callback)
+
+        def unsubscribe() -> None:
+            with self._lock:
+                if callback in self._listeners:
+                    self._listeners.remove(callback)
+
+        return unsubscribe
+
+    # ----------------------------------------------------------------- resume
+
+    @classmethod
+    def resume(cls, working_file: Path, *, fallback: Design, autosave: bool = True) -> DesignSession:
+        """Open the working file if it loads, else start from ``fallback``.
+
+        A missing file starts from ``fallback``. A file that cannot be read or is not a valid design is
+        renamed to ``<stem>.corrupt-<n>.yaml`` (the smallest free n), the reason is logged, and the
+        session starts from ``fallback``, so the designer's last file is never overwritten unseen.
+        """
+        path = Path(working_file)
+        if path.exists():
+            try:
+                design = load_design(path)
+            except DesignError as err:
+                kept = _keep_corrupt(path)
+                log.warning("working file %s does not load (%s); kept it as %s and opened %r instead",
+                            path, err, kept, fallback.name)
+            else:
+                return cls(design, working_file=path, autosave=autosave)
+        return cls(fallback, working_file=path, autosave=autosave)
+
+    # --------------------------------------------------------------- internal
+
+    def _validated(self, design: Design) -> Analysis:
+        """Check ``design`` against its hull and return its analysis; raise DesignError if it fails."""
+        check_design(design)
+        return analyze(design)
+
+    def _analysis_of(self, design: Design) -> Analysis:
+        """Return the analysis of a design that passed validation before (from the history)."""
+        return analyze(design)
+
+    def _save(self, design: Design) -> None:
+        """Autosave ``design``; an unwritable working file is a DesignError (nothing has changed yet)."""
+        if not self._autosave:
+            return
+        try:
+            self._working_file.parent.mkdir(parents=True, exist_ok=True)
+            save_design(design, self._working_file)
+        except OSError as err:
+            self._working_file.with_name(self._working_file.name + ".tmp").unlink(missing_ok=True)
+            raise DesignError("working_file", f"cannot save to {str(self._working_file)!r}: {err}") from None
+
+    def _commit(self, design: Design, analysis: Analysis, label: str) -> None:
+        """Make ``design`` current and tell the listeners (caller holds the lock)."""
+        self._design = design
+        self._analysis = analysis
+        self._revision += 1
+        for callback in tuple(self._listeners):
+            try:
+                callback(self, label)
+            except Exception:
+                # One broken panel must not stop the others from updating, nor undo the change.
+                log.exception("design listener %r failed after %r", callback, label)
+
+
+def _write_atomically(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file, so a failed write never leaves half a file."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        tmp.write_bytes(data)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def _keep_corrupt(path: Path) -> Path | None:
+    """Rename ``path`` to the first free ``<stem>.corrupt-<n>.yaml`` and return it (None if that fails)."""
+    n = 1
+    while (kept := path.with_name(f"{path.stem}.corrupt-{n}.yaml")).exists():
+        n += 1
+    try:
+        os.replace(path, kept)
+    except OSError as err:
+        log.warning("could not keep the corrupt working file %s aside: %s", path, err)
+        return None
+    return kept

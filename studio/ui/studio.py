@@ -1,0 +1,427 @@
+"""The browser studio: the open design in a viser scene, edited by dragging and by numbers, with the
+live analysis and the live 6-DoF simulation beside it.
+
+The studio holds handles, not physics. Every edit goes through the ``DesignSession`` (one design shared
+by all tabs, undoable, autosaved), every number comes from ``studio.analysis`` and the animation from
+``studio.ui.live`` on its own thread. Scene and GUI are the server's, so every connected tab sees the
+same design and the same edits.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+import threading
+from pathlib import Path
+
+import numpy as np
+import viser
+
+from studio.analysis import Analysis
+from studio.design import Thruster
+from studio.errors import DesignError
+from studio.geometry.surface import HullSurface, mirror_y, slide
+from studio.physics.allocation import DOF_NAMES
+from studio.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
+from studio.report import text_report
+from studio.ui.compare_panel import build_compare_panel
+from studio.ui.export_panel import build_export_panel
+from studio.ui.live import LiveFrame, LiveRunner, LiveSimulation
+from studio.ui.session import DesignSession
+
+__all__ = ["Studio", "problems_markdown"]
+
+log = logging.getLogger(__name__)
+
+HULL_RGBA = (80, 130, 210, 170)
+THRUST_RGB = np.array([230, 120, 30])
+SATURATED_RGB = np.array([220, 30, 30])
+ARROW_LENGTH_M = 0.08
+ARROW_PER_N_M = 0.004
+DIRECTION_MODES = ("free", "normal", "tangent", "fixed-x", "fixed-y", "fixed-z")
+
+
+def problems_markdown(a: Analysis) -> str:
+    """The problems of a layout in words, red for what breaks it and orange for what costs it."""
+    lines = []
+    for dof in a.allocation.uncontrollable_dofs:
+        lines.append(f"🔴 **{dof} cannot be controlled**")
+    for w in a.warnings:
+        if "cannot be controlled" in w:
+            continue
+        lines.append(f"🟠 {w}")
+    for loss in a.n_minus_one:
+        if loss.worst_capacity_ratio == 1.0:
+            lines.append(f"🟠 thruster {loss.name!r} adds nothing: removing it loses no capacity")
+    return "\n\n".join(lines) if lines else "🟢 no problems: all six DoF controlled, neutral, thrust through the drag centre"
+
+
+def _summary_markdown(a: Analysis) -> str:
+    hs = a.hydrostatics
+    cap = " · ".join(f"{d} {a.max_wrench[k, 0]:+.1f}/{a.max_wrench[k, 1]:+.1f}" for k, d in enumerate(DOF_NAMES))
+    offsets = ", ".join(f"{n} {al.offset_distance_m * 1e3:.1f} mm" if al.offset_distance_m is not None else f"{n} —"
+                        for n, al in zip(DOF_NAMES[:3], a.alignment))
+    cond = a.allocation.condition_number
+    return "\n\n".join([
+        f"**rank {a.allocation.rank}** · controllable: {', '.join(a.allocation.controllable_dofs) or 'none'}",
+        f"lost: {', '.join(a.allocation.uncontrollable_dofs) or 'none'} · condition "
+        f"{cond:.3g}" if math.isfinite(cond) else f"lost: {', '.join(a.allocation.uncontrollable_dofs)} · condition ∞",
+        f"max wrench (N, N·m): {cap}",
+        f"net buoyancy {hs.net_buoyancy_n:+.3f} N · neutral volume {hs.neutral_volume_m3 * 1e3:.3f} L · "
+        f"foam {hs.volume_change_for_neutral_m3 * 1e6:+.0f} cm³ / ballast {hs.ballast_for_neutral_kg * 1e3:+.0f} g",
+        f"BG {hs.metacentric_height_m * 1e3:+.1f} mm · periods roll "
+        f"{hs.roll_period_s or float('nan'):.2f} s, pitch {hs.pitch_period_s or float('nan'):.2f} s",
+        f"thrust–drag offsets: {offsets}",
+        "Re_V " + ", ".join(f"{re:.3g} @ {s:g} m/s" for s, re in a.reynolds_volumetric.items())
+        + f" · {a.pressure_at_max_depth_pa / 1e3:.0f} kPa at {a.design.water.max_depth_m:g} m",
+    ])
+
+
+class Studio:
+    """The studio on one viser server (see module doc)."""
+
+    def __init__(self, server: viser.ViserServer, session: DesignSession, *, presets_dir: Path = PRESETS_DIR,
+                 user_presets_dir: Path = USER_PRESETS_DIR, fps: float = 30.0) -> None:
+        self.server = server
+        self.session = session
+        self.presets_dir = presets_dir
+        self._lock = threading.RLock()
+        self._hull_key = None
+        self._surface: HullSurface | None = None
+        self._labels: dict[str, viser.LabelHandle] = {}
+        self._gizmos: dict[str, viser.TransformControlsHandle] = {}
+        self.selected: str = session.design.thrusters[0].name
+        scene = server.scene
+        scene.set_up_direction("-z")  # NED: the scene's up is −z, so body coordinates go in unchanged
+        scene.configure_default_lights(cast_shadow=False)
+        # Look at the vehicle from ahead, to starboard and above (NED: above is −z).
+        hull = session.analysis.hull
+        size = float(hull.extents_m.max())
+        server.initial_camera.look_at = tuple(hull.centroid_m)
+        server.initial_camera.position = tuple(hull.centroid_m + size * np.array([1.1, 1.0, -0.75]))
+        server.initial_camera.up = (0.0, 0.0, -1.0)
+        self.vehicle = scene.add_frame("/vehicle", show_axes=False)
+        scene.add_frame("/vehicle/axes", axes_length=0.15, axes_radius=0.004)
+        self.thrust_arrows = scene.add_arrows("/vehicle/thrusters", np.zeros((1, 2, 3)), THRUST_RGB,
+                                              shaft_radius=0.005, head_radius=0.012, head_length=0.02)
+        self.cg = scene.add_icosphere("/vehicle/cg", radius=0.012, color=(220, 40, 40), cast_shadow=False)
+        self.cb = scene.add_icosphere("/vehicle/cb", radius=0.012, color=(40, 90, 220), cast_shadow=False)
+        self.offsets = scene.add_line_segments("/vehicle/thrust-drag", np.zeros((3, 2, 3)), (200, 0, 160),
+                                               thickness=0.004)
+        self.trail = scene.add_line_segments("/trail", np.zeros((1, 2, 3)), (60, 60, 60), thickness=0.003)
+        self.current_arrow = scene.add_arrows("/current", np.zeros((1, 2, 3)), (0, 150, 200), shaft_radius=0.004,
+                                              head_radius=0.01, head_length=0.02)
+        self._build_gui(user_presets_dir)
+        self.live = LiveSimulation(session.analysis)
+        self.runner = LiveRunner(self.live, self._on_frame, fps=fps)
+        self._redraw(session.analysis)
+        session.subscribe(lambda _s, label: self._on_change(label))
+        self.runner.start()
+
+    # -- GUI ----------------------------------------------------------------------------------------
+    def _build_gui(self, user_presets_dir: Path) -> None:
+        gui = self.server.gui
+        with gui.add_folder("Edit"):
+            self.undo = gui.add_button("Undo")
+            self.redo = gui.add_button("Redo")
+            self.status = gui.add_markdown("")
+        tabs = gui.add_tab_group()
+        with tabs.add_tab("Thrusters"):
+            self.thruster_pick = gui.add_dropdown("thruster", self.session.design.thruster_names)
+            self.position = gui.add_vector3("position (m)", (0.0, 0.0, 0.0), step=0.001)
+            self.direction = gui.add_vector3("direction", (1.0, 0.0, 0.0), step=0.01)
+            self.direction_mode = gui.add_dropdown("direction on drag", DIRECTION_MODES, initial_value="free")
+            self.mirror = gui.add_checkbox("mirror port/starboard", False)
+            self.apply_numbers = gui.add_button("Apply numbers")
+            self.new_name = gui.add_text("name", "")
+            self.rename = gui.add_button("Rename")
+            self.duplicate = gui.add_button("Duplicate")
+            self.delete = gui.add_button("Delete")
+        with tabs.add_tab("Analysis"):
+            self.problems = gui.add_markdown("")
+            self.summary = gui.add_markdown("")
+            self.report = gui.add_markdown("")
+        with tabs.add_tab("Simulate"):
+            self.play = gui.add_button("Play")
+            self.pause = gui.add_button("Pause")
+            self.reset = gui.add_button("Reset")
+            self.speed = gui.add_slider("speed ×", 0.25, 4.0, 0.25, 1.0)
+            self.drive = gui.add_dropdown("drive", ("wrench, attitude held", "wrench, open loop", "pose target"),
+                                          initial_value="wrench, attitude held")
+            self.wrench = [gui.add_slider(f"{d} ({'N' if k < 3 else 'N·m'})", -20.0 if k < 3 else -5.0,
+                                          20.0 if k < 3 else 5.0, 0.1, 0.0) for k, d in enumerate(DOF_NAMES)]
+            self.target_pos = gui.add_vector3("target position (m, NED)", (1.0, 0.0, 0.0), step=0.05)
+            self.target_rpy = gui.add_vector3("target roll/pitch/yaw (°)", (0.0, 0.0, 0.0), step=1.0)
+            self.current = gui.add_vector3("current (m/s, NED)", tuple(self.session.design.water.current_ned_m_s),
+                                           step=0.05)
+            self.sim_status = gui.add_markdown("paused")
+        with tabs.add_tab("Compare"):
+            build_compare_panel(gui, lambda: self.session.design, presets_dir=self.presets_dir,
+                                user_dir=user_presets_dir)
+        with tabs.add_tab("Files"):
+            self.preset_pick = gui.add_dropdown("preset", tuple(preset_files(self.presets_dir, user_presets_dir)))
+            self.open_preset = gui.add_button("Open preset")
+            self.upload_design = gui.add_upload_button("Upload design YAML", mime_type="*/*")
+            self.upload_mesh = gui.add_upload_button("Upload hull mesh (STL/OBJ/GLB/PLY, metres)", mime_type="*/*")
+            self.files_status = gui.add_markdown("")
+            build_export_panel(gui, lambda: self.session.analysis)
+        self._wire()
+
+    def _wire(self) -> None:
+        s = self.session
+        self.undo.on_click(lambda _e: self._say(s.undo(), "undone", "nothing to undo"))
+        self.redo.on_click(lambda _e: self._say(s.redo(), "redone", "nothing to redo"))
+        self.thruster_pick.on_update(lambda _e: self._select(self.thruster_pick.value))
+        self.apply_numbers.on_click(lambda _e: self._edit_numbers())
+        self.rename.on_click(lambda _e: self._rename())
+        self.duplicate.on_click(lambda _e: self._duplicate())
+        self.delete.on_click(lambda _e: self._delete())
+        self.play.on_click(lambda _e: self._play())
+        self.pause.on_click(lambda _e: self._pause())
+        self.reset.on_click(lambda _e: self.live.reset())
+        self.speed.on_update(lambda _e: setattr(self.runner, "speed", float(self.speed.value)))
+        for handle in (*self.wrench, self.drive, self.target_pos, self.target_rpy):
+            handle.on_update(lambda _e: self._drive())
+        self.current.on_update(lambda _e: self.live.set_current(np.array(self.current.value)))
+        self.open_preset.on_click(lambda _e: self._open_preset())
+        self.upload_design.on_upload(self._on_upload_design)
+        self.upload_mesh.on_upload(self._on_upload_mesh)
+
+    def _say(self, ok: bool, yes: str, no: str) -> None:
+        self.status.content = yes if ok else no
+
+    def _try(self, fn, label: str) -> bool:
+        """Run an edit; a DesignError is shown and changes nothing."""
+        try:
+            self.session.edit(fn, label=label)
+        except DesignError as err:
+            self.status.content = f"**Not applied:** {err}"
+            return False
+        self.status.content = label
+        return True
+
+    # -- thruster edits ---------------------------------------------------------------------------
+    def _index(self, name: str) -> int:
+        return self.session.design.thruster_names.index(name)
+
+    def _twin(self, design, name: str) -> int | None:
+        """The mirror twin of ``name`` (same y magnitude, opposite side), if mirror mode is on."""
+        if not self.mirror.value:
+            return None
+        t = design.thrusters[self._index(name)]
+        twin_pos, _ = mirror_y(np.array(t.position_m), np.array(t.direction))
+        for j, other in enumerate(design.thrusters):
+            if other.name != name and np.allclose(other.position_m, twin_pos, atol=1e-6):
+                return j
+        return None
+
+    def move_thruster(self, name: str, position_m, direction, *, label: str) -> bool:
+        """Move (and turn) one thruster, and its mirror twin in mirror mode, as one undoable edit."""
+        def change(design):
+            i = design.thruster_names.index(name)
+            twin = self._twin(design, name)
+            thrusters = list(design.thrusters)
+            thrusters[i] = dataclasses.replace(thrusters[i], position_m=tuple(map(float, position_m)),
+                                               direction=tuple(map(float, direction)))
+            if twin is not None:
+                p, d = mirror_y(np.asarray(position_m, float), np.asarray(direction, float))
+                thrusters[twin] = dataclasses.replace(thrusters[twin], position_m=tuple(map(float, p)),
+                                                      direction=tuple(map(float, d)))
+            return dataclasses.replace(design, thrusters=tuple(thrusters))
+        return self._try(change, label)
+
+    def _edit_numbers(self) -> None:
+        self.move_thruster(self.selected, self.position.value, self.direction.value,
+                           label=f"set {self.selected} by numbers")
+
+    def _rename(self) -> None:
+        new = self.new_name.value.strip()
+        old = self.selected
+
+        def change(design):
+            i = design.thruster_names.index(old)
+            thrusters = list(design.thrusters)
+            thrusters[i] = dataclasses.replace(thrusters[i], name=new)
+            return dataclasses.replace(design, thrusters=tuple(thrusters))
+        if self._try(change, f"rename {old} → {new}"):
+            self.selected = new
+
+    def _duplicate(self) -> None:
+        src = self.selected
+        design = self.session.design
+        t = design.thrusters[self._index(src)]
+        name, k = f"{src}-copy", 2
+        while name in design.thruster_names:
+            name, k = f"{src}-copy{k}", k + 1
+        p, d = mirror_y(np.array(t.position_m), np.array(t.direction))
+        copy = dataclasses.replace(t, name=name, position_m=tuple(map(float, p)), direction=tuple(map(float, d)))
+        if self._try(lambda des: dataclasses.replace(des, thrusters=(*des.thrusters, copy)),
+                     f"duplicate {src} as its mirror {name}"):
+            self.selected = name
+
+    def delete_thruster(self, name: str) -> bool:
+        """Remove one thruster (undoable)."""
+        ok = self._try(lambda des: dataclasses.replace(des, thrusters=tuple(t for t in des.thrusters if t.name != name)),
+                       f"delete {name}")
+        if ok and self.selected == name:
+            self.selected = self.session.design.thrusters[0].name
+        return ok
+
+    def _delete(self) -> None:
+        self.delete_thruster(self.selected)
+
+    def _select(self, name: str) -> None:
+        if name not in self.session.design.thruster_names:
+            return
+        self.selected = name
+        t = self.session.design.thrusters[self._index(name)]
+        self.position.value = t.position_m
+        self.direction.value = t.direction
+        self.new_name.value = name
+
+    # -- dragging ---------------------------------------------------------------------------------
+    def _gizmo(self, t: Thruster) -> viser.TransformControlsHandle:
+        handle = self.server.scene.add_transform_controls(
+            f"/vehicle/drag/{t.name}", scale=0.08, disable_rotations=True, disable_sliders=True, depth_test=False,
+            position=t.position_m)
+        name = t.name
+
+        @handle.on_drag_end
+        def _(_event) -> None:
+            self.drag_to(name, np.array(handle.position))
+
+        return handle
+
+    def drag_to(self, name: str, point_m: np.ndarray) -> bool:
+        """Slide thruster ``name`` on the hull toward ``point_m`` (its stand-off kept, its direction
+        turned per the drag mode) — what releasing a dragged gizmo does."""
+        design = self.session.design
+        t = design.thrusters[self._index(name)]
+        position, direction = slide(self._surface, np.array(t.position_m), np.array(t.direction),
+                                    np.asarray(point_m, float), mode=self.direction_mode.value)
+        return self.move_thruster(name, position, direction, label=f"drag {name}")
+
+    # -- redraw -----------------------------------------------------------------------------------
+    def _on_change(self, label: str) -> None:
+        a = self.session.analysis
+        self._redraw(a)
+        self.live.set_design(a)
+
+    def _redraw(self, a: Analysis) -> None:
+        with self._lock, self.server.atomic():
+            design = a.design
+            key = (design.hull, design.water.density_kg_m3)
+            if key != self._hull_key:
+                mesh = a.hull.mesh.copy()
+                mesh.visual.face_colors = np.tile(HULL_RGBA, (len(mesh.faces), 1))
+                self.server.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
+                self._surface = HullSurface(a.hull.mesh)
+                self._hull_key = key
+            names = design.thruster_names
+            for gone in set(self._labels) - set(names):
+                self._labels.pop(gone).remove()
+                self._gizmos.pop(gone).remove()
+            for t in design.thrusters:
+                if t.name in self._labels:
+                    self._labels[t.name].position = t.position_m
+                    self._gizmos[t.name].position = t.position_m
+                else:
+                    self._labels[t.name] = self.server.scene.add_label(f"/vehicle/labels/{t.name}", t.name,
+                                                                      position=t.position_m, font_screen_scale=0.7)
+                    self._gizmos[t.name] = self._gizmo(t)
+            self._draw_thrust(a, np.zeros(len(names)), np.zeros(len(names), bool))
+            self.cg.position = a.mass.centre_of_gravity_m
+            self.cb.position = a.centre_of_buoyancy_m
+            segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
+                         else al.centre_of_drag_m] for al in a.alignment]
+            self.offsets.points = np.array(segments, dtype=float)
+            cur = np.array(design.water.current_ned_m_s, dtype=float)
+            self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
+            self.thruster_pick.options = names
+            if self.selected not in names:
+                self.selected = names[0]
+            self.thruster_pick.value = self.selected
+            self.problems.content = problems_markdown(a)
+            self.summary.content = _summary_markdown(a)
+            self.report.content = "```\n" + text_report(a) + "```"
+
+    def _draw_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
+        d = a.design
+        starts = np.array([t.position_m for t in d.thrusters])
+        dirs = np.array([t.direction for t in d.thrusters])
+        length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
+        ends = starts + np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None] * length[:, None] * dirs
+        self.thrust_arrows.points = np.stack([starts, ends], axis=1)
+        self.thrust_arrows.colors = np.where(saturated[:, None], SATURATED_RGB, THRUST_RGB).astype(np.uint8)
+
+    # -- simulation -------------------------------------------------------------------------------
+    def _play(self) -> None:
+        self._drive()
+        self.runner.play()
+        self.sim_status.content = "running"
+
+    def _pause(self) -> None:
+        self.runner.pause()
+        self.sim_status.content = "paused"
+
+    def _drive(self) -> None:
+        mode = self.drive.value
+        if mode == "pose target":
+            self.live.track(np.array(self.target_pos.value), np.radians(np.array(self.target_rpy.value)))
+        else:
+            self.live.drive_wrench(np.array([s.value for s in self.wrench]),
+                                   hold_attitude=mode == "wrench, attitude held")
+
+    def _on_frame(self, frame: LiveFrame) -> None:
+        with self._lock, self.server.atomic():
+            self.vehicle.position = frame.position_m
+            self.vehicle.wxyz = frame.quaternion
+            a = self.live.analysis
+            if frame.thrust_n.size == len(a.design.thrusters):
+                self._draw_thrust(a, frame.thrust_n, frame.saturated)
+            trail = np.array(self.live.trail)
+            if len(trail) >= 2:
+                self.trail.points = np.stack([trail[:-1], trail[1:]], axis=1)
+        if frame.diverged:
+            self.sim_status.content = "**the simulation diverged and stopped** — press Reset"
+        else:
+            rpy = np.degrees(frame.attitude_rpy_rad)
+            self.sim_status.content = (f"t {frame.t_s:.1f} s · position {np.round(frame.position_m, 3).tolist()} m · "
+                                       f"roll/pitch/yaw {np.round(rpy, 1).tolist()}°"
+                                       + (" · **saturated**" if frame.saturated.any() else ""))
+
+    # -- files ------------------------------------------------------------------------------------
+    def _open_preset(self) -> None:
+        files = preset_files(self.presets_dir)
+        path = files.get(self.preset_pick.value)
+        if path is None:
+            return
+        self._load(path.read_bytes(), path.parent, f"open preset {path.stem}")
+
+    def _load(self, data: bytes, base_dir: Path, label: str) -> None:
+        try:
+            self.session.load_text(data, base_dir=base_dir)
+        except DesignError as err:
+            self.files_status.content = f"**Not opened:** {err} — the open design is unchanged."
+            return
+        self.selected = self.session.design.thrusters[0].name
+        self.live.reset()
+        self.files_status.content = label
+
+    def _on_upload_design(self, event) -> None:
+        upload = event.target.value
+        self._load(upload.content, self.session.working_file.parent, f"opened {upload.name}")
+
+    def _on_upload_mesh(self, event) -> None:
+        upload = event.target.value
+        try:
+            self.session.replace_hull_mesh(upload.content, file_name=upload.name, scale_m_per_unit=1.0)
+        except DesignError as err:
+            self.files_status.content = f"**Mesh not used:** {err} — the open design is unchanged."
+            return
+        self.files_status.content = f"hull replaced by {upload.name}"
+
+    def close(self) -> None:
+        """Stop the simulation thread."""
+        self.runner.stop()

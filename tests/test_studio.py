@@ -1,0 +1,110 @@
+"""The studio's logic driven from Python (viser handles, no browser): edits, drag, undo, mirror,
+problems in words, presets and uploads, and the live animation moving the vehicle node."""
+
+from __future__ import annotations
+
+import threading
+
+import numpy as np
+import pytest
+import viser
+
+from studio.presets import PRESETS_DIR, load_preset
+from studio.ui.session import DesignSession
+from studio.ui.studio import Studio, problems_markdown
+
+
+@pytest.fixture
+def studio(tmp_path):
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    session = DesignSession(load_preset(), working_file=tmp_path / "work.yaml")
+    st = Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=tmp_path / "user", fps=50.0)
+    yield st
+    st.close()
+    server.stop()
+
+
+def test_dragging_slides_on_the_hull_and_updates_the_metrics(studio) -> None:
+    before = studio.summary.content
+    name = "v-top-front"
+    t0 = studio.session.design.thrusters[studio._index(name)]
+    offset = studio._surface.offset_of(t0.position_m)
+    assert studio.drag_to(name, np.array([0.05, 0.04, -0.2]))  # dragged off the hull, up and to starboard
+    t1 = studio.session.design.thrusters[studio._index(name)]
+    assert studio._surface.offset_of(t1.position_m) == pytest.approx(offset, rel=1e-3)  # stand-off kept
+    assert t1.position_m != t0.position_m
+    assert studio.summary.content != before  # the panel shows the new numbers
+    assert studio._gizmos[name].position == pytest.approx(t1.position_m)
+    assert studio.session.undo() and studio.session.design.thrusters[studio._index(name)] == t0
+
+
+def test_removing_the_verticals_names_the_lost_dof_in_the_panel(studio) -> None:
+    for name in ("v-top-front", "v-top-aft", "v-bottom-starboard", "v-bottom-port"):
+        assert studio.delete_thruster(name)
+    text = studio.problems.content
+    for dof in ("heave", "roll", "pitch"):
+        assert f"**{dof} cannot be controlled**" in text
+    assert "🔴" in text
+    assert set(studio.thruster_pick.options) == {"h-front-starboard", "h-front-port", "h-aft-starboard", "h-aft-port"}
+
+
+def test_mirror_mode_moves_the_twin(studio) -> None:
+    studio.mirror.value = True
+    d = studio.session.design
+    sb, port = d.thrusters[studio._index("h-front-starboard")], d.thrusters[studio._index("h-front-port")]
+    assert studio.move_thruster("h-front-starboard", (0.12, 0.16, 0.0), sb.direction, label="move")
+    d = studio.session.design
+    assert d.thrusters[studio._index("h-front-port")].position_m == pytest.approx((0.12, -0.16, 0.0))
+    assert d.thrusters[studio._index("h-front-port")].direction == pytest.approx(
+        (port.direction[0], port.direction[1], port.direction[2]))
+
+
+def test_a_bad_numeric_edit_is_refused_and_changes_nothing(studio) -> None:
+    before = studio.session.design
+    assert not studio.move_thruster("h-aft-port", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), label="into the hull")
+    assert studio.session.design == before
+    assert "inside the hull" in studio.status.content
+
+
+def test_a_broken_upload_shows_the_error_and_keeps_the_design(studio) -> None:
+    before = studio.session.design
+    studio._load(b"schema_version: 1\nname: [broken\n", PRESETS_DIR, "upload")
+    assert studio.session.design == before
+    assert "Not opened" in studio.files_status.content and "unchanged" in studio.files_status.content
+
+
+def test_open_a_preset_and_undo_it(studio) -> None:
+    studio.preset_pick.value = "vectored-6-rov"
+    studio._open_preset()
+    assert studio.session.design.name == "vectored-6-rov"
+    assert "**pitch cannot be controlled**" in studio.problems.content
+    assert studio.session.undo() and studio.session.design.name == "paper-oval-hover"
+
+
+def test_the_animation_moves_the_vehicle_node(studio) -> None:
+    studio.drive.value = "wrench, attitude held"
+    studio.wrench[0].value = 15.0
+    moved = threading.Event()
+    start = np.array(studio.vehicle.position)
+
+    def watch(_frame) -> None:
+        if np.array(studio.vehicle.position)[0] > start[0] + 0.01:
+            moved.set()
+
+    original = studio.runner.on_frame
+
+    def both(frame) -> None:
+        original(frame)
+        watch(frame)
+
+    studio.runner.on_frame = both
+    studio._play()
+    assert moved.wait(timeout=20.0)
+    assert studio.sim_status.content.startswith("t ")  # the running status line
+    studio._pause()
+    assert studio.sim_status.content == "paused"
+    assert np.array(studio.vehicle.position)[0] > start[0]
+
+
+def test_problems_are_green_for_the_paper_preset(studio) -> None:
+    assert problems_markdown(studio.session.analysis).startswith("🟢")
