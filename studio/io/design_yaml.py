@@ -36,6 +36,9 @@ from studio.errors import DesignError
 __all__ = ["design_from_dict", "design_to_dict", "dumps", "load_design", "loads", "save_design"]
 
 _MISSING = object()
+#: libyaml's emitter when PyYAML was built with it: the studio autosaves on every drag, and the pure
+#: Python emitter takes ~20 ms for a design. Same safe representer, so the text is the same.
+_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
 
 
 class _Section:
@@ -411,7 +414,7 @@ def dumps(design: Design, *, base_dir: str | Path | None = None, derived: dict[s
     ``derived`` (analysis figures) is written after the design as a clearly marked comment block, so
     the file stays a design and nothing derived is ever read back as input.
     """
-    text = yaml.safe_dump(design_to_dict(design, base_dir=base_dir), sort_keys=False, allow_unicode=True)
+    text = yaml.dump(design_to_dict(design, base_dir=base_dir), Dumper=_DUMPER, sort_keys=False, allow_unicode=True)
     if derived:
         lines = yaml.safe_dump(derived, sort_keys=False, allow_unicode=True).splitlines()
         text += "# --- derived (informational; recomputed from the design above, ignored on load) ---\n"

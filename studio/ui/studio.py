@@ -40,6 +40,8 @@ SATURATED_RGB = np.array([220, 30, 30])
 ARROW_LENGTH_M = 0.08
 ARROW_PER_N_M = 0.004
 DIRECTION_MODES = ("free", "normal", "tangent", "fixed-x", "fixed-y", "fixed-z")
+#: How long the scene redraw waits behind the text it goes with (s).
+SCENE_DEFER_S = 0.03
 
 
 def problems_markdown(a: Analysis) -> str:
@@ -115,7 +117,14 @@ class Studio:
         self._build_gui(user_presets_dir)
         self.live = LiveSimulation(session.analysis)
         self.runner = LiveRunner(self.live, self._on_frame, fps=fps)
+        self._closing = threading.Event()
+        self._scene_wanted = threading.Event()
+        self._scene_pending = session.analysis
+        with self.server.atomic():
+            self._redraw_scene(session.analysis)
         self._redraw(session.analysis)
+        self._scene_thread = threading.Thread(target=self._scene_loop, name="studio-scene", daemon=True)
+        self._scene_thread.start()
         session.subscribe(lambda _s, label: self._on_change(label))
         self.runner.start()
 
@@ -309,42 +318,63 @@ class Studio:
         self.live.set_design(a)
 
     def _redraw(self, a: Analysis) -> None:
-        with self._lock, self.server.atomic():
-            design = a.design
-            key = (design.hull, design.water.density_kg_m3)
-            if key != self._hull_key:
-                mesh = a.hull.mesh.copy()
-                mesh.visual.face_colors = np.tile(HULL_RGBA, (len(mesh.faces), 1))
-                self.server.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
-                self._surface = HullSurface(a.hull.mesh)
-                self._hull_key = key
-            names = design.thruster_names
-            for gone in set(self._labels) - set(names):
-                self._labels.pop(gone).remove()
-                self._gizmos.pop(gone).remove()
-            for t in design.thrusters:
-                if t.name in self._labels:
-                    self._labels[t.name].position = t.position_m
-                    self._gizmos[t.name].position = t.position_m
-                else:
-                    self._labels[t.name] = self.server.scene.add_label(f"/vehicle/labels/{t.name}", t.name,
-                                                                      position=t.position_m, font_screen_scale=0.7)
-                    self._gizmos[t.name] = self._gizmo(t)
-            self._draw_thrust(a, np.zeros(len(names)), np.zeros(len(names), bool))
-            self.cg.position = a.mass.centre_of_gravity_m
-            self.cb.position = a.centre_of_buoyancy_m
-            segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
-                         else al.centre_of_drag_m] for al in a.alignment]
-            self.offsets.points = np.array(segments, dtype=float)
-            cur = np.array(design.water.current_ned_m_s, dtype=float)
-            self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
-            self.thruster_pick.options = names
-            if self.selected not in names:
-                self.selected = names[0]
-            self.thruster_pick.value = self.selected
+        with self._lock:
             self.problems.content = problems_markdown(a)
             self.summary.content = _summary_markdown(a)
             self.report.content = "```\n" + text_report(a) + "```"
+        # The scene follows a moment later from its own thread: on a software renderer the 3-D frame
+        # that scene changes trigger blocks the page for ~150 ms, and the numbers should not wait
+        # behind it. Latest wins: a burst of drags redraws the scene once.
+        self._scene_pending = a
+        self._scene_wanted.set()
+
+    def _scene_loop(self) -> None:
+        while not self._closing.is_set():
+            self._scene_wanted.wait()
+            self._scene_wanted.clear()
+            if self._closing.is_set():
+                break
+            self._closing.wait(SCENE_DEFER_S)
+            a = self._scene_pending
+            try:
+                with self._lock, self.server.atomic():
+                    self._redraw_scene(a)
+            except Exception:  # noqa: BLE001 - a failed redraw must not stop later ones
+                log.exception("scene redraw failed")
+
+    def _redraw_scene(self, a: Analysis) -> None:
+        design = a.design
+        key = (design.hull, design.water.density_kg_m3)
+        if key != self._hull_key:
+            mesh = a.hull.mesh.copy()
+            mesh.visual.face_colors = np.tile(HULL_RGBA, (len(mesh.faces), 1))
+            self.server.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
+            self._surface = HullSurface(a.hull.mesh)
+            self._hull_key = key
+        names = design.thruster_names
+        for gone in set(self._labels) - set(names):
+            self._labels.pop(gone).remove()
+            self._gizmos.pop(gone).remove()
+        for t in design.thrusters:
+            if t.name in self._labels:
+                self._labels[t.name].position = t.position_m
+                self._gizmos[t.name].position = t.position_m
+            else:
+                self._labels[t.name] = self.server.scene.add_label(f"/vehicle/labels/{t.name}", t.name,
+                                                                  position=t.position_m, font_screen_scale=0.7)
+                self._gizmos[t.name] = self._gizmo(t)
+        self._draw_thrust(a, np.zeros(len(names)), np.zeros(len(names), bool))
+        self.cg.position = a.mass.centre_of_gravity_m
+        self.cb.position = a.centre_of_buoyancy_m
+        segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
+                     else al.centre_of_drag_m] for al in a.alignment]
+        self.offsets.points = np.array(segments, dtype=float)
+        cur = np.array(design.water.current_ned_m_s, dtype=float)
+        self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
+        self.thruster_pick.options = names
+        if self.selected not in names:
+            self.selected = names[0]
+        self.thruster_pick.value = self.selected
 
     def _draw_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         d = a.design
@@ -423,5 +453,8 @@ class Studio:
         self.files_status.content = f"hull replaced by {upload.name}"
 
     def close(self) -> None:
-        """Stop the simulation thread."""
+        """Stop the simulation and scene threads."""
+        self._closing.set()
+        self._scene_wanted.set()
+        self._scene_thread.join(timeout=5.0)
         self.runner.stop()
