@@ -33,7 +33,8 @@ def test_dragging_slides_on_the_hull_and_updates_the_metrics(studio) -> None:
     t1 = studio.session.design.thrusters[studio._index(name)]
     assert studio._surface.offset_of(t1.position_m) == pytest.approx(offset, rel=1e-3)  # stand-off kept
     assert t1.position_m != t0.position_m
-    assert studio.summary.content != before  # the panel shows the new numbers
+    assert studio.summary.content != before  # the panel shows the new numbers at once
+    studio.flush_scene()  # the scene follows from its own thread; bring it up to date here
     assert studio._gizmos[name].position == pytest.approx(t1.position_m)
     assert studio.session.undo() and studio.session.design.thrusters[studio._index(name)] == t0
 

@@ -319,6 +319,11 @@ class Studio:
 
     def _redraw(self, a: Analysis) -> None:
         with self._lock:
+            names = a.design.thruster_names
+            self.thruster_pick.options = names
+            if self.selected not in names:
+                self.selected = names[0]
+            self.thruster_pick.value = self.selected
             self.problems.content = problems_markdown(a)
             self.summary.content = _summary_markdown(a)
             self.report.content = "```\n" + text_report(a) + "```"
@@ -327,6 +332,11 @@ class Studio:
         # behind it. Latest wins: a burst of drags redraws the scene once.
         self._scene_pending = a
         self._scene_wanted.set()
+
+    def flush_scene(self) -> None:
+        """Bring the scene up to date now (what the scene thread would do a moment later)."""
+        with self._lock, self.server.atomic():
+            self._redraw_scene(self._scene_pending)
 
     def _scene_loop(self) -> None:
         while not self._closing.is_set():
@@ -371,10 +381,6 @@ class Studio:
         self.offsets.points = np.array(segments, dtype=float)
         cur = np.array(design.water.current_ned_m_s, dtype=float)
         self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
-        self.thruster_pick.options = names
-        if self.selected not in names:
-            self.selected = names[0]
-        self.thruster_pick.value = self.selected
 
     def _draw_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         d = a.design
