@@ -192,7 +192,7 @@ class Studio:
         self.speed.on_update(lambda _e: setattr(self.runner, "speed", float(self.speed.value)))
         for handle in (*self.wrench, self.drive, self.target_pos, self.target_rpy):
             handle.on_update(lambda _e: self._drive())
-        self.current.on_update(lambda _e: self.live.set_current(np.array(self.current.value)))
+        self.current.on_update(lambda _e: self._set_current())
         self.open_preset.on_click(lambda _e: self._open_preset())
         self.upload_design.on_upload(self._on_upload_design)
         self.upload_mesh.on_upload(self._on_upload_mesh)
@@ -379,8 +379,10 @@ class Studio:
         segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
                      else al.centre_of_drag_m] for al in a.alignment]
         self.offsets.points = np.array(segments, dtype=float)
-        cur = np.array(design.water.current_ned_m_s, dtype=float)
-        self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
+        cur = np.array(self.live.current_ned if hasattr(self, "live") else design.water.current_ned_m_s, dtype=float)
+        self.current_arrow.visible = bool(np.linalg.norm(cur) > 1e-9)
+        if self.current_arrow.visible:
+            self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
 
     def _draw_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         d = a.design
@@ -400,6 +402,10 @@ class Studio:
     def _pause(self) -> None:
         self.runner.pause()
         self.sim_status.content = "paused"
+
+    def _set_current(self) -> None:
+        self.live.set_current(np.array(self.current.value, dtype=float))
+        self._scene_wanted.set()  # redraw the current arrow
 
     def _drive(self) -> None:
         mode = self.drive.value
