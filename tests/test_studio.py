@@ -109,3 +109,58 @@ def test_the_animation_moves_the_vehicle_node(studio) -> None:
 
 def test_problems_are_green_for_the_paper_preset(studio) -> None:
     assert problems_markdown(studio.session.analysis).startswith("🟢")
+
+
+def test_hull_and_mass_editing(studio) -> None:
+    studio.hull_shape.value = "cylinder"
+    studio.hull_dims["length_m"].value = 0.5
+    studio.hull_dims["diameter_m"].value = 0.18  # slim enough that every thruster stays outside
+    studio.hull_ends.value = "rounded"
+    studio._apply_hull()
+    d = studio.session.design
+    assert d.hull.shape == "cylinder" and d.hull.length_m == 0.5 and d.hull.ends == "rounded", studio.status.content
+    studio.flush_scene()
+    assert studio._surface is not None and studio._hull_key[0] == d.hull
+    # A hull too big for the thrusters is refused, with the reason, and nothing changes.
+    studio.hull_dims["diameter_m"].value = 0.4
+    studio._apply_hull()
+    assert studio.session.design == d and "inside the hull" in studio.status.content
+    studio._make_neutral()
+    a = studio.session.analysis
+    assert abs(a.hydrostatics.net_buoyancy_n) < 1e-6
+
+
+def test_one_click_step_and_the_plots(studio) -> None:
+    studio.step_from_here("yaw")
+    assert studio.drive.value == "pose target" and studio.target_rpy.value[2] == pytest.approx(45.0)
+    refreshed = threading.Event()
+    original = studio.runner.on_frame
+
+    def both(frame) -> None:
+        original(frame)
+        if len(studio.plots["attitude"].data[0]) > 20:
+            refreshed.set()
+
+    studio.runner.on_frame = both
+    assert refreshed.wait(timeout=30.0)
+    studio._pause()
+    t, roll, pitch, yaw = studio.plots["attitude"].data
+    assert np.all(np.diff(t) > 0) and yaw[-1] > yaw[0]  # turning toward the 45° target
+
+
+def test_saturation_start_is_notified_once(studio, monkeypatch) -> None:
+    sent = []
+    monkeypatch.setattr(studio, "_notify", lambda title, body, color: sent.append(title))
+    studio.live.drive_wrench(np.array([500.0, 0, 0, 0, 0, 0]))
+    for _ in range(3):
+        studio._warn_on_changes(studio.live.advance(0.2))
+    assert sent == ["Thrusters saturated"]
+
+
+def test_envelopes_are_drawn_on_demand(studio) -> None:
+    studio.show_envelopes.value = True
+    studio.flush_scene()
+    assert len(studio._envelopes) == 2
+    studio.show_envelopes.value = False
+    studio.flush_scene()
+    assert studio._envelopes == []

@@ -13,16 +13,19 @@ import dataclasses
 import logging
 import math
 import threading
+from collections import deque
 from pathlib import Path
 
 import numpy as np
 import viser
+from viser import uplot
 
 from studio.analysis import Analysis
-from studio.design import Thruster
+from studio.design import SHAPE_FIELDS, Hull, Thruster
 from studio.errors import DesignError
 from studio.geometry.surface import HullSurface, mirror_y, slide
 from studio.physics.allocation import DOF_NAMES
+from studio.physics.quaternion import rotation_matrix as _rotation
 from studio.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
 from studio.report import text_report
 from studio.ui.compare_panel import build_compare_panel
@@ -42,6 +45,14 @@ ARROW_PER_N_M = 0.004
 DIRECTION_MODES = ("free", "normal", "tangent", "fixed-x", "fixed-y", "fixed-z")
 #: How long the scene redraw waits behind the text it goes with (s).
 SCENE_DEFER_S = 0.03
+#: Samples kept for the plots, and how many animation frames between plot refreshes.
+PLOT_SAMPLES = 600
+PLOT_EVERY_FRAMES = 10
+#: Drawn size of the force and torque envelopes (m per N, m per N·m).
+ENVELOPE_M_PER_N = 0.002
+ENVELOPE_M_PER_NM = 0.02
+#: The standard step per DoF for one-click manoeuvres: 1 m, 20°, 20°, 45° (as studio.sim.manoeuvres).
+STEP_DOFS = DOF_NAMES
 
 
 def problems_markdown(a: Analysis) -> str:
@@ -117,6 +128,10 @@ class Studio:
         self._build_gui(user_presets_dir)
         self.live = LiveSimulation(session.analysis)
         self.runner = LiveRunner(self.live, self._on_frame, fps=fps)
+        self._flags: dict[str, bool] = {}
+        self._history: deque = deque(maxlen=PLOT_SAMPLES)
+        self._frames_since_plot = 0
+        self._envelopes: list = []
         self._closing = threading.Event()
         self._scene_wanted = threading.Event()
         self._scene_pending = session.analysis
@@ -147,6 +162,21 @@ class Studio:
             self.rename = gui.add_button("Rename")
             self.duplicate = gui.add_button("Duplicate")
             self.delete = gui.add_button("Delete")
+        with tabs.add_tab("Hull"):
+            hull = self.session.design.hull
+            self.hull_shape = gui.add_dropdown("shape", tuple(k for k in SHAPE_FIELDS if k != "mesh"),
+                                               initial_value=hull.shape if hull.shape != "mesh" else "oval")
+            self.hull_dims = {k: gui.add_number(k, float(getattr(hull, k) or 0.2), min=0.01, max=10.0, step=0.001)
+                              for k in ("length_m", "width_m", "height_m", "diameter_m")}
+            self.hull_ends = gui.add_dropdown("ends (cylinder)", ("rounded", "flat"), initial_value=hull.ends or "rounded")
+            mass = self.session.design.mass
+            self.mass_kg = gui.add_number("mass (kg)", mass.mass_kg, min=0.01, step=0.01)
+            self.cg_m = gui.add_vector3("CG (m; blank = computed)", mass.centre_of_gravity_m or (0.0, 0.0, 0.0),
+                                        step=0.001)
+            self.cg_given = gui.add_checkbox("CG given (else computed)", mass.centre_of_gravity_m is not None)
+            self.apply_hull = gui.add_button("Apply hull and mass")
+            self.neutral = gui.add_button("Make neutrally buoyant (set mass)")
+            self.show_envelopes = gui.add_checkbox("draw force (orange) and torque (purple) envelopes", False)
         with tabs.add_tab("Analysis"):
             self.problems = gui.add_markdown("")
             self.summary = gui.add_markdown("")
@@ -164,7 +194,21 @@ class Studio:
             self.target_rpy = gui.add_vector3("target roll/pitch/yaw (°)", (0.0, 0.0, 0.0), step=1.0)
             self.current = gui.add_vector3("current (m/s, NED)", tuple(self.session.design.water.current_ned_m_s),
                                            step=0.05)
+            self.step_dof = gui.add_dropdown("step manoeuvre", STEP_DOFS, initial_value="surge")
+            self.step = gui.add_button("Step (1 m / 20° / 45° from here)")
             self.sim_status = gui.add_markdown("paused")
+            self.plots = {
+                "velocity": gui.add_uplot((np.zeros(1),) * 4, (uplot.Series(label="t (s)"),
+                                          uplot.Series(label="u", stroke="#1f77b4"), uplot.Series(label="v", stroke="#2ca02c"),
+                                          uplot.Series(label="w", stroke="#d62728")), title="velocity (m/s)", aspect=2.0),
+                "attitude": gui.add_uplot((np.zeros(1),) * 4, (uplot.Series(label="t (s)"),
+                                          uplot.Series(label="roll", stroke="#1f77b4"),
+                                          uplot.Series(label="pitch", stroke="#2ca02c"),
+                                          uplot.Series(label="yaw", stroke="#d62728")), title="attitude (°)", aspect=2.0),
+                "thrust": gui.add_uplot((np.zeros(1),) * 3, (uplot.Series(label="t (s)"),
+                                        uplot.Series(label="Σ|f|", stroke="#ff7f0e"),
+                                        uplot.Series(label="max |f|", stroke="#9467bd")), title="thrust (N)", aspect=2.0),
+            }
         with tabs.add_tab("Compare"):
             build_compare_panel(gui, lambda: self.session.design, presets_dir=self.presets_dir,
                                 user_dir=user_presets_dir)
@@ -194,6 +238,10 @@ class Studio:
             handle.on_update(lambda _e: self._drive())
         self.current.on_update(lambda _e: self._set_current())
         self.open_preset.on_click(lambda _e: self._open_preset())
+        self.apply_hull.on_click(lambda _e: self._apply_hull())
+        self.neutral.on_click(lambda _e: self._make_neutral())
+        self.show_envelopes.on_update(lambda _e: self._scene_wanted.set())
+        self.step.on_click(lambda _e: self.step_from_here(self.step_dof.value))
         self.upload_design.on_upload(self._on_upload_design)
         self.upload_mesh.on_upload(self._on_upload_mesh)
 
@@ -289,6 +337,28 @@ class Studio:
         self.direction.value = t.direction
         self.new_name.value = name
 
+    # -- hull and mass ----------------------------------------------------------------------------
+    def _apply_hull(self) -> None:
+        shape = self.hull_shape.value
+        kwargs = {k: float(self.hull_dims[k].value) for k in SHAPE_FIELDS[shape] if k in self.hull_dims}
+        if "ends" in SHAPE_FIELDS[shape]:
+            kwargs["ends"] = self.hull_ends.value
+
+        def change(design):
+            hull = Hull(shape=shape, centre_m=design.hull.centre_m, **kwargs)
+            mass = dataclasses.replace(design.mass, mass_kg=float(self.mass_kg.value),
+                                       centre_of_gravity_m=tuple(map(float, self.cg_m.value)) if self.cg_given.value
+                                       else None)
+            return dataclasses.replace(design, hull=hull, mass=mass)
+        self._try(change, f"hull {shape}, mass {float(self.mass_kg.value):g} kg")
+
+    def _make_neutral(self) -> None:
+        a = self.session.analysis
+        mass = a.design.water.density_kg_m3 * a.displaced_volume_m3
+        if self._try(lambda d: dataclasses.replace(d, mass=dataclasses.replace(d.mass, mass_kg=float(mass))),
+                     f"mass set to {mass:.3f} kg for neutral buoyancy"):
+            self.mass_kg.value = float(mass)
+
     # -- dragging ---------------------------------------------------------------------------------
     def _gizmo(self, t: Thruster) -> viser.TransformControlsHandle:
         handle = self.server.scene.add_transform_controls(
@@ -374,6 +444,7 @@ class Studio:
                                                                   position=t.position_m, font_screen_scale=0.7)
                 self._gizmos[t.name] = self._gizmo(t)
         self._draw_thrust(a, np.zeros(len(names)), np.zeros(len(names), bool))
+        self._draw_envelopes(a)
         self.cg.position = a.mass.centre_of_gravity_m
         self.cb.position = a.centre_of_buoyancy_m
         segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
@@ -383,6 +454,21 @@ class Studio:
         self.current_arrow.visible = bool(np.linalg.norm(cur) > 1e-9)
         if self.current_arrow.visible:
             self.current_arrow.points = np.array([[[-0.6, 0.0, -0.3], [-0.6, 0.0, -0.3] + 0.3 * cur]])
+
+    def _draw_envelopes(self, a: Analysis) -> None:
+        for handle in self._envelopes:
+            handle.remove()
+        self._envelopes = []
+        if not self.show_envelopes.value:
+            return
+        force, torque = a.force_torque_hulls()
+        for name, poly, scale, color in (("force", force, ENVELOPE_M_PER_N, (240, 140, 40)),
+                                         ("torque", torque, ENVELOPE_M_PER_NM, (150, 80, 200))):
+            if len(poly.faces) == 0:
+                continue
+            self._envelopes.append(self.server.scene.add_mesh_simple(
+                f"/vehicle/envelope-{name}", np.asarray(poly.vertices) * scale, np.asarray(poly.faces), color=color,
+                opacity=0.25, side="double", cast_shadow=False, receive_shadow=False))
 
     def _draw_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         d = a.design
@@ -403,6 +489,22 @@ class Studio:
         self.runner.pause()
         self.sim_status.content = "paused"
 
+    def step_from_here(self, dof: str) -> None:
+        """One-click manoeuvre: track a target one standard step away in ``dof`` from the present pose."""
+        k = DOF_NAMES.index(dof)
+        pos = self.live.x[0:3].copy()
+        rpy = np.array(self.live._frame().attitude_rpy_rad)
+        step = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radians(45.0))[k]
+        if k < 3:
+            pos[k] += step
+        else:
+            rpy[k - 3] += step
+        self.drive.value = "pose target"
+        self.target_pos.value = tuple(map(float, pos))
+        self.target_rpy.value = tuple(float(math.degrees(v)) for v in rpy)
+        self.live.track(pos, rpy)
+        self._play()
+
     def _set_current(self) -> None:
         self.live.set_current(np.array(self.current.value, dtype=float))
         self._scene_wanted.set()  # redraw the current arrow
@@ -415,7 +517,49 @@ class Studio:
             self.live.drive_wrench(np.array([s.value for s in self.wrench]),
                                    hold_attitude=mode == "wrench, attitude held")
 
+    def _notify(self, title: str, body: str, color: str) -> None:
+        for client in self.server.get_clients().values():
+            client.add_notification(title, body, color=color, auto_close_seconds=6.0)
+
+    def _warn_on_changes(self, frame: LiveFrame) -> None:
+        """Notify every tab when saturation, stall or divergence starts (not on every frame)."""
+        m = self.live.model
+        # Velocity through the water: body velocity minus the current seen in the body frame.
+        rot = _rotation(frame.quaternion)
+        u_r = frame.velocity_body[0:3] - rot.T @ m.current_ned
+        speed = float(np.hypot(u_r[0], u_r[2]))
+        alpha = math.atan2(u_r[2], abs(u_r[0])) if speed > 0.1 else 0.0
+        flags = {
+            "saturated": bool(frame.saturated.any()),
+            "stall": m.stall_angle_rad is not None and abs(alpha) > m.stall_angle_rad
+            and abs(alpha) < 0.5 * math.pi - m.stall_angle_rad,
+            "diverged": frame.diverged,
+        }
+        texts = {"saturated": ("Thrusters saturated", "the commanded wrench is beyond the thrusters' limits", "orange"),
+                 "stall": ("Beyond the stall angle", f"angle of attack {math.degrees(alpha):.0f}° exceeds the C_L "
+                           "table's stall", "orange"),
+                 "diverged": ("Simulation diverged", "the run stopped; press Reset", "red")}
+        for key, on in flags.items():
+            if on and not self._flags.get(key, False):
+                self._notify(*texts[key])
+            self._flags[key] = on
+
+    def _plot(self, frame: LiveFrame) -> None:
+        h = self._history
+        h.append((frame.t_s, *frame.velocity_body[0:3], *np.degrees(frame.attitude_rpy_rad),
+                  float(np.abs(frame.thrust_n).sum()), float(np.abs(frame.thrust_n).max(initial=0.0))))
+        self._frames_since_plot += 1
+        if self._frames_since_plot < PLOT_EVERY_FRAMES or len(h) < 2:
+            return
+        self._frames_since_plot = 0
+        arr = np.array(h).T
+        self.plots["velocity"].data = (arr[0], arr[1], arr[2], arr[3])
+        self.plots["attitude"].data = (arr[0], arr[4], arr[5], arr[6])
+        self.plots["thrust"].data = (arr[0], arr[7], arr[8])
+
     def _on_frame(self, frame: LiveFrame) -> None:
+        self._warn_on_changes(frame)
+        self._plot(frame)
         with self._lock, self.server.atomic():
             self.vehicle.position = frame.position_m
             self.vehicle.wxyz = frame.quaternion
