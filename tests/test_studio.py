@@ -164,3 +164,13 @@ def test_envelopes_are_drawn_on_demand(studio) -> None:
     studio.show_envelopes.value = False
     studio.flush_scene()
     assert studio._envelopes == []
+
+
+def test_drag_preview_shows_the_analysis_without_an_undo_step(studio) -> None:
+    revision = studio.session.revision
+    before = studio.summary.content
+    a = studio.preview_drag("v-top-front", np.array([0.02, 0.03, -0.2]))
+    assert a is not None and studio.summary.content != before
+    assert studio.session.revision == revision and not studio.session.can_undo
+    moved = a.design.thrusters[studio._index("v-top-front")].position_m
+    assert studio._labels["v-top-front"].position == pytest.approx(moved)

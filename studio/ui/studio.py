@@ -366,11 +366,40 @@ class Studio:
             position=t.position_m)
         name = t.name
 
+        @handle.on_update
+        def _(_event) -> None:
+            self.preview_drag(name, np.array(handle.position))
+
         @handle.on_drag_end
         def _(_event) -> None:
             self.drag_to(name, np.array(handle.position))
 
         return handle
+
+    def preview_drag(self, name: str, point_m: np.ndarray) -> Analysis | None:
+        """While a gizmo is dragged: slide the thruster, show it there and show the analysis of that
+        layout — without an undo step (the release commits it). Returns the preview analysis."""
+        from studio.analysis import analyze
+
+        design = self.session.design
+        if name not in design.thruster_names or self._surface is None:
+            return None
+        i = design.thruster_names.index(name)
+        t = design.thrusters[i]
+        position, direction = slide(self._surface, np.array(t.position_m), np.array(t.direction),
+                                    np.asarray(point_m, float), mode=self.direction_mode.value)
+        try:
+            moved = dataclasses.replace(t, position_m=tuple(map(float, position)), direction=tuple(map(float, direction)))
+            preview = dataclasses.replace(design, thrusters=(*design.thrusters[:i], moved, *design.thrusters[i + 1:]))
+            a = analyze(preview)
+        except DesignError:
+            return None
+        with self._lock:
+            self.problems.content = problems_markdown(a)
+            self.summary.content = _summary_markdown(a)
+            self._labels[name].position = moved.position_m
+            self._draw_thrust(a, np.zeros(len(preview.thrusters)), np.zeros(len(preview.thrusters), bool))
+        return a
 
     def drag_to(self, name: str, point_m: np.ndarray) -> bool:
         """Slide thruster ``name`` on the hull toward ``point_m`` (its stand-off kept, its direction

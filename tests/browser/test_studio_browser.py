@@ -91,8 +91,12 @@ def test_dragging_a_thruster_with_the_mouse_moves_it_on_the_hull(page, fresh) ->
     assert after.position_m[0] < old.position_m[0] - 0.02  # it moved aft along the hull
     assert fresh._surface.offset_of(after.position_m) == pytest.approx(fresh._surface.offset_of(old.position_m),
                                                                        abs=2e-3)
-    page.wait_for_function("(t) => document.body.innerText !== t", arg=before_text, timeout=30_000)
-    assert "drag" in _text(page)
+    # The panel shows the analysis of the layout as it now is: its max-wrench line, computed by the core.
+    from studio.ui.studio import _summary_markdown
+
+    expected = _summary_markdown(fresh.session.analysis).split("\n\n")[2]
+    page.wait_for_function("(line) => document.body.innerText.includes(line)", arg=expected, timeout=30_000)
+    assert expected not in before_text  # moving the pitch thruster aft changed the capacities shown
 
 
 def test_the_animation_moves_the_vehicle_node(page, fresh) -> None:
