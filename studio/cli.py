@@ -130,6 +130,12 @@ def _serve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _design_arguments(parser: argparse.ArgumentParser, verb: str) -> None:
+    """The design a command works on: a file, or a preset by name (default: the paper's vehicle)."""
+    parser.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
+    parser.add_argument("--preset", help=f"{verb} a preset by name instead of a file")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="auv-studio", description=__doc__)
     sub = parser.add_subparsers(dest="command")
@@ -143,14 +149,12 @@ def _parser() -> argparse.ArgumentParser:
     serve.set_defaults(run=_serve)
 
     analyze = sub.add_parser("analyze", help="print the analysis of a design")
-    analyze.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
-    analyze.add_argument("--preset", help="analyze a preset by name instead of a file")
+    _design_arguments(analyze, "analyze")
     analyze.add_argument("--json", action="store_true", help="print JSON instead of the text report")
     analyze.set_defaults(run=_analyze)
 
     sim = sub.add_parser("simulate", help="simulate a design in 6 DoF")
-    sim.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
-    sim.add_argument("--preset", help="simulate a preset by name instead of a file")
+    _design_arguments(sim, "simulate")
     sim.add_argument("--duration", type=float, required=True, help="simulated time, s")
     sim.add_argument("--dt", type=float, default=0.01, help="RK4 step, s (default 0.01)")
     drive = sim.add_mutually_exclusive_group()
@@ -170,8 +174,7 @@ def _parser() -> argparse.ArgumentParser:
     cmp.set_defaults(run=_compare)
 
     exp = sub.add_parser("export", help="export a design for other tools (see docs/exports.md)")
-    exp.add_argument("design", nargs="?", help="design YAML file (default: the paper-oval-hover preset)")
-    exp.add_argument("--preset", help="export a preset by name instead of a file")
+    _design_arguments(exp, "export")
     exp.add_argument("--to", required=True, choices=EXPORT_FORMATS, help="output format")
     exp.add_argument("-o", "--output", help="output file ('-' for standard output; default NAME.suffix)")
     exp.set_defaults(run=_export)

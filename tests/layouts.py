@@ -7,6 +7,8 @@ import math
 import numpy as np
 from hypothesis import strategies as st
 
+from studio.physics.allocation import allocation_matrix
+
 C45 = math.sqrt(0.5)
 L_REF_M = 0.3
 
@@ -102,3 +104,19 @@ def layouts(draw: st.DrawFn, max_n: int = 10) -> tuple[np.ndarray, np.ndarray]:
     directions[np.linalg.norm(directions, axis=1) < 1e-3] = [1.0, 0.0, 0.0]
     directions /= np.linalg.norm(directions, axis=1, keepdims=True)
     return positions, directions
+
+
+def random_layout(rng: np.random.Generator, n: int, kind: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    positions = rng.uniform(-0.5, 0.5, (n, 3))
+    directions = rng.normal(size=(n, 3))
+    if kind == 1:  # planar: no roll, pitch or heave
+        positions[:, 2] = 0.0
+        directions[:, 2] = 0.0
+    elif kind == 2:  # half the thrusters vertical
+        directions[: n // 2] = [0.0, 0.0, 1.0]
+    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
+    hi = rng.uniform(0.5, 5.0, n)
+    lo = -0.78 * hi
+    if kind == 3:  # some unidirectional thrusters
+        lo[: n // 2] = 0.0
+    return allocation_matrix(positions, directions), lo, hi

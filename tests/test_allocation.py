@@ -23,6 +23,7 @@ from studio.physics.allocation import (
 from studio.physics.envelope import wrench_envelope
 
 from .layouts import (
+    random_layout,
     layouts,
     L_REF_M,
     FOUR_POSITIONS_M,
@@ -262,22 +263,6 @@ def test_n_minus_one_rejects_a_mismatched_envelope():
     env6 = wrench_envelope(SIX_B, *bounds(6), reference_length_m=L_REF_M)
     with pytest.raises(ValueError, match=r"^envelope:"):
         n_minus_one(HEAVY_B, lo, hi, reference_length_m=L_REF_M, envelope=env6)
-
-
-def random_layout(rng: np.random.Generator, n: int, kind: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    positions = rng.uniform(-0.5, 0.5, (n, 3))
-    directions = rng.normal(size=(n, 3))
-    if kind == 1:  # planar: no roll, pitch or heave
-        positions[:, 2] = 0.0
-        directions[:, 2] = 0.0
-    elif kind == 2:  # half the thrusters vertical
-        directions[: n // 2] = [0.0, 0.0, 1.0]
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    hi = rng.uniform(0.5, 5.0, n)
-    lo = -0.78 * hi
-    if kind == 3:  # some unidirectional thrusters
-        lo[: n // 2] = 0.0
-    return allocation_matrix(positions, directions), lo, hi
 
 
 @pytest.mark.parametrize("seed", range(12))

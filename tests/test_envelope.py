@@ -21,6 +21,7 @@ from studio.physics.allocation import allocation_matrix, moment_scaling
 from studio.physics.envelope import force_torque_hulls, wrench_envelope
 
 from .layouts import (
+    random_layout,
     layouts,
     C45,
     L_REF_M,
@@ -32,20 +33,6 @@ from .layouts import (
 )
 
 
-def random_layout(rng: np.random.Generator, n: int, kind: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    positions = rng.uniform(-0.5, 0.5, (n, 3))
-    directions = rng.normal(size=(n, 3))
-    if kind == 1:  # planar: no roll, pitch or heave
-        positions[:, 2] = 0.0
-        directions[:, 2] = 0.0
-    elif kind == 2:  # half the thrusters vertical
-        directions[: n // 2] = [0.0, 0.0, 1.0]
-    directions /= np.linalg.norm(directions, axis=1, keepdims=True)
-    hi = rng.uniform(0.5, 5.0, n)
-    lo = -0.78 * hi
-    if kind == 3:  # some unidirectional thrusters
-        lo[: n // 2] = 0.0
-    return allocation_matrix(positions, directions), lo, hi
 
 
 F_MAX_N = 40.0
