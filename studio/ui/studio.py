@@ -333,9 +333,9 @@ class Studio:
             return
         self.selected = name
         t = self.session.design.thrusters[self._index(name)]
-        self.position.value = t.position_m
-        self.direction.value = t.direction
-        self.new_name.value = name
+        for handle, value in ((self.position, t.position_m), (self.direction, t.direction), (self.new_name, name)):
+            if handle.value != value:
+                handle.value = value
 
     # -- hull and mass ----------------------------------------------------------------------------
     def _apply_hull(self) -> None:
@@ -418,11 +418,14 @@ class Studio:
 
     def _redraw(self, a: Analysis) -> None:
         with self._lock:
+            # Only what changed goes to the browser: every GUI message re-renders the panel there.
             names = a.design.thruster_names
-            self.thruster_pick.options = names
+            if tuple(self.thruster_pick.options) != names:
+                self.thruster_pick.options = names
             if self.selected not in names:
                 self.selected = names[0]
-            self.thruster_pick.value = self.selected
+            if self.thruster_pick.value != self.selected:
+                self.thruster_pick.value = self.selected
             self.problems.content = problems_markdown(a)
             self.summary.content = _summary_markdown(a)
             self.report.content = "```\n" + text_report(a) + "```"
