@@ -367,12 +367,15 @@ class Studio:
         name = t.name
 
         @handle.on_update
-        def _(_event) -> None:
-            self.preview_drag(name, np.array(handle.position))
-
-        @handle.on_drag_end
-        def _(_event) -> None:
-            self.drag_to(name, np.array(handle.position))
+        def _(event) -> None:
+            # viser reports the drag's phase: preview while it moves, commit once on release. Moves
+            # made from Python (the redraw after an edit) have no client and are not drags.
+            if getattr(event, "client", None) is None:
+                return
+            if getattr(event, "phase", "end") == "end":
+                self.drag_to(name, np.array(handle.position))
+            else:
+                self.preview_drag(name, np.array(handle.position))
 
         return handle
 
