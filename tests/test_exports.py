@@ -393,3 +393,13 @@ def test_cli_export_writes_each_format(tmp_path) -> None:
         assert out.stat().st_size > 100
     bad = subprocess.run([sys.executable, "-m", "studio", "export", "--to", "dxf"], capture_output=True, text=True)
     assert bad.returncode == 2 and "invalid choice" in bad.stderr
+
+
+def test_downloaded_yaml_carries_the_derived_analysis_as_a_comment() -> None:
+    from studio.io.design_yaml import loads
+    from studio.presets import PRESETS_DIR
+
+    a = analyze(load_preset())
+    text = export_design(a, "yaml").decode()
+    assert "# --- derived" in text and "# rank: 6" in text
+    assert loads(text, base_dir=PRESETS_DIR) == a.design  # the derived block is informational only

@@ -174,3 +174,33 @@ def test_drag_preview_shows_the_analysis_without_an_undo_step(studio) -> None:
     assert studio.session.revision == revision and not studio.session.can_undo
     moved = a.design.thrusters[studio._index("v-top-front")].position_m
     assert studio._labels["v-top-front"].position == pytest.approx(moved)
+
+
+def test_add_thruster_puts_it_on_top_of_the_hull(studio) -> None:
+    n = len(studio.session.design.thrusters)
+    assert studio.add_thruster()
+    d = studio.session.design
+    assert len(d.thrusters) == n + 1 and studio.selected == d.thrusters[-1].name
+    new = d.thrusters[-1]
+    assert new.direction == (0.0, 0.0, 1.0) and new.position_m[2] < -0.09  # above the 0.1 m half-height
+    assert studio._surface.offset_of(new.position_m) > 0.0
+
+
+def test_the_pose_target_follows_its_numbers_and_shows_in_pose_mode(studio) -> None:
+    studio.drive.value = "pose target"
+    studio.target_pos.value = (0.5, 0.2, 0.1)
+    assert studio.target.visible
+    assert np.allclose(studio.target.position, (0.5, 0.2, 0.1))
+    assert studio.live.mode == 2 and np.allclose(studio.live.target_pos, (0.5, 0.2, 0.1))
+    studio.drive.value = "wrench, attitude held"
+    assert not studio.target.visible
+
+
+def test_centre_markers_and_transparency(studio) -> None:
+    studio.flush_scene()
+    a = studio.session.analysis
+    for k in range(3):
+        assert np.allclose(studio.drag_centres[k].position, a.alignment[k].centre_of_drag_m)
+    studio.transparent.value = False
+    studio.flush_scene()
+    assert studio._hull_key is not None

@@ -122,6 +122,15 @@ class Studio:
         self.cb = scene.add_icosphere("/vehicle/cb", radius=0.012, color=(40, 90, 220), cast_shadow=False)
         self.offsets = scene.add_line_segments("/vehicle/thrust-drag", np.zeros((3, 2, 3)), (200, 0, 160),
                                                thickness=0.004)
+        # Centre of thrust (magenta) and centre of drag (grey) for surge, sway and heave.
+        self.thrust_centres = [scene.add_icosphere(f"/vehicle/centre-of-thrust/{d}", radius=0.007,
+                                                   color=(200, 0, 160), cast_shadow=False) for d in DOF_NAMES[:3]]
+        self.drag_centres = [scene.add_icosphere(f"/vehicle/centre-of-drag/{d}", radius=0.007, color=(120, 120, 120),
+                                                 cast_shadow=False) for d in DOF_NAMES[:3]]
+        # The pose target, draggable in the scene (NED world frame).
+        self.target = scene.add_transform_controls("/target", scale=0.15, disable_rotations=True,
+                                                   disable_sliders=True, position=(1.0, 0.0, 0.0), visible=False)
+        self.target.on_update(self._on_target_drag)
         self.trail = scene.add_line_segments("/trail", np.zeros((1, 2, 3)), (60, 60, 60), thickness=0.003)
         self.current_arrow = scene.add_arrows("/current", np.zeros((1, 2, 3)), (0, 150, 200), shaft_radius=0.004,
                                               head_radius=0.01, head_length=0.02)
@@ -160,6 +169,7 @@ class Studio:
             self.apply_numbers = gui.add_button("Apply numbers")
             self.new_name = gui.add_text("name", "")
             self.rename = gui.add_button("Rename")
+            self.add = gui.add_button("Add thruster (on top of the hull)")
             self.duplicate = gui.add_button("Duplicate")
             self.delete = gui.add_button("Delete")
         with tabs.add_tab("Hull"):
@@ -177,6 +187,7 @@ class Studio:
             self.apply_hull = gui.add_button("Apply hull and mass")
             self.neutral = gui.add_button("Make neutrally buoyant (set mass)")
             self.show_envelopes = gui.add_checkbox("draw force (orange) and torque (purple) envelopes", False)
+            self.transparent = gui.add_checkbox("semi-transparent hull", True)
         with tabs.add_tab("Analysis"):
             self.problems = gui.add_markdown("")
             self.summary = gui.add_markdown("")
@@ -228,7 +239,9 @@ class Studio:
         self.thruster_pick.on_update(lambda _e: self._select(self.thruster_pick.value))
         self.apply_numbers.on_click(lambda _e: self._edit_numbers())
         self.rename.on_click(lambda _e: self._rename())
+        self.add.on_click(lambda _e: self.add_thruster())
         self.duplicate.on_click(lambda _e: self._duplicate())
+        self.transparent.on_update(lambda _e: self._force_hull_redraw())
         self.delete.on_click(lambda _e: self._delete())
         self.play.on_click(lambda _e: self._play())
         self.pause.on_click(lambda _e: self._pause())
@@ -303,6 +316,27 @@ class Studio:
             return dataclasses.replace(design, thrusters=tuple(thrusters))
         if self._try(change, f"rename {old} → {new}"):
             self.selected = new
+
+    def add_thruster(self) -> bool:
+        """Add a vertical thruster on top of the hull (limits copied from the selected one)."""
+        design = self.session.design
+        like = design.thrusters[self._index(self.selected)]
+        top = self._surface.cast(np.array([0.0, 0.0, -10.0]) + self.session.analysis.hull.centroid_m,
+                                 np.array([0.0, 0.0, 1.0]))
+        point = (np.array(top.point_m) if top is not None else self.session.analysis.hull.centroid_m) + [0, 0, -0.01]
+        name, k = "thruster-1", 1
+        while name in design.thruster_names:
+            k += 1
+            name = f"thruster-{k}"
+        new = dataclasses.replace(like, name=name, position_m=tuple(map(float, point)), direction=(0.0, 0.0, 1.0))
+        if self._try(lambda d: dataclasses.replace(d, thrusters=(*d.thrusters, new)), f"add {name}"):
+            self.selected = name
+            return True
+        return False
+
+    def _force_hull_redraw(self) -> None:
+        self._hull_key = None
+        self._scene_wanted.set()
 
     def _duplicate(self) -> None:
         src = self.selected
@@ -462,7 +496,8 @@ class Studio:
         key = (design.hull, design.water.density_kg_m3)
         if key != self._hull_key:
             mesh = a.hull.mesh.copy()
-            mesh.visual.face_colors = np.tile(HULL_RGBA, (len(mesh.faces), 1))
+            rgba = HULL_RGBA if self.transparent.value else (*HULL_RGBA[:3], 255)
+            mesh.visual.face_colors = np.tile(rgba, (len(mesh.faces), 1))
             self.server.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
             self._surface = HullSurface(a.hull.mesh)
             self._hull_key = key
@@ -485,6 +520,11 @@ class Studio:
         segments = [[al.centre_of_drag_m, al.centre_of_thrust_m if al.centre_of_thrust_m is not None
                      else al.centre_of_drag_m] for al in a.alignment]
         self.offsets.points = np.array(segments, dtype=float)
+        for k, al in enumerate(a.alignment):
+            self.drag_centres[k].position = al.centre_of_drag_m
+            self.thrust_centres[k].visible = al.centre_of_thrust_m is not None
+            if al.centre_of_thrust_m is not None:
+                self.thrust_centres[k].position = al.centre_of_thrust_m
         cur = np.array(self.live.current_ned if hasattr(self, "live") else design.water.current_ned_m_s, dtype=float)
         self.current_arrow.visible = bool(np.linalg.norm(cur) > 1e-9)
         if self.current_arrow.visible:
@@ -544,8 +584,19 @@ class Studio:
         self.live.set_current(np.array(self.current.value, dtype=float))
         self._scene_wanted.set()  # redraw the current arrow
 
+    def _on_target_drag(self, event) -> None:
+        """Dragging the target gizmo in the scene sets the pose target (and switches to tracking)."""
+        if getattr(event, "client", None) is None:
+            return
+        self.drive.value = "pose target"
+        self.target_pos.value = tuple(map(float, self.target.position))
+        self._drive()
+
     def _drive(self) -> None:
         mode = self.drive.value
+        self.target.visible = mode == "pose target"
+        if mode == "pose target" and not np.allclose(self.target.position, self.target_pos.value):
+            self.target.position = tuple(map(float, self.target_pos.value))
         if mode == "pose target":
             self.live.track(np.array(self.target_pos.value), np.radians(np.array(self.target_rpy.value)))
         else:
