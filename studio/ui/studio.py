@@ -48,6 +48,8 @@ SCENE_DEFER_S = 0.03
 #: Samples kept for the plots, and how many animation frames between plot refreshes.
 PLOT_SAMPLES = 600
 PLOT_EVERY_FRAMES = 10
+#: The camera follows the vehicle every this many frames (a third of the frame rate).
+FOLLOW_EVERY_FRAMES = 3
 #: Drawn size of the force and torque envelopes (m per N, m per N·m).
 ENVELOPE_M_PER_N = 0.002
 ENVELOPE_M_PER_NM = 0.02
@@ -207,6 +209,7 @@ class Studio:
                                            step=0.05)
             self.step_dof = gui.add_dropdown("step manoeuvre", STEP_DOFS, initial_value="surge")
             self.step = gui.add_button("Step (1 m / 20° / 45° from here)")
+            self.follow = gui.add_checkbox("camera follows the vehicle", True)
             self.sim_status = gui.add_markdown("paused")
             self.plots = {
                 "velocity": gui.add_uplot((np.zeros(1),) * 4, (uplot.Series(label="t (s)"),
@@ -643,9 +646,25 @@ class Studio:
         self.plots["attitude"].data = (arr[0], arr[4], arr[5], arr[6])
         self.plots["thrust"].data = (arr[0], arr[7], arr[8])
 
+    def _follow(self, frame: LiveFrame) -> None:
+        """Move each tab's camera with the vehicle, keeping the view the designer chose (its offset)."""
+        if not self.follow.value or self._frames_since_plot % FOLLOW_EVERY_FRAMES:
+            return
+        target = np.asarray(frame.position_m, dtype=float)
+        for client in self.server.get_clients().values():
+            cam = client.camera
+            look = np.asarray(cam.look_at, dtype=float)
+            if np.linalg.norm(target - look) < 0.01:
+                continue
+            offset = np.asarray(cam.position, dtype=float) - look
+            with client.atomic():
+                cam.look_at = tuple(target)
+                cam.position = tuple(target + offset)
+
     def _on_frame(self, frame: LiveFrame) -> None:
         self._warn_on_changes(frame)
         self._plot(frame)
+        self._follow(frame)
         with self._lock, self.server.atomic():
             self.vehicle.position = frame.position_m
             self.vehicle.wxyz = frame.quaternion
