@@ -10,18 +10,54 @@ Per step k (control held over the step, as on a real vehicle's control cycle):
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
-from studio.sim.allocator import allocate_prepared
-from studio.sim.control import control_wrench, update_integral
+from studio.sim.allocator import BoundedAllocator, allocate_prepared
+from studio.sim.control import CRUISE_SPEED_M_S, Gains, control_wrench, update_integral
 from studio.sim.integrator import rk4_step, state_is_sane
+from studio.sim.model import SimModel
 
-__all__ = ["STATUS_ALLOCATOR_FAILED", "STATUS_DIVERGED", "STATUS_OK", "run_closed_loop"]
+__all__ = ["STATUS_ALLOCATOR_FAILED", "STATUS_DIVERGED", "STATUS_OK", "LoopSetup", "run_closed_loop"]
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
 STATUS_ALLOCATOR_FAILED = 2
+
+
+@dataclass(frozen=True, eq=False)
+class LoopSetup:
+    """What ``run_closed_loop`` needs besides the model and the state: gains, the integral clamp and
+    the allocator's precomputed arrays — built once per layout, for ``simulate`` and the live studio."""
+
+    gains: Gains
+    integral_limit: np.ndarray
+    allocator: BoundedAllocator
+
+    @classmethod
+    def for_model(cls, model: SimModel, max_wrench: np.ndarray, gains: Gains | None = None) -> LoopSetup:
+        """Default gains size the Munk compensation for the model's current: holding station in a
+        1.2 m/s current needs pitch and yaw stiffness a 0.6 m/s design would not have. The integrals
+        are clamped where they alone would ask for the layout's full capacity."""
+        if gains is None:
+            cruise = max(CRUISE_SPEED_M_S, 1.1 * float(np.linalg.norm(model.current_ned)))
+            gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=cruise)
+        capacity = np.maximum(np.abs(max_wrench).max(axis=1), 1e-9)
+        limit = np.where(gains.ki > 0, capacity / np.maximum(gains.ki, 1e-12), 0.0)
+        allocator = BoundedAllocator.from_layout(model.b, model.f_min, model.f_max,
+                                                 reference_length_m=model.reference_length_m)
+        return cls(gains, limit, allocator)
+
+    def controller_args(self) -> tuple:
+        """(kp, kd, ki, integral_limit), in ``run_closed_loop``'s order."""
+        return self.gains.kp, self.gains.kd, self.gains.ki, self.integral_limit
+
+    def allocator_args(self) -> tuple:
+        """(H, BᵀW, ε, max_iter, max_refine), in ``run_closed_loop``'s order."""
+        h, btw, eps, _, _ = self.allocator.kernel_arrays()
+        return h, btw, eps, self.allocator.max_iterations, self.allocator.max_refinements
 
 
 @njit(cache=True)

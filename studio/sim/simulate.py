@@ -19,9 +19,9 @@ from studio.design import Design
 from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
 from studio.physics.quaternion import quat_from_euler, quat_to_euler, rotation_matrix
-from studio.sim.allocator import BoundedAllocator, fwork_size, iwork_size
-from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, run_closed_loop
-from studio.sim.control import CRUISE_SPEED_M_S, MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
+from studio.sim.allocator import fwork_size, iwork_size
+from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, LoopSetup, run_closed_loop
+from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
 from studio.sim.integrator import initial_state
 from studio.sim.metrics import step_metrics
 from studio.sim.model import SimModel
@@ -175,11 +175,7 @@ def simulate(
     model = model or SimModel.from_analysis(analysis)
     if current_ned_m_s is not None:
         model = model.with_current(_vector("current", current_ned_m_s, 3))
-    if gains is None:
-        # Size the Munk compensation for the water speed this run will see: holding station in a
-        # 1.2 m/s current needs pitch and yaw stiffness a 0.6 m/s design would not have.
-        cruise = max(CRUISE_SPEED_M_S, 1.1 * float(np.linalg.norm(model.current_ned)))
-        gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=cruise)
+    setup = LoopSetup.for_model(model, analysis.max_wrench, gains)
 
     x0 = initial_state(model.n_thrusters, position_m=_vector("initial_position_m", initial_position_m, 3),
                        quaternion=quat_from_euler(*_vector("initial_rpy_rad", initial_rpy_rad, 3)),
@@ -193,11 +189,6 @@ def simulate(
         target_pos, target_q = x0[0:3].copy(), x0[3:7].copy()
     steps = _wrench_steps(wrench, n_steps, dt)
 
-    allocator = BoundedAllocator.from_layout(model.b, model.f_min, model.f_max,
-                                             reference_length_m=model.reference_length_m)
-    h, btw, eps, _, _ = allocator.kernel_arrays()
-    capacity = np.maximum(np.abs(analysis.max_wrench).max(axis=1), 1e-9)
-    integral_limit = np.where(gains.ki > 0, capacity / np.maximum(gains.ki, 1e-12), 0.0)
 
     n = model.n_thrusters
     states = np.empty((n_steps + 1, 13 + n))
@@ -205,8 +196,8 @@ def simulate(
     tau_cmd = np.empty((n_steps, 6))
     residual = np.empty((n_steps, 6))
     done, status = run_closed_loop(
-        x0, dt, mode, steps, target_pos, target_q, gains.kp, gains.kd, gains.ki, integral_limit,
-        *model.dynamics_args(), h, btw, eps, allocator.max_iterations, allocator.max_refinements,
+        x0, dt, mode, steps, target_pos, target_q, *setup.controller_args(),
+        *model.dynamics_args(), *setup.allocator_args(),
         np.zeros(fwork_size(n)), np.zeros(iwork_size(n), dtype=np.int64),
         np.zeros(6), np.zeros(n), np.zeros(n, dtype=np.int64),
         states, f_cmd, tau_cmd, residual,

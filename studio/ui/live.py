@@ -20,9 +20,9 @@ import numpy as np
 
 from studio.analysis import Analysis
 from studio.physics.quaternion import quat_from_euler, quat_to_euler
-from studio.sim.allocator import BoundedAllocator, fwork_size, iwork_size
-from studio.sim.closed_loop import STATUS_OK, run_closed_loop
-from studio.sim.control import CRUISE_SPEED_M_S, MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
+from studio.sim.allocator import fwork_size, iwork_size
+from studio.sim.closed_loop import STATUS_OK, LoopSetup, run_closed_loop
+from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE
 from studio.sim.integrator import initial_state
 from studio.sim.model import SimModel
 
@@ -85,18 +85,11 @@ class LiveSimulation:
             self.trail: list[np.ndarray] = [self.x[0:3].copy()]
         self.model = model
         self.analysis = analysis
-        cruise = max(CRUISE_SPEED_M_S, 1.1 * float(np.linalg.norm(self.current_ned)))
-        self.gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=cruise)
-        allocator = BoundedAllocator.from_layout(model.b, model.f_min, model.f_max,
-                                                 reference_length_m=model.reference_length_m)
-        self._h, self._btw, self._eps, _, _ = allocator.kernel_arrays()
-        self._max_iter, self._max_refine = allocator.max_iterations, allocator.max_refinements
+        self._setup = LoopSetup.for_model(model, analysis.max_wrench)
         self._fwork = np.zeros(fwork_size(n))
         self._iwork = np.zeros(iwork_size(n), dtype=np.int64)
         self.f_cmd = np.zeros(n)
         self._alloc_state = np.zeros(n, dtype=np.int64)
-        capacity = np.maximum(np.abs(analysis.max_wrench).max(axis=1), 1e-9)
-        self._integral_limit = np.where(self.gains.ki > 0, capacity / np.maximum(self.gains.ki, 1e-12), 0.0)
         self.residual = np.zeros(6)
         self.diverged = False
 
@@ -147,8 +140,8 @@ class LiveSimulation:
                 res_out = np.empty((steps, 6))
                 done, status = run_closed_loop(
                     self.x, self.dt, self.mode, self.wrench.reshape(1, 6), self.target_pos, self.target_q,
-                    self.gains.kp, self.gains.kd, self.gains.ki, self._integral_limit, *self.model.dynamics_args(),
-                    self._h, self._btw, self._eps, self._max_iter, self._max_refine, self._fwork, self._iwork,
+                    *self._setup.controller_args(), *self.model.dynamics_args(), *self._setup.allocator_args(),
+                    self._fwork, self._iwork,
                     self.integral, self.f_cmd, self._alloc_state, states, f_out, tau_out, res_out)
                 self.x = states[done].copy()
                 self.t += done * self.dt
