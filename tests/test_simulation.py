@@ -317,3 +317,13 @@ def test_station_keeping_in_the_papers_strongest_current(paper) -> None:
     assert not any("did not settle" in w for w in run.warnings), run.warnings
     assert np.abs(run.attitude_rpy_rad).max() < math.radians(5.0)
     assert abs(run.summary["final_velocity_body"][0]) < 1e-3  # held in place, not drifting
+
+
+def test_stalled_counts_oblique_flow_only() -> None:
+    from studio.sim.simulate import stalled
+
+    stall = math.radians(15.0)
+    alpha = np.radians([10.0, 25.0, -25.0, 80.0, 25.0])
+    speed = np.array([0.5, 0.5, 0.5, 0.5, 0.05])
+    assert stalled(alpha, speed, stall).tolist() == [False, True, True, False, False]
+    assert not stalled(alpha, speed, None).any()  # no table, no stall

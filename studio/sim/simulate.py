@@ -27,7 +27,7 @@ from studio.sim.metrics import step_metrics
 from studio.sim.model import SimModel
 from studio.sim.stability import plane_stability
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["SimulationResult", "angle_of_attack", "simulate", "stalled"]
 
 #: Relative water speed below which the angle of attack is meaningless (m/s).
 STALL_MIN_SPEED_M_S = 0.1
@@ -112,7 +112,7 @@ def _wrench_steps(wrench: Any, n_steps: int, dt: float) -> np.ndarray:
                       f"{arr.shape}")
 
 
-def _angle_of_attack(quat: np.ndarray, nu: np.ndarray, current_ned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def angle_of_attack(quat: np.ndarray, nu: np.ndarray, current_ned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Return (α, relative speed in the vertical plane) along a trajectory."""
     w, x, y, z = quat.T
     # Third column of Rᵀ·v for each sample, written out: v_c^b = Rᵀ·v_c^n.
@@ -134,6 +134,18 @@ def _angle_of_attack(quat: np.ndarray, nu: np.ndarray, current_ned: np.ndarray) 
 
 def _body_current(q: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
     return rotation_matrix(q).T @ current_ned
+
+
+def stalled(alpha: np.ndarray, speed: np.ndarray, stall_angle_rad: float | None) -> np.ndarray:
+    """Where the flow meets the hull beyond the C_L table's stall angle (bool, like ``alpha``).
+
+    Oblique flow only: near 90° the flow is broadside (pure heave through the water), where a body has
+    cross-flow drag but no lift to lose; below STALL_MIN_SPEED_M_S the angle means nothing.
+    """
+    a = np.abs(np.asarray(alpha, dtype=float))
+    if stall_angle_rad is None:
+        return np.zeros(a.shape, dtype=bool)
+    return (a > stall_angle_rad) & (a < 0.5 * math.pi - stall_angle_rad) & (np.asarray(speed) > STALL_MIN_SPEED_M_S)
 
 
 def _runs_of(mask: np.ndarray, dt: float) -> float:
@@ -208,7 +220,7 @@ def simulate(
     quat = states[:, 3:7]
     rpy = _rpy_vectorised(quat)
     nu = states[:, 7:13]
-    alpha, speed = _angle_of_attack(quat, nu, model.current_ned)
+    alpha, speed = angle_of_attack(quat, nu, model.current_ned)
 
     warnings = []
     if status == STATUS_DIVERGED:
@@ -216,14 +228,10 @@ def simulate(
                         "the results end at the last sane state")
     if status == STATUS_ALLOCATOR_FAILED:
         warnings.append(f"thrust allocation failed at t = {done * dt:.2f} s; the run was stopped")
-    if model.stall_angle_rad is not None:
-        # Oblique flow only: near 90° the flow is broadside (pure heave through the water), where a
-        # body has cross-flow drag but no lift to lose.
-        stalled = ((np.abs(alpha) > model.stall_angle_rad) & (np.abs(alpha) < 0.5 * math.pi - model.stall_angle_rad)
-                   & (speed > STALL_MIN_SPEED_M_S))
-        if stalled.any():
-            warnings.append(f"angle of attack beyond the {math.degrees(model.stall_angle_rad):.0f}° stall angle of the "
-                            f"C_L table for {_runs_of(stalled, dt):.2f} s (max {math.degrees(np.abs(alpha[stalled]).max()):.0f}°)")
+    beyond = stalled(alpha, speed, model.stall_angle_rad)
+    if beyond.any():
+        warnings.append(f"angle of attack beyond the {math.degrees(model.stall_angle_rad):.0f}° stall angle of the "
+                        f"C_L table for {_runs_of(beyond, dt):.2f} s (max {math.degrees(np.abs(alpha[beyond]).max()):.0f}°)")
     at_bound = (np.abs(f_cmd - model.f_max) < 1e-9 * (1 + model.f_max)) | (np.abs(f_cmd - model.f_min) < 1e-9 * (1 - model.f_min))
     saturated = at_bound & (np.abs(f_cmd) > 0) if done else np.zeros((0, n), bool)
     if saturated.any():

@@ -25,11 +25,11 @@ from studio.design import SHAPE_FIELDS, Hull, Thruster
 from studio.errors import DesignError
 from studio.geometry.surface import HullSurface, mirror_y, slide
 from studio.physics.allocation import DOF_NAMES
-from studio.physics.quaternion import rotation_matrix as _rotation
 from studio.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
 from studio.report import text_report
 from studio.ui.compare_panel import build_compare_panel
 from studio.ui.export_panel import build_export_panel
+from studio.sim.simulate import angle_of_attack, stalled
 from studio.ui.live import LiveFrame, LiveRunner, LiveSimulation
 from studio.ui.session import DesignSession
 
@@ -613,15 +613,11 @@ class Studio:
     def _warn_on_changes(self, frame: LiveFrame) -> None:
         """Notify every tab when saturation, stall or divergence starts (not on every frame)."""
         m = self.live.model
-        # Velocity through the water: body velocity minus the current seen in the body frame.
-        rot = _rotation(frame.quaternion)
-        u_r = frame.velocity_body[0:3] - rot.T @ m.current_ned
-        speed = float(np.hypot(u_r[0], u_r[2]))
-        alpha = math.atan2(u_r[2], abs(u_r[0])) if speed > 0.1 else 0.0
+        alphas, speeds = angle_of_attack(frame.quaternion[None], frame.velocity_body[None], m.current_ned)
+        alpha = float(alphas[0])
         flags = {
             "saturated": bool(frame.saturated.any()),
-            "stall": m.stall_angle_rad is not None and abs(alpha) > m.stall_angle_rad
-            and abs(alpha) < 0.5 * math.pi - m.stall_angle_rad,
+            "stall": bool(stalled(alphas, speeds, m.stall_angle_rad)[0]),
             "diverged": frame.diverged,
         }
         texts = {"saturated": ("Thrusters saturated", "the commanded wrench is beyond the thrusters' limits", "orange"),
