@@ -1,0 +1,153 @@
+"""How good a thruster layout is for a stated :class:`~studio.optimize.problem.Objective`.
+
+All terms are in newtons so that a weighted mix adds like with like: forces as they are, moments divided
+by the reference length L (the same L that scales the moment rows for rank decisions, Fossen 2021 §11.2 on
+thrust allocation). Capacities come from the exact wrench zonotope (``studio.physics.envelope``), σ_min from
+the SVD of the scaled allocation matrix, offsets from ``studio.physics.alignment`` and the N−1 loss from
+``studio.physics.allocation.n_minus_one``. The simulated manoeuvre score runs the full 6-DoF model open loop
+(``studio.sim.batch``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from studio.optimize.problem import Objective
+from studio.physics.alignment import thrust_drag_alignment
+from studio.physics.allocation import DOF_NAMES, n_minus_one
+from studio.physics.envelope import envelope_unchecked, moment_weights
+
+__all__ = ["Score", "required_capacity", "score_layout"]
+
+FloatArray = NDArray[np.float64]
+RANK_TOL = 1e-9
+#: Fraction of an axis's capacity commanded in the simulated manoeuvre (headroom for the allocator).
+MANOEUVRE_THRUST_FRACTION = 0.9
+
+
+@dataclass(frozen=True)
+class Score:
+    """One layout's objective value (higher is better) and the terms it is made of."""
+
+    value: float
+    capacity_n: float
+    """Worst pure-axis capacity over the required DoF, both signs (moments over L), N; or the worst
+    fraction of the targets when targets are given (dimensionless)."""
+    sigma_min_n: float
+    offset_penalty_n: float
+    n_minus_one_loss_n: float
+    manoeuvre_m_s: float | None
+    max_wrench: tuple[tuple[float, float], ...]
+    """(6, 2) signed capacities per axis, N and N·m."""
+
+    def to_dict(self) -> dict:
+        """Return the score as JSON-ready numbers."""
+        return {
+            "value": self.value,
+            "capacity_n": self.capacity_n,
+            "sigma_min_n": self.sigma_min_n,
+            "offset_penalty_n": self.offset_penalty_n,
+            "n_minus_one_loss_n": self.n_minus_one_loss_n,
+            "manoeuvre_m_s": self.manoeuvre_m_s,
+            "max_wrench": {name: list(pair) for name, pair in zip(DOF_NAMES, self.max_wrench)},
+        }
+
+
+def required_capacity(max_wrench: FloatArray, objective: Objective, reference_length_m: float) -> float:
+    """Return the worst capacity over the required DoF and both signs, in N (moments over L) or target fractions."""
+    idx = list(objective.dof_indices)
+    both = np.minimum(-max_wrench[idx, 0], max_wrench[idx, 1])
+    if objective.targets is not None:
+        return float((both / np.array(objective.targets)).min())
+    scale = np.where(np.array(idx) >= 3, reference_length_m, 1.0)
+    return float((both / scale).min())
+
+
+def _sigma_min(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: Objective, length_m: float) -> float:
+    rows = list(objective.dof_indices)
+    scaled = (moment_weights(length_m)[:, None] * B * (0.5 * (f_max - f_min))[None, :])[rows]
+    if scaled.shape[1] < len(rows):
+        return 0.0
+    return float(np.linalg.svd(scaled, compute_uv=False)[len(rows) - 1])
+
+
+def _offset_penalty(B: FloatArray, max_wrench: FloatArray, drag_centres_m: FloatArray, objective: Objective,
+                    length_m: float) -> float:
+    translations = [k for k in objective.dof_indices if k < 3]
+    if not translations:
+        return 0.0
+    alignment = thrust_drag_alignment(B, drag_centres_m, rel_tol=RANK_TOL)
+    total = 0.0
+    for k in translations:
+        a = alignment[k]
+        if a.attainable and a.offset_distance_m is not None:
+            full = max(-max_wrench[k, 0], max_wrench[k, 1])
+            total += a.offset_distance_m * full / length_m
+    return total
+
+
+def score_layout(
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    objective: Objective,
+    *,
+    reference_length_m: float,
+    drag_centres_m: FloatArray,
+    manoeuvre=None,
+    full: bool = True,
+) -> Score:
+    """Score the layout with allocation matrix ``B`` (6, N) and thrust bounds f_min ≤ 0 ≤ f_max (N,).
+
+    ``manoeuvre`` is a callable ``() -> m/s`` that runs the simulated score; it is called only when the
+    objective uses it. ``full=False`` (the search's inner loop) skips the terms the objective does not use:
+    the capacities of a σ_min objective come back NaN.
+    """
+    L = reference_length_m
+    kind = objective.kind
+    if full or kind != "sigma-min":
+        env = envelope_unchecked(B, f_min, f_max, RANK_TOL, L)
+        mw = np.array(env.max_wrench)
+        capacity = required_capacity(mw, objective, L)
+    else:
+        mw = np.full((6, 2), math.nan)
+        capacity = math.nan
+    needs_sigma = full or kind == "sigma-min" or (kind == "mix" and objective.sigma_min_weight > 0)
+    sigma = _sigma_min(B, f_min, f_max, objective, L) if needs_sigma else math.nan
+    offset = 0.0
+    n1_loss = 0.0
+    speed = None
+    if kind == "mix":
+        if objective.offset_weight > 0:
+            offset = _offset_penalty(B, mw, drag_centres_m, objective, L)
+        if objective.n_minus_one_weight > 0:
+            losses = n_minus_one(B, f_min, f_max, reference_length_m=L, envelope=env, rel_tol=RANK_TOL)
+            worst = min(required_capacity(np.array(loss.max_wrench), objective, L) for loss in losses)
+            n1_loss = max(capacity - worst, 0.0)
+    if kind == "manoeuvre" or (kind == "mix" and objective.manoeuvre_weight > 0):
+        speed = float(manoeuvre()) if capacity > 0 else 0.0
+    if kind == "capacity":
+        value = capacity
+    elif kind == "sigma-min":
+        value = sigma
+    elif kind == "manoeuvre":
+        value = speed
+    else:
+        value = (objective.capacity_weight * capacity
+                 + (objective.sigma_min_weight * sigma if objective.sigma_min_weight > 0 else 0.0)
+                 - objective.offset_weight * offset
+                 - objective.n_minus_one_weight * n1_loss
+                 + (objective.manoeuvre_weight * speed if speed is not None else 0.0))
+    return Score(
+        value=float(value),
+        capacity_n=capacity,
+        sigma_min_n=sigma,
+        offset_penalty_n=offset,
+        n_minus_one_loss_n=n1_loss,
+        manoeuvre_m_s=speed,
+        max_wrench=tuple((float(a), float(b)) for a, b in mw),
+    )

@@ -1,0 +1,504 @@
+"""Search for the best thruster layout: differential evolution over the hull, then a local refinement.
+
+The global search is scipy's differential evolution (Storn & Price 1997, *J. Global Optim.* 11) with a
+fixed seed, its population evaluated as one batch per generation through a :class:`studio.parallel.Evaluator`
+(serially or on a Dask cluster; the same numbers either way, since every candidate is scored on its own by
+the same pure function). The best member is then refined by bounded Nelder–Mead (Gao & Han 2012's adaptive
+coefficients) over the continuous parameters, integer choices (allowed axes) held. Constraints enter as
+Deb's rule: an infeasible candidate's energy is a large constant plus its violation in metres, so any
+feasible layout beats every infeasible one, and infeasible ones are ranked by how far they are out.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import differential_evolution, minimize
+
+from studio.catalog import lookup
+from studio.design import Design, Thruster
+from studio.errors import DesignError
+from studio.hull_model import HullModel
+from studio.optimize.objective import Score, score_layout
+from studio.optimize.placement import Placement, Slot, SurfaceMap, build_slots, decode, violation
+from studio.optimize.problem import LayoutProblem, SearchSettings
+from studio.parallel import SERIAL, Evaluator
+from studio.physics.allocation import allocation_matrix
+from studio.physics.envelope import moment_weights
+
+__all__ = [
+    "ConstraintReport",
+    "HistoryEntry",
+    "LayoutCandidate",
+    "OptimizationResult",
+    "PreparedProblem",
+    "optimize_layout",
+    "prepare",
+]
+
+#: Energy of an infeasible candidate before its violation (m) is added; objective values are far smaller.
+INFEASIBLE = 1.0e6
+
+
+@dataclass(frozen=True, eq=False)
+class PreparedProblem:
+    """A problem bound to its design: everything a worker needs to score a parameter vector, picklable."""
+
+    design: Design
+    problem: LayoutProblem
+    slots: tuple[Slot, ...]
+    bounds: tuple[tuple[float, float], ...]
+    integrality: np.ndarray
+    surface: SurfaceMap
+    fixed: tuple[Thruster, ...]
+    templates: tuple[Thruster, ...]
+    """Per group, the thruster whose limits, mass and volume the placed ones take."""
+    fixed_positions_m: np.ndarray
+    f_min: np.ndarray
+    f_max: np.ndarray
+    reference_length_m: float
+    drag_centres_m: np.ndarray
+
+    @property
+    def n_parameters(self) -> int:
+        """Return the number of search parameters."""
+        return len(self.bounds)
+
+    def placement(self, x: np.ndarray) -> Placement:
+        """Return the placed thrusters' poses for parameter vector ``x``."""
+        return decode(x, self.problem, self.slots, self.surface)
+
+    def layout_design(self, placement: Placement) -> Design:
+        """Return the design with the fixed thrusters and ``placement``'s."""
+        placed = tuple(
+            dataclasses.replace(self.templates[g], name=name, position_m=tuple(float(v) for v in p),
+                                direction=tuple(float(v) for v in d))
+            for name, g, p, d in zip(placement.names, placement.groups, placement.positions_m, placement.directions)
+        )
+        return dataclasses.replace(self.design, thrusters=self.fixed + placed)
+
+    def matrix(self, placement: Placement) -> np.ndarray:
+        """Return the (6, N) allocation matrix of fixed then placed thrusters."""
+        pos = np.vstack([self.fixed_positions_m, placement.positions_m])
+        dirs = np.vstack([np.array([t.direction for t in self.fixed]).reshape(-1, 3), placement.directions])
+        return allocation_matrix(pos, dirs)
+
+    def score(self, x: np.ndarray, *, full: bool = True) -> tuple[Placement, float, Score | None]:
+        """Return (placement, constraint violation m, score or None when infeasible) for ``x``.
+
+        ``full=False`` computes only the terms the objective uses (see ``score_layout``).
+        """
+        placement = self.placement(x)
+        v = violation(placement, self.problem, self.fixed_positions_m)
+        if v > 0.0:
+            return placement, v, None
+        B = self.matrix(placement)
+        score = score_layout(
+            B, self.f_min, self.f_max, self.problem.objective,
+            reference_length_m=self.reference_length_m, drag_centres_m=self.drag_centres_m,
+            manoeuvre=lambda: manoeuvre_speed(self.layout_design(placement), self.problem.objective), full=full,
+        )
+        return placement, 0.0, score
+
+
+def energy(prepared: PreparedProblem, x: np.ndarray) -> float:
+    """Return the value the search minimises: −objective when feasible, INFEASIBLE + violation otherwise."""
+    _, v, score = prepared.score(x, full=False)
+    if score is None:
+        return INFEASIBLE + v
+    return -score.value if math.isfinite(score.value) else INFEASIBLE
+
+
+def manoeuvre_speed(design: Design, objective) -> float:
+    """Return the slowest speed made good along the required translations under open-loop full thrust (m/s).
+
+    For each required translation k the layout is commanded ``MANOEUVRE_THRUST_FRACTION`` of its capacity
+    along +e_k for the objective's duration, from rest, in the full 6-DoF model (added mass, Coriolis,
+    damping at the drag centres, restoring, the design's current). The speed made good is the earth-frame
+    displacement along the start's axis over the duration, less the displacement off it (what offsets and
+    coupling turn away).
+    """
+    from studio.analysis import analyze
+    from studio.optimize.objective import MANOEUVRE_THRUST_FRACTION
+    from studio.sim.batch import preview_batch
+    from studio.sim.model import SimModel
+
+    analysis = analyze(design)
+    model = SimModel.from_analysis(analysis)
+    speeds = []
+    for k in (i for i in objective.dof_indices if i < 3):
+        wrench = np.zeros(6)
+        wrench[k] = MANOEUVRE_THRUST_FRACTION * analysis.max_wrench[k, 1]
+        if wrench[k] <= 0.0:
+            return 0.0
+        run = preview_batch([model], wrench, duration_s=objective.manoeuvre_duration_s)
+        if run.diverged[0]:
+            return 0.0
+        d = run.final_states[0, :3]
+        along = d[k]
+        off = math.sqrt(max(float(d @ d) - along * along, 0.0))
+        speeds.append((along - off) / objective.manoeuvre_duration_s)
+    return float(min(speeds))
+
+
+def _template(design: Design, problem: LayoutProblem, model: str | None) -> Thruster:
+    name = model or problem.template
+    if name is not None:
+        m = lookup(name)
+        return Thruster(name="template", position_m=(0.0, 0.0, 0.0), direction=(1.0, 0.0, 0.0),
+                        max_forward_n=m.max_forward_n, max_reverse_n=m.max_reverse_n,
+                        time_constant_s=m.time_constant_s, mass_kg=m.mass_kg, volume_m3=m.volume_m3, model=m.name)
+    replaced = [t for t in design.thrusters if t.name not in problem.fixed]
+    if replaced:
+        return dataclasses.replace(replaced[0], mount="external")
+    return _template(design, problem, "T200-16V")
+
+
+def prepare(design: Design, problem: LayoutProblem) -> PreparedProblem:
+    """Bind ``problem`` to ``design``; raise DesignError naming the field when they do not fit together."""
+    from studio.analysis import vehicle_hull
+
+    names = design.thruster_names
+    for i, n in enumerate(problem.fixed):
+        if n not in names:
+            raise DesignError(f"fixed[{i}]", f"names no thruster of the design: {n!r} (it has {', '.join(names)})")
+    fixed = tuple(t for t in design.thrusters if t.name in problem.fixed)
+    templates = tuple(_template(design, problem, g.model) for g in problem.groups)
+    carried = (sum(t.mass_kg for t in fixed) + sum(c.mass_kg for c in design.mass.components)
+               + sum(templates[g].mass_kg * grp.count for g, grp in enumerate(problem.groups)))
+    if carried > design.mass.mass_kg:
+        raise DesignError("groups", f"the placed thrusters, the fixed ones and the components weigh {carried:.3g} kg, "
+                          f"more than the vehicle's {design.mass.mass_kg:.3g} kg (mass.mass_kg)")
+    hull: HullModel = vehicle_hull(design)
+    slots, bounds, integrality = build_slots(problem)
+    group_of = [templates[s.group] for s in slots for _ in s.names]
+    f_min = np.array([-t.max_reverse_n for t in fixed] + [-t.max_reverse_n for t in group_of])
+    f_max = np.array([t.max_forward_n for t in fixed] + [t.max_forward_n for t in group_of])
+    length = design.analysis.reference_length_m or 0.5 * float(hull.extents_m.max())
+    return PreparedProblem(
+        design=design,
+        problem=problem,
+        slots=slots,
+        bounds=tuple(bounds),
+        integrality=integrality,
+        surface=SurfaceMap(hull, problem.offset_m),
+        fixed=fixed,
+        templates=templates,
+        fixed_positions_m=np.array([t.position_m for t in fixed], dtype=float).reshape(-1, 3),
+        f_min=f_min,
+        f_max=f_max,
+        reference_length_m=length,
+        drag_centres_m=np.array(hull.drag_centres_m),
+    )
+
+
+@dataclass(frozen=True)
+class HistoryEntry:
+    """The best objective after a step of the search."""
+
+    phase: str
+    """'global' (a generation of differential evolution) or 'local' (refinement)."""
+    step: int
+    evaluations: int
+    best_value: float | None
+    """Best feasible objective so far; None while no feasible layout has been found."""
+
+
+@dataclass(frozen=True)
+class ConstraintReport:
+    """The constraints as measured on a result (violation 0 means every one holds)."""
+
+    violation_m: float
+    min_spacing_m: float | None
+    """Smallest centre-to-centre distance involving a placed thruster; None with one thruster."""
+    keep_out_clearance_m: float | None
+    """Smallest distance from a placed thruster to a keep-out zone (+ outside); None without zones."""
+
+
+@dataclass(frozen=True)
+class LayoutCandidate:
+    """A layout found: its design, score and parameters."""
+
+    design: Design
+    score: Score
+    parameters: tuple[float, ...]
+    constraints: ConstraintReport
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    """What a search found and how it got there."""
+
+    best: LayoutCandidate | None
+    """None when no feasible layout was found."""
+    others: tuple[LayoutCandidate, ...]
+    """Next-best distinct feasible layouts from the final population, best first."""
+    history: tuple[HistoryEntry, ...]
+    evaluations: int
+    generations: int
+    stopped: bool
+    """True when the caller stopped the search early (the best so far is reported)."""
+    elapsed_s: float
+    evaluator: str
+    seed: int
+
+    def to_dict(self) -> dict:
+        """Return a JSON-ready summary (thruster poses, scores, history)."""
+        def cand(c: LayoutCandidate) -> dict:
+            return {
+                "score": c.score.to_dict(),
+                "constraints": dataclasses.asdict(c.constraints),
+                "thrusters": [{"name": t.name, "position_m": list(t.position_m), "direction": list(t.direction)}
+                              for t in c.design.thrusters],
+            }
+        return {
+            "best": None if self.best is None else cand(self.best),
+            "others": [cand(c) for c in self.others],
+            "history": [dataclasses.asdict(h) for h in self.history],
+            "evaluations": self.evaluations,
+            "generations": self.generations,
+            "stopped": self.stopped,
+            "elapsed_s": self.elapsed_s,
+            "evaluator": self.evaluator,
+            "seed": self.seed,
+        }
+
+
+def measure_constraints(prepared: PreparedProblem, placement: Placement) -> ConstraintReport:
+    """Measure spacing, keep-out clearance and total violation of ``placement``."""
+    p = placement.positions_m
+    allp = np.vstack([p, prepared.fixed_positions_m])
+    spacing = None
+    if len(allp) > 1:
+        d = np.linalg.norm(p[:, None, :] - allp[None, :, :], axis=2)
+        d[np.arange(len(p)), np.arange(len(p))] = np.inf
+        spacing = float(d.min())
+    clearance = None
+    for zone in prepared.problem.keep_out:
+        if zone.shape == "sphere":
+            c = float((np.linalg.norm(p - np.array(zone.centre_m), axis=1) - zone.radius_m).min())
+        else:
+            lo, hi = np.array(zone.min_m), np.array(zone.max_m)
+            inside_depth = np.minimum(p - lo, hi - p).min(axis=1)
+            outside = np.linalg.norm(np.maximum(lo - p, 0.0) + np.maximum(p - hi, 0.0), axis=1)
+            c = float(np.where(inside_depth > 0, -inside_depth, outside).min())
+        clearance = c if clearance is None else min(clearance, c)
+    return ConstraintReport(violation(placement, prepared.problem, prepared.fixed_positions_m), spacing, clearance)
+
+
+class _Stop(Exception):
+    """The caller asked the search to stop."""
+
+
+class _Budget(Exception):
+    """The refinement used its evaluations."""
+
+
+class _Tracker:
+    """Counts evaluations and keeps the best feasible point, in the calling process."""
+
+    def __init__(self) -> None:
+        self.evaluations = 0
+        self.best_energy = math.inf
+        self.best_x: np.ndarray | None = None
+
+    def record(self, xs: np.ndarray, energies: np.ndarray) -> None:
+        self.evaluations += len(energies)
+        i = int(np.argmin(energies))
+        if energies[i] < self.best_energy:
+            self.best_energy = float(energies[i])
+            self.best_x = np.array(xs[i])
+
+    @property
+    def best_value(self) -> float | None:
+        return -self.best_energy if self.best_energy < INFEASIBLE else None
+
+
+def optimize_layout(
+    design: Design,
+    problem: LayoutProblem,
+    settings: SearchSettings | None = None,
+    *,
+    evaluator: Evaluator | None = None,
+    progress: Callable[[HistoryEntry, int], None] | None = None,
+    should_stop: Callable[[], bool] | None = None,
+) -> OptimizationResult:
+    """Find the layout of ``problem``'s thrusters on ``design``'s hull that maximises its objective.
+
+    Parameters
+    ----------
+    design : Design
+        The vehicle: hull, mass, water, and the thrusters named ``fixed`` (the others are replaced).
+    problem : LayoutProblem
+        Thrusters to place, constraints, objective.
+    settings : SearchSettings
+        Seed and effort; the same seed gives the same result on any evaluator.
+    evaluator : Evaluator or None
+        Where populations are scored; None = serially in this process.
+    progress : callable(HistoryEntry, total_generations) or None
+        Called after every generation and every few dozen refinement steps.
+    should_stop : callable() -> bool or None
+        Polled between steps; True ends the search with the best layout so far.
+    """
+    settings = settings or SearchSettings()
+    prepared = prepare(design, problem)
+    evaluator = evaluator or Evaluator(SERIAL)
+    start = time.perf_counter()
+    tracker = _Tracker()
+    history: list[HistoryEntry] = []
+    stopped = False
+    generation = 0
+
+    def report(entry: HistoryEntry) -> None:
+        history.append(entry)
+        if progress is not None:
+            progress(entry, settings.max_generations)
+
+    def batch(X: np.ndarray) -> np.ndarray:
+        xs = np.asarray(X, dtype=float).T
+        energies = np.array(evaluator.map(energy, prepared, list(xs)), dtype=float)
+        tracker.record(xs, energies)
+        return energies
+
+    def after_generation(intermediate_result) -> bool:
+        nonlocal generation, stopped
+        generation += 1
+        report(HistoryEntry("global", generation, tracker.evaluations, tracker.best_value))
+        if should_stop is not None and should_stop():
+            stopped = True
+            return True
+        return False
+
+    de = differential_evolution(
+        batch, prepared.bounds, strategy="best1bin", maxiter=settings.max_generations, popsize=settings.population,
+        tol=settings.tolerance, mutation=(0.5, 1.0), recombination=0.7, rng=settings.seed, callback=after_generation,
+        polish=False, init="latinhypercube", updating="deferred", vectorized=True,
+        integrality=prepared.integrality if prepared.integrality.any() else None,
+    )
+    population = np.array(de.population)
+    population_energies = np.array(de.population_energies)
+
+    if not stopped and settings.local_max_evaluations > 0 and tracker.best_x is not None:
+        stopped = _refine(prepared, tracker, settings, report, should_stop)
+
+    candidates = _distinct_best(prepared, tracker, population, population_energies, settings.keep_best)
+    return OptimizationResult(
+        best=candidates[0] if candidates else None,
+        others=tuple(candidates[1:]),
+        history=tuple(history),
+        evaluations=tracker.evaluations,
+        generations=generation,
+        stopped=stopped,
+        elapsed_s=time.perf_counter() - start,
+        evaluator=evaluator.description,
+        seed=settings.seed,
+    )
+
+
+def d_optimal_energy(prepared: PreparedProblem, x: np.ndarray) -> float:
+    """Return −log det(M Mᵀ) of the scaled required rows (+ a steep penalty on violation): σ_min's smooth stand-in.
+
+    With the column norms bounded by the hull (|d| = 1, |r × d| ≤ |r|), the trace of M Mᵀ is bounded, and
+    the determinant is largest when the singular values are equal — where σ_min is largest too (the
+    D-optimal design criterion; Pukelsheim 2006, *Optimal Design of Experiments*, §6). Unlike σ_min it is
+    smooth, so a quasi-Newton step can climb it.
+    """
+    placement = prepared.placement(x)
+    v = violation(placement, prepared.problem, prepared.fixed_positions_m)
+    B = prepared.matrix(placement)
+    rows = list(prepared.problem.objective.dof_indices)
+    M = (moment_weights(prepared.reference_length_m)[:, None] * B * (0.5 * (prepared.f_max - prepared.f_min)))[rows]
+    sign, logdet = np.linalg.slogdet(M @ M.T)
+    base = -logdet if sign > 0 else 1.0e3
+    return float(base + 1.0e3 * v)
+
+
+def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettings, report, should_stop) -> bool:
+    """Refine the best point over the continuous parameters (integers held); return True if stopped.
+
+    A σ_min objective first climbs its smooth D-optimal stand-in with L-BFGS-B; then bounded Nelder–Mead
+    polishes the true objective, restarted from its own result while that still gains.
+    """
+    free = ~prepared.integrality
+    if not free.any() or tracker.best_energy >= INFEASIBLE:
+        return False
+    x_full = np.array(tracker.best_x)
+    bounds = [b for b, f in zip(prepared.bounds, free) if f]
+    budget = settings.local_max_evaluations
+    step = 0
+
+    def full_x(xc: np.ndarray) -> np.ndarray:
+        x = x_full.copy()
+        x[free] = np.clip(xc, [b[0] for b in bounds], [b[1] for b in bounds])
+        return x
+
+    def tick() -> None:
+        nonlocal step
+        step += 1
+        if step % 50 == 0:
+            report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
+            if should_stop is not None and should_stop():
+                raise _Stop
+        if step >= budget:
+            raise _Budget
+
+    def f(xc: np.ndarray) -> float:
+        x = full_x(xc)
+        e = energy(prepared, x)
+        tracker.record(x[None, :], np.array([e]))
+        tick()
+        return e
+
+    try:
+        if prepared.problem.objective.kind == "sigma-min":
+            def surrogate(xc: np.ndarray) -> float:
+                tick()
+                return d_optimal_energy(prepared, full_x(xc))
+            try:
+                smooth = minimize(surrogate, x_full[free], method="L-BFGS-B", bounds=bounds,
+                                  options={"maxfun": budget // 2})
+                f(smooth.x)
+            except _Budget:
+                pass
+        best = tracker.best_energy
+        for _ in range(4):
+            x_full = np.array(tracker.best_x)
+            minimize(f, x_full[free], method="Nelder-Mead", bounds=bounds,
+                     options={"maxfev": budget, "xatol": 1e-8, "fatol": 1e-10, "adaptive": True})
+            if not tracker.best_energy < best - 1e-9 * abs(best):
+                break
+            best = tracker.best_energy
+    except _Stop:
+        report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
+        return True
+    except _Budget:
+        pass
+    report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
+    return False
+
+
+def _distinct_best(prepared: PreparedProblem, tracker: _Tracker, population: np.ndarray, energies: np.ndarray,
+                   keep: int) -> list[LayoutCandidate]:
+    """Return up to ``keep`` feasible layouts, best first, no two with (nearly) the same parameters."""
+    points = [(tracker.best_energy, tracker.best_x)] if tracker.best_x is not None else []
+    points += [(float(e), p) for e, p in zip(energies, population)]
+    points.sort(key=lambda item: item[0])
+    span = np.array([hi - lo for lo, hi in prepared.bounds])
+    chosen: list[tuple[float, np.ndarray]] = []
+    for e, p in points:
+        if e >= INFEASIBLE or len(chosen) >= keep:
+            break
+        if any(np.max(np.abs(p - q) / span) < 1e-3 for _, q in chosen):
+            continue
+        chosen.append((e, p))
+    out = []
+    for _, p in chosen:
+        placement, _, score = prepared.score(p)
+        out.append(LayoutCandidate(prepared.layout_design(placement), score, tuple(float(v) for v in p),
+                                   measure_constraints(prepared, placement)))
+    return out

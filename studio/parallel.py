@@ -1,0 +1,139 @@
+"""Evaluate many candidates — optimiser populations, sweep variants — serially or on a Dask cluster.
+
+One interface for both: ``Evaluator.map(fn, context, items)`` returns ``[fn(context, item) for item in
+items]`` in order. ``scheduler="serial"`` runs that loop here; ``"local"`` starts a
+``dask.distributed.LocalCluster`` of worker processes bound to 127.0.0.1 (no dashboard); any other value
+is the address of an existing scheduler (``tcp://host:8786``), so a designer who outgrows one machine
+points the same command at their cluster. Every item is evaluated on its own by the same pure function,
+so the results do not depend on where, or in which chunk, an item ran: a fixed seed gives the same
+optimisation serially and on any cluster (``tests/test_parallel.py``).
+
+The shared ``context`` (a problem definition, a base design) is scattered to the workers once and reused
+while the same object is passed again, so a generation of an optimiser ships only its parameter vectors.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Callable, Sequence
+from typing import Any
+
+__all__ = ["SERIAL", "LOCAL", "Evaluator", "default_workers"]
+
+SERIAL = "serial"
+LOCAL = "local"
+#: Chunks per worker: enough to balance uneven items, few enough that task overhead stays small.
+CHUNKS_PER_WORKER = 4
+
+
+def default_workers() -> int:
+    """Return the number of local worker processes to start: one per CPU core."""
+    return max(1, os.cpu_count() or 1)
+
+
+def _run_chunk(fn: Callable[[Any, Any], Any], context: Any, items: Sequence[Any]) -> list[Any]:
+    return [fn(context, item) for item in items]
+
+
+class Evaluator:
+    """Run ``fn(context, item)`` over items in this process or on Dask workers; use as a context manager.
+
+    Parameters
+    ----------
+    scheduler : str
+        ``"serial"``, ``"local"`` (start a local cluster) or a Dask scheduler address.
+    n_workers : int or None
+        Worker processes for ``"local"``; None = one per core. Ignored otherwise.
+    """
+
+    def __init__(self, scheduler: str = LOCAL, *, n_workers: int | None = None) -> None:
+        if not isinstance(scheduler, str) or not scheduler.strip():
+            raise ValueError(f"scheduler must be 'serial', 'local' or a scheduler address, got {scheduler!r}")
+        if n_workers is not None and n_workers < 1:
+            raise ValueError(f"n_workers must be at least 1, got {n_workers}")
+        self.scheduler = scheduler.strip()
+        self._n_workers = n_workers
+        self._cluster = None
+        self._client = None
+        self._scattered: tuple[Any, Any] | None = None
+
+    # -- lifecycle ---------------------------------------------------------------------------------
+    def __enter__(self) -> Evaluator:
+        self.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def start(self) -> None:
+        """Connect to (or start) the cluster; a no-op for the serial evaluator or when already started."""
+        if self.scheduler == SERIAL or self._client is not None:
+            return
+        from dask.distributed import Client, LocalCluster
+
+        if self.scheduler == LOCAL:
+            self._cluster = LocalCluster(
+                n_workers=self._n_workers or default_workers(),
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=logging.WARNING,
+            )
+            self._client = Client(self._cluster)
+        else:
+            try:
+                self._client = Client(self.scheduler, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise ConnectionError(f"could not reach the Dask scheduler at {self.scheduler!r}: {exc}") from exc
+
+    def close(self) -> None:
+        """Disconnect, and stop the local cluster if this evaluator started one."""
+        self._scattered = None
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    # -- evaluation --------------------------------------------------------------------------------
+    @property
+    def n_workers(self) -> int:
+        """Return the number of workers items are spread over (1 when serial)."""
+        if self._client is None:
+            return 1
+        return max(1, len(self._client.scheduler_info().get("workers", {})))
+
+    @property
+    def description(self) -> str:
+        """Return where evaluation runs, in words (for progress lines and reports)."""
+        if self.scheduler == SERIAL:
+            return "serial (this process)"
+        where = "local Dask cluster" if self.scheduler == LOCAL else f"Dask scheduler {self.scheduler}"
+        return f"{where}, {self.n_workers} worker(s)"
+
+    def map(self, fn: Callable[[Any, Any], Any], context: Any, items: Sequence[Any]) -> list[Any]:
+        """Return ``[fn(context, item) for item in items]``, in order, evaluated where this evaluator runs.
+
+        ``fn`` must be importable by the workers (a module-level function of the ``studio`` package).
+        """
+        items = list(items)
+        if not items:
+            return []
+        if self.scheduler == SERIAL:
+            return _run_chunk(fn, context, items)
+        self.start()
+        client = self._client
+        if self._scattered is None or self._scattered[0] is not context:
+            self._scattered = (context, client.scatter(context, broadcast=True, hash=False))
+        shared = self._scattered[1]
+        n_chunks = min(len(items), CHUNKS_PER_WORKER * self.n_workers)
+        bounds = [round(i * len(items) / n_chunks) for i in range(n_chunks + 1)]
+        chunks = [items[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        futures = client.map(_run_chunk, [fn] * len(chunks), [shared] * len(chunks), chunks, pure=False)
+        results: list[Any] = []
+        for chunk in client.gather(futures):
+            results.extend(chunk)
+        return results
