@@ -1,4 +1,4 @@
-"""The ``auv-studio`` command: serve (the default), analyze, simulate, compare, export."""
+"""The ``auv-studio`` command: serve (the default), analyze, simulate, compare, export, optimize, sweep."""
 
 from __future__ import annotations
 
@@ -15,6 +15,9 @@ __all__ = ["main"]
 #: parser imports neither the simulator nor trimesh (a test keeps them equal).
 COMPARE_FORMATS = ("table", "markdown", "csv", "json", "html")
 EXPORT_FORMATS = ("yaml", "csv", "tam-yaml", "ardusub", "ardusub-json", "glb", "stl")
+#: studio.optimize.problem.OBJECTIVE_KINDS and DIRECTION_KINDS, likewise.
+OBJECTIVE_KINDS = ("capacity", "sigma-min", "mix", "manoeuvre")
+DIRECTION_KINDS = ("free", "tangent", "normal", "axes", "cone")
 
 
 def _design_from_args(args: argparse.Namespace):
@@ -123,6 +126,112 @@ def _export(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluator(args: argparse.Namespace):
+    from studio.parallel import LOCAL, SERIAL, Evaluator
+
+    if args.serial and args.scheduler:
+        raise DesignError("--serial", "and --scheduler exclude each other")
+    if args.workers is not None and args.workers < 1:
+        raise DesignError("--workers", f"must be at least 1, got {args.workers}")
+    return Evaluator(SERIAL if args.serial else (args.scheduler or LOCAL), n_workers=args.workers)
+
+
+def _problem_from_args(args: argparse.Namespace):
+    import yaml
+
+    from studio.optimize.problem import DirectionSet, KeepOut, LayoutProblem, Objective, ThrusterGroup, problem_from_dict
+
+    if args.spec:
+        if args.thrusters is not None:
+            raise DesignError("--thrusters", "is given by the --spec file's groups; give one or the other")
+        try:
+            data = yaml.safe_load(Path(args.spec).read_text(encoding="utf-8"))
+        except (OSError, yaml.YAMLError) as exc:
+            raise DesignError("--spec", f"cannot read {args.spec}: {exc}") from None
+        return problem_from_dict(data)
+    if args.thrusters is None:
+        raise DesignError("--thrusters", "is required (how many thrusters to place), or give a --spec file")
+    directions = {"kind": args.directions}
+    if args.directions == "cone":
+        directions.update(axis=_floats(args.cone_axis, 3, "--cone-axis"), angle_deg=args.cone_angle_deg)
+    try:
+        keep_out = tuple(
+            KeepOut(f"keep-out {i + 1}", "sphere", centre_m=v[:3], radius_m=v[3])
+            for i, v in enumerate(_floats(text, 4, "--keep-out") for text in args.keep_out or [])
+        )
+        dofs = tuple(d.strip() for d in args.dofs.split(",") if d.strip())
+        return LayoutProblem(
+            groups=(ThrusterGroup(args.thrusters, DirectionSet(**directions), symmetric=args.symmetric,
+                                  model=args.model),),
+            objective=Objective(args.objective, dofs=dofs),
+            fixed=tuple(n.strip() for n in (args.fixed or "").split(",") if n.strip()),
+            offset_m=args.offset_m,
+            min_spacing_m=args.min_spacing_m,
+            keep_out=keep_out,
+        )
+    except DesignError as err:
+        flag = {"count": "--thrusters", "dofs": "--dofs", "kind": "--objective", "offset_m": "--offset-m",
+                "min_spacing_m": "--min-spacing-m", "model": "--model"}.get(err.field.split(".")[-1].split("[")[0])
+        raise DesignError(flag or err.field, err.problem) from None
+
+
+def _optimize(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from studio.io.design_yaml import save_design
+    from studio.optimize.problem import SearchSettings
+    from studio.optimize.search import optimize_layout
+
+    design = _design_from_args(args)
+    problem = _problem_from_args(args)
+    settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
+                              local_max_evaluations=args.local_evaluations)
+    bar = tqdm(total=settings.max_generations + 1, desc="optimise", unit="gen", file=sys.stderr,
+               disable=args.quiet, dynamic_ncols=True)
+
+    def progress(entry, total) -> None:
+        best = "none feasible yet" if entry.best_value is None else f"{entry.best_value:.6g}"
+        if entry.phase == "global":
+            bar.update(1)
+        elif bar.n < bar.total - 1:
+            bar.update(bar.total - 1 - bar.n)
+        bar.set_postfix_str(f"{entry.phase}, best {best}, {entry.evaluations} evaluated", refresh=False)
+
+    with _evaluator(args) as evaluator:
+        print(f"optimising {problem.n_placed} thruster(s) on {design.name!r} for {problem.objective.kind} "
+              f"({', '.join(problem.objective.dofs)}), seed {settings.seed}, on {evaluator.description}",
+              file=sys.stderr)
+        result = optimize_layout(design, problem, settings, evaluator=evaluator, progress=progress)
+    bar.update(bar.total - bar.n)
+    bar.close()
+    if args.report:
+        Path(args.report).write_text(json.dumps(result.to_dict(), indent=2, allow_nan=True), encoding="utf-8")
+    if result.best is None:
+        print("no layout satisfies the constraints: loosen the spacing, keep-out zones or boxes, or place fewer "
+              "thrusters", file=sys.stderr)
+        return 1
+    best = result.best
+    s = best.score
+    out = Path(args.output)
+    save_design(best.design, out)
+    print(f"best {problem.objective.kind} = {s.value:.6g} after {result.evaluations} evaluations, "
+          f"{result.generations} generations, {result.elapsed_s:.1f} s" + (" (stopped early)" if result.stopped else ""))
+    print(f"  worst required capacity {s.capacity_n:.4g} N, σ_min {s.sigma_min_n:.4g} N"
+          + (f", offset penalty {s.offset_penalty_n:.4g} N" if problem.objective.kind == "mix" else "")
+          + (f", N−1 loss {s.n_minus_one_loss_n:.4g} N" if problem.objective.kind == "mix" else "")
+          + (f", manoeuvre {s.manoeuvre_m_s:.4g} m/s" if s.manoeuvre_m_s is not None else ""))
+    c = best.constraints
+    print(f"  constraints: violation {c.violation_m:.3g} m"
+          + (f", closest thrusters {c.min_spacing_m:.4f} m apart (≥ {problem.min_spacing_m} m)"
+             if c.min_spacing_m is not None else "")
+          + (f", keep-out clearance {c.keep_out_clearance_m:.4f} m" if c.keep_out_clearance_m is not None else ""))
+    for t in best.design.thrusters:
+        print(f"  {t.name:>6}: at ({', '.join(f'{v:+.4f}' for v in t.position_m)}) m, "
+              f"pushing ({', '.join(f'{v:+.4f}' for v in t.direction)})")
+    print(f"wrote {out}")
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from studio.ui.app import serve
 
@@ -178,10 +287,45 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument("--to", required=True, choices=EXPORT_FORMATS, help="output format")
     exp.add_argument("-o", "--output", help="output file ('-' for standard output; default NAME.suffix)")
     exp.set_defaults(run=_export)
+
+    opt = sub.add_parser("optimize", help="place thrusters on the hull for an objective (see docs/optimize.md)")
+    _design_arguments(opt, "optimise")
+    opt.add_argument("--thrusters", type=int, help="how many thrusters to place (the design's others are "
+                     "replaced, except --fixed ones)")
+    opt.add_argument("--objective", choices=OBJECTIVE_KINDS, default="capacity",
+                     help="what to maximise (default capacity: the worst capacity over --dofs)")
+    opt.add_argument("--dofs", default="surge,sway,heave,roll,pitch,yaw", help="required DoF, comma-separated")
+    opt.add_argument("--directions", choices=DIRECTION_KINDS, default="free", help="allowed thrust directions")
+    opt.add_argument("--cone-axis", default="0,0,1", help="axis of --directions cone (default z)")
+    opt.add_argument("--cone-angle-deg", type=float, default=90.0, help="angle from the cone axis (default 90)")
+    opt.add_argument("--symmetric", action="store_true", help="place port/starboard mirror pairs")
+    opt.add_argument("--fixed", help="names of the design's thrusters to keep as they are, comma-separated")
+    opt.add_argument("--model", help="catalog thruster model to place (default: the replaced thrusters' own)")
+    opt.add_argument("--offset-m", type=float, default=0.03, help="stand-off from the hull surface, m (default 0.03)")
+    opt.add_argument("--min-spacing-m", type=float, default=0.1, help="minimum distance between thrusters, m")
+    opt.add_argument("--keep-out", action="append", help="keep-out sphere x,y,z,radius (m), repeatable")
+    opt.add_argument("--spec", help="problem YAML (groups, constraints, objective) instead of the flags above")
+    opt.add_argument("--seed", type=int, default=0, help="random seed (same seed, same result)")
+    opt.add_argument("--generations", type=int, default=150, help="differential-evolution generations")
+    opt.add_argument("--population", type=int, default=10, help="population per parameter (scipy's popsize)")
+    opt.add_argument("--local-evaluations", type=int, default=2000, help="budget of the local refinement")
+    opt.add_argument("-o", "--output", required=True, help="write the best design here (YAML)")
+    opt.add_argument("--report", help="write the scores, constraints and objective history here (JSON)")
+    opt.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cluster_arguments(opt)
+    opt.set_defaults(run=_optimize)
     return parser
 
 
-_VECTOR_OPTIONS = ("--wrench", "--target", "--current")
+def _cluster_arguments(parser: argparse.ArgumentParser) -> None:
+    """Where candidates are evaluated: a local Dask cluster (default), an existing one, or this process."""
+    where = parser.add_argument_group("evaluation")
+    where.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:8786)")
+    where.add_argument("--serial", action="store_true", help="evaluate in this process, no cluster")
+    where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+
+
+_VECTOR_OPTIONS = ("--wrench", "--target", "--current", "--cone-axis", "--keep-out")
 
 
 def _join_vector_values(argv: list[str]) -> list[str]:

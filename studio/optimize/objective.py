@@ -75,8 +75,14 @@ def _sigma_min(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: O
     return float(np.linalg.svd(scaled, compute_uv=False)[len(rows) - 1])
 
 
-def _offset_penalty(B: FloatArray, max_wrench: FloatArray, drag_centres_m: FloatArray, objective: Objective,
-                    length_m: float) -> float:
+def _offset_penalty(B: FloatArray, f_min: FloatArray, f_max: FloatArray, drag_centres_m: FloatArray,
+                    objective: Objective, length_m: float) -> float:
+    """Return Σ over required translations of (thrust-line offset × full thrust along the axis) / L, N.
+
+    Full thrust along e_k is the support of the force set, Σ_i max(f_min_i d_ik, f_max_i d_ik): what the
+    thrusters can push along the axis with the moments left free, which is what an offset thrust line turns
+    into a parasitic moment.
+    """
     translations = [k for k in objective.dof_indices if k < 3]
     if not translations:
         return 0.0
@@ -85,7 +91,7 @@ def _offset_penalty(B: FloatArray, max_wrench: FloatArray, drag_centres_m: Float
     for k in translations:
         a = alignment[k]
         if a.attainable and a.offset_distance_m is not None:
-            full = max(-max_wrench[k, 0], max_wrench[k, 1])
+            full = float(np.maximum(f_min * B[k], f_max * B[k]).sum())
             total += a.offset_distance_m * full / length_m
     return total
 
@@ -123,7 +129,7 @@ def score_layout(
     speed = None
     if kind == "mix":
         if objective.offset_weight > 0:
-            offset = _offset_penalty(B, mw, drag_centres_m, objective, L)
+            offset = _offset_penalty(B, f_min, f_max, drag_centres_m, objective, L)
         if objective.n_minus_one_weight > 0:
             losses = n_minus_one(B, f_min, f_max, reference_length_m=L, envelope=env, rel_tol=RANK_TOL)
             worst = min(required_capacity(np.array(loss.max_wrench), objective, L) for loss in losses)

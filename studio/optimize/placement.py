@@ -3,10 +3,12 @@
 Positions are parametrised by the direction s from the hull's centre, equal-area in (t, λ):
 s = (t, √(1−t²) cos λ, √(1−t²) sin λ), t ∈ [−1, 1], λ ∈ [−π, π] (λ ∈ [−π/2, π/2] keeps y ≥ 0, the
 starboard half a mirror pair is placed in; λ = ±π/2 is the centreline plane). The thruster sits where that
-ray leaves the hull, moved ``offset_m`` out along the outward normal there. For ellipsoidal hulls (sphere,
-oval, saucer) the point and normal are closed-form; other hulls (cylinders, meshes) are ray-cast once onto
-a (t, λ) grid and interpolated, which needs the hull to be star-shaped about its centre (every ray leaves
-once; the farthest hit is taken otherwise). Directions follow the group's :class:`DirectionSet`.
+ray leaves the hull, moved ``offset_m`` out along the outward normal there. For the parametric hulls
+(sphere, oval, saucer, both cylinders) the point and normal are closed-form, so the stand-off is exact;
+mesh hulls are ray-cast once onto a (t, λ) grid whose nodes are moved out along their face normals, and
+interpolated between, which needs the hull to be star-shaped about its centre (every ray leaves once; the
+farthest hit is taken otherwise) and holds the stand-off to a fraction of a millimetre away from sharp
+edges. Directions follow the group's :class:`DirectionSet`.
 
 Every constraint is measured in metres of violation (0 when met), so the search can rank infeasible
 candidates by how far they are from feasible (Deb's rule as a penalty; Deb 2000, *Comput. Methods Appl.
@@ -28,9 +30,10 @@ __all__ = ["Placement", "Slot", "SurfaceMap", "build_slots", "decode", "violatio
 
 FloatArray = NDArray[np.float64]
 
-#: Grid of the ray-cast surface map for non-ellipsoidal hulls: t steps × λ steps.
-GRID_T = 121
-GRID_LAMBDA = 241
+#: Grid of the ray-cast surface map for mesh hulls: t steps × λ steps (3° of λ: the chord between nodes
+#: on a 0.3 m radius sags ~0.1 mm; 7 381 rays cast once, ~1.5 s on the rtree intersector).
+GRID_T = 61
+GRID_LAMBDA = 121
 
 
 def sphere_direction(t: FloatArray, lam: FloatArray) -> FloatArray:
@@ -61,21 +64,28 @@ class SurfaceMap:
 
     def __init__(self, hull: HullModel, offset_m: float) -> None:
         self.offset_m = float(offset_m)
-        self.centre_m = np.array(hull.hull.centre_m if hull.hull.shape != "mesh" else hull.centroid_m, dtype=float)
-        semi = hull.hull.semi_axes_m
+        shape = hull.hull
+        self.centre_m = np.array(shape.centre_m if shape.shape != "mesh" else hull.centroid_m, dtype=float)
+        semi = shape.semi_axes_m
         self.semi_axes_m = None if semi is None else np.array(semi, dtype=float)
-        self.grid_points = self.grid_normals = None
-        if self.semi_axes_m is None:
+        self.cylinder = None
+        if shape.shape == "cylinder":
+            radius = shape.diameter_m / 2
+            straight = shape.length_m / 2 - (radius if shape.ends == "rounded" else 0.0)
+            self.cylinder = (radius, straight, shape.ends == "rounded")
+        self.grid_positions = self.grid_normals = None
+        if shape.shape == "mesh":
             self._cast_grid(hull)
 
     @property
     def exact(self) -> bool:
-        """Return True when points come from the closed form (ellipsoids), not the interpolated grid."""
-        return self.semi_axes_m is not None
+        """Return True when points come from a closed form, not the interpolated grid of a mesh hull."""
+        return self.grid_positions is None
 
     def _cast_grid(self, hull: HullModel) -> None:
         mesh = hull.mesh
-        t = np.linspace(-1.0, 1.0, GRID_T)
+        # Rows uniform in the polar angle from +x (not in t): equal-area rows would be ~15° apart at the nose.
+        t = np.cos(np.linspace(math.pi, 0.0, GRID_T))
         lam = np.linspace(-math.pi, math.pi, GRID_LAMBDA)
         dirs = sphere_direction(t[:, None] * np.ones_like(lam)[None, :], np.ones_like(t)[:, None] * lam[None, :])
         dirs = dirs.reshape(-1, 3)
@@ -92,11 +102,11 @@ class SurfaceMap:
         if len(pick) != len(dirs):
             raise ValueError("some rays from the hull's centre miss the surface: the mesh is open or the centre "
                              "is outside it, so thrusters cannot be placed on it")
-        points = np.empty((len(dirs), 3))
         normals = np.empty((len(dirs), 3))
-        points[index_ray[pick]] = locations[pick]
         normals[index_ray[pick]] = mesh.face_normals[index_tri[pick]]
-        self.grid_points = points.reshape(GRID_T, GRID_LAMBDA, 3)
+        positions = np.empty((len(dirs), 3))
+        positions[index_ray[pick]] = locations[pick] + self.offset_m * normals[index_ray[pick]]
+        self.grid_positions = positions.reshape(GRID_T, GRID_LAMBDA, 3)
         self.grid_normals = normals.reshape(GRID_T, GRID_LAMBDA, 3)
 
     def place(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -109,25 +119,59 @@ class SurfaceMap:
             local = s * r[:, None]
             normal = local / (a * a)
             normal /= np.linalg.norm(normal, axis=1)[:, None]
-            surface = self.centre_m + local
+            return self.centre_m + local + self.offset_m * normal, normal
+        if self.cylinder is not None:
+            local, normal = _cylinder_hit(s, *self.cylinder)
+            return self.centre_m + local + self.offset_m * normal, normal
+        polar = np.arccos(np.clip(s[:, 0], -1.0, 1.0))
+        lam = np.arctan2(s[:, 2], s[:, 1])
+        gi = (math.pi - polar) / math.pi * (GRID_T - 1)
+        gj = (lam + math.pi) / (2.0 * math.pi) * (GRID_LAMBDA - 1)
+        i0 = np.clip(np.floor(gi).astype(int), 0, GRID_T - 2)
+        j0 = np.clip(np.floor(gj).astype(int), 0, GRID_LAMBDA - 2)
+        fi = (gi - i0)[:, None]
+        fj = (gj - j0)[:, None]
+
+        def lerp(grid: FloatArray) -> FloatArray:
+            return ((1 - fi) * (1 - fj) * grid[i0, j0] + fi * (1 - fj) * grid[i0 + 1, j0]
+                    + (1 - fi) * fj * grid[i0, j0 + 1] + fi * fj * grid[i0 + 1, j0 + 1])
+
+        normal = lerp(self.grid_normals)
+        normal /= np.linalg.norm(normal, axis=1)[:, None]
+        return lerp(self.grid_positions), normal
+
+
+def _cylinder_hit(s: FloatArray, radius: float, straight: float, rounded: bool) -> tuple[FloatArray, FloatArray]:
+    """Return where rays from the centre along ``s`` (k, 3) leave a cylinder along x, and the normals there.
+
+    ``straight`` is the half-length of the straight part; ``rounded`` ends are hemispheres of the cylinder's
+    radius centred at x = ±straight (a capsule), flat ends are discs at x = ±straight.
+    """
+    rho = np.sqrt(s[:, 1] ** 2 + s[:, 2] ** 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r_side = np.where(rho > 1e-15, radius / rho, np.inf)
+        point = s * r_side[:, None]
+    normal = np.zeros_like(s)
+    on_side = np.abs(point[:, 0]) <= straight
+    normal[on_side, 1:] = point[on_side, 1:] / radius
+    ends = ~on_side
+    if ends.any():
+        se = s[ends]
+        sign = np.sign(se[:, 0])
+        if rounded:
+            # |r s − c|² = R² with c = (±straight, 0, 0): r = s·c + √((s·c)² − |c|² + R²).
+            sc = sign * straight * se[:, 0]
+            r = sc + np.sqrt(sc * sc - straight * straight + radius * radius)
+            p = se * r[:, None]
+            n = p.copy()
+            n[:, 0] -= sign * straight
+            normal[ends] = n / radius
         else:
-            t = np.clip(s[:, 0], -1.0, 1.0)
-            lam = np.arctan2(s[:, 2], s[:, 1])
-            gi = (t + 1.0) * 0.5 * (GRID_T - 1)
-            gj = (lam + math.pi) / (2.0 * math.pi) * (GRID_LAMBDA - 1)
-            i0 = np.clip(np.floor(gi).astype(int), 0, GRID_T - 2)
-            j0 = np.clip(np.floor(gj).astype(int), 0, GRID_LAMBDA - 2)
-            fi = (gi - i0)[:, None]
-            fj = (gj - j0)[:, None]
-
-            def lerp(grid: FloatArray) -> FloatArray:
-                return ((1 - fi) * (1 - fj) * grid[i0, j0] + fi * (1 - fj) * grid[i0 + 1, j0]
-                        + (1 - fi) * fj * grid[i0, j0 + 1] + fi * fj * grid[i0 + 1, j0 + 1])
-
-            surface = lerp(self.grid_points)
-            normal = lerp(self.grid_normals)
-            normal /= np.linalg.norm(normal, axis=1)[:, None]
-        return surface + self.offset_m * normal, normal
+            r = straight / np.abs(se[:, 0])
+            p = se * r[:, None]
+            normal[ends, 0] = sign
+        point[ends] = p
+    return point, normal
 
 
 @dataclass(frozen=True)

@@ -115,32 +115,39 @@ def energy(prepared: PreparedProblem, x: np.ndarray) -> float:
 
 
 def manoeuvre_speed(design: Design, objective) -> float:
-    """Return the slowest speed made good along the required translations under open-loop full thrust (m/s).
+    """Return the slowest speed made good along the required translations at near-full thrust (m/s).
 
     For each required translation k the layout is commanded ``MANOEUVRE_THRUST_FRACTION`` of its capacity
-    along +e_k for the objective's duration, from rest, in the full 6-DoF model (added mass, Coriolis,
-    damping at the drag centres, restoring, the design's current). The speed made good is the earth-frame
-    displacement along the start's axis over the duration, less the displacement off it (what offsets and
-    coupling turn away).
+    along +e_k for the objective's duration, from rest, with the attitude held by the studio's controller
+    (as ``auv-studio simulate --hold-attitude``), in the full 6-DoF model: added mass, Coriolis, damping at
+    the drag centres, restoring, the Munk moment, the design's current. The speed made good is the
+    earth-frame displacement along the start's axis over the duration, less the displacement off it — what
+    offsets, coupling and lost attitude turn away.
     """
     from studio.analysis import analyze
     from studio.optimize.objective import MANOEUVRE_THRUST_FRACTION
-    from studio.sim.batch import preview_batch
+    from studio.sim.control import Gains
     from studio.sim.model import SimModel
+    from studio.sim.simulate import simulate
 
     analysis = analyze(design)
     model = SimModel.from_analysis(analysis)
     speeds = []
     for k in (i for i in objective.dof_indices if i < 3):
-        wrench = np.zeros(6)
-        wrench[k] = MANOEUVRE_THRUST_FRACTION * analysis.max_wrench[k, 1]
-        if wrench[k] <= 0.0:
+        thrust = MANOEUVRE_THRUST_FRACTION * float(analysis.max_wrench[k, 1])
+        if thrust <= 0.0:
             return 0.0
-        run = preview_batch([model], wrench, duration_s=objective.manoeuvre_duration_s)
-        if run.diverged[0]:
+        d_l, d_q = model.d_lin[k], model.d_quad[k]
+        u_est = thrust / d_l if d_q == 0.0 else (-d_l + math.sqrt(d_l * d_l + 4.0 * d_q * thrust)) / (2.0 * d_q)
+        gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=max(u_est, 0.6))
+        wrench = [0.0] * 6
+        wrench[k] = thrust
+        run = simulate(analysis, duration_s=objective.manoeuvre_duration_s, wrench=wrench, hold_attitude=True,
+                       model=model, gains=gains)
+        if run.diverged:
             return 0.0
-        d = run.final_states[0, :3]
-        along = d[k]
+        d = np.array(run.position_m[-1]) - np.array(run.position_m[0])
+        along = float(d[k])
         off = math.sqrt(max(float(d @ d) - along * along, 0.0))
         speeds.append((along - off) / objective.manoeuvre_duration_s)
     return float(min(speeds))
