@@ -29,6 +29,7 @@ from studio.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
 from studio.report import text_report
 from studio.ui.compare_panel import build_compare_panel
 from studio.ui.export_panel import build_export_panel
+from studio.ui.optimize_panel import OptimizePanel, build_optimize_panel
 from studio.sim.simulate import angle_of_attack, stalled
 from studio.ui.live import LiveFrame, LiveRunner, LiveSimulation
 from studio.ui.session import DesignSession
@@ -226,6 +227,9 @@ class Studio:
         with tabs.add_tab("Compare"):
             build_compare_panel(gui, lambda: self.session.design, presets_dir=self.presets_dir,
                                 user_dir=user_presets_dir)
+        with tabs.add_tab("Optimise"):
+            self.optimise = OptimizePanel(self.server, self.session, build_optimize_panel(gui, self.session.design),
+                                          scene_root="/vehicle")
         with tabs.add_tab("Files"):
             self.preset_pick = gui.add_dropdown("preset", tuple(preset_files(self.presets_dir, user_presets_dir)))
             self.open_preset = gui.add_button("Open preset")
@@ -710,7 +714,8 @@ class Studio:
         self.files_status.content = f"hull replaced by {upload.name}"
 
     def close(self) -> None:
-        """Stop the simulation and scene threads."""
+        """Stop the optimiser, simulation and scene threads."""
+        self.optimise.close()
         self._closing.set()
         self._scene_wanted.set()
         self._scene_thread.join(timeout=5.0)
