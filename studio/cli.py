@@ -186,9 +186,6 @@ def _optimize(args: argparse.Namespace) -> int:
     problem = _problem_from_args(args)
     settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
                               local_max_evaluations=args.local_evaluations)
-    bar = tqdm(total=settings.max_generations + 1, desc="optimise", unit="gen", file=sys.stderr,
-               disable=args.quiet, dynamic_ncols=True)
-
     def progress(entry, total) -> None:
         best = "none feasible yet" if entry.best_value is None else f"{entry.best_value:.6g}"
         if entry.phase == "global":
@@ -201,6 +198,8 @@ def _optimize(args: argparse.Namespace) -> int:
         print(f"optimising {problem.n_placed} thruster(s) on {design.name!r} for {problem.objective.kind} "
               f"({', '.join(problem.objective.dofs)}), seed {settings.seed}, on {evaluator.description}",
               file=sys.stderr)
+        bar = tqdm(total=settings.max_generations + 1, desc="optimise", unit="gen", file=sys.stderr,
+                   disable=args.quiet, dynamic_ncols=True)
         result = optimize_layout(design, problem, settings, evaluator=evaluator, progress=progress)
     bar.update(bar.total - bar.n)
     bar.close()

@@ -216,7 +216,7 @@ def _foot_on_ellipsoid(p: np.ndarray, a: np.ndarray, offset: float) -> tuple[np.
         return q + offset * n - p
 
     q0 = p / np.sqrt(np.sum((p / a) ** 2))
-    q = fsolve(residual, q0, xtol=1e-14)
+    q = fsolve(residual, q0, xtol=1e-12)
     n = q / a**2
     return q, n / np.linalg.norm(n)
 
@@ -404,6 +404,22 @@ def test_problem_and_design_must_fit(sphere):
     light = dataclasses.replace(sphere, mass=dataclasses.replace(sphere.mass, mass_kg=9.0))
     with pytest.raises(DesignError, match="groups.*more than the vehicle"):
         prepare(light, LayoutProblem(groups=(ThrusterGroup(24, model="T200-16V"),)))
+
+
+def test_the_example_spec_loads_and_its_result_keeps_its_constraints(tmp_path, capsys):
+    import yaml
+
+    from studio.presets import PRESETS_DIR
+
+    spec = PRESETS_DIR.parent / "examples" / "optimize-oval.yaml"
+    problem = problem_from_dict(yaml.safe_load(spec.read_text()))
+    assert [g.names for g in problem.groups] == [("H1s", "H1p", "H2s", "H2p"), ("V1s", "V1p")]
+    out = tmp_path / "best.yaml"
+    assert main(["optimize", "--spec", str(spec), "--generations", "20", "--population", "6",
+                 "--local-evaluations", "100", "--serial", "--quiet", "-o", str(out)]) == 0
+    design = load_design(out)
+    _assert_constraints_hold(design, problem, prepare(design, problem))
+    assert "keep-out clearance" in capsys.readouterr().out
 
 
 # -- the manoeuvre objective ----------------------------------------------------------------------------
