@@ -483,3 +483,12 @@ def test_optimize_command_refuses_bad_options(tmp_path, capsys, argv, words):
     assert code == 2
     assert words in capsys.readouterr().err
     assert not (tmp_path / "x.yaml").exists()
+
+
+def test_the_command_line_lists_the_same_kinds_as_the_core():
+    from studio.cli import DIRECTION_KINDS as CLI_DIRECTIONS
+    from studio.cli import OBJECTIVE_KINDS as CLI_OBJECTIVES
+    from studio.optimize.problem import DIRECTION_KINDS, OBJECTIVE_KINDS
+
+    assert CLI_OBJECTIVES == OBJECTIVE_KINDS
+    assert CLI_DIRECTIONS == DIRECTION_KINDS
