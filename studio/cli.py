@@ -231,6 +231,34 @@ def _optimize(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from studio.io.sweep_report import render_html
+    from studio.sweep import load_sweep_spec, run_sweep
+
+    spec_path = Path(args.spec)
+    spec = load_sweep_spec(spec_path)
+    prefix = Path(args.output) if args.output else Path(spec_path.stem)
+    csv_path, html_path = prefix.with_name(prefix.name + ".csv"), prefix.with_name(prefix.name + ".html")
+    with _evaluator(args) as evaluator:
+        print(f"sweeping {spec.n_variants} variants of {spec.base_design.name!r} on {evaluator.description}",
+              file=sys.stderr)
+        bar = tqdm(total=spec.n_variants, desc="sweep", unit="variant", file=sys.stderr, disable=args.quiet,
+                   dynamic_ncols=True)
+
+        def progress(done: int, total: int) -> None:
+            bar.update(done - bar.n)
+
+        result = run_sweep(spec, evaluator=evaluator, progress=progress)
+        bar.close()
+    csv_path.write_text(result.to_csv(), encoding="utf-8")
+    html_path.write_text(render_html(result), encoding="utf-8")
+    print(result.summary())
+    print(f"wrote {csv_path} and {html_path}")
+    return 0
+
+
 def _serve(args: argparse.Namespace) -> int:
     from studio.ui.app import serve
 
@@ -313,6 +341,14 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("--quiet", action="store_true", help="no progress bar")
     _cluster_arguments(opt)
     opt.set_defaults(run=_optimize)
+
+    swp = sub.add_parser("sweep", help="evaluate a grid or random sample of design variants (see docs/sweep.md)")
+    swp.add_argument("spec", help="sweep spec YAML")
+    swp.add_argument("-o", "--output", help="output path prefix: writes PREFIX.csv and PREFIX.html "
+                     "(default: the spec's name in the current directory)")
+    swp.add_argument("--quiet", action="store_true", help="no progress bar")
+    _cluster_arguments(swp)
+    swp.set_defaults(run=_sweep)
     return parser
 
 
