@@ -168,10 +168,11 @@ def _problem_from_args(args: argparse.Namespace):
             offset_m=args.offset_m,
             min_spacing_m=args.min_spacing_m,
             keep_out=keep_out,
+            frame_m=None if args.frame is None else (lambda v: (v[:3], v[3:]))(_floats(args.frame, 6, "--frame")),
         )
     except DesignError as err:
         flag = {"count": "--thrusters", "dofs": "--dofs", "kind": "--objective", "offset_m": "--offset-m",
-                "min_spacing_m": "--min-spacing-m", "model": "--model"}.get(err.field.split(".")[-1].split("[")[0])
+                "min_spacing_m": "--min-spacing-m", "model": "--model", "frame_m": "--frame"}.get(err.field.split(".")[-1].split("[")[0])
         raise DesignError(flag or err.field, err.problem) from None
 
 
@@ -331,6 +332,8 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("--offset-m", type=float, default=0.03, help="stand-off from the hull surface, m (default 0.03)")
     opt.add_argument("--min-spacing-m", type=float, default=0.1, help="minimum distance between thrusters, m")
     opt.add_argument("--keep-out", action="append", help="keep-out sphere x,y,z,radius (m), repeatable")
+    opt.add_argument("--frame", help="mount on the faces of this box (an ROV frame) instead of the hull: "
+                     "xmin,ymin,zmin,xmax,ymax,zmax (m)")
     opt.add_argument("--spec", help="problem YAML (groups, constraints, objective) instead of the flags above")
     opt.add_argument("--seed", type=int, default=0, help="random seed (same seed, same result)")
     opt.add_argument("--generations", type=int, default=150, help="differential-evolution generations")
@@ -360,7 +363,7 @@ def _cluster_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
 
 
-_VECTOR_OPTIONS = ("--wrench", "--target", "--current", "--cone-axis", "--keep-out")
+_VECTOR_OPTIONS = ("--wrench", "--target", "--current", "--cone-axis", "--keep-out", "--frame")
 
 
 def _join_vector_values(argv: list[str]) -> list[str]:

@@ -335,6 +335,8 @@ def test_mesh_hull_placements_are_within_a_fraction_of_a_millimetre_of_the_offse
     offsets = [surface.offset_of(p) for x in rng.uniform(lo, hi, size=(15, len(lo)))
                for p in prepared.placement(x).positions_m]
     np.testing.assert_allclose(offsets, 0.025, atol=3e-4)
+    # The shipped mesh is its own mirror image, so mirror pairs may be placed on it.
+    prepare(design, LayoutProblem(groups=(ThrusterGroup(2, symmetric=True),)))
 
 
 def _hull_mesh(design):
@@ -492,3 +494,30 @@ def test_the_command_line_lists_the_same_kinds_as_the_core():
 
     assert CLI_OBJECTIVES == OBJECTIVE_KINDS
     assert CLI_DIRECTIONS == DIRECTION_KINDS
+
+
+def test_a_frame_mounts_thrusters_on_its_faces():
+    design = load_preset("vectored-6-rov")
+    from studio.analysis import vehicle_hull
+
+    bounds = np.asarray(vehicle_hull(design).mesh.bounds)
+    lo, hi = tuple(bounds[0] - 0.05), tuple(bounds[1] + 0.05)
+    problem = LayoutProblem(groups=(ThrusterGroup(6, symmetric=True),), frame_m=(lo, hi), offset_m=0.01)
+    prepared = prepare(design, problem)
+    rng = np.random.default_rng(1)
+    b = np.array(prepared.bounds)
+    for x in rng.uniform(b[:, 0], b[:, 1], size=(30, len(b))):
+        for p in prepared.placement(x).positions_m:
+            outside = np.maximum(np.array(lo) - p, p - np.array(hi))
+            # On exactly one face, 1 cm out; within the face's extent on the other two axes.
+            assert outside.max() == pytest.approx(0.01, abs=1e-12)
+            assert np.sort(outside)[1] < 0
+    with pytest.raises(DesignError, match="frame_m: must enclose the hull"):
+        prepare(design, LayoutProblem(groups=(ThrusterGroup(2),), frame_m=((-0.01, -0.01, -0.01), (0.01, 0.01, 0.01))))
+
+
+def test_symmetry_needs_a_symmetric_hull(sphere):
+    shifted = dataclasses.replace(sphere, hull=dataclasses.replace(sphere.hull, centre_m=(0.0, 0.05, 0.0)))
+    with pytest.raises(DesignError, match=r"groups\[0\]\.symmetric: needs a hull"):
+        prepare(shifted, LayoutProblem(groups=(ThrusterGroup(2, symmetric=True),)))
+    prepare(shifted, LayoutProblem(groups=(ThrusterGroup(2),)))  # without symmetry it is fine

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from studio.errors import DesignError
 from studio.hull_model import HullModel
 from studio.optimize.problem import LayoutProblem, ThrusterGroup
 
@@ -62,8 +63,9 @@ class SurfaceMap:
         Stand-off along the outward normal, m.
     """
 
-    def __init__(self, hull: HullModel, offset_m: float) -> None:
+    def __init__(self, hull: HullModel, offset_m: float, *, frame_m=None) -> None:
         self.offset_m = float(offset_m)
+        self.frame_m = None
         shape = hull.hull
         self.centre_m = np.array(shape.centre_m if shape.shape != "mesh" else hull.centroid_m, dtype=float)
         semi = shape.semi_axes_m
@@ -74,7 +76,15 @@ class SurfaceMap:
             straight = shape.length_m / 2 - (radius if shape.ends == "rounded" else 0.0)
             self.cylinder = (radius, straight, shape.ends == "rounded")
         self.grid_positions = self.grid_normals = None
-        if shape.shape == "mesh":
+        if frame_m is not None:
+            lo, hi = np.array(frame_m[0], dtype=float), np.array(frame_m[1], dtype=float)
+            bounds = np.asarray(hull.mesh.bounds, dtype=float)
+            if (bounds[0] < lo).any() or (bounds[1] > hi).any():
+                raise DesignError("frame_m", f"must enclose the hull: its bounding box is {bounds[0].round(4).tolist()} "
+                                  f"… {bounds[1].round(4).tolist()} m")
+            self.frame_m = (lo, hi)
+            self.centre_m = 0.5 * (lo + hi)
+        elif shape.shape == "mesh":
             self._cast_grid(hull)
 
     @property
@@ -112,6 +122,8 @@ class SurfaceMap:
     def place(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Return (positions (k, 3), outward unit normals (k, 3)) for unit directions ``s`` (k, 3) from the centre."""
         s = np.atleast_2d(s)
+        if self.frame_m is not None:
+            return _box_hit(s, self.centre_m, *self.frame_m, self.offset_m)
         if self.semi_axes_m is not None:
             a = self.semi_axes_m
             # The ray c + r s meets x²/a² + y²/b² + z²/c² = 1 at r = 1/|s/a|; the gradient (p/a²) is the normal.
@@ -139,6 +151,18 @@ class SurfaceMap:
         normal = lerp(self.grid_normals)
         normal /= np.linalg.norm(normal, axis=1)[:, None]
         return lerp(self.grid_positions), normal
+
+
+def _box_hit(s: FloatArray, centre: FloatArray, lo: FloatArray, hi: FloatArray,
+             offset_m: float) -> tuple[FloatArray, FloatArray]:
+    """Return where rays from the box centre along ``s`` leave the box, moved ``offset_m`` out, and the face normals."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        reach = np.where(s > 0, (hi - centre) / s, np.where(s < 0, (lo - centre) / s, np.inf))
+    axis = np.argmin(reach, axis=1)
+    r = reach[np.arange(len(s)), axis]
+    normal = np.zeros_like(s)
+    normal[np.arange(len(s)), axis] = np.sign(s[np.arange(len(s)), axis])
+    return centre + s * r[:, None] + offset_m * normal, normal
 
 
 def _cylinder_hit(s: FloatArray, radius: float, straight: float, rounded: bool) -> tuple[FloatArray, FloatArray]:

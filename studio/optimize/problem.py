@@ -263,6 +263,8 @@ class LayoutProblem:
     least ``min_spacing_m`` from every other thruster (centre to centre), outside every ``keep_out`` zone.
     Thrusters of the design not listed in ``fixed`` are replaced. ``template`` names the catalog model for
     groups that name none; None takes the limits of the design's first replaced thruster (or T200-16V).
+    ``frame_m`` (min corner, max corner) mounts them on the faces of that box instead — an ROV's frame around
+    the hull — with the stand-off measured from the faces.
     """
 
     groups: tuple[ThrusterGroup, ...]
@@ -272,8 +274,16 @@ class LayoutProblem:
     min_spacing_m: float = 0.1
     keep_out: tuple[KeepOut, ...] = ()
     template: str | None = None
+    frame_m: tuple[Vec3, Vec3] | None = None
 
     def __post_init__(self) -> None:
+        if self.frame_m is not None:
+            with at_field("frame_m"):
+                lo = _vec3("[0]", self.frame_m[0])
+                hi = _vec3("[1]", self.frame_m[1])
+            if any(a >= b for a, b in zip(lo, hi)):
+                raise DesignError("frame_m", f"max corner {list(hi)} must exceed min corner {list(lo)} on every axis")
+            object.__setattr__(self, "frame_m", (lo, hi))
         if not self.groups:
             raise DesignError("groups", "needs at least one group of thrusters to place")
         object.__setattr__(self, "groups", tuple(self.groups))

@@ -166,6 +166,20 @@ def _template(design: Design, problem: LayoutProblem, model: str | None) -> Thru
     return _template(design, problem, "T200-16V")
 
 
+def _mirror_symmetric(hull: HullModel, surface: SurfaceMap) -> bool:
+    """Return whether the mounting surface is its own mirror image in y (closed forms: centred at y = 0)."""
+    if abs(surface.centre_m[1]) > 1e-9:
+        return False
+    if surface.exact:
+        return True
+    # A mesh is its own mirror image when every mirrored vertex is a vertex.
+    from scipy.spatial import cKDTree
+
+    vertices = np.asarray(hull.mesh.vertices, dtype=float)
+    gap, _ = cKDTree(vertices).query(vertices * np.array([1.0, -1.0, 1.0]))
+    return bool(gap.max() <= 1e-6 * float(hull.extents_m.max()))
+
+
 def prepare(design: Design, problem: LayoutProblem) -> PreparedProblem:
     """Bind ``problem`` to ``design``; raise DesignError naming the field when they do not fit together."""
     from studio.analysis import vehicle_hull
@@ -182,6 +196,12 @@ def prepare(design: Design, problem: LayoutProblem) -> PreparedProblem:
         raise DesignError("groups", f"the placed thrusters, the fixed ones and the components weigh {carried:.3g} kg, "
                           f"more than the vehicle's {design.mass.mass_kg:.3g} kg (mass.mass_kg)")
     hull: HullModel = vehicle_hull(design)
+    surface = SurfaceMap(hull, problem.offset_m, frame_m=problem.frame_m)
+    for i, g in enumerate(problem.groups):
+        if (g.symmetric or g.centreline) and not _mirror_symmetric(hull, surface):
+            raise DesignError(f"groups[{i}].{'symmetric' if g.symmetric else 'centreline'}",
+                              "needs a hull (or frame) that is port/starboard symmetric about y = 0; this one is "
+                              f"centred at y = {surface.centre_m[1]:+.4f} m")
     slots, bounds, integrality = build_slots(problem)
     group_of = [templates[s.group] for s in slots for _ in s.names]
     f_min = np.array([-t.max_reverse_n for t in fixed] + [-t.max_reverse_n for t in group_of])
@@ -193,7 +213,7 @@ def prepare(design: Design, problem: LayoutProblem) -> PreparedProblem:
         slots=slots,
         bounds=tuple(bounds),
         integrality=integrality,
-        surface=SurfaceMap(hull, problem.offset_m),
+        surface=surface,
         fixed=fixed,
         templates=templates,
         fixed_positions_m=np.array([t.position_m for t in fixed], dtype=float).reshape(-1, 3),
