@@ -136,14 +136,48 @@ def _evaluator(args: argparse.Namespace):
     return Evaluator(SERIAL if args.serial else (args.scheduler or LOCAL), n_workers=args.workers)
 
 
-def _problem_from_args(args: argparse.Namespace):
+#: The flag each core field of an optimisation comes from, so a bad value names what the user typed.
+_OPTIMIZE_FLAGS = {
+    "count": "--thrusters", "dofs": "--dofs", "kind": "--objective", "offset_m": "--offset-m",
+    "min_spacing_m": "--min-spacing-m", "model": "--model", "frame_m": "--frame", "axis": "--cone-axis",
+    "angle_deg": "--cone-angle-deg", "centre_m": "--keep-out", "radius_m": "--keep-out", "fixed": "--fixed",
+    "name": "--name", "seed": "--seed", "max_generations": "--generations", "population": "--population",
+    "local_max_evaluations": "--local-evaluations", "symmetric": "--symmetric",
+}
+#: Flags that describe the problem, which a --spec file describes instead.
+_PROBLEM_FLAGS = ("thrusters", "objective", "dofs", "directions", "cone_axis", "cone_angle_deg", "symmetric", "fixed",
+                  "model", "offset_m", "min_spacing_m", "keep_out", "frame", "name")
+
+
+def _as_flag(err: DesignError) -> DesignError:
+    """Return ``err`` with the core field replaced by the command-line flag it came from."""
+    last = err.field.split(".")[-1].split("[")[0]
+    flag = _OPTIMIZE_FLAGS.get(last)
+    if flag is None:
+        return err
+    # A flag that carries several values says which of them is wrong.
+    return DesignError(flag, f"{last} {err.problem}" if last in ("centre_m", "radius_m") else err.problem)
+
+
+def _free_prefix(design, fixed: tuple[str, ...], count: int) -> str:
+    """Return a name prefix whose thruster names do not clash with the thrusters kept fixed."""
+    for prefix in ("T", "N", "P", "X"):
+        if not any(f"{prefix}{k}" in fixed or f"{prefix}{k}s" in fixed or f"{prefix}{k}p" in fixed
+                   for k in range(1, count + 1)):
+            return prefix
+    return "new"
+
+
+def _problem_from_args(args: argparse.Namespace, parser_defaults: dict, design):
     import yaml
 
     from studio.optimize.problem import DirectionSet, KeepOut, LayoutProblem, Objective, ThrusterGroup, problem_from_dict
 
     if args.spec:
-        if args.thrusters is not None:
-            raise DesignError("--thrusters", "is given by the --spec file's groups; give one or the other")
+        given = [name for name in _PROBLEM_FLAGS if getattr(args, name) != parser_defaults.get(name)]
+        if given:
+            flag = "--" + given[0].replace("_", "-")
+            raise DesignError(flag, "describes the problem, which the --spec file describes; give one or the other")
         try:
             data = yaml.safe_load(Path(args.spec).read_text(encoding="utf-8"))
         except (OSError, yaml.YAMLError) as exc:
@@ -151,29 +185,29 @@ def _problem_from_args(args: argparse.Namespace):
         return problem_from_dict(data)
     if args.thrusters is None:
         raise DesignError("--thrusters", "is required (how many thrusters to place), or give a --spec file")
-    directions = {"kind": args.directions}
-    if args.directions == "cone":
-        directions.update(axis=_floats(args.cone_axis, 3, "--cone-axis"), angle_deg=args.cone_angle_deg)
     try:
+        directions = {"kind": args.directions}
+        if args.directions == "cone":
+            directions.update(axis=_floats(args.cone_axis, 3, "--cone-axis"), angle_deg=args.cone_angle_deg)
         keep_out = tuple(
             KeepOut(f"keep-out {i + 1}", "sphere", centre_m=v[:3], radius_m=v[3])
             for i, v in enumerate(_floats(text, 4, "--keep-out") for text in args.keep_out or [])
         )
         dofs = tuple(d.strip() for d in args.dofs.split(",") if d.strip())
+        fixed = tuple(n.strip() for n in (args.fixed or "").split(",") if n.strip())
+        frame = None if args.frame is None else _floats(args.frame, 6, "--frame")
         return LayoutProblem(
             groups=(ThrusterGroup(args.thrusters, DirectionSet(**directions), symmetric=args.symmetric,
-                                  model=args.model),),
+                                  model=args.model, name=args.name or _free_prefix(design, fixed, args.thrusters)),),
             objective=Objective(args.objective, dofs=dofs),
-            fixed=tuple(n.strip() for n in (args.fixed or "").split(",") if n.strip()),
+            fixed=fixed,
             offset_m=args.offset_m,
             min_spacing_m=args.min_spacing_m,
             keep_out=keep_out,
-            frame_m=None if args.frame is None else (lambda v: (v[:3], v[3:]))(_floats(args.frame, 6, "--frame")),
+            frame_m=None if frame is None else (frame[:3], frame[3:]),
         )
     except DesignError as err:
-        flag = {"count": "--thrusters", "dofs": "--dofs", "kind": "--objective", "offset_m": "--offset-m",
-                "min_spacing_m": "--min-spacing-m", "model": "--model", "frame_m": "--frame"}.get(err.field.split(".")[-1].split("[")[0])
-        raise DesignError(flag or err.field, err.problem) from None
+        raise _as_flag(err) from None
 
 
 def _optimize(args: argparse.Namespace) -> int:
@@ -181,12 +215,18 @@ def _optimize(args: argparse.Namespace) -> int:
 
     from studio.io.design_yaml import save_design
     from studio.optimize.problem import SearchSettings
-    from studio.optimize.search import optimize_layout
+    from studio.optimize.search import optimize_layout, prepare
 
     design = _design_from_args(args)
-    problem = _problem_from_args(args)
-    settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
-                              local_max_evaluations=args.local_evaluations)
+    problem = _problem_from_args(args, args.parser_defaults, design)
+    from_flags = not args.spec
+    try:
+        settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
+                                  local_max_evaluations=args.local_evaluations)
+        prepare(design, problem)  # checks the problem against the design before a cluster is started
+    except DesignError as err:
+        raise (_as_flag(err) if from_flags or err.field in ("seed", "max_generations", "population",
+                                                            "local_max_evaluations") else err) from None
     def progress(entry, total) -> None:
         best = "none feasible yet" if entry.best_value is None else f"{entry.best_value:.6g}"
         if entry.phase == "global":
@@ -216,7 +256,9 @@ def _optimize(args: argparse.Namespace) -> int:
     save_design(best.design, out)
     print(f"best {problem.objective.kind} = {s.value:.6g} after {result.evaluations} evaluations, "
           f"{result.generations} generations, {result.elapsed_s:.1f} s" + (" (stopped early)" if result.stopped else ""))
-    print(f"  worst required capacity {s.capacity_n:.4g} N, σ_min {s.sigma_min_n:.4g} N"
+    capacity = (f"{s.capacity_n:.4g} of the targets" if problem.objective.targets is not None
+                else f"{s.capacity_n:.4g} N")
+    print(f"  worst required capacity {capacity}, σ_min {s.sigma_min_n:.4g} N"
           + (f", offset penalty {s.offset_penalty_n:.4g} N" if problem.objective.kind == "mix" else "")
           + (f", N−1 loss {s.n_minus_one_loss_n:.4g} N" if problem.objective.kind == "mix" else "")
           + (f", manoeuvre {s.manoeuvre_m_s:.4g} m/s" if s.manoeuvre_m_s is not None else ""))
@@ -241,6 +283,8 @@ def _sweep(args: argparse.Namespace) -> int:
     spec_path = Path(args.spec)
     spec = load_sweep_spec(spec_path)
     prefix = Path(args.output) if args.output else Path(spec_path.stem)
+    if prefix.is_dir() or prefix.name in ("", ".", ".."):
+        prefix = prefix / spec_path.stem
     csv_path, html_path = prefix.with_name(prefix.name + ".csv"), prefix.with_name(prefix.name + ".html")
     with _evaluator(args) as evaluator:
         print(f"sweeping {spec.n_variants} variants of {spec.base_design.name!r} on {evaluator.description}",
@@ -329,6 +373,7 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("--symmetric", action="store_true", help="place port/starboard mirror pairs")
     opt.add_argument("--fixed", help="names of the design's thrusters to keep as they are, comma-separated")
     opt.add_argument("--model", help="catalog thruster model to place (default: the replaced thrusters' own)")
+    opt.add_argument("--name", help="name prefix of the placed thrusters (default T, or one free of --fixed names)")
     opt.add_argument("--offset-m", type=float, default=0.03, help="stand-off from the hull surface, m (default 0.03)")
     opt.add_argument("--min-spacing-m", type=float, default=0.1, help="minimum distance between thrusters, m")
     opt.add_argument("--keep-out", action="append", help="keep-out sphere x,y,z,radius (m), repeatable")
@@ -344,6 +389,7 @@ def _parser() -> argparse.ArgumentParser:
     opt.add_argument("--quiet", action="store_true", help="no progress bar")
     _cluster_arguments(opt)
     opt.set_defaults(run=_optimize)
+    opt.set_defaults(parser_defaults={a.dest: a.default for a in opt._actions})
 
     swp = sub.add_parser("sweep", help="evaluate a grid or random sample of design variants (see docs/sweep.md)")
     swp.add_argument("spec", help="sweep spec YAML")

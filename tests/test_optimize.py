@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -34,6 +35,7 @@ from studio.presets import load_preset
 
 T200 = lookup("T200-16V")
 T_MEAN = 0.5 * (T200.max_forward_n + T200.max_reverse_n)
+EXAMPLE_SPEC = Path(__file__).resolve().parent.parent / "examples" / "optimize-oval.yaml"
 QUICK = SearchSettings(seed=0, max_generations=60, population=10, local_max_evaluations=4000)
 
 
@@ -392,6 +394,15 @@ def test_should_stop_ends_the_search_with_the_best_so_far(sphere):
      "problem.keep_out[0].max_m", "exceed"),
     ({"groups": [{"count": 2}], "min_spacing_m": -1}, "problem.min_spacing_m", "≥ 0"),
     ({"groups": [{"count": 2, "name": "A"}, {"count": 2, "name": "A"}]}, "problem.groups[1].name", "twice"),
+    ({"groups": [{"count": 2, "symmetric": True, "directions": {"kind": "cone", "axis": [0, 1, 0], "angle_deg": 45}}]},
+     "problem.groups[0].directions.axis", "180° − θ"),
+    ({"groups": [{"count": 2}], "objective": {"kind": "mix", "dofs": ["roll"], "manoeuvre_weight": 1.0}},
+     "problem.objective.dofs", "translation"),
+    ({"groups": [{"count": 2}], "objective": {"kind": "mix", "dofs": ["surge"], "targets": [10]}},
+     "problem.objective.targets", "capacity objective only"),
+    ({"groups": [{"count": 2, "within_m": [[0, 0, 0]]}]}, "problem.groups[0].within_m", "two corners"),
+    ({"groups": [{"count": 2}], "frame_m": [[0, 0, 0]]}, "problem.frame_m", "two corners"),
+    ({"groups": [{"count": 2}], "fixed": "T1"}, "problem.fixed", "list of thruster names"),
 ])
 def test_bad_problems_name_the_field(data, field, words):
     with pytest.raises(DesignError) as err:
@@ -474,9 +485,15 @@ def test_optimize_command_writes_a_design_that_loads_back(tmp_path, capsys):
 
 @pytest.mark.parametrize(("argv", "words"), [
     (["--thrusters", "0"], "--thrusters"),
+    (["--thrusters", "4", "--directions", "cone", "--cone-axis", "0,0,0"], "--cone-axis: must not be zero-length"),
+    (["--thrusters", "4", "--keep-out", "0,0,0,-1"], "--keep-out: radius_m must be > 0"),
+    (["--thrusters", "4", "--seed", "-1"], "--seed: must be a whole number"),
+    (["--thrusters", "4", "--generations", "0"], "--generations: must be a whole number ≥ 1"),
+    (["--thrusters", "4", "--frame", "0,0,0,0.1,0.1,0.1"], "--frame: must enclose the hull"),
+    (["--spec", str(EXAMPLE_SPEC), "--offset-m", "0.05"], "--offset-m: describes the problem"),
     (["--thrusters", "4", "--dofs", "surge,wobble"], "--dofs"),
     ([], "--thrusters: is required"),
-    (["--thrusters", "4", "--fixed", "ghost"], "fixed[0]"),
+    (["--thrusters", "4", "--fixed", "ghost"], "--fixed: names no thruster"),
     (["--thrusters", "4", "--serial", "--scheduler", "tcp://127.0.0.1:1"], "--serial"),
 ])
 def test_optimize_command_refuses_bad_options(tmp_path, capsys, argv, words):
@@ -521,3 +538,33 @@ def test_symmetry_needs_a_symmetric_hull(sphere):
     with pytest.raises(DesignError, match=r"groups\[0\]\.symmetric: needs a hull"):
         prepare(shifted, LayoutProblem(groups=(ThrusterGroup(2, symmetric=True),)))
     prepare(shifted, LayoutProblem(groups=(ThrusterGroup(2),)))  # without symmetry it is fine
+
+
+def test_a_hard_to_satisfy_problem_is_searched_until_feasible(sphere):
+    # Two thrusters confined to a small box plus six free ones: the first generations are all infeasible,
+    # and a relative convergence test on their ~1e6 energies would have stopped the search there.
+    problem = LayoutProblem(groups=(ThrusterGroup(2, name="A", within_m=((-0.3, -0.06, -0.06), (-0.1, 0.06, 0.06))),
+                                    ThrusterGroup(6, name="B")), min_spacing_m=0.05)
+    result = optimize_layout(sphere, problem, SearchSettings(seed=0, max_generations=50, population=5,
+                                                             local_max_evaluations=0))
+    assert result.best is not None and result.best.constraints.violation_m == 0.0
+    assert result.history[0].best_value is None  # it did start infeasible
+
+
+def test_next_best_layouts_are_distinct_even_with_a_single_allowed_axis(sphere):
+    problem = LayoutProblem(groups=(ThrusterGroup(2, DirectionSet("axes", axes=((0, 0, 1),)), name="V"),
+                                    ThrusterGroup(4, name="H")))
+    result = optimize_layout(sphere, problem, SearchSettings(seed=2, max_generations=10, population=5,
+                                                             local_max_evaluations=0))
+    params = [result.best.parameters, *(c.parameters for c in result.others)]
+    assert len(params) > 1 and len(set(params)) == len(params)
+
+
+def test_fixed_thrusters_named_like_placed_ones_get_another_prefix(tmp_path, capsys):
+    first = tmp_path / "first.yaml"
+    assert main(["optimize", "--preset", "paper-sphere-hover", "--thrusters", "6", "--generations", "3",
+                 "--population", "4", "--local-evaluations", "0", "--serial", "--quiet", "-o", str(first)]) == 0
+    second = tmp_path / "second.yaml"
+    assert main(["optimize", str(first), "--thrusters", "4", "--fixed", "T1,T2", "--generations", "3",
+                 "--population", "4", "--local-evaluations", "0", "--serial", "--quiet", "-o", str(second)]) == 0
+    assert load_design(second).thruster_names == ("T1", "T2", "N1", "N2", "N3", "N4")

@@ -441,3 +441,11 @@ def test_sweep_command_refuses_a_bad_spec_and_writes_nothing(tmp_path, capsys) -
     assert main(["sweep", str(bad), "-o", str(tmp_path / "x"), "--serial"]) == 2
     assert "variables[0].values" in capsys.readouterr().err
     assert not list(tmp_path.glob("x.*"))
+
+
+def test_sweep_command_into_a_directory_names_the_files_after_the_spec(tmp_path) -> None:
+    from studio.cli import main
+
+    spec_file = ROOT / "sweeps" / "oval-length-mass.yaml"
+    assert main(["sweep", str(spec_file), "-o", str(tmp_path), "--serial", "--quiet"]) == 0
+    assert (tmp_path / "oval-length-mass.csv").exists() and (tmp_path / "oval-length-mass.html").exists()

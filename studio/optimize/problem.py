@@ -68,6 +68,11 @@ def _vec3(name: str, value: Any) -> Vec3:
     return v  # type: ignore[return-value]
 
 
+def _two_corners(name: str, value: Any) -> None:
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise DesignError(name, f"must be two corners [[xmin, ymin, zmin], [xmax, ymax, zmax]] (m), got {value!r}")
+
+
 def _number(name: str, value: Any, *, low: float | None = None, low_open: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
         raise DesignError(name, f"must be a finite number, got {value!r}")
@@ -144,10 +149,13 @@ class ThrusterGroup:
                     if not any(max(abs(a[0] - b[0]), abs(a[1] + b[1]), abs(a[2] - b[2])) < 1e-9 for b in d.axes):
                         raise DesignError(f"directions.axes[{i}]", f"{list(a)} has no mirror image (y → −y) in the "
                                           "set; a symmetric group needs both")
-            if d.kind == "cone" and not (abs(d.axis[1]) < 1e-9 or abs(abs(d.axis[1]) - 1.0) < 1e-9):
-                raise DesignError("directions.axis", "a symmetric group's cone axis must lie in the x-z plane or "
-                                  "along ±y, so that the mirror image of a direction is on the cone too")
+            along_y = abs(abs(d.axis[1]) - 1.0) < 1e-9
+            if d.kind == "cone" and not (abs(d.axis[1]) < 1e-9 or (along_y and abs(d.angle_deg - 90.0) < 1e-9)):
+                raise DesignError("directions.axis", "a symmetric group's cone axis must lie in the x-z plane (or "
+                                  "along ±y with angle_deg 90), so that the mirror image of a direction is on the "
+                                  "cone too: mirroring turns a ±y axis round, and θ from it into 180° − θ")
         if self.within_m is not None:
+            _two_corners("within_m", self.within_m)
             with at_field("within_m"):
                 lo = _vec3("[0]", self.within_m[0])
                 hi = _vec3("[1]", self.within_m[1])
@@ -208,9 +216,10 @@ class Objective:
     ``mix`` — ``capacity`` weight × capacity + ``sigma_min`` weight × σ_min − ``offset`` weight × the
     parasitic moment (over L) of full thrust along each required translation acting off its drag line −
     ``n_minus_one`` weight × the capacity lost when the worst single thruster fails.
-    ``manoeuvre`` — simulated: the slowest speed reached after ``manoeuvre_duration_s`` of open-loop full
-    thrust along each required translation, in the full 6-DoF model, less the speed that went off the axis
-    (m/s). It also enters ``mix`` with the ``manoeuvre`` weight (N per m/s).
+    ``manoeuvre`` — simulated: for each required translation, 0.9 × its capacity commanded for
+    ``manoeuvre_duration_s`` from rest with the attitude held, in the full 6-DoF model; the slowest speed made
+    good along the axis, less what went off it (m/s). It also enters ``mix`` with the ``manoeuvre`` weight
+    (N per m/s). ``targets`` apply to ``capacity`` only.
     """
 
     kind: ObjectiveKind = "capacity"
@@ -246,8 +255,12 @@ class Objective:
         for name in ("capacity_weight", "sigma_min_weight", "offset_weight", "n_minus_one_weight", "manoeuvre_weight"):
             _number(name, getattr(self, name), low=0.0)
         _number("manoeuvre_duration_s", self.manoeuvre_duration_s, low=0.0, low_open=True)
-        if self.kind == "manoeuvre" and not set(self.dofs) & {"surge", "sway", "heave"}:
-            raise DesignError("dofs", "the manoeuvre objective needs a translation (surge, sway or heave) among the DoF")
+        uses_manoeuvre = self.kind == "manoeuvre" or (self.kind == "mix" and self.manoeuvre_weight > 0)
+        if uses_manoeuvre and not set(self.dofs) & {"surge", "sway", "heave"}:
+            raise DesignError("dofs", "the manoeuvre score needs a translation (surge, sway or heave) among the DoF")
+        if self.targets is not None and self.kind != "capacity":
+            raise DesignError("targets", f"apply to the capacity objective only (a fraction of a target does not add "
+                              f"to the newtons of the {self.kind!r} objective's other terms)")
 
     @property
     def dof_indices(self) -> tuple[int, ...]:
@@ -278,6 +291,7 @@ class LayoutProblem:
 
     def __post_init__(self) -> None:
         if self.frame_m is not None:
+            _two_corners("frame_m", self.frame_m)
             with at_field("frame_m"):
                 lo = _vec3("[0]", self.frame_m[0])
                 hi = _vec3("[1]", self.frame_m[1])
@@ -287,6 +301,8 @@ class LayoutProblem:
         if not self.groups:
             raise DesignError("groups", "needs at least one group of thrusters to place")
         object.__setattr__(self, "groups", tuple(self.groups))
+        if isinstance(self.fixed, str) or not all(isinstance(n, str) for n in self.fixed):
+            raise DesignError("fixed", f"must be a list of thruster names, got {self.fixed!r}")
         object.__setattr__(self, "fixed", tuple(self.fixed))
         object.__setattr__(self, "keep_out", tuple(self.keep_out))
         _number("offset_m", self.offset_m, low=0.0)

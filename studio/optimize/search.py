@@ -399,11 +399,16 @@ def optimize_layout(
         if should_stop is not None and should_stop():
             stopped = True
             return True
-        return False
+        # Converged: scipy's own test (spread ≤ tol × |mean|) is made here, and only on an all-feasible
+        # population — an infeasible one has energies ~INFEASIBLE, whose relative spread is tiny however
+        # far apart its violations are, and scipy would stop the search before anything feasible was found.
+        energies = np.asarray(intermediate_result.population_energies)
+        feasible = bool((energies < INFEASIBLE).all())
+        return feasible and float(np.std(energies)) <= settings.tolerance * abs(float(np.mean(energies)))
 
     de = differential_evolution(
         batch, prepared.bounds, strategy="best1bin", maxiter=settings.max_generations, popsize=settings.population,
-        tol=settings.tolerance, mutation=(0.5, 1.0), recombination=0.7, rng=settings.seed, callback=after_generation,
+        tol=0.0, atol=0.0, mutation=(0.5, 1.0), recombination=0.7, rng=settings.seed, callback=after_generation,
         polish=False, init="latinhypercube", updating="deferred", vectorized=True,
         integrality=prepared.integrality if prepared.integrality.any() else None,
     )
@@ -516,6 +521,7 @@ def _distinct_best(prepared: PreparedProblem, tracker: _Tracker, population: np.
     points += [(float(e), p) for e, p in zip(energies, population)]
     points.sort(key=lambda item: item[0])
     span = np.array([hi - lo for lo, hi in prepared.bounds])
+    span[span <= 0.0] = 1.0  # a parameter with one allowed value (a single axis) tells layouts apart by nothing
     chosen: list[tuple[float, np.ndarray]] = []
     for e, p in points:
         if e >= INFEASIBLE or len(chosen) >= keep:
