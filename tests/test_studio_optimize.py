@@ -16,7 +16,7 @@ from studio.ui.session import DesignSession
 from studio.ui.studio import Studio
 
 #: Settings of a search that ends in about a second on the 8-thruster default preset.
-QUICK = {"generations": 15, "population": 6, "refinement": 200}
+QUICK = {"generations": 15, "population": 6, "refinement": 200, "evaluate": "this process"}
 
 
 def wait_until(condition: Callable[[], bool], timeout_s: float = 30.0) -> None:
@@ -193,3 +193,33 @@ def test_the_sigma_min_objective_scores_its_own_rows(studio) -> None:
     assert out.result.best.score.value == pytest.approx(out.result.best.score.sigma_min_n)
     assert "objective: sigma-min" in panel.controls.table.content
     assert "**roll" not in panel.controls.table.content and "**surge" in panel.controls.table.content
+
+
+def test_the_default_local_cluster_gives_the_serial_layout(studio) -> None:
+    panel = quick(studio, count=6)
+    run_to_end(panel)
+    serial = panel.outcome.result
+    panel.discard()
+    panel.controls.evaluate.value = "local Dask cluster"
+    run_to_end(panel)
+    clustered = panel.outcome.result
+    assert "local Dask cluster" in clustered.evaluator and "on local Dask cluster" in panel.controls.table.content
+    assert clustered.best.parameters == serial.best.parameters
+    assert clustered.best.score == serial.best.score
+    # The cluster is kept for the next run, and stopped with the studio.
+    kept = panel._evaluator
+    panel.discard()
+    run_to_end(panel)
+    assert panel._evaluator is kept
+
+
+def test_an_unreachable_scheduler_is_reported_and_changes_nothing(studio) -> None:
+    before = studio.session.design
+    panel = quick(studio, count=6, evaluate="Dask scheduler", scheduler="")
+    assert not panel.run()
+    assert "scheduler address" in panel.controls.status.content
+    panel.controls.scheduler.value = "tcp://127.0.0.1:9"
+    panel._evaluator_timeout_s = 1.0
+    run_to_end(panel)
+    assert "**Not run:**" in panel.controls.status.content and "127.0.0.1:9" in panel.controls.status.content
+    assert panel.outcome is None and studio.session.design == before

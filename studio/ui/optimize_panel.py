@@ -1,8 +1,10 @@
 """The studio's Optimise tab: place thrusters on the hull with ``studio.optimize``, watch the search, then
 preview the layout it found beside the open one, compare the two, and accept it (one undo step) or discard it.
 
-The tab holds handles, not physics. The search is ``optimize_layout`` run serially on one background
-thread (never on viser's callback threads, which must stay free for the other tabs), one run at a time; its
+The tab holds handles, not physics. The search is ``optimize_layout`` run on one background thread (never
+on viser's callback threads, which must stay free for the other tabs), one run at a time, its candidates
+scored on a local Dask cluster by default (started on the first run and kept for the next; the scoring then
+leaves the studio's process, which stays responsive), in this process, or on a Dask scheduler; its
 ``progress`` callback drives the progress bar and the status line, and the Stop button sets the flag its
 ``should_stop`` polls. The numbers of the comparison come from ``analyze`` of both designs and from the
 optimiser's own ``score_layout``.
@@ -35,6 +37,7 @@ from studio.optimize import (
 from studio.optimize.objective import Score, score_layout
 from studio.optimize.problem import DIRECTION_KINDS, OBJECTIVE_KINDS
 from studio.optimize.search import HistoryEntry, manoeuvre_speed
+from studio.parallel import LOCAL, SERIAL, Evaluator
 from studio.physics.allocation import DOF_NAMES
 from studio.ui.session import DesignSession
 
@@ -102,6 +105,13 @@ class OptimizeControls:
     preview: viser.GuiCheckboxHandle
     accept: viser.GuiButtonHandle
     discard: viser.GuiButtonHandle
+    evaluate: viser.GuiDropdownHandle
+    scheduler: viser.GuiTextHandle
+
+
+#: Where the candidates are scored (the "evaluate on" dropdown), the first being the default.
+EVALUATE_LOCAL, EVALUATE_HERE, EVALUATE_SCHEDULER = "local Dask cluster", "this process", "Dask scheduler"
+EVALUATE_CHOICES = (EVALUATE_LOCAL, EVALUATE_HERE, EVALUATE_SCHEDULER)
 
 
 @dataclass(frozen=True)
@@ -144,6 +154,9 @@ def build_optimize_panel(gui: viser.GuiApi, design: Design) -> OptimizeControls:
         population = gui.add_number("population per parameter", 8, min=4, step=1)
         refinement = gui.add_number("refinement evaluations", 1000, min=0, step=100,
                                     hint="Nelder–Mead polish of the best layout; 0 skips it")
+        evaluate = gui.add_dropdown("evaluate on", EVALUATE_CHOICES, initial_value=EVALUATE_LOCAL,
+                                    hint="where each generation is scored; the same seed gives the same layout on any")
+        scheduler = gui.add_text("scheduler address", "", hint="tcp://host:8786, for 'Dask scheduler'")
     run = gui.add_button("Run optimiser", icon=viser.Icon.PLAYER_PLAY)
     stop = gui.add_button("Stop", disabled=True, icon=viser.Icon.PLAYER_STOP)
     progress = gui.add_progress_bar(0.0)
@@ -155,7 +168,7 @@ def build_optimize_panel(gui: viser.GuiApi, design: Design) -> OptimizeControls:
     discard = gui.add_button("Discard", disabled=True)
     return OptimizeControls(objective, dofs, count, directions, symmetric, fixed, offset_m, min_spacing_m, seed,
                             generations, population, refinement, run, stop, progress, status, table, preview,
-                            accept, discard)
+                            accept, discard, evaluate, scheduler)
 
 
 def _whole(label: str, value, *, low: int) -> int:
@@ -249,7 +262,7 @@ def comparison_markdown(base: Analysis, candidate: Analysis, base_score: Score, 
     rows.append(("net buoyancy B − W (N)", f"{base.hydrostatics.net_buoyancy_n:+.3f}",
                  f"{candidate.hydrostatics.net_buoyancy_n:+.3f}"))
     head = (f"**Optimised layout** — {objective.kind} over {', '.join(objective.dofs)}; {result.generations} "
-            f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}"
+            f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}, on {result.evaluator}"
             + (" · **stopped early**: the best found so far" if result.stopped else ""))
     # Capacities are (most negative, most positive) pure wrench per DoF; bold rows are the required DoF.
     table = ["| | open design | optimised |", "|---|---:|---:|"] + [f"| {a} | {b} | {c} |" for a, b, c in rows]
@@ -276,6 +289,9 @@ class OptimizePanel:
         self._outcome: OptimizeOutcome | None = None
         self._ghosts: list = []
         self._last_progress = 0.0
+        self._evaluator = None
+        #: How long to wait for a Dask scheduler to answer and have a worker (s).
+        self._evaluator_timeout_s = 10.0
         c = controls
         c.run.on_click(lambda _e: self.run())
         c.stop.on_click(lambda _e: self.stop())
@@ -317,6 +333,9 @@ class OptimizePanel:
             try:
                 problem, settings = read_request(c)
                 prepare(base.design, problem)  # fixed names, mass budget: refused here, before any thread
+                where = c.evaluate.value
+                if where == EVALUATE_SCHEDULER and not str(c.scheduler.value).strip():
+                    raise DesignError("scheduler address", "is needed to evaluate on a Dask scheduler (tcp://host:8786)")
             except DesignError as err:
                 c.status.content = f"**Not started:** {err}"
                 return False
@@ -388,18 +407,37 @@ class OptimizePanel:
         return not self.running
 
     def close(self) -> None:
-        """Stop a running search and wait for its thread."""
+        """Stop a running search, wait for its thread, and stop the cluster if one was started."""
         self._stop.set()
         self.wait(10.0)
+        if self._evaluator is not None:
+            self._evaluator.close()
+            self._evaluator = None
+
+    def _evaluator_for(self, where: str, address: str) -> Evaluator:
+        """Return (starting it if needed) the evaluator for the "evaluate on" choice; keep it for the next run."""
+        wanted = {EVALUATE_LOCAL: LOCAL, EVALUATE_HERE: SERIAL}.get(where, address.strip())
+        if self._evaluator is not None and self._evaluator.scheduler != wanted:
+            self._evaluator.close()
+            self._evaluator = None
+        if self._evaluator is None:
+            if wanted != SERIAL:
+                self.controls.status.content = (f"**Starting** the {where}…" if where == EVALUATE_LOCAL
+                                                else f"**Connecting** to {wanted}…")
+            evaluator = Evaluator(wanted, timeout_s=self._evaluator_timeout_s)
+            evaluator.start()
+            self._evaluator = evaluator
+        return self._evaluator
 
     # -- the search thread --------------------------------------------------------------------------
     def _work(self, base: Analysis, problem: LayoutProblem, settings: SearchSettings) -> None:
         c = self.controls
         started = time.perf_counter()
         try:
+            evaluator = self._evaluator_for(c.evaluate.value, str(c.scheduler.value))
             result = optimize_layout(
                 base.design, problem, settings,
-                evaluator=None,  # serially on this thread: the studio's server must stay responsive
+                evaluator=evaluator,
                 progress=lambda entry, total: self._on_progress(entry, total, settings, started),
                 should_stop=self._stop.is_set,
             )
@@ -422,6 +460,8 @@ class OptimizePanel:
                                 f"objective {result.best.score.value:.3g} {_unit(problem.objective)} "
                                 f"({gain:+.3g} on the open design). Accept or Discard below.")
         except DesignError as err:
+            c.status.content = f"**Not run:** {err}"
+        except ConnectionError as err:
             c.status.content = f"**Not run:** {err}"
         except Exception as err:  # noqa: BLE001 - a failed run is reported in the panel, the studio goes on
             log.exception("optimisation failed")
