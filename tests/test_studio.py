@@ -7,21 +7,9 @@ import threading
 
 import numpy as np
 import pytest
-import viser
 
-from studio.presets import PRESETS_DIR, load_preset
-from studio.ui.session import DesignSession
-from studio.ui.studio import Studio, problems_markdown
-
-
-@pytest.fixture
-def studio(tmp_path):
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    session = DesignSession(load_preset(), working_file=tmp_path / "work.yaml")
-    st = Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=tmp_path / "user", fps=50.0)
-    yield st
-    st.close()
-    server.stop()
+from studio.presets import PRESETS_DIR
+from studio.ui.studio import problems_markdown
 
 
 def test_dragging_slides_on_the_hull_and_updates_the_metrics(studio) -> None:

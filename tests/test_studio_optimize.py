@@ -7,13 +7,10 @@ import time
 from collections.abc import Callable
 
 import pytest
-import viser
 
 from studio.optimize import Objective
-from studio.presets import PRESETS_DIR, load_preset
+from studio.presets import load_preset
 from studio.ui.optimize_panel import ACCEPT_LABEL, TABLE_HINT, design_score
-from studio.ui.session import DesignSession
-from studio.ui.studio import Studio
 
 #: Settings of a search that ends in about a second on the 8-thruster default preset.
 QUICK = {"generations": 15, "population": 6, "refinement": 200, "evaluate": "this process"}
@@ -26,16 +23,6 @@ def wait_until(condition: Callable[[], bool], timeout_s: float = 30.0) -> None:
         if time.monotonic() > deadline:
             pytest.fail(f"condition not met within {timeout_s} s")
         time.sleep(0.01)
-
-
-@pytest.fixture
-def studio(tmp_path):
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    session = DesignSession(load_preset(), working_file=tmp_path / "work.yaml")
-    st = Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=tmp_path / "user", fps=50.0)
-    yield st
-    st.close()
-    server.stop()
 
 
 def quick(studio, **values):

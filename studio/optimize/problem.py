@@ -45,27 +45,22 @@ SIX_AXES: tuple[Vec3, ...] = (
 )
 
 
-def _unit3(name: str, value: Any) -> Vec3:
+def _vec3(name: str, value: Any, unit: str = " (m)") -> Vec3:
     try:
         v = tuple(float(c) for c in value)
     except (TypeError, ValueError):
-        raise DesignError(name, f"must be 3 numbers, got {value!r}") from None
+        raise DesignError(name, f"must be 3 numbers{unit}, got {value!r}") from None
     if len(v) != 3 or not all(math.isfinite(c) for c in v):
-        raise DesignError(name, f"must be 3 finite numbers, got {value!r}")
+        raise DesignError(name, f"must be 3 finite numbers{unit}, got {value!r}")
+    return v  # type: ignore[return-value]
+
+
+def _unit3(name: str, value: Any) -> Vec3:
+    v = _vec3(name, value, "")
     norm = math.sqrt(sum(c * c for c in v))
     if norm < 1e-9:
         raise DesignError(name, f"must not be zero-length, got {list(v)}")
     return (v[0] / norm, v[1] / norm, v[2] / norm)
-
-
-def _vec3(name: str, value: Any) -> Vec3:
-    try:
-        v = tuple(float(c) for c in value)
-    except (TypeError, ValueError):
-        raise DesignError(name, f"must be 3 numbers (m), got {value!r}") from None
-    if len(v) != 3 or not all(math.isfinite(c) for c in v):
-        raise DesignError(name, f"must be 3 finite numbers (m), got {value!r}")
-    return v  # type: ignore[return-value]
 
 
 def _two_corners(name: str, value: Any) -> None:
