@@ -270,6 +270,9 @@ def _optimize(args: argparse.Namespace) -> int:
     for t in best.design.thrusters:
         print(f"  {t.name:>6}: at ({', '.join(f'{v:+.4f}' for v in t.position_m)}) m, "
               f"pushing ({', '.join(f'{v:+.4f}' for v in t.direction)})")
+    print("  history: " + _history_line(result.history))
+    if result.others:
+        print("  next best layouts (see --report): " + ", ".join(f"{c.score.value:.6g}" for c in result.others))
     print(f"wrote {out}")
     return 0
 
@@ -302,6 +305,22 @@ def _sweep(args: argparse.Namespace) -> int:
     print(result.summary())
     print(f"wrote {csv_path} and {html_path}")
     return 0
+
+
+def _history_line(history) -> str:
+    """Return the objective history in a line: the best after a few generations and after the refinement."""
+    global_steps = [h for h in history if h.phase == "global"]
+    picks = global_steps[:: max(1, len(global_steps) // 5)] + global_steps[-1:]
+    local = [h for h in history if h.phase == "local"][-1:]
+    seen, parts = set(), []
+    for h in picks + local:
+        key = (h.phase, h.step)
+        if key in seen:
+            continue
+        seen.add(key)
+        value = "none feasible" if h.best_value is None else f"{h.best_value:.5g}"
+        parts.append(f"{'gen ' + str(h.step) if h.phase == 'global' else 'refined'} {value}")
+    return " → ".join(parts)
 
 
 def _serve(args: argparse.Namespace) -> int:

@@ -466,6 +466,7 @@ def test_optimize_command_writes_a_design_that_loads_back(tmp_path, capsys):
     assert code == 0
     text = capsys.readouterr().out
     assert "best sigma-min" in text and f"wrote {out}" in text
+    assert "history: gen 1 " in text and "→ refined " in text
     design = load_design(out)
     assert len(design.thrusters) == 6
     # The written layout scores what the command said.
