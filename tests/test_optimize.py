@@ -569,3 +569,24 @@ def test_fixed_thrusters_named_like_placed_ones_get_another_prefix(tmp_path, cap
     assert main(["optimize", str(first), "--thrusters", "4", "--fixed", "T1,T2", "--generations", "3",
                  "--population", "4", "--local-evaluations", "0", "--serial", "--quiet", "-o", str(second)]) == 0
     assert load_design(second).thruster_names == ("T1", "T2", "N1", "N2", "N3", "N4")
+
+
+@pytest.mark.parametrize("count", [4, 6, 8])
+def test_the_soft_capacity_is_a_close_lower_bound_of_the_capacity(sphere, count):
+    from studio.optimize.objective import required_capacity, soft_capacity
+    from studio.physics.envelope import envelope_unchecked
+
+    problem = LayoutProblem(groups=(ThrusterGroup(count),), min_spacing_m=0.0,
+                            objective=Objective("capacity", dofs=("surge", "heave", "yaw")))
+    prepared = prepare(sphere, problem)
+    rng = np.random.default_rng(4)
+    lo, hi = np.array(prepared.bounds).T
+    for x in rng.uniform(lo, hi, size=(40, len(lo))):
+        B = prepared.matrix(prepared.placement(x))
+        env = envelope_unchecked(B, prepared.f_min, prepared.f_max, 1e-9, prepared.reference_length_m)
+        true = required_capacity(np.array(env.max_wrench), problem.objective, prepared.reference_length_m)
+        for beta in (10.0, 30.0, 100.0):
+            soft = soft_capacity(env, problem.objective, prepared.reference_length_m, beta)
+            k = len(env.offsets) * 6
+            assert soft <= true + 1e-9
+            assert soft >= true - true / beta * math.log(max(k, 1)) - 1e-9

@@ -67,6 +67,34 @@ def required_capacity(max_wrench: FloatArray, objective: Objective, reference_le
     return float((both / scale).min())
 
 
+def soft_capacity(envelope, objective: Objective, reference_length_m: float, beta: float) -> float:
+    """Return a smooth stand-in for ``required_capacity``: the soft-min of every facet's bound on every axis.
+
+    The capacity along ±e_k is min over facets with ±n_k > 0 of h(n)/|n_k| (``axis_capacities``), and the
+    objective the min of those over the required axes: a min of mins, with kinks wherever the binding facet
+    changes. The log-sum-exp soft-min −(c/β) log Σ exp(−β r/c) over all those ratios r (c the smallest, so β
+    is relative) is smooth and within (c/β) log K below the true value — a quasi-Newton step can climb it.
+    """
+    if not np.asarray(envelope.axis_in_span)[list(objective.dof_indices)].all():
+        return 0.0  # a required axis the layout cannot push along at all: capacity 0, as required_capacity
+    normals = np.asarray(envelope.normals)
+    offsets = np.asarray(envelope.offsets)
+    ratios = []
+    for j, k in enumerate(objective.dof_indices):
+        scale = objective.targets[j] if objective.targets is not None else (reference_length_m if k >= 3 else 1.0)
+        for sign in (1.0, -1.0):
+            n_k = sign * normals[:, k]
+            bounded = n_k > 1e-9
+            if not bounded.any():
+                return 0.0
+            ratios.append(offsets[bounded] / n_k[bounded] / scale)
+    r = np.concatenate(ratios)
+    c = float(r.min())
+    if c <= 0.0:
+        return c
+    return float(c - c / beta * math.log(np.exp(-beta * (r - c) / c).sum()))
+
+
 def _sigma_min(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: Objective, length_m: float) -> float:
     rows = list(objective.dof_indices)
     scaled = (moment_weights(length_m)[:, None] * B * (0.5 * (f_max - f_min))[None, :])[rows]
@@ -106,19 +134,22 @@ def score_layout(
     drag_centres_m: FloatArray,
     manoeuvre=None,
     full: bool = True,
+    soft_beta: float | None = None,
 ) -> Score:
     """Score the layout with allocation matrix ``B`` (6, N) and thrust bounds f_min ≤ 0 ≤ f_max (N,).
 
     ``manoeuvre`` is a callable ``() -> m/s`` that runs the simulated score; it is called only when the
     objective uses it. ``full=False`` (the search's inner loop) skips the terms the objective does not use:
-    the capacities of a σ_min objective come back NaN.
+    the capacities of a σ_min objective come back NaN. ``soft_beta`` replaces the worst capacity by its
+    smooth soft-min (``soft_capacity``), for the refinement's quasi-Newton step.
     """
     L = reference_length_m
     kind = objective.kind
     if full or kind != "sigma-min":
         env = envelope_unchecked(B, f_min, f_max, RANK_TOL, L)
         mw = np.array(env.max_wrench)
-        capacity = required_capacity(mw, objective, L)
+        capacity = (required_capacity(mw, objective, L) if soft_beta is None
+                    else soft_capacity(env, objective, L, soft_beta))
     else:
         mw = np.full((6, 2), math.nan)
         capacity = math.nan

@@ -337,10 +337,12 @@ class SearchSettings:
     population: int = 10
     tolerance: float = 1e-7
     local_max_evaluations: int = 2000
+    local_starts: int = 1
+    """Refine from this many distinct best members of the final population, the budget shared between them."""
     keep_best: int = 5
 
     def __post_init__(self) -> None:
-        for name, low in (("max_generations", 1), ("population", 4), ("local_max_evaluations", 0), ("keep_best", 1)):
+        for name, low in (("max_generations", 1), ("population", 4), ("local_max_evaluations", 0), ("local_starts", 1), ("keep_best", 1)):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < low:
                 raise DesignError(name, f"must be a whole number ≥ {low}, got {value!r}")

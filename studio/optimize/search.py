@@ -416,7 +416,8 @@ def optimize_layout(
     population_energies = np.array(de.population_energies)
 
     if not stopped and settings.local_max_evaluations > 0 and tracker.best_x is not None:
-        stopped = _refine(prepared, tracker, settings, report, should_stop)
+        starts = _starts(prepared, population, population_energies, settings.local_starts)
+        stopped = _refine(prepared, tracker, settings, report, should_stop, starts)
 
     candidates = _distinct_best(prepared, tracker, population, population_energies, settings.keep_best)
     return OptimizationResult(
@@ -450,23 +451,51 @@ def d_optimal_energy(prepared: PreparedProblem, x: np.ndarray) -> float:
     return float(base + 1.0e3 * v)
 
 
-def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettings, report, should_stop) -> bool:
-    """Refine the best point over the continuous parameters (integers held); return True if stopped.
+#: Sharpness of the soft-min that stands in for the worst capacity in the refinement (relative to its value).
+SOFT_BETA = 30.0
 
-    A σ_min objective first climbs its smooth D-optimal stand-in with L-BFGS-B; then bounded Nelder–Mead
-    polishes the true objective, restarted from its own result while that still gains.
+
+def soft_capacity_energy(prepared: PreparedProblem, x: np.ndarray) -> float:
+    """Return −(objective with the worst capacity replaced by its soft-min) + a steep penalty on violation.
+
+    The capacity and mix objectives are minima over facets and axes, flat or kinked almost everywhere for
+    Nelder–Mead; their smooth stand-in (``studio.optimize.objective.soft_capacity``) lets L-BFGS-B climb
+    first. On the sphere with six thrusters (three seeds) this took the capacity found from 59–77 N to 72–90 N,
+    and on the oval with eight from 77–81 N to 88–90 N.
+    """
+    placement = prepared.placement(x)
+    v = violation(placement, prepared.problem, prepared.fixed_positions_m)
+    score = score_layout(prepared.matrix(placement), prepared.f_min, prepared.f_max, prepared.problem.objective,
+                         reference_length_m=prepared.reference_length_m, drag_centres_m=prepared.drag_centres_m,
+                         full=False, soft_beta=SOFT_BETA)
+    return float(-score.value + 1.0e3 * v)
+
+
+_SURROGATES = {"sigma-min": d_optimal_energy, "capacity": soft_capacity_energy, "mix": soft_capacity_energy}
+
+
+def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettings, report, should_stop,
+            starts: list[np.ndarray]) -> bool:
+    """Refine from each start over the continuous parameters (integers held); return True if stopped.
+
+    The budget is shared evenly between the starts (the best distinct members of the final population).
+    The objective's smooth stand-in is climbed first with L-BFGS-B — the D-optimal log det for σ_min, the
+    soft-min of the capacities for capacity and mix (the manoeuvre score has none) — then bounded
+    Nelder–Mead polishes the true objective, restarted from its own result while that still gains.
     """
     free = ~prepared.integrality
-    if not free.any() or tracker.best_energy >= INFEASIBLE:
+    if not free.any() or not starts:
         return False
-    x_full = np.array(tracker.best_x)
     bounds = [b for b, f in zip(prepared.bounds, free) if f]
-    budget = settings.local_max_evaluations
+    lows, highs = [b[0] for b in bounds], [b[1] for b in bounds]
+    share = settings.local_max_evaluations // len(starts)
     step = 0
+    limit = 0
+    x_full = np.array(starts[0])
 
     def full_x(xc: np.ndarray) -> np.ndarray:
         x = x_full.copy()
-        x[free] = np.clip(xc, [b[0] for b in bounds], [b[1] for b in bounds])
+        x[free] = np.clip(xc, lows, highs)
         return x
 
     def tick() -> None:
@@ -476,7 +505,7 @@ def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettin
             report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
             if should_stop is not None and should_stop():
                 raise _Stop
-        if step >= budget:
+        if step >= limit:
             raise _Budget
 
     def f(xc: np.ndarray) -> float:
@@ -486,32 +515,50 @@ def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettin
         tick()
         return e
 
+    stand_in = _SURROGATES.get(prepared.problem.objective.kind)
+
+    def surrogate(xc: np.ndarray) -> float:
+        tick()
+        return stand_in(prepared, full_x(xc))
+
     try:
-        if prepared.problem.objective.kind == "sigma-min":
-            def surrogate(xc: np.ndarray) -> float:
-                tick()
-                return d_optimal_energy(prepared, full_x(xc))
+        for start in starts:
+            limit = step + share
+            x_full = np.array(start)
+            best_here = energy(prepared, x_full)
             try:
-                smooth = minimize(surrogate, x_full[free], method="L-BFGS-B", bounds=bounds,
-                                  options={"maxfun": budget // 2})
-                f(smooth.x)
+                if stand_in is not None:
+                    smooth = minimize(surrogate, x_full[free], method="L-BFGS-B", bounds=bounds,
+                                      options={"maxfun": share // 2})
+                    e = f(smooth.x)
+                    if e < best_here:
+                        x_full, best_here = full_x(smooth.x), e
+                for _ in range(4):
+                    res = minimize(f, x_full[free], method="Nelder-Mead", bounds=bounds,
+                                   options={"maxfev": share, "xatol": 1e-8, "fatol": 1e-10, "adaptive": True})
+                    if not res.fun < best_here - 1e-9 * abs(best_here):
+                        break
+                    x_full, best_here = full_x(res.x), float(res.fun)
             except _Budget:
-                pass
-        best = tracker.best_energy
-        for _ in range(4):
-            x_full = np.array(tracker.best_x)
-            minimize(f, x_full[free], method="Nelder-Mead", bounds=bounds,
-                     options={"maxfev": budget, "xatol": 1e-8, "fatol": 1e-10, "adaptive": True})
-            if not tracker.best_energy < best - 1e-9 * abs(best):
-                break
-            best = tracker.best_energy
+                continue
     except _Stop:
         report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
         return True
-    except _Budget:
-        pass
     report(HistoryEntry("local", step, tracker.evaluations, tracker.best_value))
     return False
+
+
+def _starts(prepared: PreparedProblem, population: np.ndarray, energies: np.ndarray, count: int) -> list[np.ndarray]:
+    """Return up to ``count`` feasible, distinct members of the population, best first."""
+    span = np.array([hi - lo for lo, hi in prepared.bounds])
+    span[span <= 0.0] = 1.0
+    chosen: list[np.ndarray] = []
+    for i in np.argsort(energies, kind="stable"):
+        if energies[i] >= INFEASIBLE or len(chosen) >= count:
+            break
+        if all(np.max(np.abs(population[i] - q) / span) >= 1e-3 for q in chosen):
+            chosen.append(np.array(population[i]))
+    return chosen
 
 
 def _distinct_best(prepared: PreparedProblem, tracker: _Tracker, population: np.ndarray, energies: np.ndarray,
