@@ -31,8 +31,7 @@ from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
 from studio.sim.manoeuvres import STEP_SIZES, standard_manoeuvres
 from studio.sim.model import SimModel
-from studio.sim.control import Gains
-from studio.sim.simulate import simulate
+from studio.sim.simulate import simulate, straight_run_gains
 
 __all__ = ["FORMATS", "Comparison", "Row", "compare", "render"]
 
@@ -88,9 +87,7 @@ def _row(group: str, name: str, unit: str, values: list[Any], better: Better = N
 def _surge_run(a: Analysis, model: SimModel, thrust: float) -> tuple[float, bool]:
     """Speed reached in 60 s of attitude hold under ``thrust`` of surge force, and whether the
     attitude was held (within HELD_ATTITUDE_RAD) all along."""
-    d_l, d_q = model.d_lin[0], model.d_quad[0]
-    u_est = thrust / d_l if d_q == 0.0 else (-d_l + math.sqrt(d_l * d_l + 4.0 * d_q * thrust)) / (2.0 * d_q)
-    gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=max(u_est, 0.6))
+    gains = straight_run_gains(model, 0, thrust)
     run = simulate(a, duration_s=60.0, wrench=[thrust, 0, 0, 0, 0, 0], hold_attitude=True, model=model,
                    current_ned_m_s=(0.0, 0.0, 0.0), gains=gains)
     held = not run.diverged and float(np.abs(run.attitude_rpy_rad).max()) < HELD_ATTITUDE_RAD

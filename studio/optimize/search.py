@@ -126,9 +126,8 @@ def manoeuvre_speed(design: Design, objective) -> float:
     """
     from studio.analysis import analyze
     from studio.optimize.objective import MANOEUVRE_THRUST_FRACTION
-    from studio.sim.control import Gains
     from studio.sim.model import SimModel
-    from studio.sim.simulate import simulate
+    from studio.sim.simulate import simulate, straight_run_gains
 
     analysis = analyze(design)
     model = SimModel.from_analysis(analysis)
@@ -137,9 +136,7 @@ def manoeuvre_speed(design: Design, objective) -> float:
         thrust = MANOEUVRE_THRUST_FRACTION * float(analysis.max_wrench[k, 1])
         if thrust <= 0.0:
             return 0.0
-        d_l, d_q = model.d_lin[k], model.d_quad[k]
-        u_est = thrust / d_l if d_q == 0.0 else (-d_l + math.sqrt(d_l * d_l + 4.0 * d_q * thrust)) / (2.0 * d_q)
-        gains = Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=max(u_est, 0.6))
+        gains = straight_run_gains(model, k, thrust)
         wrench = [0.0] * 6
         wrench[k] = thrust
         run = simulate(analysis, duration_s=objective.manoeuvre_duration_s, wrench=wrench, hold_attitude=True,

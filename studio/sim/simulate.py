@@ -21,13 +21,13 @@ from studio.physics.allocation import DOF_NAMES
 from studio.physics.quaternion import quat_from_euler, quat_to_euler, rotation_matrix
 from studio.sim.allocator import fwork_size, iwork_size
 from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, LoopSetup, run_closed_loop
-from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
+from studio.sim.control import CRUISE_SPEED_M_S, MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, Gains
 from studio.sim.integrator import initial_state
 from studio.sim.metrics import step_metrics
 from studio.sim.model import SimModel
 from studio.sim.stability import plane_stability
 
-__all__ = ["SimulationResult", "angle_of_attack", "simulate", "stalled"]
+__all__ = ["SimulationResult", "angle_of_attack", "simulate", "stalled", "straight_run_gains"]
 
 #: Relative water speed below which the angle of attack is meaningless (m/s).
 STALL_MIN_SPEED_M_S = 0.1
@@ -150,6 +150,18 @@ def stalled(alpha: np.ndarray, speed: np.ndarray, stall_angle_rad: float | None)
 
 def _runs_of(mask: np.ndarray, dt: float) -> float:
     return float(mask.sum()) * dt
+
+
+def straight_run_gains(model: SimModel, axis: int, force_n: float) -> Gains:
+    """Return the model's gains sized for a straight run under ``force_n`` along translation ``axis``.
+
+    The Munk compensation is sized for the speed u the force reaches against the axis's damping,
+    d_l u + d_q u² = force (at least CRUISE_SPEED_M_S): a run faster than the default cruise speed needs
+    more pitch and yaw stiffness to hold its attitude.
+    """
+    d_l, d_q = model.d_lin[axis], model.d_quad[axis]
+    u = force_n / d_l if d_q == 0.0 else (-d_l + math.sqrt(d_l * d_l + 4.0 * d_q * force_n)) / (2.0 * d_q)
+    return Gains.from_model(model.mass_matrix, model.d_lin, model.m_a, cruise_speed_m_s=max(u, CRUISE_SPEED_M_S))
 
 
 def simulate(
