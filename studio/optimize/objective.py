@@ -21,7 +21,7 @@ from studio.physics.alignment import thrust_drag_alignment
 from studio.physics.allocation import DOF_NAMES, n_minus_one
 from studio.physics.envelope import envelope_unchecked, moment_weights
 
-__all__ = ["Score", "required_capacity", "score_layout"]
+__all__ = ["Score", "required_capacity", "scaled_required_rows", "score_layout", "soft_capacity"]
 
 FloatArray = NDArray[np.float64]
 RANK_TOL = 1e-9
@@ -95,12 +95,18 @@ def soft_capacity(envelope, objective: Objective, reference_length_m: float, bet
     return float(c - c / beta * math.log(np.exp(-beta * (r - c) / c).sum()))
 
 
-def _sigma_min(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: Objective, length_m: float) -> float:
+def scaled_required_rows(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: Objective,
+                         length_m: float) -> FloatArray:
+    """Return M: the required rows of diag(1, 1, 1, 1/L, 1/L, 1/L) B, each column times its mean bound, N."""
     rows = list(objective.dof_indices)
-    scaled = (moment_weights(length_m)[:, None] * B * (0.5 * (f_max - f_min))[None, :])[rows]
-    if scaled.shape[1] < len(rows):
+    return (moment_weights(length_m)[:, None] * B * (0.5 * (f_max - f_min))[None, :])[rows]
+
+
+def _sigma_min(B: FloatArray, f_min: FloatArray, f_max: FloatArray, objective: Objective, length_m: float) -> float:
+    scaled = scaled_required_rows(B, f_min, f_max, objective, length_m)
+    if scaled.shape[1] < scaled.shape[0]:
         return 0.0
-    return float(np.linalg.svd(scaled, compute_uv=False)[len(rows) - 1])
+    return float(np.linalg.svd(scaled, compute_uv=False)[scaled.shape[0] - 1])
 
 
 def _offset_penalty(B: FloatArray, f_min: FloatArray, f_max: FloatArray, drag_centres_m: FloatArray,

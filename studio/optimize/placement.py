@@ -25,9 +25,9 @@ from numpy.typing import NDArray
 
 from studio.errors import DesignError
 from studio.hull_model import HullModel
-from studio.optimize.problem import LayoutProblem, ThrusterGroup
+from studio.optimize.problem import KeepOut, LayoutProblem, ThrusterGroup
 
-__all__ = ["Placement", "Slot", "SurfaceMap", "build_slots", "decode", "violation"]
+__all__ = ["Placement", "Slot", "SurfaceMap", "build_slots", "decode", "keep_out_clearance", "violation"]
 
 FloatArray = NDArray[np.float64]
 
@@ -322,6 +322,17 @@ def decode(x: FloatArray, problem: LayoutProblem, slots: tuple[Slot, ...], surfa
     return Placement(tuple(names), tuple(groups), np.array(out_p), np.array(out_d))
 
 
+def keep_out_clearance(zone: KeepOut, positions_m: FloatArray) -> FloatArray:
+    """Return each position's signed clearance from ``zone`` (k,), m: + outside, − the depth inside."""
+    p = positions_m
+    if zone.shape == "sphere":
+        return np.linalg.norm(p - np.array(zone.centre_m), axis=1) - zone.radius_m
+    lo, hi = np.array(zone.min_m), np.array(zone.max_m)
+    depth = np.minimum(p - lo, hi - p).min(axis=1)
+    outside = np.linalg.norm(np.maximum(lo - p, 0.0) + np.maximum(p - hi, 0.0), axis=1)
+    return np.where(depth > 0, -depth, outside)
+
+
 def violation(placement: Placement, problem: LayoutProblem, fixed_positions_m: FloatArray) -> float:
     """Return the total constraint violation of ``placement`` in metres (0 when every constraint holds).
 
@@ -341,12 +352,7 @@ def violation(placement: Placement, problem: LayoutProblem, fixed_positions_m: F
         mask[:, k:] = True
         total += float(np.maximum(problem.min_spacing_m - dist[mask], 0.0).sum())
     for zone in problem.keep_out:
-        if zone.shape == "sphere":
-            d = np.linalg.norm(p - np.array(zone.centre_m), axis=1)
-            total += float(np.maximum(zone.radius_m - d, 0.0).sum())
-        else:
-            depth = np.minimum(p - np.array(zone.min_m), np.array(zone.max_m) - p).min(axis=1)
-            total += float(np.maximum(depth, 0.0).sum())
+        total += float(np.maximum(-keep_out_clearance(zone, p), 0.0).sum())
     for gi, group in enumerate(problem.groups):
         if group.within_m is None:
             continue

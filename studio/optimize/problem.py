@@ -63,9 +63,12 @@ def _unit3(name: str, value: Any) -> Vec3:
     return (v[0] / norm, v[1] / norm, v[2] / norm)
 
 
-def _two_corners(name: str, value: Any) -> None:
+def _corners(name: str, value: Any) -> tuple[Vec3, Vec3]:
+    """Return the (min, max) corners of a box field, each 3 finite numbers; DesignError naming the field."""
     if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
         raise DesignError(name, f"must be two corners [[xmin, ymin, zmin], [xmax, ymax, zmax]] (m), got {value!r}")
+    with at_field(name):
+        return _vec3("[0]", value[0]), _vec3("[1]", value[1])
 
 
 def _number(name: str, value: Any, *, low: float | None = None, low_open: bool = False) -> float:
@@ -150,10 +153,7 @@ class ThrusterGroup:
                                   "along ±y with angle_deg 90), so that the mirror image of a direction is on the "
                                   "cone too: mirroring turns a ±y axis round, and θ from it into 180° − θ")
         if self.within_m is not None:
-            _two_corners("within_m", self.within_m)
-            with at_field("within_m"):
-                lo = _vec3("[0]", self.within_m[0])
-                hi = _vec3("[1]", self.within_m[1])
+            lo, hi = _corners("within_m", self.within_m)
             if any(a > b for a, b in zip(lo, hi)):
                 raise DesignError("within_m", f"min corner {list(lo)} must not exceed max corner {list(hi)}")
             object.__setattr__(self, "within_m", (lo, hi))
@@ -286,10 +286,7 @@ class LayoutProblem:
 
     def __post_init__(self) -> None:
         if self.frame_m is not None:
-            _two_corners("frame_m", self.frame_m)
-            with at_field("frame_m"):
-                lo = _vec3("[0]", self.frame_m[0])
-                hi = _vec3("[1]", self.frame_m[1])
+            lo, hi = _corners("frame_m", self.frame_m)
             if any(a >= b for a, b in zip(lo, hi)):
                 raise DesignError("frame_m", f"max corner {list(hi)} must exceed min corner {list(lo)} on every axis")
             object.__setattr__(self, "frame_m", (lo, hi))

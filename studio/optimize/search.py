@@ -24,12 +24,11 @@ from studio.catalog import lookup
 from studio.design import Design, Thruster
 from studio.errors import DesignError
 from studio.hull_model import HullModel
-from studio.optimize.objective import Score, score_layout
-from studio.optimize.placement import Placement, Slot, SurfaceMap, build_slots, decode, violation
+from studio.optimize.objective import Score, scaled_required_rows, score_layout
+from studio.optimize.placement import Placement, Slot, SurfaceMap, build_slots, decode, keep_out_clearance, violation
 from studio.optimize.problem import LayoutProblem, SearchSettings
 from studio.parallel import SERIAL, Evaluator
 from studio.physics.allocation import allocation_matrix
-from studio.physics.envelope import moment_weights
 
 __all__ = [
     "ConstraintReport",
@@ -59,6 +58,7 @@ class PreparedProblem:
     templates: tuple[Thruster, ...]
     """Per group, the thruster whose limits, mass and volume the placed ones take."""
     fixed_positions_m: np.ndarray
+    fixed_directions: np.ndarray
     f_min: np.ndarray
     f_max: np.ndarray
     reference_length_m: float
@@ -85,7 +85,7 @@ class PreparedProblem:
     def matrix(self, placement: Placement) -> np.ndarray:
         """Return the (6, N) allocation matrix of fixed then placed thrusters."""
         pos = np.vstack([self.fixed_positions_m, placement.positions_m])
-        dirs = np.vstack([np.array([t.direction for t in self.fixed]).reshape(-1, 3), placement.directions])
+        dirs = np.vstack([self.fixed_directions, placement.directions])
         return allocation_matrix(pos, dirs)
 
     def score(self, x: np.ndarray, *, full: bool = True) -> tuple[Placement, float, Score | None]:
@@ -214,6 +214,7 @@ def prepare(design: Design, problem: LayoutProblem) -> PreparedProblem:
         fixed=fixed,
         templates=templates,
         fixed_positions_m=np.array([t.position_m for t in fixed], dtype=float).reshape(-1, 3),
+        fixed_directions=np.array([t.direction for t in fixed], dtype=float).reshape(-1, 3),
         f_min=f_min,
         f_max=f_max,
         reference_length_m=length,
@@ -302,16 +303,7 @@ def measure_constraints(prepared: PreparedProblem, placement: Placement) -> Cons
         d = np.linalg.norm(p[:, None, :] - allp[None, :, :], axis=2)
         d[np.arange(len(p)), np.arange(len(p))] = np.inf
         spacing = float(d.min())
-    clearance = None
-    for zone in prepared.problem.keep_out:
-        if zone.shape == "sphere":
-            c = float((np.linalg.norm(p - np.array(zone.centre_m), axis=1) - zone.radius_m).min())
-        else:
-            lo, hi = np.array(zone.min_m), np.array(zone.max_m)
-            inside_depth = np.minimum(p - lo, hi - p).min(axis=1)
-            outside = np.linalg.norm(np.maximum(lo - p, 0.0) + np.maximum(p - hi, 0.0), axis=1)
-            c = float(np.where(inside_depth > 0, -inside_depth, outside).min())
-        clearance = c if clearance is None else min(clearance, c)
+    clearance = min((float(keep_out_clearance(zone, p).min()) for zone in prepared.problem.keep_out), default=None)
     return ConstraintReport(violation(placement, prepared.problem, prepared.fixed_positions_m), spacing, clearance)
 
 
@@ -413,7 +405,8 @@ def optimize_layout(
     population_energies = np.array(de.population_energies)
 
     if not stopped and settings.local_max_evaluations > 0 and tracker.best_x is not None:
-        starts = _starts(prepared, population, population_energies, settings.local_starts)
+        starts = [x for _, x in _distinct(prepared, [(float(e), p) for e, p in zip(population_energies, population)],
+                                          settings.local_starts)]
         stopped = _refine(prepared, tracker, settings, report, should_stop, starts)
 
     candidates = _distinct_best(prepared, tracker, population, population_energies, settings.keep_best)
@@ -440,9 +433,8 @@ def d_optimal_energy(prepared: PreparedProblem, x: np.ndarray) -> float:
     """
     placement = prepared.placement(x)
     v = violation(placement, prepared.problem, prepared.fixed_positions_m)
-    B = prepared.matrix(placement)
-    rows = list(prepared.problem.objective.dof_indices)
-    M = (moment_weights(prepared.reference_length_m)[:, None] * B * (0.5 * (prepared.f_max - prepared.f_min)))[rows]
+    M = scaled_required_rows(prepared.matrix(placement), prepared.f_min, prepared.f_max, prepared.problem.objective,
+                             prepared.reference_length_m)
     sign, logdet = np.linalg.slogdet(M @ M.T)
     base = -logdet if sign > 0 else 1.0e3
     return float(base + 1.0e3 * v)
@@ -545,16 +537,16 @@ def _refine(prepared: PreparedProblem, tracker: _Tracker, settings: SearchSettin
     return False
 
 
-def _starts(prepared: PreparedProblem, population: np.ndarray, energies: np.ndarray, count: int) -> list[np.ndarray]:
-    """Return up to ``count`` feasible, distinct members of the population, best first."""
+def _distinct(prepared: PreparedProblem, points: list[tuple[float, np.ndarray]], keep: int) -> list[tuple[float, np.ndarray]]:
+    """Return up to ``keep`` feasible (energy, x) points, best first, no two with (nearly) the same parameters."""
     span = np.array([hi - lo for lo, hi in prepared.bounds])
-    span[span <= 0.0] = 1.0
-    chosen: list[np.ndarray] = []
-    for i in np.argsort(energies, kind="stable"):
-        if energies[i] >= INFEASIBLE or len(chosen) >= count:
+    span[span <= 0.0] = 1.0  # a parameter with one allowed value (a single axis) tells layouts apart by nothing
+    chosen: list[tuple[float, np.ndarray]] = []
+    for e, p in sorted(points, key=lambda item: item[0]):
+        if e >= INFEASIBLE or len(chosen) >= keep:
             break
-        if all(np.max(np.abs(population[i] - q) / span) >= 1e-3 for q in chosen):
-            chosen.append(np.array(population[i]))
+        if all(np.max(np.abs(p - q) / span) >= 1e-3 for _, q in chosen):
+            chosen.append((e, np.array(p)))
     return chosen
 
 
@@ -562,17 +554,7 @@ def _distinct_best(prepared: PreparedProblem, tracker: _Tracker, population: np.
                    keep: int) -> list[LayoutCandidate]:
     """Return up to ``keep`` feasible layouts, best first, no two with (nearly) the same parameters."""
     points = [(tracker.best_energy, tracker.best_x)] if tracker.best_x is not None else []
-    points += [(float(e), p) for e, p in zip(energies, population)]
-    points.sort(key=lambda item: item[0])
-    span = np.array([hi - lo for lo, hi in prepared.bounds])
-    span[span <= 0.0] = 1.0  # a parameter with one allowed value (a single axis) tells layouts apart by nothing
-    chosen: list[tuple[float, np.ndarray]] = []
-    for e, p in points:
-        if e >= INFEASIBLE or len(chosen) >= keep:
-            break
-        if any(np.max(np.abs(p - q) / span) < 1e-3 for _, q in chosen):
-            continue
-        chosen.append((e, p))
+    chosen = _distinct(prepared, points + [(float(e), p) for e, p in zip(energies, population)], keep)
     out = []
     for _, p in chosen:
         placement, _, score = prepared.score(p)
