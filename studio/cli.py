@@ -223,7 +223,7 @@ def _optimize(args: argparse.Namespace) -> int:
     try:
         settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
                                   local_max_evaluations=args.local_evaluations)
-        prepare(design, problem)  # checks the problem against the design before a cluster is started
+        prepared = prepare(design, problem)  # checks the problem against the design before a cluster is started
     except DesignError as err:
         raise (_as_flag(err) if from_flags or err.field in ("seed", "max_generations", "population",
                                                             "local_max_evaluations") else err) from None
@@ -241,7 +241,7 @@ def _optimize(args: argparse.Namespace) -> int:
               file=sys.stderr)
         bar = tqdm(total=settings.max_generations + 1, desc="optimise", unit="gen", file=sys.stderr,
                    disable=args.quiet, dynamic_ncols=True)
-        result = optimize_layout(design, problem, settings, evaluator=evaluator, progress=progress)
+        result = optimize_layout(design, problem, settings, evaluator=evaluator, progress=progress, prepared=prepared)
     bar.update(bar.total - bar.n)
     bar.close()
     if args.report:

@@ -590,3 +590,13 @@ def test_the_soft_capacity_is_a_close_lower_bound_of_the_capacity(sphere, count)
             k = len(env.offsets) * 6
             assert soft <= true + 1e-9
             assert soft >= true - true / beta * math.log(max(k, 1)) - 1e-9
+
+
+def test_a_prepared_problem_is_used_only_with_its_own_design_and_problem(sphere):
+    problem = LayoutProblem(groups=(ThrusterGroup(6),))
+    prepared = prepare(sphere, problem)
+    quick = SearchSettings(seed=5, max_generations=3, population=4, local_max_evaluations=0)
+    assert (optimize_layout(sphere, problem, quick, prepared=prepared).best.parameters
+            == optimize_layout(sphere, problem, quick).best.parameters)
+    with pytest.raises(ValueError, match="prepared"):
+        optimize_layout(sphere, LayoutProblem(groups=(ThrusterGroup(4),)), quick, prepared=prepared)

@@ -343,6 +343,7 @@ def optimize_layout(
     evaluator: Evaluator | None = None,
     progress: Callable[[HistoryEntry, int], None] | None = None,
     should_stop: Callable[[], bool] | None = None,
+    prepared: PreparedProblem | None = None,
 ) -> OptimizationResult:
     """Find the layout of ``problem``'s thrusters on ``design``'s hull that maximises its objective.
 
@@ -360,9 +361,15 @@ def optimize_layout(
         Called after every generation and every few dozen refinement steps.
     should_stop : callable() -> bool or None
         Polled between steps; True ends the search with the best layout so far.
+    prepared : PreparedProblem or None
+        ``prepare(design, problem)``, when the caller has already built it to check the problem (a mesh
+        hull's surface grid is then cast once, not twice).
     """
     settings = settings or SearchSettings()
-    prepared = prepare(design, problem)
+    if prepared is None:
+        prepared = prepare(design, problem)
+    elif prepared.design is not design or prepared.problem is not problem:
+        raise ValueError("prepared must be prepare(design, problem) of this design and problem")
     evaluator = evaluator or Evaluator(SERIAL)
     start = time.perf_counter()
     tracker = _Tracker()

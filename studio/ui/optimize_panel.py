@@ -36,7 +36,7 @@ from studio.optimize import (
 )
 from studio.optimize.objective import Score, score_layout
 from studio.optimize.problem import DIRECTION_KINDS, OBJECTIVE_KINDS
-from studio.optimize.search import HistoryEntry, manoeuvre_speed
+from studio.optimize.search import HistoryEntry, PreparedProblem, manoeuvre_speed
 from studio.parallel import LOCAL, SERIAL, Evaluator
 from studio.physics.allocation import DOF_NAMES
 from studio.ui.session import DesignSession
@@ -332,7 +332,7 @@ class OptimizePanel:
             base = self.session.analysis
             try:
                 problem, settings = read_request(c)
-                prepare(base.design, problem)  # fixed names, mass budget: refused here, before any thread
+                prepared = prepare(base.design, problem)  # fixed names, mass budget: refused here, before any thread
                 where = c.evaluate.value
                 if where == EVALUATE_SCHEDULER and not str(c.scheduler.value).strip():
                     raise DesignError("scheduler address", "is needed to evaluate on a Dask scheduler (tcp://host:8786)")
@@ -348,7 +348,7 @@ class OptimizePanel:
             c.progress.animated = True
             c.progress.value = 0.0
             c.status.content = f"**Running** — scoring the first population of {problem.n_placed} thrusters…"
-            self._thread = threading.Thread(target=self._work, args=(base, problem, settings),
+            self._thread = threading.Thread(target=self._work, args=(base, prepared, settings),
                                             name="studio-optimise", daemon=True)
             self._thread.start()
             return True
@@ -430,14 +430,16 @@ class OptimizePanel:
         return self._evaluator
 
     # -- the search thread --------------------------------------------------------------------------
-    def _work(self, base: Analysis, problem: LayoutProblem, settings: SearchSettings) -> None:
+    def _work(self, base: Analysis, prepared: PreparedProblem, settings: SearchSettings) -> None:
         c = self.controls
+        problem = prepared.problem
         started = time.perf_counter()
         try:
             evaluator = self._evaluator_for(c.evaluate.value, str(c.scheduler.value))
             result = optimize_layout(
                 base.design, problem, settings,
                 evaluator=evaluator,
+                prepared=prepared,
                 progress=lambda entry, total: self._on_progress(entry, total, settings, started),
                 should_stop=self._stop.is_set,
             )
