@@ -159,7 +159,7 @@ def _as_flag(err: DesignError) -> DesignError:
     return DesignError(flag, f"{last} {err.problem}" if last in ("centre_m", "radius_m") else err.problem)
 
 
-def _free_prefix(design, fixed: tuple[str, ...], count: int) -> str:
+def _free_prefix(fixed: tuple[str, ...], count: int) -> str:
     """Return a name prefix whose thruster names do not clash with the thrusters kept fixed."""
     for prefix in ("T", "N", "P", "X"):
         if not any(f"{prefix}{k}" in fixed or f"{prefix}{k}s" in fixed or f"{prefix}{k}p" in fixed
@@ -168,13 +168,13 @@ def _free_prefix(design, fixed: tuple[str, ...], count: int) -> str:
     return "new"
 
 
-def _problem_from_args(args: argparse.Namespace, parser_defaults: dict, design):
+def _problem_from_args(args: argparse.Namespace):
     import yaml
 
     from studio.optimize.problem import DirectionSet, KeepOut, LayoutProblem, Objective, ThrusterGroup, problem_from_dict
 
     if args.spec:
-        given = [name for name in _PROBLEM_FLAGS if getattr(args, name) != parser_defaults.get(name)]
+        given = [name for name in _PROBLEM_FLAGS if getattr(args, name) != args.parser_defaults.get(name)]
         if given:
             flag = "--" + given[0].replace("_", "-")
             raise DesignError(flag, "describes the problem, which the --spec file describes; give one or the other")
@@ -198,7 +198,7 @@ def _problem_from_args(args: argparse.Namespace, parser_defaults: dict, design):
         frame = None if args.frame is None else _floats(args.frame, 6, "--frame")
         return LayoutProblem(
             groups=(ThrusterGroup(args.thrusters, DirectionSet(**directions), symmetric=args.symmetric,
-                                  model=args.model, name=args.name or _free_prefix(design, fixed, args.thrusters)),),
+                                  model=args.model, name=args.name or _free_prefix(fixed, args.thrusters)),),
             objective=Objective(args.objective, dofs=dofs),
             fixed=fixed,
             offset_m=args.offset_m,
@@ -218,7 +218,7 @@ def _optimize(args: argparse.Namespace) -> int:
     from studio.optimize.search import optimize_layout, prepare
 
     design = _design_from_args(args)
-    problem = _problem_from_args(args, args.parser_defaults, design)
+    problem = _problem_from_args(args)
     from_flags = not args.spec
     try:
         settings = SearchSettings(seed=args.seed, max_generations=args.generations, population=args.population,
