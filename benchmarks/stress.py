@@ -8,7 +8,7 @@ short path (gizmo updates at ``--pace-hz``, 0 = back to back), release it, and n
 or Redo. Then it waits for quiet and prints:
 
 - crashes: whether the server process is still alive and a fresh tab still gets the scene (must be 0);
-- consistency: whether every tab's last-seen gizmo positions equal the design the studio saved;
+- consistency: whether every tab's gizmo (on its own selected thruster) sits where the saved design has it;
 - edit latency: release sent → the tab receives the committed gizmo position (p50, p99, max);
 - server memory (RSS) before and after.
 """
@@ -69,14 +69,17 @@ def tab_loop(
             time.sleep(pace_s or 0.01)
             continue
         name = rng.choice(names)
+        owner = tab.select_thruster(name)  # the gizmo is on the tab's selected thruster only
         gizmo = f"/vehicle/drag/{name}"
         p0 = np.array(start[name])
         end = p0 + np.array([rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), rng.uniform(-0.03, 0.03)])
-        tab.send(messages.TransformControlsDragStartMessage(name=gizmo))
+        tab.send(messages.TransformControlsDragStartMessage(name=gizmo, owner=owner))
         for k in range(12):
             p = p0 + (end - p0) * (k + 1) / 12
             tab.send(
-                messages.TransformControlsUpdateMessage(name=gizmo, wxyz=(1.0, 0, 0, 0), position=tuple(p))
+                messages.TransformControlsUpdateMessage(
+                    name=gizmo, wxyz=(1.0, 0, 0, 0), position=tuple(p), owner=owner
+                )
             )
             if pace_s:
                 time.sleep(pace_s)
@@ -93,7 +96,7 @@ def tab_loop(
 
         tab.on_message = hook
         t0 = time.perf_counter()
-        tab.send(messages.TransformControlsDragEndMessage(name=gizmo))
+        tab.send(messages.TransformControlsDragEndMessage(name=gizmo, owner=owner))
         if seen.wait(5.0):
             latencies.append(time.perf_counter() - t0)
         tab.on_message = None
@@ -141,10 +144,15 @@ def main() -> None:
                 saved = {t.name: np.array(t.position_m) for t in load_design(design_file).thrusters}
             except Exception:  # noqa: BLE001 - being replaced
                 return False
-            for tab in tabs:
-                for name, p in saved.items():
-                    m = tab.latest.get(("SetPositionMessage", f"/vehicle/drag/{name}"))
-                    if m is None or not np.allclose(m["position"], p, atol=1e-5):
+            for tab in tabs:  # each tab's gizmo sits on its selected thruster, where the saved design has it
+                gizmos = [
+                    m for m in tab.find("TransformControlsMessage") if m["name"].startswith("/vehicle/drag/")
+                ]
+                for g in gizmos:
+                    name = g["name"].rsplit("/", 1)[-1]
+                    m = tab.latest.get(("SetPositionMessage", g["name"]))
+                    where = (m or {}).get("position") or (g.get("props") or {}).get("position")
+                    if name in saved and (where is None or not np.allclose(where, saved[name], atol=1e-5)):
                         return False
             return True
 

@@ -1,14 +1,16 @@
-"""Measure the studio in a real browser: edit → updated metrics text, animation rate, memory.
+"""Measure the studio in a real browser: mouse drag → verdict text, frames per second, animation, memory.
 
-Usage: python benchmarks/ui_latency.py [--edits 40] [--minutes 10]
+Usage: python benchmarks/ui_latency.py [--moves 40] [--minutes 10]
 
-Starts a studio on the default preset, opens it in headless Debian chromium (software GL), and prints
-- edit-to-metrics latency: a thruster is moved from Python the way a drag release moves it, and the
-  time until the Analysis tab's text in the page shows the new figures (median and p90; target
-  ≤ 100 ms on this 2-core machine), for edits at a designer's pace and back to back — on software GL
-  each edit's 3-D frame blocks the page ~150 ms, which a back-to-back edit has to wait behind;
+Starts a studio on the default preset, opens it in headless Debian chromium (software GL) at 1280×800,
+picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, and prints
+- mouse move → verdict text change: the time from a pointer move on the gizmo until the floating verdict
+  (always in view) shows the figures of the layout under the pointer (median and p90), at a designer's
+  pace (0.3 s between moves) and back to back (the next move as soon as the text changed). Targets on
+  this 2-core software-GL machine: ≤ 60 ms median at a designer's pace, ≤ 100 ms back to back;
+- frames per second the page draws while dragging (target ≥ 20 FPS with the default vehicle);
 - the animation update rate: how often the vehicle node's pose changes in the page while the live
-  simulation runs (target ≥ 20 Hz);
+  simulation runs and a thruster is edited 4 times a second (target ≥ 20 Hz);
 - server memory (RSS) before and after ``--minutes`` of animation with two tabs open (target: within
   50 MB of the start).
 """
@@ -19,32 +21,36 @@ import argparse
 import resource
 import shutil
 import statistics
+import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
 import numpy as np
 from playwright.sync_api import sync_playwright
 
-from studio.io.presets import load_preset
-from studio.ui.origin_guard import guarded_server
-from studio.ui.session import DesignSession
-from studio.ui.studio import Studio
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-ARGS = [
-    "--headless",
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-quic",
-    "--no-first-run",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--enable-unsafe-swiftshader",
-    "--disable-background-timer-throttling",
-    "--disable-renderer-backgrounding",
-    "--disable-backgrounding-occluded-windows",
-]
+from studio.io.presets import load_preset  # noqa: E402
+from studio.ui.origin_guard import guarded_server  # noqa: E402
+from studio.ui.session import DesignSession  # noqa: E402
+from studio.ui.studio import Studio  # noqa: E402
+from tests.browser.conftest import CHROMIUM_ARGS as ARGS  # noqa: E402
+
+# Screen position (CSS px) of a point given in the frame of scene node `name`.
+PROJECT = """([name, local]) => {
+  const obj = window.__viserMutable.nodeRefFromName[name];
+  const cam = window.__viserMutable.camera;
+  const v = obj.localToWorld(new obj.position.constructor(local[0], local[1], local[2]));
+  v.project(cam);
+  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
+  const r = canvas.getBoundingClientRect();
+  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
+}"""
+VERDICT = "() => [...document.querySelectorAll('.auv-verdict')].map((e) => e.textContent).join('\\n')"
+FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
+COUNT_FRAMES = "() => { window.__frames = 0; const f = () => { window.__frames += 1; requestAnimationFrame(f); }; requestAnimationFrame(f); }"
 
 
 def rss_mb() -> float:
@@ -58,7 +64,7 @@ def rss_mb() -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--edits", type=int, default=40)
+    parser.add_argument("--moves", type=int, default=40)
     parser.add_argument("--minutes", type=float, default=10.0)
     args = parser.parse_args()
     work = Path(tempfile.mkdtemp())
@@ -67,73 +73,80 @@ def main() -> None:
         server, DesignSession(load_preset(), working_file=work / "w.yaml"), user_presets_dir=work / "u"
     )
     url = f"http://127.0.0.1:{server.get_port()}"
+    name = "v-top-front"
+    gizmo = f"/vehicle/drag/{name}"
     with sync_playwright() as pw:
         browser = pw.chromium.launch(
             executable_path=shutil.which("chromium") or "/usr/bin/chromium", args=ARGS
         )
-        page = browser.new_page(viewport={"width": 960, "height": 600})
+        page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(url)
         page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
-        page.get_by_role("tab", name="Analysis").click()
+        toast = page.locator("#webgl-software-rendering button")
+        if toast.count():
+            toast.first.click()
+        page.get_by_role("tab", name="Thrusters").click()
+        page.get_by_role("combobox", name="thruster").click()
+        page.get_by_role("option", name=name, exact=True).click()
+        page.wait_for_function(
+            "(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])",
+            arg=gizmo,
+            timeout=60_000,
+        )
+        page.evaluate(FRAMES, 3)
 
-        def run_edits(pause_s: float) -> list[float]:
-            latencies = []
-            for k in range(args.edits):
-                name = "v-top-front"
-                t = studio.session.design.thrusters[studio._index(name)]
-                x = 0.12 + (0.02 if k % 2 == 0 else -0.02)
-                target = np.array([x, t.position_m[1], -0.2])
-                start = time.perf_counter()
-                studio.drag_to(name, target)
-                expected_x = studio.session.design.thrusters[studio._index(name)].position_m[0]
-                marker = f"drag {name}"
-                # The summary shows the new offsets; wait until the page text holds the new report.
-                summary_line = studio.summary.content.split("\n\n")[5]  # the thrust–drag offsets line
-                # Poll every 5 ms (requestAnimationFrame polling would be throttled by the software renderer).
-                page.wait_for_function(
-                    "([m, line]) => { const t = document.body.innerText; return t.includes(m) && "
-                    "t.includes(line.replace(/\\*/g, '').trim()); }",
-                    arg=[marker, summary_line],
-                    polling=5,
-                    timeout=10_000,
-                )
-                latencies.append((time.perf_counter() - start) * 1e3)
-                # Let the scene catch up before the next edit (the gizmo's three.js node at its new place),
-                # so each edit is timed on its own, as a designer's drag-and-look would be.
-                page.wait_for_function(
-                    "([n, x]) => { const o = window.__viserMutable.nodeRefFromName[n]; "
-                    "return o && Math.abs(o.position.x - x) < 1e-6; }",
-                    arg=[f"/vehicle/drag/{name}", expected_x],
-                    polling=5,
-                    timeout=10_000,
-                )
-                page.evaluate("() => new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
+        def drag(pause_s: float) -> tuple[list[float], float, int]:
+            """One mouse drag of the gizmo's x arrow, aft then forward; per move the time until the verdict
+            text changed, the page's frame rate over the drag, and how many moves changed nothing."""
+            start = page.evaluate(PROJECT, [gizmo, [0.06, 0.0, 0.0]])
+            aft = page.evaluate(PROJECT, [gizmo, [-0.05, 0.0, 0.0]])
+            step = (np.array(aft) - np.array(start)) / (args.moves / 2)
+            page.mouse.move(*start)
+            page.evaluate(FRAMES, 2)
+            page.mouse.down()
+            page.evaluate(COUNT_FRAMES)
+            t_begin = time.perf_counter()
+            latencies, unchanged = [], 0
+            at = np.array(start, dtype=float)
+            for k in range(args.moves):
+                at = at + (step if k < args.moves // 2 else -step)
+                before = page.evaluate(VERDICT)
+                t0 = time.perf_counter()
+                page.mouse.move(float(at[0]), float(at[1]))
+                try:
+                    # Poll every 5 ms (requestAnimationFrame polling is throttled by the software renderer).
+                    page.wait_for_function(
+                        "(b) => (" + VERDICT + ")() !== b", arg=before, polling=5, timeout=2_000
+                    )
+                    latencies.append((time.perf_counter() - t0) * 1e3)
+                except Exception:  # noqa: BLE001 - this move left the figures as they were
+                    unchanged += 1
                 if pause_s:
-                    # A designer's pace: the edit's 3-D frame (~150 ms on software GL) has finished.
-                    page.wait_for_timeout(pause_s * 1e3)
-            return sorted(latencies)
+                    page.wait_for_timeout(pause_s * 1e3)  # a designer's pace, not a wait for state
+            fps = page.evaluate("() => window.__frames") / (time.perf_counter() - t_begin)
+            page.mouse.up()
+            return sorted(latencies), fps, unchanged
 
-        for label, pause in (
-            ("edits at a designer's pace (0.5 s apart)", 0.5),
-            ("back-to-back edits (each waits behind the last 3-D frame)", 0.0),
-        ):
-            lat = run_edits(pause)
-            print(
-                f"edit → metrics text in the page, {label}: median {statistics.median(lat):.0f} ms, "
-                f"p90 {lat[int(0.9 * len(lat)) - 1]:.0f} ms over {len(lat)} edits"
-            )
+        for label, pause in (("at a designer's pace (0.3 s apart)", 0.3), ("back to back", 0.0)):
+            studio.drags.wait_idle()
+            lat, fps, unchanged = drag(pause)
+            if lat:
+                print(
+                    f"mouse move → verdict text, {label}: median {statistics.median(lat):.0f} ms, "
+                    f"p90 {lat[max(int(0.9 * len(lat)) - 1, 0)]:.0f} ms over {len(lat)} moves "
+                    f"({unchanged} moves changed no figure); the page drew {fps:.1f} FPS while dragging"
+                )
+            else:
+                print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
 
-        studio.wrench[0].value = 5.0
-        studio._play()
-        # Keep editing while it animates, as a designer dragging thrusters would (every 0.25 s).
-        import threading
-
+        studio.sim_set(wrench=[5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        studio.sim_play()
         editing = threading.Event()
 
-        def keep_editing() -> None:
+        def keep_editing() -> None:  # edits while it animates, as a designer dragging thrusters would
             k = 0
             while not editing.is_set():
-                studio.drag_to("h-front-port", np.array([0.10 + 0.01 * (k % 2), -0.2, 0.0]))
+                studio.drag_release("h-front-port", np.array([0.10 + 0.01 * (k % 2), -0.2, 0.0]))
                 k += 1
                 editing.wait(0.25)
 
@@ -155,7 +168,7 @@ def main() -> None:
             f"(server frames {studio.runner.fps:g} Hz)"
         )
 
-        second = browser.new_page(viewport={"width": 960, "height": 600})
+        second = browser.new_page(viewport={"width": 1280, "height": 800})
         second.goto(url)
         second.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
         start_mb = rss_mb()
@@ -163,9 +176,8 @@ def main() -> None:
         peak = start_mb
         while time.time() < t_end:
             page.wait_for_timeout(5000)  # the benchmark idles while the animation runs
-            if studio.live.diverged or studio.live.t > 1e4:
-                studio.live.reset()
-                studio._drive()
+            if studio.live.t > 1e4:
+                studio.sim_reset()
             peak = max(peak, rss_mb())
         end_mb = rss_mb()
         print(

@@ -47,3 +47,16 @@ def studio(tmp_path):
     yield st
     st.close()
     server.stop()
+
+
+@pytest.fixture
+def tab(studio):
+    """One browser tab on the studio: a real websocket client, and the studio's view of it."""
+    from tests.viser_client import ViserClient, wait_for
+
+    client = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}")
+    assert wait_for(lambda: len(studio.tabs) >= 1, timeout_s=60.0), "the tab's view was not built"
+    view = next(iter(studio.tabs.values()))
+    view.ws = client
+    yield view
+    client.close()

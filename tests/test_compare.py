@@ -38,7 +38,7 @@ def test_the_documented_rows_are_there(two) -> None:
     for expected in (
         "mass",
         "displaced volume",
-        "|net buoyancy B − W|",
+        "net buoyancy, size of B − W",  # no pipe: it would split a Markdown table cell
         "rank",
         "lost DoF",
         "σ_min (scaled)",

@@ -14,12 +14,12 @@ def test_a_burst_of_previews_is_coalesced_and_every_release_runs_in_order() -> N
     gate, busy = threading.Event(), threading.Event()
     previews, releases = [], []
 
-    def preview(name, point, seq):
+    def preview(name, point, seq, owner=None):
         busy.set()
         gate.wait(5.0)  # hold the worker so the burst piles up behind it
         previews.append((name, float(point[0])))
 
-    q = DragQueue(preview, lambda name, point: releases.append((name, float(point[0]))))
+    q = DragQueue(preview, lambda name, point, owner=None: releases.append((name, float(point[0]))))
     try:
         q.submit("a", np.array([0.0, 0, 0]), release=False)  # the worker takes this one and blocks
         assert busy.wait(5.0)
@@ -42,12 +42,12 @@ def test_a_preview_overtaken_by_a_release_is_stale() -> None:
     started, finish = threading.Event(), threading.Event()
     verdicts = []
 
-    def preview(name, point, seq):
+    def preview(name, point, seq, owner=None):
         started.set()
         finish.wait(5.0)
         verdicts.append(q.is_stale(seq))
 
-    q = DragQueue(preview, lambda name, point: None)
+    q = DragQueue(preview, lambda name, point, owner=None: None)
     try:
         q.submit("a", np.zeros(3), release=False)
         assert started.wait(5.0)
@@ -63,7 +63,7 @@ def test_a_preview_overtaken_by_a_release_is_stale() -> None:
 def test_a_failing_event_does_not_stop_the_worker() -> None:
     done = []
 
-    def release(name, point):
+    def release(name, point, owner=None):
         if name == "bad":
             raise ValueError("boom")
         done.append(name)

@@ -11,18 +11,10 @@ import numpy as np
 import pytest
 from viser import _messages as messages
 
-from .viser_client import ViserClient, wait_for
+from .viser_client import wait_for
 
 # viser warns as it decodes the deliberately malformed messages these tests send; that is the point.
 pytestmark = pytest.mark.filterwarnings("ignore:\\[viser\\].*does not match annotation:UserWarning")
-
-
-@pytest.fixture
-def tab(studio):
-    client = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}")
-    assert wait_for(lambda: len(studio.server.get_clients()) >= 1)
-    yield client
-    client.close()
 
 
 def _update(handle, **updates) -> messages.GuiUpdateMessage:
@@ -34,20 +26,21 @@ def _refused(studio, count: int) -> bool:
 
 
 def test_a_client_cannot_replace_the_undo_buttons_callbacks(studio, tab) -> None:
-    callbacks = list(studio.undo._impl.update_cb)
-    tab.send(_update(studio.undo, update_cb=[]))
+    undo = tab.verdict.edit
+    callbacks = list(undo._impl.update_cb)
+    tab.ws.send(_update(undo, update_cb=[]))
     assert _refused(studio, 1)
-    assert studio.undo._impl.update_cb == callbacks
+    assert undo._impl.update_cb == callbacks
     # Undo still works for everyone: edit, then press Undo from the tab.
     before = studio.session.design
     studio.session.edit(lambda d: dataclasses.replace(d, name="edited"), label="rename")
-    tab.send(_update(studio.undo, value=True))
+    tab.ws.send(_update(undo, value="Undo"))
     assert wait_for(lambda: studio.session.design == before)
 
 
 def test_a_nan_speed_is_refused_and_the_live_loop_keeps_running(studio, tab) -> None:
-    tab.send(_update(studio.speed, value=float("nan")))
-    tab.send(_update(studio.speed, value=1e9))  # outside the slider's range
+    tab.ws.send(_update(tab.simulate.speed, value=float("nan")))
+    tab.ws.send(_update(tab.simulate.speed, value=1e9))  # outside the slider's range
     assert _refused(studio, 2)
     assert studio.runner.speed == 1.0
     frames = threading.Event()
@@ -60,48 +53,40 @@ def test_a_nan_speed_is_refused_and_the_live_loop_keeps_running(studio, tab) -> 
 
 def test_a_malformed_gizmo_pose_is_refused_and_the_scene_keeps_updating(studio, tab) -> None:
     name = "v-top-front"
-    gizmo = f"/vehicle/drag/{name}"
-    tab.send_raw(
-        {
-            "type": "TransformControlsUpdateMessage",
-            "name": gizmo,
-            "wxyz": [1.0, 0, 0, 0],
-            "position": [0.1],
-            "owner": "",
-        }
-    )
-    tab.send_raw(
-        {
-            "type": "TransformControlsUpdateMessage",
-            "name": gizmo,
-            "wxyz": [1.0, 0, 0, 0],
-            "position": [float("nan"), 0.0, 0.0],
-            "owner": "",
-        }
-    )
+    tab.select(name)
+    owner = str(tab.client.client_id)  # the gizmo lives in this tab's own scene
+    for position in ([0.1], [float("nan"), 0.0, 0.0]):
+        tab.ws.send_raw(
+            {
+                "type": "TransformControlsUpdateMessage",
+                "name": f"/vehicle/drag/{name}",
+                "wxyz": [1.0, 0, 0, 0],
+                "position": position,
+                "owner": owner,
+            }
+        )
     assert _refused(studio, 2)
-    assert np.asarray(studio._gizmos[name].position).shape == (3,)
-    moved = studio.session.design.thrusters[studio._index(name)]
-    assert studio.move_thruster(name, (0.11, 0.0, -0.095), moved.direction, label="move")
-    studio.flush_scene()
-    assert studio._gizmos[name].position == pytest.approx((0.11, 0.0, -0.095))
+    assert np.asarray(tab.gizmo.position).shape == (3,)
+    direction = tab.design.thrusters[tab.design.thruster_names.index(name)].direction
+    tab.apply_numbers((0.11, 0.0, -0.095), direction)
+    assert tab.gizmo.position == pytest.approx((0.11, 0.0, -0.095))
 
 
 def test_out_of_list_choices_and_huge_text_are_refused(studio, tab) -> None:
-    selected = studio.thruster_pick.value
-    tab.send(_update(studio.thruster_pick, value="no-such-thruster"))
-    tab.send(_update(studio.new_name, value="x" * 10_000))
-    tab.send(_update(studio.position, value=[0.1, 0.2]))
+    selected = tab.thrusters.pick.value
+    tab.ws.send(_update(tab.thrusters.pick, value="no-such-thruster"))
+    tab.ws.send(_update(tab.thrusters.name, value="x" * 10_000))
+    tab.ws.send(_update(tab.thrusters.position, value=[0.1, 0.2]))
     assert _refused(studio, 3)
-    assert studio.thruster_pick.value == selected
-    assert studio.new_name.value == ""
-    assert len(studio.position.value) == 3
+    assert tab.thrusters.pick.value == selected
+    assert len(tab.thrusters.name.value) < 100
+    assert len(tab.thrusters.position.value) == 3
 
 
 def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, tab) -> None:
-    tab.send(
+    tab.ws.send(
         messages.FileTransferStartUpload(
-            source_component_uuid=studio.upload_design._impl.uuid,
+            source_component_uuid=tab.files.upload_design._impl.uuid,
             transfer_uuid="t1",
             filename="huge.yaml",
             mime_type="text/yaml",
@@ -111,9 +96,9 @@ def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, ta
     )
     assert _refused(studio, 1)
     assert "MiB" in studio.server.message_guard.refused[-1]
-    tab.send(
+    tab.ws.send(
         messages.FileTransferStartUpload(
-            source_component_uuid=studio.upload_design._impl.uuid,
+            source_component_uuid=tab.files.upload_design._impl.uuid,
             transfer_uuid="t2",
             filename="small.yaml",
             mime_type="text/yaml",
@@ -121,17 +106,17 @@ def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, ta
             size_bytes=10,
         )
     )
-    tab.send(
+    tab.ws.send(
         messages.FileTransferPart(
-            source_component_uuid=studio.upload_design._impl.uuid,
+            source_component_uuid=tab.files.upload_design._impl.uuid,
             transfer_uuid="t2",
             part_index=0,
             content=b"x" * 8,
         )
     )
-    tab.send(
+    tab.ws.send(
         messages.FileTransferPart(
-            source_component_uuid=studio.upload_design._impl.uuid,
+            source_component_uuid=tab.files.upload_design._impl.uuid,
             transfer_uuid="t2",
             part_index=1,
             content=b"x" * 8000,
@@ -140,9 +125,9 @@ def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, ta
     assert _refused(studio, 2)
     assert "more bytes than it announced" in studio.server.message_guard.refused[-1]
     name = "n\x00.yaml"
-    tab.send(
+    tab.ws.send(
         messages.FileTransferStartUpload(
-            source_component_uuid=studio.upload_design._impl.uuid,
+            source_component_uuid=tab.files.upload_design._impl.uuid,
             transfer_uuid="t3",
             filename=name,
             mime_type="text/yaml",
@@ -154,8 +139,8 @@ def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, ta
 
 
 def test_honest_values_still_get_through(studio, tab) -> None:
-    tab.send(_update(studio.speed, value=2.0))
+    tab.ws.send(_update(tab.simulate.speed, value=2.0))
     assert wait_for(lambda: studio.runner.speed == 2.0)
-    options = studio.thruster_pick.options
-    tab.send(_update(studio.thruster_pick, value=options[2]))
-    assert wait_for(lambda: studio.selected == options[2])
+    options = tab.thrusters.pick.options
+    tab.ws.send(_update(tab.thrusters.pick, value=options[2]))
+    assert wait_for(lambda: tab.selected == options[2])

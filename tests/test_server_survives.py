@@ -97,20 +97,26 @@ def test_quick_drags_from_two_tabs_leave_the_server_up_and_the_design_consistent
     names = ("v-top-front", "h-front-starboard")
     thrusters = {t.name: t for t in a.design.thrusters}
     offsets = {n: surface.offset_of(thrusters[n].position_m) for n in names}
-    tabs = [ViserClient(served.ws_url), ViserClient(served.ws_url)]
+    tabs = [ViserClient(served.ws_url, decode=True), ViserClient(served.ws_url, decode=True)]
     ends = {}
     rng = np.random.default_rng(7)
     for _ in range(4):  # repeated: the crash came in 6 of 11 runs
         for tab, name in zip(tabs, names):
+            owner = tab.select_thruster(name)  # each tab drags its own selected thruster's gizmo
             start = np.array(thrusters[name].position_m)
             end = start + rng.normal(size=3) * 0.04
-            tab.drag(f"/vehicle/drag/{name}", _path(start, end, 120))  # back to back, no pacing
+            tab.drag(f"/vehicle/drag/{name}", _path(start, end, 120), owner=owner)  # back to back, no pacing
             ends[name] = end
         # Both tabs also fight over the same thruster; either release may reach the server last.
         fight = []
         for tab in tabs:
+            owner = tab.select_thruster(names[0])
             end = np.array(thrusters[names[0]].position_m) + rng.normal(size=3) * 0.03
-            tab.drag(f"/vehicle/drag/{names[0]}", _path(np.array(thrusters[names[0]].position_m), end, 60))
+            tab.drag(
+                f"/vehicle/drag/{names[0]}",
+                _path(np.array(thrusters[names[0]].position_m), end, 60),
+                owner=owner,
+            )
             fight.append(end)
 
     def on_hull_at(position, name, end) -> bool:

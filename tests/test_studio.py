@@ -1,5 +1,5 @@
-"""The studio's logic driven from Python (viser handles, no browser): edits, drag, undo, mirror,
-problems in words, presets and uploads, and the live animation moving the vehicle node."""
+"""The studio's logic driven from Python through one real tab (a websocket client, no browser): edits,
+drags, undo, mirror mode, the verdict, presets and uploads, and the live animation moving the vehicle."""
 
 from __future__ import annotations
 
@@ -7,34 +7,50 @@ import threading
 
 import numpy as np
 import pytest
+import trimesh
 
 from studio.io.presets import PRESETS_DIR
-from studio.ui.studio import problems_markdown
+from studio.physics.bem import bem_available
+from studio.ui.panels.analysis import problems_html
+from studio.ui.panels.verdict import verdict_html
+from studio.vehicle.verdict import verdict
+
+from .viser_client import ViserClient, wait_for
 
 
-def test_dragging_slides_on_the_hull_and_updates_the_metrics(studio) -> None:
-    before = studio.summary.content
+def _thruster(tab, name):
+    return tab.design.thrusters[tab.design.thruster_names.index(name)]
+
+
+def test_dragging_slides_on_the_hull_and_updates_the_verdict(studio, tab) -> None:
     name = "v-top-front"
-    t0 = studio.session.design.thrusters[studio._index(name)]
-    offset = studio._surface.offset_of(t0.position_m)
-    assert studio.drag_to(name, np.array([0.05, 0.04, -0.2]))  # dragged off the hull, up and to starboard
-    t1 = studio.session.design.thrusters[studio._index(name)]
-    assert studio._surface.offset_of(t1.position_m) == pytest.approx(offset, rel=1e-3)  # stand-off kept
+    t0 = _thruster(tab, name)
+    offset = studio.surface.offset_of(t0.position_m)
+    assert studio.drag_release(
+        name, np.array([0.05, 0.04, -0.2]), tab
+    )  # dragged off the hull, up to starboard
+    t1 = _thruster(tab, name)
+    assert studio.surface.offset_of(t1.position_m) == pytest.approx(offset, rel=1e-3)  # stand-off kept
     assert t1.position_m != t0.position_m
-    assert studio.summary.content != before  # the panel shows the new numbers at once
-    studio.flush_scene()  # the scene follows from its own thread; bring it up to date here
-    assert studio._gizmos[name].position == pytest.approx(t1.position_m)
-    assert studio.session.undo() and studio.session.design.thrusters[studio._index(name)] == t0
+    assert "dragged v-top-front" in tab.verdict.status.content
+    tab.select(name)
+    assert tab.thrusters.position.value == pytest.approx(t1.position_m)  # the boxes show where it is now
+    assert tab.gizmo.position == pytest.approx(t1.position_m)
+    assert studio.session.undo() and _thruster(tab, name) == t0
+    assert tab.thrusters.position.value == pytest.approx(t0.position_m)  # and after undo, where it was
 
 
-def test_removing_the_verticals_names_the_lost_dof_in_the_panel(studio) -> None:
+def test_removing_the_verticals_names_the_lost_dof_in_the_verdict(tab) -> None:
     for name in ("v-top-front", "v-top-aft", "v-bottom-starboard", "v-bottom-port"):
-        assert studio.delete_thruster(name)
-    text = studio.problems.content
+        tab.select(name)
+        tab.delete()
+    control = verdict(tab.analysis)[0]
+    assert control.level == "error"
     for dof in ("heave", "roll", "pitch"):
-        assert f"**{dof} cannot be controlled**" in text
-    assert "🔴" in text
-    assert set(studio.thruster_pick.options) == {
+        assert f"{dof} cannot be controlled" in control.text
+        assert f"{dof} cannot be controlled" in tab.verdict.text.content
+    assert "#c0141c" in tab.verdict.text.content  # red text, not an emoji
+    assert set(tab.thrusters.pick.options) == {
         "h-front-starboard",
         "h-front-port",
         "h-aft-starboard",
@@ -42,166 +58,259 @@ def test_removing_the_verticals_names_the_lost_dof_in_the_panel(studio) -> None:
     }
 
 
-def test_mirror_mode_moves_the_twin(studio) -> None:
-    studio.mirror.value = True
-    d = studio.session.design
-    sb, port = d.thrusters[studio._index("h-front-starboard")], d.thrusters[studio._index("h-front-port")]
-    assert studio.move_thruster("h-front-starboard", (0.12, 0.16, 0.0), sb.direction, label="move")
-    d = studio.session.design
-    assert d.thrusters[studio._index("h-front-port")].position_m == pytest.approx((0.12, -0.16, 0.0))
-    assert d.thrusters[studio._index("h-front-port")].direction == pytest.approx(
-        (port.direction[0], port.direction[1], port.direction[2])
+def test_mirror_mode_moves_the_twin_and_says_so(tab) -> None:
+    tab.select("h-front-starboard")
+    tab.thrusters.mirror.value = True
+    port = _thruster(tab, "h-front-port")
+    tab.apply_numbers((0.12, 0.16, 0.0), _thruster(tab, "h-front-starboard").direction)
+    assert _thruster(tab, "h-front-port").position_m == pytest.approx((0.12, -0.16, 0.0))
+    assert _thruster(tab, "h-front-port").direction == pytest.approx(port.direction)
+    assert "h-front-starboard and h-front-port" in tab.verdict.status.content
+
+
+def test_mirror_mode_says_when_the_twin_is_not_a_mirror_image_and_fixes_it(tab) -> None:
+    tab.select("h-front-port")
+    tab.thrusters.mirror.value = False
+    tab.apply_numbers((0.11, -0.16, 0.0), _thruster(tab, "h-front-port").direction)  # port alone, off by 1 cm
+    tab.select("h-front-starboard")
+    tab.thrusters.mirror.value = True
+    tab.thrusters.show(_thruster(tab, "h-front-starboard"))
+    assert "is not h-front-starboard's mirror image" in tab.thrusters.mirror_note.content
+    assert tab.thrusters.make_mirror.visible
+    tab.make_twin_mirror()
+    sb, port = _thruster(tab, "h-front-starboard"), _thruster(tab, "h-front-port")
+    assert port.position_m == pytest.approx((sb.position_m[0], -sb.position_m[1], sb.position_m[2]))
+    assert "mirror image" in tab.verdict.status.content
+
+
+def test_a_bad_numeric_edit_is_refused_by_name_and_changes_nothing(tab) -> None:
+    before = tab.design
+    tab.select("h-aft-port")
+    tab.apply_numbers((0.0, 0.0, 0.0), (1.0, 0.0, 0.0))
+    assert tab.design == before
+    status = tab.verdict.status.content
+    assert "inside the hull" in status and "'h-aft-port'" in status and "thrusters[" not in status
+
+
+def test_a_thruster_typed_far_off_the_hull_is_flagged_and_can_be_snapped_back(studio, tab) -> None:
+    tab.select("v-top-front")
+    tab.apply_numbers((0.12, 0.0, -0.47), (0.0, 0.0, 1.0))  # 375 mm above its mount
+    assert tab.thrusters.off_hull.visible and "mm off the hull" in tab.thrusters.off_hull.content
+    tab.snap_selected()
+    assert studio.surface.offset_of(_thruster(tab, "v-top-front").position_m) == pytest.approx(0.03, abs=1e-3)
+    assert not tab.thrusters.off_hull.visible
+
+
+def test_duplicating_a_centreline_thruster_offsets_the_copy(studio, tab) -> None:
+    tab.select("v-top-front")
+    tab.duplicate()
+    copy = _thruster(tab, tab.selected)
+    original = _thruster(tab, "v-top-front")
+    assert tab.selected != "v-top-front" and copy.position_m != original.position_m
+    assert np.linalg.norm(np.subtract(copy.position_m, original.position_m)) > 0.05
+    assert "duplicated v-top-front as" in tab.verdict.status.content
+
+
+def test_undo_says_what_it_undid(tab) -> None:
+    tab.select("h-aft-port")
+    tab.apply_numbers((-0.1, -0.16, 0.0), _thruster(tab, "h-aft-port").direction)
+    tab.undo()
+    assert tab.verdict.status.content == "undone: set h-aft-port by numbers"
+    tab.redo()
+    assert tab.verdict.status.content == "redone: set h-aft-port by numbers"
+
+
+def test_open_a_preset_and_the_fields_follow(tab) -> None:
+    tab.select("v-top-front")
+    tab.open_preset("vectored-6-rov")
+    assert tab.design.name == "vectored-6-rov"
+    assert "pitch cannot be controlled" in tab.verdict.text.content
+    # The selection is a thruster of the new design and the boxes show that thruster.
+    assert tab.selected in tab.design.thruster_names
+    assert tab.thrusters.pick.value == tab.selected
+    assert tab.thrusters.position.value == pytest.approx(_thruster(tab, tab.selected).position_m)
+    assert tab.studio.session.undo() and tab.design.name == "paper-oval-hover"
+
+
+def test_a_broken_upload_is_refused_in_red_and_keeps_the_design(tab) -> None:
+    before = tab.design
+    tab.upload_design("bad.yaml", b"schema_version: 1\nname: [broken\n")
+    assert tab.design == before
+    assert "Not opened" in tab.files.status.content and "unchanged" in tab.files.status.content
+
+
+def test_an_uploaded_hull_that_swallows_a_thruster_is_offered_a_re_seat(studio, tab) -> None:
+    capsule = trimesh.creation.capsule(height=0.34, radius=0.105)
+    capsule.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    tab.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
+    assert tab.design.hull.shape != "mesh"  # not applied yet
+    assert tab.files.reseat.visible and "Re-seat" in tab.files.reseat_note.content
+    before = tab.design
+    tab.accept_reseat()
+    after = tab.design
+    assert after.hull.shape == "mesh" and "re-seated" in tab.files.status.content
+    assert studio.session.history_labels[-1].startswith("replace hull with capsule.stl")
+    assert studio.session.undo() and tab.design == before  # one undo step
+
+
+def test_the_problems_are_coloured_text(tab) -> None:
+    text = problems_html(tab.analysis)
+    assert "🟠" not in text and "🔴" not in text and "#b35c00" in text  # the preset's jets, in orange
+
+
+def test_the_verdict_has_no_minus_zero_and_says_remove(studio, tab) -> None:
+    import dataclasses
+
+    heavy = dataclasses.replace(tab.design, mass=dataclasses.replace(tab.design.mass, mass_kg=14.0))
+    studio.session.apply(heavy, label="lighter")
+    html = verdict_html(tab.analysis)
+    assert (
+        "floats up" in html and "add" in html and "remove" in html and "−0" not in html and "-0 " not in html
     )
 
 
-def test_a_bad_numeric_edit_is_refused_and_changes_nothing(studio) -> None:
-    before = studio.session.design
-    assert not studio.move_thruster("h-aft-port", (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), label="into the hull")
-    assert studio.session.design == before
-    assert "inside the hull" in studio.status.content
+def test_hull_fields_follow_undo(studio, tab) -> None:
+    tab.apply_hull(
+        {
+            "shape": "cylinder",
+            "dimensions": {"length_m": 0.5, "diameter_m": 0.18, "ends": "rounded"},
+            "mass_kg": tab.design.mass.mass_kg,
+            "cg_m": None,
+        }
+    )
+    assert tab.design.hull.shape == "cylinder", tab.verdict.status.content
+    assert tab.hull.shape.value == "cylinder" and not tab.hull.dims["width_m"].visible
+    studio.session.undo()
+    assert tab.hull.shape.value == "oval" and tab.hull.dims["width_m"].visible
+    assert tab.hull.dims["length_m"].value == pytest.approx(0.52)
+    assert not tab.hull.dims["diameter_m"].visible  # fields an oval does not take are hidden
 
 
-def test_a_broken_upload_shows_the_error_and_keeps_the_design(studio) -> None:
-    before = studio.session.design
-    studio._load(b"schema_version: 1\nname: [broken\n", PRESETS_DIR, "upload")
-    assert studio.session.design == before
-    assert "Not opened" in studio.files_status.content and "unchanged" in studio.files_status.content
+def test_each_tab_keeps_its_own_selection(studio, tab) -> None:
+    other = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}")
+    try:
+        assert wait_for(lambda: len(studio.tabs) >= 2, timeout_s=60.0)
+        second = next(t for t in studio.tabs.values() if t is not tab)
+        tab.select("v-top-aft")
+        second.select("h-aft-port")
+        assert tab.selected == "v-top-aft" and tab.thrusters.pick.value == "v-top-aft"
+        assert second.selected == "h-aft-port" and second.thrusters.pick.value == "h-aft-port"
+        # The design is shared: the second tab's edit shows in the first tab's fields.
+        second.select("v-top-aft")
+        second.apply_numbers((-0.12, 0.0, -0.096), (0.0, 0.0, 1.0))
+        assert tab.thrusters.position.value == pytest.approx((-0.12, 0.0, -0.096))
+    finally:
+        other.close()
 
 
-def test_open_a_preset_and_undo_it(studio) -> None:
-    studio.preset_pick.value = "vectored-6-rov"
-    studio._open_preset()
-    assert studio.session.design.name == "vectored-6-rov"
-    assert "**pitch cannot be controlled**" in studio.problems.content
-    assert studio.session.undo() and studio.session.design.name == "paper-oval-hover"
-
-
-def test_the_animation_moves_the_vehicle_node(studio) -> None:
-    studio.drive.value = "wrench, attitude held"
-    studio.wrench[0].value = 15.0
+def test_the_animation_moves_the_vehicle_node(studio, tab) -> None:
+    studio.sim_set(drive="wrench, attitude held", wrench=[15.0, 0, 0, 0, 0, 0])
+    start = np.array(studio.scene.vehicle.position)
     moved = threading.Event()
-    start = np.array(studio.vehicle.position)
+    original = studio.runner.on_frame
 
-    def watch(_frame) -> None:
-        if np.array(studio.vehicle.position)[0] > start[0] + 0.01:
+    def both(frame) -> None:
+        original(frame)
+        if np.array(studio.scene.vehicle.position)[0] > start[0] + 0.01:
             moved.set()
 
-    original = studio.runner.on_frame
-
-    def both(frame) -> None:
-        original(frame)
-        watch(frame)
-
     studio.runner.on_frame = both
-    studio._play()
-    assert moved.wait(timeout=20.0)
-    assert studio.sim_status.content.startswith("t ")  # the running status line
-    studio._pause()
-    assert studio.sim_status.content == "paused"
-    assert np.array(studio.vehicle.position)[0] > start[0]
+    studio.sim_play()
+    assert moved.wait(timeout=60.0)
+    assert wait_for(lambda: tab.simulate.status.content.startswith("t "))
+    studio.sim_pause()
+    assert tab.simulate.status.content == "paused"
+    studio.sim_reset()
+    assert np.allclose(studio.scene.vehicle.position, (0.0, 0.0, 0.0))
 
 
-def test_problems_of_the_paper_preset_are_only_its_jets(studio) -> None:
-    # The preset's vertical and ±45° thrusters blow one way into its hull (studio.vehicle.jets, and
-    # tests/test_presets.py); nothing else is wrong with it.
-    lines = problems_markdown(studio.session.analysis).split("\n\n")
-    assert lines and all(
-        line.startswith("🟠 the ") and "jet" in line and "strikes the hull" in line for line in lines
-    )
-
-
-def test_hull_and_mass_editing(studio) -> None:
-    studio.hull_shape.value = "cylinder"
-    studio.hull_dims["length_m"].value = 0.5
-    studio.hull_dims["diameter_m"].value = 0.18  # slim enough that every thruster stays outside
-    studio.hull_ends.value = "rounded"
-    studio._apply_hull()
-    d = studio.session.design
-    assert d.hull.shape == "cylinder" and d.hull.length_m == 0.5 and d.hull.ends == "rounded", (
-        studio.status.content
-    )
-    studio.flush_scene()
-    assert studio._surface is not None and studio._hull_key[0] == d.hull
-    # A hull too big for the thrusters is refused, with the reason, and nothing changes.
-    studio.hull_dims["diameter_m"].value = 0.4
-    studio._apply_hull()
-    assert studio.session.design == d and "inside the hull" in studio.status.content
-    studio._make_neutral()
-    a = studio.session.analysis
-    assert abs(a.hydrostatics.net_buoyancy_n) < 1e-6
-
-
-def test_one_click_step_and_the_plots(studio) -> None:
-    studio.step_from_here("yaw")
-    assert studio.drive.value == "pose target" and studio.target_rpy.value[2] == pytest.approx(45.0)
-    refreshed = threading.Event()
-    original = studio.runner.on_frame
-
-    def both(frame) -> None:
-        original(frame)
-        if len(studio.plots["attitude"].data[0]) > 20:
-            refreshed.set()
-
-    studio.runner.on_frame = both
-    assert refreshed.wait(timeout=30.0)
-    studio._pause()
-    t, roll, pitch, yaw = studio.plots["attitude"].data
-    assert np.all(np.diff(t) > 0) and yaw[-1] > yaw[0]  # turning toward the 45° target
-
-
-def test_saturation_start_is_notified_once(studio, monkeypatch) -> None:
+def test_saturation_is_notified_once_per_kind(studio, tab, monkeypatch) -> None:
     sent = []
-    monkeypatch.setattr(studio, "_notify", lambda title, body, color: sent.append(title))
+    monkeypatch.setattr(studio, "_notify", lambda kind, title, body, color: sent.append(kind))
     studio.live.drive_wrench(np.array([500.0, 0, 0, 0, 0, 0]))
     for _ in range(3):
         studio._warn_on_changes(studio.live.advance(0.2))
-    assert sent == ["Thrusters saturated"]
+    assert sent == ["saturated"]
 
 
-def test_envelopes_are_drawn_on_demand(studio) -> None:
-    studio.show_envelopes.value = True
+def test_envelopes_are_drawn_beside_the_vehicle_with_their_scale(studio, tab) -> None:
+    studio.set_scene_options(envelopes=True)
     studio.flush_scene()
-    assert len(studio._envelopes) == 2
-    studio.show_envelopes.value = False
+    labels = [h for h in studio.scene.envelope_handles if hasattr(h, "text")]
+    assert any("surge" in h.text and " N" in h.text for h in labels)
+    assert any("yaw" in h.text and "N·m" in h.text for h in labels)
+    assert tab.hull.envelopes.value  # every tab's box shows it
+    studio.set_scene_options(envelopes=False)
     studio.flush_scene()
-    assert studio._envelopes == []
+    assert studio.scene.envelope_handles == []
 
 
-def test_drag_preview_shows_the_analysis_without_an_undo_step(studio) -> None:
+def test_drag_preview_shows_the_verdict_without_an_undo_step(studio, tab) -> None:
     revision = studio.session.revision
-    before = studio.summary.content
-    a = studio.preview_drag("v-top-front", np.array([0.02, 0.03, -0.2]))
-    assert a is not None and studio.summary.content != before
+    tab.select("v-top-front")
+    a = studio.preview_drag("v-top-front", np.array([0.02, 0.03, -0.2]), None, tab)
+    assert a is not None
     assert studio.session.revision == revision and not studio.session.can_undo
-    moved = a.design.thrusters[studio._index("v-top-front")].position_m
-    assert studio._labels["v-top-front"].position == pytest.approx(moved)
+    moved = a.design.thrusters[a.design.thruster_names.index("v-top-front")].position_m
+    assert tab.thrusters.position.value == pytest.approx(moved)  # the boxes follow the drag
+    assert tab.label.position == pytest.approx(np.add(moved, (0.0, 0.0, -0.06)))
 
 
-def test_add_thruster_puts_it_on_top_of_the_hull(studio) -> None:
-    n = len(studio.session.design.thrusters)
-    assert studio.add_thruster()
-    d = studio.session.design
-    assert len(d.thrusters) == n + 1 and studio.selected == d.thrusters[-1].name
+def test_add_thruster_puts_it_on_top_of_the_hull(studio, tab) -> None:
+    n = len(tab.design.thrusters)
+    tab.add_thruster()
+    d = tab.design
+    assert len(d.thrusters) == n + 1 and tab.selected == d.thrusters[-1].name
     new = d.thrusters[-1]
-    assert new.direction == (0.0, 0.0, 1.0) and new.position_m[2] < -0.09  # above the 0.1 m half-height
-    assert studio._surface.offset_of(new.position_m) > 0.0
+    assert new.direction == (0.0, 0.0, 1.0) and new.position_m[2] < -0.09
+    assert studio.surface.offset_of(new.position_m) > 0.0
 
 
-def test_the_pose_target_follows_its_numbers_and_shows_in_pose_mode(studio) -> None:
-    studio.drive.value = "pose target"
-    studio.target_pos.value = (0.5, 0.2, 0.1)
-    assert studio.target.visible
-    assert np.allclose(studio.target.position, (0.5, 0.2, 0.1))
+def test_the_pose_target_follows_its_numbers(studio, tab) -> None:
+    studio.sim_set(drive="pose target", target_pos=[0.5, 0.2, 0.1])
+    assert studio.target.visible and np.allclose(studio.target.position, (0.5, 0.2, 0.1))
     assert studio.live.mode == 2 and np.allclose(studio.live.target_pos, (0.5, 0.2, 0.1))
-    studio.drive.value = "wrench, attitude held"
+    assert tab.simulate.drive.value == "pose target"  # every tab's panel shows the shared setting
+    studio.sim_set(drive="wrench, attitude held")
     assert not studio.target.visible
 
 
-def test_centre_markers_and_transparency(studio) -> None:
-    studio.flush_scene()
-    a = studio.session.analysis
-    for k in range(3):
-        assert np.allclose(studio.drag_centres[k].position, a.alignment[k].centre_of_drag_m)
-    studio.transparent.value = False
-    studio.flush_scene()
-    assert studio._hull_key is not None
+def test_open_the_default_vehicle(tab) -> None:
+    tab.open_preset("vectored-6-rov")
+    tab.open_default()
+    assert tab.design.name == "paper-oval-hover"
+
+
+def test_presets_list_from_the_copied_folder(studio, tab) -> None:
+    assert "paper-oval-hover" in tab.files.preset.options
+    assert studio.presets_dir == PRESETS_DIR
+
+
+@pytest.mark.bem
+@pytest.mark.skipif(not bem_available(), reason='needs the bem extra: pip install "auv-studio[bem]"')
+def test_an_uploaded_mesh_gets_its_boundary_element_added_mass_with_progress(
+    studio, tab, tmp_path, monkeypatch
+) -> None:
+    from studio.vehicle.mesh_added_mass import CACHE_ENV
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "bem-cache"))  # a cold cache: the solve must run
+    said: list[str] = []
+    real_say = tab.say
+    monkeypatch.setattr(tab, "say", lambda text: (said.append(text), real_say(text)))
+    # A capsule that holds every thruster of the preset clear of it, coarse enough to solve in seconds;
+    # its odd length makes its content (the cache key) new to this process too.
+    capsule = trimesh.creation.capsule(height=0.2713, radius=0.07, count=[24, 12])
+    capsule.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    tab.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
+    if tab.files.reseat.visible:
+        tab.accept_reseat()
+    assert tab.design.hull.shape == "mesh"
+    assert wait_for(lambda: studio.session.analysis.hull.added_mass_source.kind == "bem", timeout_s=180.0), (
+        said
+    )
+    source = studio.session.analysis.hull.added_mass_source
+    assert source.panels and source.panels > 100 and source.solver.startswith("capytaine")
+    assert any("%" in s and "boundary-element added mass" in s for s in said), said  # progress, in words
+    assert wait_for(lambda: "panels" in tab.hull.added_mass_note.content, timeout_s=10.0)
+    assert studio.session.history_labels[-1].startswith("replace hull with capsule.stl")  # no undo step added
+    assert "boundary-element" in tab.analysis_panel.report.content  # the report says where it came from

@@ -10,7 +10,7 @@ import pytest
 
 from studio.io.presets import load_preset
 from studio.optimize import Objective
-from studio.ui.optimize_panel import ACCEPT_LABEL, TABLE_HINT, design_score
+from studio.ui.panels.optimise import ACCEPT_LABEL, TABLE_HINT, design_score
 
 #: Settings of a search that ends in about a second on the 8-thruster default preset.
 QUICK = {"generations": 15, "population": 6, "refinement": 200, "evaluate": "this process"}
@@ -25,9 +25,9 @@ def wait_until(condition: Callable[[], bool], timeout_s: float = 30.0) -> None:
         time.sleep(0.01)
 
 
-def quick(studio, **values):
+def quick(tab, **values):
     """Set the Optimise controls to a small search (plus ``values``) and return the panel."""
-    panel = studio.optimise
+    panel = tab.optimise
     for name, value in {**QUICK, **values}.items():
         getattr(panel.controls, name).value = value
     return panel
@@ -38,8 +38,8 @@ def run_to_end(panel) -> None:
     wait_until(lambda: not panel.running)
 
 
-def test_a_small_run_completes_and_shows_the_comparison(studio) -> None:
-    panel = quick(studio, count=6)
+def test_a_small_run_completes_and_shows_the_comparison(studio, tab) -> None:
+    panel = quick(tab, count=6)
     run_to_end(panel)
     out = panel.outcome
     assert out is not None and out.result.best is not None and not out.result.stopped
@@ -75,24 +75,24 @@ def test_a_small_run_completes_and_shows_the_comparison(studio) -> None:
     assert studio.session.design.thruster_names == load_preset().thruster_names
 
 
-def test_accept_applies_the_layout_as_one_undo_step(studio) -> None:
+def test_accept_applies_the_layout_as_one_undo_step(studio, tab) -> None:
     before = studio.session.design
-    panel = quick(studio, count=6)
+    panel = quick(tab, count=6)
     run_to_end(panel)
     best = panel.outcome.result.best.design
     assert panel.accept()
     assert studio.session.design == best
     assert studio.session.history_labels[-1] == ACCEPT_LABEL
     assert panel.outcome is None and panel.ghost_names == ()
-    assert set(studio.thruster_pick.options) == set(best.thruster_names)  # the studio shows the new layout
-    assert "without T1s" in studio.report.content
+    assert set(tab.thrusters.pick.options) == set(best.thruster_names)  # the studio shows the new layout
+    assert "without T1s" in tab.analysis_panel.report.content
     assert studio.session.undo()
     assert studio.session.design == before
 
 
-def test_keeping_thrusters_fixed_keeps_them_in_the_result(studio) -> None:
+def test_keeping_thrusters_fixed_keeps_them_in_the_result(studio, tab) -> None:
     kept = ("v-top-front", "v-top-aft")
-    panel = quick(studio, count=4, fixed=", ".join(kept))
+    panel = quick(tab, count=4, fixed=", ".join(kept))
     run_to_end(panel)
     design = panel.outcome.result.best.design
     assert design.thruster_names[:2] == kept
@@ -101,10 +101,10 @@ def test_keeping_thrusters_fixed_keeps_them_in_the_result(studio) -> None:
     assert len(panel.ghost_names) == 1 + 2 * 4  # only the placed thrusters are drawn as ghosts
 
 
-def test_discard_leaves_the_design_unchanged(studio) -> None:
+def test_discard_leaves_the_design_unchanged(studio, tab) -> None:
     before = studio.session.design
     revision = studio.session.revision
-    panel = quick(studio, count=6)
+    panel = quick(tab, count=6)
     run_to_end(panel)
     assert panel.ghost_names
     panel.discard()
@@ -116,8 +116,8 @@ def test_discard_leaves_the_design_unchanged(studio) -> None:
     assert studio.session.design == before
 
 
-def test_stop_ends_a_long_run_early_with_the_best_so_far(studio) -> None:
-    panel = quick(studio, count=6, generations=5000)
+def test_stop_ends_a_long_run_early_with_the_best_so_far(studio, tab) -> None:
+    panel = quick(tab, count=6, generations=5000)
     assert panel.run()
     assert not panel.controls.stop.disabled and panel.controls.run.disabled
     wait_until(lambda: "generation" in panel.controls.status.content)
@@ -130,8 +130,8 @@ def test_stop_ends_a_long_run_early_with_the_best_so_far(studio) -> None:
     assert not panel.controls.run.disabled and panel.controls.stop.disabled
 
 
-def test_a_second_run_is_refused_while_one_is_going(studio) -> None:
-    panel = quick(studio, count=6, generations=5000)
+def test_a_second_run_is_refused_while_one_is_going(studio, tab) -> None:
+    panel = quick(tab, count=6, generations=5000)
     assert panel.run()
     assert not panel.run()
     assert "already" in panel.controls.status.content
@@ -152,9 +152,9 @@ def test_a_second_run_is_refused_while_one_is_going(studio) -> None:
         ({"population": 3}, "population per parameter: must be a whole number ≥ 4, got 3"),
     ],
 )
-def test_a_bad_setting_shows_the_error_and_starts_nothing(studio, values, message) -> None:
+def test_a_bad_setting_shows_the_error_and_starts_nothing(studio, tab, values, message) -> None:
     before = studio.session.design
-    panel = quick(studio, **values)
+    panel = quick(tab, **values)
     assert not panel.run()
     assert not panel.running and panel.outcome is None
     status = panel.controls.status.content
@@ -163,26 +163,28 @@ def test_a_bad_setting_shows_the_error_and_starts_nothing(studio, values, messag
     assert panel.controls.table.content == TABLE_HINT
 
 
-def test_no_required_dof_is_refused(studio) -> None:
-    panel = quick(studio)
+def test_no_required_dof_is_refused(studio, tab) -> None:
+    panel = quick(tab)
     for box in panel.controls.dofs.values():
         box.value = False
     assert not panel.run()
     assert "required DoF: tick at least one DoF" in panel.controls.status.content
 
 
-def test_accept_is_refused_when_the_design_changed_during_the_run(studio) -> None:
-    panel = quick(studio, count=6)
+def test_accept_is_refused_when_the_design_changed_during_the_run(studio, tab) -> None:
+    panel = quick(tab, count=6)
     run_to_end(panel)
-    assert studio.delete_thruster("h-aft-port")
+    tab.select("h-aft-port")
+    tab.delete()
     edited = studio.session.design
+    assert "h-aft-port" not in edited.thruster_names
     assert not panel.accept()
     assert "changed since this run started" in panel.controls.status.content
     assert studio.session.design == edited
 
 
-def test_the_sigma_min_objective_scores_its_own_rows(studio) -> None:
-    panel = quick(studio, count=6, objective="sigma-min")
+def test_the_sigma_min_objective_scores_its_own_rows(studio, tab) -> None:
+    panel = quick(tab, count=6, objective="sigma-min")
     for dof in ("roll", "pitch"):
         panel.controls.dofs[dof].value = False
     run_to_end(panel)
@@ -193,8 +195,8 @@ def test_the_sigma_min_objective_scores_its_own_rows(studio) -> None:
     assert "**roll" not in panel.controls.table.content and "**surge" in panel.controls.table.content
 
 
-def test_the_default_local_cluster_gives_the_serial_layout(studio) -> None:
-    panel = quick(studio, count=6)
+def test_the_default_local_cluster_gives_the_serial_layout(studio, tab) -> None:
+    panel = quick(tab, count=6)
     run_to_end(panel)
     serial = panel.outcome.result
     panel.discard()
@@ -214,9 +216,9 @@ def test_the_default_local_cluster_gives_the_serial_layout(studio) -> None:
     assert panel._evaluator is kept
 
 
-def test_an_unreachable_scheduler_is_reported_and_changes_nothing(studio) -> None:
+def test_an_unreachable_scheduler_is_reported_and_changes_nothing(studio, tab) -> None:
     before = studio.session.design
-    panel = quick(studio, count=6, evaluate="Dask scheduler", scheduler="")
+    panel = quick(tab, count=6, evaluate="Dask scheduler", scheduler="")
     assert not panel.run()
     assert "scheduler address" in panel.controls.status.content
     panel.controls.scheduler.value = "tcp://127.0.0.1:9"

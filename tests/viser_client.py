@@ -90,6 +90,9 @@ class ViserClient:
         for message in inner.get("messages", ()):
             key = (message.get("type", ""), str(message.get("name", message.get("uuid", ""))))
             with self._lock:
+                if key[0] == "RemoveSceneNodeMessage":  # a removed node is no longer there to act on
+                    for stale in [k for k in self.latest if k[1] == key[1]]:
+                        del self.latest[stale]
                 self.latest[key] = message
             if self.on_message is not None:
                 self.on_message(message)
@@ -112,16 +115,33 @@ class ViserClient:
         """Send an arbitrary mapping, for messages no honest page would send."""
         self.connection.send(msgspec.msgpack.encode(mapping))
 
-    def drag(self, gizmo: str, positions) -> None:
-        """Drag the gizmo named ``gizmo`` through ``positions`` and release it at the last one."""
-        self.send(messages.TransformControlsDragStartMessage(name=gizmo))
+    def gui_uuid(self, type_name: str, label: str) -> str | None:
+        """The uuid of the GUI element of ``type_name`` (``GuiDropdownMessage``) labelled ``label``."""
+        for m in self.find(type_name):
+            if (m.get("props") or {}).get("label") == label:
+                return m["uuid"]
+        return None
+
+    def select_thruster(self, name: str, timeout_s: float = 30.0) -> str:
+        """Pick thruster ``name`` in the studio's dropdown, as a designer would; return the owner id of
+        the gizmo the studio then puts on it (this tab's own scene)."""
+        assert wait_for(lambda: self.gui_uuid("GuiDropdownMessage", "thruster") is not None, timeout_s)
+        uuid = self.gui_uuid("GuiDropdownMessage", "thruster")
+        self.send(messages.GuiUpdateMessage(uuid=uuid, updates={"value": name}))
+        gizmo = f"/vehicle/drag/{name}"
+        assert wait_for(lambda: self.latest.get(("TransformControlsMessage", gizmo)) is not None, timeout_s)
+        return str(self.latest[("TransformControlsMessage", gizmo)].get("owner", ""))
+
+    def drag(self, gizmo: str, positions, *, owner: str = "") -> None:
+        """Drag the gizmo named ``gizmo`` (in the scope ``owner``) through ``positions``; release at the end."""
+        self.send(messages.TransformControlsDragStartMessage(name=gizmo, owner=owner))
         for p in positions:
             self.send(
                 messages.TransformControlsUpdateMessage(
-                    name=gizmo, wxyz=(1.0, 0.0, 0.0, 0.0), position=tuple(float(v) for v in p)
+                    name=gizmo, wxyz=(1.0, 0.0, 0.0, 0.0), position=tuple(float(v) for v in p), owner=owner
                 )
             )
-        self.send(messages.TransformControlsDragEndMessage(name=gizmo))
+        self.send(messages.TransformControlsDragEndMessage(name=gizmo, owner=owner))
 
     def close(self) -> None:
         """Close the connection."""

@@ -209,7 +209,7 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
 
     add("mass", "mass", "kg", lambda a: a.mass.mass_kg)
     add("mass", "displaced volume", "L", lambda a: a.displaced_volume_m3 * 1e3)
-    add("mass", "|net buoyancy B − W|", "N", lambda a: abs(a.hydrostatics.net_buoyancy_n), "lower")
+    add("mass", "net buoyancy, size of B − W", "N", lambda a: abs(a.hydrostatics.net_buoyancy_n), "lower")
     add(
         "mass",
         "weight / volume W/V",
@@ -219,13 +219,15 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
     add("mass", "BG (CG below CB)", "mm", lambda a: a.hydrostatics.metacentric_height_m * 1e3, "higher")
     add("mass", "roll period", "s", lambda a: a.hydrostatics.roll_period_s)
     add("mass", "pitch period", "s", lambda a: a.hydrostatics.pitch_period_s)
-    add("allocation", "thrusters", "", lambda a: len(a.design.thrusters))
-    add("allocation", "rank", "", lambda a: a.allocation.rank, "higher")
-    add("allocation", "lost DoF", "", lambda a: ", ".join(a.allocation.uncontrollable_dofs) or "none")
+    add("allocation", "thrusters", "count", lambda a: len(a.design.thrusters))
+    add("allocation", "rank", "of 6 DoF", lambda a: a.allocation.rank, "higher")
+    add(
+        "allocation", "lost DoF", "DoF names", lambda a: ", ".join(a.allocation.uncontrollable_dofs) or "none"
+    )
     add(
         "allocation",
         "σ_min (scaled)",
-        "",
+        "N per N of thrust",
         lambda a: (
             float(a.allocation.singular_values[-1])
             if a.allocation.singular_values.size == 6 and a.allocation.rank == 6
@@ -236,7 +238,7 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
     add(
         "allocation",
         "condition number",
-        "",
+        "ratio",
         lambda a: a.allocation.condition_number if math.isfinite(a.allocation.condition_number) else None,
         "lower",
     )
@@ -399,7 +401,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
         _row(
             "power",
             "jets meeting the hull or a thruster",
-            "",
+            "count",
             [0 if a.jets is None else len(a.jets.hits) for a in analyses],
             "lower",
         )
@@ -446,8 +448,13 @@ def _text(c: Comparison) -> str:
     return "\n".join(lines) + "\n\n* best in its row\n"
 
 
+def _cell(text: str) -> str:
+    """A Markdown table cell: a '|' in a name or value would end the cell and shift the row."""
+    return text.replace("|", "\\|")
+
+
 def _markdown(c: Comparison) -> str:
-    cells = _table(c, star=" **★**")
+    cells = [[_cell(x) for x in row] for row in _table(c, star=" **★**")]
     head = "| " + " | ".join(cells[0]) + " |"
     sep = "|" + "---|" * len(cells[0])
     body = ["| " + " | ".join(r) + " |" for r in cells[1:]]

@@ -48,8 +48,14 @@ def serve(
             flush=True,
         )
     working = session.working_file
+    if session.resumed_from is not None:
+        print(
+            f"AUV Studio: resumed your working design {session.design.name!r} from {working} (open the default "
+            "vehicle from Files to start afresh)",
+            flush=True,
+        )
     server = guarded_server(host, port, allowed_origins=allowed_origins)
-    studio = Studio(server, session)
+    studio = Studio(server, session, resumed_from=session.resumed_from)
     print(
         f"AUV Studio: {session.design.name} at http://{host}:{server.get_port()}  (autosaving to {working}; "
         "Ctrl-C to stop)",

@@ -30,6 +30,7 @@ class _Event:
     name: str
     point_m: np.ndarray
     release: bool
+    owner: object = None
 
 
 class DragQueue:
@@ -37,11 +38,14 @@ class DragQueue:
 
     Parameters
     ----------
-    preview : callable(name, point_m, seq)
+    preview : callable(name, point_m, seq, owner)
         Show thruster ``name`` slid toward ``point_m`` without an undo step. It should ask
         :meth:`is_stale` with ``seq`` before showing what it computed.
-    release : callable(name, point_m)
+    release : callable(name, point_m, owner)
         Commit the drag of ``name`` ending at ``point_m`` (one undo step).
+
+    ``owner`` is whatever the caller submitted with the event (the browser tab that drags); previews are
+    coalesced per (owner, thruster).
     """
 
     def __init__(
@@ -52,24 +56,25 @@ class DragQueue:
         self._cond = threading.Condition()
         self._seq = 0
         self._last_release_seq = 0
-        self._previews: dict[str, _Event] = {}
+        self._previews: dict[tuple[int, str], _Event] = {}
         self._releases: deque[_Event] = deque()
         self._busy = False
         self._closed = False
         self._thread = threading.Thread(target=self._run, name="studio-drag", daemon=True)
         self._thread.start()
 
-    def submit(self, name: str, point_m: np.ndarray, *, release: bool) -> int:
+    def submit(self, name: str, point_m: np.ndarray, *, release: bool, owner: object = None) -> int:
         """Queue a drag event of thruster ``name`` at ``point_m`` (body frame, m); return its sequence number."""
         with self._cond:
             self._seq += 1
-            event = _Event(self._seq, name, np.array(point_m, dtype=float), release)
+            event = _Event(self._seq, name, np.array(point_m, dtype=float), release, owner)
+            key = (id(owner), name)
             if release:
                 self._last_release_seq = event.seq
-                self._previews.pop(name, None)  # the release supersedes the moves before it
+                self._previews.pop(key, None)  # the release supersedes the moves before it
                 self._releases.append(event)
             else:
-                self._previews[name] = event
+                self._previews[key] = event
             self._cond.notify()
             return event.seq
 
@@ -102,15 +107,15 @@ class DragQueue:
             self._busy = True
             if self._releases:
                 return self._releases.popleft()
-            name = min(self._previews, key=lambda n: self._previews[n].seq)
-            return self._previews.pop(name)
+            key = min(self._previews, key=lambda k: self._previews[k].seq)
+            return self._previews.pop(key)
 
     def _run(self) -> None:
         while (event := self._next()) is not None:
             try:
                 if event.release:
-                    self._release(event.name, event.point_m)
+                    self._release(event.name, event.point_m, event.owner)
                 else:
-                    self._preview(event.name, event.point_m, event.seq)
+                    self._preview(event.name, event.point_m, event.seq, event.owner)
             except Exception:  # noqa: BLE001 - one failed event must not stop the drags that follow
                 log.exception("drag event for %r failed", event.name)

@@ -150,6 +150,9 @@ class MessageGuard:
             return None  # unknown input: viser drops it
         state = handle._impl
         if state.is_button:
+            options = getattr(state.props, "options", None)
+            if options is not None:  # a button group: the value is the option pressed
+                return None if updates["value"] in options else "that button is not in the group"
             return None if updates["value"] is True else "a button press carries no value"
         return _value_refusal(state.value, updates["value"], state.props)
 

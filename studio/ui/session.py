@@ -97,6 +97,8 @@ class DesignSession:
         self._header = header_comment(self._working_file) if designer_file else None
         self._backed_up = False
         self.backup_file: Path | None = None
+        #: The working file a resumed session was opened from (None: it started afresh).
+        self.resumed_from: Path | None = None
         if designer_file:
             # The designer's file is theirs: nothing is written until they change something, and the
             # first write keeps the file as it was beside it (``backup_file``).
@@ -141,6 +143,16 @@ class DesignSession:
         """Whether there is an undone change to redo."""
         with self._lock:
             return bool(self._redo)
+
+    def undo_label(self) -> str | None:
+        """The label of the change Undo would undo (None when there is none)."""
+        with self._lock:
+            return self._undo[-1][1] if self._undo else None
+
+    def redo_label(self) -> str | None:
+        """The label of the change Redo would redo (None when there is none)."""
+        with self._lock:
+            return self._redo[-1][1] if self._redo else None
 
     @property
     def history_labels(self) -> tuple[str, ...]:
@@ -210,6 +222,20 @@ class DesignSession:
         self._redo.clear()
         self._commit(new_design, analysis, label)
 
+    def reanalyse(self, *, label: str) -> bool:
+        """Analyse the current design again (no undo step: the design is the same) and tell the listeners.
+
+        For facts that arrive after the design was opened, e.g. a mesh hull's boundary-element added
+        mass landing in the cache. Returns False when the analysis is unchanged."""
+        with self._lock:
+            design = self._design
+        analysis = self._analysis_of(design)
+        with self._lock:
+            if self._design is not design or analysis.hull is self._analysis.hull:
+                return False
+            self._commit(design, analysis, label)
+        return True
+
     def undo(self) -> bool:
         """Go back one step; return False when there is nothing to undo."""
         with self._lock:
@@ -261,8 +287,13 @@ class DesignSession:
         design = loads(text, base_dir=base_dir, check=True, mesh_root=mesh_root)
         return self.apply(design, label=f"open {design.name}")
 
-    def replace_hull_mesh(self, data: bytes, *, file_name: str, scale_m_per_unit: float) -> Design:
+    def replace_hull_mesh(
+        self, data: bytes, *, file_name: str, scale_m_per_unit: float, reseat: bool = False
+    ) -> Design:
         """Make an uploaded mesh the hull (keeping its centre) as one undoable step.
+
+        With ``reseat``, thrusters the new hull would swallow or strand move onto its surface at the stand-off
+        they had (directions kept), in the same step.
 
         The mesh is checked (``mesh_from_bytes``, errors name ``hull.file``) before anything is written,
         then stored beside the working file as ``meshes/<stem>-<sha256 prefix><suffix>``. The content
@@ -299,7 +330,16 @@ class DesignSession:
                 scale_m_per_unit=float(scale_m_per_unit),
                 centre_m=design.hull.centre_m,
             )
-            return replace(design, hull=hull)
+            if not reseat:
+                return replace(design, hull=hull)
+            # Re-seat the thrusters on the new surface, stand-off and direction kept: one undo step.
+            from studio.geometry.surface import HullSurface
+            from studio.vehicle.analysis import vehicle_hull
+            from studio.vehicle.edits import reseat_thrusters
+
+            old = HullSurface(vehicle_hull(design).mesh)
+            new = HullSurface(vehicle_hull(replace(design, hull=hull)).mesh)
+            return reseat_thrusters(replace(design, hull=hull), old, new)[0]
 
         try:
             return self.edit(with_mesh, label=f"replace hull with {name}")
@@ -358,7 +398,9 @@ class DesignSession:
                     fallback.name,
                 )
             else:
-                return cls(design, working_file=path, autosave=autosave)
+                session = cls(design, working_file=path, autosave=autosave)
+                session.resumed_from = path
+                return session
         return cls(fallback, working_file=path, autosave=autosave)
 
     # --------------------------------------------------------------- internal

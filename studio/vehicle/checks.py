@@ -34,19 +34,35 @@ def check_design(design: Design) -> None:
     size = float(hull.extents_m.max())
     positions = np.array([t.position_m for t in design.thrusters], dtype=float)
     distance = np.linalg.norm(positions - hull.centroid_m, axis=1)
-    for i, d in enumerate(distance):
-        if d > FAR_FACTOR * size:
-            raise DesignError(
-                f"thrusters[{i}].position_m",
-                f"is {d:.4g} m from the hull centre, {d / size:.0f}× the hull's size ({size:.3g} m); positions are "
-                "in metres — is this in millimetres?",
-            )
+    far = [i for i, d in enumerate(distance) if d > FAR_FACTOR * size]
+    if far:
+        i = far[0]
+        d = float(distance[i])
+        raise DesignError(
+            f"thrusters[{i}].position_m",
+            f"thruster {design.thrusters[i].name!r} is {d:.4g} m from the hull centre, {d / size:.0f}× the hull's "
+            f"size ({size:.3g} m){_also(design, far[1:], distance, 'm', 1.0)}; positions are in metres — is this in "
+            "millimetres?",
+        )
     depth = depth_inside_hull_m(hull.mesh, positions)
-    for i, dep in enumerate(depth):
-        if dep > INSIDE_TOLERANCE_M and design.thrusters[i].mount == "external":
-            raise DesignError(
-                f"thrusters[{i}].position_m",
-                f"{list(design.thrusters[i].position_m)} is inside the hull ({dep * 1e3:.1f} mm below its surface); "
-                "external thrusters mount on or outside the hull (a thruster in a tunnel through the hull "
-                "takes mount: tunnel)",
-            )
+    inside = [
+        i
+        for i, dep in enumerate(depth)
+        if dep > INSIDE_TOLERANCE_M and design.thrusters[i].mount == "external"
+    ]
+    if inside:
+        i = inside[0]
+        raise DesignError(
+            f"thrusters[{i}].position_m",
+            f"{list(design.thrusters[i].position_m)} is inside the hull: thruster {design.thrusters[i].name!r} sits "
+            f"{depth[i] * 1e3:.1f} mm below its surface{_also(design, inside[1:], depth, 'mm', 1e3)}; external "
+            "thrusters mount on or outside the hull (a thruster in a tunnel through the hull takes mount: tunnel)",
+        )
+
+
+def _also(design: Design, others: list[int], values: np.ndarray, unit: str, scale: float) -> str:
+    """Name every further offender: "; also 'v-top-front' (3.1 mm), 'v-top-aft' (2.9 mm)"."""
+    if not others:
+        return ""
+    named = ", ".join(f"{design.thrusters[j].name!r} ({values[j] * scale:.3g} {unit})" for j in others)
+    return f"; also {named}"

@@ -9,12 +9,13 @@ import numpy as np
 from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import TRANSLATION_NAMES, Analysis
+from studio.vehicle.verdict import neutral_advice, plain, verdict_text
 
 __all__ = ["text_report"]
 
 
 def _deg(rad: float | None) -> str:
-    return "—" if rad is None else f"{math.degrees(rad):+.2f}°"
+    return "—" if rad is None else f"{plain(math.degrees(rad), '+.2f')}°"
 
 
 def _opt(x: float | None, fmt: str, unit: str = "") -> str:
@@ -22,7 +23,7 @@ def _opt(x: float | None, fmt: str, unit: str = "") -> str:
 
 
 def _v(v: np.ndarray | None, scale: float = 1e3, fmt: str = "+.1f") -> str:
-    return "—" if v is None else "[" + ", ".join(f"{x * scale:{fmt}}" for x in v) + "]"
+    return "—" if v is None else "[" + ", ".join(plain(x * scale, fmt) for x in v) + "]"
 
 
 def _added_mass_sources(a: Analysis) -> list[str]:
@@ -43,14 +44,17 @@ def text_report(a: Analysis) -> str:
         f"  {d.description}" if d.description else "",
         f"  body origin: {d.body_origin}; body axes x forward, y starboard, z down; SI units",
         "",
+        "Verdict",
+        verdict_text(a).rstrip("\n"),
+        "",
         "Mass and buoyancy",
         f"  mass {a.mass.mass_kg:.3f} kg, weight {hs.weight_n:.2f} N",
         f"  displaced volume {a.displaced_volume_m3 * 1e3:.3f} L (hull {a.hull.volume_m3 * 1e3:.3f} L), "
         f"buoyancy {hs.buoyancy_n:.2f} N",
         f"  neutral volume V = m/ρ = {hs.neutral_volume_m3 * 1e3:.3f} L "
         f"({1.0 / d.water.density_kg_m3 * 1e3:.4f} L per kg at ρ = {d.water.density_kg_m3:g} kg/m³)",
-        f"  net buoyancy B − W = {hs.net_buoyancy_n:+.3f} N; for neutral: {hs.volume_change_for_neutral_m3 * 1e6:+.1f} cm³ "
-        f"of foam or {hs.ballast_for_neutral_kg * 1e3:+.1f} g of ballast",
+        f"  net buoyancy B − W = {plain(hs.net_buoyancy_n, '+.3f')} N; for neutral: "
+        + neutral_advice(hs.net_buoyancy_n, hs.volume_change_for_neutral_m3, hs.ballast_for_neutral_kg),
         f"  CG {_v(a.mass.centre_of_gravity_m)} mm ({'computed' if a.mass.cg_computed else 'given'}), "
         f"CB {_v(a.centre_of_buoyancy_m)} mm",
         f"  BG {hs.metacentric_height_m * 1e3:+.1f} mm ({'stable' if hs.statically_stable else 'NOT stable'}); "

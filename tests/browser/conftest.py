@@ -95,3 +95,14 @@ def open_studio(page, studio) -> None:
     """Load the studio page and wait until it is connected."""
     page.goto(studio.url)
     page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
+
+
+def newest_tab(studio, known: tuple = ()):
+    """The studio's view of the browser tab that connected last (not one of ``known``), once it is built."""
+    from tests.viser_client import wait_for
+
+    def fresh():
+        return [t for t in studio.tabs.values() if t not in known]
+
+    assert wait_for(lambda: bool(fresh()), timeout_s=60.0), "no browser tab reached the studio"
+    return fresh()[-1]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .conftest import open_studio
+from .conftest import newest_tab, open_studio
 
 SCREENSHOT = "/tmp/optimise.png"
 HAS_NODE = "(name) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[name])"
@@ -33,19 +33,20 @@ def _frame_for_screenshot(page, studio) -> None:
 
 
 def test_run_preview_and_accept_an_optimised_layout(browser, studio) -> None:
-    panel = studio.optimise
-    # A small search (about a second): the controls are set from Python, as the browser shows them.
-    for handle, value in (
-        (panel.controls.count, 6),
-        (panel.controls.generations, 15),
-        (panel.controls.population, 6),
-        (panel.controls.refinement, 200),
-    ):
-        handle.value = value
     context = browser.new_context(viewport={"width": 1280, "height": 1200})
     page = context.new_page()
     try:
+        known = tuple(studio.tabs.values())
         open_studio(page, studio)
+        panel = newest_tab(studio, known).optimise
+        # A small search (about a second): the controls are set from Python, as this tab then shows them.
+        for handle, value in (
+            (panel.controls.count, 6),
+            (panel.controls.generations, 15),
+            (panel.controls.population, 6),
+            (panel.controls.refinement, 200),
+        ):
+            handle.value = value
         page.get_by_role("tab", name="Optimise").click()
         page.get_by_role("button", name="Run optimiser").click()
         page.wait_for_function("() => document.body.innerText.includes('Accept or Discard')", timeout=60_000)
@@ -70,7 +71,7 @@ def test_run_preview_and_accept_an_optimised_layout(browser, studio) -> None:
         page.wait_for_function("() => document.body.innerText.includes('without T3p')", timeout=30_000)
         assert "Allocation (6 thrusters)" in page.inner_text("body")
         # One Undo brings the previous layout back.
-        page.get_by_role("button", name="Undo").click()
+        page.get_by_role("button", name="Undo").first.click()
         page.wait_for_function(
             "() => document.body.innerText.includes('Allocation (8 thrusters)')", timeout=30_000
         )

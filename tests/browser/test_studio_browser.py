@@ -1,7 +1,15 @@
-"""The studio in a real browser: drag with the mouse, delete thrusters, animate, upload, two tabs."""
+"""The studio in a real browser, as a designer uses it: what the panel shows is what it acts on, the verdict
+is always in view, the scene frames the vehicle, keys work, and refusals look like refusals.
+
+Each test here failed on the studio before the per-tab rework (issue 10): the panel deleted a thruster
+other than the one it showed after a preset was opened, its boxes showed (0, 0, 0) at start-up and kept
+old numbers after a drag or an undo, one tab's pick changed every tab's, the verdict sat on a second tab,
+the vehicle filled ~4 % of the view, and a refused upload showed a green "uploaded successfully".
+"""
 
 from __future__ import annotations
 
+import io
 import shutil
 
 import numpy as np
@@ -18,17 +26,22 @@ NODE_POS = """(name) => {
   const p = obj.position; return [p.x, p.y, p.z];
 }"""
 
-# Screen position (CSS px) of a body-frame point under the node `name` (the gizmo's parent chain
-# carries the vehicle pose and the up-direction rotation of the root).
+# Screen position (CSS px) of a body-frame point under the node `name`.
 PROJECT = """([name, local]) => {
   const obj = window.__viserMutable.nodeRefFromName[name];
   const cam = window.__viserMutable.camera;
   const v = obj.localToWorld(new obj.position.constructor(local[0], local[1], local[2]));
   v.project(cam);
-  const canvas = document.querySelector('canvas');
+  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
   const r = canvas.getBoundingClientRect();
   return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
 }"""
+
+SHARE_SCREENSHOT = "/tmp/auv-studio-framed.png"
+HAS_NODE = "(name) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[name])"
+SHOWS = "(text) => document.body.innerText.includes(text)"
+# Resolves after n animation frames: the scene has been drawn (and its pointer targets laid out) since.
+FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
 
 
 @pytest.fixture
@@ -53,79 +66,208 @@ def fresh(tmp_path):
     server.stop()
 
 
-def _text(page) -> str:
-    return page.inner_text("body")
+def _wait(page, text: str, timeout: int = 30_000) -> None:
+    page.wait_for_function(SHOWS, arg=text, timeout=timeout)
 
 
-def test_deleting_the_verticals_names_heave_roll_pitch_lost(page, fresh) -> None:
+def _pick(page, name: str) -> None:
+    page.get_by_role("tab", name="Thrusters").click()
+    page.get_by_role("combobox", name="thruster").click()
+    page.get_by_role("option", name=name, exact=True).click()
+
+
+def _tab_of(studio, n: int = 1):
+    """The studio's view of the n-th connected browser tab (1 = the first), once it is built."""
+    from tests.viser_client import wait_for
+
+    assert wait_for(lambda: len(studio.tabs) >= n, timeout_s=60.0)
+    return list(studio.tabs.values())[n - 1]
+
+
+def test_the_panel_acts_on_the_thruster_it_shows_after_a_preset_is_opened(page, fresh) -> None:
     open_studio(page, fresh)
-    for name in ("v-top-front", "v-top-aft", "v-bottom-starboard", "v-bottom-port"):
-        page.get_by_role("combobox", name="thruster").click()
-        page.get_by_role("option", name=name, exact=True).click()
-        page.get_by_role("button", name="Delete").click()
-        page.wait_for_function(f"() => document.body.innerText.includes('delete {name}')", timeout=30_000)
-    page.get_by_role("tab", name="Analysis").click()
+    _wait(page, "thrust–drag")
+    # At start-up the boxes show the selected thruster, not (0, 0, 0).
+    first = fresh.session.design.thrusters[0]
     page.wait_for_function(
-        "() => document.body.innerText.includes('pitch cannot be controlled')", timeout=30_000
+        "([l, x]) => { const v = (" + _BOXES_JS + ")(l); return v && Math.abs(v[0] - x) < 1e-6; }",
+        arg=["position (m)", first.position_m[0]],
+        timeout=30_000,
     )
-    shown = _text(page)
-    for dof in ("heave", "roll", "pitch"):
-        assert f"{dof} cannot be controlled" in shown
-    assert len(fresh.session.design.thrusters) == 4
+    _pick(page, "v-top-front")
+    page.get_by_role("tab", name="Files").click()
+    page.get_by_role("combobox", name="preset").click()
+    page.get_by_role("option", name="paper-oval-hover", exact=True).click()
+    page.get_by_role("button", name="Open preset").click()
+    _wait(page, "opened preset paper-oval-hover")
+    page.get_by_role("tab", name="Thrusters").click()
+    shown = page.get_by_role("combobox", name="thruster").input_value()
+    page.get_by_role("button", name="Delete thruster").click()
+    _wait(page, f"deleted {shown}")
+    assert shown not in fresh.session.design.thruster_names
+    assert len(fresh.session.design.thrusters) == 7
 
 
-def test_dragging_a_thruster_with_the_mouse_moves_it_on_the_hull(page, fresh) -> None:
+def test_boxes_follow_a_mouse_drag_and_apply_does_not_send_it_back(page, fresh) -> None:
     open_studio(page, fresh)
-    page.get_by_role("tab", name="Analysis").click()
     name = "v-top-front"
+    _pick(page, name)
     gizmo = f"/vehicle/drag/{name}"
-    page.wait_for_function(
-        f"() => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName['{gizmo}'])", timeout=60_000
-    )
-    before_design = fresh.session.design
-    before_text = _text(page)
-    # Grab the gizmo's x arrow part-way along and pull it forward on screen.
-    start = page.evaluate(PROJECT, [gizmo, [0.045, 0.0, 0.0]])
-    end = page.evaluate(PROJECT, [gizmo, [-0.06, 0.0, 0.0]])
+    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
+    page.evaluate(FRAMES, 3)  # drawn at least once, so the pointer can find its arrows
+    old = fresh.session.design.thrusters[fresh.session.design.thruster_names.index(name)]
+    # Grab the gizmo's x arrow beyond the duct (the duct itself is clickable: it selects the thruster).
+    start = page.evaluate(PROJECT, [gizmo, [0.07, 0.0, 0.0]])
+    end = page.evaluate(PROJECT, [gizmo, [-0.04, 0.0, 0.0]])
     page.mouse.move(*start)
+    page.evaluate(FRAMES, 2)  # the hover picked the arrow
     page.mouse.down()
     for k in range(1, 11):
         page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
     page.mouse.up()
-    page.wait_for_function(f"() => document.body.innerText.includes('drag {name}')", timeout=30_000)
-    after = fresh.session.design.thrusters[fresh._index(name)]
-    old = before_design.thrusters[fresh._index(name)]
-    assert after.position_m[0] < old.position_m[0] - 0.02  # it moved aft along the hull
-    assert fresh._surface.offset_of(after.position_m) == pytest.approx(
-        fresh._surface.offset_of(old.position_m), abs=2e-3
+    _wait(page, f"dragged {name}")
+    moved = fresh.session.design.thrusters[fresh.session.design.thruster_names.index(name)]
+    assert moved.position_m[0] < old.position_m[0] - 0.02  # it slid aft along the hull
+    assert fresh.surface.offset_of(moved.position_m) == pytest.approx(
+        fresh.surface.offset_of(old.position_m), abs=2e-3
     )
-    # The panel shows the analysis of the layout as it now is: its max-wrench line, computed by the core.
-    from studio.ui.studio import _summary_markdown
+    page.wait_for_function(
+        "([l, x]) => { const v = (" + _BOXES_JS + ")(l); return v && Math.abs(v[0] - x) < 1e-3; }",
+        arg=["position (m)", moved.position_m[0]],
+        timeout=30_000,
+    )
+    page.get_by_role("button", name="Apply position and direction").click()
+    _wait(page, f"moved {name} by numbers")
+    now = fresh.session.design.thrusters[fresh.session.design.thruster_names.index(name)]
+    assert now.position_m == pytest.approx(moved.position_m, abs=1e-3)  # not sent back to where it was
 
-    expected = _summary_markdown(fresh.session.analysis).split("\n\n")[2]
-    page.wait_for_function("(line) => document.body.innerText.includes(line)", arg=expected, timeout=30_000)
-    assert expected not in before_text  # moving the pitch thruster aft changed the capacities shown
 
-
-def test_the_animation_moves_the_vehicle_node(page, fresh) -> None:
+def test_the_hull_tab_shows_the_undone_values(page, fresh) -> None:
     open_studio(page, fresh)
-    page.wait_for_function(
-        "() => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName['/vehicle'])", timeout=60_000
+    tab = _tab_of(fresh)
+    tab.apply_hull(
+        {
+            "shape": "cylinder",
+            "dimensions": {"length_m": 0.5, "diameter_m": 0.18, "ends": "rounded"},
+            "mass_kg": fresh.session.design.mass.mass_kg,
+            "cg_m": None,
+        }
     )
-    start = page.evaluate(NODE_POS, "/vehicle")
-    fresh.wrench[0].value = 15.0  # surge, attitude held (the default drive)
-    page.get_by_role("tab", name="Simulate").click()
-    page.get_by_role("button", name="Play").click()
-    page.wait_for_function(
-        "([s]) => { const o = window.__viserMutable.nodeRefFromName['/vehicle']; return o.position.x > s + 0.05; }",
-        arg=[start[0]],
-        timeout=60_000,
-    )
-    page.get_by_role("button", name="Pause").click()
-    assert fresh.live.t > 0.0
+    page.get_by_role("tab", name="Hull").click()
+    page.wait_for_function("() => document.body.innerText.includes('cylinder ends')", timeout=30_000)
+    page.get_by_role("button", name="Undo").click()
+    _wait(page, "undone: hull cylinder")
+    assert page.get_by_role("combobox", name="shape").input_value() == "oval"
+    assert "cylinder ends" not in page.inner_text("body")  # fields an oval does not take are hidden
+    page.get_by_role("button", name="Apply hull and mass").click()
+    _wait(page, "hull oval")
+    assert (
+        fresh.session.design.hull.shape == "oval"
+    )  # Apply re-applied what is shown, not the undone cylinder
 
 
-def test_a_broken_yaml_upload_shows_the_error_and_keeps_the_design(page, fresh, tmp_path) -> None:
+def test_selection_is_per_tab_and_every_tab_shows_the_shared_design(browser, fresh) -> None:
+    a = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
+    b = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
+    try:
+        open_studio(a, fresh)
+        open_studio(b, fresh)
+        _pick(a, "v-top-aft")
+        _pick(b, "h-aft-port")
+        assert a.get_by_role("combobox", name="thruster").input_value() == "v-top-aft"
+        assert b.get_by_role("combobox", name="thruster").input_value() == "h-aft-port"
+        # B deletes its thruster: A's verdict follows, A keeps its own selection.
+        b.get_by_role("button", name="Delete thruster").click()
+        _wait(b, "deleted h-aft-port")
+        a.wait_for_function(
+            "() => ![...document.querySelectorAll('[role=option], option')].some(o => o.textContent === 'h-aft-port')",
+            timeout=30_000,
+        )
+        assert a.get_by_role("combobox", name="thruster").input_value() == "v-top-aft"
+        assert len(fresh.session.design.thrusters) == 7
+    finally:
+        a.context.close()
+        b.context.close()
+
+
+def test_deleting_the_verticals_puts_the_lost_dof_in_the_verdict_in_red(page, fresh) -> None:
+    open_studio(page, fresh)
+    for name in ("v-top-front", "v-top-aft", "v-bottom-starboard", "v-bottom-port"):
+        _pick(page, name)
+        page.get_by_role("button", name="Delete thruster").click()
+        _wait(page, f"deleted {name}")
+    for tab in ("Hull", "Simulate", "Files"):  # the verdict stays in view whatever tab is open
+        page.get_by_role("tab", name=tab).click()
+        _wait(page, "pitch cannot be controlled")
+    colour = page.evaluate(
+        "() => getComputedStyle([...document.querySelectorAll('.auv-verdict')].find(e => e.textContent.includes('cannot be controlled'))).color"
+    )
+    assert colour == "rgb(192, 20, 28)"
+
+
+def test_the_verdict_is_in_view_on_every_tab_and_the_vehicle_fills_the_view(page, fresh) -> None:
+    from PIL import Image
+
+    page.set_viewport_size({"width": 1280, "height": 800})
+    open_studio(page, fresh)
+    page.wait_for_function(HAS_NODE, arg="/vehicle/hull", timeout=60_000)
+    for tab in ("Thrusters", "Hull", "Analysis", "Simulate", "Compare", "Optimise", "Files"):
+        page.get_by_role("tab", name=tab).click()
+        text = page.inner_text("body")
+        assert "rank 6" in text and "neutral" in text and "thrust–drag offset" in text, tab
+    toast = page.locator("#webgl-software-rendering button")
+    if toast.count():
+        toast.first.click()
+    canvas = page.evaluate(
+        "() => { const c = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));"
+        " const r = c.getBoundingClientRect(); return {x: r.x, y: r.y, width: r.width, height: r.height}; }"
+    )
+    verdict = page.locator(".auv-verdict").first.bounding_box()
+
+    def vehicle_share() -> float:
+        shot = page.screenshot(path=SHARE_SCREENSHOT)
+        img = np.asarray(Image.open(io.BytesIO(shot)).convert("RGB")).astype(int)
+        x0, y0 = int(canvas["x"]), int(canvas["y"])
+        x1 = int(min(canvas["x"] + canvas["width"], 1280 - 440))  # the control panel's column
+        region = img[y0 : int(y0 + canvas["height"]), x0:x1]
+        r, g, b = region[..., 0], region[..., 1], region[..., 2]
+        coloured = (np.abs(r - g) + np.abs(g - b) + np.abs(r - b)) > 60  # hull blue, ducts orange
+        # The floating verdict window (400 px wide, its header ~60 px above its first line) sits over the
+        # bottom-left corner: leave it out.
+        top, right = int(verdict["y"] - 60 - y0), int(verdict["x"] + 410 - x0)
+        coloured[max(top, 0) :, : max(right, 0)] = False
+        return float(coloured.mean())
+
+    share = 0.0
+    for _ in range(40):  # frames arrive as the software renderer draws them
+        share = vehicle_share()
+        if share > 0.10:
+            break
+    assert share > 0.10, f"the vehicle covers {share:.1%} of the view"
+
+
+def test_keys_undo_delete_deselect_and_the_title(page, fresh) -> None:
+    open_studio(page, fresh)
+    _wait(page, "thrust–drag")
+    assert page.title() == "AUV Studio"
+    _pick(page, "v-top-aft")
+    page.mouse.click(300, 700)  # focus the page (the scene), not a field
+    page.keyboard.press("Delete")
+    _wait(page, "deleted v-top-aft")
+    assert "v-top-aft" not in fresh.session.design.thruster_names
+    page.keyboard.press("Control+z")
+    _wait(page, "undone: delete v-top-aft")
+    assert "v-top-aft" in fresh.session.design.thruster_names
+    page.keyboard.press("Control+Shift+z")
+    _wait(page, "redone: delete v-top-aft")
+    page.keyboard.press("Escape")
+    page.wait_for_function(
+        "() => !(" + HAS_NODE + ")('/vehicle/drag/' + 'h-front-starboard')", timeout=30_000
+    )
+    assert _tab_of(fresh).selected is None
+
+
+def test_a_refused_upload_is_red_and_never_says_uploaded_successfully(page, fresh, tmp_path) -> None:
     open_studio(page, fresh)
     before = fresh.session.design
     bad = tmp_path / "broken.yaml"
@@ -134,31 +276,46 @@ def test_a_broken_yaml_upload_shows_the_error_and_keeps_the_design(page, fresh, 
     with page.expect_file_chooser() as chooser:
         page.get_by_role("button", name="Upload design YAML").click()
     chooser.value.set_files(str(bad))
-    page.wait_for_function("() => document.body.innerText.includes('Not opened')", timeout=30_000)
-    assert "unchanged" in _text(page)
+    _wait(page, "Not opened: broken.yaml")
     assert fresh.session.design == before
+    shown = page.inner_text("body")
+    assert "File uploaded successfully" not in shown and "unchanged" in shown
 
 
-def test_two_tabs_see_each_others_edits(browser, fresh) -> None:
-    a = browser.new_context(viewport={"width": 960, "height": 600}).new_page()
-    b = browser.new_context(viewport={"width": 960, "height": 600}).new_page()
-    try:
-        open_studio(a, fresh)
-        open_studio(b, fresh)
-        b.get_by_role("tab", name="Analysis").click()
-        b.wait_for_function("() => document.body.innerText.includes('rank 6')", timeout=30_000)
-        a.get_by_role("combobox", name="thruster").click()
-        a.get_by_role("option", name="v-top-front", exact=True).click()
-        a.get_by_role("button", name="Delete").click()
-        # Tab B shows tab A's edit: the layout is 7 thrusters now, and the deleted thruster's label is gone.
-        b.wait_for_function(
-            "() => document.body.innerText.includes('Allocation (7 thrusters)')", timeout=30_000
-        )
-        b.wait_for_function(
-            "() => !window.__viserMutable.nodeRefFromName['/vehicle/labels/v-top-front']", timeout=30_000
-        )
-        assert np.isfinite(len(fresh.session.design.thrusters))
-        assert len(fresh.session.design.thrusters) == 7
-    finally:
-        a.context.close()
-        b.context.close()
+def test_the_run_plots_in_seconds_resets_when_paused_and_the_camera_keeps_up(page, fresh) -> None:
+    open_studio(page, fresh)
+    page.wait_for_function(HAS_NODE, arg="/vehicle", timeout=60_000)
+    fresh.sim_set(wrench=[30.0, 0, 0, 0, 0, 0])  # surge, attitude held
+    page.get_by_role("tab", name="Simulate").click()
+    page.get_by_role("button", name="Play").click()
+    page.wait_for_function(
+        "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle']; return o && o.position.length() > 1.0; }",
+        timeout=120_000,
+    )
+    page.get_by_role("button", name="Pause").click()
+    text = page.inner_text("body")
+    assert "t (s)" in text and "1/1/70" not in text and "12:00" not in text
+    # The follow camera kept the vehicle in view: it looks at the vehicle, wherever it went.
+    distance = page.evaluate(
+        """() => { const m = window.__viserMutable; const o = m.nodeRefFromName['/vehicle'];
+                   const p = o.getWorldPosition(new o.position.constructor()); return m.camera.position.distanceTo(p); }"""
+    )
+    assert distance < 3.0
+    page.get_by_role("button", name="Reset").click()
+    page.wait_for_function(
+        "() => window.__viserMutable.nodeRefFromName['/vehicle'].position.length() < 1e-6", timeout=30_000
+    )
+    _wait(page, "reset to the design pose")
+
+
+_BOXES_JS = """(label) => {
+  const leaves = [...document.querySelectorAll('*')].filter(e => e.childElementCount === 0 && e.textContent.trim() === label);
+  for (const l of leaves) {
+    let box = l.parentElement;
+    for (let i = 0; i < 6 && box; i++, box = box.parentElement) {
+      const inputs = box.querySelectorAll('input');
+      if (inputs.length === 3) return [...inputs].map(x => parseFloat(x.value));
+    }
+  }
+  return null;
+}"""

@@ -76,33 +76,60 @@ def save_as_preset(
     return path
 
 
+def _shown_path(path: Path) -> str:
+    """``path`` relative to the designer's home folder (``~/…``) when it lies there, as a person reads it."""
+    try:
+        return "~/" + str(path.resolve().relative_to(Path.home().resolve()))
+    except ValueError:
+        return path.name
+
+
 def build_compare_panel(
     gui: viser.GuiApi,
     current: Callable[[], Design],
     *,
     presets_dir: Path = PRESETS_DIR,
     user_dir: Path = USER_PRESETS_DIR,
+    on_saved: Callable[[Path], None] | None = None,
 ) -> ComparePanel:
-    """Add the compare controls to ``gui`` (inside a tab) and wire them to ``current()``."""
+    """Add the compare controls to ``gui`` (inside a tab) and wire them to ``current()``.
+
+    The table opens in a wide window too (a tab is too narrow for several designs); ``on_saved`` is told
+    of each saved preset, so the Files list shows it at once.
+    """
     files = preset_files(presets_dir, user_dir)
     choices = {label: gui.add_checkbox(label, False) for label in files}
     simulate = gui.add_checkbox(
-        "include simulated rows", True, hint="max speed, step responses, station keeping"
+        "include simulated rows", True, hint="max speed, step responses, station keeping (slower)"
     )
     run = gui.add_button("Compare")
+    wide = gui.add_button("Open the table in a wide window", disabled=True)
     table = gui.add_markdown("Tick presets and press Compare: the open design is the first column.")
-    save_name = gui.add_text("preset name", "")
+    save_name = gui.add_text("preset name", "", hint="lower-case letters, digits and dashes, e.g. my-rov-2")
     save = gui.add_button("Save current as preset")
     status = gui.add_markdown("")
+    shown_table: list[str] = []
 
     @run.on_click
     def _(_event) -> None:
         picked = [files[label] for label, box in choices.items() if box.value]
         table.content = "Comparing…"
         try:
-            table.content = compare_markdown(current(), picked, simulate_rows=simulate.value)
+            text = compare_markdown(current(), picked, simulate_rows=simulate.value)
         except (DesignError, OSError) as err:
             table.content = f"**Not compared:** {err}"
+            return
+        table.content = text
+        shown_table[:] = [text]
+        wide.disabled = False
+
+    @wide.on_click
+    def _(event) -> None:
+        if not shown_table or event.client is None:
+            return
+        with event.client.gui.add_modal("Comparison") as modal:
+            event.client.gui.add_markdown(shown_table[0])
+            event.client.gui.add_button("Close").on_click(lambda _e: modal.close())
 
     @save.on_click
     def _(_event) -> None:
@@ -113,6 +140,8 @@ def build_compare_panel(
         except DesignError as err:
             status.content = f"**Not saved:** {err}"
             return
-        status.content = f"Saved as preset `user/{path.stem}` ({path})."
+        status.content = f"Saved as preset `user/{path.stem}` ({_shown_path(path)}); it is in Files → preset."
+        if on_saved is not None:
+            on_saved(path)
 
     return ComparePanel(choices, simulate, run, table, save_name, save, status)

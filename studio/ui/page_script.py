@@ -1,0 +1,73 @@
+"""A small script for the studio's page: its title, keyboard shortcuts, and no false "uploaded" toast.
+
+viser 1.1.1 offers no page title, no key events and no way to drop the green "File uploaded
+successfully." toast its upload button shows as soon as the bytes arrive — also beside a file the
+studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTML``), in which an
+``<img>``'s ``onerror`` runs, so the studio installs this script through one (once per page):
+
+- the page title becomes "AUV Studio";
+- Ctrl+Z undo, Ctrl+Shift+Z and Ctrl+Y redo, Delete deletes the selected thruster, F fits the view, Esc
+  deselects — each by pressing the studio's own button of that name (so a key does exactly what the
+  button does), and never while the designer types in a field;
+- viser's transport-level "uploaded successfully" toast is hidden; the studio's own notification says
+  whether the file was used (green) or refused and why (red).
+
+If a viser release stops rendering raw HTML this way, the studio still works; only these extras are gone
+(a browser test checks the title and the keys).
+"""
+
+from __future__ import annotations
+
+import html
+
+__all__ = ["PAGE_TITLE", "SHORTCUTS", "page_script_html"]
+
+PAGE_TITLE = "AUV Studio"
+#: Key → the label of the button it presses.
+SHORTCUTS = {
+    "ctrl+z": "Undo",
+    "ctrl+shift+z": "Redo",
+    "ctrl+y": "Redo",
+    "delete": "Delete thruster",
+    "f": "Fit view",
+    "escape": "Deselect",
+}
+
+_SCRIPT = """
+(function () {
+  if (window.__auvStudio) return;
+  window.__auvStudio = true;
+  const title = %(title)s;
+  const keep = () => { if (document.title !== title) document.title = title; };
+  keep();
+  new MutationObserver(keep).observe(document.querySelector('title') || document.head, {childList: true, subtree: true, characterData: true});
+  const press = (label) => {
+    const button = [...document.querySelectorAll('button')].find(b => b.textContent.trim() === label && !b.disabled);
+    if (button) { button.click(); return true; }
+    return false;
+  };
+  const keys = %(keys)s;
+  document.addEventListener('keydown', (e) => {
+    const t = e.target;
+    if (t && (t.tagName === 'INPUT' || t.tagName === 'TEXTAREA' || t.isContentEditable)) return;
+    const name = (e.ctrlKey || e.metaKey ? 'ctrl+' : '') + (e.shiftKey && (e.ctrlKey || e.metaKey) ? 'shift+' : '') + e.key.toLowerCase();
+    const label = keys[name];
+    if (label && press(label)) { e.preventDefault(); e.stopPropagation(); }
+  }, true);
+  const hideFalseToasts = () => {
+    for (const el of document.querySelectorAll('.mantine-Notification-root, [class*="Notification-root"]')) {
+      if (el.textContent.includes('File uploaded successfully.')) el.style.display = 'none';
+    }
+  };
+  new MutationObserver(hideFalseToasts).observe(document.body, {childList: true, subtree: true, characterData: true});
+})();
+"""
+
+
+def page_script_html() -> str:
+    """Return the HTML element that installs the page script (see module doc)."""
+    import json
+
+    code = _SCRIPT % {"title": json.dumps(PAGE_TITLE), "keys": json.dumps(SHORTCUTS)}
+    # An image that cannot load runs its onerror handler: the one place raw HTML here may run script.
+    return f'<img alt="" style="display:none" src="data:image/gif;base64,AA==" onerror="{html.escape(code, quote=True)}">'

@@ -1,0 +1,74 @@
+"""The Files tab: open a preset (the list follows presets saved from Compare at once), upload a design or a
+hull mesh — with the offer to re-seat thrusters that the new hull would swallow or leave hanging — and
+download the open design in every export format."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import viser
+
+from studio.geometry.mesh_io import MAX_MESH_BYTES
+from studio.io.presets import preset_files
+from studio.io.yaml_text import MAX_YAML_BYTES
+from studio.ui.panels.export import build_export_panel
+from studio.ui.widgets import set_if_changed
+
+if TYPE_CHECKING:
+    from studio.ui.tab import TabView
+
+__all__ = ["FilesPanel"]
+
+
+class FilesPanel:
+    """Handles of the Files tab in one browser tab."""
+
+    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+        self.tab = tab
+        studio = tab.studio
+        self.preset = gui.add_dropdown(
+            "preset", self.preset_labels(), hint="shipped presets, and yours as user/NAME"
+        )
+        self.open = gui.add_button("Open preset")
+        self.default = gui.add_button("Open the default vehicle", hint="the paper's oval hovering AUV")
+        self.upload_design = gui.add_upload_button(
+            "Upload design YAML",
+            mime_type="*/*",
+            hint=f"a design file, at most {MAX_YAML_BYTES // 2**20} MiB",
+        )
+        self.upload_mesh = gui.add_upload_button(
+            "Upload hull mesh (STL/OBJ/GLB/PLY, metres)",
+            mime_type="*/*",
+            hint=f"one closed solid in metres, at most {MAX_MESH_BYTES // 2**20} MiB",
+        )
+        guard = getattr(studio.server, "message_guard", None)
+        if guard is not None:
+            guard.limit_upload(self.upload_design, MAX_YAML_BYTES)
+            guard.limit_upload(self.upload_mesh, MAX_MESH_BYTES)
+        self.status = gui.add_markdown("")
+        self.reseat_note = gui.add_markdown("", visible=False)
+        self.reseat = gui.add_button("Re-seat them and use this hull", visible=False)
+        self.reseat_cancel = gui.add_button("Keep the old hull", visible=False)
+        self.export = build_export_panel(gui, lambda: tab.analysis)
+        self.open.on_click(lambda _e: tab.open_preset(self.preset.value))
+        self.default.on_click(lambda _e: tab.open_default())
+        self.upload_design.on_upload(lambda e: tab.upload_design(e.target.value.name, e.target.value.content))
+        self.upload_mesh.on_upload(lambda e: tab.upload_mesh(e.target.value.name, e.target.value.content))
+        self.reseat.on_click(lambda _e: tab.accept_reseat())
+        self.reseat_cancel.on_click(lambda _e: tab.cancel_reseat())
+
+    def preset_labels(self) -> tuple[str, ...]:
+        """Return the presets' labels as the Files list shows them."""
+        return tuple(preset_files(self.tab.studio.presets_dir, self.tab.studio.user_presets_dir))
+
+    def refresh_presets(self) -> None:
+        """Update the preset list (after a preset was saved)."""
+        labels = self.preset_labels()
+        set_if_changed(self.preset, "options", labels)
+
+    def offer_reseat(self, text: str | None) -> None:
+        """Show (``text``) or hide (None) the offer to re-seat thrusters on an uploaded hull."""
+        shown = text is not None
+        set_if_changed(self.reseat_note, "content", text or "")
+        for handle in (self.reseat_note, self.reseat, self.reseat_cancel):
+            set_if_changed(handle, "visible", shown)

@@ -1,0 +1,152 @@
+"""The Hull tab: shape and dimensions (only the fields the chosen shape takes are shown), mass and CG, the
+neutral-mass button, the envelopes and the hull's transparency. Every field shows the current design."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import viser
+
+from studio.ui.widgets import set_if_changed
+from studio.vehicle.design import SHAPE_FIELDS, Design
+
+if TYPE_CHECKING:
+    from studio.ui.tab import TabView
+
+__all__ = ["DIMENSIONS", "HullPanel"]
+
+#: Dimension field → (label with unit, tooltip).
+DIMENSIONS = {
+    "length_m": ("length (m)", "overall length along x, metres"),
+    "width_m": ("width (m)", "overall width along y, metres"),
+    "height_m": ("height (m)", "overall height along z, metres"),
+    "diameter_m": ("diameter (m)", "overall diameter, metres"),
+}
+SHAPES = tuple(k for k in SHAPE_FIELDS if k != "mesh")
+
+
+class HullPanel:
+    """Handles of the Hull tab in one browser tab."""
+
+    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+        self.tab = tab
+        design = tab.design
+        self.shape = gui.add_dropdown(
+            "shape",
+            SHAPES,
+            initial_value=_shape(design),
+            hint="parametric hull shape; a mesh hull comes from Files → Upload hull mesh",
+        )
+        self.mesh_note = gui.add_markdown("", visible=False)
+        #: The boundary-element solve of a mesh hull: its progress, then its result (empty otherwise).
+        self.added_mass_note = gui.add_markdown("", visible=False)
+        self.dims = {
+            k: gui.add_number(label, 0.2, min=0.01, max=100.0, step=0.001, hint=hint)
+            for k, (label, hint) in DIMENSIONS.items()
+        }
+        self.ends = gui.add_dropdown(
+            "cylinder ends",
+            ("rounded", "flat"),
+            initial_value="rounded",
+            hint="rounded: hemispherical ends, counted in the length; flat: discs",
+        )
+        self.mass = gui.add_number(
+            "mass (kg)",
+            design.mass.mass_kg,
+            min=0.01,
+            max=1e6,
+            step=0.01,
+            hint="total mass, kilograms (thrusters and components included)",
+        )
+        self.cg_given = gui.add_checkbox(
+            "CG given (else computed)",
+            design.mass.centre_of_gravity_m is not None,
+            hint="computed: the hull as a uniform solid plus the point masses",
+        )
+        self.cg = gui.add_vector3(
+            "CG (m)",
+            (0.0, 0.0, 0.0),
+            step=0.001,
+            hint="centre of gravity in the body frame, metres (used when 'CG given')",
+        )
+        self.apply = gui.add_button("Apply hull and mass")
+        self.neutral = gui.add_button(
+            "Make neutrally buoyant (set mass)", hint="set the mass to ρ × displaced volume"
+        )
+        self.envelopes = gui.add_checkbox(
+            "draw force and torque envelopes",
+            False,
+            hint="the attainable force (N) and torque (N·m) sets, beside the vehicle",
+        )
+        self.opaque = gui.add_checkbox(
+            "opaque hull", False, hint="draw the hull solid instead of see-through"
+        )
+        self.shape.on_update(lambda e: self._shape_changed() if e.client is not None else None)
+        self.apply.on_click(lambda _e: tab.apply_hull(self.read()))
+        self.neutral.on_click(lambda _e: tab.make_neutral())
+        self.envelopes.on_update(
+            lambda e: tab.studio.set_scene_options(envelopes=self.envelopes.value) if e.client else None
+        )
+        self.opaque.on_update(
+            lambda e: tab.studio.set_scene_options(opaque=self.opaque.value) if e.client else None
+        )
+        self.show(design)
+
+    def read(self) -> dict:
+        """Return the hull and mass fields as typed: shape, its dimensions, mass, CG or None."""
+        shape = self.shape.value
+        dims = {k: float(self.dims[k].value) for k in SHAPE_FIELDS[shape] if k in self.dims}
+        if "ends" in SHAPE_FIELDS[shape]:
+            dims["ends"] = self.ends.value
+        cg = tuple(float(v) for v in self.cg.value) if self.cg_given.value else None
+        return {"shape": shape, "dimensions": dims, "mass_kg": float(self.mass.value), "cg_m": cg}
+
+    def _shape_changed(self) -> None:
+        self._visibility(self.shape.value)
+
+    def _visibility(self, shape: str) -> None:
+        wanted = SHAPE_FIELDS.get(shape, ())
+        for k, handle in self.dims.items():
+            set_if_changed(handle, "visible", k in wanted)
+        set_if_changed(self.ends, "visible", "ends" in wanted)
+
+    def show_added_mass(self, text: str) -> None:
+        """Say how the mesh hull's boundary-element added mass is coming along (empty: nothing to say)."""
+        set_if_changed(self.added_mass_note, "content", text)
+        set_if_changed(self.added_mass_note, "visible", bool(text))
+
+    def show_scene_options(self, options: dict) -> None:
+        """Show the shared scene options (another tab may have changed them)."""
+        set_if_changed(self.envelopes, "value", bool(options["envelopes"]))
+        set_if_changed(self.opaque, "value", bool(options["opaque"]))
+
+    def show(self, design: Design) -> None:
+        """Show the design's hull and mass (after any edit, undo, open or another tab's change)."""
+        hull = design.hull
+        set_if_changed(self.shape, "value", _shape(design))
+        for k, handle in self.dims.items():
+            value = getattr(hull, k)
+            if value is not None:
+                set_if_changed(handle, "value", float(value))
+        if hull.ends is not None:
+            set_if_changed(self.ends, "value", hull.ends)
+        self._visibility(hull.shape if hull.shape != "mesh" else "")
+        is_mesh = hull.shape == "mesh"
+        set_if_changed(self.mesh_note, "visible", is_mesh)
+        set_if_changed(
+            self.mesh_note,
+            "content",
+            "The hull is a mesh (Files → Upload hull mesh); choose a shape and Apply to replace it."
+            if is_mesh
+            else "",
+        )
+        set_if_changed(self.mass, "value", float(design.mass.mass_kg))
+        given = design.mass.centre_of_gravity_m
+        set_if_changed(self.cg_given, "value", given is not None)
+        set_if_changed(
+            self.cg, "value", tuple(float(v) for v in (given or self.tab.analysis.mass.centre_of_gravity_m))
+        )
+
+
+def _shape(design: Design) -> str:
+    return design.hull.shape if design.hull.shape != "mesh" else "oval"

@@ -1,0 +1,201 @@
+"""The Simulate tab: play the live 6-DoF run (shared by every tab), drive it by a wrench or a pose target,
+set the current and the speed, step a DoF in one click, follow it with the camera, and plot velocity,
+attitude and each thruster's thrust against time in seconds."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+from viser import uplot
+
+from studio.physics.allocation import DOF_NAMES
+from studio.ui.widgets import set_if_changed
+
+if TYPE_CHECKING:
+    from studio.ui.tab import TabView
+
+__all__ = ["DRIVES", "SimulatePanel"]
+
+DRIVES = ("wrench, attitude held", "wrench, open loop", "pose target")
+_SECONDS = {"x": {"time": False}}
+
+
+def _plot(gui: viser.GuiApi, title: str, unit: str, labels: tuple[str, ...], colours: tuple[str, ...]):
+    series = (uplot.Series(label="t (s)"),) + tuple(
+        uplot.Series(label=label, stroke=colour) for label, colour in zip(labels, colours)
+    )
+    return gui.add_uplot(
+        (np.zeros(1),) * (len(labels) + 1),
+        series,
+        title=f"{title} ({unit})",
+        aspect=2.0,
+        scales=_SECONDS,
+        axes=({"label": "t (s)"}, {"label": unit}),
+    )
+
+
+_PALETTE = (
+    "#1f77b4",
+    "#2ca02c",
+    "#d62728",
+    "#ff7f0e",
+    "#9467bd",
+    "#8c564b",
+    "#e377c2",
+    "#7f7f7f",
+    "#bcbd22",
+    "#17becf",
+)
+
+
+class SimulatePanel:
+    """Handles of the Simulate tab in one browser tab; its values mirror the shared run's settings."""
+
+    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+        self.tab = tab
+        studio = tab.studio
+        state = studio.sim_settings
+        self.run = gui.add_button_group(
+            "run",
+            ("Play", "Pause", "Reset"),
+            hint="Reset: back to the design pose, plots cleared (also when paused)",
+        )
+        self.speed = gui.add_slider("speed (× real time)", 0.25, 4.0, 0.25, state["speed"])
+        self.drive = gui.add_dropdown("drive", DRIVES, initial_value=state["drive"])
+        capacity = studio.session.analysis.max_wrench
+        self.wrench = []
+        for k, dof in enumerate(DOF_NAMES):
+            reach = float(max(abs(capacity[k, 0]), abs(capacity[k, 1]), 0.1))
+            unit = "N" if k < 3 else "N·m"
+            self.wrench.append(
+                gui.add_slider(
+                    f"{dof} ({unit})",
+                    -round(reach, 1),
+                    round(reach, 1),
+                    0.1,
+                    float(state["wrench"][k]),
+                    hint=f"commanded {dof}, within the layout's capacity ±{reach:.1f} {unit}",
+                )
+            )
+        self.target_pos = gui.add_vector3(
+            "target position (m, NED)",
+            tuple(state["target_pos"]),
+            step=0.05,
+            hint="pose target: north, east, down in metres",
+        )
+        self.target_rpy = gui.add_vector3(
+            "target roll/pitch/yaw (°)",
+            tuple(state["target_rpy"]),
+            step=1.0,
+            hint="pose target attitude, degrees",
+        )
+        self.current = gui.add_vector3(
+            "current (m/s, NED)",
+            tuple(state["current"]),
+            step=0.05,
+            hint="water velocity over ground: north, east, down, metres per second",
+        )
+        self.step_dof = gui.add_dropdown("step manoeuvre", DOF_NAMES, initial_value="surge")
+        self.step = gui.add_button("Step (1 m / 20° / 45° from here)")
+        self.ideal = gui.add_checkbox(
+            "ideal thrust",
+            False,
+            hint="the wrench as commanded: no thruster lag, no saturation (a textbook model)",
+        )
+        self.follow = gui.add_checkbox("camera follows the vehicle", True)
+        self.status = gui.add_markdown("paused")
+        self.findings = gui.add_html("")
+        n = len(studio.session.design.thrusters)
+        self.plots = {
+            "velocity": _plot(gui, "velocity", "m/s", ("u", "v", "w"), _PALETTE[:3]),
+            "attitude": _plot(gui, "attitude", "°", ("roll", "pitch", "yaw"), _PALETTE[:3]),
+            "thrust": _plot(
+                gui, "thrust per thruster", "N", studio.session.design.thruster_names, _PALETTE * 4
+            )
+            if n
+            else None,
+        }
+        self._thrust_names = studio.session.design.thruster_names
+        self._gui = gui
+        self._wire()
+
+    def _wire(self) -> None:
+        studio = self.tab.studio
+        actions = {"Play": studio.sim_play, "Pause": studio.sim_pause, "Reset": studio.sim_reset}
+        self.run.on_click(lambda e: actions[e.target.value]())
+        self.step.on_click(lambda _e: studio.sim_step(self.step_dof.value))
+        self.speed.on_update(lambda e: studio.sim_set(speed=float(self.speed.value)) if e.client else None)
+        self.drive.on_update(lambda e: studio.sim_set(drive=self.drive.value) if e.client else None)
+        for handle in self.wrench:
+            handle.on_update(
+                lambda e: studio.sim_set(wrench=[float(s.value) for s in self.wrench]) if e.client else None
+            )
+        self.target_pos.on_update(
+            lambda e: studio.sim_set(target_pos=list(self.target_pos.value)) if e.client else None
+        )
+        self.target_rpy.on_update(
+            lambda e: studio.sim_set(target_rpy=list(self.target_rpy.value)) if e.client else None
+        )
+        self.current.on_update(
+            lambda e: studio.sim_set(current=list(self.current.value)) if e.client else None
+        )
+
+    def show_settings(self, state: dict) -> None:
+        """Show the shared run's settings (another tab, a step or the target gizmo changed them)."""
+        set_if_changed(self.speed, "value", float(state["speed"]))
+        set_if_changed(self.drive, "value", state["drive"])
+        for handle, value in zip(self.wrench, state["wrench"]):
+            set_if_changed(handle, "value", float(np.clip(value, handle.min, handle.max)))
+        set_if_changed(self.target_pos, "value", tuple(float(v) for v in state["target_pos"]))
+        set_if_changed(self.target_rpy, "value", tuple(float(v) for v in state["target_rpy"]))
+        set_if_changed(self.current, "value", tuple(float(v) for v in state["current"]))
+        set_if_changed(self.ideal, "value", bool(state["ideal"]))
+
+    def show_capacity(self, capacity: np.ndarray) -> None:
+        """Rescale the wrench sliders to the layout's capacity (after a layout edit)."""
+        for k, handle in enumerate(self.wrench):
+            reach = round(float(max(abs(capacity[k, 0]), abs(capacity[k, 1]), 0.1)), 1)
+            set_if_changed(handle, "min", -reach)
+            set_if_changed(handle, "max", reach)
+
+    def show_thrusters(self, names: tuple[str, ...]) -> None:
+        """Rebuild the per-thruster thrust plot when the layout's thrusters change (same place in the tab)."""
+        if names == self._thrust_names:
+            return
+        old = self.plots["thrust"]
+        order = old.order if old is not None else None
+        if old is not None:
+            old.remove()
+        with self.tab.simulate_tab:
+            self.plots["thrust"] = self._gui.add_uplot(
+                (np.zeros(1),) * (len(names) + 1),
+                (uplot.Series(label="t (s)"),)
+                + tuple(uplot.Series(label=n, stroke=c) for n, c in zip(names, _PALETTE * 4)),
+                title="thrust per thruster (N)",
+                aspect=2.0,
+                scales=_SECONDS,
+                axes=({"label": "t (s)"}, {"label": "N"}),
+                order=order,
+            )
+        self._thrust_names = names
+
+    def show_history(self, history: np.ndarray, thrust: np.ndarray, names: tuple[str, ...]) -> None:
+        """Plot ``history`` rows (t, u, v, w, roll, pitch, yaw in degrees) and ``thrust`` (N per thruster)."""
+        if len(history) < 2:
+            empty = np.zeros(1)
+            self.plots["velocity"].data = (empty,) * 4
+            self.plots["attitude"].data = (empty,) * 4
+            if self.plots["thrust"] is not None:
+                self.plots["thrust"].data = (empty,) * (len(self._thrust_names) + 1)
+            return
+        cols = history.T
+        self.plots["velocity"].data = (cols[0], cols[1], cols[2], cols[3])
+        self.plots["attitude"].data = (cols[0], cols[4], cols[5], cols[6])
+        if (
+            self.plots["thrust"] is not None
+            and thrust.shape[1] == len(self._thrust_names)
+            and names == self._thrust_names
+        ):
+            self.plots["thrust"].data = (cols[0], *thrust.T)

@@ -1,0 +1,362 @@
+"""The shared 3-D scene: the vehicle as the analysis sees it, drawn so a designer can read it.
+
+Every tab sees this one scene (``server.scene``); what belongs to one tab — its selected thruster's
+gizmo, highlight and label, its camera — is drawn by that tab in ``client.scene``. NED coordinates go in
+unchanged: the scene's up is −z.
+
+- the hull (semi-transparent by default), a grid under the vehicle as a reference plane, and the body
+  axes with their names at the tips;
+- each thruster as a thruster: a duct at its mount (one batched mesh, coloured by state: normal,
+  saturated while running), an arrow from the duct in the direction it pushes (longer with thrust), and
+  its jet drawn behind it — light where it runs free, red where it strikes the hull or a thruster;
+- CG, CB, the centres of thrust and drag with the lines between them, each with a label drawn on top of
+  the hull so it reads through it;
+- on demand, the force and torque envelopes beside the vehicle (not around it), with labelled axes and
+  their extreme values in N and N·m.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import trimesh
+import viser
+
+from studio.physics.allocation import DOF_NAMES
+from studio.vehicle.analysis import Analysis
+
+__all__ = ["DUCT_COLOURS", "FRAME_RADIUS_OF_EXTENT", "SceneView", "duct_rotation", "frame_camera"]
+
+#: The view frames a sphere of this radius per metre of the hull's largest extent: the hull and the
+#: thrusters around it, filling the view (a designer sees the vehicle, not the grid).
+FRAME_RADIUS_OF_EXTENT = 0.6
+
+HULL_RGBA = (80, 130, 210, 150)
+#: Duct colours by state.
+DUCT_COLOURS = {"normal": (235, 125, 35), "saturated": (215, 30, 30)}
+THRUST_RGB = np.array([235, 125, 35])
+SATURATED_RGB = np.array([215, 30, 30])
+JET_FREE_RGB = (90, 170, 230)
+JET_BLOCKED_RGB = (215, 30, 30)
+ARROW_LENGTH_M = 0.07
+ARROW_PER_N_M = 0.004
+#: A duct of the T200's size: 50 mm long, 45/52 mm radii; its axis is the thrust line.
+DUCT_RADII_M = (0.045, 0.052)
+DUCT_LENGTH_M = 0.05
+#: A free jet is drawn this long (m), a blocked one to where it hits.
+JET_DRAWN_M = 0.2
+#: Envelope drawing scales (m per N, m per N·m) and where beside the vehicle they sit.
+ENVELOPE_M_PER_N = 0.002
+ENVELOPE_M_PER_NM = 0.02
+
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+def duct_rotation(direction: np.ndarray) -> np.ndarray:
+    """Return the unit quaternion (w, x, y, z) turning the duct's own axis (+z) onto ``direction``.
+
+    The shortest-arc rotation: q = (1 + z·d, z × d) normalised; for d = −z, a half turn about x.
+    """
+    d = np.asarray(direction, dtype=float)
+    d = d / np.linalg.norm(d)
+    w = 1.0 + float(_Z @ d)
+    if w < 1e-9:
+        return np.array([0.0, 1.0, 0.0, 0.0])
+    q = np.array([w, -d[1], d[0], 0.0])  # z × d = (−d_y, d_x, 0)
+    return q / np.linalg.norm(q)
+
+
+def frame_camera(
+    centre: np.ndarray, radius: float, view: str, fov_rad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Return (camera position, up) that frames a sphere of ``radius`` at ``centre`` from ``view``.
+
+    Views (NED body frame, up is −z): ``iso`` ahead, to starboard and above; ``front`` from ahead;
+    ``side`` from starboard; ``top`` from above (x up the screen). The sphere just fits the vertical
+    field of view.
+    """
+    directions = {
+        "iso": np.array([1.0, 0.9, -0.7]),
+        "front": np.array([1.0, 0.0, 0.0]),
+        "side": np.array([0.0, 1.0, 0.0]),
+        "top": np.array([0.0, 0.0, -1.0]),
+    }
+    if view not in directions:
+        raise ValueError(f"view must be one of {', '.join(directions)}, got {view!r}")
+    d = directions[view] / np.linalg.norm(directions[view])
+    distance = radius / math.sin(0.5 * fov_rad)
+    up = np.array([1.0, 0.0, 0.0]) if view == "top" else np.array([0.0, 0.0, -1.0])
+    return np.asarray(centre, dtype=float) + distance * d, up
+
+
+def _duct_mesh() -> trimesh.Trimesh:
+    inner, outer = DUCT_RADII_M
+    return trimesh.creation.annulus(r_min=inner, r_max=outer, height=DUCT_LENGTH_M, sections=24)
+
+
+class SceneView:
+    """Draw an analysis into ``scene`` (the server's, shared by every tab); see module doc."""
+
+    def __init__(self, scene: viser.SceneApi) -> None:
+        self.scene = scene
+        scene.set_up_direction("-z")
+        scene.configure_default_lights(cast_shadow=False)
+        self.vehicle = scene.add_frame("/vehicle", show_axes=False)
+        self.axes = scene.add_frame("/vehicle/axes", axes_length=0.15, axes_radius=0.004)
+        self._axis_labels = [
+            scene.add_label(
+                f"/vehicle/axes/{name}", text, position=tuple(0.17 * np.eye(3)[k]), font_screen_scale=0.6
+            )
+            for k, (name, text) in enumerate((("x", "x fwd"), ("y", "y stbd"), ("z", "z down")))
+        ]
+        self.grid = scene.add_grid(
+            "/grid",
+            width=4.0,
+            height=4.0,
+            plane="xy",
+            cell_size=0.1,
+            section_size=0.5,
+            position=(0.0, 0.0, 0.4),
+        )
+        self._duct = _duct_mesh()
+        self.ducts: viser.BatchedMeshHandle | None = None
+        self.thrust_arrows = scene.add_arrows(
+            "/vehicle/thrust",
+            np.zeros((1, 2, 3)),
+            THRUST_RGB,
+            shaft_radius=0.005,
+            head_radius=0.013,
+            head_length=0.022,
+        )
+        self.jets = scene.add_line_segments(
+            "/vehicle/jets", np.zeros((1, 2, 3)), JET_FREE_RGB, thickness=3.0, thickness_units="screen"
+        )
+        self.cg = scene.add_icosphere("/vehicle/cg", radius=0.012, color=(220, 40, 40), cast_shadow=False)
+        self.cb = scene.add_icosphere("/vehicle/cb", radius=0.012, color=(40, 90, 220), cast_shadow=False)
+        self.cg_label = scene.add_label(
+            "/vehicle/cg/label", "CG", position=(0.0, 0.0, 0.02), font_screen_scale=0.6
+        )
+        self.cb_label = scene.add_label(
+            "/vehicle/cb/label", "CB", position=(0.0, 0.0, -0.02), font_screen_scale=0.6
+        )
+        self.offsets = scene.add_line_segments(
+            "/vehicle/thrust-drag",
+            np.zeros((3, 2, 3)),
+            (200, 0, 160),
+            thickness=3.0,
+            thickness_units="screen",
+        )
+        self.thrust_centres = [
+            scene.add_icosphere(
+                f"/vehicle/centre-of-thrust/{d}", radius=0.007, color=(200, 0, 160), cast_shadow=False
+            )
+            for d in DOF_NAMES[:3]
+        ]
+        self.drag_centres = [
+            scene.add_icosphere(
+                f"/vehicle/centre-of-drag/{d}", radius=0.007, color=(110, 110, 110), cast_shadow=False
+            )
+            for d in DOF_NAMES[:3]
+        ]
+        self.ct_label = scene.add_label(
+            "/vehicle/centre-of-thrust/label", "CT", position=(0, 0, 0), font_screen_scale=0.55
+        )
+        self.cd_label = scene.add_label(
+            "/vehicle/centre-of-drag/label", "CD", position=(0, 0, 0), font_screen_scale=0.55
+        )
+        self._hull_key: object = None
+        self._hull_opaque = False
+        self._envelopes: list = []
+        self._envelope_roots: list = []
+        self._names: tuple[str, ...] = ()
+        self.on_thruster_click = None  # set by the studio: callable(client, thruster name)
+
+    # ------------------------------------------------------------------ drawing
+
+    def draw(self, a: Analysis, *, envelopes: bool, opaque_hull: bool) -> None:
+        """Redraw everything that depends on the design (call inside ``server.atomic()``)."""
+        design = a.design
+        key = (design.hull, design.water.density_kg_m3, opaque_hull)
+        if key != self._hull_key:
+            mesh = a.hull.mesh.copy()
+            rgba = (*HULL_RGBA[:3], 255) if opaque_hull else HULL_RGBA
+            mesh.visual.face_colors = np.tile(rgba, (len(mesh.faces), 1))
+            self.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
+            size = float(a.hull.extents_m.max())
+            self.grid.position = (
+                0.0,
+                0.0,
+                float(a.hull.centroid_m[2] + 0.5 * a.hull.extents_m[2] + 0.25 * size),
+            )
+            self._hull_key = key
+        self._draw_thrusters(a, np.zeros(len(design.thrusters)), np.zeros(len(design.thrusters), bool))
+        self._draw_jets(a)
+        self.cg.position = tuple(a.mass.centre_of_gravity_m)
+        self.cb.position = tuple(a.centre_of_buoyancy_m)
+        segments = [
+            [
+                al.centre_of_drag_m,
+                al.centre_of_thrust_m if al.centre_of_thrust_m is not None else al.centre_of_drag_m,
+            ]
+            for al in a.alignment
+        ]
+        self.offsets.points = np.array(segments, dtype=float)
+        for k, al in enumerate(a.alignment):
+            self.drag_centres[k].position = tuple(al.centre_of_drag_m)
+            self.thrust_centres[k].visible = al.centre_of_thrust_m is not None
+            if al.centre_of_thrust_m is not None:
+                self.thrust_centres[k].position = tuple(al.centre_of_thrust_m)
+        self.cd_label.position = tuple(a.alignment[0].centre_of_drag_m + [0.0, 0.0, 0.03])
+        ct = a.alignment[0].centre_of_thrust_m
+        self.ct_label.visible = ct is not None
+        if ct is not None:
+            self.ct_label.position = tuple(ct + [0.0, 0.0, -0.03])
+        self._draw_envelopes(a, envelopes)
+
+    def _draw_thrusters(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
+        d = a.design
+        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
+        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
+        colours = np.array([DUCT_COLOURS["saturated" if s else "normal"] for s in saturated], dtype=np.uint8)
+        names = d.thruster_names
+        wxyz = np.array([duct_rotation(v) for v in dirs])
+        if self.ducts is None or names != self._names:
+            if self.ducts is not None:
+                self.ducts.remove()
+            self.ducts = self.scene.add_batched_meshes_simple(
+                "/vehicle/ducts",
+                np.asarray(self._duct.vertices),
+                np.asarray(self._duct.faces),
+                wxyz,
+                starts,
+                batched_colors=colours,
+                cast_shadow=False,
+                receive_shadow=False,
+                lod="off",
+            )
+            self._names = names
+            handle = self.ducts
+
+            @handle.on_click
+            def _(event) -> None:
+                index = getattr(event, "instance_index", None)
+                if self.on_thruster_click is not None and index is not None and index < len(self._names):
+                    self.on_thruster_click(event.client, self._names[index])
+        else:
+            self.ducts.batched_positions = starts
+            self.ducts.batched_wxyzs = wxyz
+            self.ducts.batched_colors = colours
+        self.update_thrust(a, thrust_n, saturated)
+
+    def update_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
+        """Grow each thrust arrow with its thrust (pointing the way it pushes) and colour saturated ones."""
+        d = a.design
+        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
+        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
+        length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
+        sign = np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None]
+        self.thrust_arrows.points = np.stack([starts, starts + sign * length[:, None] * dirs], axis=1)
+        self.thrust_arrows.colors = np.where(saturated[:, None], SATURATED_RGB, THRUST_RGB).astype(np.uint8)
+        if self.ducts is not None and len(saturated) == len(self._names):
+            self.ducts.batched_colors = np.array(
+                [DUCT_COLOURS["saturated" if s else "normal"] for s in saturated], dtype=np.uint8
+            )
+
+    def _draw_jets(self, a: Analysis) -> None:
+        """Each forward-thrust jet behind its thruster; a jet (either way) that strikes something in red."""
+        d = a.design
+        blocked = {}
+        if a.jets is not None:
+            for h in a.jets.hits:
+                blocked.setdefault((h.thruster, h.side), h.distance_m)
+        segments, colours = [], []
+        for t in d.thrusters:
+            p, v = np.array(t.position_m), np.array(t.direction)
+            for side, sense in (("forward", -1.0), ("reverse", 1.0)):
+                hit = blocked.get((t.name, side))
+                if hit is None and side == "reverse":
+                    continue  # the intake side is drawn only when its jet (in reverse) strikes something
+                # A blocked jet is drawn at least 5 cm long, so one that strikes the hull a few millimetres
+                # away still shows (in red) beside its duct.
+                length = JET_DRAWN_M if hit is None else max(hit, 0.05)
+                segments.append([p, p + sense * length * v])
+                colours.append(JET_FREE_RGB if hit is None else JET_BLOCKED_RGB)
+        self.jets.points = np.array(segments, dtype=float).reshape(-1, 2, 3)
+        self.jets.colors = np.repeat(np.array(colours, dtype=np.uint8)[:, None, :], 2, axis=1)
+
+    def _draw_envelopes(self, a: Analysis, show: bool) -> None:
+        for root in self._envelope_roots:
+            root.remove()  # its children (hull, axes, labels) go with it
+        self._envelopes = []
+        self._envelope_roots = []
+        if not show:
+            return
+        force, torque = a.force_torque_hulls()
+        size = float(a.hull.extents_m.max())
+        beside = 1.2 * size
+        for k, (name, poly, scale, colour, unit) in enumerate(
+            (
+                ("force", force, ENVELOPE_M_PER_N, (240, 140, 40), "N"),
+                ("torque", torque, ENVELOPE_M_PER_NM, (150, 80, 200), "N·m"),
+            )
+        ):
+            root = f"/envelopes/{name}"
+            origin = np.array([0.0, (-1.0 if k == 0 else 1.0) * beside * 1.6, 0.0])
+            frame = self.scene.add_frame(root, show_axes=False, position=tuple(origin))
+            self._envelope_roots.append(frame)
+            self._envelopes.append(frame)
+            if len(poly.faces):
+                self._envelopes.append(
+                    self.scene.add_mesh_simple(
+                        f"{root}/hull",
+                        np.asarray(poly.vertices) * scale,
+                        np.asarray(poly.faces),
+                        color=colour,
+                        opacity=0.3,
+                        side="double",
+                        cast_shadow=False,
+                        receive_shadow=False,
+                    )
+                )
+            self._envelopes.append(
+                self.scene.add_label(
+                    f"{root}/title",
+                    f"{name} envelope ({unit})",
+                    position=(0.0, 0.0, -0.7 * beside),
+                    font_screen_scale=0.7,
+                )
+            )
+            offset = 0 if k == 0 else 3
+            for axis, axis_name in enumerate(("x", "y", "z")):
+                low, high = a.max_wrench[offset + axis]
+                ends = np.zeros((1, 2, 3))
+                ends[0, 0, axis], ends[0, 1, axis] = low * scale, high * scale
+                self._envelopes.append(
+                    self.scene.add_line_segments(
+                        f"{root}/axis-{axis_name}",
+                        ends,
+                        (60, 60, 60),
+                        thickness=2.0,
+                        thickness_units="screen",
+                    )
+                )
+                label = DOF_NAMES[offset + axis]
+                for value in (low, high):
+                    if abs(value) < 1e-9:
+                        continue
+                    tip = np.zeros(3)
+                    tip[axis] = value * scale
+                    self._envelopes.append(
+                        self.scene.add_label(
+                            f"{root}/tick-{axis_name}-{'pos' if value > 0 else 'neg'}",
+                            f"{label} {value:+.1f} {unit}",
+                            position=tuple(tip),
+                            font_screen_scale=0.55,
+                        )
+                    )
+
+    @property
+    def envelope_handles(self) -> list:
+        """The scene nodes of the drawn envelopes (empty when hidden)."""
+        return self._envelopes

@@ -1,0 +1,493 @@
+"""One browser tab of the studio: its own GUI, its own selection, its own camera — on the shared design.
+
+Every tab builds its panels in ``client.gui`` and owns the one fact no other tab shares: which thruster it
+has selected (``TabView.selected``, changed only by :meth:`TabView.select`). Its gizmo, highlight and
+label for that thruster live in ``client.scene``. Whenever the design changes — an edit here or in
+another tab, undo/redo, a preset, an upload, the optimiser — the studio calls :meth:`TabView.refresh`,
+which shows the current design's values in every field; nothing a tab shows is left from before.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from typing import TYPE_CHECKING
+
+import numpy as np
+import viser
+
+from studio.errors import DesignError, shown
+from studio.io.presets import DEFAULT_PRESET, preset_path
+from studio.ui.panels.analysis import AnalysisPanel
+from studio.ui.panels.compare import build_compare_panel
+from studio.ui.panels.files import FilesPanel
+from studio.ui.panels.hull import HullPanel
+from studio.ui.panels.optimise import OptimizePanel, build_optimize_panel
+from studio.ui.panels.simulate import SimulatePanel
+from studio.ui.panels.thrusters import ThrustersPanel
+from studio.ui.panels.verdict import VerdictPanel
+from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, frame_camera
+from studio.vehicle import edits
+from studio.vehicle.analysis import Analysis
+from studio.vehicle.design import Design, Hull
+
+if TYPE_CHECKING:
+    from studio.ui.studio import Studio
+
+__all__ = ["TabView"]
+
+log = logging.getLogger(__name__)
+
+SELECTED_RGB = (30, 120, 255)
+
+
+class TabView:
+    """The studio in one browser tab (see module doc)."""
+
+    def __init__(self, studio: Studio, client: viser.ClientHandle) -> None:
+        self.studio = studio
+        self.client = client
+        self.selected: str | None = studio.session.design.thruster_names[0]
+        self._pending_hull: tuple[str, bytes, Design] | None = None
+        self._notes: dict[str, object] = {}
+        self._built = False  # the browser may send a pick before every panel exists
+        self.gizmo: viser.TransformControlsHandle | None = None
+        self.highlight = client.scene.add_icosphere(
+            "/vehicle/selected",
+            radius=0.03,
+            color=SELECTED_RGB,
+            opacity=0.35,
+            cast_shadow=False,
+            visible=False,
+        )
+        self.label = client.scene.add_label(
+            "/vehicle/selected-label", "", position=(0.0, 0.0, 0.0), font_screen_scale=0.8, visible=False
+        )
+
+        gui = client.gui
+        gui.configure_theme(control_width="large", show_share_button=False, show_logo=False)
+        main = gui.main_panel
+        main.dock_right()
+        main.set_width(440)
+        self.verdict_window = gui.add_panel()
+        with self.verdict_window.add_tab("Verdict"):
+            self.verdict = VerdictPanel(gui, self.analysis)
+        # Floating over the scene's bottom-left corner (the vehicle is framed in the middle): in view on
+        # every tab and while dragging, and sized to its lines (a docked panel takes half the column).
+        self.verdict_window.float(x=12, y=-12, width=400, height=250)
+        self.tabs = gui.add_tab_group()
+        with self.tabs.add_tab("Thrusters"):
+            self.thrusters = ThrustersPanel(gui, self)
+        with self.tabs.add_tab("Hull"):
+            self.hull = HullPanel(gui, self)
+        with self.tabs.add_tab("Analysis"):
+            self.analysis_panel = AnalysisPanel(gui, self.analysis)
+        self.simulate_tab = self.tabs.add_tab("Simulate")
+        with self.simulate_tab:
+            self.simulate = SimulatePanel(gui, self)
+        with self.tabs.add_tab("Compare"):
+            self.compare = build_compare_panel(
+                gui,
+                lambda: studio.session.design,
+                presets_dir=studio.presets_dir,
+                user_dir=studio.user_presets_dir,
+                on_saved=studio.preset_saved,
+            )
+        with self.tabs.add_tab("Optimise"):
+            self.optimise = OptimizePanel(
+                client,
+                studio.session,
+                build_optimize_panel(gui, studio.session.design),
+                scene_root="/vehicle",
+            )
+        with self.tabs.add_tab("Files"):
+            self.files = FilesPanel(gui, self)
+        edit_actions = {
+            "Undo": self.undo,
+            "Redo": self.redo,
+            "Fit view": lambda: self.view("Fit view"),
+            "Deselect": lambda: self.select(None),
+        }
+        self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
+        self.verdict.views.on_click(lambda e: self.view(e.target.value))
+        self._built = True
+        self.refresh(self.analysis, "")
+
+    # ------------------------------------------------------------------ state
+
+    @property
+    def design(self) -> Design:
+        """The shared design."""
+        return self.studio.session.design
+
+    @property
+    def analysis(self) -> Analysis:
+        """The shared design's analysis."""
+        return self.studio.session.analysis
+
+    def index(self) -> int:
+        """The selected thruster's index in the design."""
+        return self.design.thruster_names.index(self.selected)
+
+    def standoff(self, name: str) -> float | None:
+        """The stand-off of thruster ``name`` from the hull (m), or None before the hull is known."""
+        surface = self.studio.surface
+        if surface is None:
+            return None
+        t = self.design.thrusters[self.design.thruster_names.index(name)]
+        return float(surface.offset_of(t.position_m))
+
+    def say(self, text: str) -> None:
+        """Show what the studio did (or refused) in this tab's status line."""
+        self.verdict.status.content = text
+
+    # ------------------------------------------------------------------ selection
+
+    def select(self, name: str | None) -> None:
+        """Make ``name`` this tab's selected thruster (None: none): the one place the selection changes."""
+        if name is not None and name not in self.design.thruster_names:
+            return
+        self.selected = name
+        if self._built:
+            self._show_selection()
+
+    def _show_selection(self) -> None:
+        design = self.design
+        if self.selected is None:
+            self.highlight.visible = False
+            self.label.visible = False
+            if self.gizmo is not None:
+                self.gizmo.remove()
+                self.gizmo = None
+            return
+        t = design.thrusters[design.thruster_names.index(self.selected)]
+        self.thrusters.show(t)
+        self.highlight.position = t.position_m
+        self.highlight.visible = True
+        self.label.text = t.name
+        self.label.position = tuple(np.array(t.position_m) + [0.0, 0.0, -0.06])
+        self.label.visible = True
+        self._place_gizmo(t)
+
+    def _place_gizmo(self, t) -> None:
+        if self.gizmo is None or self.gizmo.name != f"/vehicle/drag/{t.name}":
+            if self.gizmo is not None:
+                self.gizmo.remove()
+            self.gizmo = self.client.scene.add_transform_controls(
+                f"/vehicle/drag/{t.name}",
+                scale=0.08,
+                disable_rotations=True,
+                disable_sliders=True,
+                depth_test=False,
+                position=t.position_m,
+            )
+            handle, name = self.gizmo, t.name
+
+            @handle.on_update
+            async def _(event) -> None:
+                if getattr(event, "client", None) is None or event.phase == "start":
+                    return
+                point = np.asarray(handle.position, dtype=float)
+                if point.shape != (3,) or not np.isfinite(point).all():
+                    return
+                self.studio.drags.submit(name, point, release=event.phase == "end", owner=self)
+        elif not np.allclose(self.gizmo.position, t.position_m):
+            self.gizmo.position = t.position_m
+
+    # ------------------------------------------------------------------ refresh
+
+    def refresh(self, a: Analysis, label: str) -> None:
+        """Show analysis ``a`` of the current design in every panel of this tab."""
+        names = a.design.thruster_names
+        if self.selected not in names:
+            self.selected = names[0] if names else None
+        self.verdict.update(a)
+        self.hull.show(a.design)
+        self.analysis_panel.show(a)
+        self.simulate.show_capacity(a.max_wrench)
+        self.simulate.show_thrusters(names)
+        self._show_selection()
+        if label:
+            self.say(_said(label))
+
+    def show_preview(self, a: Analysis, name: str) -> None:
+        """While a thruster is dragged: the verdict and the thruster's numbers of the layout under the pointer."""
+        self.verdict.update(a)
+        t = a.design.thrusters[a.design.thruster_names.index(name)]
+        if name == self.selected:
+            self.thrusters.show(t)
+            self.highlight.position = t.position_m
+            self.label.position = tuple(np.array(t.position_m) + [0.0, 0.0, -0.06])
+
+    def view(self, which: str) -> None:
+        """Frame the vehicle from ``which`` (Fit view keeps the present direction: iso on the first call)."""
+        a = self.analysis
+        centre = np.asarray(self.studio.vehicle_position(), dtype=float) + a.hull.centroid_m
+        radius = FRAME_RADIUS_OF_EXTENT * float(a.hull.extents_m.max())
+        cam = self.client.camera
+        fov = float(getattr(cam, "fov", 1.0) or 1.0)
+        direction = "iso" if which == "Fit view" else which
+        position, up = frame_camera(centre, radius, direction, fov)
+        with self.client.atomic():
+            cam.up_direction = tuple(up)
+            cam.position = tuple(position)
+            cam.look_at = tuple(centre)
+
+    # ------------------------------------------------------------------ edits
+
+    def _edit(self, fn, label: str) -> bool:
+        ok, message = self.studio.edit(fn, label)
+        self.say(message)
+        return ok
+
+    def undo(self) -> None:
+        label = self.studio.session.undo_label()
+        if self.studio.session.undo():
+            self.say(f"undone: {label}")
+        else:
+            self.say("nothing to undo" + self.studio.history_note())
+
+    def redo(self) -> None:
+        label = self.studio.session.redo_label()
+        if self.studio.session.redo():
+            self.say(f"redone: {label}")
+        else:
+            self.say("nothing to redo")
+
+    def apply_numbers(self, position, direction) -> None:
+        name = self.selected
+        if name is None:
+            return
+        mirror = self.thrusters.mirror.value
+        moved: list[tuple[str, ...]] = []
+
+        def change(design: Design) -> Design:
+            new, names = edits.move_thruster(design, name, position, direction, mirror=mirror)
+            moved[:] = [names]
+            return new
+
+        if self._edit(change, f"set {name} by numbers"):
+            self.say(f"moved {' and '.join(moved[0])} by numbers" if moved else f"set {name}")
+
+    def snap_selected(self) -> None:
+        name = self.selected
+        surface = self.studio.surface
+        if name is None or surface is None:
+            return
+        self._edit(lambda d: edits.snap_to_hull(d, name, surface), f"snap {name} onto the hull")
+
+    def make_twin_mirror(self) -> None:
+        name = self.selected
+        twin: list[str] = []
+
+        def change(design: Design) -> Design:
+            new, other = edits.make_mirror_image(design, name)
+            twin.append(other)
+            return new
+
+        if self._edit(change, f"mirror {name}"):
+            self.say(f"{twin[0]} is now {name}'s mirror image")
+
+    def rename(self, new: str) -> None:
+        old = self.selected
+        if old is None:
+            return
+        new = new.strip()
+        if self._edit(lambda d: edits.rename_thruster(d, old, new), f"rename {old} → {new}"):
+            self.select(new)
+
+    def add_thruster(self) -> None:
+        surface = self.studio.surface
+        like = self.selected or self.design.thruster_names[0]
+        a = self.analysis
+        top = surface.cast(a.hull.centroid_m + [0.0, 0.0, -10.0], (0.0, 0.0, 1.0)) if surface else None
+        point = (np.array(top.point_m) if top is not None else a.hull.centroid_m) + [0.0, 0.0, -0.01]
+        made: list[str] = []
+
+        def change(design: Design) -> Design:
+            new, name = edits.add_thruster(design, like, point, (0.0, 0.0, 1.0))
+            made.append(name)
+            return new
+
+        if self._edit(change, "add a thruster on top"):
+            self.select(made[-1])
+            self.say(f"added {made[-1]} on top of the hull")
+
+    def duplicate(self) -> None:
+        name = self.selected
+        surface = self.studio.surface
+        if name is None or surface is None:
+            return
+        made: list[str] = []
+
+        def change(design: Design) -> Design:
+            new, copy = edits.duplicate_thruster(design, name, surface)
+            made.append(copy)
+            return new
+
+        if self._edit(change, f"duplicate {name}"):
+            self.select(made[-1])
+            self.say(f"duplicated {name} as {made[-1]}")
+
+    def delete(self) -> None:
+        name = self.selected
+        if name is None:
+            return
+        if self._edit(lambda d: edits.delete_thruster(d, name), f"delete {name}"):
+            self.say(f"deleted {name}")
+
+    def apply_hull(self, fields: dict) -> None:
+        shape, dims = fields["shape"], fields["dimensions"]
+
+        def change(design: Design) -> Design:
+            hull = Hull(shape=shape, centre_m=design.hull.centre_m, **dims)
+            mass = dataclasses.replace(
+                design.mass, mass_kg=fields["mass_kg"], centre_of_gravity_m=fields["cg_m"]
+            )
+            return dataclasses.replace(design, hull=hull, mass=mass)
+
+        self._edit(change, f"hull {shape}, mass {fields['mass_kg']:g} kg")
+
+    def make_neutral(self) -> None:
+        a = self.analysis
+        mass = float(a.design.water.density_kg_m3 * a.displaced_volume_m3)
+        self._edit(
+            lambda d: dataclasses.replace(d, mass=dataclasses.replace(d.mass, mass_kg=mass)),
+            f"mass set to {mass:.3f} kg for neutral buoyancy",
+        )
+
+    # ------------------------------------------------------------------ files
+
+    def open_preset(self, label: str) -> None:
+        from studio.io.presets import preset_files
+
+        path = preset_files(self.studio.presets_dir, self.studio.user_presets_dir).get(label)
+        if path is None:
+            self.files.status.content = f"**Not opened:** no preset {shown(label)}"
+            return
+        self._open_file(path, f"opened preset {label}")
+
+    def open_default(self) -> None:
+        self._open_file(preset_path(DEFAULT_PRESET), f"opened the default vehicle ({DEFAULT_PRESET})")
+
+    def _open_file(self, path, said: str) -> None:
+        try:
+            data = path.read_bytes()
+            self.studio.session.load_text(data, base_dir=path.parent)
+        except (DesignError, OSError) as err:
+            self._refused("Not opened", err)
+            return
+        self.studio.opened()
+        self.files.status.content = said
+        self.say(said)
+
+    def upload_design(self, file_name: str, content: bytes) -> None:
+        try:
+            self.studio.session.load_text(
+                content, base_dir=self.studio.session.working_file.parent, uploaded=True
+            )
+        except (DesignError, OSError) as err:
+            self._refused("Not opened", err, file_name)
+            return
+        self.studio.opened()
+        self._accepted(f"opened {_plain_name(file_name)}")
+
+    def upload_mesh(self, file_name: str, content: bytes) -> None:
+        self.files.offer_reseat(None)
+        try:
+            self.studio.session.replace_hull_mesh(content, file_name=file_name, scale_m_per_unit=1.0)
+        except DesignError as err:
+            offer = (
+                self.studio.reseat_offer(content, file_name) if err.field.startswith("thrusters[") else None
+            )
+            if offer is None:
+                self._refused("Mesh not used", err, file_name)
+                return
+            moved, design = offer
+            self._pending_hull = (file_name, content, design)
+            listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
+            self.files.offer_reseat(
+                f"**{_plain_name(file_name)} would swallow or strand thrusters.** Re-seat {len(moved)} of them on its "
+                f"surface, stand-off and direction kept: {listed}."
+            )
+            self.files.status.content = "the new hull waits for your choice below"
+            return
+        except OSError as err:
+            self._refused("Mesh not used", err, file_name)
+            return
+        self._accepted(f"hull replaced by {_plain_name(file_name)}")
+
+    def accept_reseat(self) -> None:
+        if self._pending_hull is None:
+            return
+        file_name, content, _ = self._pending_hull
+        self._pending_hull = None
+        self.files.offer_reseat(None)
+        before = {t.name: t.position_m for t in self.design.thrusters}
+        try:
+            after = self.studio.session.replace_hull_mesh(
+                content, file_name=file_name, scale_m_per_unit=1.0, reseat=True
+            )
+        except (DesignError, OSError) as err:
+            self._refused("Mesh not used", err, file_name)
+            return
+        moved = [t.name for t in after.thrusters if t.position_m != before.get(t.name)]
+        self._accepted(
+            f"hull replaced by {shown(file_name)}; re-seated {', '.join(moved) or 'none'} (one undo step)"
+        )
+
+    def cancel_reseat(self) -> None:
+        self._pending_hull = None
+        self.files.offer_reseat(None)
+        self.files.status.content = "kept the old hull"
+
+    def _accepted(self, text: str) -> None:
+        self.files.status.content = text
+        self.say(text)
+        self.client.add_notification("Done", text, color="green", auto_close_seconds=5.0)
+
+    def _refused(self, what: str, err: Exception, file_name: str | None = None) -> None:
+        described = self.studio.describe(err)
+        text = f"**{what}:** {described} — the open design is unchanged."
+        self.files.status.content = text
+        self.say(text)
+        title = f"{what}: {_plain_name(file_name)}" if file_name else what
+        self.client.add_notification(title, described, color="red", auto_close_seconds=10.0)
+
+    def notify(self, kind: str, title: str, body: str, color: str) -> None:
+        """Show a notification of ``kind``; a later one of the same kind updates it instead of stacking."""
+        note = self._notes.pop(kind, None)
+        if note is not None and not note._impl.removed:
+            note.remove()  # the latest of a kind replaces the one before it: never a stack of them
+        self._notes[kind] = self.client.add_notification(title, body, color=color, auto_close_seconds=8.0)
+
+    def follow(self, position_m) -> None:
+        """Keep the running vehicle in view: move the camera with it, keeping this tab's view offset."""
+        if not self.simulate.follow.value:
+            return
+        target = np.asarray(position_m, dtype=float) + self.analysis.hull.centroid_m
+        cam = self.client.camera
+        look = np.asarray(cam.look_at, dtype=float)
+        if np.linalg.norm(target - look) < 0.01:
+            return
+        offset = np.asarray(cam.position, dtype=float) - look
+        with self.client.atomic():
+            cam.look_at = tuple(target)
+            cam.position = tuple(target + offset)
+
+    def close(self) -> None:
+        """Stop this tab's optimiser run."""
+        self.optimise.close()
+
+
+def _plain_name(name: str) -> str:
+    """A file name as the designer typed it, when it is plain printable text of reasonable length."""
+    return name if name.isprintable() and len(name) <= 80 else shown(name)
+
+
+def _said(label: str) -> str:
+    """What the status line says after a change labelled ``label`` (undo/redo say what they undid)."""
+    for verb in ("undo ", "redo "):
+        if label.startswith(verb):
+            return f"{verb.strip()}ne: {label[len(verb) :]}"
+    return label
