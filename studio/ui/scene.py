@@ -249,6 +249,18 @@ class SceneView:
             self.ducts.batched_colors = colours
         self.update_thrust(a, thrust_n, saturated)
 
+    def preview_layout(self, a: Analysis) -> None:
+        """While a thruster is dragged: move the ducts and the (resting) thrust arrows to the layout under
+        the pointer — positions only, so each pointer move sends two small messages, not a redraw."""
+        d = a.design
+        if self.ducts is None or d.thruster_names != self._names:
+            return
+        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
+        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
+        self.ducts.batched_positions = starts
+        self.ducts.batched_wxyzs = np.array([duct_rotation(v) for v in dirs])
+        self.thrust_arrows.points = np.stack([starts, starts + ARROW_LENGTH_M * dirs], axis=1)
+
     def update_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         """Grow each thrust arrow with its thrust (pointing the way it pushes) and colour saturated ones."""
         d = a.design

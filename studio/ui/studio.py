@@ -258,9 +258,7 @@ class Studio:
                 return None
             if owner is not None:
                 owner.show_preview(a, name)
-            self.scene.update_thrust(
-                a, np.zeros(len(preview.thrusters)), np.zeros(len(preview.thrusters), bool)
-            )
+            self.scene.preview_layout(a)
         return a
 
     def drag_release(self, name: str, point_m: np.ndarray, owner=None) -> bool:
