@@ -102,6 +102,10 @@ class SceneView:
         self.scene = scene
         scene.set_up_direction("-z")
         scene.configure_default_lights(cast_shadow=False)
+        # No image-based lighting: viser's default environment map makes every lit pixel sample it, which
+        # on a software renderer (no GPU: most laptops' browsers in a VM, every CI) cut the frame rate from
+        # ~40 to 2-3 frames a second at 1280x800 (benchmarks/ui_latency.py); the default lights stay.
+        scene.configure_environment_map(hdri=None)
         self.vehicle = scene.add_frame("/vehicle", show_axes=False)
         self.axes = scene.add_frame("/vehicle/axes", axes_length=0.15, axes_radius=0.004)
         self._axis_labels = [
