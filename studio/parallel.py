@@ -14,10 +14,13 @@ while the same object is passed again, so a generation of an optimiser ships onl
 
 from __future__ import annotations
 
+import asyncio
 import logging
 import os
 from collections.abc import Callable, Sequence
 from typing import Any
+
+log = logging.getLogger(__name__)
 
 __all__ = ["SERIAL", "LOCAL", "Evaluator", "default_workers"]
 
@@ -113,8 +116,13 @@ class Evaluator:
             self._client.close()
             self._client = None
         if self._cluster is not None:
-            self._cluster.close()
-            self._cluster = None
+            cluster, self._cluster = self._cluster, None
+            try:
+                cluster.close()
+            except (UnboundLocalError, asyncio.CancelledError) as err:
+                # dask/distributed#8514 (open): sync() raises UnboundLocalError instead of the cancellation
+                # when its shutdown coroutine is cancelled; the cluster is down or ends with this process.
+                log.warning("the local Dask cluster did not close cleanly: %s: %s", type(err).__name__, err)
 
     # -- evaluation --------------------------------------------------------------------------------
     @property

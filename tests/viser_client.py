@@ -16,6 +16,7 @@ import viser
 import zstandard
 from viser import _messages as messages
 from websockets.sync.client import ClientConnection, connect
+from websockets.typing import Origin, Subprotocol
 
 __all__ = ["ViserClient", "subprotocol", "wait_for"]
 
@@ -42,7 +43,11 @@ class ViserClient:
         self, url: str, *, origin: str | None = None, open_timeout_s: float = 10.0, decode: bool = False
     ) -> None:
         self.connection: ClientConnection = connect(
-            url, origin=origin, subprotocols=[subprotocol()], open_timeout=open_timeout_s, max_size=None
+            url,
+            origin=Origin(origin) if origin is not None else None,
+            subprotocols=[Subprotocol(subprotocol())],
+            open_timeout=open_timeout_s,
+            max_size=None,
         )
         self.received = 0
         self.received_bytes = 0
@@ -127,6 +132,7 @@ class ViserClient:
         the gizmo the studio then puts on it (this tab's own scene)."""
         assert wait_for(lambda: self.gui_uuid("GuiDropdownMessage", "thruster") is not None, timeout_s)
         uuid = self.gui_uuid("GuiDropdownMessage", "thruster")
+        assert uuid is not None
         self.send(messages.GuiUpdateMessage(uuid=uuid, updates={"value": name}))
         gizmo = f"/vehicle/drag/{name}"
         assert wait_for(lambda: self.latest.get(("TransformControlsMessage", gizmo)) is not None, timeout_s)
@@ -138,7 +144,10 @@ class ViserClient:
         for p in positions:
             self.send(
                 messages.TransformControlsUpdateMessage(
-                    name=gizmo, wxyz=(1.0, 0.0, 0.0, 0.0), position=tuple(float(v) for v in p), owner=owner
+                    name=gizmo,
+                    wxyz=(1.0, 0.0, 0.0, 0.0),
+                    position=(float(p[0]), float(p[1]), float(p[2])),
+                    owner=owner,
                 )
             )
         self.send(messages.TransformControlsDragEndMessage(name=gizmo, owner=owner))

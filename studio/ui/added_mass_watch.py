@@ -35,7 +35,7 @@ class AddedMassWatch:
     when the result is in the cache and the open design should be analysed again.
     """
 
-    def __init__(self, show: Callable[[str], None], reanalyse: Callable[[str], None]) -> None:
+    def __init__(self, show: Callable[[str], None], reanalyse: Callable[[str], object]) -> None:
         self._show = show
         self._reanalyse = reanalyse
         self._lock = threading.Lock()

@@ -49,7 +49,9 @@ class DragQueue:
     """
 
     def __init__(
-        self, preview: Callable[[str, np.ndarray, int], object], release: Callable[[str, np.ndarray], object]
+        self,
+        preview: Callable[[str, np.ndarray, int, object], object],
+        release: Callable[[str, np.ndarray, object], object],
     ) -> None:
         self._preview = preview
         self._release = release

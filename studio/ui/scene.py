@@ -18,10 +18,12 @@ unchanged: the scene's up is −z.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 import trimesh
 import viser
+from trimesh.visual import ColorVisuals
 
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import Analysis
@@ -174,7 +176,8 @@ class SceneView:
         self._envelopes: list = []
         self._envelope_roots: list = []
         self._names: tuple[str, ...] = ()
-        self.on_thruster_click = None  # set by the studio: callable(client, thruster name)
+        #: Set by the studio: called with the clicking tab's client and the thruster's name.
+        self.on_thruster_click: Callable[[viser.ClientHandle, str], None] | None = None
 
     # ------------------------------------------------------------------ drawing
 
@@ -185,7 +188,7 @@ class SceneView:
         if key != self._hull_key:
             mesh = a.hull.mesh.copy()
             rgba = (*HULL_RGBA[:3], 255) if opaque_hull else HULL_RGBA
-            mesh.visual.face_colors = np.tile(rgba, (len(mesh.faces), 1))
+            mesh.visual = ColorVisuals(mesh, face_colors=np.tile(rgba, (len(mesh.faces), 1)))
             self.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
             size = float(a.hull.extents_m.max())
             self.grid.position = (
@@ -263,7 +266,9 @@ class SceneView:
         dirs = np.array([t.direction for t in d.thrusters], dtype=float)
         self.ducts.batched_positions = starts
         self.ducts.batched_wxyzs = np.array([duct_rotation(v) for v in dirs])
-        self.thrust_arrows.points = np.stack([starts, starts + ARROW_LENGTH_M * dirs], axis=1)
+        self.thrust_arrows.points = np.stack([starts, starts + ARROW_LENGTH_M * dirs], axis=1).astype(
+            np.float32
+        )
 
     def update_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         """Grow each thrust arrow with its thrust (pointing the way it pushes) and colour saturated ones."""
@@ -272,7 +277,9 @@ class SceneView:
         dirs = np.array([t.direction for t in d.thrusters], dtype=float)
         length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
         sign = np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None]
-        self.thrust_arrows.points = np.stack([starts, starts + sign * length[:, None] * dirs], axis=1)
+        self.thrust_arrows.points = np.stack([starts, starts + sign * length[:, None] * dirs], axis=1).astype(
+            np.float32
+        )
         self.thrust_arrows.colors = np.where(saturated[:, None], SATURATED_RGB, THRUST_RGB).astype(np.uint8)
         if self.ducts is not None and len(saturated) == len(self._names):
             self.ducts.batched_colors = np.array(
@@ -367,7 +374,7 @@ class SceneView:
                         self.scene.add_label(
                             f"{root}/tick-{axis_name}-{'pos' if value > 0 else 'neg'}",
                             f"{label} {value:+.1f} {unit}",
-                            position=tuple(tip),
+                            position=np.asarray(tip, dtype=float),
                             font_screen_scale=0.55,
                         )
                     )

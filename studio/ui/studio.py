@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import viser
+from viser._messages import LiteralColor
 
 from studio.errors import DesignError
 from studio.geometry.mesh_io import mesh_from_bytes
@@ -56,6 +57,10 @@ STEP_SIZES = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radian
 INITIAL_FOV_RAD = math.radians(75.0)
 
 _THRUSTER_FIELD = re.compile(r"thrusters\[(\d+)\]")
+
+
+#: The notification colour of a finding's severity.
+SEVERITY_COLOUR: dict[str, LiteralColor] = {"error": "red", "warning": "orange", "info": "blue"}
 
 
 class Studio:
@@ -163,6 +168,11 @@ class Studio:
             tab = self.tabs.pop(client.client_id, None)
         if tab is not None:
             tab.close()
+
+    @property
+    def url(self) -> str:
+        """The address of the studio's page (http://host:port)."""
+        return f"http://{self.server.get_host()}:{self.server.get_port()}"
 
     def tab(self, client_id: int) -> TabView:
         """The view of the browser tab ``client_id``."""
@@ -357,7 +367,9 @@ class Studio:
             size = float(self.session.analysis.hull.extents_m.max())
             at = np.asarray(self.live.x[0:3], dtype=float)
             start = at - (0.8 * size) * cur / speed + np.array([0.0, 0.0, -0.6 * size])
-            self.current_arrow.points = np.array([[start, start + 0.3 * size * cur / max(speed, 0.3)]])
+            self.current_arrow.points = np.array(
+                [[start, start + 0.3 * size * cur / max(speed, 0.3)]], dtype=np.float32
+            )
 
     def frame_initial_camera(self, a: Analysis) -> None:
         """Frame the vehicle for every tab that connects from now on (iso view, vehicle filling the view)."""
@@ -395,7 +407,7 @@ class Studio:
         self.target.visible = pose
         if pose:
             if not np.allclose(self.target.position, s["target_pos"]):
-                self.target.position = tuple(map(float, s["target_pos"]))
+                self.target.position = np.array(s["target_pos"], dtype=float)
             self.live.track(
                 np.array(s["target_pos"], dtype=float), np.radians(np.array(s["target_rpy"], dtype=float))
             )
@@ -424,7 +436,7 @@ class Studio:
         self._thrust_history.clear()
         self._notified.clear()
         with self.server.atomic():
-            self.trail.points = np.zeros((1, 2, 3))
+            self.trail.points = np.zeros((1, 2, 3), dtype=np.float32)
         names = self.session.design.thruster_names
         for tab in list(self.tabs.values()):
             tab.simulate.show_history(np.zeros((0, 7)), np.zeros((0, len(names))), names)
@@ -452,7 +464,7 @@ class Studio:
             return
         self.sim_set(drive="pose target", target_pos=[float(v) for v in self.target.position])
 
-    def _notify(self, kind: str, title: str, body: str, color: str) -> None:
+    def _notify(self, kind: str, title: str, body: str, color: LiteralColor) -> None:
         """Tell every tab, once per kind: a repeat updates the tab's note of that kind instead of adding one."""
         for tab in list(self.tabs.values()):
             tab.notify(kind, title, body, color)
@@ -467,7 +479,7 @@ class Studio:
             "diverged": frame.diverged,
         }
         names = [n for n, s in zip(m.thruster_names, frame.saturated) if s]
-        texts = {
+        texts: dict[str, tuple[str, str, LiteralColor]] = {
             "saturated": ("Thrusters saturated", f"at their limits: {', '.join(names)}", "orange"),
             "stall": (
                 "Beyond the stall angle",
@@ -524,7 +536,7 @@ class Studio:
     def _report_findings(self, frame: LiveFrame) -> None:
         """Show what the run found (a departure and its cause, open-loop instability) in every tab's Simulate
         panel, and notify each new one once (one note per kind, the latest replacing the one before)."""
-        findings = tuple(getattr(frame, "findings", ()) or ())
+        findings = frame.findings
         if not findings:
             return
         from studio.ui.panels.analysis import findings_html
@@ -538,8 +550,7 @@ class Studio:
             if key in self._notified:
                 continue
             self._notified.add(key)
-            colour = {"error": "red", "warning": "orange", "info": "blue"}[f.severity]
-            self._notify(f.code, f.code.replace("-", " ").capitalize(), f.text, colour)
+            self._notify(f.code, f.code.replace("-", " ").capitalize(), f.text, SEVERITY_COLOUR[f.severity])
 
     def close(self) -> None:
         """Stop the simulation, the drag worker, the scene thread and every tab's optimiser."""

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
+from viser._messages import LiteralColor
 
 from studio.errors import DesignError, shown
 from studio.io.presets import DEFAULT_PRESET, preset_path
@@ -49,7 +50,7 @@ class TabView:
         self.client = client
         self.selected: str | None = studio.session.design.thruster_names[0]
         self._pending_hull: tuple[str, bytes, Design] | None = None
-        self._notes: dict[str, object] = {}
+        self._notes: dict[str, viser.NotificationHandle] = {}
         self._built = False  # the browser may send a pick before every panel exists
         self.gizmo: viser.TransformControlsHandle | None = None
         self.highlight = client.scene.add_icosphere(
@@ -278,6 +279,8 @@ class TabView:
 
     def make_twin_mirror(self) -> None:
         name = self.selected
+        if name is None:
+            return
         twin: list[str] = []
 
         def change(design: Design) -> Design:
@@ -454,7 +457,7 @@ class TabView:
         title = f"{what}: {_plain_name(file_name)}" if file_name else what
         self.client.add_notification(title, described, color="red", auto_close_seconds=10.0)
 
-    def notify(self, kind: str, title: str, body: str, color: str) -> None:
+    def notify(self, kind: str, title: str, body: str, color: LiteralColor) -> None:
         """Show a notification of ``kind``; a later one of the same kind updates it instead of stacking."""
         note = self._notes.pop(kind, None)
         if note is not None and not note._impl.removed:

@@ -84,8 +84,6 @@ def studio(tmp_path_factory):
     server = guarded_server("127.0.0.1", 0)
     session = DesignSession(load_preset(), working_file=root / "work.yaml")
     st = Studio(server, session, presets_dir=presets, user_presets_dir=presets / "user")
-    st.url = f"http://127.0.0.1:{server.get_port()}"
-    st.preset_copy = presets
     yield st
     st.close()
     server.stop()

@@ -8,7 +8,7 @@ from .conftest import open_studio
 
 
 def test_compare_and_save_as_preset(page, studio) -> None:
-    presets = studio.preset_copy
+    presets = studio.presets_dir
     open_studio(page, studio)
     page.get_by_role("tab", name="Compare").click()
     page.get_by_role("checkbox", name="include simulated rows").uncheck()  # the static rows are enough here

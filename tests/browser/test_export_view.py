@@ -28,5 +28,5 @@ def test_download_yaml_loads_back_and_a_mesh_format_is_a_mesh(page, studio, tmp_
     assert loads(text, base_dir=PRESETS_DIR) == load_preset()
     stl = tmp_path / "v.stl"
     stl.write_bytes(_download(page, "stl"))
-    mesh = trimesh.load(stl)
+    mesh = trimesh.load_mesh(stl)
     assert mesh.volume > 0.013  # the 13.6 L hull plus thruster bodies

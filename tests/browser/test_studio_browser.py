@@ -60,7 +60,6 @@ def fresh(tmp_path):
         presets_dir=presets,
         user_presets_dir=presets / "user",
     )
-    st.url = f"http://127.0.0.1:{server.get_port()}"
     yield st
     st.close()
     server.stop()

@@ -95,7 +95,9 @@ class HullPanel:
     def read(self) -> dict:
         """Return the hull and mass fields as typed: shape, its dimensions, mass, CG or None."""
         shape = self.shape.value
-        dims = {k: float(self.dims[k].value) for k in SHAPE_FIELDS[shape] if k in self.dims}
+        dims: dict[str, float | str] = {
+            k: float(self.dims[k].value) for k in SHAPE_FIELDS[shape] if k in self.dims
+        }
         if "ends" in SHAPE_FIELDS[shape]:
             dims["ends"] = self.ends.value
         cg = tuple(float(v) for v in self.cg.value) if self.cg_given.value else None

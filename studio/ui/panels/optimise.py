@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import viser
+from viser._gui_handles import GuiProgressBarHandle  # not exported by viser 1.1.1's top level
 
 from studio.errors import DesignError
 from studio.optimize import (
@@ -99,7 +100,7 @@ class OptimizeControls:
     refinement: viser.GuiNumberHandle
     run: viser.GuiButtonHandle
     stop: viser.GuiButtonHandle
-    progress: viser.GuiProgressBarHandle
+    progress: GuiProgressBarHandle
     status: viser.GuiMarkdownHandle
     table: viser.GuiMarkdownHandle
     preview: viser.GuiCheckboxHandle
@@ -396,7 +397,7 @@ class OptimizePanel:
 
     def __init__(
         self,
-        server: viser.ViserServer,
+        server: viser.ViserServer | viser.ClientHandle,
         session: DesignSession,
         controls: OptimizeControls,
         *,
@@ -417,9 +418,19 @@ class OptimizePanel:
         #: How long to wait for a Dask scheduler to answer and have a worker (s).
         self._evaluator_timeout_s = 10.0
         c = controls
-        c.run.on_click(lambda _e: self.run())
-        c.stop.on_click(lambda _e: self.stop())
-        c.accept.on_click(lambda _e: self.accept())
+
+        @c.run.on_click
+        def _(_e) -> None:
+            self.run()  # its answer (started or not) is for callers from Python; the panel says why
+
+        @c.stop.on_click
+        def _(_e) -> None:
+            self.stop()
+
+        @c.accept.on_click
+        def _(_e) -> None:
+            self.accept()
+
         c.discard.on_click(lambda _e: self.discard())
         c.preview.on_update(lambda _e: self._show_preview())
 
@@ -500,6 +511,7 @@ class OptimizePanel:
             c.status.content = "Nothing to accept: run the optimiser first."
             return False
         base = outcome.base.design
+        best = outcome.result.best
 
         def change(current: Design) -> Design:
             if current != base:
@@ -508,7 +520,8 @@ class OptimizePanel:
                     "the open design changed since this run started; Discard and run "
                     "again on the current design",
                 )
-            return outcome.result.best.design
+            assert best is not None  # an outcome is kept only for a run that found a layout
+            return best.design
 
         try:
             self.session.edit(change, label=ACCEPT_LABEL)

@@ -19,7 +19,7 @@ if TYPE_CHECKING:
 __all__ = ["DRIVES", "SimulatePanel"]
 
 DRIVES = ("wrench, attitude held", "wrench, open loop", "pose target")
-_SECONDS = {"x": {"time": False}}
+_SECONDS: dict[str, uplot.Scale] = {"x": uplot.Scale(time=False)}
 
 
 def _plot(gui: viser.GuiApi, title: str, unit: str, labels: tuple[str, ...], colours: tuple[str, ...]):

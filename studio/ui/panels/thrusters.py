@@ -103,7 +103,7 @@ class ThrustersPanel:
             self.off_hull,
             "content",
             f"**{t.name} is {standoff * 1e3:.0f} mm off the hull** (more than {OFF_HULL_M * 1e3:.0f} mm)."
-            if far
+            if far and standoff is not None
             else "",
         )
         set_if_changed(self.off_hull, "visible", far)
