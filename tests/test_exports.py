@@ -433,7 +433,7 @@ def test_download_names_are_distinct_per_format_and_follow_the_design_name(paper
     import zipfile
 
     from studio.io.exports import export_file_name, export_files
-    from studio.ui.export_panel import export_file
+    from studio.ui.panels.export import export_file
 
     names = {fmt: export_file_name(paper.design.name, fmt) for fmt in EXPORT_FORMATS}
     assert len(set(names.values())) == len(EXPORT_FORMATS)

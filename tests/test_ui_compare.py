@@ -9,7 +9,7 @@ import pytest
 from studio.errors import DesignError
 from studio.io.design_yaml import load_design
 from studio.io.presets import PRESETS_DIR, load_preset, preset_files, preset_path
-from studio.ui.compare_panel import compare_markdown, save_as_preset
+from studio.ui.panels.compare import compare_markdown, save_as_preset
 
 
 def test_compare_markdown_puts_the_open_design_first() -> None:
@@ -38,7 +38,7 @@ def test_save_as_preset_writes_a_sourced_user_preset_and_refuses_bad_names(tmp_p
 
 def test_export_file_names_and_refuses_unknown_formats() -> None:
     from studio.io.exports import EXPORT_FORMATS
-    from studio.ui.export_panel import FORMAT_HELP, export_file
+    from studio.ui.panels.export import FORMAT_HELP, export_file
     from studio.vehicle.analysis import analyze
 
     a = analyze(load_preset())

@@ -217,6 +217,11 @@ class TabView:
         t = a.design.thrusters[a.design.thruster_names.index(name)]
         if name == self.selected:
             self.thrusters.show(t)
+        # The page applies a batch of panel-only messages at once, but one that also moves scene nodes
+        # waits for the next 3-D frame (on a software renderer, a few hundred ms while dragging): send the
+        # numbers on their own first, then the scene's part.
+        self.client.flush()
+        if name == self.selected:
             self.highlight.position = t.position_m
             self.label.position = tuple(np.array(t.position_m) + [0.0, 0.0, -0.06])
 
