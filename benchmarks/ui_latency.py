@@ -6,8 +6,11 @@ Starts a studio on the default preset, opens it in headless Debian chromium (sof
 picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, and prints
 - mouse move → verdict text change: the time from a pointer move on the gizmo until the floating verdict
   (always in view) shows the figures of the layout under the pointer (median and p90), at a designer's
-  pace (0.3 s between moves) and back to back (the next move as soon as the text changed). Targets on
-  this 2-core software-GL machine: ≤ 60 ms median at a designer's pace, ≤ 100 ms back to back;
+  pace (0.3 s between moves) and back to back (the next move as soon as the text changed), measured in
+  the page (from the pointer event the page received to the text's change, both on the page's clock) and
+  end to end (from Playwright sending the input to seeing the text, which adds the driver's round trip
+  and the wait for the page to take the input between software-rendered frames). Targets on this 2-core
+  software-GL machine: ≤ 60 ms median at a designer's pace, ≤ 100 ms back to back;
 - frames per second the page draws while dragging (target ≥ 20 FPS with the default vehicle);
 - the animation update rate: how often the vehicle node's pose changes in the page while the live
   simulation runs and a thruster is edited 4 times a second (target ≥ 20 Hz);
@@ -50,6 +53,12 @@ PROJECT = """([name, local]) => {
 }"""
 VERDICT = "() => [...document.querySelectorAll('.auv-verdict')].map((e) => e.textContent).join('\\n')"
 FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
+# Timestamps (page clock) of every pointer move and of every change inside the floating verdict.
+WATCH = """() => { window.__moves = []; window.__changes = [];
+  window.addEventListener('pointermove', () => window.__moves.push(performance.now()), true);
+  const box = document.querySelector('.auv-verdict').parentElement.parentElement;
+  new MutationObserver(() => window.__changes.push(performance.now())).observe(
+    box, {subtree: true, childList: true, characterData: true}); }"""
 COUNT_FRAMES = "() => { window.__frames = 0; const f = () => { window.__frames += 1; requestAnimationFrame(f); }; requestAnimationFrame(f); }"
 
 
@@ -104,6 +113,7 @@ def main() -> None:
             page.mouse.move(*start)
             page.evaluate(FRAMES, 2)
             page.mouse.down()
+            page.evaluate(WATCH)
             page.evaluate(COUNT_FRAMES)
             t_begin = time.perf_counter()
             latencies, unchanged = [], 0
@@ -125,16 +135,29 @@ def main() -> None:
                     page.wait_for_timeout(pause_s * 1e3)  # a designer's pace, not a wait for state
             fps = page.evaluate("() => window.__frames") / (time.perf_counter() - t_begin)
             page.mouse.up()
-            return sorted(latencies), fps, unchanged
+            # In the page: from each pointer event the page received to the next change of the verdict.
+            moves, changes = page.evaluate("() => [window.__moves, window.__changes]")
+            in_page = []
+            for t in moves[-args.moves :]:
+                later = [c for c in changes if c > t]
+                if later:
+                    in_page.append(later[0] - t)
+            return sorted(latencies), sorted(in_page), fps, unchanged
 
         for label, pause in (("at a designer's pace (0.3 s apart)", 0.3), ("back to back", 0.0)):
             studio.drags.wait_idle()
-            lat, fps, unchanged = drag(pause)
-            if lat:
+            lat, in_page, fps, unchanged = drag(pause)
+            if lat and in_page:
+
+                def p90(values: list[float]) -> float:
+                    return values[max(int(0.9 * len(values)) - 1, 0)]
+
                 print(
-                    f"mouse move → verdict text, {label}: median {statistics.median(lat):.0f} ms, "
-                    f"p90 {lat[max(int(0.9 * len(lat)) - 1, 0)]:.0f} ms over {len(lat)} moves "
-                    f"({unchanged} moves changed no figure); the page drew {fps:.1f} FPS while dragging"
+                    f"mouse move → verdict text, {label}: in the page (pointer event → text) median "
+                    f"{statistics.median(in_page):.0f} ms, p90 {p90(in_page):.0f} ms; end to end (input sent by "
+                    f"the driver → text seen) median {statistics.median(lat):.0f} ms, p90 {p90(lat):.0f} ms; "
+                    f"over {len(lat)} moves ({unchanged} changed no figure); the page drew {fps:.1f} FPS while "
+                    "dragging"
                 )
             else:
                 print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
