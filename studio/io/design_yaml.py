@@ -8,7 +8,6 @@ exact round trip. The schema is documented field by field in ``docs/design-schem
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Callable
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Any
 import yaml
 
 from studio.errors import DesignError, shown
+from studio.io.mapping import MISSING, MappingReader, as_number, as_vector
 from studio.io.yaml_text import read_yaml
 from studio.vehicle import catalog
 from studio.vehicle.design import (
@@ -41,7 +41,6 @@ from studio.vehicle.design import (
 
 __all__ = ["design_from_dict", "design_to_dict", "dumps", "load_design", "loads", "save_design"]
 
-_MISSING = object()
 #: libyaml's emitter when PyYAML was built with it: the studio autosaves on every drag, and the pure
 #: Python emitter takes ~20 ms for a design. Same safe representer, so the text is the same.
 _BASE_DUMPER = getattr(yaml, "CSafeDumper", yaml.SafeDumper)
@@ -61,109 +60,6 @@ def _represent_list(dumper: yaml.SafeDumper, data: list[Any]) -> yaml.Node:
 
 
 _DUMPER.add_representer(list, _represent_list)
-
-
-class _Section:
-    """A YAML mapping being read: typed getters that name the field, and an unknown-key check."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if not isinstance(data, dict):
-            raise DesignError(path, f"must be a mapping of keys to values, got {_kind(data)}")
-        self.data = data
-        self.path = path
-        self.used: set[str] = set()
-
-    def field(self, key: str) -> str:
-        return f"{self.path}.{key}" if self.path else key
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def raw(self, key: str, default: Any = _MISSING) -> Any:
-        self.used.add(key)
-        if key in self.data:
-            return self.data[key]
-        if default is _MISSING:
-            raise DesignError(self.field(key), "is missing (required)")
-        return default
-
-    def number(self, key: str, unit: str, default: Any = _MISSING) -> Any:
-        value = self.raw(key, default)
-        if value is default and default is not _MISSING:
-            return value
-        return _as_number(value, self.field(key), unit)
-
-    def vec3(self, key: str, unit: str, default: Any = _MISSING) -> Any:
-        value = self.raw(key, default)
-        if value is default and default is not _MISSING:
-            return value
-        return _as_vector(value, self.field(key), unit, 3)
-
-    def string(self, key: str, default: Any = _MISSING) -> Any:
-        value = self.raw(key, default)
-        if value is default and default is not _MISSING:
-            return value
-        if not isinstance(value, str):
-            raise DesignError(self.field(key), f"must be text, got {_kind(value)} {shown(value)}")
-        return value
-
-    def section(self, key: str, default: Any = _MISSING) -> _Section | None:
-        value = self.raw(key, default)
-        if value is default and default is not _MISSING:
-            return None
-        return _Section(value, self.field(key))
-
-    def items(self, key: str, default: Any = _MISSING) -> list[Any]:
-        value = self.raw(key, default)
-        if value is default and default is not _MISSING:
-            return []
-        if not isinstance(value, list):
-            raise DesignError(self.field(key), f"must be a list, got {_kind(value)}")
-        return value
-
-    def finish(self, allowed: tuple[str, ...] | None = None) -> None:
-        """Reject keys that were not read (typos, fields of another schema)."""
-        unknown = [k for k in self.data if k not in self.used]
-        if unknown:
-            known = allowed if allowed is not None else tuple(sorted(self.used))
-            raise DesignError(self.field(str(unknown[0])), f"unknown key; allowed here: {', '.join(known)}")
-
-
-def _kind(value: Any) -> str:
-    return {dict: "a mapping", list: "a list", str: "text", bool: "true/false", type(None): "nothing"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def _as_number(value: Any, path: str, unit: str) -> float:
-    if isinstance(value, bool) or value is None:
-        raise DesignError(path, f"must be a number in {unit}, got {_kind(value)}")
-    if isinstance(value, str):
-        head = value.strip().split()[0] if value.strip() else ""
-        try:
-            float(head)
-        except ValueError:
-            raise DesignError(path, f"must be a number in {unit}, got text {shown(value)}") from None
-        raise DesignError(
-            path,
-            f"must be a plain number in {unit}, got {shown(value)}: write the value in {unit} "
-            "without a unit (YAML reads it as text)",
-        )
-    if not isinstance(value, (int, float)):
-        raise DesignError(path, f"must be a number in {unit}, got {_kind(value)}")
-    try:
-        value = float(value)
-    except OverflowError:
-        raise DesignError(path, f"is too large a number for {unit} (beyond 1.8e308)") from None
-    if not math.isfinite(value):
-        raise DesignError(path, f"must be finite, got {shown(value)}")
-    return value
-
-
-def _as_vector(value: Any, path: str, unit: str, n: int) -> tuple[float, ...]:
-    if not isinstance(value, list) or len(value) != n:
-        raise DesignError(path, f"must be a list of {n} numbers in {unit}, got {shown(value)}")
-    return tuple(_as_number(v, f"{path}[{i}]", unit) for i, v in enumerate(value))
 
 
 def _build(path: str, factory: Callable[..., Any], **kwargs: Any) -> Any:
@@ -200,43 +96,41 @@ def _mesh_path(name: str, base_dir: Path, mesh_root: Path | None, field: str) ->
     return str(path)
 
 
-def _hull(s: _Section, base_dir: Path, mesh_root: Path | None = None) -> Hull:
-    shape = s.string("shape", "oval")
-    if shape not in SHAPE_FIELDS:
-        raise DesignError(s.field("shape"), f"must be one of {', '.join(SHAPE_FIELDS)}, got {shown(shape)}")
+def _hull(s: MappingReader, base_dir: Path, mesh_root: Path | None = None) -> Hull:
+    shape = s.text("shape", "oval", choices=SHAPE_FIELDS)
     kwargs: dict[str, Any] = {"shape": shape}
     for key in SHAPE_FIELDS[shape]:
         if key in _HULL_UNITS:
             kwargs[key] = s.number(key, _HULL_UNITS[key], None)
         elif key == "ends":
-            kwargs[key] = s.string(key, None)
+            kwargs[key] = s.text(key, None)
         elif key == "file":
-            name = s.string(key, None)
+            name = s.text(key, None)
             kwargs[key] = None if name is None else _mesh_path(name, base_dir, mesh_root, s.field(key))
-    kwargs["centre_m"] = s.vec3("centre_m", "m", (0.0, 0.0, 0.0))
+    kwargs["centre_m"] = s.vector("centre_m", 3, "m", (0.0, 0.0, 0.0))
     s.finish(("shape", *SHAPE_FIELDS[shape], "centre_m"))
     return _build(s.path, Hull, **kwargs)
 
 
-def _mass(s: _Section) -> MassSpec:
-    inertia = s.raw("inertia_kg_m2", None)
-    if inertia is not None:
-        if not isinstance(inertia, list) or len(inertia) != 3:
+def _mass(s: MappingReader) -> MassSpec:
+    rows = s.items("inertia_kg_m2", None, what="3×3 matrix (3 rows of 3) in kg·m²")
+    inertia = None
+    if rows is not None:
+        if len(rows) != 3:
             raise DesignError(
-                s.field("inertia_kg_m2"), f"must be a 3×3 matrix (3 rows of 3) in kg·m², got {shown(inertia)}"
+                s.field("inertia_kg_m2"), f"must be a 3×3 matrix (3 rows of 3) in kg·m², got {shown(rows)}"
             )
         inertia = tuple(
-            _as_vector(row, f"{s.field('inertia_kg_m2')}[{i}]", "kg·m²", 3) for i, row in enumerate(inertia)
+            as_vector(row, f"{s.field('inertia_kg_m2')}[{i}]", 3, "kg·m²") for i, row in enumerate(rows)
         )
     components = []
-    for i, item in enumerate(s.items("components", [])):
-        c = _Section(item, f"{s.field('components')}[{i}]")
+    for c in s.sections("components"):
         comp = _build(
             c.path,
             PointMass,
-            name=c.string("name"),
+            name=c.text("name"),
             mass_kg=c.number("mass_kg", "kg"),
-            position_m=c.vec3("position_m", "m"),
+            position_m=c.vector("position_m", 3, "m"),
         )
         c.finish(("name", "mass_kg", "position_m"))
         components.append(comp)
@@ -244,7 +138,7 @@ def _mass(s: _Section) -> MassSpec:
         s.path,
         MassSpec,
         mass_kg=s.number("mass_kg", "kg"),
-        centre_of_gravity_m=s.vec3("centre_of_gravity_m", "m", None),
+        centre_of_gravity_m=s.vector("centre_of_gravity_m", 3, "m", None),
         inertia_kg_m2=inertia,
         components=tuple(components),
     )
@@ -267,8 +161,8 @@ _THRUSTER_KEYS = (
 )
 
 
-def _thruster(s: _Section, supply_voltage_v: float | None = None) -> Thruster:
-    model_name = s.string("model", None)
+def _thruster(s: MappingReader, supply_voltage_v: float | None = None) -> Thruster:
+    model_name = s.text("model", None)
     fill: dict[str, float] = {}
     if model_name is not None:
         try:
@@ -301,23 +195,23 @@ def _thruster(s: _Section, supply_voltage_v: float | None = None) -> Thruster:
     }
     values = {}
     for key, unit in units.items():
-        default = fill.get(key, defaults.get(key, _MISSING))
-        if default is _MISSING and not s.has(key):
+        default = fill.get(key, defaults.get(key, MISSING))
+        if default is MISSING and not s.has(key):
             raise DesignError(
                 s.field(key),
                 "is missing (required unless a catalog model is given; known models: "
                 f"{', '.join(sorted(catalog.CATALOG))})",
             )
         values[key] = s.number(key, unit, default)
-    direction = s.vec3("direction", "(unit vector)")
+    direction = s.vector("direction", 3, "(unit vector)")
     thruster = _build(
         s.path,
         Thruster,
-        name=s.string("name"),
-        position_m=s.vec3("position_m", "m"),
+        name=s.text("name"),
+        position_m=s.vector("position_m", 3, "m"),
         direction=direction,
         model=model_name,
-        mount=s.string("mount", "external"),
+        mount=s.text("mount", "external"),
         propeller_diameter_m=s.number("propeller_diameter_m", "m", None),
         **values,
     )
@@ -325,7 +219,7 @@ def _thruster(s: _Section, supply_voltage_v: float | None = None) -> Thruster:
     return thruster
 
 
-def _electrical(s: _Section | None) -> Electrical:
+def _electrical(s: MappingReader | None) -> Electrical:
     if s is None:
         return Electrical()
     battery = None
@@ -334,13 +228,13 @@ def _electrical(s: _Section | None) -> Electrical:
         battery = _build(
             b.path,
             Battery,
-            name=b.string("name", "battery"),
+            name=b.text("name", "battery"),
             energy_wh=b.number("energy_wh", "Wh"),
             voltage_v=b.number("voltage_v", "V"),
             mass_kg=b.number("mass_kg", "kg"),
             volume_m3=b.number("volume_m3", "m³"),
-            position_m=b.vec3("position_m", "m", (0.0, 0.0, 0.0)),
-            mount=b.string("mount", "internal"),
+            position_m=b.vector("position_m", 3, "m", (0.0, 0.0, 0.0)),
+            mount=b.text("mount", "internal"),
         )
         b.finish(("name", "energy_wh", "voltage_v", "mass_kg", "volume_m3", "position_m", "mount"))
     electrical = _build(
@@ -354,27 +248,23 @@ def _electrical(s: _Section | None) -> Electrical:
     return electrical
 
 
-def _water(s: _Section | None) -> Water:
+def _water(s: MappingReader | None) -> Water:
     if s is None:
         return Water()
-    kind = s.string("kind", "fresh")
-    if kind not in ("fresh", "sea", "custom"):
-        raise DesignError(s.field("kind"), f"must be 'fresh', 'sea' or 'custom', got {shown(kind)}")
+    kind = s.text("kind", "fresh", choices=("fresh", "sea", "custom"))
     base = Water.of_kind(kind) if kind != "custom" else Water()
     water = _build(
         s.path,
         Water,
         kind=kind,
-        density_kg_m3=s.number(
-            "density_kg_m3", "kg/m³", base.density_kg_m3 if kind != "custom" else _MISSING
-        ),
+        density_kg_m3=s.number("density_kg_m3", "kg/m³", base.density_kg_m3 if kind != "custom" else MISSING),
         kinematic_viscosity_m2_s=s.number(
             "kinematic_viscosity_m2_s",
             "m²/s",
-            base.kinematic_viscosity_m2_s if kind != "custom" else _MISSING,
+            base.kinematic_viscosity_m2_s if kind != "custom" else MISSING,
         ),
         gravity_m_s2=s.number("gravity_m_s2", "m/s²", base.gravity_m_s2),
-        current_ned_m_s=s.vec3("current_ned_m_s", "m/s", base.current_ned_m_s),
+        current_ned_m_s=s.vector("current_ned_m_s", 3, "m/s", base.current_ned_m_s),
         max_depth_m=s.number("max_depth_m", "m", base.max_depth_m),
         surface_pressure_pa=s.number("surface_pressure_pa", "Pa", base.surface_pressure_pa),
     )
@@ -392,16 +282,14 @@ def _water(s: _Section | None) -> Water:
     return water
 
 
-def _coefficients(s: _Section | None) -> dict[str, float]:
+def _coefficients(s: MappingReader | None) -> dict[str, float]:
     if s is None:
         return {}
-    out = {}
-    for key in s.data:
-        out[str(key)] = s.number(str(key), "SI units")
-    return out
+    # Every key is a coefficient's name: Hydrodynamics refuses the names it does not know.
+    return {str(key): as_number(value, s.field(str(key)), "SI units") for key, value in s.data.items()}
 
 
-def _hydrodynamics(s: _Section | None) -> Hydrodynamics:
+def _hydrodynamics(s: MappingReader | None) -> Hydrodynamics:
     if s is None:
         return Hydrodynamics()
     groups = {
@@ -410,20 +298,12 @@ def _hydrodynamics(s: _Section | None) -> Hydrodynamics:
     table = None
     t = s.section("lift_drag", None)
     if t is not None:
-
-        def series(key: str) -> tuple[float, ...]:
-            values = t.items(key)
-            return tuple(
-                _as_number(v, f"{t.field(key)}[{i}]", "deg" if key == "alpha_deg" else "(dimensionless)")
-                for i, v in enumerate(values)
-            )
-
         table = _build(
             t.path,
             LiftDragTable,
-            alpha_deg=series("alpha_deg"),
-            lift_coefficient=series("lift_coefficient"),
-            drag_coefficient=series("drag_coefficient"),
+            alpha_deg=t.numbers("alpha_deg", "deg"),
+            lift_coefficient=t.numbers("lift_coefficient", "(dimensionless)"),
+            drag_coefficient=t.numbers("drag_coefficient", "(dimensionless)"),
             reference_area_m2=t.number("reference_area_m2", "m²", None),
         )
         t.finish(("alpha_deg", "lift_coefficient", "drag_coefficient", "reference_area_m2"))
@@ -432,24 +312,16 @@ def _hydrodynamics(s: _Section | None) -> Hydrodynamics:
     return hydro
 
 
-def _analysis(s: _Section | None) -> AnalysisSettings:
+def _analysis(s: MappingReader | None) -> AnalysisSettings:
     if s is None:
         return AnalysisSettings()
-    speeds = s.raw("speeds_m_s", None)
     kwargs: dict[str, Any] = {"reference_length_m": s.number("reference_length_m", "m", None)}
+    speeds = s.numbers("speeds_m_s", "m/s", None, what="speeds")
     if speeds is not None:
-        if not isinstance(speeds, list):
-            raise DesignError(s.field("speeds_m_s"), f"must be a list of speeds in m/s, got {shown(speeds)}")
-        kwargs["speeds_m_s"] = tuple(
-            _as_number(v, f"{s.field('speeds_m_s')}[{i}]", "m/s") for i, v in enumerate(speeds)
-        )
-    currents = s.raw("currents_m_s", None)
+        kwargs["speeds_m_s"] = speeds
+    currents = s.numbers("currents_m_s", "m/s", None, what="currents")
     if currents is not None:
-        if not isinstance(currents, list):
-            raise DesignError(s.field("currents_m_s"), f"must be a list of currents in m/s, got {currents!r}")
-        kwargs["currents_m_s"] = tuple(
-            _as_number(v, f"{s.field('currents_m_s')}[{i}]", "m/s") for i, v in enumerate(currents)
-        )
+        kwargs["currents_m_s"] = currents
     settings = _build(s.path, AnalysisSettings, **kwargs)
     s.finish(("reference_length_m", "speeds_m_s", "currents_m_s"))
     return settings
@@ -467,20 +339,13 @@ _STABILITY_KEYS = (
 )
 
 
-def _flag(s: _Section, key: str, default: bool) -> bool:
-    value = s.raw(key, default)
-    if not isinstance(value, bool):
-        raise DesignError(s.field(key), f"must be true or false, got {_kind(value)} {value!r}")
-    return value
-
-
-def _fin(s: _Section) -> Fin:
+def _fin(s: MappingReader) -> Fin:
     fin = _build(
         s.path,
         Fin,
-        name=s.string("name"),
-        position_m=s.vec3("position_m", "m"),
-        plane=s.string("plane"),
+        name=s.text("name"),
+        position_m=s.vector("position_m", 3, "m"),
+        plane=s.text("plane"),
         span_m=s.number("span_m", "m"),
         chord_m=s.number("chord_m", "m", None),
         area_m2=s.number("area_m2", "m²", None),
@@ -490,12 +355,10 @@ def _fin(s: _Section) -> Fin:
     return fin
 
 
-def _stability(s: _Section | None) -> StabilityInputs:
+def _stability(s: MappingReader | None) -> StabilityInputs:
     if s is None:
         return StabilityInputs()
-    fins = tuple(
-        _fin(_Section(item, f"{s.field('fins')}[{i}]")) for i, item in enumerate(s.items("fins", []))
-    )
+    fins = tuple(_fin(f) for f in s.sections("fins"))
     munk = None
     m = s.section("munk", None)
     if m is not None:
@@ -504,15 +367,15 @@ def _stability(s: _Section | None) -> StabilityInputs:
             MunkCoefficients,
             m_uwa_kg=m.number("M_uwa", "kg", None),
             n_uva_kg=m.number("N_uva", "kg", None),
-            source=m.string("source", ""),
+            source=m.text("source", ""),
         )
         m.finish(("M_uwa", "N_uva", "source"))
     inputs = _build(
         s.path,
         StabilityInputs,
         fins=fins,
-        lift_centre_of_pressure_m=s.vec3("lift_centre_of_pressure_m", "m", None),
-        lift_both_planes=_flag(s, "lift_both_planes", False),
+        lift_centre_of_pressure_m=s.vector("lift_centre_of_pressure_m", 3, "m", None),
+        lift_both_planes=s.flag("lift_both_planes", False),
         munk=munk,
         linear_damping_fade_s_m=s.number("linear_damping_fade_s_m", "s/m", 0.0),
         surge_drag_coefficient=s.number("surge_drag_coefficient", "(dimensionless)", None),
@@ -573,7 +436,7 @@ _TOP_KEYS = (
 def design_from_dict(data: Any, *, base_dir: str | Path = ".", mesh_root: str | Path | None = None) -> Design:
     """Build a Design from parsed YAML data; mesh paths resolve against ``base_dir`` and, when
     ``mesh_root`` is given (an uploaded design), must lie inside it."""
-    top = _Section(data, "")
+    top = MappingReader(data, "")
     version = top.raw("schema_version")
     if version != SCHEMA_VERSION:
         raise DesignError(
@@ -584,15 +447,11 @@ def design_from_dict(data: Any, *, base_dir: str | Path = ".", mesh_root: str | 
     hull = _hull(top.section("hull"), Path(base_dir), None if mesh_root is None else Path(mesh_root))
     mass = _mass(top.section("mass"))
     electrical = _electrical(top.section("electrical", None))
-    raw_thrusters = top.items("thrusters")
-    thrusters = tuple(
-        _thruster(_Section(item, f"thrusters[{i}]"), electrical.voltage_v)
-        for i, item in enumerate(raw_thrusters)
-    )
+    thrusters = tuple(_thruster(t, electrical.voltage_v) for t in top.sections("thrusters", required=True))
     design = Design(
-        name=top.string("name"),
-        description=top.string("description", ""),
-        body_origin=top.string("body_origin", "centre of the hull"),
+        name=top.text("name"),
+        description=top.text("description", ""),
+        body_origin=top.text("body_origin", "centre of the hull"),
         hull=hull,
         mass=mass,
         thrusters=thrusters,

@@ -14,10 +14,12 @@ only in these specs (converted where used).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import MISSING, dataclass, field, fields
-from typing import Any, Literal, get_args
+from typing import Any, Literal, TypeVar, get_args
 
 from studio.errors import DesignError, shown
+from studio.io.mapping import MappingReader, as_number, as_vector, as_whole, described
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.design import at_field
 
@@ -34,6 +36,7 @@ __all__ = [
 ]
 
 Vec3 = tuple[float, float, float]
+T = TypeVar("T")
 DirectionKind = Literal["free", "tangent", "normal", "axes", "cone"]
 ObjectiveKind = Literal["capacity", "sigma-min", "mix", "manoeuvre", "power"]
 DIRECTION_KINDS: tuple[str, ...] = get_args(DirectionKind)
@@ -50,18 +53,13 @@ SIX_AXES: tuple[Vec3, ...] = (
 )
 
 
-def _vec3(name: str, value: Any, unit: str = " (m)") -> Vec3:
-    try:
-        v = tuple(float(c) for c in value)
-    except (TypeError, ValueError):
-        raise DesignError(name, f"must be 3 numbers{unit}, got {shown(value)}") from None
-    if len(v) != 3 or not all(math.isfinite(c) for c in v):
-        raise DesignError(name, f"must be 3 finite numbers{unit}, got {shown(value)}")
-    return v  # type: ignore[return-value]
+def _vec3(name: str, value: Any, unit: str | None = "m") -> Vec3:
+    x, y, z = as_vector(value, name, 3, unit)
+    return (x, y, z)
 
 
 def _unit3(name: str, value: Any) -> Vec3:
-    v = _vec3(name, value, "")
+    v = _vec3(name, value, None)
     norm = math.sqrt(sum(c * c for c in v))
     if norm < 1e-9:
         raise DesignError(name, f"must not be zero-length, got {list(v)}")
@@ -79,11 +77,7 @@ def _corners(name: str, value: Any) -> tuple[Vec3, Vec3]:
 
 
 def _number(name: str, value: Any, *, low: float | None = None, low_open: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        raise DesignError(name, f"must be a finite number, got {shown(value)}")
-    if low is not None and (value <= low if low_open else value < low):
-        raise DesignError(name, f"must be {'>' if low_open else '≥'} {low:g}, got {shown(value)}")
-    return float(value)
+    return as_number(value, name, low=low, low_open=low_open)
 
 
 @dataclass(frozen=True)
@@ -132,8 +126,7 @@ class ThrusterGroup:
     model: str | None = None
 
     def __post_init__(self) -> None:
-        if isinstance(self.count, bool) or not isinstance(self.count, int) or self.count < 1:
-            raise DesignError("count", f"must be a whole number ≥ 1, got {shown(self.count)}")
+        as_whole(self.count, "count", low=1)
         if not isinstance(self.name, str) or not self.name.strip():
             raise DesignError("name", f"must be a non-empty name prefix, got {shown(self.name)}")
         if self.symmetric and self.centreline:
@@ -417,45 +410,49 @@ class SearchSettings:
             ("local_starts", 1),
             ("keep_best", 1),
         ):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise DesignError(name, f"must be a whole number ≥ {low}, got {shown(value)}")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise DesignError("seed", f"must be a whole number ≥ 0, got {shown(self.seed)}")
+            as_whole(getattr(self, name), name, low=low)
+        as_whole(self.seed, "seed", low=0)
         _number("tolerance", self.tolerance, low=0.0)
 
 
-def _build(cls: type, data: Any, where: str, nested: dict[str, Any] | None = None) -> Any:
-    """Build dataclass ``cls`` from a YAML mapping, refusing unknown keys, errors prefixed with ``where``."""
-    if not isinstance(data, dict):
-        raise DesignError(where, f"must be a mapping, got {type(data).__name__}")
-    known = {f.name for f in fields(cls)}
-    unknown = sorted(set(data) - known)
-    if unknown:
-        raise DesignError(
-            f"{where}.{unknown[0]}", f"is not a field of {cls.__name__}; known: {', '.join(sorted(known))}"
-        )
-    kwargs = dict(data)
-    for key, conv in (nested or {}).items():
-        if key in kwargs:
-            kwargs[key] = conv(kwargs[key], f"{where}.{key}")
-    for key, value in kwargs.items():
-        if isinstance(value, list):
-            kwargs[key] = tuple(tuple(v) if isinstance(v, list) else v for v in value)
-    required = [f.name for f in fields(cls) if f.default is MISSING and f.default_factory is MISSING]
-    missing = [name for name in required if name not in kwargs]
-    if missing:
-        raise DesignError(
-            f"{where}.{missing[0]}", f"is required ({cls.__name__} needs {', '.join(required)})"
-        )
+def _build(
+    cls: type[T], data: Any, where: str, nested: dict[str, Callable[[Any, str], Any]] | None = None
+) -> T:
+    """Build dataclass ``cls`` from a YAML mapping, refusing unknown keys, errors prefixed with ``where``.
+
+    The mapping's keys are the dataclass's fields; ``nested`` converts the fields that hold other
+    mappings or lists of them. The dataclass checks the values itself (it is built from code too).
+    """
+    r = MappingReader(data, where)
+    names = [f.name for f in fields(cls)]  # type: ignore[arg-type]  # cls is a dataclass
+    r.finish(names, owner=cls.__name__)
+    required = [
+        f.name
+        for f in fields(cls)  # type: ignore[arg-type]
+        if f.default is MISSING and f.default_factory is MISSING
+    ]
+    kwargs: dict[str, Any] = {}
+    for name in names:
+        if not r.has(name):
+            if name in required:
+                raise DesignError(
+                    r.field(name), f"is missing (required: {cls.__name__} needs {', '.join(required)})"
+                )
+            continue
+        value = r.raw(name)
+        if nested and name in nested:
+            value = nested[name](value, r.field(name))
+        elif isinstance(value, list):
+            value = tuple(tuple(v) if isinstance(v, list) else v for v in value)
+        kwargs[name] = value
     with at_field(where):
         return cls(**kwargs)
 
 
-def _list(conv):
-    def build(data: Any, where: str) -> tuple:
+def _list(conv: Callable[[Any, str], T]) -> Callable[[Any, str], tuple[T, ...]]:
+    def build(data: Any, where: str) -> tuple[T, ...]:
         if not isinstance(data, list):
-            raise DesignError(where, f"must be a list, got {type(data).__name__}")
+            raise DesignError(where, f"must be a list, got {described(data)}")
         return tuple(conv(item, f"{where}[{i}]") for i, item in enumerate(data))
 
     return build

@@ -21,6 +21,7 @@ import numpy as np
 
 from studio.errors import DesignError, shown
 from studio.io.design_yaml import design_to_dict, load_design
+from studio.io.mapping import MappingReader, as_number, as_whole, described, is_number, join_path
 from studio.io.presets import preset_path
 from studio.io.yaml_text import read_yaml_file
 from studio.sweep.metrics import METRIC_COLUMNS
@@ -169,22 +170,10 @@ class Variant:
 _SEGMENT = re.compile(r"([^.\[\]\s]+)((?:\[\d+\])*)")
 
 
-def _kind(value: Any) -> str:
-    return {dict: "a mapping", list: "a list", str: "text", bool: "true/false", type(None): "nothing"}.get(
-        type(value), type(value).__name__
-    )
-
-
-def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
-
-
 def _parse_path(text: Any, where: str) -> tuple[str | int, ...]:
     """Split ``hull.length_m`` / ``thrusters[2].position_m[0]`` into keys and indices."""
     if not isinstance(text, str) or not text.strip():
-        raise DesignError(
-            where, f"must be a field path such as hull.length_m, got {_kind(text)} {shown(text)}"
-        )
+        raise DesignError(where, f"must be a field path such as hull.length_m, got {described(text)}")
     out: list[str | int] = []
     for part in text.strip().split("."):
         m = _SEGMENT.fullmatch(part)
@@ -202,7 +191,7 @@ def _parse_path(text: Any, where: str) -> tuple[str | int, ...]:
 def _path_text(path: Sequence[str | int]) -> str:
     text = ""
     for p in path:
-        text += f"[{p}]" if isinstance(p, int) else (f".{p}" if text else p)
+        text = join_path(text, p)
     return text
 
 
@@ -213,13 +202,13 @@ def _resolve(data: Any, path: tuple[str | int, ...], where: str) -> float:
         here = _path_text(path[:depth]) or "the design"
         if isinstance(key, int):
             if not isinstance(node, list):
-                raise DesignError(where, f"{here} is {_kind(node)}, not a list: [{key}] does not apply")
+                raise DesignError(where, f"{here} is {described(node)}, not a list: [{key}] does not apply")
             if key >= len(node):
                 raise DesignError(where, f"{here} has {len(node)} item(s); index [{key}] is out of range")
             node = node[key]
         else:
             if not isinstance(node, dict):
-                raise DesignError(where, f"{here} is {_kind(node)}, not a mapping: .{key} does not apply")
+                raise DesignError(where, f"{here} is {described(node)}, not a mapping: .{key} does not apply")
             if key not in node:
                 raise DesignError(
                     where,
@@ -227,96 +216,39 @@ def _resolve(data: Any, path: tuple[str | int, ...], where: str) -> float:
                     "field must be given in the base design",
                 )
             node = node[key]
-    if not _is_number(node):
+    if not is_number(node):
         raise DesignError(
             where,
-            f"{_path_text(path)} holds {_kind(node)} {shown(node)}, not a number; only numeric "
-            "fields can be swept",
+            f"{_path_text(path)} holds {described(node)}, not a number; only numeric fields can be swept",
         )
     return float(node)
 
 
-class _Reader:
-    """A spec mapping being read: typed getters that name the field, and an unknown-key check."""
-
-    def __init__(self, data: Any, path: str) -> None:
-        if not isinstance(data, dict):
-            raise DesignError(path, f"must be a mapping of keys to values, got {_kind(data)}")
-        self.data = data
-        self.path = path
-
-    def field(self, key: str) -> str:
-        return f"{self.path}.{key}" if self.path else key
-
-    def has(self, key: str) -> bool:
-        return key in self.data
-
-    def finish(self, allowed: Sequence[str]) -> None:
-        for key in self.data:
-            if key not in allowed:
-                raise DesignError(self.field(str(key)), f"unknown key; allowed here: {', '.join(allowed)}")
-
-    def number(self, key: str) -> float:
-        value = self.data.get(key)
-        if not _is_number(value) or not math.isfinite(value):
-            raise DesignError(self.field(key), f"must be a finite number, got {_kind(value)} {shown(value)}")
-        return float(value)
-
-    def whole(self, key: str, low: int) -> int:
-        value = self.data.get(key)
-        if not isinstance(value, int) or isinstance(value, bool):
-            raise DesignError(self.field(key), f"must be a whole number, got {_kind(value)} {shown(value)}")
-        if value < low:
-            raise DesignError(self.field(key), f"must be ≥ {low}, got {value}")
-        return value
-
-    def text(self, key: str, default: str | None = None) -> str:
-        if key not in self.data and default is not None:
-            return default
-        value = self.data.get(key)
-        if not isinstance(value, str) or (default is None and not value.strip()):
-            raise DesignError(self.field(key), f"must be text, got {_kind(value)} {shown(value)}")
-        return value
-
-
-def _values(r: _Reader, key: str, *, whole: bool, low: int | None = None, high: int | None = None) -> tuple:
-    raw = r.data[key]
+def _values(
+    r: MappingReader, key: str, *, whole: bool, low: int | None = None, high: int | None = None
+) -> tuple[float, ...] | tuple[int, ...]:
     where = r.field(key)
-    if not isinstance(raw, list):
-        raise DesignError(where, f"must be a list of values, got {_kind(raw)} {shown(raw)}")
+    raw = r.items(key, what="list of values")
     if not raw:
         raise DesignError(where, "needs at least one value")
-    out = []
-    for i, v in enumerate(raw):
-        if whole:
-            if not isinstance(v, int) or isinstance(v, bool):
-                raise DesignError(f"{where}[{i}]", f"must be a whole number, got {_kind(v)} {shown(v)}")
-            if not low <= v <= high:
-                raise DesignError(f"{where}[{i}]", f"must be within {low} … {high}, got {v}")
-            out.append(int(v))
-        else:
-            if not _is_number(v) or not math.isfinite(v):
-                raise DesignError(f"{where}[{i}]", f"must be a finite number, got {_kind(v)} {shown(v)}")
-            out.append(float(v))
-    return tuple(out)
+    if whole:
+        return tuple(as_whole(v, f"{where}[{i}]", low=low, high=high) for i, v in enumerate(raw))
+    return tuple(as_number(v, f"{where}[{i}]") for i, v in enumerate(raw))
 
 
 def _range(
-    r: _Reader, key: str, mode: str, *, whole: bool, low: int | None = None, high: int | None = None
+    r: MappingReader, key: str, mode: str, *, whole: bool, low: int | None = None, high: int | None = None
 ) -> SweepRange:
-    s = _Reader(r.data[key], r.field(key))
+    s = r.section(key)
     if whole:
         s.finish(("min", "max"))
-        lo, hi = s.whole("min", low), s.whole("max", low)
-        if hi > high:
+        lo, hi = s.whole("min", low=low), s.whole("max", low=low)
+        if high is not None and hi > high:
             raise DesignError(s.field("max"), f"must be ≤ {high} (the base design's thrusters), got {hi}")
         if hi < lo:
             raise DesignError(s.field("max"), f"must be ≥ min ({lo}), got {hi}")
         return SweepRange(float(lo), float(hi))
     s.finish(("min", "max", "steps"))
-    for k in ("min", "max"):
-        if not s.has(k):
-            raise DesignError(s.field(k), "is missing (required)")
     lo, hi = s.number("min"), s.number("max")
     if hi <= lo:
         raise DesignError(
@@ -325,7 +257,7 @@ def _range(
     if mode == "grid":
         if not s.has("steps"):
             raise DesignError(s.field("steps"), "is missing: a grid needs the number of evenly spaced values")
-        return SweepRange(lo, hi, s.whole("steps", 2))
+        return SweepRange(lo, hi, s.whole("steps", low=2))
     if s.has("steps"):
         raise DesignError(
             s.field("steps"), "applies to grid mode only; random mode draws uniformly from [min, max]"
@@ -333,58 +265,58 @@ def _range(
     return SweepRange(lo, hi)
 
 
-def _variable(data: Any, where: str, mode: str, base: dict[str, Any]) -> SweepVariable:
-    r = _Reader(data, where)
-    kind = r.text("kind", "field")
-    if kind not in KINDS:
-        raise DesignError(r.field("kind"), f"must be one of {', '.join(KINDS)}, got {shown(kind)}")
+def _thruster_names(r: MappingReader, base: dict[str, Any]) -> tuple[str, ...]:
+    """Return the thruster names a thruster_angle variable turns, each one of the base design's, once."""
+    names = [t["name"] for t in base["thrusters"]]
+    raw = r.raw("thrusters", None)
+    if not isinstance(raw, list) or not raw:
+        raise DesignError(
+            r.field("thrusters"),
+            f"must be a non-empty list of thruster names (the base design has "
+            f"{', '.join(names)}), got {described(raw)}",
+        )
+    for i, n in enumerate(raw):
+        if n not in names:
+            raise DesignError(
+                f"{r.field('thrusters')}[{i}]",
+                f"names no thruster of the base design: {shown(n)} (it has {', '.join(names)})",
+            )
+        if n in raw[:i]:
+            raise DesignError(f"{r.field('thrusters')}[{i}]", f"lists {shown(n)} twice")
+    return tuple(raw)
+
+
+def _variable(r: MappingReader, mode: str, base: dict[str, Any]) -> SweepVariable:
+    var_kind = r.text("kind", "field", choices=KINDS)
     n_thrusters = len(base["thrusters"])
-    if kind == "field":
+    extra: dict[str, Any]
+    if var_kind == "field":
         r.finish(("kind", "name", "field", "values", "range"))
         if not r.has("field"):
             raise DesignError(
                 r.field("field"), "is missing: name the design field to sweep, e.g. hull.length_m"
             )
-        path = _parse_path(r.data["field"], r.field("field"))
+        path = _parse_path(r.raw("field"), r.field("field"))
         _resolve(base, path, r.field("field"))
-        extra: dict[str, Any] = {"field": _path_text(path), "path": path}
+        extra = {"field": _path_text(path), "path": path}
         default_name = _path_text(path)
         values_key, range_key, whole = "values", "range", False
-    elif kind == "thruster_angle":
+    elif var_kind == "thruster_angle":
         r.finish(("kind", "name", "thrusters", "axis", "mirror", "values_deg", "range_deg"))
-        names = [t["name"] for t in base["thrusters"]]
-        raw = r.data.get("thrusters")
-        if not isinstance(raw, list) or not raw:
-            raise DesignError(
-                r.field("thrusters"),
-                f"must be a non-empty list of thruster names (the base design has "
-                f"{', '.join(names)}), got {_kind(raw)} {shown(raw)}",
-            )
-        for i, n in enumerate(raw):
-            if n not in names:
-                raise DesignError(
-                    f"{r.field('thrusters')}[{i}]",
-                    f"names no thruster of the base design: {shown(n)} (it has {', '.join(names)})",
-                )
-            if n in raw[:i]:
-                raise DesignError(f"{r.field('thrusters')}[{i}]", f"lists {shown(n)} twice")
-        axis = r.data.get("axis")
+        thrusters = _thruster_names(r, base)
+        axis = r.raw("axis", None)
         if axis not in AXES:
             raise DesignError(
                 r.field("axis"), f"must be one of {', '.join(AXES)} (a body axis), got {shown(axis)}"
             )
-        mirror = r.data.get("mirror", False)
-        if not isinstance(mirror, bool):
-            raise DesignError(
-                r.field("mirror"), f"must be true or false, got {_kind(mirror)} {shown(mirror)}"
-            )
+        mirror = r.flag("mirror", False)
         if mirror and axis == "y":
             raise DesignError(
                 r.field("mirror"),
                 "a turn about y already keeps port/starboard symmetry; mirror "
                 "(the opposite angle where y < 0) applies to axes x and z",
             )
-        extra = {"thrusters": tuple(raw), "axis": axis, "mirror": mirror}
+        extra = {"thrusters": thrusters, "axis": axis, "mirror": mirror}
         default_name = f"angle_{axis}_deg"
         values_key, range_key, whole = "values_deg", "range_deg", False
     else:
@@ -405,13 +337,13 @@ def _variable(data: Any, where: str, mode: str, base: dict[str, Any]) -> SweepVa
         extra["values"] = _values(r, values_key, whole=whole, **limits)
     else:
         extra["value_range"] = _range(r, range_key, mode, whole=whole, **limits)
-    name = r.text("name") if r.has("name") else default_name
+    name = r.text("name", default_name, nonempty=True)
     if name in _RESERVED:
         raise DesignError(
-            r.field("name") if r.has("name") else where,
+            r.field("name") if r.has("name") else r.path,
             f"column name {shown(name)} is taken by a result column; give the variable another name",
         )
-    return SweepVariable(kind=kind, name=name, **extra)
+    return SweepVariable(kind=var_kind, name=name, **extra)  # type: ignore[arg-type]  # checked: in KINDS
 
 
 _TOP_KEYS = ("name", "description", "base", "mode", "samples", "seed", "variables")
@@ -421,7 +353,7 @@ def _base(value: Any, base_dir: Path) -> Design:
     if not isinstance(value, str) or not value.strip():
         raise DesignError(
             "base",
-            f"must name a preset (e.g. paper-oval-hover) or a design file, got {_kind(value)} {shown(value)}",
+            f"must name a preset (e.g. paper-oval-hover) or a design file, got {described(value)}",
         )
     if value.endswith((".yaml", ".yml")):
         path = base_dir / value
@@ -441,35 +373,30 @@ def sweep_spec_from_dict(data: Any, base_dir: str | Path = ".") -> SweepSpec:
 
     Raises DesignError naming the field path (``variables[2].values``) for anything that does not fit.
     """
-    top = _Reader(data, "")
+    top = MappingReader(data, "")
     top.finish(_TOP_KEYS)
     if not top.has("base"):
         raise DesignError("base", "is missing: name a preset (e.g. paper-oval-hover) or a design file")
-    design = _base(top.data["base"], Path(base_dir))
-    mode = top.text("mode", "grid")
-    if mode not in MODES:
-        raise DesignError("mode", f"must be one of {', '.join(MODES)}, got {shown(mode)}")
+    base_name = top.raw("base")
+    design = _base(base_name, Path(base_dir))
+    mode = top.text("mode", "grid", choices=MODES)
     samples = seed = None
     if mode == "random":
         if not top.has("samples"):
             raise DesignError("samples", "is missing: random mode needs the number of variants to draw")
-        samples = top.whole("samples", 1)
-        if samples > MAX_VARIANTS:
-            raise DesignError("samples", f"must be at most {MAX_VARIANTS}, got {samples}")
-        seed = top.whole("seed", 0) if top.has("seed") else 0
+        samples = top.whole("samples", low=1, high=MAX_VARIANTS)
+        seed = top.whole("seed", 0, low=0)
     else:
         for key in ("samples", "seed"):
             if top.has(key):
                 raise DesignError(
                     key, "applies to random mode only (mode: random); a grid takes every combination"
                 )
-    raw = top.data.get("variables")
+    raw = top.raw("variables", None)
     if not isinstance(raw, list) or not raw:
-        raise DesignError(
-            "variables", f"must be a non-empty list of variables, got {_kind(raw)} {shown(raw)}"
-        )
+        raise DesignError("variables", f"must be a non-empty list of variables, got {described(raw)}")
     base = design_to_dict(design)
-    variables = tuple(_variable(item, f"variables[{i}]", mode, base) for i, item in enumerate(raw))
+    variables = tuple(_variable(r, mode, base) for r in top.sections("variables"))
     seen: dict[str, int] = {}
     counts = 0
     for i, v in enumerate(variables):
@@ -484,9 +411,9 @@ def sweep_spec_from_dict(data: Any, base_dir: str | Path = ".") -> SweepSpec:
             if counts > 1:
                 raise DesignError(f"variables[{i}].kind", "only one thruster_count variable may be given")
     spec = SweepSpec(
-        base=top.data["base"],
+        base=base_name,
         base_design=design,
-        mode=mode,
+        mode=mode,  # type: ignore[arg-type]  # checked: in MODES
         variables=variables,
         samples=samples,
         seed=seed,
