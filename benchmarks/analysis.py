@@ -24,9 +24,9 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-from studio.io.presets import load_preset  # noqa: E402
-from studio.vehicle.analysis import analyze  # noqa: E402
-from studio.vehicle.design import Thruster  # noqa: E402
+from studio.io.presets import load_preset
+from studio.vehicle.analysis import analyze
+from studio.vehicle.design import Thruster
 
 
 def ring_layout(n: int) -> tuple[Thruster, ...]:

@@ -21,10 +21,10 @@ from pathlib import Path
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import yaml  # noqa: E402
+import yaml
 
-from studio.io.presets import load_preset  # noqa: E402
-from studio.optimize import (  # noqa: E402
+from studio.io.presets import load_preset
+from studio.optimize import (
     LayoutProblem,
     Objective,
     SearchSettings,
@@ -32,8 +32,8 @@ from studio.optimize import (  # noqa: E402
     optimize_layout,
     problem_from_dict,
 )
-from studio.parallel import LOCAL, SERIAL, Evaluator  # noqa: E402
-from studio.vehicle.catalog import lookup  # noqa: E402
+from studio.parallel import LOCAL, SERIAL, Evaluator
+from studio.vehicle.catalog import lookup
 
 ROOT = Path(__file__).resolve().parent.parent
 

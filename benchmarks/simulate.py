@@ -24,14 +24,14 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from studio.io.presets import load_preset  # noqa: E402
-from studio.sim.batch import preview_batch  # noqa: E402
-from studio.sim.integrator import initial_state, run_open_loop  # noqa: E402
-from studio.sim.model import SimModel  # noqa: E402
-from studio.sim.simulate import simulate  # noqa: E402
-from studio.vehicle.analysis import analyze  # noqa: E402
+from studio.io.presets import load_preset
+from studio.sim.batch import preview_batch
+from studio.sim.integrator import initial_state, run_open_loop
+from studio.sim.model import SimModel
+from studio.sim.simulate import simulate
+from studio.vehicle.analysis import analyze
 
 
 def _best(fn, repeat: int) -> tuple[float, float]:

@@ -29,12 +29,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from viser import _messages as messages  # noqa: E402
+from viser import _messages as messages
 
-from studio.io.design_yaml import load_design  # noqa: E402
-from studio.io.presets import preset_path  # noqa: E402
-from tests.served import ServedStudio  # noqa: E402
-from tests.viser_client import ViserClient, wait_for  # noqa: E402
+from studio.io.design_yaml import load_design
+from studio.io.presets import preset_path
+from tests.served import ServedStudio
+from tests.viser_client import ViserClient, wait_for
 
 
 def rss_mb(pid: int) -> float:

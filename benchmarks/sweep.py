@@ -22,14 +22,14 @@ import time
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from studio.io.presets import DEFAULT_PRESET, load_preset  # noqa: E402
-from studio.optimize.problem import LayoutProblem, Objective, ThrusterGroup  # noqa: E402
-from studio.optimize.search import energy, prepare  # noqa: E402
-from studio.parallel import LOCAL, SERIAL, Evaluator  # noqa: E402
-from studio.sweep import run_sweep, sweep_spec_from_dict  # noqa: E402
-from studio.vehicle.hull_model import clear_hull_cache  # noqa: E402
+from studio.io.presets import DEFAULT_PRESET, load_preset
+from studio.optimize.problem import LayoutProblem, Objective, ThrusterGroup
+from studio.optimize.search import energy, prepare
+from studio.parallel import LOCAL, SERIAL, Evaluator
+from studio.sweep import run_sweep, sweep_spec_from_dict
+from studio.vehicle.hull_model import clear_hull_cache
 
 FRONT = ["h-front-starboard", "h-front-port"]
 

@@ -14,12 +14,13 @@ while the same object is passed again, so a generation of an optimiser ships onl
 
 from __future__ import annotations
 
+import itertools
 import logging
 import os
 from collections.abc import Callable, Sequence
 from typing import Any
 
-__all__ = ["SERIAL", "LOCAL", "Evaluator", "default_workers"]
+__all__ = ["LOCAL", "SERIAL", "Evaluator", "default_workers"]
 
 SERIAL = "serial"
 LOCAL = "local"
@@ -149,7 +150,7 @@ class Evaluator:
         shared = self._scattered[1]
         n_chunks = min(len(items), CHUNKS_PER_WORKER * self.n_workers)
         bounds = [round(i * len(items) / n_chunks) for i in range(n_chunks + 1)]
-        chunks = [items[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        chunks = [items[a:b] for a, b in itertools.pairwise(bounds) if b > a]
         futures = client.map(_run_chunk, [fn] * len(chunks), [shared] * len(chunks), chunks, pure=False)
         results: list[Any] = []
         for chunk in client.gather(futures):

@@ -258,7 +258,7 @@ def test_offset_surge_thrusters_cannot_avoid_pitch() -> None:
     # The same thrusters 0.05 m below the origin: every newton of surge brings 0.05 N·m of pitch
     # (M = r_z d_x), so M ≡ 0.05 X. Minimising (5 − X)² + (0.05 X / L)² over X gives
     # X = 5 / (1 + (0.05/L)²): neither surge nor the zero pitch command can be followed exactly.
-    positions = HORIZONTAL_POSITIONS_M + [0.0, 0.0, 0.05]
+    positions = HORIZONTAL_POSITIONS_M + np.array([0.0, 0.0, 0.05])
     B = layout_b(positions, HORIZONTAL_DIRECTIONS)
     alloc = BoundedAllocator.from_layout(
         B, np.full(4, -REVERSE_N), np.full(4, FORWARD_N), reference_length_m=L_REF_M
@@ -511,9 +511,9 @@ def test_result_is_read_only() -> None:
         TWIN_B, [-REVERSE_N] * 2, [FORWARD_N] * 2, reference_length_m=L_REF_M
     )
     result = alloc.allocate([1.0, 0, 0, 0, 0, 0])
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         result.thrust_n[0] = 0.0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         alloc.hessian[0, 0] = 0.0
     assert REACH_REL_TOL == 1e-9
 

@@ -140,7 +140,7 @@ def test_n_minus_one_of_the_paper_layout(paper) -> None:
         assert loss.rank == 6 and loss.lost_dofs == ()
         assert 0.0 < loss.worst_capacity_ratio < 1.0
         if loss.name.startswith("h-"):
-            assert 0.3 < loss.worst_capacity_ratio
+            assert loss.worst_capacity_ratio > 0.3
     # Losing one of the two pitch thrusters leaves the remaining verticals: the top pair's lever arm
     # (0.12 m) for pitch, so at least half the pitch capacity goes.
     top = next(loss for loss in paper.n_minus_one if loss.name == "v-top-front")
@@ -170,7 +170,7 @@ def test_heavy_hull_reports_foam() -> None:
 
 def test_json_has_the_documented_keys(paper) -> None:
     d = paper.to_dict()
-    assert JSON_KEYS <= set(d)
+    assert set(d) >= JSON_KEYS
     assert set(d["max_wrench"]) == set(DOF_NAMES)
     assert set(d["centre_of_thrust_m"]) == {"surge", "sway", "heave"}
     assert np.array(d["added_mass"]).shape == (6, 6)

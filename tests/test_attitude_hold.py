@@ -228,7 +228,7 @@ def test_ideal_thrust_is_the_papers_1dof_model() -> None:
     axis, so surge is not coupled to pitch), the full model with ideal thrust is it, to 1e-6 m/s."""
     for design, tol in ((_neutral_on_axis(), 1e-6), (load_preset(), 1e-5)):
         a = analyze(design)
-        t, u, x = SurgeModel.from_analysis(a).simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=30.0)
+        _, u, _ = SurgeModel.from_analysis(a).simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=30.0)
         run = simulate(
             a,
             duration_s=30.0,
@@ -291,7 +291,7 @@ def test_cli_ideal_thrust_and_the_quaternion_in_json(tmp_path) -> None:
     q = np.array(d["attitude_quaternion_wxyz"])
     assert q.shape == (3001, 4) and np.allclose(np.linalg.norm(q, axis=1), 1.0)
     assert len(d["attitude_error_rad"]) == 3001 and max(d["attitude_error_rad"]) < 1e-6
-    t, u, _ = SurgeModel.from_analysis(analyze(_neutral_on_axis())).simulate(
+    _, u, _ = SurgeModel.from_analysis(analyze(_neutral_on_axis())).simulate(
         thrust_n=1.5, current_m_s=-0.4, duration_s=30.0
     )
     assert abs(np.array(d["velocity_body"])[:, 0] - u).max() < 1e-6

@@ -87,7 +87,7 @@ def test_flat_cylinder_cross_flow_matches_dnv_rp_c205(l_over_d: float, published
 def test_long_cylinders_tend_to_strip_theory_across_the_flow() -> None:
     """As L/D grows the end effects fade and the sway added mass approaches ρπR²L (Newman 1977, §4.13)."""
     d = 0.2
-    lo, hi = cylinder_table_range(rounded_ends=False)
+    _, hi = cylinder_table_range(rounded_ends=False)
     ratios = np.linspace(4.0, hi, 5)
     c = [
         cylinder_added_mass(x * d, d, rounded_ends=False, rho_kg_m3=RHO)[1, 1]
@@ -98,7 +98,7 @@ def test_long_cylinders_tend_to_strip_theory_across_the_flow() -> None:
 
 
 def test_outside_the_range_the_table_refuses_and_the_estimate_serves() -> None:
-    lo, hi = cylinder_table_range(rounded_ends=False)
+    _, hi = cylinder_table_range(rounded_ends=False)
     with pytest.raises(ValueError, match="outside"):
         cylinder_added_mass(2.0 * hi * 0.1, 0.1, rounded_ends=False, rho_kg_m3=RHO)
     design = _with_hull(Hull(shape="cylinder", length_m=2.0 * hi * 0.1, diameter_m=0.1, ends="flat"))

@@ -42,7 +42,7 @@ def test_the_cylinder_tables_have_the_right_limits() -> None:
     assert damping.cylinder_axial_drag_coefficient(12.0) == pytest.approx(0.99 + 4 * 0.03)
     values = [damping.cylinder_cross_flow_drag_coefficient(x) for x in (0.5, 1, 3, 7, 15, 30, 60, 200)]
     assert values == sorted(values)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="must be positive"):
         damping.cylinder_cross_flow_drag_coefficient(0.0)
 
 

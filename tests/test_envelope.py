@@ -408,10 +408,10 @@ def test_flat_hulls_do_not_raise():
 
 def test_results_are_read_only():
     env = wrench_envelope(HEAVY_B, np.full(8, -1.0), np.full(8, 1.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         env.max_wrench[0, 0] = 1.0
     forces, _ = force_torque_hulls(HEAVY_B, np.full(8, -1.0), np.full(8, 1.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         forces.vertices[0, 0] = 1.0
     assert math.isfinite(float(env.offsets.sum()))
 

@@ -41,7 +41,7 @@ def test_the_class_holds_the_designs_model(vehicle) -> None:
     np.testing.assert_array_equal(v.D_quad, -analysis.quadratic_damping)
     np.testing.assert_array_equal(v.u_max, analysis.thrust_max_n)
     np.testing.assert_array_equal(v.u_min, analysis.thrust_min_n)
-    assert v.B == analysis.hydrostatics.buoyancy_n and v.W == analysis.hydrostatics.weight_n
+    assert analysis.hydrostatics.buoyancy_n == v.B and analysis.hydrostatics.weight_n == v.W
     # g(η) level (Fossen 2021, Eq. 4.6): g₃ = −(W − B); rolled by φ, g₄ = −(y_g W − y_b B)cφ + (z_g W − z_b B)sφ.
     hs = analysis.hydrostatics
     assert v.restoring(np.zeros(6))[2] == pytest.approx(-(hs.weight_n - hs.buoyancy_n), abs=1e-9)

@@ -5,6 +5,7 @@ runs the same inputs every time."""
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 from datetime import timedelta
@@ -82,10 +83,9 @@ def _mutate(data: dict, draw) -> dict:
             # A plausible edit (a slider moved, a unit slip): many of these are valid designs, so the
             # analysis itself is fuzzed, not only the loader.
             factor = draw(st.sampled_from([-1.0, 0.0, 0.5, 0.9, 1.1, 2.0, 10.0, 1e3, 1e-3]))
-            try:
+            # An earlier mutation may have left an integer beyond float range: keep it then.
+            with contextlib.suppress(OverflowError):
                 parent[path[-1]] = value * factor
-            except OverflowError:  # an earlier mutation left an integer beyond float range: keep it
-                pass
         elif action == "delete" and isinstance(parent, dict):
             parent.pop(path[-1], None)
         elif action == "unknown-key" and isinstance(parent, dict):
@@ -119,8 +119,12 @@ def test_mutated_presets_end_in_a_design_or_a_design_error(name: str, data) -> N
     try:
         design = loads(text, base_dir=BASE_DIR)
     except DesignError as err:
-        assert str(err)  # a message, naming the field
-        assert len(str(err)) < 2000
+        refused = str(err)
+    else:
+        refused = None
+    if refused is not None:
+        assert refused  # a message, naming the field
+        assert len(refused) < 2000
         return
     a = analyze(design)
     json.dumps(_json_safe(a.to_dict()), allow_nan=False)

@@ -79,7 +79,7 @@ def test_heavy_vehicle_reports_the_foam_needed() -> None:
     hs = hydrostatics(
         mass_kg=14.0,
         displaced_volume_m3=0.0136,
-        cg_m=np.zeros(3) + [0, 0, 0.01],
+        cg_m=np.array([0.0, 0.0, 0.01]),
         cb_m=np.zeros(3),
         rho_kg_m3=RHO,
         gravity_m_s2=9.81,

@@ -174,8 +174,10 @@ def ruff_config(layer: str) -> str:
         "",
         "[lint.flake8-tidy-imports.banned-api]",
     ]
-    for name in expected_ruff_bans(layer):
-        lines.append(f'"{name}".msg = "{layer} may not import {name} (see tests/test_layers.py)"')
+    lines.extend(
+        f'"{name}".msg = "{layer} may not import {name} (see tests/test_layers.py)"'
+        for name in expected_ruff_bans(layer)
+    )
     return "\n".join(lines) + "\n"
 
 

@@ -163,7 +163,7 @@ def test_sphere_with_six_thrusters_reaches_the_known_optimum(sphere, offset_m):
     assert best is not None
     assert optimum * 0.99 <= best.score.value <= optimum * (1 + 1e-9)
     # On the (offset) sphere, exactly, with unit directions; and the constraints met.
-    placed = [t for t in best.design.thrusters]
+    placed = list(best.design.thrusters)
     radii = [np.linalg.norm(t.position_m) for t in placed]
     np.testing.assert_allclose(radii, rho, rtol=0, atol=1e-12)
     assert best.constraints.violation_m == 0.0
@@ -297,7 +297,7 @@ def test_fixed_thrusters_stay_and_others_are_placed_around_them():
         assert np.linalg.norm(fixed_pos - t.position_m, axis=1).min() >= 0.1
         # Tangent: perpendicular to the ellipsoid's normal under it.
         a = np.array(design.hull.semi_axes_m)
-        q, n = _foot_on_ellipsoid(np.array(t.position_m), a, problem.offset_m)
+        _, n = _foot_on_ellipsoid(np.array(t.position_m), a, problem.offset_m)
         assert abs(np.dot(n, t.direction)) < 1e-9
 
 
@@ -536,7 +536,7 @@ def test_problem_and_design_must_fit(sphere):
     with pytest.raises(DesignError, match=r"fixed\[0\].*no thruster"):
         prepare(sphere, LayoutProblem(groups=(ThrusterGroup(2),), fixed=("nope",)))
     light = dataclasses.replace(sphere, mass=dataclasses.replace(sphere.mass, mass_kg=9.0))
-    with pytest.raises(DesignError, match="groups.*more than the vehicle"):
+    with pytest.raises(DesignError, match=r"groups.*more than the vehicle"):
         prepare(light, LayoutProblem(groups=(ThrusterGroup(24, model="T200-16V"),)))
 
 

@@ -164,7 +164,7 @@ def test_bad_scheduler_addresses_are_refused():
         Evaluator("  ")
     with pytest.raises(ValueError, match="n_workers"):
         Evaluator(LOCAL, n_workers=0)
-    with pytest.raises(ConnectionError, match="127.0.0.1:9"):
+    with pytest.raises(ConnectionError, match=r"127\.0\.0\.1:9"):
         Evaluator("tcp://127.0.0.1:9", timeout_s=1).start()
 
 

@@ -261,7 +261,7 @@ def test_the_battery_enters_the_mass_and_buoyancy_budget(paper) -> None:
     )
     # A battery heavier than the vehicle is refused, naming the field.
     heavy = dataclasses.replace(internal.design.electrical.battery, mass_kg=100.0)
-    with pytest.raises(DesignError, match="mass.mass_kg.*battery"):
+    with pytest.raises(DesignError, match=r"mass\.mass_kg.*battery"):
         dataclasses.replace(internal.design, electrical=Electrical(battery=heavy))
 
 

@@ -62,18 +62,14 @@ def test_sixteen_threads_sliding_on_one_hull_do_not_crash() -> None:
 
 def test_only_mesh_queries_touches_trimeshs_spatial_index() -> None:
     """Every R-tree query goes through studio.geometry.mesh_queries, which holds the lock."""
-    offenders = []
-    for path in (ROOT / "studio").rglob("*.py"):
-        if path.name == "mesh_queries.py":
-            continue
-        for node in ast.walk(ast.parse(path.read_text(), filename=str(path))):
-            if isinstance(node, ast.Attribute) and node.attr in (
-                "proximity",
-                "ray",
-                "triangles_tree",
-                "nearest",
-            ):
-                offenders.append(f"{path.relative_to(ROOT)}:{node.lineno} .{node.attr}")
+    spatial = ("proximity", "ray", "triangles_tree", "nearest")
+    offenders = [
+        f"{path.relative_to(ROOT)}:{node.lineno} .{node.attr}"
+        for path in (ROOT / "studio").rglob("*.py")
+        if path.name != "mesh_queries.py"
+        for node in ast.walk(ast.parse(path.read_text(), filename=str(path)))
+        if isinstance(node, ast.Attribute) and node.attr in spatial
+    ]
     assert offenders == []
 
 

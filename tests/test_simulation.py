@@ -52,7 +52,7 @@ def test_fig_11_without_thrust_the_vehicle_drifts_backwards(paper) -> None:
 
 def test_the_papers_1dof_model_agrees_with_the_full_model(paper) -> None:
     surge = SurgeModel.from_analysis(paper)
-    t, u, x = surge.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=30.0)
+    _, u, x = surge.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=30.0)
     assert steady_surge_speed(surge, 1.5, -0.4) == pytest.approx(0.18, abs=0.005)
     assert surge.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=60.0)[1][-1] == pytest.approx(
         steady_surge_speed(surge, 1.5, -0.4), abs=1e-5

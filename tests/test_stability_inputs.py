@@ -69,7 +69,7 @@ def test_user_drag_coefficient_round_trips(edited) -> None:
 
 
 @pytest.mark.parametrize(
-    "stability, path, words",
+    ("stability", "path", "words"),
     [
         (
             {"fins": [{"name": "f", "position_m": [0, 0, 0], "plane": "horizontal", "span_m": 0.1}]},
@@ -192,7 +192,7 @@ def test_lift_centre_needs_a_lift_table(edited) -> None:
         del d["hydrodynamics"]["lift_drag"]
         d["stability"] = {"lift_centre_of_pressure_m": [0.0, 0.0, 0.0]}
 
-    with pytest.raises(DesignError, match="stability.lift_centre_of_pressure_m"):
+    with pytest.raises(DesignError, match=r"stability\.lift_centre_of_pressure_m"):
         design_from_dict(edited(edit))
 
 

@@ -254,7 +254,7 @@ def test_preset_thrusters_sit_outside_and_snap_nearly_in_place(preset, oval: Sha
 
 def test_results_are_read_only(oval: Shape) -> None:
     hit = oval.surface.closest((0.3, 0.0, 0.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         hit.point_m[0] = 0.0
 
 

@@ -89,7 +89,7 @@ def test_an_intermediate_voltage_lies_between_its_neighbours() -> None:
 
 def test_voltages_outside_the_table_are_refused() -> None:
     for volts in (9.0, 20.5):
-        with pytest.raises(DesignError, match="supply_voltage_v.*outside the T200 table"):
+        with pytest.raises(DesignError, match=r"supply_voltage_v.*outside the T200 table"):
             curve("T200").at_voltage(volts)
 
 

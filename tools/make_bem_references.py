@@ -20,10 +20,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from make_cylinder_added_mass import NAMES, _converged_row  # noqa: E402
+from make_cylinder_added_mass import NAMES, _converged_row
 
-from studio.io.presets import PRESETS_DIR, load_preset  # noqa: E402
-from studio.physics.bem import capytaine_version  # noqa: E402
+from studio.io.presets import PRESETS_DIR, load_preset
+from studio.physics.bem import capytaine_version
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "tests" / "data" / "bem_cylinder_presets.json"

@@ -170,10 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     print("prolate spheroid 3:1 vs Lamb: " + ", ".join(f"{k} {v * 100:+.3f} %" for k, v in spheroid.items()))
     table: dict[str, list[dict]] = {}
     for ends, grid in GRID.items():
-        rows = []
-        for l_over_d in grid:
-            rows.append(_converged_row(ends, l_over_d, sectors[0], max_sectors))
-        table[ends] = rows
+        table[ends] = [_converged_row(ends, l_over_d, sectors[0], max_sectors) for l_over_d in grid]
     sphere = table["rounded"][0]
     sphere_errors = {"surge": sphere["surge"] / 0.5 - 1.0, "sway": sphere["sway"] / 0.5 - 1.0}
     print("sphere vs ½ρV: " + ", ".join(f"{k} {v * 100:+.3f} %" for k, v in sphere_errors.items()))

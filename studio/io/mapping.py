@@ -376,7 +376,7 @@ class MappingReader:
     def section(self, key: str) -> MappingReader: ...
     @overload
     def section(self, key: str, default: None) -> MappingReader | None: ...
-    def section(self, key: str, default: None | Literal[_Missing.MISSING] = MISSING) -> MappingReader | None:
+    def section(self, key: str, default: Literal[_Missing.MISSING] | None = MISSING) -> MappingReader | None:
         """Return a reader of the mapping at ``key``; None when an optional one is not given."""
         value = self.raw(key, default)
         if not self.has(key):

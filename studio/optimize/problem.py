@@ -289,7 +289,7 @@ class Objective:
                 )
             for i, t in enumerate(targets):
                 _number(f"targets[{i}]", t, low=0.0, low_open=True)
-            order = {d: t for d, t in zip(dofs, targets)}
+            order = dict(zip(dofs, targets))
             object.__setattr__(self, "targets", tuple(float(order[d]) for d in self.dofs))
         for name in (
             "capacity_weight",

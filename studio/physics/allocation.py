@@ -186,15 +186,15 @@ class AllocationReport:
         for row in significant[single]:
             dof = DOF_NAMES[int(np.argmax(row))]
             found.append(Finding("dof-lost", "error", f"{dof} cannot be controlled", subject=dof))
-        for combo in _readable_basis(rows[~single]):
-            found.append(
-                Finding(
-                    "dofs-coupled",
-                    "error",
-                    _coupled_sentence(combo),
-                    {f"{DOF_NAMES[k]}_weight": float(c) for k, c in enumerate(combo) if abs(c) > AXIS_TOL},
-                )
+        found.extend(
+            Finding(
+                "dofs-coupled",
+                "error",
+                _coupled_sentence(combo),
+                {f"{DOF_NAMES[k]}_weight": float(c) for k, c in enumerate(combo) if abs(c) > AXIS_TOL},
             )
+            for combo in _readable_basis(rows[~single])
+        )
         return found
 
 
@@ -441,8 +441,7 @@ def _lost_directions(null: FloatArray) -> FloatArray:
         Q = Q - Mo @ (Mo.T @ Q)
     if isolated.size < m:
         u = np.linalg.svd(Q, full_matrices=False)[0]
-        for col in u[:, : m - isolated.size].T:
-            rows.append(col * np.sign(col[np.argmax(np.abs(col))]))
+        rows.extend(col * np.sign(col[np.argmax(np.abs(col))]) for col in u[:, : m - isolated.size].T)
     return np.array(rows)
 
 

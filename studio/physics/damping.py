@@ -27,10 +27,10 @@ import math
 import numpy as np
 
 __all__ = [
-    "LINEAR_DAMPING_NAMES",
-    "QUADRATIC_DAMPING_NAMES",
     "CROSS_FLOW_DRAG_TABLE",
     "FLAT_CYLINDER_AXIAL_DRAG_TABLE",
+    "LINEAR_DAMPING_NAMES",
+    "QUADRATIC_DAMPING_NAMES",
     "body_drag_coefficient",
     "cylinder_axial_drag_coefficient",
     "cylinder_cross_flow_drag_coefficient",

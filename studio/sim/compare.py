@@ -430,12 +430,13 @@ def _label(row: Row) -> str:
 
 
 def _table(c: Comparison, *, star: str = " *") -> list[list[str]]:
-    out = [["", *c.names]]
-    for row in c.rows:
-        out.append(
+    return [
+        ["", *c.names],
+        *(
             [_label(row), *[_fmt(v) + (star if i in row.best else "") for i, v in enumerate(row.values)]]
-        )
-    return out
+            for row in c.rows
+        ),
+    ]
 
 
 def _text(c: Comparison) -> str:

@@ -12,6 +12,7 @@ quaternions; Euler angles are for plots only and come unwrapped.
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -140,7 +141,7 @@ def _wrench_steps(wrench: Any, n_steps: int, dt: float) -> np.ndarray:
         and len(wrench[0]) == 2
     ):
         times = [float(t) for t, _ in wrench]
-        if any(b <= a for a, b in zip(times, times[1:])):
+        if any(b <= a for a, b in itertools.pairwise(times)):
             raise DesignError("wrench", "schedule times must increase")
         out = np.zeros((n_steps, 6))
         t = np.arange(n_steps) * dt

@@ -118,16 +118,16 @@ def _svg_plot(
         f'<text x="{w / 2:.1f}" y="14" text-anchor="middle" font-weight="bold">{html.escape(title)}</text>',
         f'<text x="{(left + w - right) / 2:.1f}" y="{h - 6}" text-anchor="middle">{html.escape(x_label)}</text>',
     ]
-    for t in x_ticks:
-        parts.append(
-            f'<line x1="{px(t):.1f}" y1="{top}" x2="{px(t):.1f}" y2="{h - bottom}" stroke="#e4e4e4"/>'
-            f'<text x="{px(t):.1f}" y="{h - bottom + 13}" text-anchor="middle">{t:.4g}</text>'
-        )
-    for t in y_ticks:
-        parts.append(
-            f'<line x1="{left}" y1="{py(t):.1f}" x2="{w - right}" y2="{py(t):.1f}" stroke="#e4e4e4"/>'
-            f'<text x="{left - 4}" y="{py(t) + 3:.1f}" text-anchor="end">{t:.4g}</text>'
-        )
+    parts.extend(
+        f'<line x1="{px(t):.1f}" y1="{top}" x2="{px(t):.1f}" y2="{h - bottom}" stroke="#e4e4e4"/>'
+        f'<text x="{px(t):.1f}" y="{h - bottom + 13}" text-anchor="middle">{t:.4g}</text>'
+        for t in x_ticks
+    )
+    parts.extend(
+        f'<line x1="{left}" y1="{py(t):.1f}" x2="{w - right}" y2="{py(t):.1f}" stroke="#e4e4e4"/>'
+        f'<text x="{left - 4}" y="{py(t) + 3:.1f}" text-anchor="end">{t:.4g}</text>'
+        for t in y_ticks
+    )
     parts.append(
         f'<rect x="{left}" y="{top}" width="{w - left - right}" height="{h - top - bottom}" fill="none" '
         'stroke="#888"/>'

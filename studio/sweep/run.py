@@ -167,8 +167,7 @@ class SweepResult:
                     f"best {m.label} ({m.criterion}): {_short(top[0][m.column])}{unit} "
                     f"({self.describe_variant(top[0])})"
                 )
-        for r in self.error_rows[:5]:
-            lines.append(f"invalid {self.describe_variant(r)} — {r['error']}")
+        lines.extend(f"invalid {self.describe_variant(r)} — {r['error']}" for r in self.error_rows[:5])
         if len(self.error_rows) > 5:
             lines.append(f"... and {len(self.error_rows) - 5} more invalid variants")
         return "\n".join(lines)

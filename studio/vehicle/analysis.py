@@ -598,7 +598,7 @@ def _vec(v: np.ndarray | None) -> list[float] | None:
 
 def _to_dict(a: Analysis) -> dict[str, Any]:
     hs = a.hydrostatics
-    per_axis = {name: al for name, al in zip(TRANSLATION_NAMES, a.alignment)}
+    per_axis = dict(zip(TRANSLATION_NAMES, a.alignment))
     return {
         "design": a.design.name,
         "thrusters": list(a.design.thruster_names),

@@ -28,6 +28,7 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import Future
 from pathlib import Path
+from queue import Empty
 from typing import Any
 
 import numpy as np
@@ -252,7 +253,7 @@ def _child(vertices: np.ndarray, faces: np.ndarray, rho: float, max_panels: int,
             vertices, faces, rho, max_panels, lambda fraction, stage: queue.put(("progress", fraction, stage))
         )
         queue.put(("done", result.to_dict()))
-    except BaseException as err:  # the parent must hear of any failure, or its future would never finish
+    except BaseException as err:  # noqa: BLE001 - the parent must hear of any failure, or its future never ends
         queue.put(("error", f"{type(err).__name__}: {err}"))
 
 
@@ -340,7 +341,7 @@ def start_added_mass(
                     return
                 try:
                     message = queue.get(timeout=0.5)
-                except Exception:  # queue.Empty: check the child is still there
+                except Empty:  # nothing within 0.5 s: check the child is still there
                     if not process.is_alive():
                         if not future.done():
                             code = process.exitcode

@@ -18,7 +18,7 @@ import numpy as np
 from studio.errors import DesignError
 from studio.vehicle.analysis import Analysis
 
-__all__ = ["CA_AIRFRAME_6DOF", "PX4_MAX_ROTORS", "px4_params", "px4_parameters"]
+__all__ = ["CA_AIRFRAME_6DOF", "PX4_MAX_ROTORS", "px4_parameters", "px4_params"]
 
 #: ``CA_AIRFRAME`` value "Motors (6DOF)".
 CA_AIRFRAME_6DOF = 7

@@ -44,8 +44,8 @@ __all__ = [
     "THRUST_COEFFICIENT",
     "hull_collision_shape",
     "sdf_model",
-    "thruster_link_name",
     "thruster_joint_name",
+    "thruster_link_name",
 ]
 
 #: SDFormat 1.9: what Debian's libsdformat12 (the parser the tests run) reads; gz-sim Harmonic's
