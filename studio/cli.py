@@ -141,6 +141,11 @@ def _floats(text: str, n: int, name: str) -> tuple[float, ...]:
     return values
 
 
+def _triple(values: tuple[float, ...], start: int = 0) -> tuple[float, float, float]:
+    """Return the three values from ``start`` of an already counted ``_floats`` tuple (x, y, z)."""
+    return (values[start], values[start + 1], values[start + 2])
+
+
 def _simulate(args: argparse.Namespace) -> int:
     import math
 
@@ -161,7 +166,7 @@ def _simulate(args: argparse.Namespace) -> int:
         wrench=None if args.wrench is None else _floats(args.wrench, 6, "--wrench"),
         hold_attitude=args.hold_attitude,
         target=target,
-        current_ned_m_s=None if args.current is None else _floats(args.current, 3, "--current"),
+        current_ned_m_s=None if args.current is None else _triple(_floats(args.current, 3, "--current")),
         ideal_thrust=args.ideal_thrust,
     )
     if args.json:
@@ -383,7 +388,7 @@ def _problem_from_args(args: argparse.Namespace):
         if args.directions == "cone":
             directions.update(axis=_floats(args.cone_axis, 3, "--cone-axis"), angle_deg=args.cone_angle_deg)
         keep_out = tuple(
-            KeepOut(f"keep-out {i + 1}", "sphere", centre_m=v[:3], radius_m=v[3])
+            KeepOut(f"keep-out {i + 1}", "sphere", centre_m=_triple(v), radius_m=v[3])
             for i, v in enumerate(_floats(text, 4, "--keep-out") for text in args.keep_out or [])
         )
         dofs = tuple(d.strip() for d in args.dofs.split(",") if d.strip())
@@ -404,7 +409,7 @@ def _problem_from_args(args: argparse.Namespace):
             offset_m=args.offset_m,
             min_spacing_m=args.min_spacing_m,
             keep_out=keep_out,
-            frame_m=None if frame is None else (frame[:3], frame[3:]),
+            frame_m=None if frame is None else (_triple(frame), _triple(frame, 3)),
         )
     except DesignError as err:
         raise _as_flag(err) from None

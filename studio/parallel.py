@@ -18,7 +18,7 @@ import itertools
 import logging
 import os
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 __all__ = ["LOCAL", "SERIAL", "Evaluator", "default_workers"]
 
@@ -84,7 +84,8 @@ class Evaluator:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # distributed annotates dashboard_address as str, yet documents None as "no dashboard".
+                dashboard_address=None,  # pyright: ignore[reportArgumentType]
                 # dashboard_address=None turns the dashboard off, but the scheduler still serves its
                 # health and metrics routes, by default on port 8787; put them on a free loopback port.
                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
@@ -145,6 +146,8 @@ class Evaluator:
             return _run_chunk(fn, context, items)
         self.start()
         client = self._client
+        if client is None:
+            raise RuntimeError("the Dask client was not started")
         if self._scattered is None or self._scattered[0] is not context:
             self._scattered = (context, client.scatter(context, broadcast=True, hash=False))
         shared = self._scattered[1]
@@ -152,7 +155,6 @@ class Evaluator:
         bounds = [round(i * len(items) / n_chunks) for i in range(n_chunks + 1)]
         chunks = [items[a:b] for a, b in itertools.pairwise(bounds) if b > a]
         futures = client.map(_run_chunk, [fn] * len(chunks), [shared] * len(chunks), chunks, pure=False)
-        results: list[Any] = []
-        for chunk in client.gather(futures):
-            results.extend(chunk)
-        return results
+        # A synchronous client's gather returns the results (an asynchronous one's, a coroutine).
+        gathered = cast("list[list[Any]]", client.gather(futures))
+        return [result for chunk in gathered for result in chunk]

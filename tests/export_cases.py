@@ -5,7 +5,12 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import importlib.util
+import xml.etree.ElementTree as ET
 from pathlib import Path
+from types import ModuleType
+
+import trimesh
 
 from studio.io.exports import export_files
 from studio.io.presets import load_preset, preset_names
@@ -42,3 +47,39 @@ def write_export(analysis: Analysis, fmt: str, folder: Path) -> dict[str, Path]:
         path.write_bytes(data)
         out[name] = path
     return out
+
+
+def load_module(path: Path, name: str) -> ModuleType:
+    """Import the Python file ``path`` (an export's companion module) as module ``name``."""
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"{path} is not an importable Python file")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def xml_child(element: ET.Element, path: str) -> ET.Element:
+    """Return the element at ``path`` under ``element``; a missing one fails the test, naming it."""
+    found = element.find(path)
+    if found is None:
+        raise AssertionError(f"<{element.tag}> has no {path}")
+    return found
+
+
+def xml_text(element: ET.Element, path: str) -> str:
+    """Return the text at ``path`` under ``element``; a missing one fails the test, naming it."""
+    text = element.findtext(path)
+    if text is None:
+        raise AssertionError(f"<{element.tag}> has no {path} text")
+    return text
+
+
+def mesh_bytes(mesh: trimesh.Trimesh | trimesh.Scene, file_type: str) -> bytes:
+    """Return trimesh's export of ``mesh`` as bytes (it returns text for the text formats)."""
+    data = mesh.export(file_type=file_type)
+    if isinstance(data, str):
+        return data.encode("utf-8")
+    if not isinstance(data, bytes):
+        raise TypeError(f"trimesh exported {file_type} as {type(data).__name__}")
+    return data

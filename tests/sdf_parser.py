@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import tempfile
 from pathlib import Path
+from typing import NoReturn
 
 import pytest
 
@@ -22,7 +23,7 @@ SOURCE = Path(__file__).resolve().parent / "sdf_checker" / "check_sdf.cc"
 PKG = "sdformat12"
 
 
-def _unavailable(reason: str) -> None:
+def _unavailable(reason: str) -> NoReturn:
     if os.environ.get("CI"):
         raise RuntimeError(f"libsdformat checker unavailable on CI: {reason}")
     pytest.skip(f"libsdformat not available: {reason}")

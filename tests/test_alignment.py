@@ -26,6 +26,9 @@ def test_thrust_line_reproduces_the_moment(seed, n, centre) -> None:
     for k, al in enumerate(thrust_drag_alignment(b, c_d)):
         if not al.attainable:
             continue
+        # An attainable axis has its thrust line, offset and parasitic moment.
+        assert al.centre_of_thrust_m is not None and al.offset_m is not None
+        assert al.parasitic_moment_nm_per_n is not None
         e = np.eye(3)[k]
         f = np.linalg.pinv(b[:3]) @ e  # least-norm thrust for a unit force along e_k
         moment = b[3:] @ f

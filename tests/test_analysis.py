@@ -97,7 +97,9 @@ def _simple(*thrusters: Thruster, mass: float = 13.59) -> Design:
 
 
 def _t(name: str, pos, d, fwd: float = 40.0, rev: float = 31.0) -> Thruster:
-    return Thruster(name, tuple(map(float, pos)), tuple(map(float, d)), fwd, rev)
+    x, y, z = map(float, pos)
+    dx, dy, dz = map(float, d)
+    return Thruster(name, (x, y, z), (dx, dy, dz), fwd, rev)
 
 
 def test_surge_thrust_above_the_drag_line_gives_a_pitch_moment_and_costs_thrust() -> None:
@@ -113,7 +115,7 @@ def test_surge_thrust_above_the_drag_line_gives_a_pitch_moment_and_costs_thrust(
     assert surge.centre_of_thrust_m == pytest.approx([0.0, 0.0, -h])
     # Thrust +1 N along x acting at z = −h: M = r × F = (0, −h, 0); the drag acts through the centre.
     assert surge.parasitic_moment_nm_per_n == pytest.approx([0.0, -h, 0.0])
-    assert surge.extra_thrust_n_per_n > 0.0
+    assert surge.extra_thrust_n_per_n is not None and surge.extra_thrust_n_per_n > 0.0
 
 
 def test_removing_the_vertical_thrusters_names_heave_roll_pitch_lost(paper) -> None:
@@ -255,6 +257,7 @@ def test_mirror_symmetric_layouts_have_no_cross_coupling(halves) -> None:
     assert np.allclose(m[np.ix_([0, 2, 4], [1, 3, 5])], 0.0, atol=1e-12)
     for axis in (a.alignment[0], a.alignment[2]):
         if axis.attainable:
+            assert axis.thrust_norm_free_n_per_n is not None and axis.centre_of_thrust_m is not None
             # Rounding grows with the thrust the force takes: a near-degenerate layout can need 10⁶ N
             # per N (hypothesis found one), and its line is then known to 1e-9 of that only.
             scale = max(1.0, axis.thrust_norm_free_n_per_n)

@@ -87,6 +87,7 @@ def test_attitude_hold_holds_where_the_authority_suffices_and_says_why_where_not
             found = of_code(run.warnings, "departure-authority")
             assert len(found) == 1 and found[0].subject == "pitch"
             assert abs(found[0].numbers["t_s"] - run.t_s[over[0]]) <= 1.0
+            assert run.departure is not None
             assert {"v-top-front", "v-top-aft"} <= set(run.departure.saturated_thrusters)
             assert "v-top-front" in found[0].text and "authority" in found[0].text
 
@@ -95,6 +96,7 @@ def test_compares_limit_speed_is_the_speed_where_simulate_departs() -> None:
     a = analyze(_offset_weak())
     model = SimModel.from_analysis(a)
     limit, force = max_surge_speed(a, model)
+    assert limit is not None
     assert force < a.max_wrench[0, 1]  # limited by authority, not by the thrust
     # simulate's own limit: bisect on the speed of a held straight run (not on the comparison's thrust).
     lo, hi = 0.5, 2.0
@@ -212,7 +214,8 @@ def test_large_pitch_targets_settle_and_their_error_is_the_geodesic_angle(pitch_
 
 def test_geodesic_angle_against_scipy() -> None:
     rng = np.random.default_rng(3)
-    a, b = Rotation.random(50, random_state=rng), Rotation.random(50, random_state=rng)
+    # Positional: scipy ≥ 1.15 names it rng, older ones random_state.
+    a, b = Rotation.random(50, rng), Rotation.random(50, rng)
     qa, qb = np.roll(a.as_quat(), 1, axis=1), np.roll(b.as_quat(), 1, axis=1)
     np.testing.assert_allclose(geodesic_angle(qa, qb), (b.inv() * a).magnitude(), atol=1e-12)
     np.testing.assert_allclose(geodesic_angle(qa, -qa), 0.0, atol=1e-12)  # q and −q are one attitude

@@ -49,6 +49,7 @@ def bem_cache(tmp_path, monkeypatch):
 
 def test_assembly_matches_capytaines_own_solve_all_entry_by_entry() -> None:
     import capytaine as cpt
+    from capytaine.bem.problems_and_results import RadiationResult
 
     mesh = ellipsoid_mesh(OVAL, subdivisions=2)
     centre = (0.03, -0.01, 0.02)
@@ -64,7 +65,9 @@ def test_assembly_matches_capytaines_own_solve_all_entry_by_entry() -> None:
         for d in body.dofs
     ]
     results = cpt.BEMSolver(method="direct").solve_all(problems, progress_bar=False)
-    theirs = np.array([[r.added_mass[d] for d in body.dofs] for r in results])
+    radiation = [r for r in results if isinstance(r, RadiationResult)]
+    assert len(radiation) == len(problems)
+    theirs = np.array([[r.added_mass[d] for d in body.dofs] for r in radiation])
     np.testing.assert_allclose(
         ours.matrix, 0.5 * (theirs + theirs.T), rtol=0, atol=1e-9 * np.abs(theirs).max()
     )

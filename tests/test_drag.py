@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import Literal
 
 import numpy as np
 import pytest
@@ -57,7 +58,7 @@ def test_bodies_of_revolution_follow_hoerners_formula_sphere_and_disc() -> None:
 
 
 @pytest.mark.parametrize(("ends", "length"), [("flat", 0.6), ("rounded", 0.6)])
-def test_cylinder_hulls_use_the_tables_and_say_so(ends: str, length: float) -> None:
+def test_cylinder_hulls_use_the_tables_and_say_so(ends: Literal["rounded", "flat"], length: float) -> None:
     d = 0.2
     a = analyze(_with_hull(Hull(shape="cylinder", length_m=length, diameter_m=d, ends=ends)))
     cd = a.hull.drag_coefficients

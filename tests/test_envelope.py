@@ -442,6 +442,7 @@ def test_core_imports_only_numpy_and_scipy():
     # The physics core must not pull in the UI, mesh or YAML stacks (house style, rule 1).
     allowed = {"numpy", "scipy", "studio", "__future__"} | set(sys.stdlib_module_names)
     for module in (allocation, envelope):
+        assert module.__file__ is not None
         tree = ast.parse(pathlib.Path(module.__file__).read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):

@@ -4,7 +4,6 @@ design's matrices, and run for 10 s — by RK4 on its ``derivatives``, and by PV
 
 from __future__ import annotations
 
-import importlib.util
 import math
 
 import numpy as np
@@ -14,7 +13,7 @@ from studio.io.exports import export_files
 from studio.io.exports.fossen import class_name
 from studio.sim.simulate import simulate
 
-from .export_cases import CASES, case_analysis, write_export
+from .export_cases import CASES, case_analysis, load_module, write_export
 from .test_export_mjcf import DURATION_S, constant_wrench
 
 DT = 0.01
@@ -25,9 +24,7 @@ def vehicle(request, tmp_path_factory):
     analysis = case_analysis(request.param)
     files = write_export(analysis, "fossen", tmp_path_factory.mktemp(f"fossen-{request.param}"))
     ((name, path),) = files.items()
-    spec = importlib.util.spec_from_file_location(name.removesuffix(".py"), path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    module = load_module(path, name.removesuffix(".py"))
     return analysis, getattr(module, class_name(analysis.design.name))()
 
 

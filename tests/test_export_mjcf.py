@@ -4,26 +4,26 @@ FLU), and 10 s under constant thrust it follows the studio's own simulation to w
 
 from __future__ import annotations
 
-import importlib.util
+import importlib
 import math
+from typing import Any
 
-import mujoco
 import numpy as np
 import pytest
 
 from studio.io.exports.frames import FRD_TO_FLU, WRENCH_FRD_TO_FLU
 from studio.sim.simulate import simulate
 
-from .export_cases import CASES, case_analysis, write_export
+from .export_cases import CASES, case_analysis, load_module, write_export
+
+# MuJoCo's compiled bindings ship no type stubs: the module is used untyped.
+mujoco: Any = importlib.import_module("mujoco")
 
 DURATION_S = 10.0
 
 
 def _load_module(path):
-    spec = importlib.util.spec_from_file_location(f"auv_studio_hydro_{abs(hash(path))}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_module(path, f"auv_studio_hydro_{abs(hash(path))}")
 
 
 @pytest.fixture(scope="module", params=CASES)
@@ -43,7 +43,7 @@ def installed(exported):
     module.uninstall()
 
 
-def _site_axes(model: mujoco.MjModel) -> np.ndarray:
+def _site_axes(model: Any) -> np.ndarray:
     axes = []
     for k in range(model.nsite):
         rot = np.zeros(9)
@@ -89,7 +89,7 @@ def test_thruster_sites_and_actuators_are_the_designs(exported) -> None:
     np.testing.assert_allclose(WRENCH_FRD_TO_FLU @ hydro.allocation, analysis.allocation_matrix, atol=1e-9)
 
 
-def _geom_volume(model: mujoco.MjModel, geom: int) -> float:
+def _geom_volume(model: Any, geom: int) -> float:
     size = model.geom_size[geom]
     kind = model.geom_type[geom]
     if kind == mujoco.mjtGeom.mjGEOM_ELLIPSOID:

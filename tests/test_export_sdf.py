@@ -98,7 +98,7 @@ def test_collisions_carry_the_displaced_volume_and_centre_of_buoyancy(parsed) ->
             shapes.append(collision["shape"])
             v = collision["volume"]
             if collision["shape"].startswith("mesh:"):
-                mesh = trimesh.load(model_sdf.parent / collision["shape"].removeprefix("mesh:"), force="mesh")
+                mesh = trimesh.load_mesh(model_sdf.parent / collision["shape"].removeprefix("mesh:"))
                 assert mesh.is_watertight
                 v = float(mesh.volume)
                 # The mesh is written about its own centroid, where gz puts its centre of volume.

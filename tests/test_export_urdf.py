@@ -15,7 +15,7 @@ import yourdfpy
 from studio.io.exports.frames import FRD_TO_FLU, WRENCH_FRD_TO_FLU
 from studio.io.exports.uuv import UUV_COMMAND_SAMPLES
 
-from .export_cases import CASES, case_analysis, write_export
+from .export_cases import CASES, case_analysis, write_export, xml_child, xml_text
 
 
 @pytest.fixture(scope="module", params=CASES)
@@ -81,27 +81,27 @@ def test_link_masses_and_the_hull_mesh_are_the_designs(loaded) -> None:
 
 
 def _floats(element: ET.Element, tag: str) -> np.ndarray:
-    return np.array([float(v) for v in element.findtext(tag).split()])
+    return np.array([float(v) for v in xml_text(element, tag).split()])
 
 
 def test_underwater_object_block_holds_volume_buoyancy_added_mass_and_damping(loaded) -> None:
     analysis, _, path = loaded
     root = ET.parse(path).getroot()
-    plugin = root.find("gazebo/plugin[@filename='libuuv_underwater_object_ros_plugin.so']")
-    assert float(plugin.findtext("fluid_density")) == analysis.design.water.density_kg_m3
-    link = plugin.find("link[@name='base_link']")
-    assert link.findtext("neutrally_buoyant") == "0"
-    assert float(link.findtext("volume")) == pytest.approx(analysis.displaced_volume_m3, rel=1e-15)
+    plugin = xml_child(root, "gazebo/plugin[@filename='libuuv_underwater_object_ros_plugin.so']")
+    assert float(xml_text(plugin, "fluid_density")) == analysis.design.water.density_kg_m3
+    link = xml_child(plugin, "link[@name='base_link']")
+    assert xml_text(link, "neutrally_buoyant") == "0"
+    assert float(xml_text(link, "volume")) == pytest.approx(analysis.displaced_volume_m3, rel=1e-15)
     # uuv's BuoyantObject applies buoyancy at this point of the (FLU) link frame.
     np.testing.assert_allclose(
         _floats(link, "center_of_buoyancy"), FRD_TO_FLU @ analysis.centre_of_buoyancy_m
     )
-    box = link.find("box")
+    box = xml_child(link, "box")
     np.testing.assert_allclose(
-        [float(box.findtext(k)) for k in ("length", "width", "height")], analysis.hull.extents_m
+        [float(xml_text(box, k)) for k in ("length", "width", "height")], analysis.hull.extents_m
     )
-    model = link.find("hydrodynamic_model")
-    assert model.findtext("type") == "fossen"
+    model = xml_child(link, "hydrodynamic_model")
+    assert xml_text(model, "type") == "fossen"
     added = _floats(model, "added_mass")
     assert added.shape == (36,)
     # HMFossen works in FRD (it converts the link velocity ToNED), so the matrix is the studio's own.
@@ -114,13 +114,13 @@ def test_thruster_plugins_carry_lag_and_the_asymmetric_curve(loaded) -> None:
     analysis, _, path = loaded
     root = ET.parse(path).getroot()
     plugins = root.findall("gazebo/plugin[@filename='libuuv_thruster_ros_plugin.so']")
-    assert [p.findtext("jointName") for p in plugins] == [
+    assert [xml_text(p, "jointName") for p in plugins] == [
         f"thruster_{i}_joint" for i in range(len(analysis.design.thrusters))
     ]
     for p, t in zip(plugins, analysis.design.thrusters):
-        assert p.findtext("dynamics/type") == "FirstOrder"
-        assert float(p.findtext("dynamics/timeConstant")) == t.time_constant_s
-        assert p.findtext("conversion/type") == "LinearInterp"
+        assert xml_text(p, "dynamics/type") == "FirstOrder"
+        assert float(xml_text(p, "dynamics/timeConstant")) == t.time_constant_s
+        assert xml_text(p, "conversion/type") == "LinearInterp"
         np.testing.assert_array_equal(_floats(p, "conversion/inputValues"), UUV_COMMAND_SAMPLES)
         np.testing.assert_array_equal(
             _floats(p, "conversion/outputValues"), [-t.max_reverse_n, 0.0, t.max_forward_n]
@@ -130,4 +130,4 @@ def test_thruster_plugins_carry_lag_and_the_asymmetric_curve(loaded) -> None:
 def test_hull_mesh_file_is_watertight(loaded) -> None:
     _, _, path = loaded
     (mesh_file,) = (path.parent / "meshes").glob("*_hull.stl")
-    assert trimesh.load(mesh_file, force="mesh").is_watertight
+    assert trimesh.load_mesh(mesh_file).is_watertight

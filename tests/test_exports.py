@@ -322,7 +322,7 @@ def test_glb_has_a_hull_node_and_one_node_per_thruster_with_the_right_bounds(fou
     # glTF stores matrices column-major; the root turns FRD into glTF's y-up frame.
     np.testing.assert_allclose(np.array(root["matrix"]).reshape(4, 4).T, FRD_TO_GLTF)
 
-    scene = trimesh.load(trimesh.util.wrap_as_stream(data), file_type="glb")
+    scene = trimesh.load_scene(trimesh.util.wrap_as_stream(data), file_type="glb")
     assert isinstance(scene, trimesh.Scene)
     assert set(scene.graph.nodes_geometry) == {"hull", *(f"thruster_{n}" for n in NAMES)}
     assert scene.metadata["auv_studio"]["units"] == "m"
@@ -343,7 +343,7 @@ def test_glb_has_a_hull_node_and_one_node_per_thruster_with_the_right_bounds(fou
 
 
 def test_stl_is_one_mesh_of_hull_and_thrusters_in_the_body_frame(four) -> None:
-    mesh = trimesh.load(trimesh.util.wrap_as_stream(export_design(four, "stl")), file_type="stl")
+    mesh = trimesh.load_mesh(trimesh.util.wrap_as_stream(export_design(four, "stl")), file_type="stl")
     assert isinstance(mesh, trimesh.Trimesh)
     hull = four.hull.mesh
     assert mesh.volume >= hull.volume
@@ -387,9 +387,9 @@ def test_every_format_works_for_the_default_preset(paper) -> None:
     vertical = [i for i, t in enumerate(paper.design.thrusters) if t.direction == (0.0, 0.0, 1.0)]
     assert len(vertical) == 4 and np.all(full[vertical, 3] == -1.0)
 
-    scene = trimesh.load(trimesh.util.wrap_as_stream(out["glb"]), file_type="glb")
+    scene = trimesh.load_scene(trimesh.util.wrap_as_stream(out["glb"]), file_type="glb")
     assert len(scene.graph.nodes_geometry) == 1 + n
-    mesh = trimesh.load(trimesh.util.wrap_as_stream(out["stl"]), file_type="stl")
+    mesh = trimesh.load_mesh(trimesh.util.wrap_as_stream(out["stl"]), file_type="stl")
     assert mesh.volume >= paper.hull.mesh.volume
 
 
@@ -458,13 +458,13 @@ def test_meshes_carry_thruster_volumes_and_say_so(paper, four) -> None:
 
     stl = export_design(paper, "stl")
     assert stl[:80].decode("ascii").startswith("AUV Studio paper-oval-hover: FRD m; thruster vols incl;")
-    mesh = trimesh.load(trimesh.util.wrap_as_stream(stl), file_type="stl")
+    mesh = trimesh.load_mesh(trimesh.util.wrap_as_stream(stl), file_type="stl")
     # Each thruster body has its design volume, so the mesh's volume is the analysis' displaced volume,
     # short only by the hull mesh's faceting (its facets lie inside the true ellipsoid).
     exact_parts = paper.hull.mesh.volume + sum(t.volume_m3 for t in paper.design.thrusters)
     assert mesh.volume == pytest.approx(exact_parts, rel=1e-5)
     assert mesh.volume == pytest.approx(paper.displaced_volume_m3, rel=3e-3)
-    scene = trimesh.load(trimesh.util.wrap_as_stream(export_design(paper, "glb")), file_type="glb")
+    scene = trimesh.load_scene(trimesh.util.wrap_as_stream(export_design(paper, "glb")), file_type="glb")
     meta = scene.metadata["auv_studio"]
     assert meta["thruster_volumes_included"] is True
     assert meta["analysis_displaced_volume_m3"] == pytest.approx(paper.displaced_volume_m3)

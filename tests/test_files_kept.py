@@ -177,10 +177,12 @@ def test_ctrl_c_during_optimize_keeps_the_best_layout_and_exits_130(tmp_path) ->
         text=True,
         env=dict(os.environ, PYTHONUNBUFFERED="1"),
     ) as proc:
+        piped_out, piped_err = proc.stdout, proc.stderr
+        assert piped_out is not None and piped_err is not None
         # Wait until the progress bar reports a scored generation (a best layout exists), then Ctrl-C once.
         chunks: list[str] = []
         reader = threading.Thread(
-            target=lambda: chunks.extend(iter(lambda: proc.stderr.read(1), "")), daemon=True
+            target=lambda: chunks.extend(iter(lambda: piped_err.read(1), "")), daemon=True
         )
         reader.start()
         deadline = time.monotonic() + 180
@@ -188,7 +190,7 @@ def test_ctrl_c_during_optimize_keeps_the_best_layout_and_exits_130(tmp_path) ->
             time.sleep(0.05)
         assert "evaluated" in "".join(chunks), "".join(chunks)
         proc.send_signal(signal.SIGINT)
-        stdout = proc.stdout.read()
+        stdout = piped_out.read()
         proc.wait(timeout=240)
         reader.join(timeout=10)
         stderr = "".join(chunks)

@@ -30,6 +30,8 @@ from studio.geometry import (
     projected_areas,
 )
 
+from .export_cases import mesh_bytes
+
 MESHES_DIR = Path(__file__).resolve().parents[1] / "meshes"
 FIELD = "hull.file"
 
@@ -106,8 +108,7 @@ def _u_block(height_m: float = 0.5) -> trimesh.Trimesh:
 def _write(tmp_path: Path, name: str, mesh: trimesh.Trimesh) -> Path:
     """Export a mesh to tmp_path, the format taken from the file name."""
     path = tmp_path / name
-    data = mesh.export(file_type=path.suffix.lstrip("."))
-    path.write_bytes(data.encode("utf-8") if isinstance(data, str) else data)
+    path.write_bytes(mesh_bytes(mesh, path.suffix.lstrip(".")))
     return path
 
 
@@ -156,12 +157,12 @@ def test_analytic_formulas():
     ("call", "argument"),
     [
         (lambda: ellipsoid_mesh((0.1, -0.2, 0.1)), "semi_axes_m[1]"),
-        (lambda: ellipsoid_mesh((0.1, 0.2)), "semi_axes_m"),
+        (lambda: ellipsoid_mesh((0.1, 0.2)), "semi_axes_m"),  # pyright: ignore[reportArgumentType]
         (lambda: ellipsoid_mesh((0.1, 0.1, 0.1), subdivisions=9), "subdivisions"),
         (lambda: ellipsoid_volume_m3((0.1, 0.1, math.inf)), "semi_axes_m[2]"),
         (lambda: cylinder_mesh(math.nan, 0.2, ends="flat"), "length_m"),
         (lambda: cylinder_mesh(0.5, 0.0, ends="flat"), "diameter_m"),
-        (lambda: cylinder_mesh(0.5, 0.2, ends="pointy"), "ends"),
+        (lambda: cylinder_mesh(0.5, 0.2, ends="pointy"), "ends"),  # pyright: ignore[reportArgumentType]
         (lambda: cylinder_mesh(0.1, 0.2, ends="rounded"), "length_m"),
         (lambda: cylinder_mesh(0.5, 0.2, ends="flat", sections=3), "sections"),
         (lambda: cylinder_projected_areas_m2(0.5, -0.2, "flat"), "diameter_m"),
@@ -310,7 +311,7 @@ def test_inverted_and_partly_flipped_winding_is_fixed(tmp_path):
     faces = box.faces.copy()
     faces[:3] = faces[:3, ::-1]
     flipped = trimesh.Trimesh(box.vertices, faces, process=False)
-    data = flipped.export(file_type="stl")
+    data = mesh_bytes(flipped, "stl")
     mesh = mesh_from_bytes(data, file_type="STL", scale_m_per_unit=1.0, field=FIELD)
     assert mesh.is_volume and mesh.volume == pytest.approx(0.008, rel=1e-6)
 
@@ -318,7 +319,7 @@ def test_inverted_and_partly_flipped_winding_is_fixed(tmp_path):
 def test_degenerate_faces_are_removed():
     box = trimesh.creation.box()
     with_degenerate = trimesh.Trimesh(box.vertices, np.vstack([box.faces, [[0, 0, 1]]]), process=False)
-    data = with_degenerate.export(file_type="stl")
+    data = mesh_bytes(with_degenerate, "stl")
     mesh = mesh_from_bytes(data, file_type="stl", scale_m_per_unit=1.0, field=FIELD)
     assert len(mesh.faces) == 12
     assert mesh.metadata["degenerate_faces_removed"] == 1
@@ -346,7 +347,9 @@ def test_two_bodies_are_rejected(tmp_path):
     first = trimesh.creation.box()
     second = trimesh.creation.box()
     second.apply_translation([3.0, 0.0, 0.0])
-    path = _write(tmp_path, "two.stl", trimesh.util.concatenate([first, second]))
+    two = trimesh.util.concatenate([first, second])
+    assert isinstance(two, trimesh.Trimesh)
+    path = _write(tmp_path, "two.stl", two)
     with pytest.raises(DesignError, match=r"^hull\.file: .*2 separate bodies"):
         load_hull_mesh(path, scale_m_per_unit=1.0, field=FIELD)
 
@@ -391,7 +394,7 @@ def test_flat_sheet_is_rejected():
     vertices = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]])
     sheet = trimesh.Trimesh(vertices, [[0, 1, 2], [0, 2, 1]], process=False)
     with pytest.raises(DesignError, match=r"^hull\.file: .*encloses no volume"):
-        mesh_from_bytes(sheet.export(file_type="stl"), file_type="stl", scale_m_per_unit=1.0, field=FIELD)
+        mesh_from_bytes(mesh_bytes(sheet, "stl"), file_type="stl", scale_m_per_unit=1.0, field=FIELD)
 
 
 # --- mass properties ---------------------------------------------------------------------------------------
@@ -399,7 +402,9 @@ def test_flat_sheet_is_rejected():
 
 def test_solid_sphere_inertia():
     radius_m, mass_kg = 0.15, 12.0
-    props = distributed_mass_properties(ellipsoid_mesh((radius_m,) * 3), mass_kg, [], np.empty((0, 3)))
+    props = distributed_mass_properties(
+        ellipsoid_mesh((radius_m, radius_m, radius_m)), mass_kg, [], np.empty((0, 3))
+    )
     assert props.mass_kg == mass_kg
     np.testing.assert_allclose(props.centre_of_gravity_m, 0.0, atol=1e-12)
     # The icosphere's mass sits slightly closer to the centre than a true sphere's: 0.14 % less inertia.

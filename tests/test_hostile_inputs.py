@@ -24,6 +24,8 @@ from studio.io.yaml_text import read_yaml
 from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Thruster
 
+from .export_cases import mesh_bytes
+
 PRESETS = preset_path("paper-oval-hover").parent
 
 
@@ -171,7 +173,7 @@ def test_a_glb_instancing_one_mesh_thousands_of_times_is_refused_before_it_is_bu
             node_name=f"n{i}",
             transform=trimesh.transformations.translation_matrix([0.02 * i, 0.0, 0.0]),
         )
-    data = scene.export(file_type="glb")
+    data = mesh_bytes(scene, "glb")
     assert len(data) < 6 * 2**20  # small on disk; 20 000 placed copies if built
     with pytest.raises(DesignError, match="20000 mesh instances"):
         mesh_from_bytes(data, file_type="glb", scale_m_per_unit=1.0, field="hull.file")
@@ -191,9 +193,7 @@ def test_a_self_intersecting_mesh_is_refused() -> None:
     folded = trimesh.Trimesh(v, sphere.faces, process=False)
     assert folded.is_watertight and folded.body_count == 1
     with pytest.raises(DesignError, match="intersects itself"):
-        mesh_from_bytes(
-            folded.export(file_type="stl"), file_type="stl", scale_m_per_unit=1.0, field="hull.file"
-        )
+        mesh_from_bytes(mesh_bytes(folded, "stl"), file_type="stl", scale_m_per_unit=1.0, field="hull.file")
 
 
 def test_winding_numbers_are_one_inside_and_zero_outside() -> None:

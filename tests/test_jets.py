@@ -66,6 +66,7 @@ def test_closed_form_casts_agree_with_the_mesh(hull) -> None:
 def test_a_ray_from_the_surface_counts_only_when_it_runs_into_the_body() -> None:
     model = hull_model(HULLS[1], 998.19, 1.002e-6)
     c = np.asarray(HULLS[1].centre_m)
+    assert HULLS[1].diameter_m is not None  # a sphere
     r = HULLS[1].diameter_m / 2
     on = c + np.array([r, 0.0, 0.0])
     inside = c + np.array([r - 0.001, 0.0, 0.0])  # within the mounting tolerance
@@ -257,6 +258,7 @@ def test_a_blocked_candidate_is_infeasible_by_its_obstruction(sphere) -> None:
     assert v == pytest.approx(prepared.jet_violation(placement))
     # Each placed thruster's inward jet meets the surface head on at the 3 cm stand-off: the reach times the loss.
     jets = prepared.jets(placement)
+    assert jets is not None  # a hull to cast on
     hull_hits = [h for h in jets.hits if h.target == "hull" and h.thruster in placement.names]
     assert len(hull_hits) == 2
     assert [h.distance_m for h in hull_hits] == pytest.approx([problem.offset_m] * 2)
@@ -273,4 +275,5 @@ def test_the_sweep_ranks_jet_losses(sphere) -> None:
     lost = (a.bollard_thrust_max_n - a.thrust_max_n).sum() + (a.thrust_min_n - a.bollard_thrust_min_n).sum()
     assert blocked["jet_hits"] == 4 and blocked["jet_thrust_lost_n"] == pytest.approx(lost)
     metric = next(m for m in KEY_METRICS if m.column == "jet_thrust_lost_n")
-    assert metric.key(clean["jet_thrust_lost_n"]) > metric.key(blocked["jet_thrust_lost_n"])
+    clean_key, blocked_key = metric.key(clean["jet_thrust_lost_n"]), metric.key(blocked["jet_thrust_lost_n"])
+    assert clean_key is not None and blocked_key is not None and clean_key > blocked_key

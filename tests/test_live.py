@@ -122,6 +122,7 @@ def test_frames_carry_per_thruster_thrust_and_saturation(paper) -> None:
     assert live.capacity_si.shape == (6, 2)
     live.drive_wrench(np.array([500.0, 0, 0, 0, 0, 0]))
     frame = live.advance(1.0)
+    assert frame.thrust_fraction is not None and frame.thrust_command_n is not None
     assert frame.thruster_names == paper.design.thruster_names
     np.testing.assert_allclose(frame.thrust_fraction[:4], 1.0, atol=1e-3)  # the surge four at their limit
     assert frame.saturated[:4].all() and not frame.saturated[4:].any()
@@ -162,4 +163,6 @@ def test_ideal_thrust_can_be_switched_under_the_running_vehicle(paper) -> None:
     live.set_ideal_thrust(True)
     frame = live.advance(0.5)
     assert not frame.saturated.any() and np.abs(frame.residual).max() < 1e-9
-    assert frame.thrust_fraction.max() > 1.0  # beyond the data sheet, as ideal thrust may be
+    assert (
+        frame.thrust_fraction is not None and frame.thrust_fraction.max() > 1.0
+    )  # beyond the data sheet, as ideal thrust may be

@@ -12,6 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from studio.io.presets import load_preset
+from studio.physics.open_loop import Plane
 from studio.physics.quaternion import quat_from_euler, rotation_matrix
 from studio.sim.dynamics import state_derivative
 from studio.sim.integrator import initial_state, run_open_loop
@@ -193,15 +194,16 @@ def test_a_dop853_oracle_with_the_fin_terms_agrees_with_the_run() -> None:
 def test_the_fin_the_analysis_sizes_makes_the_plane_stable_at_the_sizing_speed() -> None:
     design = dataclasses.replace(_bare_oval(), stability=StabilityInputs(fin_sizing_speed_m_s=1.0))
     report = analyze(design).open_loop.pitch
-    assert report.stable_up_to_m_s < 1.0 and report.fin_area_m2 > 0.0
-    span = math.sqrt(2.0 * report.fin_area_m2)  # the sizing fin's aspect ratio is 2
-    fin = Fin("sized", report.fin_position_m, "horizontal", span, area_m2=report.fin_area_m2)
+    area_m2 = report.fin_area_m2
+    assert report.stable_up_to_m_s < 1.0 and area_m2 is not None and area_m2 > 0.0
+    span = math.sqrt(2.0 * area_m2)  # the sizing fin's aspect ratio is 2
+    fin = Fin("sized", report.fin_position_m, "horizontal", span, area_m2=area_m2)
     assert fin.lift_slope == pytest.approx(report.fin_lift_slope_per_rad)
     sized = analyze(
         dataclasses.replace(design, stability=StabilityInputs(fins=(fin,), fin_sizing_speed_m_s=1.0))
     )
     assert sized.open_loop.pitch.stable_up_to_m_s == pytest.approx(1.0, rel=1e-3)
-    assert sized.open_loop.pitch.fin_area_m2 == pytest.approx(0.0, abs=1e-9 + 1e-3 * report.fin_area_m2)
+    assert sized.open_loop.pitch.fin_area_m2 == pytest.approx(0.0, abs=1e-9 + 1e-3 * area_m2)
     assert "cm²" in report.describe() and "1 m/s" in report.describe()
 
 
@@ -240,7 +242,11 @@ def test_closed_form_planes_agree_with_the_compiled_equations_linearised_numeric
     planes = a.open_loop_planes
     for speed in (0.3, 1.0, 2.0):
         numeric = plane_stability(model, speed)
-        for plane, eig in (("pitch", numeric.pitch_eigenvalues), ("yaw", numeric.yaw_eigenvalues)):
+        pairs: tuple[tuple[Plane, np.ndarray], ...] = (
+            ("pitch", numeric.pitch_eigenvalues),
+            ("yaw", numeric.yaw_eigenvalues),
+        )
+        for plane, eig in pairs:
             closed = np.sort_complex(planes.eigenvalues(plane, speed))
             np.testing.assert_allclose(
                 closed, np.sort_complex(eig), rtol=1e-4, atol=1e-5, err_msg=f"{plane} {speed}"

@@ -30,6 +30,7 @@ from studio.optimize import (
 )
 from studio.optimize.objective import score_layout
 from studio.optimize.placement import violation
+from studio.optimize.search import LayoutCandidate, OptimizationResult
 from studio.physics.allocation import allocation_matrix
 from studio.vehicle.catalog import lookup
 
@@ -37,6 +38,12 @@ T200 = lookup("T200-16V")
 T_MEAN = 0.5 * (T200.max_forward_n + T200.max_reverse_n)
 EXAMPLE_SPEC = Path(__file__).resolve().parent.parent / "examples" / "optimize-oval.yaml"
 QUICK = SearchSettings(seed=0, max_generations=60, population=10, local_max_evaluations=4000)
+
+
+def _best(result: OptimizationResult) -> LayoutCandidate:
+    """Return a search's best layout, which every search in these tests finds."""
+    assert result.best is not None, "the search found no feasible layout"
+    return result.best
 
 
 @pytest.fixture(scope="module")
@@ -167,7 +174,7 @@ def test_sphere_with_six_thrusters_reaches_the_known_optimum(sphere, offset_m):
     radii = [np.linalg.norm(t.position_m) for t in placed]
     np.testing.assert_allclose(radii, rho, rtol=0, atol=1e-12)
     assert best.constraints.violation_m == 0.0
-    assert best.constraints.min_spacing_m >= 0.1
+    assert best.constraints.min_spacing_m is not None and best.constraints.min_spacing_m >= 0.1
     # The history is the record of a search that only ever improved.
     values = [h.best_value for h in result.history if h.best_value is not None]
     assert values == sorted(values)
@@ -257,7 +264,7 @@ def _foot_on_ellipsoid(p: np.ndarray, a: np.ndarray, offset: float) -> tuple[np.
         return q + offset * n - p
 
     q0 = p / np.sqrt(np.sum((p / a) ** 2))
-    q = fsolve(residual, q0, xtol=1e-12)
+    q = np.asarray(fsolve(residual, q0, xtol=1e-12), dtype=float)  # the root alone (no full_output)
     n = q / a**2
     return q, n / np.linalg.norm(n)
 
@@ -270,7 +277,8 @@ def test_every_constraint_holds_in_the_result():
     )
     assert result.best is not None
     assert result.best.constraints.violation_m == 0.0
-    assert result.best.constraints.keep_out_clearance_m >= 0.0
+    clearance = result.best.constraints.keep_out_clearance_m
+    assert clearance is not None and clearance >= 0.0
     prepared = prepare(design, problem)
     for cand in (result.best, *result.others):
         _assert_constraints_hold(cand.design, problem, prepared)
@@ -290,6 +298,7 @@ def test_fixed_thrusters_stay_and_others_are_placed_around_them():
     result = optimize_layout(
         design, problem, SearchSettings(seed=1, max_generations=10, population=5, local_max_evaluations=100)
     )
+    assert result.best is not None
     out = result.best.design
     assert out.thrusters[:2] == keep
     fixed_pos = np.array([t.position_m for t in keep])
@@ -322,6 +331,7 @@ def test_violation_is_zero_exactly_when_the_constraints_hold(seed):
     )
     rows = [i for i, g in enumerate(placement.groups) if problem.groups[g].within_m is not None]
     box = problem.groups[1].within_m
+    assert box is not None
     holds = holds and all(((p[i] >= box[0]) & (p[i] <= box[1])).all() for i in rows)
     assert (v == 0.0) == holds
 
@@ -353,7 +363,8 @@ def test_cylinder_placements_hold_the_stand_off_exactly(ends):
     problem = LayoutProblem(groups=(ThrusterGroup(8),), offset_m=0.025)
     prepared = prepare(design, problem)
     assert prepared.surface.exact
-    radius, half = design.hull.diameter_m / 2, design.hull.length_m / 2
+    length_m, diameter_m, _ = design.hull.cylinder
+    radius, half = diameter_m / 2, length_m / 2
     rng = np.random.default_rng(0)
     lo, hi = np.array(prepared.bounds).T
     for x in rng.uniform(lo, hi, size=(50, len(lo))):
@@ -414,9 +425,9 @@ def test_same_seed_same_result_and_seeds_differ(sphere):
     a = optimize_layout(sphere, problem, quick)
     b = optimize_layout(sphere, problem, quick)
     c = optimize_layout(sphere, problem, dataclasses.replace(quick, seed=6))
-    assert a.best.parameters == b.best.parameters
+    assert _best(a).parameters == _best(b).parameters
     assert [h.best_value for h in a.history] == [h.best_value for h in b.history]
-    assert a.best.parameters != c.best.parameters
+    assert _best(a).parameters != _best(c).parameters
 
 
 def test_should_stop_ends_the_search_with_the_best_so_far(sphere):
@@ -636,6 +647,7 @@ def test_optimize_command_writes_a_design_that_loads_back(tmp_path, capsys):
     from studio.vehicle.analysis import analyze
 
     a = analyze(design)
+    assert design.hull.diameter_m is not None  # the sphere
     radius = design.hull.diameter_m / 2
     s = score_layout(
         a.allocation_matrix,
@@ -757,7 +769,7 @@ def test_next_best_layouts_are_distinct_even_with_a_single_allowed_axis(sphere):
     result = optimize_layout(
         sphere, problem, SearchSettings(seed=2, max_generations=10, population=5, local_max_evaluations=0)
     )
-    params = [result.best.parameters, *(c.parameters for c in result.others)]
+    params = [_best(result).parameters, *(c.parameters for c in result.others)]
     assert len(params) > 1 and len(set(params)) == len(params)
 
 
@@ -841,8 +853,8 @@ def test_a_prepared_problem_is_used_only_with_its_own_design_and_problem(sphere)
     prepared = prepare(sphere, problem)
     quick = SearchSettings(seed=5, max_generations=3, population=4, local_max_evaluations=0)
     assert (
-        optimize_layout(sphere, problem, quick, prepared=prepared).best.parameters
-        == optimize_layout(sphere, problem, quick).best.parameters
+        _best(optimize_layout(sphere, problem, quick, prepared=prepared)).parameters
+        == _best(optimize_layout(sphere, problem, quick)).parameters
     )
     with pytest.raises(ValueError, match="prepared"):
         optimize_layout(sphere, LayoutProblem(groups=(ThrusterGroup(4),)), quick, prepared=prepared)

@@ -94,10 +94,10 @@ def test_the_policy_in_words() -> None:
         is None
     )
     assert loopback.refusal({"Host": "[::1]:8080", "Origin": "http://[::1]:8080"}, 8080, upgrade=True) is None
-    assert "origin 'https://evil.example'" in loopback.refusal(
-        {"Host": "127.0.0.1:8080", "Origin": "https://evil.example"}, 8080, upgrade=True
+    assert "origin 'https://evil.example'" in str(
+        loopback.refusal({"Host": "127.0.0.1:8080", "Origin": "https://evil.example"}, 8080, upgrade=True)
     )
-    assert "names no Host" in loopback.refusal({}, 8080, upgrade=False)
+    assert "names no Host" in str(loopback.refusal({}, 8080, upgrade=False))
     # Bound to one LAN address: that address is the studio's own, other names are not.
     lan = OriginPolicy("192.168.1.5")
     assert (

@@ -55,6 +55,7 @@ def test_local_cluster_gives_the_serial_result(problem_and_design, serial_result
         assert ev.map(energy, prepared, xs) == [energy(prepared, x) for x in xs]
         # No dashboard, and nothing on the dashboard's port 8787: the scheduler's health routes sit on a
         # free loopback port.
+        assert ev._cluster is not None and ev._cluster.scheduler is not None
         http = ev._cluster.scheduler.http_server
         host, port = http.address, http.port
         assert host == "127.0.0.1" and port != 8787

@@ -8,6 +8,7 @@ import dataclasses
 import json
 import math
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pytest
@@ -225,7 +226,7 @@ def test_a_weak_vehicle_cannot_hold_station_and_is_told(paper) -> None:
     assert [f.numbers["speed_m_s"] for f in found] == [0.4, 0.8, 1.2]
 
 
-def _battery_design(paper, *, mount: str = "internal", hotel: float = 0.0):
+def _battery_design(paper, *, mount: Literal["internal", "external"] = "internal", hotel: float = 0.0):
     d = paper.design
     comps = tuple(c for c in d.mass.components if c.name != "battery")
     old = next(c for c in d.mass.components if c.name == "battery")
@@ -260,6 +261,7 @@ def test_the_battery_enters_the_mass_and_buoyancy_budget(paper) -> None:
         paper.hydrostatics.net_buoyancy_n + 998.19 * 9.81 * 0.0012, rel=1e-9
     )
     # A battery heavier than the vehicle is refused, naming the field.
+    assert internal.design.electrical.battery is not None
     heavy = dataclasses.replace(internal.design.electrical.battery, mass_kg=100.0)
     with pytest.raises(DesignError, match=r"mass\.mass_kg.*battery"):
         dataclasses.replace(internal.design, electrical=Electrical(battery=heavy))
@@ -268,6 +270,7 @@ def test_the_battery_enters_the_mass_and_buoyancy_budget(paper) -> None:
 def test_endurance_is_the_battery_over_the_load(paper) -> None:
     a = analyze(_battery_design(paper, hotel=15.0))
     for case in a.performance.cases:
+        assert case.total_power_w is not None  # every thruster has a curve
         assert case.endurance_h == pytest.approx(180.0 / (case.total_power_w + 15.0), rel=1e-12)
         assert case.endurance_thrusters_only_h == pytest.approx(180.0 / case.total_power_w, rel=1e-12)
     assert paper.performance.hover.endurance_h is None  # no battery, no endurance
@@ -332,6 +335,7 @@ def test_compare_has_power_and_endurance_rows(paper) -> None:
     assert rows["hover power"].values[0] == pytest.approx(paper.performance.hover.total_power_w)
     for u in CURRENTS_M_S:
         expected = power_case(paper, "", "station-keeping", u).total_power_w
+        assert expected is not None
         assert rows[f"station-keeping power in {u:g} m/s current"].values[0] == pytest.approx(expected)
         endurance = rows[f"endurance in {u:g} m/s current"].values
         assert endurance[0] is None and endurance[1] == pytest.approx(180.0 / (expected + 5.0), rel=1e-9)
@@ -351,7 +355,10 @@ def test_the_power_objective_prices_station_keeping() -> None:
     )
     best = result.best
     assert (
-        best is not None and best.score.power_w > 0 and best.score.value == pytest.approx(-best.score.power_w)
+        best is not None
+        and best.score.power_w is not None
+        and best.score.power_w > 0
+        and best.score.value == pytest.approx(-best.score.power_w)
     )
     # The objective's power is the power report's for the result.
     check = power_case(analyze(best.design), "", "station-keeping", 0.4)
@@ -371,7 +378,7 @@ def test_a_hull_choice_that_changes_drag_changes_station_keeping_power(paper) ->
     round_ = power_case(sphere, "", "station-keeping", 0.8).total_power_w
     # The sphere's bluff-body drag (Hoerner) is well above the oval's calibrated surge drag.
     assert -sphere.quadratic_damping[0] > -paper.quadratic_damping[0]
-    assert round_ > oval
+    assert round_ is not None and oval is not None and round_ > oval
     assert isinstance(Hull, type)
 
 

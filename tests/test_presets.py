@@ -183,8 +183,10 @@ def test_preset_has_cg_below_cb(name: str) -> None:
     assert a.hydrostatics.statically_stable
     assert a.hydrostatics.metacentric_height_m > 0.005
     # Trimmed level within a degree: the CG sits under the CB.
-    assert abs(np.degrees(a.hydrostatics.trim_roll_rad)) < 1.0
-    assert abs(np.degrees(a.hydrostatics.trim_pitch_rad)) < 1.0
+    roll, pitch = a.hydrostatics.trim_roll_rad, a.hydrostatics.trim_pitch_rad
+    assert roll is not None and pitch is not None  # statically stable: it trims
+    assert abs(np.degrees(roll)) < 1.0
+    assert abs(np.degrees(pitch)) < 1.0
 
 
 @pytest.mark.parametrize("name", preset_names())
@@ -213,7 +215,7 @@ def test_preset_jets_are_the_known_ones(name: str) -> None:
     assert hits == EXPECTED_JET_HITS[name]
     # Each hit is one warning naming its thruster, and the deducted limits are what the envelope used.
     jets = [w for w in a.warnings if w.code in JET_CODES]
-    assert sorted(w.subject for w in jets) == sorted(h.thruster for h in a.jets.hits)
+    assert sorted(str(w.subject) for w in jets) == sorted(h.thruster for h in a.jets.hits)
     np.testing.assert_array_equal(a.thrust_max_n, a.bollard_thrust_max_n * a.jets.forward_ratio)
     np.testing.assert_array_equal(a.thrust_min_n, a.bollard_thrust_min_n * a.jets.reverse_ratio)
 

@@ -16,6 +16,8 @@ from studio.io.presets import load_preset
 from studio.ui.session import MAX_UNDO_STEPS, DesignSession
 from studio.vehicle.design import Design, Thruster
 
+from .export_cases import mesh_bytes
+
 
 @pytest.fixture(scope="module")
 def paper() -> Design:
@@ -227,7 +229,7 @@ def test_load_text_bad_upload_changes_nothing(
 
 
 def box_stl(size_m: float) -> bytes:
-    return trimesh.creation.box(extents=(size_m, size_m, size_m)).export(file_type="stl")
+    return mesh_bytes(trimesh.creation.box(extents=(size_m, size_m, size_m)), "stl")
 
 
 def test_replace_hull_mesh_is_undoable_and_resumable(session: DesignSession, paper: Design) -> None:
@@ -235,7 +237,7 @@ def test_replace_hull_mesh_is_undoable_and_resumable(session: DesignSession, pap
     design = session.replace_hull_mesh(box_stl(0.1), file_name="uploads/box.stl", scale_m_per_unit=1.0)
     hull = design.hull
     assert hull.shape == "mesh" and hull.scale_m_per_unit == 1.0 and hull.centre_m == paper.hull.centre_m
-    stored = Path(hull.file)
+    stored = Path(hull.mesh_file[0])
     assert stored.is_absolute() and stored.parent == session.working_file.parent / "meshes"
     assert stored.name.startswith("box-") and stored.suffix == ".stl"
     assert stored.read_bytes() == box_stl(0.1)

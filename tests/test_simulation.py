@@ -191,9 +191,10 @@ def test_standard_manoeuvres_give_metrics_for_every_dof(paper) -> None:
     results = {m.dof: m for m in standard_manoeuvres(paper)}
     assert set(results) == {"surge", "sway", "heave", "roll", "pitch", "yaw"}
     for dof, m in results.items():
-        assert m.skipped_because is None
+        assert m.skipped_because is None and m.metrics is not None
         assert m.metrics.rise_time_s is not None and m.metrics.rise_time_s > 0.0
-        assert m.metrics.settling_time_s is not None and m.metrics.overshoot_percent < 10.0, dof
+        overshoot = m.metrics.overshoot_percent
+        assert m.metrics.settling_time_s is not None and overshoot is not None and overshoot < 10.0, dof
         assert abs(m.metrics.steady_state_error) < 0.01 * abs(m.step)
 
 
@@ -204,7 +205,9 @@ def test_manoeuvres_skip_a_dof_the_layout_cannot_control() -> None:
         m.dof: m
         for m in standard_manoeuvres(dataclasses.replace(design, thrusters=horizontal), duration_s=5.0)
     }
-    assert results["pitch"].metrics is None and "cannot be controlled" in results["pitch"].skipped_because
+    assert results["pitch"].metrics is None and "cannot be controlled" in str(
+        results["pitch"].skipped_because
+    )
     assert results["surge"].metrics is not None
 
 
@@ -361,6 +364,7 @@ def test_drag_acts_at_the_drag_centre_as_the_analysis_says() -> None:
 
     a = analyze(_offset_hull(0.05))
     surge = a.alignment[0]
+    assert surge.parasitic_moment_nm_per_n is not None
     assert surge.parasitic_moment_nm_per_n[1] == pytest.approx(-0.05)  # thrust at z = 0, drag at z = 0.05
     model = SimModel.from_analysis(a).without(restoring=True, lift=True)
     u = 0.5

@@ -46,6 +46,7 @@ def test_stability_inputs_round_trip_exactly(tmp_path: Path, edited) -> None:
     design = design_from_dict(edited(lambda d: d.update(stability=STABILITY)))
     st = design.stability
     assert st.fins[0].fin_area_m2 == pytest.approx(0.004) and st.fins[1].fin_area_m2 == 0.003
+    assert st.munk is not None
     assert st.fins[1].normal == (0.0, 1.0, 0.0) and st.munk.m_uwa_kg == 4.86
     out = tmp_path / "finned.yaml"
     save_design(design, out)
@@ -200,7 +201,7 @@ def test_constructed_inputs_are_checked_like_yaml_ones() -> None:
     with pytest.raises(DesignError, match="source"):
         MunkCoefficients(m_uwa_kg=1.0)
     with pytest.raises(DesignError, match="fins"):
-        StabilityInputs(fins=("not a fin",))
+        StabilityInputs(fins=("not a fin",))  # pyright: ignore[reportArgumentType]  # the wrong type is the test
     fin = Fin("f", (0.0, 0.0, 0.0), "vertical", 0.1, chord_m=0.05)
     assert fin.aspect_ratio == pytest.approx(2.0) and fin.lift_slope == pytest.approx(2.6026, rel=1e-4)
 

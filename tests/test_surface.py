@@ -93,7 +93,7 @@ def oval(preset) -> Shape:
 def sphere() -> Shape:
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
     mesh.apply_scale(SPHERE_RADIUS_M)
-    return Shape(mesh, (SPHERE_RADIUS_M,) * 3)
+    return Shape(mesh, (SPHERE_RADIUS_M, SPHERE_RADIUS_M, SPHERE_RADIUS_M))
 
 
 @pytest.fixture(scope="module", params=["oval", "sphere"])

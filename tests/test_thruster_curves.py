@@ -4,6 +4,7 @@ supply voltage setting the limits."""
 
 from __future__ import annotations
 
+import importlib
 import importlib.resources
 import math
 import sys
@@ -133,7 +134,7 @@ def test_the_t200s_power_grows_like_thrust_to_the_three_halves() -> None:
 def test_the_t100_file_is_what_its_generator_makes_and_holds_the_data_sheets_figures() -> None:
     sys.path.insert(0, str(ROOT / "tools"))
     try:
-        import make_t100_curve
+        make_t100_curve = importlib.import_module("make_t100_curve")
     finally:
         sys.path.pop(0)
     path = ROOT / "studio" / "data" / "thrusters" / "t100.csv"
@@ -154,7 +155,7 @@ def test_data_files_ship_with_the_package() -> None:
     config = (ROOT / "pyproject.toml").read_text(encoding="utf-8")
     section = config.split("[tool.setuptools.package-data]", 1)[1].split("\n[", 1)[0]
     assert 'studio = ["data/thrusters/*.csv"]' in section
-    folder = importlib.resources.files("studio").joinpath("data", "thrusters")
+    folder = importlib.resources.files("studio") / "data" / "thrusters"
     assert {"t200.csv", "t100.csv"} <= {p.name for p in folder.iterdir()}
     for stem in ("t200", "t100"):
         header = curve(stem).source

@@ -176,7 +176,12 @@ def _parse(data: bytes, file_type: str, field: str, *, source: str) -> trimesh.T
             f"{source} contains no triangles (it may be damaged, a point cloud or not really "
             f"{file_type.upper()}); export the hull as a closed triangle mesh",
         )
-    return trimesh.util.concatenate(meshes) if len(meshes) > 1 else meshes[0]
+    if len(meshes) == 1:
+        return meshes[0]
+    joined = trimesh.util.concatenate(meshes)
+    if not isinstance(joined, trimesh.Trimesh):
+        raise TypeError(f"joining the triangle meshes of {source} gave a {type(joined).__name__}")
+    return joined
 
 
 def _require_bounded_scene(scene: trimesh.Scene, field: str, *, source: str) -> None:
@@ -335,7 +340,8 @@ def _require_no_overlap(mesh: trimesh.Trimesh, field: str, *, source: str) -> No
 
     n = int(min(_WINDING_POINTS, max(32, _WINDING_BUDGET / max(1, len(mesh.faces)))))
     lo, hi = mesh.bounds
-    points = qmc.scale(qmc.Halton(d=3, seed=0).random(n), lo, hi)
+    # scipy ≥ 1.15 names the argument rng, and still takes seed (the >= 1.11 the project supports know no rng).
+    points = qmc.scale(qmc.Halton(d=3, seed=0).random(n), lo, hi)  # pyright: ignore[reportCallIssue]
     w = winding_numbers(mesh, points)
     if (w > 1.5).any() or (w < -0.5).any():
         raise DesignError(

@@ -36,6 +36,7 @@ from studio.vehicle.design import (
     StabilityInputs,
     Thruster,
     Water,
+    WaterKind,
     at_field,
 )
 
@@ -97,7 +98,7 @@ def _mesh_path(name: str, base_dir: Path, mesh_root: Path | None, field: str) ->
 
 
 def _hull(s: MappingReader, base_dir: Path, mesh_root: Path | None = None) -> Hull:
-    shape = s.text("shape", "oval", choices=SHAPE_FIELDS)
+    shape = s.choice("shape", tuple(SHAPE_FIELDS), "oval")
     kwargs: dict[str, Any] = {"shape": shape}
     for key in SHAPE_FIELDS[shape]:
         if key in _HULL_UNITS:
@@ -248,10 +249,13 @@ def _electrical(s: MappingReader | None) -> Electrical:
     return electrical
 
 
+_WATER_KINDS: tuple[WaterKind, ...] = ("fresh", "sea", "custom")
+
+
 def _water(s: MappingReader | None) -> Water:
     if s is None:
         return Water()
-    kind = s.text("kind", "fresh", choices=("fresh", "sea", "custom"))
+    kind = s.choice("kind", _WATER_KINDS, "fresh")
     base = Water.of_kind(kind) if kind != "custom" else Water()
     water = _build(
         s.path,
@@ -551,13 +555,14 @@ def design_to_dict(design: Design, *, base_dir: str | Path | None = None) -> dic
             hydro[group] = {k: float(v) for k, v in getattr(hd, group).items()}
     if hd.lift_drag is not None:
         t = hd.lift_drag
-        hydro["lift_drag"] = {
+        lift_drag: dict[str, Any] = {
             "alpha_deg": _floats(t.alpha_deg),
             "lift_coefficient": _floats(t.lift_coefficient),
             "drag_coefficient": _floats(t.drag_coefficient),
         }
         if t.reference_area_m2 is not None:
-            hydro["lift_drag"]["reference_area_m2"] = t.reference_area_m2
+            lift_drag["reference_area_m2"] = t.reference_area_m2
+        hydro["lift_drag"] = lift_drag
     a = design.analysis
     analysis: dict[str, Any] = {"speeds_m_s": _floats(a.speeds_m_s)}
     if a.reference_length_m is not None:

@@ -25,6 +25,8 @@ from collections.abc import Iterable, Sequence
 from enum import Enum
 from typing import Any, Final, Literal, TypeVar, overload
 
+import numpy as np
+
 from studio.errors import DesignError, shown
 
 __all__ = [
@@ -50,6 +52,7 @@ class _Missing(Enum):
 MISSING: Final = _Missing.MISSING
 
 D = TypeVar("D")
+S = TypeVar("S", bound=str)
 
 _KINDS: dict[type, str] = {
     dict: "a mapping",
@@ -151,10 +154,10 @@ def as_number(
             f"must be a plain {wanted}, got {shown(value)}: write the value{f' in {unit}' if unit else ''} "
             "without a unit (YAML reads it as text)",
         )
-    if not is_number(value):
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
         raise DesignError(path, f"must be a {wanted}, got {described(value)}")
     try:
-        number = float(value)  # type: ignore[arg-type]  # is_number: a numbers.Real
+        number = float(value)
     except OverflowError:
         raise DesignError(
             path, f"is too large a number{f' for {unit}' if unit else ''} (beyond 1.8e308)"
@@ -183,19 +186,14 @@ def as_flag(value: object, path: str) -> bool:
     return value
 
 
-def _is_sequence(value: object) -> bool:
-    # A numpy array is no Sequence, yet a caller building a dataclass may pass one.
-    return (isinstance(value, Sequence) and not isinstance(value, (str, bytes))) or (
-        hasattr(value, "__array__") and getattr(value, "ndim", 0) == 1
-    )
-
-
 def as_vector(value: object, path: str, n: int, unit: str | None = None) -> tuple[float, ...]:
     """Return ``value`` as ``n`` finite floats; each bad item is named by its index (``position_m[1]``)."""
-    if not _is_sequence(value) or len(value) != n:  # type: ignore[arg-type]  # _is_sequence: has len
+    # A numpy array is no Sequence, yet a caller building a dataclass may pass a 1-D one.
+    items = value.tolist() if isinstance(value, np.ndarray) and value.ndim == 1 else value
+    if not isinstance(items, Sequence) or isinstance(items, (str, bytes)) or len(items) != n:
         in_unit = f" in {unit}" if unit else ""
         raise DesignError(path, f"must be a list of {n} numbers{in_unit}, got {shown(value)}")
-    return tuple(as_number(v, f"{path}[{i}]", unit) for i, v in enumerate(value))  # type: ignore[arg-type]
+    return tuple(as_number(v, f"{path}[{i}]", unit) for i, v in enumerate(items))
 
 
 class MappingReader:
@@ -297,31 +295,37 @@ class MappingReader:
         return as_flag(value, self.field(key))
 
     @overload
-    def text(self, key: str, *, choices: Iterable[str] | None = None, nonempty: bool = False) -> str: ...
+    def text(self, key: str, *, nonempty: bool = False) -> str: ...
     @overload
-    def text(
-        self, key: str, default: D, *, choices: Iterable[str] | None = None, nonempty: bool = False
-    ) -> str | D: ...
-    def text(
-        self,
-        key: str,
-        default: object = MISSING,
-        *,
-        choices: Iterable[str] | None = None,
-        nonempty: bool = False,
-    ) -> object:
-        """Return the text at ``key`` (one of ``choices`` when given), or ``default`` when not given."""
+    def text(self, key: str, default: D, *, nonempty: bool = False) -> str | D: ...
+    def text(self, key: str, default: object = MISSING, *, nonempty: bool = False) -> object:
+        """Return the text at ``key`` (``nonempty``: not blank), or ``default`` when not given."""
         value = self.raw(key, default)
         if not self.has(key):
             return value
         if not isinstance(value, str) or (nonempty and not value.strip()):
             wanted = "non-empty text" if nonempty else "text"
             raise DesignError(self.field(key), f"must be {wanted}, got {described(value)}")
-        if choices is not None:
-            options = tuple(choices)
-            if value not in options:
-                raise DesignError(self.field(key), f"must be one of {', '.join(options)}, got {shown(value)}")
         return value
+
+    @overload
+    def choice(self, key: str, options: Sequence[S]) -> S: ...
+    @overload
+    def choice(self, key: str, options: Sequence[S], default: str) -> S: ...
+    @overload
+    def choice(self, key: str, options: Sequence[S], default: None) -> S | None: ...
+    def choice(self, key: str, options: Sequence[S], default: object = MISSING) -> object:
+        """Return the text at ``key``, one of ``options`` (a closed set); ``default`` (one of them, or None)
+        when not given."""
+        value = self.text(key, default)
+        if value is None:
+            return None
+        for option in options:
+            if value == option:
+                return option
+        if not self.has(key):
+            raise ValueError(f"default {shown(default)} of {self.field(key)} is none of {', '.join(options)}")
+        raise DesignError(self.field(key), f"must be one of {', '.join(options)}, got {shown(value)}")
 
     @overload
     def vector(self, key: str, n: int, unit: str | None = None) -> tuple[float, ...]: ...
@@ -352,9 +356,9 @@ class MappingReader:
         nonempty: bool = False,
     ) -> object:
         """Return the list of numbers at ``key`` (any length; ``what`` names them in an error)."""
-        items = self.items(key, default, what=f"list of {what}{f' in {unit}' if unit else ''}")
         if not self.has(key):
-            return default
+            return self.raw(key, default)
+        items = self.items(key, what=f"list of {what}{f' in {unit}' if unit else ''}")
         if nonempty and not items:
             raise DesignError(self.field(key), "needs at least one value")
         return tuple(as_number(v, f"{self.field(key)}[{i}]", unit) for i, v in enumerate(items))

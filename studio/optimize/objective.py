@@ -11,6 +11,7 @@ the SVD of the scaled allocation matrix, offsets from ``studio.physics.alignment
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -154,8 +155,8 @@ def score_layout(
     *,
     reference_length_m: float,
     drag_centres_m: FloatArray,
-    manoeuvre=None,
-    power=None,
+    manoeuvre: Callable[[], float] | None = None,
+    power: Callable[[], tuple[float, bool, float]] | None = None,
     full: bool = True,
     soft_beta: float | None = None,
 ) -> Score:
@@ -185,7 +186,7 @@ def score_layout(
     sigma = _sigma_min(B, f_min, f_max, objective, L) if needs_sigma else math.nan
     offset = 0.0
     n1_loss = 0.0
-    speed = None
+    speed: float | None = None
     if kind == "mix":
         if objective.offset_weight > 0:
             offset = _offset_penalty(B, f_min, f_max, drag_centres_m, objective, L)
@@ -194,6 +195,8 @@ def score_layout(
             worst = min(required_capacity(np.array(loss.max_wrench), objective, L) for loss in losses)
             n1_loss = max(capacity - worst, 0.0)
     if kind == "manoeuvre" or (kind == "mix" and objective.manoeuvre_weight > 0):
+        if manoeuvre is None:
+            raise ValueError("the manoeuvre score needs its manoeuvre callable")
         speed = float(manoeuvre()) if capacity > 0 else 0.0
     watts: float | None = None
     power_value = math.nan
@@ -208,7 +211,7 @@ def score_layout(
     elif kind == "sigma-min":
         value = sigma
     elif kind == "manoeuvre":
-        value = speed
+        value = math.nan if speed is None else speed  # set above for this kind
     elif kind == "power":
         value = power_value
     else:

@@ -73,9 +73,10 @@ class SurfaceMap:
         self.semi_axes_m = None if semi is None else np.array(semi, dtype=float)
         self.cylinder = None
         if shape.shape == "cylinder":
-            radius = shape.diameter_m / 2
-            straight = shape.length_m / 2 - (radius if shape.ends == "rounded" else 0.0)
-            self.cylinder = (radius, straight, shape.ends == "rounded")
+            length_m, diameter_m, ends = shape.cylinder
+            radius = diameter_m / 2
+            straight = length_m / 2 - (radius if ends == "rounded" else 0.0)
+            self.cylinder = (radius, straight, ends == "rounded")
         self.grid_positions = self.grid_normals = None
         if frame_m is not None:
             lo, hi = np.array(frame_m[0], dtype=float), np.array(frame_m[1], dtype=float)
@@ -160,6 +161,8 @@ class SurfaceMap:
                 + fi * fj * grid[i0 + 1, j0 + 1]
             )
 
+        if self.grid_positions is None or self.grid_normals is None:
+            raise ValueError("a mesh hull's surface grid is cast on construction; this one has none")
         normal = lerp(self.grid_normals)
         normal /= np.linalg.norm(normal, axis=1)[:, None]
         return lerp(self.grid_positions), normal

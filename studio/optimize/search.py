@@ -185,6 +185,8 @@ class PreparedProblem:
         analysis = analyze(self.layout_design(placement))
         nu = self.power.relative_velocity
         held = PowerLayout.of(analysis).hold(steady_wrench(analysis, nu), nu)
+        if held.total_power_w is None:
+            raise ValueError("the power objective needs a thruster curve for every thruster")
         return float(held.total_power_w), held.held, held.shortfall
 
 
@@ -272,10 +274,10 @@ def _mirror_symmetric(hull: HullModel, surface: SurfaceMap) -> bool:
     if surface.exact:
         return True
     # A mesh is its own mirror image when every mirrored vertex is a vertex.
-    from scipy.spatial import cKDTree
+    from scipy.spatial import KDTree
 
     vertices = np.asarray(hull.mesh.vertices, dtype=float)
-    gap, _ = cKDTree(vertices).query(vertices * np.array([1.0, -1.0, 1.0]))
+    gap, _ = KDTree(vertices).query(vertices * np.array([1.0, -1.0, 1.0]))
     return bool(gap.max() <= 1e-6 * float(hull.extents_m.max()))
 
 
@@ -563,7 +565,7 @@ def optimize_layout(
         maxiter=settings.max_generations,
         popsize=settings.population,
         tol=0.0,
-        atol=0.0,
+        atol=0,
         mutation=(0.5, 1.0),
         recombination=0.7,
         rng=settings.seed,
@@ -654,6 +656,21 @@ def soft_capacity_energy(prepared: PreparedProblem, x: np.ndarray) -> float:
 _SURROGATES = {"sigma-min": d_optimal_energy, "capacity": soft_capacity_energy, "mix": soft_capacity_energy}
 
 
+def _counted(
+    stand_in: Callable[[PreparedProblem, np.ndarray], float],
+    prepared: PreparedProblem,
+    full_x: Callable[[np.ndarray], np.ndarray],
+    tick: Callable[[], None],
+) -> Callable[[np.ndarray], float]:
+    """Return the smooth stand-in energy over the free parameters, counting each evaluation."""
+
+    def surrogate(xc: np.ndarray) -> float:
+        tick()
+        return stand_in(prepared, full_x(xc))
+
+    return surrogate
+
+
 def _refine(
     prepared: PreparedProblem,
     tracker: _Tracker,
@@ -702,10 +719,7 @@ def _refine(
         return e
 
     stand_in = _SURROGATES.get(prepared.problem.objective.kind)
-
-    def surrogate(xc: np.ndarray) -> float:
-        tick()
-        return stand_in(prepared, full_x(xc))
+    surrogate = None if stand_in is None else _counted(stand_in, prepared, full_x, tick)
 
     try:
         for start in starts:
@@ -713,7 +727,7 @@ def _refine(
             x_full = np.array(start)
             best_here = energy(prepared, x_full)
             try:
-                if stand_in is not None:
+                if surrogate is not None:
                     smooth = minimize(
                         surrogate,
                         x_full[free],
@@ -770,6 +784,8 @@ def _distinct_best(
     out = []
     for _, p in chosen:
         placement, _, score = prepared.score(p)
+        if score is None:
+            raise RuntimeError("a layout chosen as feasible scored infeasible; its energy and score disagree")
         out.append(
             LayoutCandidate(
                 prepared.layout_design(placement),

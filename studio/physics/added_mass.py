@@ -135,7 +135,7 @@ def cylinder_added_mass_strip(
 @functools.cache
 def cylinder_table() -> dict[str, Any]:
     """Return the shipped cylinder table (parsed JSON, see ``tools/make_cylinder_added_mass.py``)."""
-    text = resources.files("studio").joinpath("data", CYLINDER_TABLE_FILE).read_text(encoding="utf-8")
+    text = (resources.files("studio") / "data" / CYLINDER_TABLE_FILE).read_text(encoding="utf-8")
     return json.loads(text)
 
 

@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 from studio.findings import Finding
@@ -61,7 +61,7 @@ _UNIT_TOL = 1e-6
 _PRINT_TOL = 5e-3
 
 
-def allocation_matrix(positions_m: FloatArray, directions: FloatArray) -> FloatArray:
+def allocation_matrix(positions_m: ArrayLike, directions: ArrayLike) -> FloatArray:
     """Build the thrust allocation matrix B with column i = [d_i; r_i x d_i].
 
     This is the thrust configuration matrix for fixed (non-rotatable) thrusters, tau = T f (Fossen
@@ -341,7 +341,7 @@ def n_minus_one(
     # deleting it, and keeps the stack rectangular for one batched SVD.
     stack = np.repeat(Bs[None], n, axis=0)
     stack[np.arange(n), :, np.arange(n)] = 0.0
-    sv = np.linalg.svd(stack, compute_uv=False)  # (n, min(6, n))
+    sv = np.asarray(np.linalg.svd(stack, compute_uv=False), dtype=float)  # (n, min(6, n))
     ranks = _batched_rank(sv, tol)
     sigma_min = sv[:, 5] if n - 1 >= 6 else np.zeros(n)
 

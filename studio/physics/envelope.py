@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 
@@ -100,9 +100,9 @@ class WrenchEnvelope:
 
 
 def wrench_envelope(
-    B: FloatArray,
-    f_min: FloatArray,
-    f_max: FloatArray,
+    B: ArrayLike,
+    f_min: ArrayLike,
+    f_max: ArrayLike,
     *,
     rel_tol: float = 1e-9,
     reference_length_m: float | None = None,

@@ -23,7 +23,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 
@@ -171,7 +171,7 @@ class VoltageCurve:
         """Shaft speed at full forward and full reverse thrust, rev/s."""
         return float(self.forward_speed_rps[-1]), float(self.reverse_speed_rps[-1])
 
-    def _branch(self, thrust_n: FloatArray, forward: FloatArray, reverse: FloatArray) -> FloatArray:
+    def _branch(self, thrust_n: ArrayLike, forward: FloatArray, reverse: FloatArray) -> FloatArray:
         """Interpolate a branch quantity at each signed thrust (clipped to the branch's full throttle)."""
         f = np.asarray(thrust_n, dtype=float)
         mag = np.abs(f)
@@ -181,19 +181,19 @@ class VoltageCurve:
             np.interp(mag, self.reverse_thrust_n, reverse),
         )
 
-    def power_for_thrust(self, thrust_n: FloatArray) -> FloatArray:
+    def power_for_thrust(self, thrust_n: ArrayLike) -> FloatArray:
         """Return the electrical power (W) of each signed bollard thrust (N); beyond full throttle, full power."""
         return self._branch(thrust_n, self.forward_power_w, self.reverse_power_w)
 
-    def current_for_thrust(self, thrust_n: FloatArray) -> FloatArray:
+    def current_for_thrust(self, thrust_n: ArrayLike) -> FloatArray:
         """Return the supply current (A) of each signed bollard thrust (N): power / voltage."""
         return self.power_for_thrust(thrust_n) / self.voltage_v
 
-    def speed_for_thrust(self, thrust_n: FloatArray) -> FloatArray:
+    def speed_for_thrust(self, thrust_n: ArrayLike) -> FloatArray:
         """Return the shaft speed (rev/s, ≥ 0) at each signed bollard thrust (N)."""
         return self._branch(thrust_n, self.forward_speed_rps, self.reverse_speed_rps)
 
-    def command_for_thrust(self, thrust_n: FloatArray) -> FloatArray:
+    def command_for_thrust(self, thrust_n: ArrayLike) -> FloatArray:
         """Return the lowest ESC command (µs) that makes each signed bollard thrust; neutral for zero."""
         f = np.asarray(thrust_n, dtype=float)
         out = self._branch(f, self.forward_command_us, self.reverse_command_us)

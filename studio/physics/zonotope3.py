@@ -10,7 +10,7 @@ import functools
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from studio.physics.envelope import (
@@ -48,9 +48,9 @@ class Polytope3:
 
 
 def force_torque_hulls(
-    B: FloatArray,
-    f_min: FloatArray,
-    f_max: FloatArray,
+    B: ArrayLike,
+    f_min: ArrayLike,
+    f_max: ArrayLike,
     *,
     rel_tol: float = 1e-9,
 ) -> tuple[Polytope3, Polytope3]:

@@ -62,7 +62,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit, types
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
@@ -397,9 +397,9 @@ class BoundedAllocator:
     @classmethod
     def from_layout(
         cls,
-        B: FloatArray,
-        f_min: FloatArray,
-        f_max: FloatArray,
+        B: ArrayLike,
+        f_min: ArrayLike,
+        f_max: ArrayLike,
         *,
         reference_length_m: float,
         regularization: float = 1e-6,
@@ -488,7 +488,7 @@ class BoundedAllocator:
         """Return (H, BᵀW, ε, f_min, f_max), the first five arguments of ``allocate_prepared``."""
         return self.hessian, self.gradient_map, self.epsilon, self.f_min_n, self.f_max_n
 
-    def allocate(self, tau: FloatArray, *, warm_start: FloatArray | None = None) -> AllocationResult:
+    def allocate(self, tau: ArrayLike, *, warm_start: ArrayLike | None = None) -> AllocationResult:
         """Return the bounded least-squares thrusts for the commanded wrench τ.
 
         Parameters

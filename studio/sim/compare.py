@@ -400,7 +400,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
             "power",
             "jets meeting the hull or a thruster",
             "",
-            [0 if a.jets is None else len(a.jets.hits) for a in analyses],
+            [len(a.jets.hits) for a in analyses],
             "lower",
         )
     )

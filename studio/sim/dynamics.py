@@ -179,7 +179,7 @@ def _lift_coefficient(alpha: float, table_alpha: np.ndarray, table_cl: np.ndarra
             k += 1
         s = (a - table_alpha[k]) / (table_alpha[k + 1] - table_alpha[k])
         cl = table_cl[k] + s * (table_cl[k + 1] - table_cl[k])
-    return cl if alpha >= 0.0 else -cl
+    return float(cl) if alpha >= 0.0 else -float(cl)
 
 
 @njit(cache=True, inline="always")

@@ -14,10 +14,12 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from studio.errors import DesignError
 from studio.findings import Finding
@@ -186,8 +188,9 @@ def stalled(alpha: np.ndarray, speed: np.ndarray, stall_angle_rad: float | None)
     )
 
 
-def _runs_of(mask: np.ndarray, dt: float) -> float:
-    return float(mask.sum()) * dt
+def _runs_of(mask: npt.ArrayLike, dt: float) -> float:
+    """Return how long ``mask`` (one flag per step of ``dt`` s) is set, s."""
+    return float(np.count_nonzero(mask)) * dt
 
 
 def unwrapped_rpy(quat: np.ndarray) -> np.ndarray:
@@ -269,8 +272,8 @@ def simulate(
     dt: float = 0.01,
     wrench: Any = None,
     hold_attitude: bool = False,
-    target: tuple[float, float, float, float, float, float] | None = None,
-    current_ned_m_s: tuple[float, float, float] | None = None,
+    target: Sequence[float] | None = None,
+    current_ned_m_s: Sequence[float] | None = None,
     initial_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0),
     initial_rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0),
     initial_velocity: tuple[float, ...] = (0.0,) * 6,
@@ -359,16 +362,17 @@ def simulate(
         departure = watch.observe(0.0, states, target_q, f_cmd, residual, tau_cmd, error=(err_vec, err))
         if departure is not None:
             warnings.append(departure.finding())
-    beyond = stalled(alpha, speed, model.stall_angle_rad)
-    if beyond.any():
+    stall_rad = model.stall_angle_rad
+    beyond = stalled(alpha, speed, stall_rad)
+    if stall_rad is not None and beyond.any():
         warnings.append(
             Finding(
                 "stall",
                 "warning",
-                f"angle of attack beyond the {math.degrees(model.stall_angle_rad):.0f}° stall angle of the "
+                f"angle of attack beyond the {math.degrees(stall_rad):.0f}° stall angle of the "
                 f"C_L table for {_runs_of(beyond, dt):.2f} s (max {math.degrees(np.abs(alpha[beyond]).max()):.0f}°)",
                 {
-                    "stall_angle_rad": model.stall_angle_rad,
+                    "stall_angle_rad": stall_rad,
                     "duration_s": _runs_of(beyond, dt),
                     "max_angle_of_attack_rad": float(np.abs(alpha[beyond]).max()),
                 },

@@ -41,12 +41,12 @@ class PlaneStability:
     @property
     def pitch_stable(self) -> bool:
         """All pitch-plane eigenvalues in the open left half-plane."""
-        return bool(np.all(self.pitch_eigenvalues.real < 0.0))
+        return bool(np.all(np.real(self.pitch_eigenvalues) < 0.0))
 
     @property
     def yaw_stable(self) -> bool:
         """All yaw-plane eigenvalues in the open left half-plane."""
-        return bool(np.all(self.yaw_eigenvalues.real < 0.0))
+        return bool(np.all(np.real(self.yaw_eigenvalues) < 0.0))
 
     def describe(self) -> list[str]:
         """Sentences for the designer, e.g. 'open-loop unstable in yaw at 1 m/s (time to double 0.8 s)'."""
@@ -55,7 +55,7 @@ class PlaneStability:
             ("pitch", self.pitch_eigenvalues, self.pitch_stable),
             ("yaw", self.yaw_eigenvalues, self.yaw_stable),
         ):
-            worst = float(eig.real.max())
+            worst = float(np.real(eig).max())
             if stable:
                 out.append(
                     f"open-loop stable in {name} at {self.speed_m_s:g} m/s (slowest mode decays with "

@@ -15,6 +15,7 @@ from studio.sweep.spec import (
     SweepSpec,
     SweepVariable,
     Variant,
+    load_sweep_spec,
     sweep_spec_from_dict,
 )
 from studio.sweep.variants import pinned_base, variant_design, variants

@@ -136,7 +136,7 @@ def _jet_and_power_metrics(a: Analysis) -> dict[str, Any]:
     currents = a.design.analysis.currents_m_s
     station = power_case(a, "station keeping", "station-keeping", currents[0]) if currents else None
     return {
-        "jet_hits": 0 if a.jets is None else len(a.jets.hits),
+        "jet_hits": len(a.jets.hits),
         "jet_thrust_lost_n": lost,
         "hover_power_w": hover.total_power_w if hover.held else None,
         "station_keeping_power_w": (station.total_power_w if station is not None and station.held else None),

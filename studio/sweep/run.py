@@ -124,8 +124,11 @@ class SweepResult:
     def best(self, metric: KeyMetric, n: int = 1) -> list[dict[str, Any]]:
         """Return up to ``n`` valid rows, best first: by rank (a variant that lost a DoF never beats one
         that did not), then by ``metric``, ties in variant order."""
-        ranked = [(r["rank"], metric.key(r[metric.column]), r["variant"], r) for r in self.valid_rows]
-        ranked = [t for t in ranked if t[1] is not None]
+        ranked = [
+            (r["rank"], key, r["variant"], r)
+            for r in self.valid_rows
+            if (key := metric.key(r[metric.column])) is not None
+        ]
         ranked.sort(key=lambda t: (-t[0], -t[1], t[2]))
         return [t[3] for t in ranked[:n]]
 

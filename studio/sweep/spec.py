@@ -41,9 +41,9 @@ SweepMode = Literal["grid", "random"]
 VariableKind = Literal["field", "thruster_angle", "thruster_count"]
 Axis = Literal["x", "y", "z"]
 
-MODES: tuple[str, ...] = ("grid", "random")
-KINDS: tuple[str, ...] = ("field", "thruster_angle", "thruster_count")
-AXES: tuple[str, ...] = ("x", "y", "z")
+MODES: tuple[SweepMode, ...] = ("grid", "random")
+KINDS: tuple[VariableKind, ...] = ("field", "thruster_angle", "thruster_count")
+AXES: tuple[Axis, ...] = ("x", "y", "z")
 #: A sweep larger than this is taken for a mistake (a range with far too many steps).
 MAX_VARIANTS = 100_000
 _RESERVED = ("variant", "error", *METRIC_COLUMNS)
@@ -85,20 +85,29 @@ class SweepVariable:
     axis: Axis | None = None
     mirror: bool = False
 
+    @property
+    def span(self) -> SweepRange:
+        """Return the range of a variable given by one (not by a list of values)."""
+        if self.value_range is None:
+            raise ValueError(f"variable {self.name} is given by values, not by a range")
+        return self.value_range
+
     def grid_values(self) -> tuple[float | int, ...]:
         """Return the values a grid takes: the explicit ones, or the range's evenly spaced steps."""
         if self.values is not None:
             return self.values
-        r = self.value_range
+        r = self.span
         if self.kind == "thruster_count":
             return tuple(range(int(r.min), int(r.max) + 1))
+        if r.steps is None:
+            raise ValueError(f"variable {self.name}: a grid range needs its number of steps")
         return tuple(float(v) for v in np.linspace(r.min, r.max, r.steps))
 
     def sample(self, rng: np.random.Generator, n: int) -> list[float | int]:
         """Return ``n`` random values: uniform picks from the list, or uniform draws from the range."""
         if self.values is not None:
             return [self.values[int(i)] for i in rng.integers(0, len(self.values), size=n)]
-        r = self.value_range
+        r = self.span
         if self.kind == "thruster_count":
             return [int(v) for v in rng.integers(int(r.min), int(r.max) + 1, size=n)]
         return [float(v) for v in rng.uniform(r.min, r.max, size=n)]
@@ -108,11 +117,11 @@ class SweepVariable:
         unit = {"thruster_angle": " deg", "thruster_count": " thrusters"}.get(self.kind, "")
         if self.values is not None:
             span = ", ".join(f"{v:g}" for v in self.values) + unit
-        elif self.value_range.steps is not None:
-            r = self.value_range
+        elif self.span.steps is not None:
+            r = self.span
             span = f"{r.min:g} … {r.max:g}{unit} in {r.steps} steps"
         else:
-            r = self.value_range
+            r = self.span
             span = f"{r.min:g} … {r.max:g}{unit}"
         if self.kind == "field":
             what = f"field {self.field}"
@@ -147,10 +156,17 @@ class SweepSpec:
         return tuple(v.name for v in self.variables)
 
     @property
+    def draws(self) -> int:
+        """Return how many variants random mode draws (``samples``)."""
+        if self.samples is None:
+            raise ValueError("a grid sweep draws no samples; it takes every combination")
+        return self.samples
+
+    @property
     def n_variants(self) -> int:
         """Return how many variants the sweep evaluates."""
         if self.mode == "random":
-            return int(self.samples)
+            return self.draws
         return math.prod(len(v.grid_values()) for v in self.variables)
 
     @property
@@ -287,7 +303,7 @@ def _thruster_names(r: MappingReader, base: dict[str, Any]) -> tuple[str, ...]:
 
 
 def _variable(r: MappingReader, mode: str, base: dict[str, Any]) -> SweepVariable:
-    var_kind = r.text("kind", "field", choices=KINDS)
+    var_kind = r.choice("kind", KINDS, "field")
     n_thrusters = len(base["thrusters"])
     extra: dict[str, Any]
     if var_kind == "field":
@@ -343,7 +359,7 @@ def _variable(r: MappingReader, mode: str, base: dict[str, Any]) -> SweepVariabl
             r.field("name") if r.has("name") else r.path,
             f"column name {shown(name)} is taken by a result column; give the variable another name",
         )
-    return SweepVariable(kind=var_kind, name=name, **extra)  # type: ignore[arg-type]  # checked: in KINDS
+    return SweepVariable(kind=var_kind, name=name, **extra)
 
 
 _TOP_KEYS = ("name", "description", "base", "mode", "samples", "seed", "variables")
@@ -379,7 +395,7 @@ def sweep_spec_from_dict(data: Any, base_dir: str | Path = ".") -> SweepSpec:
         raise DesignError("base", "is missing: name a preset (e.g. paper-oval-hover) or a design file")
     base_name = top.raw("base")
     design = _base(base_name, Path(base_dir))
-    mode = top.text("mode", "grid", choices=MODES)
+    mode = top.choice("mode", MODES, "grid")
     samples = seed = None
     if mode == "random":
         if not top.has("samples"):
@@ -413,7 +429,7 @@ def sweep_spec_from_dict(data: Any, base_dir: str | Path = ".") -> SweepSpec:
     spec = SweepSpec(
         base=base_name,
         base_design=design,
-        mode=mode,  # type: ignore[arg-type]  # checked: in MODES
+        mode=mode,
         variables=variables,
         samples=samples,
         seed=seed,

@@ -37,7 +37,7 @@ def variants(spec: SweepSpec) -> list[Variant]:
         combos = itertools.product(*(v.grid_values() for v in spec.variables))
         return [Variant(i, tuple(c)) for i, c in enumerate(combos)]
     rng = np.random.default_rng(spec.seed)
-    columns = [v.sample(rng, spec.samples) for v in spec.variables]
+    columns = [v.sample(rng, spec.draws) for v in spec.variables]
     return [Variant(i, tuple(c)) for i, c in enumerate(zip(*columns))]
 
 
@@ -70,6 +70,8 @@ def variant_data(
         if var.kind == "field":
             _set(data, var.path, float(value))
         elif var.kind == "thruster_angle":
+            if var.axis is None:
+                raise ValueError(f"variable {var.name} turns thrusters about no axis")
             angle = math.radians(float(value))
             for t in data["thrusters"]:
                 if t["name"] in var.thrusters:

@@ -122,12 +122,12 @@ class Analysis:
     n_minus_one: tuple
     alignment: tuple[AxisAlignment, AxisAlignment, AxisAlignment]
     warnings: tuple[Finding, ...]
-    jets: JetReport | None = None
+    jets: JetReport
     """Jets and intakes against the hull and the other thrusters; ``thrust_min_n``/``thrust_max_n`` are the
     design's limits times its shares (``studio.vehicle.jets``)."""
-    bollard_thrust_min_n: np.ndarray | None = None
+    bollard_thrust_min_n: np.ndarray
     """The design's own limits, before jet obstruction."""
-    bollard_thrust_max_n: np.ndarray | None = None
+    bollard_thrust_max_n: np.ndarray
 
     @functools.cached_property
     def performance(self) -> Performance:
@@ -307,8 +307,13 @@ def _warnings(
         name = TRANSLATION_NAMES[al.axis]
         if not al.attainable:
             continue
-        if al.offset_distance_m is not None and al.offset_distance_m > OFFSET_WARNING_M:
-            moment = float(np.linalg.norm(al.parasitic_moment_nm_per_n))
+        parasitic = al.parasitic_moment_nm_per_n
+        if (
+            al.offset_distance_m is not None
+            and parasitic is not None
+            and al.offset_distance_m > OFFSET_WARNING_M
+        ):
+            moment = float(np.linalg.norm(parasitic))
             out.append(
                 Finding(
                     "thrust-off-drag-line",
@@ -692,9 +697,9 @@ def _power_dict(a: Analysis) -> dict[str, Any]:
             "forward": _vec(a.thrust_max_n),
             "reverse": _vec(-a.thrust_min_n),
             "bollard_forward": _vec(a.bollard_thrust_max_n),
-            "bollard_reverse": None if a.bollard_thrust_min_n is None else _vec(-a.bollard_thrust_min_n),
+            "bollard_reverse": _vec(-a.bollard_thrust_min_n),
         },
-        "jets": [dataclasses.asdict(h) for h in a.jets.hits] if a.jets is not None else [],
+        "jets": [dataclasses.asdict(h) for h in a.jets.hits],
         "power_w": perf["power_w"],
         "endurance_h": perf["endurance_h"],
         "power": perf,

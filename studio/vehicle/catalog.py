@@ -67,7 +67,9 @@ def _read_table(stem: str) -> tuple[np.ndarray, str]:
     """Return the rows (voltage, command, rpm, current, power, thrust_kgf) of data file ``stem`` and its header."""
     text = (
         importlib.resources.files("studio")
-        .joinpath("data", "thrusters", f"{stem}.csv")
+        .joinpath("data")
+        .joinpath("thrusters")
+        .joinpath(f"{stem}.csv")
         .read_text(encoding="utf-8")
     )
     lines = text.splitlines()

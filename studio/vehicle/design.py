@@ -14,7 +14,7 @@ import math
 from collections.abc import Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal, TypeVar
 
 from studio.errors import DesignError, shown
 from studio.physics.added_mass import ADDED_MASS_NAMES
@@ -50,6 +50,7 @@ SCHEMA_VERSION = 1
 MAX_THRUSTERS = 64
 
 Vec3 = tuple[float, float, float]
+T = TypeVar("T")
 HullShape = Literal["oval", "sphere", "cylinder", "saucer", "mesh"]
 WaterKind = Literal["fresh", "sea", "custom"]
 
@@ -162,6 +163,13 @@ def _name(name: str, value: str, *, max_chars: int = MAX_NAME_CHARS, path_safe: 
         )
 
 
+def _given(value: T | None, name: str) -> T:
+    """Return a hull field its shape takes: present, as construction checked (SHAPE_FIELDS)."""
+    if value is None:
+        raise DesignError(name, "is not given: this hull's shape does not take it")
+    return value
+
+
 @dataclass(frozen=True)
 class Hull:
     """The hull: a parametric shape or a watertight mesh file, placed in the body frame.
@@ -210,13 +218,15 @@ class Hull:
             )
         if self.ends is not None and self.ends not in ("rounded", "flat"):
             raise DesignError("ends", f"must be 'rounded' or 'flat', got {shown(self.ends)}")
-        if self.shape == "cylinder" and self.ends == "rounded" and self.length_m < self.diameter_m:
+        if self.shape == "cylinder" and self.ends == "rounded" and self.cylinder[0] < self.cylinder[1]:
             raise DesignError(
                 "length_m",
                 f"a rounded cylinder's overall length ({self.length_m} m) must be at least its diameter "
                 f"({self.diameter_m} m), the two hemispherical ends",
             )
-        if self.shape == "saucer" and self.height_m >= self.diameter_m:
+        if self.shape == "saucer" and _given(self.height_m, "height_m") >= _given(
+            self.diameter_m, "diameter_m"
+        ):
             raise DesignError(
                 "height_m",
                 f"a saucer (oblate spheroid) must be flatter than wide: height {self.height_m} m ≥ diameter "
@@ -230,12 +240,32 @@ class Hull:
     def semi_axes_m(self) -> Vec3 | None:
         """The ellipsoid semi-axes (a, b, c) along x, y, z, or None for cylinder and mesh hulls."""
         if self.shape == "oval":
-            return (self.length_m / 2, self.width_m / 2, self.height_m / 2)
+            return (
+                _given(self.length_m, "length_m") / 2,
+                _given(self.width_m, "width_m") / 2,
+                _given(self.height_m, "height_m") / 2,
+            )
         if self.shape == "sphere":
-            return (self.diameter_m / 2,) * 3
+            radius = _given(self.diameter_m, "diameter_m") / 2
+            return (radius, radius, radius)
         if self.shape == "saucer":
-            return (self.diameter_m / 2, self.diameter_m / 2, self.height_m / 2)
+            radius = _given(self.diameter_m, "diameter_m") / 2
+            return (radius, radius, _given(self.height_m, "height_m") / 2)
         return None
+
+    @property
+    def cylinder(self) -> tuple[float, float, Literal["rounded", "flat"]]:
+        """A cylinder hull's (overall length m, diameter m, ends); DesignError for another shape."""
+        return (
+            _given(self.length_m, "length_m"),
+            _given(self.diameter_m, "diameter_m"),
+            _given(self.ends, "ends"),
+        )
+
+    @property
+    def mesh_file(self) -> tuple[str, float]:
+        """A mesh hull's (file path, metres per file unit); DesignError for another shape."""
+        return _given(self.file, "file"), _given(self.scale_m_per_unit, "scale_m_per_unit")
 
 
 @dataclass(frozen=True)
@@ -501,7 +531,7 @@ class Water:
         _at_least("surface_pressure_pa", self.surface_pressure_pa, 1e3, "Pa", "one atmosphere is 101 325 Pa")
 
     @classmethod
-    def of_kind(cls, kind: WaterKind, **changes: object) -> Water:
+    def of_kind(cls, kind: WaterKind, **changes: Any) -> Water:
         """Return water of ``kind`` with its standard density and viscosity."""
         rho, nu = _WATER_KINDS[kind]
         return cls(kind=kind, density_kg_m3=rho, kinematic_viscosity_m2_s=nu, **changes)

@@ -160,15 +160,18 @@ def _shape_mesh(hull: Hull) -> trimesh.Trimesh:
     if hull.semi_axes_m is not None:
         return ellipsoid_mesh(hull.semi_axes_m)
     if hull.shape == "cylinder":
-        return cylinder_mesh(hull.length_m, hull.diameter_m, ends=hull.ends)
-    return load_hull_mesh(hull.file, scale_m_per_unit=hull.scale_m_per_unit, field="hull.file")
+        length_m, diameter_m, ends = hull.cylinder
+        return cylinder_mesh(length_m, diameter_m, ends=ends)
+    path, scale = hull.mesh_file
+    return load_hull_mesh(path, scale_m_per_unit=scale, field="hull.file")
 
 
 def _equivalent_semi_axes(extents: np.ndarray, volume: float) -> tuple[float, float, float]:
     """Semi-axes of the ellipsoid with the mesh's extent ratios and the mesh's volume."""
     ratio = extents / extents.max()
     scale = (volume / (4.0 / 3.0 * math.pi * float(np.prod(ratio)))) ** (1.0 / 3.0)
-    return tuple(float(r * scale) for r in ratio)
+    a, b, c = (float(r * scale) for r in ratio)
+    return (a, b, c)
 
 
 def _cylinder_added_mass(hull: Hull, rho_kg_m3: float) -> tuple[np.ndarray, AddedMassSource]:
@@ -343,8 +346,8 @@ def _build_hull_model(
         volume = ellipsoid_volume_m3(hull.semi_axes_m)
         areas = ellipsoid_projected_areas_m2(hull.semi_axes_m)
     elif hull.shape == "cylinder":
-        volume = cylinder_volume_m3(hull.length_m, hull.diameter_m, hull.ends)
-        areas = cylinder_projected_areas_m2(hull.length_m, hull.diameter_m, hull.ends)
+        volume = cylinder_volume_m3(*hull.cylinder)
+        areas = cylinder_projected_areas_m2(*hull.cylinder)
     else:
         volume = float(mesh.volume)
         areas, centres = projected_areas(mesh)

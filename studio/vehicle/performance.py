@@ -38,7 +38,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.findings import Finding
 from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
@@ -251,7 +251,7 @@ def _lift_coefficient(alpha: float, table_alpha: FloatArray, table_cl: FloatArra
     return cl if alpha >= 0.0 else -cl
 
 
-def steady_wrench(analysis: Analysis, relative_velocity_body: FloatArray) -> FloatArray:
+def steady_wrench(analysis: Analysis, relative_velocity_body: ArrayLike) -> FloatArray:
     """Return the wrench (6,) the thrusters must make to hold the vehicle level at body velocity through the
     water ``relative_velocity_body`` (translation only; ω = 0). See the module docstring for the terms."""
     nu = np.asarray(relative_velocity_body, dtype=float)

@@ -96,7 +96,8 @@ def text_report(a: Analysis) -> str:
         "Centre of thrust vs centre of drag (mm; per N of drag)",
     ]
     for name, ax in zip(TRANSLATION_NAMES, a.alignment):
-        if not ax.attainable:
+        offset_m = ax.offset_distance_m  # None exactly when the axis is unattainable
+        if not ax.attainable or offset_m is None:
             lines.append(
                 f"  {name:<6} no thrust along this axis is attainable; drag centre {_v(ax.centre_of_drag_m)}"
             )
@@ -104,7 +105,7 @@ def text_report(a: Analysis) -> str:
         extra = "unattainable" if ax.extra_thrust_n_per_n is None else f"{ax.extra_thrust_n_per_n:.3f} N/N"
         lines.append(
             f"  {name:<6} thrust {_v(ax.centre_of_thrust_m)} drag {_v(ax.centre_of_drag_m)} offset "
-            f"{ax.offset_distance_m * 1e3:.1f} mm, parasitic moment {_v(ax.parasitic_moment_nm_per_n, 1.0, '+.4f')} N·m/N, "
+            f"{offset_m * 1e3:.1f} mm, parasitic moment {_v(ax.parasitic_moment_nm_per_n, 1.0, '+.4f')} N·m/N, "
             f"extra thrust {extra}"
         )
     lines += _power_lines(a)

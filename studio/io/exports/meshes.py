@@ -69,9 +69,10 @@ def thruster_pose(
 
 
 def _coloured(mesh: trimesh.Trimesh, rgba: tuple[int, int, int, int]) -> trimesh.Trimesh:
-    out = trimesh.Trimesh(vertices=mesh.vertices.copy(), faces=mesh.faces.copy(), process=False)
-    out.visual.vertex_colors = np.tile(np.array(rgba, dtype=np.uint8), (len(out.vertices), 1))
-    return out
+    colours = np.tile(np.array(rgba, dtype=np.uint8), (len(mesh.vertices), 1))
+    return trimesh.Trimesh(
+        vertices=mesh.vertices.copy(), faces=mesh.faces.copy(), vertex_colors=colours, process=False
+    )
 
 
 def _node_name(thruster_name: str) -> str:
@@ -165,12 +166,26 @@ def vehicle_mesh(analysis: Analysis) -> trimesh.Trimesh:
         part = thruster_body_mesh(t.volume_m3)
         part.apply_transform(thruster_pose(t.position_m, t.direction))
         parts.append(part)
-    return trimesh.util.concatenate(parts)
+    return _one_mesh(trimesh.util.concatenate(parts))
+
+
+def _one_mesh(joined: object) -> trimesh.Trimesh:
+    """Return what ``trimesh.util.concatenate`` made of triangle meshes: one triangle mesh."""
+    if not isinstance(joined, trimesh.Trimesh):
+        raise TypeError(f"joining triangle meshes gave a {type(joined).__name__}, not a Trimesh")
+    return joined
+
+
+def _exported_bytes(data: object, file_type: str) -> bytes:
+    """Return a binary export (trimesh's export returns text or a dict for other formats)."""
+    if not isinstance(data, bytes):
+        raise TypeError(f"trimesh exported {file_type} as {type(data).__name__}, not bytes")
+    return data
 
 
 def vehicle_glb(analysis: Analysis) -> bytes:
     """Return the vehicle scene as a binary glTF 2.0 (GLB); see ``vehicle_scene`` for its nodes."""
-    return bytes(vehicle_scene(analysis).export(file_type="glb"))
+    return _exported_bytes(vehicle_scene(analysis).export(file_type="glb"), "glb")
 
 
 def stl_header(analysis: Analysis) -> bytes:
@@ -185,5 +200,5 @@ def stl_header(analysis: Analysis) -> bytes:
 def vehicle_stl(analysis: Analysis) -> bytes:
     """Return the vehicle as one binary STL in the body frame FRD, metres; the header says what its
     volume includes (``stl_header``)."""
-    data = bytes(vehicle_mesh(analysis).export(file_type="stl"))
+    data = _exported_bytes(vehicle_mesh(analysis).export(file_type="stl"), "stl")
     return stl_header(analysis) + data[_STL_HEADER_BYTES:]
