@@ -35,11 +35,11 @@ from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from studio.io.presets import load_preset  # noqa: E402
-from studio.ui.origin_guard import guarded_server  # noqa: E402
-from studio.ui.session import DesignSession  # noqa: E402
-from studio.ui.studio import Studio  # noqa: E402
-from tests.browser.conftest import CHROMIUM_ARGS as ARGS  # noqa: E402
+from studio.io.presets import load_preset
+from studio.ui.origin_guard import guarded_server
+from studio.ui.session import DesignSession
+from studio.ui.studio import Studio
+from tests.browser.conftest import CHROMIUM_ARGS as ARGS
 
 # Screen position (CSS px) of a point given in the frame of scene node `name`.
 PROJECT = """([name, local]) => {

@@ -15,14 +15,15 @@ while the same object is passed again, so a generation of an optimiser ships onl
 from __future__ import annotations
 
 import asyncio
+import itertools
 import logging
 import os
 from collections.abc import Callable, Sequence
-from typing import Any
+from typing import Any, cast
 
 log = logging.getLogger(__name__)
 
-__all__ = ["SERIAL", "LOCAL", "Evaluator", "default_workers"]
+__all__ = ["LOCAL", "SERIAL", "Evaluator", "default_workers"]
 
 SERIAL = "serial"
 LOCAL = "local"
@@ -86,7 +87,8 @@ class Evaluator:
                 threads_per_worker=1,
                 processes=True,
                 host="127.0.0.1",
-                dashboard_address=None,
+                # distributed annotates dashboard_address as str, yet documents None as "no dashboard".
+                dashboard_address=None,  # pyright: ignore[reportArgumentType]
                 # dashboard_address=None turns the dashboard off, but the scheduler still serves its
                 # health and metrics routes, by default on port 8787; put them on a free loopback port.
                 scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
@@ -152,14 +154,15 @@ class Evaluator:
             return _run_chunk(fn, context, items)
         self.start()
         client = self._client
+        if client is None:
+            raise RuntimeError("the Dask client was not started")
         if self._scattered is None or self._scattered[0] is not context:
             self._scattered = (context, client.scatter(context, broadcast=True, hash=False))
         shared = self._scattered[1]
         n_chunks = min(len(items), CHUNKS_PER_WORKER * self.n_workers)
         bounds = [round(i * len(items) / n_chunks) for i in range(n_chunks + 1)]
-        chunks = [items[a:b] for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+        chunks = [items[a:b] for a, b in itertools.pairwise(bounds) if b > a]
         futures = client.map(_run_chunk, [fn] * len(chunks), [shared] * len(chunks), chunks, pure=False)
-        results: list[Any] = []
-        for chunk in client.gather(futures):
-            results.extend(chunk)
-        return results
+        # A synchronous client's gather returns the results (an asynchronous one's, a coroutine).
+        gathered = cast("list[list[Any]]", client.gather(futures))
+        return [result for chunk in gathered for result in chunk]

@@ -408,10 +408,10 @@ def test_flat_hulls_do_not_raise():
 
 def test_results_are_read_only():
     env = wrench_envelope(HEAVY_B, np.full(8, -1.0), np.full(8, 1.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         env.max_wrench[0, 0] = 1.0
     forces, _ = force_torque_hulls(HEAVY_B, np.full(8, -1.0), np.full(8, 1.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         forces.vertices[0, 0] = 1.0
     assert math.isfinite(float(env.offsets.sum()))
 
@@ -442,6 +442,7 @@ def test_core_imports_only_numpy_and_scipy():
     # The physics core must not pull in the UI, mesh or YAML stacks (house style, rule 1).
     allowed = {"numpy", "scipy", "studio", "__future__"} | set(sys.stdlib_module_names)
     for module in (allocation, envelope):
+        assert module.__file__ is not None
         tree = ast.parse(pathlib.Path(module.__file__).read_text())
         for node in ast.walk(tree):
             if isinstance(node, ast.Import):

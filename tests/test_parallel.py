@@ -55,6 +55,7 @@ def test_local_cluster_gives_the_serial_result(problem_and_design, serial_result
         assert ev.map(energy, prepared, xs) == [energy(prepared, x) for x in xs]
         # No dashboard, and nothing on the dashboard's port 8787: the scheduler's health routes sit on a
         # free loopback port.
+        assert ev._cluster is not None and ev._cluster.scheduler is not None
         http = ev._cluster.scheduler.http_server
         host, port = http.address, http.port
         assert host == "127.0.0.1" and port != 8787
@@ -164,7 +165,7 @@ def test_bad_scheduler_addresses_are_refused():
         Evaluator("  ")
     with pytest.raises(ValueError, match="n_workers"):
         Evaluator(LOCAL, n_workers=0)
-    with pytest.raises(ConnectionError, match="127.0.0.1:9"):
+    with pytest.raises(ConnectionError, match=r"127\.0\.0\.1:9"):
         Evaluator("tcp://127.0.0.1:9", timeout_s=1).start()
 
 

@@ -93,7 +93,7 @@ def oval(preset) -> Shape:
 def sphere() -> Shape:
     mesh = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
     mesh.apply_scale(SPHERE_RADIUS_M)
-    return Shape(mesh, (SPHERE_RADIUS_M,) * 3)
+    return Shape(mesh, (SPHERE_RADIUS_M, SPHERE_RADIUS_M, SPHERE_RADIUS_M))
 
 
 @pytest.fixture(scope="module", params=["oval", "sphere"])
@@ -254,7 +254,7 @@ def test_preset_thrusters_sit_outside_and_snap_nearly_in_place(preset, oval: Sha
 
 def test_results_are_read_only(oval: Shape) -> None:
     hit = oval.surface.closest((0.3, 0.0, 0.0))
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         hit.point_m[0] = 0.0
 
 

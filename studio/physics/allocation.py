@@ -21,7 +21,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 from studio.findings import Finding
@@ -61,7 +61,7 @@ _UNIT_TOL = 1e-6
 _PRINT_TOL = 5e-3
 
 
-def allocation_matrix(positions_m: FloatArray, directions: FloatArray) -> FloatArray:
+def allocation_matrix(positions_m: ArrayLike, directions: ArrayLike) -> FloatArray:
     """Build the thrust allocation matrix B with column i = [d_i; r_i x d_i].
 
     This is the thrust configuration matrix for fixed (non-rotatable) thrusters, tau = T f (Fossen
@@ -186,15 +186,15 @@ class AllocationReport:
         for row in significant[single]:
             dof = DOF_NAMES[int(np.argmax(row))]
             found.append(Finding("dof-lost", "error", f"{dof} cannot be controlled", subject=dof))
-        for combo in _readable_basis(rows[~single]):
-            found.append(
-                Finding(
-                    "dofs-coupled",
-                    "error",
-                    _coupled_sentence(combo),
-                    {f"{DOF_NAMES[k]}_weight": float(c) for k, c in enumerate(combo) if abs(c) > AXIS_TOL},
-                )
+        found.extend(
+            Finding(
+                "dofs-coupled",
+                "error",
+                _coupled_sentence(combo),
+                {f"{DOF_NAMES[k]}_weight": float(c) for k, c in enumerate(combo) if abs(c) > AXIS_TOL},
             )
+            for combo in _readable_basis(rows[~single])
+        )
         return found
 
 
@@ -341,7 +341,7 @@ def n_minus_one(
     # deleting it, and keeps the stack rectangular for one batched SVD.
     stack = np.repeat(Bs[None], n, axis=0)
     stack[np.arange(n), :, np.arange(n)] = 0.0
-    sv = np.linalg.svd(stack, compute_uv=False)  # (n, min(6, n))
+    sv = np.asarray(np.linalg.svd(stack, compute_uv=False), dtype=float)  # (n, min(6, n))
     ranks = _batched_rank(sv, tol)
     sigma_min = sv[:, 5] if n - 1 >= 6 else np.zeros(n)
 
@@ -441,8 +441,7 @@ def _lost_directions(null: FloatArray) -> FloatArray:
         Q = Q - Mo @ (Mo.T @ Q)
     if isolated.size < m:
         u = np.linalg.svd(Q, full_matrices=False)[0]
-        for col in u[:, : m - isolated.size].T:
-            rows.append(col * np.sign(col[np.argmax(np.abs(col))]))
+        rows.extend(col * np.sign(col[np.argmax(np.abs(col))]) for col in u[:, : m - isolated.size].T)
     return np.array(rows)
 
 

@@ -402,7 +402,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
             "power",
             "jets meeting the hull or a thruster",
             "count",
-            [0 if a.jets is None else len(a.jets.hits) for a in analyses],
+            [len(a.jets.hits) for a in analyses],
             "lower",
         )
     )
@@ -432,12 +432,13 @@ def _label(row: Row) -> str:
 
 
 def _table(c: Comparison, *, star: str = " *") -> list[list[str]]:
-    out = [["", *c.names]]
-    for row in c.rows:
-        out.append(
+    return [
+        ["", *c.names],
+        *(
             [_label(row), *[_fmt(v) + (star if i in row.best else "") for i, v in enumerate(row.values)]]
-        )
-    return out
+            for row in c.rows
+        ),
+    ]
 
 
 def _text(c: Comparison) -> str:

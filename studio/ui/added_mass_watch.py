@@ -104,14 +104,14 @@ class AddedMassWatch:
         self._say(label)
         try:
             self._reanalyse(label)
-        except Exception:  # noqa: BLE001 - a failed refresh must not kill the watcher thread
+        except Exception:
             log.exception("re-analysing after the boundary-element solve failed")
 
     def _say(self, text: str) -> None:
         self.status = text
         try:
             self._show(text)
-        except Exception:  # noqa: BLE001 - a closed tab must not stop the solve
+        except Exception:
             log.exception("showing the added-mass progress failed")
 
     def close(self) -> None:

@@ -119,5 +119,5 @@ class DragQueue:
                     self._release(event.name, event.point_m, event.owner)
                 else:
                     self._preview(event.name, event.point_m, event.seq, event.owner)
-            except Exception:  # noqa: BLE001 - one failed event must not stop the drags that follow
+            except Exception:
                 log.exception("drag event for %r failed", event.name)

@@ -335,7 +335,7 @@ class LiveRunner:
         frame = self.sim.reset()
         try:
             self.on_frame(frame)
-        except Exception:  # noqa: BLE001 - a failing view must not break the reset
+        except Exception:
             log.exception("live frame callback failed")
         return frame
 
@@ -356,7 +356,7 @@ class LiveRunner:
             frame = self.sim.advance(period * self.speed)
             try:
                 self.on_frame(frame)
-            except Exception:  # noqa: BLE001 - a failing view must not kill the simulation thread
+            except Exception:
                 log.exception("live frame callback failed")
             self.frames += 1
             next_time += period

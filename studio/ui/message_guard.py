@@ -21,6 +21,7 @@ design, the other tabs and the studio's threads are untouched.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import logging
 import math
@@ -112,10 +113,8 @@ class MessageGuard:
         client = self.server.get_clients().get(client_id)
         if client is not None and (client_id, kind) not in self._told:
             self._told.add((client_id, kind))  # once per kind and tab: a flood of bad messages is one note
-            try:
+            with contextlib.suppress(Exception):  # the tab may be gone; the refusal stands either way
                 client.add_notification("Input refused", reason, color="red", auto_close_seconds=8.0)
-            except Exception:  # noqa: BLE001 - the tab may be gone; the refusal stands either way
-                pass
 
     def _refusal(self, client_id: int, message: messages.Message) -> str | None:
         """Return why ``message`` must be dropped, or None."""

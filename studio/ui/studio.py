@@ -306,7 +306,7 @@ class Studio:
         for tab in list(self.tabs.values()):
             try:
                 tab.refresh(a, label)
-            except Exception:  # noqa: BLE001 - one broken tab must not stop the others
+            except Exception:
                 log.exception("refreshing tab %s failed", tab.client.client_id)
         self.live.set_design(a)
         self._scene_pending = a
@@ -349,7 +349,7 @@ class Studio:
             try:
                 with self._lock, self.server.atomic():
                     self._redraw_scene(self._scene_pending)
-            except Exception:  # noqa: BLE001 - a failed redraw must not stop later ones
+            except Exception:
                 log.exception("scene redraw failed")
 
     def _redraw_scene(self, a: Analysis) -> None:

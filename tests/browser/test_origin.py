@@ -28,7 +28,7 @@ def foreign_site(studio):
     page = (PROBE % (studio.server.get_port(), subprotocol())).encode()
 
     class Handler(http.server.BaseHTTPRequestHandler):
-        def do_GET(self):  # noqa: N802 - the stdlib's name
+        def do_GET(self):
             self.send_response(200)
             self.send_header("Content-Type", "text/html")
             self.send_header("Content-Length", str(len(page)))

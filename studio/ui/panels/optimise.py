@@ -625,7 +625,7 @@ class OptimizePanel:
             c.status.content = f"**Not run:** {err}"
         except ConnectionError as err:
             c.status.content = f"**Not run:** {err}"
-        except Exception as err:  # noqa: BLE001 - a failed run is reported in the panel, the studio goes on
+        except Exception as err:
             log.exception("optimisation failed")
             c.status.content = f"**The optimiser failed:** {type(err).__name__}: {err}"
         finally:
