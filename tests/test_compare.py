@@ -160,3 +160,19 @@ def test_station_keeping_reports_the_force_needed_and_the_thrusters_effort_apart
         assert effort == pytest.approx(2**0.5 * force, rel=0.03)
     assert _row(two, "force needed in 0.4 m/s current").unit == "N"
     assert _row(two, "thruster effort Σ|f| in 0.4 m/s current").better == "lower"
+
+
+def test_every_markdown_row_has_one_cell_per_column(two) -> None:
+    """A label with a pipe once split its row and shifted the values under the wrong designs."""
+    md = render(two, "markdown")
+    rows = [line for line in md.splitlines() if line.startswith("|")]
+    header = rows[0]
+
+    def cells(line: str) -> int:
+        return len(re.split(r"(?<!\\)\|", line.strip().strip("|")))
+
+    assert len(rows) > 40
+    bad = [line for line in rows if cells(line) != cells(header)]
+    assert bad == []
+    units = [line for line in rows[2:] if not line.startswith("| **")]  # group headings carry no unit
+    assert all(re.split(r"(?<!\\)\|", line.strip().strip("|"))[1].strip() for line in units[:5])

@@ -60,3 +60,19 @@ def test_a_newline_in_the_description_cannot_inject_yaml(tmp_path) -> None:
     back = load_design(path)
     assert back.hydrodynamics == design.hydrodynamics  # X_u is not −500 on reload
     assert back.description == design.description
+
+
+def test_download_names_differ_per_format_and_follow_the_design_name() -> None:
+    from dataclasses import replace
+
+    from studio.io.exports import EXPORT_FORMATS
+    from studio.ui.panels.export import export_file
+    from studio.vehicle.analysis import analyze
+
+    design = load_preset()
+    names = {fmt: export_file(analyze(design), fmt)[0] for fmt in EXPORT_FORMATS}
+    assert len(set(names.values())) == len(EXPORT_FORMATS), names  # yaml and tam-yaml once shared a name
+    renamed = analyze(replace(design, name="my-rov"))
+    follows = {fmt: export_file(renamed, fmt)[0] for fmt in EXPORT_FORMATS}
+    # The Python module takes an identifier (my_rov.py); every other file keeps the name as written.
+    assert all(name.startswith(("my-rov.", "my_rov.")) for name in follows.values()), follows

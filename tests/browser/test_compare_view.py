@@ -28,6 +28,14 @@ def test_compare_and_save_as_preset(page, studio) -> None:
     page.wait_for_function("() => document.body.innerText.includes('Saved as preset')", timeout=30_000)
     saved = presets / "user" / "my-layout.yaml"
     assert load_design(saved).name == "my-layout"
+    shown = page.inner_text("body")
+    assert "user/my-layout" in shown and str(presets) not in shown  # said relative, not as an absolute path
+    # It is in Files at once, without a restart.
+    page.get_by_role("tab", name="Files").click()
+    page.get_by_role("combobox", name="preset").click()
+    page.get_by_role("option", name="user/my-layout", exact=True).wait_for(timeout=30_000)
+    page.keyboard.press("Escape")
+    page.get_by_role("tab", name="Compare").click()
     # A second save under the same name is refused and says why; the file is left as it was.
     before = saved.read_text()
     page.get_by_role("button", name="Save current as preset").click()

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import viser
 
-from studio.errors import DesignError
+from studio.errors import DesignError, shown
 from studio.io.exports import EXPORT_FORMATS, FORMATS, export_design, export_file_name
 from studio.vehicle.analysis import Analysis
 
@@ -30,7 +30,7 @@ def export_file(analysis: Analysis, fmt: str) -> tuple[str, bytes]:
     """Return (file name, content) of the open design in ``fmt``: the name follows the design's current
     name and differs for every format (``NAME.TAM.yaml``, ``NAME.sdf.zip``, …)."""
     if fmt not in EXPORT_FORMATS:
-        raise DesignError("format", f"must be one of {', '.join(EXPORT_FORMATS)}, got {fmt!r}")
+        raise DesignError("format", f"must be one of {', '.join(EXPORT_FORMATS)}, got {shown(fmt)}")
     return export_file_name(analysis.design.name, fmt), export_design(analysis, fmt)
 
 
