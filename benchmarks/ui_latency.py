@@ -40,19 +40,9 @@ from studio.ui.origin_guard import guarded_server
 from studio.ui.session import DesignSession
 from studio.ui.studio import Studio
 from tests.browser.conftest import CHROMIUM_ARGS as ARGS
+from tests.browser.page_js import FRAMES, PROJECT, close_toast, pick_thruster
 
-# Screen position (CSS px) of a point given in the frame of scene node `name`.
-PROJECT = """([name, local]) => {
-  const obj = window.__viserMutable.nodeRefFromName[name];
-  const cam = window.__viserMutable.camera;
-  const v = obj.localToWorld(new obj.position.constructor(local[0], local[1], local[2]));
-  v.project(cam);
-  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
-  const r = canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
-}"""
 VERDICT = "() => [...document.querySelectorAll('.auv-verdict')].map((e) => e.textContent).join('\\n')"
-FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
 # Timestamps (page clock) of every pointer move and of every change inside the floating verdict.
 WATCH = """() => { window.__moves = []; window.__changes = [];
   window.addEventListener('pointermove', () => window.__moves.push(performance.now()), true);
@@ -83,7 +73,6 @@ def main() -> None:
     )
     url = f"http://127.0.0.1:{server.get_port()}"
     name = "v-top-front"
-    gizmo = f"/vehicle/drag/{name}"
     with sync_playwright() as pw:
         browser = pw.chromium.launch(
             executable_path=shutil.which("chromium") or "/usr/bin/chromium", args=ARGS
@@ -91,20 +80,10 @@ def main() -> None:
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(url)
         page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
-        toast = page.locator("#webgl-software-rendering button")
-        if toast.count():
-            toast.first.click()
-        page.get_by_role("tab", name="Thrusters").click()
-        page.get_by_role("combobox", name="thruster").click()
-        page.get_by_role("option", name=name, exact=True).click()
-        page.wait_for_function(
-            "(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])",
-            arg=gizmo,
-            timeout=60_000,
-        )
-        page.evaluate(FRAMES, 3)
+        close_toast(page)
+        gizmo = pick_thruster(page, name, wait_for_gizmo=True)
 
-        def drag(pause_s: float) -> tuple[list[float], float, int]:
+        def drag(pause_s: float) -> tuple[list[float], list[float], float, int]:
             """One mouse drag of the gizmo's x arrow, aft then forward; per move the time until the verdict
             text changed, the page's frame rate over the drag, and how many moves changed nothing."""
             start = page.evaluate(PROJECT, [gizmo, [0.06, 0.0, 0.0]])

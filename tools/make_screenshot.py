@@ -24,8 +24,7 @@ from studio.ui.origin_guard import guarded_server  # noqa: E402
 from studio.ui.session import DesignSession  # noqa: E402
 from studio.ui.studio import Studio  # noqa: E402
 from tests.browser.conftest import CHROMIUM_ARGS  # noqa: E402
-
-FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
+from tests.browser.page_js import FRAMES, close_toast, pick_thruster  # noqa: E402
 
 
 def main() -> None:
@@ -46,18 +45,9 @@ def main() -> None:
             page.goto(f"http://127.0.0.1:{server.get_port()}")
             page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
             page.wait_for_function("() => document.body.innerText.includes('thrust–drag')", timeout=60_000)
-            toast = page.locator("#webgl-software-rendering button")
-            if toast.count():
-                toast.first.click()
-            page.get_by_role("tab", name="Thrusters").click()
-            page.get_by_role("combobox", name="thruster").click()
-            page.get_by_role("option", name="h-front-starboard", exact=True).click()
-            page.wait_for_function(
-                "(n) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[n])",
-                arg="/vehicle/drag/h-front-starboard",
-                timeout=60_000,
-            )
-            page.evaluate(FRAMES, 4)
+            close_toast(page)
+            pick_thruster(page, "h-front-starboard", wait_for_gizmo=True)
+            page.evaluate(FRAMES, 2)
             page.screenshot(path=str(args.out))
             browser.close()
     finally:

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from .conftest import newest_tab, open_studio
+from .page_js import HAS_NODE
 
 SCREENSHOT = "/tmp/optimise.png"
-HAS_NODE = "(name) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[name])"
 
 
 def _frame_for_screenshot(page, studio) -> None:

@@ -19,6 +19,7 @@ from studio.io.presets import PRESETS_DIR, load_preset
 from studio.ui.origin_guard import guarded_server
 
 from .conftest import open_studio
+from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, pick_thruster
 
 NODE_POS = """(name) => {
   const obj = window.__viserMutable.nodeRefFromName[name];
@@ -27,21 +28,7 @@ NODE_POS = """(name) => {
 }"""
 
 # Screen position (CSS px) of a body-frame point under the node `name`.
-PROJECT = """([name, local]) => {
-  const obj = window.__viserMutable.nodeRefFromName[name];
-  const cam = window.__viserMutable.camera;
-  const v = obj.localToWorld(new obj.position.constructor(local[0], local[1], local[2]));
-  v.project(cam);
-  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
-  const r = canvas.getBoundingClientRect();
-  return [r.left + (v.x + 1) / 2 * r.width, r.top + (1 - v.y) / 2 * r.height];
-}"""
-
 SHARE_SCREENSHOT = "/tmp/auv-studio-framed.png"
-HAS_NODE = "(name) => !!(window.__viserMutable && window.__viserMutable.nodeRefFromName[name])"
-SHOWS = "(text) => document.body.innerText.includes(text)"
-# Resolves after n animation frames: the scene has been drawn (and its pointer targets laid out) since.
-FRAMES = "(n) => new Promise((done) => { const step = (k) => (k ? requestAnimationFrame(() => step(k - 1)) : done(true)); step(n); })"
 
 
 @pytest.fixture
@@ -70,9 +57,7 @@ def _wait(page, text: str, timeout: int = 30_000) -> None:
 
 
 def _pick(page, name: str) -> None:
-    page.get_by_role("tab", name="Thrusters").click()
-    page.get_by_role("combobox", name="thruster").click()
-    page.get_by_role("option", name=name, exact=True).click()
+    pick_thruster(page, name)
 
 
 def _tab_of(studio, n: int = 1):
