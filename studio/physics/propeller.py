@@ -33,6 +33,17 @@ commanded (bollard) thrust applies at each step.
 Two forms: numpy functions for the analysis (``thrust_left``, ``bollard_equivalent``, ``delivered_thrust``)
 and scalar ``@njit`` kernels (``*_kernel``) with the same arithmetic, for the simulator's per-step loop; a
 test checks that they agree.
+
+The simulator's thruster state is the command written as the thrust it makes at rest, jets included:
+c = s·T_b with s the jet share (``studio.vehicle.jets``), so at rest nothing differs from a plain lagged
+thrust. In those units the same model reads
+
+    T = c − g·√c·V_a⁺,    g = √(s·T_max) / (n_max·D·J₀)
+
+(multiply ``delivered_thrust`` by s and write T_b = c/s), and its inverse, the command for a thrust T, is
+c = ((g·V_a⁺ + √(g²·V_a⁺² + 4T))/2)². ``inflow_gain`` gives g; ``command_thrust_kernel`` and
+``command_for_thrust_kernel`` are the two directions, exact (c itself) at V_a ≤ 0, and a test checks them
+against ``delivered_thrust`` and ``bollard_equivalent``.
 """
 
 from __future__ import annotations
@@ -47,8 +58,13 @@ __all__ = [
     "advance_speeds",
     "bollard_equivalent",
     "bollard_equivalent_kernel",
+    "command_for_thrust",
+    "command_for_thrust_kernel",
+    "command_thrust",
+    "command_thrust_kernel",
     "delivered_thrust",
     "delivered_thrust_kernel",
+    "inflow_gain",
     "thrust_left",
     "thrust_left_kernel",
 ]
@@ -112,6 +128,38 @@ def delivered_thrust(
     return np.asarray(np.maximum(t_max * (n_hat * n_hat - n_hat * a), 0.0), dtype=float)
 
 
+def inflow_gain(
+    max_thrust_n: ArrayLike,
+    full_speed_rps: ArrayLike,
+    diameter_m: ArrayLike,
+    j0: ArrayLike,
+    jet_share: ArrayLike,
+) -> FloatArray:
+    """Return g = √(s·T_max)/(n_max·D·J₀) (√N·s/m): the thrust a command c loses per √c and per m/s of
+    advance speed, in the simulator's units (the module docstring). Broadcasts over arrays."""
+    t_max = np.asarray(max_thrust_n, dtype=float)
+    share = np.asarray(jet_share, dtype=float)
+    return np.asarray(
+        np.sqrt(share * t_max) / (np.asarray(full_speed_rps, dtype=float) * diameter_m * j0), dtype=float
+    )
+
+
+def command_thrust(command_n: ArrayLike, advance_speed_m_s: ArrayLike, gain: ArrayLike) -> FloatArray:
+    """Return the thrust magnitude (N, ≥ 0) of a command |c| (N at rest) at advance speed V_a: c − g·√c·V_a⁺."""
+    c = np.abs(np.asarray(command_n, dtype=float))
+    va = np.maximum(np.asarray(advance_speed_m_s, dtype=float), 0.0)
+    return np.asarray(np.maximum(c - np.asarray(gain, dtype=float) * np.sqrt(c) * va, 0.0), dtype=float)
+
+
+def command_for_thrust(thrust_n: ArrayLike, advance_speed_m_s: ArrayLike, gain: ArrayLike) -> FloatArray:
+    """Return the command (N at rest, ≥ 0) that makes |thrust_n| at advance speed V_a: the inverse of
+    ``command_thrust``."""
+    t = np.abs(np.asarray(thrust_n, dtype=float))
+    gv = np.asarray(gain, dtype=float) * np.maximum(np.asarray(advance_speed_m_s, dtype=float), 0.0)
+    root = 0.5 * (gv + np.sqrt(gv * gv + 4.0 * t))
+    return np.asarray(np.where(gv > 0.0, root * root, t), dtype=float)
+
+
 def advance_speeds(
     relative_velocity_body: ArrayLike, positions_m: ArrayLike, directions: ArrayLike
 ) -> tuple[FloatArray, FloatArray]:
@@ -166,3 +214,23 @@ def delivered_thrust_kernel(
     a = max(advance_speed_m_s, 0.0) / (full_speed_rps * diameter_m * j0)
     n_hat = math.sqrt(abs(bollard_thrust_n) / max_thrust_n)
     return max(max_thrust_n * (n_hat * n_hat - n_hat * a), 0.0)
+
+
+@njit(cache=True, inline="always")
+def command_thrust_kernel(command_n: float, advance_speed_m_s: float, gain: float) -> float:
+    """Scalar ``command_thrust`` for compiled loops: c − g·√c·V_a⁺ for c = |command_n|, exactly c at V_a ≤ 0."""
+    c = abs(command_n)
+    if advance_speed_m_s <= 0.0 or gain == 0.0:
+        return c
+    return max(c - gain * math.sqrt(c) * advance_speed_m_s, 0.0)
+
+
+@njit(cache=True, inline="always")
+def command_for_thrust_kernel(thrust_n: float, advance_speed_m_s: float, gain: float) -> float:
+    """Scalar ``command_for_thrust`` for compiled loops: exactly |thrust_n| at V_a ≤ 0."""
+    t = abs(thrust_n)
+    if advance_speed_m_s <= 0.0 or gain == 0.0:
+        return t
+    gv = gain * advance_speed_m_s
+    root = 0.5 * (gv + math.sqrt(gv * gv + 4.0 * t))
+    return root * root
