@@ -48,6 +48,7 @@ FindingCode = Literal[
     "departure-static",
     "departure-authority",
     "open-loop-unstable",
+    "power-beyond-full-throttle",
 ]
 CODES: tuple[str, ...] = get_args(FindingCode)
 _SEVERITIES: tuple[str, ...] = get_args(Severity)

@@ -24,7 +24,7 @@ from studio.findings import of_code
 from studio.io.design_yaml import dumps
 from studio.io.presets import load_preset
 from studio.sim.compare import STRAIGHT_RUN_DISTURBANCE_RAD_S, max_surge_speed, steady_speed
-from studio.sim.departure import DEPARTURE_THRESHOLD_RAD, geodesic_angle
+from studio.sim.departure import DEPARTURE_THRESHOLD_RAD, geodesic_angle, relative_velocity
 from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.sim.surge_1dof import SurgeModel
@@ -160,9 +160,10 @@ def test_three_designed_departures_are_classified_by_their_physics() -> None:
         at.hydrostatics.weight_n * at.hydrostatics.metacentric_height_m, rel=0.05
     )
     # 3. Authority: one thruster far too weak (0.2 N at the front top) for the pitch moment that a
-    # thrust line 10 cm below the drag centre asks for at 2.5 m/s, with the attitude held (at 3 m/s the
+    # thrust line 10 cm below the drag centre asks for at 2.2 m/s, with the attitude held (at 2.5 m/s the
     # aligned layout below departs too: its top-aft thruster keeps 9 % of its reverse thrust, its jet
-    # striking the hull, so pitch authority is short there without any offset).
+    # striking the hull, so pitch authority is short there without any offset, and its surge thrusters,
+    # spinning up from rest into a 1.8 m/s inflow, make no thrust until they turn at half speed).
     thrusters = []
     for t in paper.thrusters:
         if t.name.startswith("h-"):
@@ -172,7 +173,7 @@ def test_three_designed_departures_are_classified_by_their_physics() -> None:
         thrusters.append(t)
     aw = analyze(dataclasses.replace(paper, thrusters=tuple(thrusters)))
     mw = SimModel.from_analysis(aw)
-    run = _hold_at(aw, mw, 2.5, duration_s=10.0)
+    run = _hold_at(aw, mw, 2.2, duration_s=10.0)
     dep = run.departure
     assert dep is not None and dep.cause == "authority" and of_code(run.warnings, "departure-authority")
     assert "v-top-front" in dep.saturated_thrusters and dep.plane == "pitch"
@@ -189,7 +190,7 @@ def test_three_designed_departures_are_classified_by_their_physics() -> None:
             ),
         )
     )
-    assert _hold_at(aligned, SimModel.from_analysis(aligned), 2.5, duration_s=10.0).departure is None
+    assert _hold_at(aligned, SimModel.from_analysis(aligned), 2.2, duration_s=10.0).departure is None
 
 
 @pytest.mark.parametrize("pitch_deg", [90.0, 120.0])
@@ -305,8 +306,14 @@ def test_the_loops_least_norm_shortcut_is_the_bounded_allocators_answer() -> Non
     a = analyze(load_preset())
     m = SimModel.from_analysis(a)
     run = simulate(a, duration_s=10.0, target=(1.0, 0.5, 0.0, 0.0, 0.0, 1.0), current_ned_m_s=(0.0, 0.3, 0.0))
-    alloc = BoundedAllocator.from_layout(m.b, m.f_min, m.f_max, reference_length_m=m.reference_length_m)
+    # Each step's bounds are the most each thruster makes at that step's inflow (a full command's thrust).
+    current = np.array([0.0, 0.3, 0.0])
+    v_r = relative_velocity(np.column_stack([run.position_m, run.quaternion, run.velocity_body]), current)
+    nu_r = np.column_stack([v_r, run.velocity_body[:, 3:]])
     for k in range(0, run.wrench_command.shape[0], 37):
+        upper = m.thrust_of(m.f_max[None, :], nu_r[k : k + 1])[0]
+        lower = m.thrust_of(m.f_min[None, :], nu_r[k : k + 1])[0]
+        alloc = BoundedAllocator.from_layout(m.b, lower, upper, reference_length_m=m.reference_length_m)
         want = alloc.allocate(run.wrench_command[k]).thrust_n
         np.testing.assert_allclose(
             run.thrust_command_n[k], want, rtol=1e-9, atol=1e-9 * max(1.0, np.abs(want).max())

@@ -139,25 +139,29 @@ def test_coriolis_is_skew_symmetric(nu, seed) -> None:
 
 
 def test_rk4_agrees_with_a_dop853_oracle_over_a_10_s_manoeuvre() -> None:
-    model = _paper_model().with_current(np.array([0.2, -0.1, 0.05]))
-    n = model.n_thrusters
+    full = _paper_model().with_current(np.array([0.2, -0.1, 0.05]))
+    n = full.n_thrusters
     f_cmd = np.array([8.0, -5.0, 6.0, 3.0, 2.0, -4.0, 1.0, 0.5])
     x0 = initial_state(n, quaternion=quat_from_euler(0.1, -0.2, 0.3), velocity=(0.1, 0, 0, 0, 0.05, 0))
-    states = _run(model, x0, 10.0, f_cmd=f_cmd)
+    # Thrust falling with inflow (the bilinear model) has kinks — no credit for inflow from behind, no
+    # thrust below zero, √c at a thruster spinning up from rest — so RK4 is not fourth order across them;
+    # without it the right-hand side is smooth, and the error must be RK4's own.
+    for model, order_ratio in ((full, 1.5), (full.without(inflow=True), 12.0)):
+        states = _run(model, x0, 10.0, f_cmd=f_cmd)
 
-    def rhs(_t, x):
-        out = np.empty_like(x)
-        state_derivative(x, f_cmd, np.zeros(6), model.arrays, out)
-        return out
+        def rhs(_t, x, model=model):
+            out = np.empty_like(x)
+            state_derivative(x, f_cmd, np.zeros(6), model.arrays, out)
+            return out
 
-    ref = solve_ivp(rhs, (0.0, 10.0), x0, method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
-    ref[3:7] /= np.linalg.norm(ref[3:7])
-    err = np.abs(states[-1] - ref).max()
-    assert err < 5e-5  # 25 µm after 1.8 m of travel at dt = 0.01 s
-    # And the error is RK4's own: halving the step divides it by ~2⁴.
-    finer = np.abs(_run(model, x0, 10.0, dt=0.005, f_cmd=f_cmd)[-1] - ref).max()
-    assert err / finer > 12.0
-    assert np.linalg.norm(states[-1, 0:3] - x0[0:3]) > 0.5  # it really moved
+        ref = solve_ivp(rhs, (0.0, 10.0), x0, method="DOP853", rtol=1e-12, atol=1e-13).y[:, -1]
+        ref[3:7] /= np.linalg.norm(ref[3:7])
+        err = np.abs(states[-1] - ref).max()
+        assert err < 5e-5  # 25 µm after 1.8 m of travel at dt = 0.01 s
+        # And the error is the integrator's: halving the step divides it by ~2⁴ (smooth), or ~2 (kinks).
+        finer = np.abs(_run(model, x0, 10.0, dt=0.005, f_cmd=f_cmd)[-1] - ref).max()
+        assert err / finer > order_ratio
+        assert np.linalg.norm(states[-1, 0:3] - x0[0:3]) > 0.5  # it really moved
 
 
 def test_thrust_follows_the_command_with_its_time_constant_and_saturates() -> None:

@@ -60,9 +60,23 @@ def test_the_papers_1dof_model_agrees_with_the_full_model(paper) -> None:
     full = simulate(
         paper, duration_s=30.0, wrench=[1.5, 0, 0, 0, 0, 0], hold_attitude=True, current_ned_m_s=OPPOSING
     )
-    # The full model's thrust lags by the thrusters' 0.1 s; otherwise the two are the same surge motion.
-    assert np.abs(full.velocity_body[:, 0] - u).max() < 0.01
-    assert np.abs(full.position_m[:, 0] - x).max() < 0.01 * abs(x[-1])  # within 1 % of the 4.6 m travelled
+    # Thrust falls with inflow, but the allocator commands what makes 1.5 N at it: the same steady speed.
+    assert np.mean(full.velocity_body[-100:, 0]) == pytest.approx(u[-1], abs=5e-4)
+    # Without that loss the full model's thrust lags by the thrusters' 0.1 s and nothing else: the two are
+    # the same surge motion. (With it the thrust also comes late: from rest in the 0.4 m/s inflow a
+    # propeller makes nothing until it turns fast enough, the bilinear model's J₀.)
+    lag_only = simulate(
+        paper,
+        duration_s=30.0,
+        wrench=[1.5, 0, 0, 0, 0, 0],
+        hold_attitude=True,
+        current_ned_m_s=OPPOSING,
+        model=SimModel.from_analysis(paper).without(inflow=True),
+    )
+    assert np.abs(lag_only.velocity_body[:, 0] - u).max() < 0.01
+    assert np.abs(lag_only.position_m[:, 0] - x).max() < 0.01 * abs(
+        x[-1]
+    )  # within 1 % of the 4.6 m travelled
     # The paper's literal Eq. 11 (rigid-body mass only) changes the transient, not the steady state.
     literal = SurgeModel.from_analysis(paper, include_added_mass=False)
     assert literal.simulate(thrust_n=1.5, current_m_s=-0.4, duration_s=60.0)[1][-1] == pytest.approx(

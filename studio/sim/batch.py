@@ -24,12 +24,16 @@ __all__ = ["BatchResult", "preview_batch"]
 
 @dataclass(frozen=True, eq=False)
 class BatchResult:
-    """Per layout: the final state (13 + N_max,), the steps completed, and the thrust commands used."""
+    """Per layout: the final state (13 + N_max,), the steps completed, the thrust commands used (each as
+    the thrust it makes at rest: the wrench is allocated once, at rest, and the commands held, so thrust
+    falls with the inflow as the vehicle speeds up), and the thrusters' energy over the steps done (Wh;
+    meaningful where every thruster has a curve, ``SimModel.has_power``)."""
 
     final_states: np.ndarray
     steps_done: np.ndarray
     thrust_commands: np.ndarray
     n_steps: int
+    energy_wh: np.ndarray
 
     @property
     def diverged(self) -> np.ndarray:
@@ -38,11 +42,19 @@ class BatchResult:
 
 
 @njit(cache=True)
-def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done):
+def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy):
     """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis)."""
     n_layouts = x0s.shape[0]
     width = x0s.shape[1]
-    work = StepWork(np.empty(width), np.empty(width), np.empty(width), np.empty(width), np.empty(width))
+    work = StepWork(
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.zeros(width, dtype=np.int64),
+    )
     zero = np.zeros(6)
     x = np.empty(width)
     y = np.empty(width)
@@ -73,20 +85,45 @@ def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done):
             stack.f_min_n[i],
             stack.f_max_n[i],
             stack.inv_lag_1_s[i],
+            stack.inflow_gain[i],
+            stack.power_command_n[i],
+            stack.power_w[i],
+            stack.power_slope_w_n[i],
+            stack.power_cell_index[i],
+            stack.power_cells_per_n[i],
+            stack.power_full_n[i],
         )
         x[:] = x0s[i]
         k = 0
+        used = 0.0
         while k < n_steps:
-            rk4_step(x, f_cmds[i], zero, dt, model, y, work)
+            de = rk4_step(x, f_cmds[i], zero, dt, model, y, work)[1]
             if not state_is_sane(y):
                 break
+            used += de
             x[:] = y
             k += 1
         final[i] = x
         done[i] = k
+        energy[i] = used
 
 
-_PADDED = {"b_si", "f_min_n", "f_max_n", "inv_lag_1_s", "fin_position_m", "fin_normal", "fin_gain_kg_m"}
+_PADDED = {
+    "b_si",
+    "f_min_n",
+    "f_max_n",
+    "inv_lag_1_s",
+    "inflow_gain",
+    "power_command_n",
+    "power_w",
+    "power_slope_w_n",
+    "power_cell_index",
+    "power_cells_per_n",
+    "power_full_n",
+    "fin_position_m",
+    "fin_normal",
+    "fin_gain_kg_m",
+}
 
 
 def _stack(models: list[SimModel]) -> ModelArrays:
@@ -111,10 +148,27 @@ def _stack(models: list[SimModel]) -> ModelArrays:
     )
     n_alpha = max(a.lift_alpha_rad.size for a in arrays)
     alpha, cl = np.zeros((count, n_alpha)), np.zeros((count, n_alpha))
+    # Padding thrusters lose nothing to inflow and draw nothing; every power table is padded past its
+    # full throttle with its last power (the command still rising, slope 0), as ``SimModel`` pads its own.
+    n_points = max(a.power_command_n.shape[2] for a in arrays)
+    cells = arrays[0].power_cell_index.shape[2]
+    gain = np.zeros((count, n_max, 2))
+    power_n = np.broadcast_to(np.arange(n_points, dtype=float), (count, n_max, 2, n_points)).copy()
+    power_w, power_slope = np.zeros((count, n_max, 2, n_points)), np.zeros((count, n_max, 2, n_points))
+    power_index = np.zeros((count, n_max, 2, cells), dtype=np.int32)
+    cells_per_n, power_full = np.zeros((count, n_max, 2)), np.zeros((count, n_max, 2))
     for i, a in enumerate(arrays):
         n, f, k = a.b_si.shape[1], a.fin_gain_kg_m.size, a.lift_alpha_rad.size
         b[i, :, :n] = a.b_si
         f_min[i, :n], f_max[i, :n], inv_lag[i, :n] = a.f_min_n, a.f_max_n, a.inv_lag_1_s
+        gain[i, :n] = a.inflow_gain
+        m = a.power_command_n.shape[2]
+        power_n[i, :n, :, :m], power_w[i, :n, :, :m] = a.power_command_n, a.power_w
+        power_slope[i, :n, :, :m] = a.power_slope_w_n
+        power_n[i, :n, :, m:] = a.power_command_n[:, :, -1:] + 1e-9 * np.arange(1, n_points - m + 1)
+        power_w[i, :n, :, m:] = a.power_w[:, :, -1:]
+        power_index[i, :n], cells_per_n[i, :n] = a.power_cell_index, a.power_cells_per_n
+        power_full[i, :n] = a.power_full_n
         fin_r[i, :f], fin_n[i, :f], fin_k[i, :f] = a.fin_position_m, a.fin_normal, a.fin_gain_kg_m
         # Pad the lift table by repeating its last angle (a flat segment changes nothing); padding
         # thrusters give no thrust with a harmless lag, padding fins have no area.
@@ -126,6 +180,13 @@ def _stack(models: list[SimModel]) -> ModelArrays:
         f_min_n=f_min,
         f_max_n=f_max,
         inv_lag_1_s=inv_lag,
+        inflow_gain=gain,
+        power_command_n=power_n,
+        power_w=power_w,
+        power_slope_w_n=power_slope,
+        power_cell_index=power_index,
+        power_cells_per_n=cells_per_n,
+        power_full_n=power_full,
         fin_position_m=fin_r,
         fin_normal=fin_n,
         fin_gain_kg_m=fin_k,
@@ -197,6 +258,7 @@ def preview_batch(
         raise RuntimeError(f"box QP failed for layout {failed}; H is SPD by construction, so this is a bug")
     final = np.empty_like(x0s)
     done = np.zeros(count, dtype=np.int64)
+    energy = np.zeros(count)
     n_steps = int(round(duration_s / dt))
-    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done)
-    return BatchResult(final, done, f_cmds, n_steps)
+    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy)
+    return BatchResult(final, done, f_cmds, n_steps, energy / 3600.0)

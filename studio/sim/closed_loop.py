@@ -1,13 +1,19 @@
 """The compiled simulation loop and its one runner: controller → bounded allocator → RK4, once per step.
 
 Per step k (control held over the step, as on a real vehicle's control cycle):
-1. the controller's gains are re-derived for the present speed through the water (``control``), and
-   it turns the state into a commanded body wrench τ_k (open loop: the scheduled wrench);
-2. the bounded allocator turns τ_k into thrust commands within each thruster's limits, warm-started
-   from the previous step, and leaves the unachieved part τ_k − B·f_k; with ideal thrust the wrench acts
-   as commanded instead (least-norm thrusts written straight into the state, no lag, no bounds);
-3. the error integrals advance unless the allocator could not deliver (anti-windup);
-4. one RK4 step with the thrust commands held; thrust lags them with each thruster's time constant.
+1. each thruster's advance speed V_a = b_jᵀν_r is taken from the state, and with it the thrust its
+   present command makes and the most it can make either way at that inflow (Blanke's bilinear model,
+   ``studio.physics.propeller``; at rest, the analysis' jet-deducted limits);
+2. the controller's gains are re-derived for the present speed through the water (``control``), and
+   it turns the state into a commanded body wrench τ_k (open loop: the scheduled wrench), feeding back the
+   thrust the thrusters make now;
+3. the bounded allocator turns τ_k into thrusts within those inflow limits, warm-started from the previous
+   step, and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
+   at its inflow (``command_for_thrust_kernel``). With ideal thrust the wrench acts as commanded instead
+   (least-norm thrusts written straight into the state, no lag, no bounds, no inflow loss);
+4. the error integrals advance unless the allocator could not deliver (anti-windup);
+5. one RK4 step with the commands held; each lags its command with the thruster's time constant, and the
+   thrusters' energy Ė = P is integrated with the motion (``integrator.rk4_step``).
 
 The kernel takes its inputs as named tuples of unit-suffixed arrays — the model (``ModelArrays``), the
 controller (``ControllerArrays``), the allocator (``AllocatorArrays``) and the caller-owned memory and
@@ -18,12 +24,14 @@ one piece and the live studio in frame-sized chunks, which give exactly the same
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numba import njit
 
+from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 from studio.sim.allocator import BoundedAllocator, allocate_prepared, fwork_size, iwork_size
 from studio.sim.control import (
     MODE_HOLD_ATTITUDE,
@@ -35,7 +43,7 @@ from studio.sim.control import (
     scheduled_gains,
     update_integral,
 )
-from studio.sim.dynamics import STATE_BASE, ModelArrays
+from studio.sim.dynamics import STATE_BASE, ModelArrays, thruster_power
 from studio.sim.integrator import (
     StepWork,
     check_time_step,
@@ -95,9 +103,20 @@ class Workspace(NamedTuple):
     alloc_state: np.ndarray
     """(N,) int64, carried."""
     f_cmd_n: np.ndarray
-    """(N,) the last thrust command, carried."""
+    """(N,) the allocator's last thrusts (N), carried: its warm start."""
     integral: np.ndarray
     """(6,) ∫e_n dt (NED, m·s) and ∫ε dt (rad·s), carried."""
+    energy_j: np.ndarray
+    """(1,) the thrusters' energy used since the run began (J), carried."""
+    command_n: np.ndarray
+    """(N,) this step's commands, as the thrust each makes at rest (N)."""
+    advance_m_s: np.ndarray
+    """(N,) this step's advance speed into forward thrust of each thruster (m/s)."""
+    thrust_n: np.ndarray
+    """(N,) the thrust each thruster makes at the start of this step (N)."""
+    lower_n: np.ndarray
+    """(N,) the allocator's bounds at this step's inflow (N)."""
+    upper_n: np.ndarray
     tau_si: np.ndarray
     tau_ext_si: np.ndarray
     kp_si: np.ndarray
@@ -121,13 +140,19 @@ class Command(NamedTuple):
 
 
 class Trace(NamedTuple):
-    """The loop's outputs: states (K + 1, 13 + N), and per step the thrust commands (K, N), the commanded
-    wrench (K, 6) and the part of it not delivered (K, 6)."""
+    """The loop's outputs: states (K + 1, 13 + N); per step the commands (K, N; as the thrust each makes at
+    rest), the allocator's thrusts (K, N), the commanded wrench (K, 6) and the part of it not delivered
+    (K, 6); per sample the thrust each thruster makes (K + 1, N; at its inflow), the thrusters' power
+    (K + 1,; W) and the energy used since the run began (K + 1,; J)."""
 
     states: np.ndarray
     f_cmd_n: np.ndarray
+    thrust_asked_n: np.ndarray
     tau_cmd_si: np.ndarray
     residual_si: np.ndarray
+    thrust_n: np.ndarray
+    power_w: np.ndarray
+    energy_j: np.ndarray
 
 
 def new_workspace(n_thrusters: int) -> Workspace:
@@ -139,6 +164,12 @@ def new_workspace(n_thrusters: int) -> Workspace:
         alloc_state=np.zeros(n, dtype=np.int64),
         f_cmd_n=np.zeros(n),
         integral=np.zeros(6),
+        energy_j=np.zeros(1),
+        command_n=np.zeros(n),
+        advance_m_s=np.zeros(n),
+        thrust_n=np.zeros(n),
+        lower_n=np.zeros(n),
+        upper_n=np.zeros(n),
         tau_si=np.zeros(6),
         tau_ext_si=np.zeros(6),
         kp_si=np.zeros(6),
@@ -150,6 +181,36 @@ def new_workspace(n_thrusters: int) -> Workspace:
         ctrl_scratch=np.zeros(32),
         step=new_step_work(STATE_BASE + n),
     )
+
+
+@njit(cache=True, inline="always")
+def _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made):
+    """Write each thruster's advance speed b_jᵀν_r into ``advance`` and the thrust its command makes there
+    into ``made`` (ν_r = ν − [Rᵀv_c; 0], the thrust as ``dynamics.derivative_of`` applies it)."""
+    q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
+    ur = x[7] - (
+        (1.0 - 2.0 * (q2 * q2 + q3 * q3)) * cn0
+        + 2.0 * (q1 * q2 + q3 * q0) * cn1
+        + 2.0 * (q1 * q3 - q2 * q0) * cn2
+    )
+    vr = x[8] - (
+        2.0 * (q1 * q2 - q3 * q0) * cn0
+        + (1.0 - 2.0 * (q1 * q1 + q3 * q3)) * cn1
+        + 2.0 * (q2 * q3 + q1 * q0) * cn2
+    )
+    wr = x[9] - (
+        2.0 * (q1 * q3 + q2 * q0) * cn0
+        + 2.0 * (q2 * q3 - q1 * q0) * cn1
+        + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * cn2
+    )
+    for j in range(b.shape[1]):
+        va = b[0, j] * ur + b[1, j] * vr + b[2, j] * wr + b[3, j] * x[10] + b[4, j] * x[11] + b[5, j] * x[12]
+        advance[j] = va
+        f = x[STATE_BASE + j]
+        if f >= 0.0:
+            made[j] = command_thrust_kernel(f, va, gain[j, 0])
+        else:
+            made[j] = -command_thrust_kernel(f, -va, gain[j, 1])
 
 
 @njit(cache=True)
@@ -173,17 +234,55 @@ def run_closed_loop(
     # Every named tuple is unpacked once, here: a tuple's fields read inside the loop are reloaded on
     # every access (see ``dynamics.derivative_of``).
     mode, wrench, target_pos, target_q = command
-    states, f_cmd_out, tau_cmd_out, residual_out = trace
+    states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     h, btw, eps, alloc_min, alloc_max, max_iter, max_refine, ideal, least_norm, full_rank = alloc
-    fwork, iwork, alloc_state, f_cmd, integral, tau, tau_ext, kp, kd, kv, kt, ki, feedback, scratch, step = ws
+    (
+        fwork,
+        iwork,
+        alloc_state,
+        f_cmd,
+        integral,
+        energy_carried,
+        cmd,
+        advance,
+        made,
+        lower,
+        upper,
+        tau,
+        tau_ext,
+        kp,
+        kd,
+        kv,
+        kt,
+        ki,
+        feedback,
+        scratch,
+        step,
+    ) = ws
     capacity = ctrl.capacity_si
     b = model.b_si
+    gain = model.inflow_gain
+    pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full = (
+        model.power_command_n,
+        model.power_w,
+        model.power_slope_w_n,
+        model.power_cell_index,
+        model.power_cells_per_n,
+        model.power_full_n,
+    )
     current = model.current_ned_m_s
+    cn0, cn1, cn2 = current[0], current[1], current[2]
     weight, buoyancy, r_g, r_b = model.weight_n, model.buoyancy_n, model.r_g_m, model.r_b_m
     n_steps = states.shape[0] - 1
     n = b.shape[1]
     states[0, :] = x0
+    energy = energy_carried[0]
+    energy_out[0] = energy
     trial = np.empty(n)
+    root_max, root_min = np.empty(n), np.empty(n)
+    for j in range(n):
+        root_max[j] = math.sqrt(max(alloc_max[j], 0.0))
+        root_min[j] = math.sqrt(max(-alloc_min[j], 0.0))
     # The least-norm shortcut is the allocator's answer only for a layout that controls every DoF, and
     # only while the last allocation left every thruster free.
     free = full_rank
@@ -194,7 +293,10 @@ def run_closed_loop(
     for k in range(n_steps):
         x = states[k]
         kw = k if wrench.shape[0] > 1 else 0
-        scheduled_gains(ctrl, x, current, b, kp, kd, kv, kt, ki, feedback)
+        # Each thruster's advance speed and the thrust its command makes there; below, the most it can make
+        # either way: a full command's thrust at that inflow.
+        _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made)
+        scheduled_gains(ctrl, x, current, b, made, kp, kd, kv, kt, ki, feedback)
         control_wrench(
             mode,
             x,
@@ -225,6 +327,8 @@ def run_closed_loop(
                 for i in range(6):
                     s += least_norm[j, i] * tau[i]
                 f_cmd[j] = s
+                cmd[j] = s
+                made[j] = s
                 x[STATE_BASE + j] = s
             for i in range(6):
                 s = tau[i]
@@ -234,17 +338,27 @@ def run_closed_loop(
                 residual_out[k, i] = 0.0
                 tau_cmd_out[k, i] = tau[i]
         else:
+            for j in range(n):
+                # command_thrust_kernel at a full command, its square root taken once per call.
+                va = advance[j]
+                upper[j] = alloc_max[j] - gain[j, 0] * root_max[j] * va if va > 0.0 else alloc_max[j]
+                lower[j] = alloc_min[j] - gain[j, 1] * root_min[j] * va if va < 0.0 else alloc_min[j]
+                if upper[j] < 0.0:
+                    upper[j] = 0.0
+                if lower[j] > 0.0:
+                    lower[j] = 0.0
             # While no thruster is at a bound the bounded allocation is the least-norm exact solution,
             # f = B⁺τ (its refinement converges there; allocator doc): tried first, and kept when it
             # stays strictly inside every bound. Otherwise the box QP, warm-started; from its second
-            # call on H is the same, so it may reuse its factorisation (skipped steps leave it as it was).
+            # call on H is the same, so it may reuse its factorisation (skipped steps leave it as it was;
+            # the bounds may move with the inflow, which the factor does not depend on).
             inside = free
             if free:
                 for j in range(n):
                     s = 0.0
                     for i in range(6):
                         s += least_norm[j, i] * tau[i]
-                    if not (alloc_min[j] < s < alloc_max[j]):
+                    if not (lower[j] < s < upper[j]):
                         inside = False
                         break
                     trial[j] = s
@@ -256,8 +370,8 @@ def run_closed_loop(
                     h,
                     btw,
                     eps,
-                    alloc_min,
-                    alloc_max,
+                    lower,
+                    upper,
                     tau,
                     f_cmd,
                     alloc_state,
@@ -268,6 +382,10 @@ def run_closed_loop(
                     factored,
                 )
                 if it < 0:
+                    power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+                    for j in range(n):
+                        thrust_out[k, j] = made[j]
+                    energy_carried[0] = energy
                     return k, STATUS_ALLOCATOR_FAILED
                 factored = True
                 free = full_rank
@@ -283,14 +401,32 @@ def run_closed_loop(
                 tau_ext[i] = 0.0
                 shortfall = max(shortfall, abs(s))
                 scale = max(scale, abs(tau[i]))
+            # Each thrust asked for, as the command that makes it at the thruster's inflow.
+            for j in range(n):
+                fj = f_cmd[j]
+                if fj >= 0.0:
+                    cmd[j] = command_for_thrust_kernel(fj, advance[j], gain[j, 0])
+                else:
+                    cmd[j] = -command_for_thrust_kernel(fj, -advance[j], gain[j, 1])
         for j in range(n):
-            f_cmd_out[k, j] = f_cmd[j]
+            f_cmd_out[k, j] = cmd[j]
+            asked_out[k, j] = f_cmd[j]
+            thrust_out[k, j] = made[j]
         update_integral(
             mode, x, target_pos, target_q, integral, dt, shortfall > 1e-6 * scale, ki, capacity, scratch
         )
-        rk4_step(x, f_cmd, tau_ext, dt, model, states[k + 1], step)
+        power, used = rk4_step(x, cmd, tau_ext, dt, model, states[k + 1], step)
+        power_out[k] = power
+        energy += used
+        energy_out[k + 1] = energy
         if not state_is_sane(states[k + 1]):
+            energy_carried[0] = energy - used
             return k, STATUS_DIVERGED
+    power_out[n_steps] = thruster_power(states[n_steps], pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+    _thrust_at(states[n_steps], cn0, cn1, cn2, b, gain, advance, made)
+    for j in range(n):
+        thrust_out[n_steps, j] = made[j]
+    energy_carried[0] = energy
     return n_steps, STATUS_OK
 
 
@@ -302,10 +438,19 @@ class Chunk:
     t0_s: float
     states: np.ndarray
     f_cmd_n: np.ndarray
+    """(done, N) each step's commands, as the thrust each makes at rest (N): what the lag follows."""
     tau_cmd_si: np.ndarray
     residual_si: np.ndarray
     done: int
     status: int
+    thrust_asked_n: np.ndarray
+    """(done, N) the allocator's thrusts (N), at each step's inflow."""
+    thrust_n: np.ndarray
+    """(done + 1, N) the thrust each thruster makes at each sample (N, at its inflow)."""
+    power_w: np.ndarray
+    """(done + 1,) the thrusters' electrical power at each sample (W)."""
+    energy_j: np.ndarray
+    """(done + 1,) the thrusters' energy used since the run began, at each sample (J)."""
 
 
 class LoopRunner:
@@ -347,11 +492,18 @@ class LoopRunner:
         """Zero the integrals (a new command) without touching the vehicle."""
         self.workspace.integral[:] = 0.0
 
-    def set_state(self, x: np.ndarray, *, t_s: float | None = None) -> None:
-        """Put the vehicle in state ``x`` (13 + N), optionally at time ``t_s``."""
+    def set_state(self, x: np.ndarray, *, t_s: float | None = None, energy_j: float | None = None) -> None:
+        """Put the vehicle in state ``x`` (13 + N), optionally at time ``t_s`` with ``energy_j`` used so far."""
         self.x = np.array(x, dtype=float)
         if t_s is not None:
             self.t_s = float(t_s)
+        if energy_j is not None:
+            self.workspace.energy_j[0] = float(energy_j)
+
+    @property
+    def energy_j(self) -> float:
+        """The thrusters' energy used since the run began (J)."""
+        return float(self.workspace.energy_j[0])
 
     def run(self, steps: int, command: Command) -> Chunk:
         """Advance ``steps`` steps under ``command`` and return what happened (see ``Chunk``)."""
@@ -359,8 +511,12 @@ class LoopRunner:
         trace = Trace(
             np.empty((steps + 1, STATE_BASE + n)),
             np.empty((steps, n)),
+            np.empty((steps, n)),
             np.empty((steps, 6)),
             np.empty((steps, 6)),
+            np.empty((steps + 1, n)),
+            np.empty(steps + 1),
+            np.empty(steps + 1),
         )
         done, status = run_closed_loop(
             self.x,
@@ -383,6 +539,10 @@ class LoopRunner:
             trace.residual_si[:done],
             int(done),
             int(status),
+            trace.thrust_asked_n[:done],
+            trace.thrust_n[: done + 1],
+            trace.power_w[: done + 1],
+            trace.energy_j[: done + 1],
         )
 
 

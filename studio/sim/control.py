@@ -275,6 +275,7 @@ def scheduled_gains(
     x: np.ndarray,
     current_ned: np.ndarray,
     b: np.ndarray,
+    thrust_n: np.ndarray,
     kp: np.ndarray,
     kd: np.ndarray,
     kv: np.ndarray,
@@ -284,7 +285,7 @@ def scheduled_gains(
 ) -> None:
     """Write the gains of this step for state ``x``: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i (6,) each, and
     ``feedback`` (12,): [0…2 unused, the coupled through-water velocity of roll, pitch, yaw (0, w_r, v_r),
-    6…11 the thrusters' present wrench B·f]."""
+    6…11 the thrusters' present wrench B·f, f = ``thrust_n`` (N,) the thrust they make now]."""
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
     # v_c^b = Rᵀ v_c^n, written out (Fossen 2021, Eq. 2.72).
@@ -341,7 +342,7 @@ def scheduled_gains(
     for i in range(6):
         s_i = 0.0
         for j in range(n):
-            s_i += b[i, j] * x[13 + j]
+            s_i += b[i, j] * thrust_n[j]
         feedback[6 + i] = s_i
 
 

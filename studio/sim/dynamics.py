@@ -31,10 +31,23 @@ lift ½ρSU²·C_Lα·sin α·cos α of a fin at angle of attack α to the flow 
 Restoring: g(q) = −[f_g + f_b; r_g × f_g + r_b × f_b] with f_g = Rᵀ[0, 0, W], f_b = −Rᵀ[0, 0, B]
 (Fossen 2021, Eq. 4.6, written with the rotation matrix instead of Euler angles).
 
-State x = [p_n (3), q (4), ν (6), f (N)]: NED position, unit quaternion body → NED, body velocity, the
-actual thrust of each thruster, which lags the command with ḟ = (sat(f_cmd) − f)/T. The kernel takes
-1/T, so an ideal actuator (no lag) is 1/T = 0 with the thrust written into the state by the loop.
-Every function here is pure: it writes only into the ``out`` array it is given.
+Thrusters (Blanke's bilinear model, ``studio.physics.propeller``). State x = [p_n (3), q (4), ν (6), c (N)]:
+NED position, unit quaternion body → NED, body velocity, and each thruster's command written as the thrust
+it makes at rest, jets included (the bollard thrust of its shaft speed times its jet share). The command
+lags what the loop asks with ċ = (sat(c_cmd) − c)/T, saturated at the thruster's at-rest limits
+(``f_min_n``, ``f_max_n``: the analysis' jet-deducted ones). The thrust it makes falls with the advance
+speed V_a, the thruster's velocity through the water along its thrust, (v_r + ω × r)·d = b_jᵀν_r (b_j the
+thruster's column [d; r × d] of B) for forward thrust and its opposite for reverse:
+T = c − g·√c·V_a⁺ (``propeller.command_thrust_kernel``; no credit for inflow from behind). At rest
+T = c exactly: a run that never moves is the plain lagged-thrust model. The kernel takes 1/T, so an ideal
+actuator (no lag) is 1/T = 0 with the thrust written into the state by the loop, and g = 0.
+
+Power: each thruster draws the electrical power of its curve (``studio.physics.thruster_curve``) at the
+bollard thrust of its command, c/s, linear between the measured points (what
+``VoltageCurve.power_for_thrust`` gives; the model holds the points as commands, s times the bollard
+thrust). ``thruster_power`` sums them, P, which depends on the state alone, so that the integrator can
+carry the energy Ė = P with the motion. Every function here is pure: it
+writes only into the ``out`` array it is given.
 """
 
 from __future__ import annotations
@@ -45,6 +58,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.propeller import command_thrust_kernel
+
 __all__ = [
     "STATE_BASE",
     "ModelArrays",
@@ -52,7 +67,9 @@ __all__ = [
     "derivative_of",
     "lift_force",
     "restoring",
+    "stage_powers",
     "state_derivative",
+    "thruster_power",
 ]
 
 #: Index where the thruster states start: 3 position + 4 quaternion + 6 velocity.
@@ -108,9 +125,28 @@ class ModelArrays(NamedTuple):
     b_si: np.ndarray
     """(6, N) allocation matrix, column [d; r × d]."""
     f_min_n: np.ndarray
+    """(N,) the most reverse command, as the thrust it makes at rest (N, ≤ 0; jets included)."""
     f_max_n: np.ndarray
+    """(N,) the most forward command, likewise (N)."""
     inv_lag_1_s: np.ndarray
     """(N,) 1/T of each thruster's first-order lag; 0 holds the thrust (ideal actuator)."""
+    inflow_gain: np.ndarray
+    """(N, 2) g of forward and of reverse thrust (√N·s/m, ``propeller.inflow_gain``): a command c makes
+    c − g·√c·V_a⁺; 0 where thrust does not fall with inflow (a thruster without a curve; ideal thrust)."""
+    power_command_n: np.ndarray
+    """(N, 2, M) the points of each thruster's forward and reverse curve (rising envelope, from 0) as
+    commands: the bollard thrust times the jet share (N, ≥ 0, increasing), padded past full throttle."""
+    power_w: np.ndarray
+    """(N, 2, M) electrical power at those points (W); 0 for a thruster without a curve."""
+    power_slope_w_n: np.ndarray
+    """(N, 2, M) the power's slope from each point to the next (W/N; 0 from full throttle on)."""
+    power_cell_index: np.ndarray
+    """(N, 2, G) int32: the last point at or below each of G equal cells from 0 to full throttle, so a
+    lookup starts next to its interval (``thruster_power``)."""
+    power_cells_per_n: np.ndarray
+    """(N, 2) G over the full-throttle command (1/N; 0 for a branch that cannot be commanded)."""
+    power_full_n: np.ndarray
+    """(N, 2) the full-throttle command of each branch (N): beyond it, full throttle's power."""
 
 
 @njit(cache=True, inline="always")
@@ -211,10 +247,105 @@ def lift_force(
     return alpha
 
 
+@njit(cache=True, inline="always")
+def _point_power(
+    f, j, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
+):
+    """Return (power (W), the curve point below, the command) of thruster j at signed command ``f``: its
+    branch's curve, linear between the points, full throttle's beyond them. The point is found from the
+    cell the command falls in (``ModelArrays.power_cell_index``) and a step or two up; the walk stops at
+    full throttle at the latest (the command is clamped there, and every table has a point beyond it)."""
+    c = 1 if f < 0.0 else 0
+    command = min(abs(f), power_full_n[j, c])
+    cells = power_cell_index.shape[2]
+    k = power_cell_index[j, c, min(int(command * power_cells_per_n[j, c]), cells - 1)]
+    while power_command_n[j, c, k + 1] <= command:
+        k += 1
+    return power_w[j, c, k] + (command - power_command_n[j, c, k]) * power_slope_w_n[j, c, k], k, command
+
+
+@njit(cache=True, inline="always")
+def thruster_power(
+    x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
+):
+    """Return the thrusters' summed electrical power P (W) in state ``x``: each thruster's curve at the
+    bollard thrust of its command (module doc). It depends on the state alone, so the integrator evaluates
+    it at each stage for Ė = P (``stage_powers``: the same for the four stages of a step at once)."""
+    total = 0.0
+    for j in range(power_w.shape[0]):
+        total += _point_power(
+            x[STATE_BASE + j],
+            j,
+            power_command_n,
+            power_w,
+            power_slope_w_n,
+            power_cell_index,
+            power_cells_per_n,
+            power_full_n,
+        )[0]
+    return total
+
+
+@njit(cache=True, inline="always")
+def stage_powers(
+    x,
+    k1,
+    k2,
+    k3,
+    half,
+    dt,
+    hint,
+    power_command_n,
+    power_w,
+    power_slope_w_n,
+    power_cell_index,
+    power_cells_per_n,
+    power_full_n,
+):
+    """Return ``thruster_power`` at the four RK4 stage states of a step from ``x`` — the commands c,
+    c + h/2·k₁, c + h/2·k₂ and c + h·k₃ — in one pass. A step moves a command little, so the later stages
+    mostly stay between the first stage's two curve points, where the curve is linear and the power is the
+    first stage's plus the slope times the difference (exact); otherwise each is looked up afresh. This is
+    what makes integrating the power every step cheap (a third of four lookups). ``hint`` (N,) int64 holds
+    each thruster's curve point of the last call and is updated: the first stage starts there when its
+    command is still between the same two points (a hint only: any values give the same powers)."""
+    p1 = p2 = p3 = p4 = 0.0
+    tn, tw, ts = power_command_n, power_w, power_slope_w_n
+    ti, tc, tf = power_cell_index, power_cells_per_n, power_full_n
+    last = tn.shape[2] - 1
+    for j in range(power_w.shape[0]):
+        i = STATE_BASE + j
+        f1 = x[i]
+        f2 = f1 + half * k1[i]
+        f3 = f1 + half * k2[i]
+        f4 = f1 + dt * k3[i]
+        c = 1 if f1 < 0.0 else 0
+        sign = -1.0 if c == 1 else 1.0
+        command = min(sign * f1, tf[j, c])
+        k = hint[j]
+        if 0 <= k < last and tn[j, c, k] <= command < tn[j, c, k + 1]:
+            w1 = tw[j, c, k] + (command - tn[j, c, k]) * ts[j, c, k]
+        else:
+            w1, k, command = _point_power(f1, j, tn, tw, ts, ti, tc, tf)
+            hint[j] = k
+        p1 += w1
+        lo, hi, slope = tn[j, c, k], tn[j, c, k + 1], ts[j, c, k]
+        g2, g3, g4 = sign * f2, sign * f3, sign * f4
+        if lo <= g2 < hi and lo <= g3 < hi and lo <= g4 < hi:
+            p2 += w1 + (g2 - command) * slope
+            p3 += w1 + (g3 - command) * slope
+            p4 += w1 + (g4 - command) * slope
+        else:
+            p2 += _point_power(f2, j, tn, tw, ts, ti, tc, tf)[0]
+            p3 += _point_power(f3, j, tn, tw, ts, ti, tc, tf)[0]
+            p4 += _point_power(f4, j, tn, tw, ts, ti, tc, tf)[0]
+    return p1, p2, p3, p4
+
+
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
 def derivative_of(
     x,
-    f_cmd,
+    c_sat,
     tau_ext,
     m_rb_si,
     m_a_si,
@@ -238,13 +369,15 @@ def derivative_of(
     fin_normal,
     fin_gain_kg_m,
     b_si,
-    f_min_n,
-    f_max_n,
     inv_lag_1_s,
+    inflow_gain,
     out,
 ):
-    """Write ẋ into ``out``: ``state_derivative`` with the model's fields as arguments, for kernels
-    that unpack the model once (``rk4_step``) and inline this four times.
+    """Write ẋ into ``out``: ``state_derivative`` with the model's fields as arguments, for kernels that
+    unpack the model once (``rk4_step``) and inline this four times.
+    ``c_sat`` is the command already saturated at ``f_min_n``/``f_max_n`` (it is held over a step, so the
+    caller clamps it once); the power is ``thruster_power``'s. At most 30 arguments: Python compiles a
+    call with more as ``f(*args)``, which numba cannot inline.
 
     Every intermediate stays in a local, not an array, so that the compiler keeps it in registers:
     stores to scratch arrays would force reloads, since they might alias the inputs. (A named tuple's
@@ -272,19 +405,23 @@ def derivative_of(
     vc2 = r02 * cn0 + r12 * cn1 + r22 * cn2
     ur, vr, wr = u - vc0, v - vc1, w - vc2
 
-    # Applied wrench: external + thrust (actual thruster states).
+    # Applied wrench: external + the thrust each command makes at its advance speed b_jᵀν_r (module doc).
     t0, t1, t2, t3, t4, t5 = tau_ext[0], tau_ext[1], tau_ext[2], tau_ext[3], tau_ext[4], tau_ext[5]
-    # The thrusters' lag is written here too, in the same pass: ḟ = (sat(f_cmd) − f)/T.
+    # The thrusters' lag is written here too, in the same pass: ċ = (sat(c_cmd) − c)/T.
     for j in range(n):
         f = x[STATE_BASE + j]
-        t0 += b[0, j] * f
-        t1 += b[1, j] * f
-        t2 += b[2, j] * f
-        t3 += b[3, j] * f
-        t4 += b[4, j] * f
-        t5 += b[5, j] * f
-        target = min(max(f_cmd[j], f_min_n[j]), f_max_n[j])
-        out[STATE_BASE + j] = (target - f) * inv_lag_1_s[j]
+        va = b[0, j] * ur + b[1, j] * vr + b[2, j] * wr + b[3, j] * p + b[4, j] * qq + b[5, j] * r
+        if f >= 0.0:
+            thrust = command_thrust_kernel(f, va, inflow_gain[j, 0])
+        else:
+            thrust = -command_thrust_kernel(f, -va, inflow_gain[j, 1])
+        t0 += b[0, j] * thrust
+        t1 += b[1, j] * thrust
+        t2 += b[2, j] * thrust
+        t3 += b[3, j] * thrust
+        t4 += b[4, j] * thrust
+        t5 += b[5, j] * thrust
+        out[STATE_BASE + j] = (c_sat[j] - f) * inv_lag_1_s[j]
     # Rigid-body Coriolis, absolute velocity: with a = (M_RB ν)[0:3], c = (M_RB ν)[3:6],
     # C_RB(ν)ν = [ω × a; v × a + ω × c].
     a0, a1, a2, c0, c1, c2 = _matvec6(m_rb, u, v, w, p, qq, r)
@@ -434,10 +571,11 @@ def derivative_of(
 @njit(cache=True)
 def state_derivative(
     x: np.ndarray, f_cmd: np.ndarray, tau_ext: np.ndarray, model: ModelArrays, out: np.ndarray
-) -> None:
-    """Write ẋ into ``out`` for the model's arrays (see ``ModelArrays`` and the module doc).
+) -> float:
+    """Write ẋ into ``out`` for the model's arrays and return the thrusters' power P (W; see ``ModelArrays``
+    and the module doc).
 
-    ``f_cmd`` (N,) is the commanded thrust (saturated here), ``tau_ext`` (6,) a body wrench applied
+    ``f_cmd`` (N,) is the commanded thrust at rest (saturated here), ``tau_ext`` (6,) a body wrench applied
     directly (a disturbance, or the part of an ideal actuator's wrench the thrusters cannot make).
     Coriolis and restoring terms are written out (the same formulas as ``coriolis_times_velocity`` and
     ``restoring``; a test checks they agree).
@@ -468,10 +606,20 @@ def state_derivative(
         f_min_n,
         f_max_n,
         inv_lag_1_s,
+        inflow_gain,
+        power_command_n,
+        power_w,
+        power_slope_w_n,
+        power_cell_index,
+        power_cells_per_n,
+        power_full_n,
     ) = model
+    c_sat = np.empty(f_cmd.shape[0])
+    for j in range(f_cmd.shape[0]):
+        c_sat[j] = min(max(f_cmd[j], f_min_n[j]), f_max_n[j])
     derivative_of(
         x,
-        f_cmd,
+        c_sat,
         tau_ext,
         m_rb_si,
         m_a_si,
@@ -495,8 +643,10 @@ def state_derivative(
         fin_normal,
         fin_gain_kg_m,
         b_si,
-        f_min_n,
-        f_max_n,
         inv_lag_1_s,
+        inflow_gain,
         out,
+    )
+    return thruster_power(
+        x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
     )

@@ -5,6 +5,9 @@ forward Euler, accurate to micrometres over a 10 s manoeuvre. The one stiff part
 ḟ = (f_cmd − f)/T: RK4 is stable for it while dt/T < 2.785 (the real-axis limit of its stability
 region), so ``check_time_step`` refuses a lag the step cannot integrate, with the numbers, before a run
 starts (an ideal actuator has no lag to integrate). The quaternion is renormalised after every step.
+The thrusters' energy is integrated with the motion: ``rk4_step`` returns the RK4 increment of Ė = P over
+the step (from the four stages' powers), so a run's energy is RK4's integral of its power, not a sum of
+samples.
 Results go into preallocated arrays; a step that produces NaN/inf or a runaway state stops the run
 and reports the step, so no garbage is ever returned as a trajectory.
 """
@@ -18,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from studio.errors import DesignError
-from studio.sim.dynamics import STATE_BASE, ModelArrays, derivative_of
+from studio.sim.dynamics import STATE_BASE, ModelArrays, derivative_of, stage_powers
 
 __all__ = [
     "BLOW_UP_SPEED",
@@ -40,18 +43,22 @@ RK4_LAG_LIMIT = 2.5
 
 
 class StepWork(NamedTuple):
-    """Caller-owned memory for ``rk4_step``: four stage derivatives and the stage state, (13 + N,) each."""
+    """Caller-owned memory for ``rk4_step``: four stage derivatives and the stage state, (13 + N,) each, the
+    saturated command held over the step (≥ N,), and where each thruster's power was last found on its
+    curve (≥ N,) int64, a hint that only speeds the next lookup (``dynamics.stage_powers``)."""
 
     k1: np.ndarray
     k2: np.ndarray
     k3: np.ndarray
     k4: np.ndarray
     stage: np.ndarray
+    held: np.ndarray
+    power_point: np.ndarray
 
 
 def new_step_work(n_state: int) -> StepWork:
     """Return zeroed ``StepWork`` for a state of ``n_state`` entries."""
-    return StepWork(*(np.zeros(n_state) for _ in range(5)))
+    return StepWork(*(np.zeros(n_state) for _ in range(6)), np.zeros(n_state, dtype=np.int64))
 
 
 def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, ...]) -> None:
@@ -71,7 +78,12 @@ def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, .
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
-    """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified)."""
+    """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
+    thrusters' power at ``x`` (W) and the energy they use over the step (J).
+
+    The energy is one more state, Ė = P, integrated by the same four stages (P of each stage's state):
+    RK4 on the augmented state [x, E]. E feeds nothing back, so it is returned rather than stored in x.
+    """
     # The model is unpacked once here and its fields passed on (see ``derivative_of`` on why).
     (
         m_rb,
@@ -99,13 +111,23 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         f_min,
         f_max,
         inv_lag,
+        inflow,
+        pw_n,
+        pw_w,
+        pw_slope,
+        pw_index,
+        pw_cells,
+        pw_full,
     ) = model
     n = x.shape[0]
-    k1, k2, k3, k4, tmp = work.k1, work.k2, work.k3, work.k4, work.stage
+    k1, k2, k3, k4, tmp, held = work.k1, work.k2, work.k3, work.k4, work.stage, work.held
     half = 0.5 * dt
+    # The command is held over the step, so it is saturated once, here, for all four stages.
+    for j in range(f_cmd.shape[0]):
+        held[j] = min(max(f_cmd[j], f_min[j]), f_max[j])
     derivative_of(
         x,
-        f_cmd,
+        held,
         tau_ext,
         m_rb,
         m_a,
@@ -129,16 +151,15 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         fin_n,
         fin_k,
         b,
-        f_min,
-        f_max,
         inv_lag,
+        inflow,
         k1,
     )
     for i in range(n):
         tmp[i] = x[i] + half * k1[i]
     derivative_of(
         tmp,
-        f_cmd,
+        held,
         tau_ext,
         m_rb,
         m_a,
@@ -162,16 +183,15 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         fin_n,
         fin_k,
         b,
-        f_min,
-        f_max,
         inv_lag,
+        inflow,
         k2,
     )
     for i in range(n):
         tmp[i] = x[i] + half * k2[i]
     derivative_of(
         tmp,
-        f_cmd,
+        held,
         tau_ext,
         m_rb,
         m_a,
@@ -195,16 +215,15 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         fin_n,
         fin_k,
         b,
-        f_min,
-        f_max,
         inv_lag,
+        inflow,
         k3,
     )
     for i in range(n):
         tmp[i] = x[i] + dt * k3[i]
     derivative_of(
         tmp,
-        f_cmd,
+        held,
         tau_ext,
         m_rb,
         m_a,
@@ -228,10 +247,12 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         fin_n,
         fin_k,
         b,
-        f_min,
-        f_max,
         inv_lag,
+        inflow,
         k4,
+    )
+    p1, p2, p3, p4 = stage_powers(
+        x, k1, k2, k3, half, dt, work.power_point, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full
     )
     sixth = dt / 6.0
     for i in range(n):
@@ -241,6 +262,7 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
     out[4] *= inv
     out[5] *= inv
     out[6] *= inv
+    return p1, sixth * (p1 + 2.0 * (p2 + p3) + p4)
 
 
 @njit(cache=True)
@@ -266,7 +288,15 @@ def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states
     n_steps = states.shape[0] - 1
     m = x0.shape[0]
     states[0, :] = x0
-    work = StepWork(np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m))
+    work = StepWork(
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.empty(m),
+        np.zeros(m, dtype=np.int64),
+    )
     for k in range(n_steps):
         kf = k if f_cmd_steps.shape[0] > 1 else 0
         kt = k if tau_ext_steps.shape[0] > 1 else 0

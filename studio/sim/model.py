@@ -16,13 +16,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from studio.physics.open_loop import LinearPlanes
+from studio.physics.propeller import command_thrust, inflow_gain
 from studio.sim.dynamics import ModelArrays
 from studio.vehicle.analysis import Analysis
+from studio.vehicle.performance import PowerLayout
 
 __all__ = ["UNBOUNDED_N", "SimModel"]
 
 #: Ideal thrust is unbounded; a finite stand-in for ±∞ keeps the fast-math kernels well defined.
 UNBOUNDED_N = 1.0e300
+#: Equal cells from zero to full throttle in each power curve's lookup index (about one measured point
+#: per cell for the T200's 4 µs table).
+POWER_CELLS = 128
 
 
 def _frozen(a: np.ndarray) -> np.ndarray:
@@ -48,6 +53,8 @@ class SimModel:
     """C_L'(0) of the lift table (0 without one), for the linearised planes."""
     ideal_thrust: bool = False
     """No lag and no saturation: the commanded wrench acts as commanded (see ``ideal``)."""
+    has_power: bool = False
+    """Every thruster has a curve, so the run's power and energy mean something (``arrays.power_w``)."""
 
     # -- accessors ----------------------------------------------------------------------------------
     @property
@@ -107,13 +114,42 @@ class SimModel:
 
     @property
     def f_min(self) -> np.ndarray:
-        """(N,) −max reverse thrust (N)."""
+        """(N,) −max reverse thrust at rest (N; jets included): the command's lower limit."""
         return self.arrays.f_min_n
 
     @property
     def f_max(self) -> np.ndarray:
-        """(N,) max forward thrust (N)."""
+        """(N,) max forward thrust at rest (N; jets included): the command's upper limit."""
         return self.arrays.f_max_n
+
+    def advance_speeds(self, nu_r: np.ndarray) -> np.ndarray:
+        """Return (K, N) each thruster's advance speed into forward thrust, b_jᵀν_r (m/s), for body velocities
+        through the water ``nu_r`` (K, 6); reverse thrust's is the opposite."""
+        return np.atleast_2d(np.asarray(nu_r, dtype=float)) @ np.asarray(self.arrays.b_si)
+
+    def thrust_of(self, commands_n: np.ndarray, nu_r: np.ndarray) -> np.ndarray:
+        """Return (K, N) the signed thrust (N) commands (K, N) make at body velocities through the water
+        ``nu_r`` (K, 6): ``propeller.command_thrust``, the arithmetic of the compiled dynamics."""
+        c = np.atleast_2d(np.asarray(commands_n, dtype=float))
+        va = self.advance_speeds(nu_r)
+        g = np.asarray(self.arrays.inflow_gain)
+        forward = c >= 0.0
+        made = command_thrust(c, np.where(forward, va, -va), np.where(forward, g[:, 0], g[:, 1]))
+        return np.where(forward, made, -made)
+
+    def power_of(self, commands_n: np.ndarray) -> np.ndarray:
+        """Return (K, N) each thruster's electrical power (W) at commands (K, N): its curve at the bollard
+        thrust of the command (the compiled dynamics' P, thruster by thruster)."""
+        c = np.atleast_2d(np.asarray(commands_n, dtype=float))
+        a = self.arrays
+        out = np.empty(c.shape)
+        for j in range(c.shape[1]):
+            for branch, rows in ((0, c[:, j] > 0.0), (1, c[:, j] < 0.0)):
+                out[rows, j] = np.interp(
+                    np.abs(c[rows, j]), a.power_command_n[j, branch], a.power_w[j, branch]
+                )
+        out[c == 0.0] = 0.0
+        return out
 
     # -- construction -------------------------------------------------------------------------------
     @classmethod
@@ -125,6 +161,7 @@ class SimModel:
         table = analysis.lift_drag
         mass = analysis.mass.rigid_body_mass_matrix + analysis.added_mass
         fins = planes.fin_gain_kg_m.size
+        gain, power, has_power = _thruster_arrays(analysis)
         arrays = ModelArrays(
             m_rb_si=_frozen(analysis.mass.rigid_body_mass_matrix),
             m_a_si=_frozen(analysis.added_mass),
@@ -152,6 +189,8 @@ class SimModel:
             f_min_n=_frozen(analysis.thrust_min_n),
             f_max_n=_frozen(analysis.thrust_max_n),
             inv_lag_1_s=_frozen(1.0 / np.array([t.time_constant_s for t in d.thrusters])),
+            inflow_gain=gain,
+            **power,
         )
         return cls(
             thruster_names=d.thruster_names,
@@ -162,6 +201,7 @@ class SimModel:
             if analysis.stall_angle_deg is None
             else math.radians(analysis.stall_angle_deg),
             lift_slope_per_rad=float(planes.lift_slope_per_rad),
+            has_power=has_power,
         )
 
     def _with(self, **changes) -> SimModel:
@@ -172,20 +212,26 @@ class SimModel:
         return self._with(current_ned_m_s=_frozen(np.asarray(current_ned_m_s, dtype=float)))
 
     def ideal(self) -> SimModel:
-        """Return the model with ideal thrust: no lag (1/T = 0, the loop writes the thrust into the state)
-        and no saturation (unbounded thrust), so the commanded wrench acts exactly as commanded."""
+        """Return the model with ideal thrust: no lag (1/T = 0, the loop writes the thrust into the state),
+        no saturation (unbounded thrust) and no loss to inflow (g = 0), so the commanded wrench acts exactly
+        as commanded. Power stays the curves' at each thrust (full throttle's beyond it)."""
         n = self.n_thrusters
         m = self._with(
             f_min_n=_frozen(np.full(n, -UNBOUNDED_N)),
             f_max_n=_frozen(np.full(n, UNBOUNDED_N)),
             inv_lag_1_s=_frozen(np.zeros(n)),
+            inflow_gain=_frozen(np.zeros((n, 2))),
         )
         return dataclasses.replace(m, ideal_thrust=True)
 
-    def without(self, *, damping: bool = False, restoring: bool = False, lift: bool = False) -> SimModel:
+    def without(
+        self, *, damping: bool = False, restoring: bool = False, lift: bool = False, inflow: bool = False
+    ) -> SimModel:
         """Return the model with some physics removed — for closed-form tests (energy, free rotation).
-        ``lift`` removes the lift table's lift and the fins'."""
+        ``lift`` removes the lift table's lift and the fins'; ``inflow`` the thrust lost to advance speed."""
         m = self
+        if inflow:
+            m = m._with(inflow_gain=_frozen(np.zeros_like(m.arrays.inflow_gain)))
         if damping:
             m = m._with(d_lin_si=_frozen(np.zeros(6)), d_quad_si=_frozen(np.zeros(6)))
         if restoring:
@@ -233,3 +279,60 @@ class SimModel:
             fin_normal=np.asarray(a.fin_normal),
             fin_gain_kg_m=np.asarray(a.fin_gain_kg_m),
         )
+
+
+def _thruster_arrays(analysis: Analysis) -> tuple[np.ndarray, dict[str, np.ndarray], bool]:
+    """Return the thrusters' inflow gains (N, 2), their power tables (the ``power_*`` fields of
+    ``ModelArrays``: the curves' points as commands, the bollard thrust times the jet share, with their
+    power, slopes and lookup cells), and whether every thruster has a curve — from the power report's layout
+    (``PowerLayout``: the jets, diameters, J₀ and curves of ``studio.vehicle.performance``)."""
+    lay = PowerLayout.of(analysis)
+    n = len(lay.curves)
+    gain = np.zeros((n, 2))
+    jets = np.column_stack([lay.jet_forward, lay.jet_reverse])
+    branches: list[tuple[np.ndarray, np.ndarray]] = []
+    for j, c in enumerate(lay.curves):
+        if c is None:
+            # No curve: thrust does not fall with inflow and costs nothing known (``has_power`` is False).
+            branches += [(np.array([0.0, 1.0]), np.zeros(2))] * 2
+            continue
+        speeds = c.full_throttle_speed_rps
+        for k, (t_max, table_n, table_w) in enumerate(
+            (
+                (c.max_forward_n, c.forward_thrust_n, c.forward_power_w),
+                (c.max_reverse_n, c.reverse_thrust_n, c.reverse_power_w),
+            )
+        ):
+            gain[j, k] = float(inflow_gain(t_max, speeds[k], lay.diameters[j], lay.j0[j], jets[j, k]))
+            if jets[j, k] > 0.0:
+                branches.append((jets[j, k] * np.asarray(table_n), np.asarray(table_w)))
+            else:
+                # A jet that leaves nothing: the command is held at 0, and costs nothing.
+                branches.append((np.asarray(table_n), np.zeros(np.asarray(table_w).size)))
+    # Pad every branch past full throttle (at least one point, so a lookup always has a point above it)
+    # with its last power, the command still rising: a lookup there gives full throttle's power.
+    m = max(t.size for t, _ in branches) + 1
+    cmd, watts, slope = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2, m))
+    index = np.zeros((n, 2, POWER_CELLS), dtype=np.int32)
+    cells_per_n, full = np.zeros((n, 2)), np.zeros((n, 2))
+    for i, (t, w) in enumerate(branches):
+        j, k = divmod(i, 2)
+        cmd[j, k, : t.size], watts[j, k, : t.size] = t, w
+        cmd[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+        watts[j, k, t.size :] = w[-1]
+        slope[j, k, : t.size - 1] = np.diff(w) / np.diff(t)
+        # The cell index: for each of POWER_CELLS equal cells from 0 to full throttle, the last point at
+        # or below the cell's start, so a lookup walks at most a point or two (``dynamics.thruster_power``).
+        full[j, k] = t[-1]
+        cells_per_n[j, k] = POWER_CELLS / t[-1]
+        index[j, k] = np.searchsorted(t, np.arange(POWER_CELLS) * (t[-1] / POWER_CELLS), side="right") - 1
+    index.setflags(write=False)
+    power = {
+        "power_command_n": _frozen(cmd),
+        "power_w": _frozen(watts),
+        "power_slope_w_n": _frozen(slope),
+        "power_cell_index": index,
+        "power_cells_per_n": _frozen(cells_per_n),
+        "power_full_n": _frozen(full),
+    }
+    return _frozen(gain), power, all(c is not None for c in lay.curves)

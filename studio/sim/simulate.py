@@ -77,9 +77,18 @@ class SimulationResult:
     velocity_body: np.ndarray
     """(K, 6) ν = [u v w p q r]."""
     thrust_n: np.ndarray
-    """(K, N) actual thrust of each thruster."""
+    """(K, N) the thrust each thruster makes (N): its command's, less what its inflow takes."""
     thrust_command_n: np.ndarray
-    """(K − 1, N) what the allocator asked of each thruster over each step."""
+    """(K − 1, N) what the allocator asked of each thruster over each step (N, at that step's inflow)."""
+    thruster_command_n: np.ndarray
+    """(K − 1, N) the command that makes it, as the thrust it makes at rest (N; jets included): what each
+    thruster's lag follows. Equal to ``thrust_command_n`` at rest, larger at inflow."""
+    thruster_state_n: np.ndarray
+    """(K, N) each thruster's lagged command, as the thrust it makes at rest (N): the state."""
+    power_w: np.ndarray | None
+    """(K,) the thrusters' summed electrical power (W); None unless every thruster has a curve."""
+    energy_wh: float | None
+    """The thrusters' energy over the run (Wh): RK4's integral of ``power_w`` (Ė = P) with the motion."""
     wrench_command: np.ndarray
     """(K − 1, 6) the controller's (or the schedule's) body wrench."""
     wrench_residual: np.ndarray
@@ -113,6 +122,7 @@ class SimulationResult:
             "attitude_rpy_rad": self.attitude_rpy_rad.tolist(),
             "velocity_body": self.velocity_body.tolist(),
             "thrust_n": {name: self.thrust_n[:, i].tolist() for i, name in enumerate(self.thruster_names)},
+            "power_w": None if self.power_w is None else self.power_w.tolist(),
             "warnings": [w.to_dict() for w in self.warnings],
             "summary": self.summary,
         }
@@ -261,6 +271,26 @@ def stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
     return out
 
 
+def _energy_summary(analysis: Analysis, energy_wh: float | None, duration_s: float) -> dict[str, Any]:
+    """The run's energy (Wh), mean power (W) and, with a battery, the endurance at that mean load (h):
+    battery energy over thruster power plus hotel load, and over thruster power alone (as the power report
+    gives it for steady cases, ``studio.vehicle.performance``). None where there is no power figure."""
+    e = analysis.design.electrical
+    mean = None if energy_wh is None or duration_s <= 0.0 else energy_wh * 3600.0 / duration_s
+    out: dict[str, Any] = {
+        "energy_wh": energy_wh,
+        "mean_power_w": mean,
+        "hotel_load_w": e.hotel_load_w,
+        "endurance_h": None,
+        "endurance_thrusters_only_h": None,
+    }
+    if e.battery is not None and mean is not None:
+        load = mean + e.hotel_load_w
+        out["endurance_h"] = e.battery.energy_wh / load if load > 0.0 else None
+        out["endurance_thrusters_only_h"] = e.battery.energy_wh / mean if mean > 0.0 else None
+    return out
+
+
 def simulate(
     design: Design | Analysis,
     *,
@@ -324,6 +354,7 @@ def simulate(
     chunk = runner.run(n_steps, command(mode, steps, target_pos, target_q))
     done, status = chunk.done, chunk.status
     states, f_cmd, tau_cmd, residual = chunk.states, chunk.f_cmd_n, chunk.tau_cmd_si, chunk.residual_si
+    # f_cmd: the commands (what the lag follows and what saturates); the allocator's thrusts are separate.
     k = done + 1  # samples that are valid
     t = np.arange(k) * dt
     quat = states[:, 3:7]
@@ -410,6 +441,21 @@ def simulate(
 
     rpy = unwrapped_rpy(quat)
     thrust = states[:, 13:]
+    made = chunk.thrust_n
+    power = chunk.power_w if model.has_power else None
+    energy_wh = chunk.energy_j[-1] / 3600.0 if model.has_power else None
+    if power is not None and ideal_thrust:
+        beyond_curve = (thrust > model.f_max) | (thrust < model.f_min)
+        if beyond_curve.any():
+            warnings.append(
+                Finding(
+                    "power-beyond-full-throttle",
+                    "warning",
+                    f"ideal thrust beyond the thrusters' full throttle for {_runs_of(beyond_curve.any(axis=1), dt):.2f} s: "
+                    "the power there is full throttle's, so the energy is a lower bound",
+                    {"duration_s": _runs_of(beyond_curve.any(axis=1), dt)},
+                )
+            )
     summary: dict[str, Any] = {
         "mode": mode_name,
         "ideal_thrust": ideal_thrust,
@@ -430,6 +476,7 @@ def simulate(
             )
         ),
         "current_ned_m_s": model.current_ned.tolist(),
+        **_energy_summary(analysis, energy_wh, float(t[-1])),
         "departure": None
         if departure is None
         else {
@@ -495,8 +542,12 @@ def simulate(
         attitude_error_rad=err,
         attitude_error_vector_rad=err_vec,
         velocity_body=nu,
-        thrust_n=thrust,
-        thrust_command_n=f_cmd,
+        thrust_n=made,
+        thrust_command_n=chunk.thrust_asked_n,
+        thruster_command_n=f_cmd,
+        thruster_state_n=thrust,
+        power_w=power,
+        energy_wh=energy_wh,
         wrench_command=tau_cmd,
         wrench_residual=residual,
         angle_of_attack_rad=alpha,
