@@ -74,16 +74,15 @@ def test_values_and_best_marking(two) -> None:
     assert _row(two, "mass").best == frozenset()  # no better direction: information only
     assert _row(two, "roll rise time").values[1] == "n/a"
     speed = _row(two, "max surge speed (attitude held)").values[0]
-    # 103 N of surge thrust drives the oval to d_l·u + d_q·u² = 103 N, 5.75 m/s; the scheduled attitude
-    # controller holds it there (the Munk moment's 336 N·m/rad needs only a fraction of the 7.8 N·m of
-    # pitch authority while the error stays near 1°), so the limit is the thrust itself.
-    from studio.sim.model import SimModel
-
+    # The oval's 103 N of surge thrust at rest falls with the inflow (the bilinear model) and meets the drag
+    # at the steady top speed ahead, the power row's 3.17 m/s, far below the 5.5 m/s that 103 N would
+    # reach against the drag. There all four horizontals are at full throttle with no yaw moment to spare,
+    # so the attitude holds only just below it: the simulated row is the power row's top speed or a little
+    # under it, never above.
     a = analyze(load_preset())
-    m = SimModel.from_analysis(a)
-    full = float(a.max_wrench[0, 1])
-    d_l, d_q = float(m.d_lin[0]), float(m.d_quad[0])
-    assert speed == pytest.approx((-d_l + (d_l * d_l + 4 * d_q * full) ** 0.5) / (2 * d_q), rel=2e-3)
+    top = _row(two, "steady top speed ahead (thrust falling with inflow)").values[0]
+    assert top == a.performance.top_speeds_m_s[0]
+    assert 0.99 * top <= speed <= top
 
 
 def test_mark_ignores_text_and_respects_direction() -> None:

@@ -5,18 +5,20 @@ direction (more capacity, less drag, faster settling) mark their best value; row
 volume) are information. Simulated rows use the model-derived controller:
 
 - max surge speed: attitude hold (the studio's one controller, as ``simulate`` uses it) under the full
-  forward surge capacity for 20 s, started at that thrust's steady speed and disturbed there by small
-  body rates (a perfectly symmetric model is otherwise never disturbed, and holds any attitude by
-  symmetry alone); if the attitude departs (``studio.sim.departure``: more than 3° from the commanded
-  one) — the Munk moment outgrows the moment authority left beside the surge thrust — the largest
-  thrust at which it holds, found by bisection: the speed a designer can actually use, and the one
-  ``simulate`` finds;
+  forward surge capacity for 20 s, started at the steady top speed ahead — where that thrust, falling with
+  the inflow, meets the drag (``Performance.top_speeds_m_s``, the power report's) — and disturbed there by
+  small body rates (a perfectly symmetric model is otherwise never disturbed, and holds any attitude by
+  symmetry alone). If the attitude holds, the row is that top speed: one figure, computed once, which the
+  run confirms. If it departs (``studio.sim.departure``: more than 3° from the commanded one) — the Munk
+  moment outgrows the moment authority left beside the surge thrust — the largest thrust at which it
+  holds, found by bisection: the speed a designer can actually use, and the one ``simulate`` finds;
 - step responses: the standard manoeuvres (1 m, 20°, 45° steps) with rise, overshoot and settling;
 - station keeping: pose tracking at the origin heading into a current of 0.4, 0.8 and 1.2 m/s (the
   paper's range) for 40 s; the steady force needed to hold there (the magnitude of the commanded force,
   N), the thrusters' summed effort Σ|fᵢ| (N; more than the force when thrusters push against each
-  other or at an angle to it), and the margin 1 − max |fᵢ|/limitᵢ (the share of the busiest thruster's
-  limit left over; "cannot hold" when the current wins).
+  other or at an angle to it), and the margin 1 − max |cᵢ|/limitᵢ of the commands (the share of the
+  busiest thruster's full throttle left over, its thrust falling with the inflow; "cannot hold" when the
+  current wins).
 """
 
 from __future__ import annotations
@@ -40,6 +42,7 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
+from studio.vehicle.performance import power_case, steady_wrench
 
 __all__ = [
     "FORMATS",
@@ -118,15 +121,21 @@ def steady_speed(model: SimModel, axis: int, force_n: float) -> float:
 
 
 def straight_run(
-    a: Analysis, model: SimModel, thrust_n: float, *, axis: int = 0, duration_s: float = STRAIGHT_RUN_S
+    a: Analysis,
+    model: SimModel,
+    thrust_n: float,
+    *,
+    axis: int = 0,
+    duration_s: float = STRAIGHT_RUN_S,
+    start_speed_m_s: float | None = None,
 ):
     """Return the run of ``thrust_n`` along translation ``axis`` with the attitude held, in still water,
-    started at the steady speed of that thrust and disturbed by small body rates (module doc): what
-    ``simulate`` says of that straight run."""
+    started at ``start_speed_m_s`` (by default the steady speed of that thrust) and disturbed by small body
+    rates (module doc): what ``simulate`` says of that straight run."""
     wrench = [0.0] * 6
     wrench[axis] = thrust_n
     velocity = [0.0] * 6
-    velocity[axis] = steady_speed(model, axis, thrust_n)
+    velocity[axis] = steady_speed(model, axis, thrust_n) if start_speed_m_s is None else start_speed_m_s
     velocity[3:] = STRAIGHT_RUN_DISTURBANCE_RAD_S
     return simulate(
         a,
@@ -139,26 +148,39 @@ def straight_run(
     )
 
 
-def _surge_run(a: Analysis, model: SimModel, thrust: float) -> tuple[float, bool]:
+def _surge_run(a: Analysis, model: SimModel, thrust: float, start: float | None = None) -> tuple[float, bool]:
     """Speed of a straight run under ``thrust`` of surge force with the attitude held, and whether the
     attitude was held (no departure) all along."""
-    run = straight_run(a, model, thrust)
+    run = straight_run(a, model, thrust, start_speed_m_s=start)
     held = not run.diverged and run.departure is None
     return float(run.velocity_body[-100:, 0].mean()), held
 
 
 def max_surge_speed(a: Analysis, model: SimModel | None = None) -> tuple[float | None, float]:
     """Return (the fastest straight run with the attitude held (m/s), the surge force it takes (N)):
-    full forward surge thrust if the attitude holds at that speed, else the largest thrust (found by
-    bisection) at which it does — the real limit of a streamlined hull with little moment authority."""
+    the steady top speed ahead (``Performance.top_speeds_m_s``: full throttle, thrust falling with the
+    inflow) if the attitude holds there at full throttle, else the largest thrust (found by bisection) at
+    which it does — the real limit of a streamlined hull with little moment authority."""
     model = model or SimModel.from_analysis(a)
     full = float(a.max_wrench[0, 1])
     if full <= 0.0:
         return None, 0.0
-    speed, held = _surge_run(a, model, full)
-    if held:
-        return speed, full
-    lo, hi, best = 0.0, full, 0.0
+    top = float(a.performance.top_speeds_m_s[0])
+    if not top > 0.0:
+        return 0.0, 0.0
+    if math.isfinite(top):
+        # The surge force that holds the top speed: the drag there (the power report's steady wrench).
+        at_top = float(steady_wrench(a, np.array([top, 0.0, 0.0, 0.0, 0.0, 0.0]))[0])
+        _, held = _surge_run(a, model, full, start=top)
+        if held:
+            return top, at_top
+        hi = at_top
+    else:
+        speed, held = _surge_run(a, model, full)
+        if held:
+            return speed, full
+        hi = full
+    lo, best = 0.0, 0.0
     for _ in range(SPEED_BISECTIONS):
         mid = 0.5 * (lo + hi)
         speed, held = _surge_run(a, model, mid)
@@ -185,8 +207,11 @@ def _station_keeping(
         return None, None, "cannot hold"
     f = run.thrust_command_n[-100:].mean(axis=0)
     force = float(np.linalg.norm(run.wrench_command[-100:, 0:3].mean(axis=0)))
-    limits = np.where(f >= 0.0, a.thrust_max_n, -a.thrust_min_n)
-    use = float(np.max(np.abs(f) / np.maximum(limits, 1e-12)))
+    # The margin is in commands: the share of full throttle each thruster has left (thrust at inflow
+    # takes more command than the same thrust at rest).
+    c = run.thruster_command_n[-100:].mean(axis=0)
+    limits = np.where(c >= 0.0, a.thrust_max_n, -a.thrust_min_n)
+    use = float(np.max(np.abs(c) / np.maximum(limits, 1e-12)))
     return force, float(np.abs(f).sum()), 1.0 - use
 
 
@@ -352,8 +377,6 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
     analysis and the thrusters' curves, not from the simulator): hover and station-keeping power against
     CURRENTS_M_S, the endurance of each with the design's battery and hotel load, the steady top speed
     ahead with thrust falling with advance speed, and how many jets meet the hull or a thruster."""
-    from studio.vehicle.performance import power_case
-
     cases = [
         [power_case(a, f"station keeping {u:g} m/s", "station-keeping", u) for u in CURRENTS_M_S]
         for a in analyses
