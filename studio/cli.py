@@ -186,6 +186,18 @@ def _simulate(args: argparse.Namespace) -> int:
         + ", ".join(f"{v:+.4f}" for v in s["mean_velocity_last_1s"])
     )
     print(f"  peak thrust: {s['max_thrust_fraction'] * 100:.0f} % of the limit")
+    if s["energy_wh"] is None:
+        print("  energy: no figure (a thruster has no power curve)")
+    else:
+        endurance = (
+            f"; endurance at that load {s['endurance_h']:.2f} h (hotel load {s['hotel_load_w']:g} W)"
+            if s["endurance_h"] is not None
+            else ""
+        )
+        print(
+            f"  energy: {s['energy_wh']:.4g} Wh over the run, mean power {s['mean_power_w']:.3g} W (thrusters)"
+            + endurance
+        )
     for name, m in s.get("manoeuvre", {}).items():
         if m["rise_time_s"] is not None or m["settling_time_s"] is not None:
             print(
