@@ -12,6 +12,7 @@ import pytest
 
 from studio.io.exports import export_files
 from studio.io.exports.fossen import class_name
+from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 
 from .export_cases import CASES, case_analysis, write_export
@@ -70,7 +71,10 @@ def _rk4(v, eta, nu, u, cmd, h):
 
 def test_ten_seconds_match_the_studios_simulation(vehicle) -> None:
     analysis, v = vehicle
-    result = simulate(analysis, duration_s=DURATION_S, dt=DT, wrench=constant_wrench(analysis))
+    # The class's thrust is its (lagged) control, as at rest: the studio's run to match is the one without
+    # thrust falling with inflow (docs/exports.md).
+    at_rest = SimModel.from_analysis(analysis).without(inflow=True)
+    result = simulate(analysis, duration_s=DURATION_S, dt=DT, wrench=constant_wrench(analysis), model=at_rest)
     cmd = result.thrust_command_n[0]
     # The class integrates Euler angles, as PythonVehicleSimulator does, and they are singular at 90° of
     # pitch: compare while the run stays below 85° (a flat saucer tumbles there after ~1 s).

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from studio.io.exports.frames import FRD_TO_FLU, WRENCH_FRD_TO_FLU
+from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 
 from .export_cases import CASES, case_analysis, write_export
@@ -146,7 +147,10 @@ def constant_wrench(analysis) -> np.ndarray:
 
 def test_ten_seconds_of_constant_thrust_match_the_studios_simulation(installed) -> None:
     analysis, model, _ = installed
-    result = simulate(analysis, duration_s=DURATION_S, wrench=constant_wrench(analysis))
+    # The export's actuators make their (lagged) control, as at rest: the studio's run to match is the one
+    # without thrust falling with inflow (docs/exports.md).
+    at_rest = SimModel.from_analysis(analysis).without(inflow=True)
+    result = simulate(analysis, duration_s=DURATION_S, wrench=constant_wrench(analysis), model=at_rest)
     assert not result.diverged
     command = result.thrust_command_n
     np.testing.assert_allclose(command, np.broadcast_to(command[0], command.shape), atol=1e-9)  # constant

@@ -579,8 +579,9 @@ def test_the_example_spec_loads_and_its_result_keeps_its_constraints(tmp_path, c
 
 def test_manoeuvre_speed_is_below_terminal_speed_and_approaches_it():
     # On the sphere (no Munk moment: equal added mass on every axis) with the attitude held, the speed made
-    # good over the run is below the terminal speed u* of 0.9 × capacity against the surge damping
-    # (X_u u + X_u|u| u² = 0.9 X_max), and close to it after a long run.
+    # good over the run is below the terminal speed — the smaller of u*, where 0.9 × capacity meets the surge
+    # damping (X_u u + X_u|u| u² = 0.9 X_max), and the steady top speed, where the thrust falling with the
+    # inflow runs out first (the power report's) — and close to it after a long run.
     from studio.optimize.search import manoeuvre_speed
     from studio.vehicle.analysis import analyze
 
@@ -589,6 +590,7 @@ def test_manoeuvre_speed_is_below_terminal_speed_and_approaches_it():
     thrust = 0.9 * a.max_wrench[0, 1]
     d_lin, d_quad = -a.linear_damping[0], -a.quadratic_damping[0]
     u_star = (-d_lin + math.sqrt(d_lin**2 + 4 * d_quad * thrust)) / (2 * d_quad)
+    u_star = min(u_star, a.performance.top_speeds_m_s[0])
     short = manoeuvre_speed(design, Objective("manoeuvre", dofs=("surge",), manoeuvre_duration_s=10.0))
     long = manoeuvre_speed(design, Objective("manoeuvre", dofs=("surge",), manoeuvre_duration_s=60.0))
     assert 0 < short < long < u_star

@@ -210,7 +210,7 @@ def manoeuvre_speed(design: Design, objective) -> float:
     along +e_k for the objective's duration, from rest, with the attitude held by the studio's one
     controller (gain-scheduled over the speed, as ``auv-studio simulate --hold-attitude``), in the full
     6-DoF model: added mass, Coriolis, damping at
-    the drag centres, restoring, the Munk moment, the design's current. The speed made good is the
+    the drag centres, restoring, the Munk moment, the design's current, thrust falling with the inflow. The speed made good is the
     earth-frame displacement along the start's axis over the duration, less the displacement off it — what
     offsets, coupling and lost attitude turn away.
     """
