@@ -247,7 +247,7 @@ def lift_force(
     return alpha
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, fastmath=True, error_model="numpy")
 def _point_power(
     f, j, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
 ):
