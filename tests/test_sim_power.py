@@ -62,6 +62,7 @@ def _bilinear_thrust(paper, commands: np.ndarray, nu_r: np.ndarray) -> np.ndarra
     va = paper.allocation_matrix.T @ nu_r
     out = np.zeros(commands.size)
     for j, (c, curve) in enumerate(zip(commands, lay.curves)):
+        assert curve is not None  # every thruster of the paper vehicle has a measured curve
         forward = c >= 0.0
         jet = lay.jet_forward[j] if forward else lay.jet_reverse[j]
         t_max = curve.max_forward_n if forward else curve.max_reverse_n
@@ -139,6 +140,7 @@ def test_energy_is_the_integral_of_the_power(paper) -> None:
         current_ned_m_s=(0.0, 0.3, 0.0),
     )
     assert run.power_w is not None and run.power_w.shape == run.t_s.shape
+    assert run.energy_wh is not None
     assert run.power_w.max() > 5.0 * run.power_w[-1] > 0.0  # it really varied
     trapezoid = float(np.trapezoid(run.power_w, run.t_s)) / 3600.0
     assert run.energy_wh == pytest.approx(trapezoid, rel=0.005)
@@ -150,7 +152,12 @@ def test_energy_is_the_integral_of_the_power(paper) -> None:
         c = run.thruster_state_n[k]
         jets = np.where(c >= 0.0, lay.jet_forward, lay.jet_reverse)
         bollard = np.where(c >= 0.0, 1.0, -1.0) * np.abs(c) / jets
-        want = sum(float(curve.power_for_thrust(np.array(b))) for curve, b in zip(lay.curves, bollard))
+        assert all(curve is not None for curve in lay.curves)
+        want = sum(
+            float(curve.power_for_thrust(np.array(b)))
+            for curve, b in zip(lay.curves, bollard)
+            if curve is not None
+        )
         assert run.power_w[k] == pytest.approx(want, rel=1e-12, abs=1e-12)
 
 
@@ -182,6 +189,7 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     # Holding the origin heading into a 0.4 m/s current: the water meets the hull at 0.4 m/s from ahead.
     run = simulate(a, duration_s=60.0, target=(0, 0, 0, 0, 0, 0), current_ned_m_s=OPPOSING)
     assert not run.warnings
+    assert run.power_w is not None and case.total_power_w is not None
     steady = run.t_s > 50.0
     assert np.ptp(run.power_w[steady]) < 0.01 * case.total_power_w  # it is steady
     assert np.mean(run.power_w[steady]) == pytest.approx(case.total_power_w, rel=0.01)
@@ -212,6 +220,7 @@ def test_ideal_thrust_stays_the_papers_model_in_a_current(paper) -> None:
         paper.allocation_matrix @ real.thrust_n[-1], real.wrench_command[-1], atol=1e-3
     )
     assert np.all(real.thruster_state_n[-1, :4] > 2.0 * real.thrust_n[-1, :4])
+    assert real.energy_wh is not None and run.energy_wh is not None
     assert real.energy_wh > 1.5 * run.energy_wh  # about twice: the inflow costs the real thrusters power
 
 

@@ -140,7 +140,13 @@ def inflow_gain(
     t_max = np.asarray(max_thrust_n, dtype=float)
     share = np.asarray(jet_share, dtype=float)
     return np.asarray(
-        np.sqrt(share * t_max) / (np.asarray(full_speed_rps, dtype=float) * diameter_m * j0), dtype=float
+        np.sqrt(share * t_max)
+        / (
+            np.asarray(full_speed_rps, dtype=float)
+            * np.asarray(diameter_m, dtype=float)
+            * np.asarray(j0, dtype=float)
+        ),
+        dtype=float,
     )
 
 

@@ -58,7 +58,8 @@ class StepWork(NamedTuple):
 
 def new_step_work(n_state: int) -> StepWork:
     """Return zeroed ``StepWork`` for a state of ``n_state`` entries."""
-    return StepWork(*(np.zeros(n_state) for _ in range(6)), np.zeros(n_state, dtype=np.int64))
+    k1, k2, k3, k4, stage, held = (np.zeros(n_state) for _ in range(6))
+    return StepWork(k1, k2, k3, k4, stage, held, np.zeros(n_state, dtype=np.int64))
 
 
 def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, ...]) -> None:
