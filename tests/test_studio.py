@@ -217,11 +217,15 @@ def test_the_animation_moves_the_vehicle_node(studio, tab) -> None:
     studio.runner.on_frame = both
     studio.sim_play()
     assert moved.wait(timeout=60.0)
-    assert wait_for(lambda: tab.simulate.status.content.startswith("t "))
+    assert wait_for(lambda: "Wh used" in tab.simulate.status.content)  # the run's power and energy, in view
     studio.sim_pause()
     assert tab.simulate.status.content == "paused"
+    frame = studio.live.frame()
+    assert frame.power_w is not None and frame.power_w > 0.0
+    assert frame.energy_wh is not None and frame.energy_wh > 0.0
     studio.sim_reset()
     assert np.allclose(studio.scene.vehicle.position, (0.0, 0.0, 0.0))
+    assert studio.live.frame().energy_wh == 0.0  # Reset starts the count again
 
 
 def test_saturation_is_notified_once_per_kind(studio, tab, monkeypatch) -> None:

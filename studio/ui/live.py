@@ -80,6 +80,10 @@ class LiveFrame:
     """The run's departure from the commanded attitude, once it happened (until the next command)."""
     findings: tuple[Finding, ...] = ()
     """What the run found so far, one finding per code and subject (the latest)."""
+    power_w: float | None = None
+    """The thrusters' electrical power now (W); None when a thruster has no power curve."""
+    energy_wh: float | None = None
+    """The thrusters' energy used since the last Reset (Wh); None when a thruster has no power curve."""
 
     @property
     def attitude_rpy_rad(self) -> np.ndarray:
@@ -113,7 +117,7 @@ class LiveSimulation:
             for j, name in enumerate(model.thruster_names):
                 if name in old_names:
                     x[13 + j] = old_x[13 + old_names.index(name)]
-            runner.set_state(x, t_s=self.t)
+            runner.set_state(x, t_s=self.t, energy_j=self._runner.energy_j)  # an edit keeps the energy used
             runner.workspace.integral[:] = self._runner.workspace.integral
         else:
             runner.set_state(initial_state(n), t_s=0.0)
@@ -124,6 +128,7 @@ class LiveSimulation:
         self.analysis = analysis
         self._runner = runner
         self.f_cmd = np.zeros(n)
+        self.power_w = 0.0
         self.residual = np.zeros(6)
         self.diverged = False
         self._new_watch()
@@ -226,6 +231,7 @@ class LiveSimulation:
                 if chunk.done:
                     self.residual = chunk.residual_si[-1].copy()
                     self.f_cmd = chunk.f_cmd_n[-1].copy()
+                    self.power_w = float(chunk.power_w[-1])
                 if chunk.status != STATUS_OK:
                     self.diverged = True
                     what = "allocation failed" if chunk.status == STATUS_ALLOCATOR_FAILED else "diverged"
@@ -298,6 +304,8 @@ class LiveSimulation:
                 attitude_error_rad=float(attitude_error(x[3:7], self.target_q)[1]),
                 speed_through_water_m_s=float(np.linalg.norm(v_r)),
                 departure=self.departure,
+                power_w=self.power_w if m.has_power else None,
+                energy_wh=self._runner.energy_j / 3600.0 if m.has_power else None,
                 findings=tuple(self._findings.values()),
             )
 

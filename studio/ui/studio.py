@@ -520,6 +520,11 @@ class Studio:
             if frame.diverged
             else f"t {frame.t_s:.1f} s · position {np.round(frame.position_m, 2).tolist()} m · roll/pitch/yaw "
             f"{np.round(rpy, 1).tolist()}°"
+            + (
+                f" · thrusters {frame.power_w:.1f} W, {frame.energy_wh:.3g} Wh used"
+                if frame.power_w is not None and frame.energy_wh is not None
+                else ""
+            )
             + (f" · **saturated: {', '.join(saturated)}**" if saturated else "")
         )
         plot = self._frames % PLOT_EVERY_FRAMES == 0 and len(self._history) >= 2
