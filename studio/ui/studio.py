@@ -148,7 +148,14 @@ class Studio:
         with self._lock:
             if client.client_id in self.tabs:
                 return
-            tab = TabView(self, client)
+            try:
+                tab = TabView(self, client)
+            except Exception:
+                if client.client_id not in self.server.get_clients():
+                    # The tab closed while its view was being built: nothing to show it any more.
+                    log.info("browser tab %s left while its view was built", client.client_id)
+                    return
+                raise
             self.tabs[client.client_id] = tab
         tab.hull.show_added_mass(self.added_mass.status)
         if self.resumed_from is not None:
