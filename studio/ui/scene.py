@@ -27,6 +27,7 @@ from trimesh.visual import ColorVisuals
 
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import Analysis
+from studio.vehicle.design import Design
 
 __all__ = ["DUCT_COLOURS", "FRAME_RADIUS_OF_EXTENT", "SceneView", "duct_rotation", "frame_camera"]
 
@@ -90,6 +91,20 @@ def frame_camera(
     distance = radius / math.sin(0.5 * fov_rad)
     up = np.array([1.0, 0.0, 0.0]) if view == "top" else np.array([0.0, 0.0, -1.0])
     return np.asarray(centre, dtype=float) + distance * d, up
+
+
+def _mounts(design: Design) -> tuple[np.ndarray, np.ndarray]:
+    """Each thruster's mount point and unit thrust direction, (N, 3) each."""
+    starts = np.array([t.position_m for t in design.thrusters], dtype=float).reshape(-1, 3)
+    dirs = np.array([t.direction for t in design.thrusters], dtype=float).reshape(-1, 3)
+    return starts, dirs
+
+
+def _arrow_points(starts: np.ndarray, dirs: np.ndarray, thrust_n: np.ndarray) -> np.ndarray:
+    """Thrust arrows (N, 2, 3) float32: from each mount, growing with the thrust, the way it pushes."""
+    length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
+    sign = np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None]
+    return np.stack([starts, starts + sign * length[:, None] * dirs], axis=1).astype(np.float32)
 
 
 def _duct_mesh() -> trimesh.Trimesh:
@@ -223,8 +238,7 @@ class SceneView:
 
     def _draw_thrusters(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         d = a.design
-        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
-        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
+        starts, dirs = _mounts(d)
         colours = np.array([DUCT_COLOURS["saturated" if s else "normal"] for s in saturated], dtype=np.uint8)
         names = d.thruster_names
         wxyz = np.array([duct_rotation(v) for v in dirs])
@@ -262,24 +276,15 @@ class SceneView:
         d = a.design
         if self.ducts is None or d.thruster_names != self._names:
             return
-        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
-        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
+        starts, dirs = _mounts(d)
         self.ducts.batched_positions = starts
         self.ducts.batched_wxyzs = np.array([duct_rotation(v) for v in dirs])
-        self.thrust_arrows.points = np.stack([starts, starts + ARROW_LENGTH_M * dirs], axis=1).astype(
-            np.float32
-        )
+        self.thrust_arrows.points = _arrow_points(starts, dirs, np.zeros(len(starts)))
 
     def update_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:
         """Grow each thrust arrow with its thrust (pointing the way it pushes) and colour saturated ones."""
-        d = a.design
-        starts = np.array([t.position_m for t in d.thrusters], dtype=float)
-        dirs = np.array([t.direction for t in d.thrusters], dtype=float)
-        length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
-        sign = np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None]
-        self.thrust_arrows.points = np.stack([starts, starts + sign * length[:, None] * dirs], axis=1).astype(
-            np.float32
-        )
+        starts, dirs = _mounts(a.design)
+        self.thrust_arrows.points = _arrow_points(starts, dirs, thrust_n)
         self.thrust_arrows.colors = np.where(saturated[:, None], SATURATED_RGB, THRUST_RGB).astype(np.uint8)
         if self.ducts is not None and len(saturated) == len(self._names):
             self.ducts.batched_colors = np.array(

@@ -248,6 +248,18 @@ class Studio:
 
     # ------------------------------------------------------------------ dragging
 
+    @staticmethod
+    def _slid(design: Design, surface: HullSurface, name: str, point_m: np.ndarray, owner):
+        """Where thruster ``name`` goes when dragged toward ``point_m``, as the dragging tab's direction mode
+        and mirror setting say: (position, direction, mirror)."""
+        t = design.thrusters[design.thruster_names.index(name)]
+        mode = owner.thrusters.mode.value if owner is not None else "free"
+        mirror = bool(owner.thrusters.mirror.value) if owner is not None else False
+        position, direction = slide(
+            surface, np.array(t.position_m), np.array(t.direction), np.asarray(point_m, float), mode=mode
+        )
+        return position, direction, mirror
+
     def preview_drag(
         self, name: str, point_m: np.ndarray, seq: int | None = None, owner=None
     ) -> Analysis | None:
@@ -259,12 +271,7 @@ class Studio:
         surface = self.surface
         if name not in design.thruster_names or surface is None:
             return None
-        t = design.thrusters[design.thruster_names.index(name)]
-        mode = owner.thrusters.mode.value if owner is not None else "free"
-        mirror = bool(owner.thrusters.mirror.value) if owner is not None else False
-        position, direction = slide(
-            surface, np.array(t.position_m), np.array(t.direction), np.asarray(point_m, float), mode=mode
-        )
+        position, direction, mirror = self._slid(design, surface, name, point_m, owner)
         try:
             preview, _ = edits.move_thruster(design, name, position, direction, mirror=mirror)
             a = analyze(preview)
@@ -286,12 +293,7 @@ class Studio:
             if owner is not None:
                 owner.say(f"**Not applied:** {name} was deleted while it was dragged")
             return False
-        t = design.thrusters[design.thruster_names.index(name)]
-        mode = owner.thrusters.mode.value if owner is not None else "free"
-        mirror = bool(owner.thrusters.mirror.value) if owner is not None else False
-        position, direction = slide(
-            surface, np.array(t.position_m), np.array(t.direction), np.asarray(point_m, float), mode=mode
-        )
+        position, direction, mirror = self._slid(design, surface, name, point_m, owner)
         moved: list[tuple[str, ...]] = []
 
         def change(current: Design) -> Design:

@@ -163,12 +163,16 @@ class TabView:
             return
         t = design.thrusters[design.thruster_names.index(self.selected)]
         self.thrusters.show(t)
-        self.highlight.position = t.position_m
+        self._mark(t.position_m)
         self.highlight.visible = True
         self.label.text = t.name
-        self.label.position = tuple(np.array(t.position_m) + [0.0, 0.0, -0.06])
         self.label.visible = True
         self._place_gizmo(t)
+
+    def _mark(self, position_m) -> None:
+        """Put the selection's highlight at ``position_m`` and its name just above it."""
+        self.highlight.position = position_m
+        self.label.position = tuple(np.array(position_m) + [0.0, 0.0, -0.06])
 
     def _place_gizmo(self, t) -> None:
         if self.gizmo is None or self.gizmo.name != f"/vehicle/drag/{t.name}":
@@ -222,8 +226,7 @@ class TabView:
         # numbers on their own first, then the scene's part.
         self.client.flush()
         if name == self.selected:
-            self.highlight.position = t.position_m
-            self.label.position = tuple(np.array(t.position_m) + [0.0, 0.0, -0.06])
+            self._mark(t.position_m)
 
     def view(self, which: str) -> None:
         """Frame the vehicle from ``which`` (Fit view keeps the present direction: iso on the first call)."""
