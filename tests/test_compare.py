@@ -167,11 +167,11 @@ def test_every_markdown_row_has_one_cell_per_column(two) -> None:
     rows = [line for line in md.splitlines() if line.startswith("|")]
     header = rows[0]
 
-    def cells(line: str) -> int:
-        return len(re.split(r"(?<!\\)\|", line.strip().strip("|")))
+    def cells(line: str) -> list[str]:
+        return re.split(r"(?<!\\)\|", line.strip().strip("|"))  # an escaped pipe stays inside its cell
 
     assert len(rows) > 40
-    bad = [line for line in rows if cells(line) != cells(header)]
+    bad = [line for line in rows if len(cells(line)) != len(cells(header))]
     assert bad == []
     units = [line for line in rows[2:] if not line.startswith("| **")]  # group headings carry no unit
-    assert all(re.split(r"(?<!\\)\|", line.strip().strip("|"))[1].strip() for line in units[:5])
+    assert all(cells(line)[1].strip() for line in units[:5])
