@@ -28,6 +28,7 @@ import html
 import io
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -49,6 +50,7 @@ __all__ = [
     "Comparison",
     "Row",
     "compare",
+    "markdown_table",
     "max_surge_speed",
     "render",
     "steady_speed",
@@ -454,11 +456,15 @@ def _label(row: Row) -> str:
     return f"{row.name} ({row.unit})" if row.unit else row.name
 
 
-def _table(c: Comparison, *, star: str = " *") -> list[list[str]]:
+def _table(c: Comparison, *, star: str = " *", cell: Callable[[str], str] = str) -> list[list[str]]:
+    """The table's cells as text: ``cell`` escapes each name, label and value, then ``star`` marks the best."""
     return [
-        ["", *c.names],
+        ["", *map(cell, c.names)],
         *(
-            [_label(row), *[_fmt(v) + (star if i in row.best else "") for i, v in enumerate(row.values)]]
+            [
+                cell(_label(row)),
+                *[cell(_fmt(v)) + (star if i in row.best else "") for i, v in enumerate(row.values)],
+            ]
             for row in c.rows
         ),
     ]
@@ -477,8 +483,10 @@ def _cell(text: str) -> str:
     return text.replace("|", "\\|")
 
 
-def _markdown(c: Comparison) -> str:
-    cells = [[_cell(x) for x in row] for row in _table(c, star=" **★**")]
+def markdown_table(c: Comparison, *, cell: Callable[[str], str] = _cell) -> str:
+    """Return the comparison as a GFM table; ``cell`` makes a cell of a text (the studio passes one that
+    escapes every Markdown and HTML character, for the browser renders raw HTML)."""
+    cells = _table(c, star=" **★**", cell=cell)
     head = "| " + " | ".join(cells[0]) + " |"
     sep = "|" + "---|" * len(cells[0])
     body = ["| " + " | ".join(r) + " |" for r in cells[1:]]
@@ -625,7 +633,7 @@ td.best{{font-weight:bold;background:#e6f4e6}}</style></head><body>
 
 def render(c: Comparison, fmt: str) -> str:
     """Return the comparison in ``fmt`` (one of FORMATS)."""
-    renderers = {"table": _text, "markdown": _markdown, "csv": _csv, "json": _json, "html": _html}
+    renderers = {"table": _text, "markdown": markdown_table, "csv": _csv, "json": _json, "html": _html}
     if fmt not in renderers:
         raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     return renderers[fmt](c)

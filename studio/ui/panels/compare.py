@@ -14,7 +14,8 @@ import viser
 from studio.errors import DesignError, shown
 from studio.io.design_yaml import dumps, load_design
 from studio.io.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
-from studio.sim.compare import compare, render
+from studio.sim.compare import compare, markdown_table
+from studio.ui.text import md_cell, md_code, md_text
 from studio.vehicle.design import Design
 
 __all__ = ["ComparePanel", "build_compare_panel", "compare_markdown", "save_as_preset"]
@@ -36,10 +37,10 @@ class ComparePanel:
 
 
 def compare_markdown(current: Design, files: list[Path], *, simulate_rows: bool) -> str:
-    """Return the markdown comparison of the open design with the preset ``files``."""
+    """Return the markdown comparison of the open design with the preset ``files`` (every name escaped)."""
     others = [load_design(path) for path in files]
     designs = [replace(current, name=f"{current.name} (open)")] + others
-    return render(compare(designs, simulate_rows=simulate_rows), "markdown")
+    return markdown_table(compare(designs, simulate_rows=simulate_rows), cell=md_cell)
 
 
 def save_as_preset(
@@ -117,7 +118,7 @@ def build_compare_panel(
         try:
             text = compare_markdown(current(), picked, simulate_rows=simulate.value)
         except (DesignError, OSError) as err:
-            table.content = f"**Not compared:** {err}"
+            table.content = f"**Not compared:** {md_text(err)}"
             return
         table.content = text
         shown_table[:] = [text]
@@ -138,9 +139,9 @@ def build_compare_panel(
                 current(), save_name.value.strip(), user_dir=user_dir, shipped_dir=presets_dir
             )
         except DesignError as err:
-            status.content = f"**Not saved:** {err}"
+            status.content = f"**Not saved:** {md_text(err)}"
             return
-        status.content = f"Saved as preset `user/{path.stem}` ({_shown_path(path)}); it is in Files → preset."
+        status.content = f"Saved as preset {md_code(f'user/{path.stem}')} ({md_text(_shown_path(path))}); it is in Files → preset."
         if on_saved is not None:
             on_saved(path)
 
