@@ -11,6 +11,7 @@ import pytest
 from studio.io.presets import load_preset
 from studio.optimize import Objective
 from studio.ui.panels.optimise import ACCEPT_LABEL, TABLE_HINT, design_score
+from studio.ui.text import md_text
 
 #: Settings of a search that ends in about a second on the 8-thruster default preset.
 QUICK = {"generations": 15, "population": 6, "refinement": 200, "evaluate": "this process"}
@@ -158,7 +159,7 @@ def test_a_bad_setting_shows_the_error_and_starts_nothing(studio, tab, values, m
     assert not panel.run()
     assert not panel.running and panel.outcome is None
     status = panel.controls.status.content
-    assert status.startswith("**Not started:**") and message in status
+    assert status.startswith("**Not started:**") and md_text(message) in status  # escaped for Markdown
     assert studio.session.design == before
     assert panel.controls.table.content == TABLE_HINT
 

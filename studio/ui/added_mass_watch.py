@@ -17,6 +17,7 @@ from collections.abc import Callable
 from concurrent.futures import Future
 
 from studio.physics.bem import bem_available
+from studio.ui.text import md_text
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.mesh_added_mass import BemJob, start_added_mass
 
@@ -59,7 +60,9 @@ class AddedMassWatch:
         if key is None or source.kind != "estimate" or not bem_available():
             # Not a mesh, a mesh already solved (cached: say where its figures come from), or no solver
             # (the analysis' warning says how to get one).
-            self.status = f"added mass: {source.text}" if key is not None and source.kind == "bem" else ""
+            self.status = (
+                f"added mass: {md_text(source.text)}" if key is not None and source.kind == "bem" else ""
+            )
             return
         self._say(
             "boundary-element added mass of the mesh: starting the solver (the estimate is used meanwhile)…"
@@ -72,7 +75,7 @@ class AddedMassWatch:
                 on_done=lambda future, key=key: self._done(key, future),
             )
         except Exception as err:  # noqa: BLE001 - the estimate stays; say why the solve did not start
-            self._say(f"**boundary-element added mass not computed:** {err}; the estimate stays")
+            self._say(f"**boundary-element added mass not computed:** {md_text(err)}; the estimate stays")
             return
         with self._lock:
             if self._key == key:
@@ -94,7 +97,9 @@ class AddedMassWatch:
             return
         err = future.exception()
         if err is not None:
-            self._say(f"**boundary-element solve failed:** {err}; the equivalent-ellipsoid estimate stays")
+            self._say(
+                f"**boundary-element solve failed:** {md_text(err)}; the equivalent-ellipsoid estimate stays"
+            )
             return
         result = future.result()
         label = (

@@ -35,6 +35,7 @@ from studio.ui.panels.simulate import DRIVES
 from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, SceneView, frame_camera
 from studio.ui.session import DesignSession
 from studio.ui.tab import TabView
+from studio.ui.text import md_code, md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
@@ -160,7 +161,7 @@ class Studio:
         tab.hull.show_added_mass(self.added_mass.status)
         if self.resumed_from is not None:
             tab.say(
-                f"Resumed your working design **{self.session.design.name}** from `{self.resumed_from}` "
+                f"Resumed your working design **{md_text(self.session.design.name)}** from {md_code(self.resumed_from)} "
                 "(the undo history starts now). Files → Open the default vehicle to start afresh."
             )
             client.add_notification(
@@ -204,12 +205,12 @@ class Studio:
         return _THRUSTER_FIELD.sub(named, text)
 
     def edit(self, fn, label: str) -> tuple[bool, str]:
-        """Apply ``fn(design)`` as one undoable step; return (done, what to tell the tab)."""
+        """Apply ``fn(design)`` as one undoable step; return (done, what to tell the tab, as Markdown)."""
         try:
             self.session.edit(fn, label=label)
         except DesignError as err:
-            return False, f"**Not applied:** {self.describe(err)}"
-        return True, label
+            return False, f"**Not applied:** {md_text(self.describe(err))}"
+        return True, md_text(label)
 
     def history_note(self) -> str:
         """Say where the undo history starts when it is empty after a restart."""
@@ -291,7 +292,7 @@ class Studio:
         surface = self.surface
         if name not in design.thruster_names or surface is None:
             if owner is not None:
-                owner.say(f"**Not applied:** {name} was deleted while it was dragged")
+                owner.say(f"**Not applied:** {md_text(name)} was deleted while it was dragged")
             return False
         position, direction, mirror = self._slid(design, surface, name, point_m, owner)
         moved: list[tuple[str, ...]] = []
@@ -304,7 +305,7 @@ class Studio:
         label = f"drag {name}"
         ok, message = self.edit(change, label)
         if owner is not None:
-            owner.say(f"dragged {' and '.join(moved[0])}" if ok and moved else message)
+            owner.say(md_text(f"dragged {' and '.join(moved[0])}") if ok and moved else message)
         return ok
 
     # ------------------------------------------------------------------ redraw
@@ -534,7 +535,7 @@ class Studio:
                 if frame.power_w is not None and frame.energy_wh is not None
                 else ""
             )
-            + (f" · **saturated: {', '.join(saturated)}**" if saturated else "")
+            + (f" · **saturated: {md_text(', '.join(saturated))}**" if saturated else "")
         )
         plot = self._frames % PLOT_EVERY_FRAMES == 0 and len(self._history) >= 2
         if plot:

@@ -28,6 +28,7 @@ from studio.ui.panels.simulate import SimulatePanel
 from studio.ui.panels.thrusters import ThrustersPanel
 from studio.ui.panels.verdict import VerdictPanel
 from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, frame_camera
+from studio.ui.text import md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
@@ -139,7 +140,8 @@ class TabView:
         return float(surface.offset_of(t.position_m))
 
     def say(self, text: str) -> None:
-        """Show what the studio did (or refused) in this tab's status line."""
+        """Show what the studio did (or refused) in this tab's status line: ``text`` is Markdown, any name
+        in it escaped (``studio.ui.text.md_text``)."""
         self.verdict.status.content = text
 
     # ------------------------------------------------------------------ selection
@@ -213,7 +215,7 @@ class TabView:
         self.simulate.show_thrusters(names)
         self._show_selection()
         if label:
-            self.say(_said(label))
+            self.say(md_text(_said(label)))
 
     def show_preview(self, a: Analysis, name: str) -> None:
         """While a thruster is dragged: the verdict and the thruster's numbers of the layout under the pointer."""
@@ -252,14 +254,14 @@ class TabView:
     def undo(self) -> None:
         label = self.studio.session.undo_label()
         if self.studio.session.undo():
-            self.say(f"undone: {label}")
+            self.say(md_text(f"undone: {label}"))
         else:
             self.say("nothing to undo" + self.studio.history_note())
 
     def redo(self) -> None:
         label = self.studio.session.redo_label()
         if self.studio.session.redo():
-            self.say(f"redone: {label}")
+            self.say(md_text(f"redone: {label}"))
         else:
             self.say("nothing to redo")
 
@@ -276,7 +278,7 @@ class TabView:
             return new
 
         if self._edit(change, f"set {name} by numbers"):
-            self.say(f"moved {' and '.join(moved[0])} by numbers" if moved else f"set {name}")
+            self.say(md_text(f"moved {' and '.join(moved[0])} by numbers" if moved else f"set {name}"))
 
     def snap_selected(self) -> None:
         name = self.selected
@@ -297,7 +299,7 @@ class TabView:
             return new
 
         if self._edit(change, f"mirror {name}"):
-            self.say(f"{twin[0]} is now {name}'s mirror image")
+            self.say(md_text(f"{twin[0]} is now {name}'s mirror image"))
 
     def rename(self, new: str) -> None:
         old = self.selected
@@ -322,7 +324,7 @@ class TabView:
 
         if self._edit(change, "add a thruster on top"):
             self.select(made[-1])
-            self.say(f"added {made[-1]} on top of the hull")
+            self.say(md_text(f"added {made[-1]} on top of the hull"))
 
     def duplicate(self) -> None:
         name = self.selected
@@ -338,14 +340,14 @@ class TabView:
 
         if self._edit(change, f"duplicate {name}"):
             self.select(made[-1])
-            self.say(f"duplicated {name} as {made[-1]}")
+            self.say(md_text(f"duplicated {name} as {made[-1]}"))
 
     def delete(self) -> None:
         name = self.selected
         if name is None:
             return
         if self._edit(lambda d: edits.delete_thruster(d, name), f"delete {name}"):
-            self.say(f"deleted {name}")
+            self.say(md_text(f"deleted {name}"))
 
     def apply_hull(self, fields: dict) -> None:
         shape, dims = fields["shape"], fields["dimensions"]
@@ -374,7 +376,7 @@ class TabView:
 
         path = preset_files(self.studio.presets_dir, self.studio.user_presets_dir).get(label)
         if path is None:
-            self.files.status.content = f"**Not opened:** no preset {shown(label)}"
+            self.files.status.content = f"**Not opened:** no preset {md_text(shown(label))}"
             return
         self._open_file(path, f"opened preset {label}")
 
@@ -389,8 +391,8 @@ class TabView:
             self._refused("Not opened", err)
             return
         self.studio.opened()
-        self.files.status.content = said
-        self.say(said)
+        self.files.status.content = md_text(said)
+        self.say(md_text(said))
 
     def upload_design(self, file_name: str, content: bytes) -> None:
         try:
@@ -416,9 +418,9 @@ class TabView:
                 return
             moved, design = offer
             self._pending_hull = (file_name, content, design)
-            listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
+            listed = md_text(", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved))
             self.files.offer_reseat(
-                f"**{_plain_name(file_name)} would swallow or strand thrusters.** Re-seat {len(moved)} of them on its "
+                f"**{md_text(_plain_name(file_name))} would swallow or strand thrusters.** Re-seat {len(moved)} of them on its "
                 f"surface, stand-off and direction kept: {listed}."
             )
             self.files.status.content = "the new hull waits for your choice below"
@@ -453,13 +455,13 @@ class TabView:
         self.files.status.content = "kept the old hull"
 
     def _accepted(self, text: str) -> None:
-        self.files.status.content = text
-        self.say(text)
+        self.files.status.content = md_text(text)
+        self.say(md_text(text))
         self.client.add_notification("Done", text, color="green", auto_close_seconds=5.0)
 
     def _refused(self, what: str, err: Exception, file_name: str | None = None) -> None:
         described = self.studio.describe(err)
-        text = f"**{what}:** {described} — the open design is unchanged."
+        text = f"**{what}:** {md_text(described)} — the open design is unchanged."
         self.files.status.content = text
         self.say(text)
         title = f"{what}: {_plain_name(file_name)}" if file_name else what

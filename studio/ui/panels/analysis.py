@@ -3,12 +3,11 @@
 
 from __future__ import annotations
 
-import html
-
 import viser
 
 from studio.physics.allocation import DOF_NAMES
 from studio.ui.panels.verdict import LEVEL_COLOURS
+from studio.ui.text import html_text
 from studio.ui.widgets import set_if_changed
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.report import text_report
@@ -34,7 +33,7 @@ def findings_html(findings) -> str:
     rows = []
     for w in findings:
         colour, mark = LEVEL_COLOURS[_SEVERITY_LEVEL[w.severity]]
-        rows.append(f'<div style="color:{colour};margin:2px 0">{mark} {html.escape(w.text)}</div>')
+        rows.append(f'<div style="color:{colour};margin:2px 0">{mark} {html_text(w.text)}</div>')
     return '<div style="font-size:0.85em;overflow-wrap:anywhere">' + "".join(rows) + "</div>"
 
 
@@ -74,6 +73,6 @@ class AnalysisPanel:
 def _report_html(a: Analysis) -> str:
     return (
         '<pre style="white-space:pre-wrap;overflow-wrap:anywhere;font-size:0.72em;margin:0">'
-        + html.escape(text_report(a))
+        + html_text(text_report(a), keep_line_breaks=True)
         + "</pre>"
     )

@@ -9,6 +9,7 @@ import viser
 
 from studio.errors import DesignError, shown
 from studio.io.exports import EXPORT_FORMATS, FORMATS, export_design, export_file_name
+from studio.ui.text import md_code, md_text
 from studio.vehicle.analysis import Analysis
 
 __all__ = ["FORMAT_HELP", "ExportPanel", "build_export_panel", "export_file"]
@@ -35,7 +36,7 @@ def export_file(analysis: Analysis, fmt: str) -> tuple[str, bytes]:
 
 
 def _help(analysis: Analysis, fmt: str) -> str:
-    return f"{FORMAT_HELP[fmt]} → `{export_file_name(analysis.design.name, fmt)}`"
+    return f"{FORMAT_HELP[fmt]} → {md_code(export_file_name(analysis.design.name, fmt))}"
 
 
 def build_export_panel(gui: viser.GuiApi, current: Callable[[], Analysis]) -> ExportPanel:
@@ -53,10 +54,10 @@ def build_export_panel(gui: viser.GuiApi, current: Callable[[], Analysis]) -> Ex
         try:
             name, data = export_file(current(), fmt.value)
         except DesignError as err:
-            status.content = f"**Not exported:** {err}"
+            status.content = f"**Not exported:** {md_text(err)}"
             return
         if event.client is not None:
             event.client.send_file_download(name, data, save_immediately=True)
-        status.content = f"Sent `{name}` ({len(data)} bytes): {FORMAT_HELP[fmt.value]}."
+        status.content = f"Sent {md_code(name)} ({len(data)} bytes): {FORMAT_HELP[fmt.value]}."
 
     return ExportPanel(fmt, download, status)

@@ -39,6 +39,7 @@ from studio.optimize.search import HistoryEntry, PreparedProblem, manoeuvre_spee
 from studio.parallel import LOCAL, SERIAL, Evaluator
 from studio.physics.allocation import DOF_NAMES
 from studio.ui.session import DesignSession
+from studio.ui.text import md_cell, md_text
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
 
@@ -320,7 +321,7 @@ def comparison_markdown(
         (
             "thrusters",
             f"{len(base.design.thrusters)}",
-            f"{len(candidate.design.thrusters)}: {', '.join(candidate.design.thruster_names)}",
+            f"{len(candidate.design.thrusters)}: {md_cell(', '.join(candidate.design.thruster_names))}",
         ),
         (
             "rank · lost",
@@ -378,7 +379,7 @@ def comparison_markdown(
     )
     head = (
         f"**Optimised layout** — {objective.kind} over {', '.join(objective.dofs)}; {result.generations} "
-        f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}, on {result.evaluator}"
+        f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}, on {md_text(result.evaluator)}"
         + (" · **stopped early**: the best found so far" if result.stopped else "")
     )
     # Capacities are (most negative, most positive) pure wrench per DoF; bold rows are the required DoF.
@@ -476,7 +477,7 @@ class OptimizePanel:
                         "scheduler address", "is needed to evaluate on a Dask scheduler (tcp://host:8786)"
                     )
             except DesignError as err:
-                c.status.content = f"**Not started:** {err}"
+                c.status.content = f"**Not started:** {md_text(err)}"
                 return False
             self._clear_outcome()
             self._stop.clear()
@@ -526,14 +527,14 @@ class OptimizePanel:
         try:
             self.session.edit(change, label=ACCEPT_LABEL)
         except DesignError as err:
-            c.status.content = f"**Not applied:** {err}"
+            c.status.content = f"**Not applied:** {md_text(err)}"
             return False
         with self._lock:
             self._clear_outcome()
             c.table.content = "**Accepted** — " + outcome.table
         c.status.content = (
             f"Accepted: {len(outcome.candidate.design.thrusters)} thrusters "
-            f"({', '.join(outcome.candidate.design.thruster_names)}). Undo brings the previous "
+            f"({md_text(', '.join(outcome.candidate.design.thruster_names))}). Undo brings the previous "
             "layout back."
         )
         return True
@@ -574,7 +575,7 @@ class OptimizePanel:
                 self.controls.status.content = (
                     f"**Starting** the {where}…"
                     if where == EVALUATE_LOCAL
-                    else f"**Connecting** to {wanted}…"
+                    else f"**Connecting** to {md_text(wanted)}…"
                 )
             evaluator = Evaluator(wanted, timeout_s=self._evaluator_timeout_s)
             evaluator.start()
@@ -622,12 +623,12 @@ class OptimizePanel:
                 f"({gain:+.3g} on the open design). Accept or Discard below."
             )
         except DesignError as err:
-            c.status.content = f"**Not run:** {err}"
+            c.status.content = f"**Not run:** {md_text(err)}"
         except ConnectionError as err:
-            c.status.content = f"**Not run:** {err}"
+            c.status.content = f"**Not run:** {md_text(err)}"
         except Exception as err:
             log.exception("optimisation failed")
-            c.status.content = f"**The optimiser failed:** {type(err).__name__}: {err}"
+            c.status.content = f"**The optimiser failed:** {type(err).__name__}: {md_text(err)}"
         finally:
             with self._lock:
                 self._running = False

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
+from studio.ui.text import md_text
 from studio.ui.widgets import set_if_changed
 from studio.vehicle.design import Thruster
 from studio.vehicle.edits import OFF_HULL_M, mirror_check
@@ -102,7 +103,7 @@ class ThrustersPanel:
         set_if_changed(
             self.off_hull,
             "content",
-            f"**{t.name} is {standoff * 1e3:.0f} mm off the hull** (more than {OFF_HULL_M * 1e3:.0f} mm)."
+            f"**{md_text(t.name)} is {standoff * 1e3:.0f} mm off the hull** (more than {OFF_HULL_M * 1e3:.0f} mm)."
             if far and standoff is not None
             else "",
         )
@@ -112,15 +113,15 @@ class ThrustersPanel:
         if self.mirror.value:
             check = mirror_check(tab.design, t.name)
             if check.twin is None:
-                note = f"{t.name} has no thruster on the other side: moves act on it alone."
+                note = f"{md_text(t.name)} has no thruster on the other side: moves act on it alone."
             elif not check.exact:
                 note = (
-                    f"**{check.twin} is not {t.name}'s mirror image** ({check.position_error_m * 1e3:.1f} mm, "
-                    f"{check.direction_error_deg:.1f}° off): moves act on {t.name} alone."
+                    f"**{md_text(check.twin)} is not {md_text(t.name)}'s mirror image** ({check.position_error_m * 1e3:.1f} mm, "
+                    f"{check.direction_error_deg:.1f}° off): moves act on {md_text(t.name)} alone."
                 )
                 offer = True
             else:
-                note = f"moves also move {check.twin}, its mirror image."
+                note = f"moves also move {md_text(check.twin)}, its mirror image."
         set_if_changed(self.mirror_note, "content", note)
         set_if_changed(self.mirror_note, "visible", bool(note))
         set_if_changed(self.make_mirror, "visible", offer)

@@ -7,11 +7,10 @@ exists, which is most Linux desktops and every headless browser.
 
 from __future__ import annotations
 
-import html
-
 import viser
 
 from studio.ui.page_script import page_script_html
+from studio.ui.text import html_text
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.verdict import verdict
 
@@ -28,9 +27,9 @@ def verdict_html(a: Analysis) -> str:
         colour, mark = LEVEL_COLOURS[line.level]
         rows.append(
             f'<div class="auv-verdict auv-{line.level}" style="color:{colour};margin:1px 0;line-height:1.25">'
-            f"<b>{mark} {html.escape(line.label)}</b> {html.escape(line.text)}</div>"
+            f"<b>{mark} {html_text(line.label)}</b> {html_text(line.text)}</div>"
         )
-    title = f'<div style="font-weight:600;margin-bottom:2px">{html.escape(a.design.name)}</div>'
+    title = f'<div style="font-weight:600;margin-bottom:2px">{html_text(a.design.name)}</div>'
     return f'<div style="font-size:0.85em;overflow-wrap:anywhere">{title}{"".join(rows)}</div>'
 
 
