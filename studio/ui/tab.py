@@ -418,10 +418,10 @@ class TabView:
                 return
             moved, design = offer
             self._pending_hull = (file_name, content, design)
-            listed = md_text(", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved))
+            listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
             self.files.offer_reseat(
                 f"**{md_text(_plain_name(file_name))} would swallow or strand thrusters.** Re-seat {len(moved)} of them on its "
-                f"surface, stand-off and direction kept: {listed}."
+                f"surface, stand-off and direction kept: {md_text(listed)}."
             )
             self.files.status.content = "the new hull waits for your choice below"
             return

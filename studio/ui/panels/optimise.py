@@ -628,7 +628,7 @@ class OptimizePanel:
             c.status.content = f"**Not run:** {md_text(err)}"
         except Exception as err:
             log.exception("optimisation failed")
-            c.status.content = f"**The optimiser failed:** {type(err).__name__}: {md_text(err)}"
+            c.status.content = f"**The optimiser failed:** {md_text(f'{type(err).__name__}: {err}')}"
         finally:
             with self._lock:
                 self._running = False
