@@ -40,6 +40,8 @@ PRESET_DESIGN_NAME = _hostile("P")
 # A file name may hold what a design name may not: a newline.
 PRESET_STEM = f"p<img src={HOST}>|*b*`c`[l](x:{HOST})\nnext"
 PRESET_LABEL = f"user/{PRESET_STEM}"
+#: A file name comes from the browser: no '/' (a path), but every other trick.
+UPLOAD_NAME = f"u<img src={HOST}>|*b* `c` [l](x:{HOST}) www.x.org.yaml"
 
 
 def _design(name: str):
@@ -197,6 +199,17 @@ def test_names_read_as_typed_and_draw_nothing(page, hostile_studio) -> None:
         timeout=60_000,
     )
     _no_foreign_elements(page, "Files")
+
+    # An uploaded design's file name, in the status lines (Markdown) and the notification (plain text).
+    with page.expect_file_chooser(timeout=30_000) as chooser:
+        page.get_by_role("button", name="Upload design YAML").click()
+    text = dumps(_design(DESIGN_NAME), base_dir=studio.presets_dir).encode()
+    chooser.value.set_files({"name": UPLOAD_NAME, "mimeType": "application/x-yaml", "buffer": text})
+    said = f"opened {UPLOAD_NAME}"
+    page.wait_for_function(
+        "(said) => document.body.innerText.split(said).length > 3", arg=said, timeout=60_000
+    )  # the Files status, the verdict's status line and the notification
+    _no_foreign_elements(page, "Files, upload")
 
     foreign = [
         url
