@@ -141,7 +141,10 @@ def build_compare_panel(
         except DesignError as err:
             status.content = f"**Not saved:** {md_text(err)}"
             return
-        status.content = f"Saved as preset {md_code(f'user/{path.stem}')} ({md_text(_shown_path(path))}); it is in Files → preset."
+        status.content = (
+            f"Saved as preset {md_code(f'user/{path.stem}')} ({md_text(_shown_path(path))}); "
+            "it is in Files → preset."
+        )
         if on_saved is not None:
             on_saved(path)
 

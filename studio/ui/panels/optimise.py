@@ -379,7 +379,8 @@ def comparison_markdown(
     )
     head = (
         f"**Optimised layout** — {objective.kind} over {', '.join(objective.dofs)}; {result.generations} "
-        f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}, on {md_text(result.evaluator)}"
+        f"generations, {result.evaluations} evaluations, {result.elapsed_s:.1f} s, seed {result.seed}, "
+        f"on {md_text(result.evaluator)}"
         + (" · **stopped early**: the best found so far" if result.stopped else "")
     )
     # Capacities are (most negative, most positive) pure wrench per DoF; bold rows are the required DoF.
