@@ -83,9 +83,10 @@ def test_hostile_names_stay_in_their_table_cells() -> None:
 def test_any_text_is_one_paragraph_of_itself(name: str) -> None:
     shown = one_line(name).strip()
     tags, text = _read(md_text(name))
-    assert tags == (["p"] if shown else []), (name, tags)
+    # Leading spaces are character references, so even a text of spaces is a paragraph (of a space).
+    assert tags == (["p"] if name else []), (name, tags)
     # HTML collapses runs of spaces, and CommonMark turns NUL into U+FFFD.
-    assert re.sub(r"\s+", " ", text) == re.sub(r"\s+", " ", shown)
+    assert re.sub(r"\s+", " ", text).strip() == re.sub(r"\s+", " ", shown).strip()
 
 
 def test_link_literals_are_split_where_gfm_would_find_them() -> None:
