@@ -239,14 +239,14 @@ def _export(args: argparse.Namespace) -> int:
     design = _design_from_args(args)
     analysis = analyze(design)
     if args.output == "-":
-        sys.stdout.buffer.write(export_design(analysis, args.to))
+        sys.stdout.buffer.write(export_design(analysis, args.to, bollard_limits=args.bollard_limits))
         return 0
     # The default name is the download name: the design's name made a plain file name in this folder,
     # so a name such as "../x" or "/etc/y" cannot decide where the file goes.
     out = Path(args.output) if args.output else Path(export_file_name(design.name, args.to))
     if out.is_dir() or (args.output or "").endswith(("/", "\\")):
         # A folder: write the format's files into it, unpacked, with their relative paths.
-        files = export_files(analysis, args.to, base_dir=out)
+        files = export_files(analysis, args.to, base_dir=out, bollard_limits=args.bollard_limits)
         targets = [_output_path(str(out / name), args, "--output") for name, _ in files.files]
         for target, (_, data) in zip(targets, files.files):
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -257,7 +257,7 @@ def _export(args: argparse.Namespace) -> int:
         )
         return 0
     out = _output_path(str(out), args, "--output")
-    data = export_design(analysis, args.to, base_dir=out.parent)
+    data = export_design(analysis, args.to, base_dir=out.parent, bollard_limits=args.bollard_limits)
     out.write_bytes(data)
     print(f"wrote {out} ({args.to}, {len(data)} bytes)")
     return 0
@@ -703,6 +703,11 @@ def _parser() -> argparse.ArgumentParser:
         "existing folder (or one ending in '/') to write the format's files there unpacked",
     )
     exp.add_argument("--force", action="store_true", help="overwrite the output file(s) if they exist")
+    exp.add_argument(
+        "--bollard-limits",
+        action="store_true",
+        help="write the catalog's bollard thrust limits instead of the analysis's (jet shares deducted)",
+    )
     exp.set_defaults(run=_export)
 
     opt = sub.add_parser(

@@ -1,5 +1,6 @@
 """The designs every export is checked on: each shipped preset, and a mesh hull (the paper's oval as an
-STL, moved off the body origin) for the paths that only a mesh takes (mesh collisions, re-centring)."""
+STL, moved off the body origin) for the paths that only a mesh takes (mesh collisions, re-centring) —
+plus ``JET_CASE``, a design whose jets are obstructed on purpose, for the exports' thrust limits."""
 
 from __future__ import annotations
 
@@ -21,11 +22,27 @@ ROOT = Path(__file__).resolve().parent.parent
 MESH_CASE = "mesh-hull-oval"
 #: Every case: the shipped presets, then the mesh hull.
 CASES = (*preset_names(), MESH_CASE)
+#: The paper's oval with its two top verticals turned to push up from just above the hull, so that their
+#: forward jets strike it: the analysis cuts limits there whatever the shipped presets do.
+JET_CASE = "obstructed-jets-oval"
+
+
+def _obstructed_jets() -> Analysis:
+    design = load_preset("paper-oval-hover")
+    semi_axes = design.hull.semi_axes_m
+    assert semi_axes is not None
+    top = -(semi_axes[2] + 0.03)  # 30 mm above the hull's crown (z down)
+    thrusters = list(design.thrusters)
+    for k, x in ((4, 0.12), (5, -0.12)):
+        thrusters[k] = dataclasses.replace(thrusters[k], position_m=(x, 0.0, top), direction=(0.0, 0.0, -1.0))
+    return analyze(dataclasses.replace(design, name=JET_CASE, thrusters=tuple(thrusters)))
 
 
 @functools.cache
 def case_analysis(name: str) -> Analysis:
-    """Return the analysis of case ``name``."""
+    """Return the analysis of case ``name`` (a shipped preset, ``MESH_CASE`` or ``JET_CASE``)."""
+    if name == JET_CASE:
+        return _obstructed_jets()
     if name != MESH_CASE:
         return analyze(load_preset(name))
     design = load_preset("paper-oval-hover")

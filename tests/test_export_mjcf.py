@@ -81,8 +81,8 @@ def test_thruster_sites_and_actuators_are_the_designs(exported) -> None:
         _site_axes(model), np.array([t.direction for t in thrusters]) @ FRD_TO_FLU.T, atol=1e-9
     )
     np.testing.assert_allclose(
-        model.actuator_ctrlrange, [[-t.max_reverse_n, t.max_forward_n] for t in thrusters]
-    )
+        model.actuator_ctrlrange, np.column_stack([analysis.thrust_min_n, analysis.thrust_max_n])
+    )  # the analysis's limits, jet shares included (tests/test_export_limits.py)
     np.testing.assert_allclose(model.actuator_dynprm[:, 0], [t.time_constant_s for t in thrusters])
     assert np.all(model.actuator_dyntype == mujoco.mjtDyn.mjDYN_FILTER)
     # The callback builds its thrust matrix from the compiled sites: it is the design's B.

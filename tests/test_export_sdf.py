@@ -140,10 +140,10 @@ def test_plugins_carry_thrust_limits_density_and_damping(parsed) -> None:
     assert [p["params"]["joint_name"] for p in thrusters] == [
         f"thruster_{i}_joint" for i in range(len(analysis.design.thrusters))
     ]
-    for p, t in zip(thrusters, analysis.design.thrusters):
+    for p, f_min, f_max in zip(thrusters, analysis.thrust_min_n, analysis.thrust_max_n):
         assert p["filename"] == "gz-sim-thruster-system"
-        assert float(p["params"]["max_thrust_cmd"]) == t.max_forward_n
-        assert float(p["params"]["min_thrust_cmd"]) == -t.max_reverse_n
+        assert float(p["params"]["max_thrust_cmd"]) == f_max  # the analysis's, jet shares included
+        assert float(p["params"]["min_thrust_cmd"]) == f_min
         assert float(p["params"]["fluid_density"]) == analysis.design.water.density_kg_m3
         assert float(p["params"]["propeller_diameter"]) > 0 and float(p["params"]["thrust_coefficient"]) > 0
     (hydro,) = [p for p in plugins if p["name"] == "gz::sim::systems::Hydrodynamics"]

@@ -117,14 +117,16 @@ def test_thruster_plugins_carry_lag_and_the_asymmetric_curve(loaded) -> None:
     assert [xml_text(p, "jointName") for p in plugins] == [
         f"thruster_{i}_joint" for i in range(len(analysis.design.thrusters))
     ]
-    for p, t in zip(plugins, analysis.design.thrusters):
+    for p, t, f_min, f_max in zip(
+        plugins, analysis.design.thrusters, analysis.thrust_min_n, analysis.thrust_max_n
+    ):
         assert xml_text(p, "dynamics/type") == "FirstOrder"
         assert float(xml_text(p, "dynamics/timeConstant")) == t.time_constant_s
         assert xml_text(p, "conversion/type") == "LinearInterp"
         np.testing.assert_array_equal(_floats(p, "conversion/inputValues"), UUV_COMMAND_SAMPLES)
         np.testing.assert_array_equal(
-            _floats(p, "conversion/outputValues"), [-t.max_reverse_n, 0.0, t.max_forward_n]
-        )
+            _floats(p, "conversion/outputValues"), [f_min, 0.0, f_max]
+        )  # the analysis's limits, jet shares included
 
 
 def test_hull_mesh_file_is_watertight(loaded) -> None:

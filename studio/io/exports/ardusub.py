@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 
 from studio.errors import DesignError
 from studio.io.exports.frames import clean
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.vehicle.analysis import Analysis
 
 __all__ = [
@@ -110,14 +111,15 @@ class ArduSubFactors:
         )
 
 
-def ardusub_factors(analysis: Analysis) -> ArduSubFactors:
+def ardusub_factors(analysis: Analysis, *, limits: ExportLimits | None = None) -> ArduSubFactors:
     """Return ArduSub's per-motor factors from the columns of B, each axis normalised to max |1|.
 
     Raw factors: roll = K, pitch = M, yaw = N (ArduPilot's FRD body axes, as ours), throttle = −Z
     (ArduSub's throttle is positive up), forward = X, lateral = Y (right), per newton of thrust.
     ArduSub's firmware stores the factors as given (``AP_MotorsMatrix::add_motor_raw``) and does not
     rescale them; its built-in frames use ±1 for the strongest motor on each axis, which this matches.
-    Raises DesignError for more motors than AP_Motors6DOF supports.
+    The leakage (``wrench_at_full_demand``) takes each motor's full thrust from ``limits`` (default: the
+    analysis's, ``export_limits``). Raises DesignError for more motors than AP_Motors6DOF supports.
     """
     design = analysis.design
     n = len(design.thrusters)
@@ -138,8 +140,9 @@ def ardusub_factors(analysis: Analysis) -> ArduSubFactors:
     # ArduSub's output is constrain(MOT_n_DIRECTION·(rpy_out + linear_out), −1, 1); one axis at full
     # demand gives each motor its factor as command, and the thruster turns it into thrust.
     command = np.clip(factors, -1.0, 1.0)
-    f_max = np.array([t.max_forward_n for t in design.thrusters])[:, None]
-    f_rev = np.array([t.max_reverse_n for t in design.thrusters])[:, None]
+    lim = limits if limits is not None else export_limits(analysis)
+    f_max = np.asarray(lim.forward_n)[:, None]
+    f_rev = np.asarray(lim.reverse_n)[:, None]
     thrust = np.where(command >= 0.0, command * f_max, command * f_rev)  # (N, 6): motor × demanded axis
     return ArduSubFactors(
         names=design.thruster_names,
@@ -154,13 +157,14 @@ def _cxx_float(v: float) -> str:
     return f"{clean(round(v, 4)):.4f}f"
 
 
-def ardusub_snippet(analysis: Analysis) -> bytes:
+def ardusub_snippet(analysis: Analysis, *, limits: ExportLimits | None = None) -> bytes:
     """Return a commented C++ ``case SUB_FRAME_CUSTOM:`` block of ``add_motor_raw_6dof`` lines.
 
     Motor k (``AP_MOTORS_MOT_k``, testing order k) is the design's thruster k−1. Factors are rounded
     to 4 decimals; ``ardusub_json`` has them in full.
     """
-    f = ardusub_factors(analysis)
+    lim = limits if limits is not None else export_limits(analysis)
+    f = ardusub_factors(analysis, limits=lim)
     design = analysis.design
     div = dict(zip(ARDUSUB_AXES, f.divisors))
     lines = [
@@ -185,8 +189,9 @@ def ardusub_snippet(analysis: Analysis) -> bytes:
     if f.leakage:
         lines.append(
             "// Leakage from forward/reverse asymmetry, per full (1.0) demand on one axis "
-            "(N for throttle/forward/lateral, N*m for roll/pitch/yaw; scales with the demand):"
+            "(N for throttle/forward/lateral, N*m for roll/pitch/yaw; scales with the demand;"
         )
+        lines.append(f"// {lim.note()}):")
         for demand, axis, amount in f.leakage:
             lines.append(f"//   {demand} -> {amount:+.4g} {axis}")
     lines += [
@@ -202,9 +207,11 @@ def ardusub_snippet(analysis: Analysis) -> bytes:
     return ("\n".join(lines) + "\n").encode("utf-8")
 
 
-def ardusub_json(analysis: Analysis) -> bytes:
-    """Return the ArduSub factors as JSON: axes, divisors, one record per motor, and the checks."""
-    f = ardusub_factors(analysis)
+def ardusub_json(analysis: Analysis, *, limits: ExportLimits | None = None) -> bytes:
+    """Return the ArduSub factors as JSON: axes, divisors, one record per motor, and the checks; the
+    leakage from ``limits`` (default: the analysis's), which it lists as ``thrust_limits_n``."""
+    lim = limits if limits is not None else export_limits(analysis)
+    f = ardusub_factors(analysis, limits=lim)
     design = analysis.design
     doc = {
         "generator": "AUV Studio",
@@ -239,6 +246,12 @@ def ardusub_json(analysis: Analysis) -> bytes:
         "leakage_note": "off-axis output of a full (1.0) demand on one axis, from the thrusters' weaker "
         "reverse thrust (ArduSub commands every motor as symmetric); N for throttle, forward, lateral, "
         "N*m for roll, pitch, yaw; proportional to the demand",
+        "thrust_limits_n": {
+            "source": lim.source,
+            "note": lim.note(),
+            "forward": [clean(float(v)) for v in lim.forward_n],
+            "reverse": [clean(float(v)) for v in lim.reverse_n],
+        },
         "leakage": [{"demand": d, "axis": a, "amount": clean(v)} for d, a, v in f.leakage],
         "wrench_at_full_demand": {
             d: {a: clean(f.wrench_at_full_demand[i, j]) for i, a in enumerate(ARDUSUB_AXES)}

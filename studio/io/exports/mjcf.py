@@ -24,6 +24,7 @@ import numpy as np
 
 from studio.io.exports.bundle import ExportFiles, file_stem
 from studio.io.exports.frames import FRD_TO_FLU, flu, flu_matrix6
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.io.exports.links import thruster_cylinder
 from studio.io.exports.primitives import hull_primitive
 from studio.io.exports.xml_writer import child, num, nums, stl_bytes, to_xml_bytes
@@ -53,9 +54,11 @@ def hull_geom(analysis: Analysis, mesh_name: str) -> dict[str, str]:
     return {"type": shape.kind, "size": size, "pos": pos, "euler": nums((0.0, math.pi / 2.0, 0.0))}
 
 
-def mjcf_model(analysis: Analysis) -> ExportFiles:
-    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh hull, ``<name>_hull.stl``."""
+def mjcf_model(analysis: Analysis, *, limits: ExportLimits | None = None) -> ExportFiles:
+    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh hull, ``<name>_hull.stl``; each
+    actuator's ``ctrlrange`` is ``limits`` (default: the analysis's, ``export_limits``)."""
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     stem = file_stem(design.name)
     water = design.water
     rot = FRD_TO_FLU
@@ -157,7 +160,7 @@ def mjcf_model(analysis: Analysis) -> ExportFiles:
             gaintype="fixed",
             gainprm="1",
             biastype="none",
-            ctrlrange=nums((-t.max_reverse_n, t.max_forward_n)),
+            ctrlrange=nums((-float(lim.reverse_n[i]), float(lim.forward_n[i]))),
         )
 
     comment = [
@@ -166,6 +169,7 @@ def mjcf_model(analysis: Analysis) -> ExportFiles:
         f"Body frame FLU (x forward, y left, z up), origin = {design.body_origin}; world z up, x north.",
         "A studio NED position (x, y, z) is (x, -y, -z) here; actuator thruster_<i> is thrust in N:",
         *(f"  thruster_{i}: {t.name}" for i, t in enumerate(design.thrusters)),
+        f"Actuator ctrlrange: {lim.note()}.",
         f"Mass {mass.mass_kg:g} kg; displaced volume {analysis.displaced_volume_m3:.6g} m3 (buoyancy in the callback).",
     ]
     xml = to_xml_bytes(root, comment)

@@ -33,6 +33,7 @@ import numpy as np
 
 from studio.io.exports.bundle import ExportFiles, file_stem
 from studio.io.exports.frames import FRD_TO_FLU, flu, flu_matrix6, frame_x_to, rpy_from_matrix
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.io.exports.links import split_mass, thruster_cylinder
 from studio.io.exports.primitives import hull_primitive
 from studio.io.exports.xml_writer import child, num, nums, stl_bytes, to_xml_bytes
@@ -108,9 +109,13 @@ def _inertial(link: ET.Element, mass: float, com_flu: np.ndarray, inertia_flu: n
     return inertial
 
 
-def sdf_model(analysis: Analysis) -> ExportFiles:
-    """Return the gz-sim model folder ``<name>/``: ``model.sdf``, ``model.config``, ``meshes/hull.stl``."""
+def sdf_model(analysis: Analysis, *, limits: ExportLimits | None = None) -> ExportFiles:
+    """Return the gz-sim model folder ``<name>/``: ``model.sdf``, ``model.config``, ``meshes/hull.stl``.
+
+    ``max_thrust_cmd`` / ``min_thrust_cmd`` are ``limits`` (default: the analysis's, ``export_limits``).
+    """
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     stem = file_stem(design.name)
     rho = design.water.density_kg_m3
     split = split_mass(analysis)
@@ -176,8 +181,8 @@ def sdf_model(analysis: Analysis) -> ExportFiles:
         child(plugin, "thrust_coefficient", num(THRUST_COEFFICIENT))
         child(plugin, "fluid_density", num(rho))
         child(plugin, "propeller_diameter", num(2.0 * thruster_cylinder(t.volume_m3)[0]))
-        child(plugin, "max_thrust_cmd", num(t.max_forward_n))
-        child(plugin, "min_thrust_cmd", num(-t.max_reverse_n))
+        child(plugin, "max_thrust_cmd", num(float(lim.forward_n[i])))
+        child(plugin, "min_thrust_cmd", num(-float(lim.reverse_n[i])))
         child(plugin, "velocity_control", "true")
 
     hydro = child(
@@ -207,6 +212,7 @@ def sdf_model(analysis: Analysis) -> ExportFiles:
         f"    <uniform_fluid_density>{rho:g}</uniform_fluid_density></plugin>",
         f"Thrust commands (N) on /model/{stem}/joint/thruster_<i>_joint/cmd_thrust; thruster i is:",
         *(f"  thruster_{i}: {t.name}" for i, t in enumerate(design.thrusters)),
+        f"max_thrust_cmd / min_thrust_cmd: {lim.note()}.",
         "Not modelled by gz: thruster spin-up lag, the design's lift table, drag centres away from the origin.",
     ]
     model_sdf = to_xml_bytes(sdf, comment)

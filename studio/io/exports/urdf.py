@@ -30,6 +30,7 @@ import numpy as np
 
 from studio.io.exports.bundle import ExportFiles, file_stem
 from studio.io.exports.frames import FRD_TO_FLU, flu, frame_x_to, rpy_from_matrix
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.io.exports.links import split_mass, thruster_cylinder
 from studio.io.exports.uuv import UUV_COMMAND_SAMPLES, thrust_samples
 from studio.io.exports.xml_writer import child, num, nums, stl_bytes, to_xml_bytes
@@ -47,9 +48,11 @@ def _inertial(link: ET.Element, mass: float, com_flu: np.ndarray, inertia: np.nd
     child(inertial, "inertia", **{n: num(inertia[i, j]) for n, (i, j) in zip(names, index)})
 
 
-def urdf_model(analysis: Analysis) -> ExportFiles:
-    """Return ``<name>.urdf`` and ``meshes/<name>_hull.stl`` for uuv_simulator."""
+def urdf_model(analysis: Analysis, *, limits: ExportLimits | None = None) -> ExportFiles:
+    """Return ``<name>.urdf`` and ``meshes/<name>_hull.stl`` for uuv_simulator; the thruster curves run
+    to ``limits`` (default: the analysis's, ``export_limits``)."""
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     stem = file_stem(design.name)
     split = split_mass(analysis)
     rot = FRD_TO_FLU
@@ -119,7 +122,9 @@ def urdf_model(analysis: Analysis) -> ExportFiles:
         conversion = child(thruster, "conversion")
         child(conversion, "type", "LinearInterp")
         child(conversion, "inputValues", nums(UUV_COMMAND_SAMPLES))
-        child(conversion, "outputValues", nums(thrust_samples(t.max_forward_n, t.max_reverse_n)))
+        child(
+            conversion, "outputValues", nums(thrust_samples(float(lim.forward_n[i]), float(lim.reverse_n[i])))
+        )
 
     comment = [
         f"uuv_simulator / DAVE model of {design.name!r}, written by AUV Studio.",
@@ -130,6 +135,7 @@ def urdf_model(analysis: Analysis) -> ExportFiles:
         f"volume = the displaced volume {analysis.displaced_volume_m3:.6g} m3 (hull + thrusters).",
         "Thruster commands are normalised (-1 full reverse .. +1 full forward): see the thruster-manager export.",
         *(f"  thruster_{i}: {t.name}" for i, t in enumerate(design.thrusters)),
+        f"Thruster conversion outputValues: {lim.note()}.",
         "Not modelled: the design's lift table; uuv applies the hydrodynamic force at the link's CG.",
     ]
     urdf = to_xml_bytes(robot, comment)

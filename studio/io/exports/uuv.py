@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from studio.io.exports.frames import WRENCH_FRD_TO_FLU, clean
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.vehicle.analysis import Analysis
 
 __all__ = ["UUV_COMMAND_SAMPLES", "tam_flu", "uuv_tam_yaml", "uuv_thruster_manager_yaml"]
@@ -32,7 +33,7 @@ def tam_flu(analysis: Analysis) -> np.ndarray:
     return WRENCH_FRD_TO_FLU @ np.asarray(analysis.allocation_matrix, dtype=float)
 
 
-def uuv_tam_yaml(analysis: Analysis) -> bytes:
+def uuv_tam_yaml(analysis: Analysis, *, limits: ExportLimits | None = None) -> bytes:
     """Return a uuv_simulator ``TAM.yaml``: ``tam:`` with rows x, y, z, roll, pitch, yaw (FLU), N columns.
 
     The thruster manager (``uuv_thrusters/thruster_manager.py``) reads the private parameter ``~tam``
@@ -42,6 +43,7 @@ def uuv_tam_yaml(analysis: Analysis) -> bytes:
     the origin of the vehicle's ``base_link`` frame.
     """
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     tam = tam_flu(analysis)
     lines = [
         f"# Thruster allocation matrix of {design.name!r}, written by AUV Studio for uuv_simulator's",
@@ -52,7 +54,9 @@ def uuv_tam_yaml(analysis: Analysis) -> bytes:
         "# Columns (thruster index i -> <thruster_topic_prefix>i<thruster_topic_suffix>):",
     ]
     for i, t in enumerate(design.thrusters):
-        lines.append(f"#   {i}: {t.name} (max {t.max_forward_n:g} N forward, {t.max_reverse_n:g} N reverse)")
+        fwd, rev = float(lim.forward_n[i]), float(lim.reverse_n[i])
+        lines.append(f"#   {i}: {t.name} (max {fwd:.4g} N forward, {rev:.4g} N reverse)")
+    lines.append(f"# {lim.note()}.")
     body = yaml.safe_dump(
         {"tam": [[clean(v) for v in row] for row in tam]}, default_flow_style=None, sort_keys=False
     )
@@ -64,21 +68,23 @@ def thrust_samples(max_forward_n: float, max_reverse_n: float) -> list[float]:
     return [clean(-max_reverse_n), 0.0, clean(max_forward_n)]
 
 
-def uuv_thruster_manager_yaml(analysis: Analysis) -> bytes:
+def uuv_thruster_manager_yaml(analysis: Analysis, *, limits: ExportLimits | None = None) -> bytes:
     """Return uuv_simulator's ``thruster_manager.yaml`` for this design (beside ``TAM.yaml``).
 
     ``max_thrust`` lists each thruster's forward limit (the manager clips ±max_thrust[i]); the
     ``custom`` conversion interpolates a normalised command in −1…+1 from the thrust, through
     −reverse, 0 and +forward, so a thrust beyond the reverse limit ends at −1 (full reverse). The same
-    curve is in the URDF export's thruster plugins (``LinearInterp``), so both ends agree.
+    curve is in the URDF export's thruster plugins (``LinearInterp``), so both ends agree. The limits
+    are ``limits`` (default: the analysis's, ``export_limits``).
     """
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     params = [
         {
             "input": list(UUV_COMMAND_SAMPLES),
-            "output": thrust_samples(t.max_forward_n, t.max_reverse_n),
+            "output": thrust_samples(float(fwd), float(rev)),
         }
-        for t in design.thrusters
+        for fwd, rev in zip(lim.forward_n, lim.reverse_n)
     ]
     config = {
         "thruster_manager": {
@@ -87,7 +93,7 @@ def uuv_thruster_manager_yaml(analysis: Analysis) -> bytes:
             "thruster_topic_prefix": "thrusters/",
             "thruster_topic_suffix": "/input",
             "thruster_frame_base": "thruster_",
-            "max_thrust": [clean(t.max_forward_n) for t in design.thrusters],
+            "max_thrust": [clean(float(v)) for v in lim.forward_n],
             "timeout": -1,
             "update_rate": 50,
             "conversion_fcn": ["custom"] * len(design.thrusters),
@@ -100,6 +106,7 @@ def uuv_thruster_manager_yaml(analysis: Analysis) -> bytes:
         "# max_thrust: each thruster's forward limit in N (the manager clips each thrust to +/-max_thrust[i]).",
         "# conversion_fcn custom: command = interp(thrust, output, input), a normalised command in -1..+1;",
         "# output runs from -reverse to +forward, so the asymmetric limits are carried exactly.",
+        f"# {lim.note()}.",
         "# Set tf_prefix to the vehicle's namespace (with a trailing '/') when it is spawned in one.",
     ]
     for i, t in enumerate(design.thrusters):
