@@ -1,10 +1,18 @@
-"""The ``fossen`` export: the written PythonVehicleSimulator-style class imports on its own, holds the
-design's matrices, and run for 10 s — by RK4 on its ``derivatives``, and by PVS's own forward-Euler loop
-(``dynamics`` then the kinematics) — it follows the studio's simulation."""
+"""The ``fossen`` export: the written PythonVehicleSimulator class imports on its own, holds the design's
+matrices, follows the studio's 10 s simulation by RK4 on its ``derivatives``, and runs in PVS's own
+``mainLoop.simulate`` (vendored unchanged in tests/vendor/pvs), whose forward-Euler path converges on the
+studio's."""
 
 from __future__ import annotations
 
+import functools
+import importlib
+import importlib.machinery
+import importlib.util
 import math
+import sys
+from pathlib import Path
+from types import ModuleType
 
 import numpy as np
 import pytest
@@ -109,20 +117,99 @@ def test_dynamics_is_one_forward_euler_step_as_in_python_vehicle_simulator(vehic
     )
 
 
-def test_python_vehicle_simulators_own_loop_follows_the_studio_on_a_stable_run() -> None:
-    # PVS steps nu with forward Euler and then eta with the new nu. On the torpedo (no spin-up, no Munk
-    # divergence in 10 s) that stays within 1 % of the studio's RK4 path at PVS's dt; on open-loop unstable
-    # runs forward Euler's error grows with the instability (PHYSICS_NOTES), so only RK4 is compared there.
-    analysis = case_analysis("torpedo-auv")
+@functools.cache
+def _pvs_main_loop() -> ModuleType:
+    """Import PythonVehicleSimulator's ``lib/mainLoop.py``, vendored unchanged in tests/vendor/pvs (its
+    README says from where), as the package ``pvs_lib`` so that its ``from .gnc import attitudeEuler``
+    finds the vendored ``gnc.py`` beside it."""
+    spec = importlib.machinery.ModuleSpec("pvs_lib", None, is_package=True)
+    spec.submodule_search_locations = [str(Path(__file__).resolve().parent / "vendor" / "pvs" / "lib")]
+    sys.modules.setdefault("pvs_lib", importlib.util.module_from_spec(spec))
+    return importlib.import_module("pvs_lib.mainLoop")
+
+
+def _exported_class(analysis):
     namespace: dict = {}
-    exec(compile(export_files(analysis, "fossen").main, "torpedo_auv.py", "exec"), namespace)
-    v = namespace[class_name(analysis.design.name)]()
-    result = simulate(analysis, duration_s=DURATION_S, dt=DT, wrench=constant_wrench(analysis))
+    exec(compile(export_files(analysis, "fossen").main, "vehicle.py", "exec"), namespace)
+    return namespace[class_name(analysis.design.name)]
+
+
+PVS_DURATION_S = 3.0
+
+
+def _pvs_against_studio(analysis, h: float) -> tuple[float, float, float, float, float]:
+    """Run PVS's loop on the exported class at steps h and h/2 against the studio's run at h/2; return
+    (error at h, error at h/2, error of the Richardson extrapolation, path length, seconds compared)."""
+    pvs = _pvs_main_loop()
+    cls = _exported_class(analysis)
+    at_rest = SimModel.from_analysis(analysis).without(inflow=True)
+    result = simulate(
+        analysis, duration_s=PVS_DURATION_S, dt=h / 2, wrench=constant_wrench(analysis), model=at_rest
+    )
     cmd = result.thrust_command_n[0]
-    eta, nu, u = np.zeros(6), np.zeros(6), np.zeros(len(cmd))
-    for _ in range(round(DURATION_S / DT)):
-        nu, u = v.dynamics(eta, nu, u, cmd, DT)
-        eta = eta + DT * v.eta_dot(eta, nu)
-    travelled = float(np.linalg.norm(result.position_m[-1] - result.position_m[0]))
-    assert float(np.linalg.norm(eta[0:3] - result.position_m[-1])) <= 0.01 * travelled
-    assert math.isfinite(travelled) and travelled > 1.0
+    np.testing.assert_array_equal(
+        result.thrust_command_n, np.broadcast_to(cmd, result.thrust_command_n.shape)
+    )
+    # Euler angles are singular at 90° of pitch: compare while the studio's run stays below 85°.
+    pitch = np.abs(result.attitude_rpy_rad[:, 1])
+    fine = round(PVS_DURATION_S / (h / 2))
+    if (pitch > np.radians(85.0)).any():
+        fine = (int(np.argmax(pitch > np.radians(85.0))) - 1) // 2 * 2
+    runs = []
+    n = len(cmd)
+    for steps, dt in ((fine // 2, h), (fine, h / 2)):
+        sim_time, sim_data = pvs.simulate(steps, dt, cls("stepInput", u_control=cmd))
+        assert sim_data.shape == (steps + 1, 12 + 2 * n) and sim_time.shape == (steps + 1, 1)
+        np.testing.assert_array_equal(sim_data[:, 12 : 12 + n], np.broadcast_to(cmd, (steps + 1, n)))
+        runs.append(sim_data[:: steps // (fine // 2), 0:3])
+    reference = result.position_m[: fine + 1 : 2]
+    coarse, half = (float(np.linalg.norm(r - reference, axis=1).max()) for r in runs)
+    extrapolated = float(np.linalg.norm(2 * runs[1] - runs[0] - reference, axis=1).max())
+    travelled = float(np.linalg.norm(reference - reference[0], axis=1).max())
+    return coarse, half, extrapolated, travelled, fine * h / 2
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_python_vehicle_simulators_own_loop_runs_the_class_and_converges_to_the_studio(case: str) -> None:
+    # PVS's mainLoop.simulate, unchanged, on the exported class held at the studio's thrust command. Its
+    # loop is forward Euler (nu, then eta with the new nu), first order in the step, where the studio runs
+    # RK4 on a quaternion: so its path converges on the studio's, the error halving with the step, and
+    # the Richardson extrapolation 2·x(h/2) − x(h) of two PVS runs lands on the studio's path. The step
+    # starts at 5 ms and is halved (at most three times) until the error does halve — a fast spin
+    # (simple-3-rov, about 8 rad/s) needs ~1 ms before forward Euler is in its asymptotic range.
+    analysis = case_analysis(case)
+    for h in (0.005, 0.0025, 0.00125, 0.000625):
+        coarse, half, extrapolated, travelled, seconds = _pvs_against_studio(analysis, h)
+        if 0.4 <= half / coarse <= 0.6:
+            break
+    else:
+        pytest.fail(f"PVS's error does not halve with the step down to 0.3 ms: {coarse:.3g} -> {half:.3g} m")
+    assert seconds >= 0.9 and travelled > 0.3
+    # Measured: 0.0-1.3 mm (0.00-0.05 % of the path) at 5 ms on every case but simple-3-rov, 9 mm (0.8 %)
+    # at 1.25 ms there.
+    assert extrapolated <= 0.01 * travelled, (h, extrapolated, travelled)
+
+
+def test_python_vehicle_simulators_vehicle_report_reads_the_class(capsys) -> None:
+    analysis = case_analysis("torpedo-auv")
+    vehicle = _exported_class(analysis)("stepInput", u_control=np.full(len(analysis.design.thrusters), 1.5))
+    _pvs_main_loop().printVehicleinfo(vehicle, 0.02, 500)
+    out = capsys.readouterr().out
+    assert analysis.design.name in out and f"Length: {vehicle.L} m" in out
+    assert (
+        "Step input: thrusters held at u_control = [1.5, 1.5" in out and "Simulation time: 10 seconds" in out
+    )
+    assert abs(vehicle.L - float(analysis.hull.extents_m[0])) < 1e-12
+
+
+def test_the_class_refuses_a_control_mode_or_command_it_cannot_hold() -> None:
+    cls = _exported_class(case_analysis("torpedo-auv"))
+    with pytest.raises(ValueError, match=r"^controlSystem must be 'stepInput'.*got 'DPcontrol'"):
+        cls("DPcontrol")
+    with pytest.raises(ValueError, match=r"^u_control must be 5 finite thrusts in N"):
+        cls("stepInput", u_control=[1.0, 2.0])
+    with pytest.raises(ValueError, match=r"^u_control must be 5 finite thrusts in N"):
+        cls("stepInput", u_control=[1.0, 2.0, float("nan"), 0.0, 0.0])
+    held = cls()
+    np.testing.assert_array_equal(held.stepInput(3.0), np.zeros(5))
+    assert held.controlMode == "stepInput" and held.dimU == 5

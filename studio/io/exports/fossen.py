@@ -1,13 +1,19 @@
-"""``fossen``: the vehicle as a PythonVehicleSimulator-style class (one Python file, numpy only).
+"""``fossen``: the vehicle as a PythonVehicleSimulator class (one Python file, numpy only).
 
-PythonVehicleSimulator (Fossen's Python toolbox) drives a vehicle object through
-``nu, u_actual = vehicle.dynamics(eta, nu, u_actual, u_control, sampleTime)`` and then moves
-``eta = attitudeEuler(eta, nu, sampleTime)``; a vehicle carries ``nu``, ``u_actual``, ``controls``
-(one label per actuator) and ``dimU``. The written class keeps that contract (its ``dynamics`` takes one
-forward-Euler step, as PVS's vehicles do) and adds ``derivatives`` (ν̇ and the thrusters' u̇) and
-``eta_dot`` so that any integrator can run it. Its numbers are the studio's: M_RB and M_A about the
+PythonVehicleSimulator (Fossen's Python toolbox, ``cybergalactic/PythonVehicleSimulator``) runs a vehicle
+in ``lib/mainLoop.py``'s ``simulate(N, sampleTime, vehicle)``: it starts from ``vehicle.nu`` and
+``vehicle.u_actual``, sizes its log from ``vehicle.dimU``, picks the control law by
+``vehicle.controlMode`` (``'stepInput'`` calls ``vehicle.stepInput(t)``; an unknown mode leaves
+``u_control`` unset and the loop fails), then steps
+``nu, u_actual = vehicle.dynamics(eta, nu, u_actual, u_control, sampleTime)`` and
+``eta = attitudeEuler(eta, nu, sampleTime)``; ``printVehicleinfo`` beside it reads ``name``, ``L`` and
+``controlDescription``. The written class has all of these: its control mode ``stepInput`` holds the
+thrusters at the command given to its constructor (``u_control``, N per thruster; zero by default), stated
+in ``controlDescription``; its ``dynamics`` takes one forward-Euler step, as PVS's vehicles do; and it adds
+``derivatives`` (ν̇ and the thrusters' u̇) and ``eta_dot`` so that any integrator can run it. Its numbers are the studio's: M_RB and M_A about the
 body origin, linear and quadratic damping at the hull's drag centres, W and B at the CG and CB, the
-allocation matrix B (τ = B·u), the thrust limits, each thruster's first-order lag and the lift table.
+allocation matrix B (τ = B·u), the thrust limits (``limits``: the analysis's by default, jet shares
+included), each thruster's first-order lag and the lift table.
 Frames are Fossen's, the studio's own: NED earth, FRD body; η = [x y z φ θ ψ] (zyx Euler angles).
 """
 
@@ -19,6 +25,7 @@ import numpy as np
 
 from studio.io.exports.bundle import file_stem
 from studio.io.exports.frames import clean
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.vehicle.analysis import Analysis
 
 __all__ = ["class_name", "fossen_module", "module_name"]
@@ -51,12 +58,15 @@ def _array(values: object) -> str:
 
 _TEMPLATE = '''"""{name}: a 6-DoF vehicle model written by AUV Studio, in PythonVehicleSimulator's style.
 
-Usage (PythonVehicleSimulator's loop, forward Euler at sampleTime):
+Usage, in PythonVehicleSimulator's own loop (lib/mainLoop.py; forward Euler at sampleTime):
+    from python_vehicle_simulator.lib import simulate
     from {module} import {cls}
-    vehicle = {cls}()
-    nu, u_actual = vehicle.dynamics(eta, nu, u_actual, u_control, sampleTime)
-    eta = eta + sampleTime * vehicle.eta_dot(eta, nu)      # what attitudeEuler does
-or any integrator on (eta, nu, u_actual) with vehicle.eta_dot and vehicle.derivatives.
+    vehicle = {cls}("stepInput", u_control=[...])   # thrust held on each thruster, N ({n} values)
+    simTime, simData = simulate(N, sampleTime, vehicle)
+or step it yourself (nu, u_actual = vehicle.dynamics(eta, nu, u_actual, u_control, sampleTime)), or run
+any integrator on (eta, nu, u_actual) with vehicle.eta_dot and vehicle.derivatives.
+Thrusters, in the order of u: {thruster_list}.
+{limits_note}.
 
 Frames: NED earth, FRD body (x forward, y starboard, z down), origin {origin!r}.
 eta = [x y z (m), phi theta psi (rad, zyx)], nu = [u v w (m/s), p q r (rad/s)], SI units throughout.
@@ -99,10 +109,21 @@ def rotation(phi, theta, psi):
 class {cls}:
     """{description}"""
 
-    def __init__(self):
+    def __init__(self, controlSystem="stepInput", u_control=None):
+        if controlSystem != "stepInput":
+            raise ValueError(f"controlSystem must be 'stepInput' (hold the thrusters at u_control), got {{controlSystem!r}}")
+        u_hold = np.zeros({n}) if u_control is None else np.array(u_control, dtype=float).reshape(-1)
+        if u_hold.shape != ({n},) or not np.all(np.isfinite(u_hold)):
+            raise ValueError(f"u_control must be {n} finite thrusts in N, one per thruster, got {{u_control!r}}")
         self.name = {name!r}
+        self.L = {length!r}  # length of the hull along body x (m)
         self.controls = {controls!r}
         self.dimU = {n}
+        self.controlMode = controlSystem
+        self.u_hold = u_hold  # the thrust command stepInput holds (N), before the limits saturate it
+        self.controlDescription = "Step input: thrusters held at u_control = " + np.array2string(
+            u_hold, precision=4, separator=", "
+        ) + " N"
         self.nu = np.zeros(6)
         self.u_actual = np.zeros({n})
         # Rigid-body and added mass about the body origin (kg, kg m, kg m^2).
@@ -190,12 +211,18 @@ class {cls}:
         """One forward-Euler step of nu and u_actual (PythonVehicleSimulator's contract)."""
         nu_dot, u_dot = self.derivatives(eta, nu, u_actual, u_control)
         return nu + sampleTime * nu_dot, u_actual + sampleTime * u_dot
+
+    def stepInput(self, t):
+        """The command of control mode 'stepInput': u_control from the constructor, held for all t (N)."""
+        return self.u_hold.copy()
 '''
 
 
-def fossen_module(analysis: Analysis) -> bytes:
-    """Return the Python source of the vehicle class (see the module docstring)."""
+def fossen_module(analysis: Analysis, *, limits: ExportLimits | None = None) -> bytes:
+    """Return the Python source of the vehicle class (see the module docstring); ``u_max``/``u_min`` are
+    ``limits`` (default: the analysis's, ``export_limits``)."""
     design = analysis.design
+    lim = limits if limits is not None else export_limits(analysis)
     table = analysis.lift_drag
     ref_area = table.reference_area_m2 or analysis.hull.reference_area_m2
     hs = analysis.hydrostatics
@@ -206,6 +233,9 @@ def fossen_module(analysis: Analysis) -> bytes:
         origin=design.body_origin,
         description=(design.description or design.name).replace('"""', "'''"),
         controls=[f"{t.name} thrust (N)" for t in design.thrusters],
+        thruster_list=", ".join(f"{i}: {t.name}" for i, t in enumerate(design.thrusters)),
+        limits_note=lim.note()[:1].upper() + lim.note()[1:],
+        length=clean(float(analysis.hull.extents_m[0])),
         n=len(design.thrusters),
         mrb=_array(analysis.mass.rigid_body_mass_matrix),
         ma=_array(analysis.added_mass),
@@ -217,8 +247,8 @@ def fossen_module(analysis: Analysis) -> bytes:
         r_g=_array(analysis.mass.centre_of_gravity_m),
         r_b=_array(analysis.centre_of_buoyancy_m),
         alloc=_array(analysis.allocation_matrix),
-        u_max=_array(analysis.thrust_max_n),
-        u_min=_array(analysis.thrust_min_n),
+        u_max=_array(lim.forward_n),
+        u_min=_array(-np.asarray(lim.reverse_n)),
         t_n=_array([t.time_constant_s for t in design.thrusters]),
         current=_array(design.water.current_ned_m_s),
         half_rho_a=clean(0.5 * design.water.density_kg_m3 * ref_area if analysis.lift_drag_given else 0.0),
