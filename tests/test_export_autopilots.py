@@ -20,7 +20,7 @@ from studio.io.exports import SUB_FRAME_VECTORED, ardusub_factors, export_design
 from studio.io.exports.frames import WRENCH_FRD_TO_FLU
 from studio.io.exports.limits import export_limits
 from studio.io.exports.px4 import PX4_MAX_ROTORS
-from studio.io.presets import load_preset, preset_path
+from studio.io.presets import load_preset, preset_names
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.catalog import CATALOG, KGF_N
 from studio.vehicle.design import Thruster
@@ -280,18 +280,102 @@ def test_uuv_thruster_manager_config_matches_its_tam_and_curves(case: str) -> No
 _MOTOR_LINE = re.compile(r"add_motor_raw_6dof\(AP_MOTORS_MOT_(\d+),((?:\s*-?\d+\.\d+f,){6})\s*(\d+)\);")
 
 
-def test_the_shipped_vectored_6_preset_is_ardusubs_sub_frame_vectored() -> None:
-    # Export the preset file as shipped, parse the C++ as the firmware's table, compare digit for digit.
-    text = export_design(analyze(load_preset("vectored-6-rov")), "ardusub").decode()
-    rows = {
+# ArduSub's built-in frame tables, transcribed from ArduPilot/ardupilot libraries/AP_Motors/AP_Motors6DOF.cpp,
+# AP_Motors6DOF::setup_motors(), at commit adc9ca3c9606fe901017f1195ca159c8655f8141: per motor (1, 2, …)
+# the factors roll, pitch, yaw, throttle, forward, lateral of its add_motor_raw_6dof line.
+ARDUSUB_FRAMES: dict[str, tuple[tuple[float, ...], ...]] = {
+    "SUB_FRAME_VECTORED": (
+        (0, 0, 1, 0, -1, 1),
+        (0, 0, -1, 0, -1, -1),
+        (0, 0, -1, 0, 1, 1),
+        (0, 0, 1, 0, 1, -1),
+        (1, 0, 0, -1, 0, 0),
+        (-1, 0, 0, -1, 0, 0),
+    ),
+    "SUB_FRAME_VECTORED_6DOF": (
+        (0, 0, 1, 0, -1, 1),
+        (0, 0, -1, 0, -1, -1),
+        (0, 0, -1, 0, 1, 1),
+        (0, 0, 1, 0, 1, -1),
+        (1, -1, 0, -1, 0, 0),
+        (-1, -1, 0, -1, 0, 0),
+        (1, 1, 0, -1, 0, 0),
+        (-1, 1, 0, -1, 0, 0),
+    ),
+    # SUB_FRAME_SIMPLEROV_3/4/5 (and SUB_FRAME_CUSTOM, which falls through) share the default table of five
+    # motors; a SimpleROV-3 wires the first three.
+    "SUB_FRAME_SIMPLEROV": (
+        (0, 0, -1, 0, 1, 0),
+        (0, 0, 1, 0, 1, 0),
+        (0, 0, 0, -1, 0, 0),
+        (0, 0, 0, -1, 0, 0),
+        (0, 0, 0, 0, 0, 1),
+    ),
+}
+#: Each shipped ROV preset (name ending in -rov) and the ArduSub frame whose table it is meant to be.
+ROV_FRAMES = {
+    "simple-3-rov": "SUB_FRAME_SIMPLEROV",
+    "vectored-6-rov": "SUB_FRAME_VECTORED",
+    "vectored-8-heavy-rov": "SUB_FRAME_VECTORED_6DOF",
+}
+
+
+def _snippet_rows(text: str) -> dict[int, list[float]]:
+    return {
         int(m[1]): [float(v.strip().rstrip("f")) for v in m[2].split(",") if v.strip()]
         for m in _MOTOR_LINE.finditer(text)
     }
-    assert sorted(rows) == [1, 2, 3, 4, 5, 6]
-    np.testing.assert_array_equal([rows[k] for k in range(1, 7)], np.array(SUB_FRAME_VECTORED))
+
+
+def test_every_rov_preset_names_its_ardusub_frame() -> None:
+    assert sorted(ROV_FRAMES) == sorted(p for p in preset_names() if p.endswith("-rov"))
+    # The studio's own copy of the BlueROV2 table is the one transcribed here.
+    assert (
+        np.array(SUB_FRAME_VECTORED).tolist()
+        == np.array(ARDUSUB_FRAMES["SUB_FRAME_VECTORED"], float).tolist()
+    )
+
+
+@pytest.mark.parametrize(
+    "preset",
+    [
+        pytest.param(
+            p,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="presets/vectored-8-heavy-rov.yaml: its front pair pushes forward-inwards where "
+                "ArduSub's motors 1 and 2 push aft-outwards (directions to negate: h-front-starboard "
+                "[-0.7071, 0.7071, 0], h-front-port [-0.7071, -0.7071, 0], as vectored-6-rov); presets "
+                "are edited on another branch",
+            ),
+        )
+        if p == "vectored-8-heavy-rov"
+        else p
+        for p in ROV_FRAMES
+    ],
+)
+def test_each_rov_preset_is_its_ardusub_frame_exactly(preset: str) -> None:
+    # Export the preset file as shipped, parse the C++ as the firmware's table, compare digit for digit.
+    text = export_design(analyze(load_preset(preset)), "ardusub").decode()
+    rows = _snippet_rows(text)
+    table = ARDUSUB_FRAMES[ROV_FRAMES[preset]]
+    assert sorted(rows) == list(range(1, len(rows) + 1)) and len(rows) <= len(table)
+    np.testing.assert_array_equal([rows[k] for k in sorted(rows)], np.array(table[: len(rows)], dtype=float))
     assert "Mixer decoupled for symmetric thrust: yes" in text
-    # The preset says so in its sources.
-    assert "SUB_FRAME_VECTORED" in preset_path("vectored-6-rov").read_text(encoding="utf-8")
+
+
+def test_vectored_8_with_its_front_pair_pushing_aft_is_sub_frame_vectored_6dof_exactly() -> None:
+    # What the shipped preset lacks (the xfail above): ArduSub's motors 1 and 2 (front starboard, front
+    # port) push aft and outwards. With those two directions negated the export is the firmware's table.
+    design = load_preset("vectored-8-heavy-rov")
+    thrusters = list(design.thrusters)
+    for k in (0, 1):
+        thrusters[k] = dataclasses.replace(thrusters[k], direction=tuple(-v for v in thrusters[k].direction))
+    text = export_design(analyze(dataclasses.replace(design, thrusters=tuple(thrusters))), "ardusub").decode()
+    rows = _snippet_rows(text)
+    np.testing.assert_array_equal(
+        [rows[k] for k in range(1, 9)], np.array(ARDUSUB_FRAMES["SUB_FRAME_VECTORED_6DOF"], dtype=float)
+    )
 
 
 def test_ardusub_reports_the_leakage_of_asymmetric_thrust_next_to_decoupled() -> None:
