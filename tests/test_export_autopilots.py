@@ -428,3 +428,27 @@ def test_every_case_exports_to_every_format(case: str) -> None:
     for fmt in EXPORT_FORMATS:
         files = export_files(analysis, fmt)
         assert files.files and all(data for _, data in files.files)
+
+
+def test_ros2_thrusters_without_a_curve_get_a_linear_esc_saying_so() -> None:
+    # A design whose thrusters name no catalog model has no curve: a linear ESC, 1500 µs ± 400 µs at the
+    # stronger direction's full thrust, the same µs per N both ways; it still meets the schema.
+    design = load_preset("vectored-6-rov")
+    bare = dataclasses.replace(
+        design,
+        thrusters=tuple(dataclasses.replace(t, model=None, max_reverse_n=20.0) for t in design.thrusters),
+    )
+    analysis = analyze(bare)
+    text = export_design(analysis, "ros2").decode()
+    doc = yaml.safe_load(text)
+    assert text.count("no curve in the design: a linear ESC assumed, 1500 us +/- 400 us at") == len(
+        bare.thrusters
+    )
+    schema = _schema("polynomial_thrust_curve_controller")
+    for i in range(len(bare.thrusters)):
+        params = doc[f"thruster_{i}_controller"]["ros__parameters"]
+        _check_against_schema(params, schema)
+        full = max(params["max_thrust"], -params["min_thrust"])
+        wanted = np.linspace(params["min_thrust"], params["max_thrust"], 1001)
+        np.testing.assert_array_equal(_pwm(params, wanted), np.round(1500.0 + 400.0 * wanted / full))
+        assert _pwm(params, np.array([0.0]))[0] == 1500.0

@@ -17,8 +17,8 @@ origin. The limits are the export's (``limits``: the analysis's by default, jet 
 polynomial maps that thrust — the force the vehicle gets — to the ESC command: F / share is what the
 thruster itself must make, read off the studio's curve at the voltage it runs at
 (``studio.vehicle.performance.thruster_curves``), so full throttle lands on ``max_thrust`` whatever the jet
-keeps. A thruster with no curve (no catalog model) is taken as a linear ESC, 1100–1900 µs for full reverse
-to full forward about 1500 µs, and the file says so.
+keeps. A thruster with no curve (no catalog model) is taken as a linear ESC — 1500 µs ± 400 µs at the full
+thrust of its stronger direction, the same µs per N both ways — and the file says so.
 """
 
 from __future__ import annotations
@@ -52,9 +52,9 @@ TAM_ROWS = ("x", "y", "z", "rx", "ry", "rz")
 #: gain little on the T200 and T100 curves: their largest error, about 4–6 % of full thrust, sits at low
 #: thrust by the dead band, where the curve turns sharply).
 MAX_THRUST_CURVE_DEGREE = 8
-#: (full reverse, neutral, full forward) command in µs assumed for a thruster without a curve.
+#: (full reverse, neutral, full forward) command in µs assumed for a thruster without a curve, whose
+#: full command is the full thrust of its stronger direction.
 LINEAR_ESC_US = (1100.0, 1500.0, 1900.0)
-_LINEAR_SAMPLES = 41
 
 
 @dataclass(frozen=True)
@@ -76,13 +76,33 @@ class ThrustCurveFit:
     source: str
 
 
-def _linear_esc(forward_n: float, reverse_n: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Samples (thrust N, command µs) of a linear ESC and its table (command, thrust) for the error."""
-    lo, mid, hi = LINEAR_ESC_US
-    cmd = np.linspace(lo, hi, _LINEAR_SAMPLES)
-    thrust = np.where(cmd >= mid, (cmd - mid) / (hi - mid) * forward_n, (cmd - mid) / (mid - lo) * reverse_n)
-    keep = thrust != 0.0
-    return thrust[keep], cmd[keep], cmd, thrust
+def _rises(poly: Polynomial, lo: float, hi: float) -> bool:
+    """Whether ``poly`` rises strictly on [lo, hi]: positive slope at lo and no real root of its slope
+    inside (so none between samples is missed)."""
+    slope = poly.deriv()
+    if slope(lo) <= 0.0:
+        return False
+    roots = slope.roots()
+    real = roots[np.abs(roots.imag) <= 1e-9 * max(1.0, abs(hi - lo))].real
+    return not np.any((real > lo) & (real < hi))
+
+
+def _through_ends(
+    thrust: np.ndarray, cmd: np.ndarray, neutral: float, table_cmd: np.ndarray, table_thrust: np.ndarray
+) -> tuple[float, Polynomial]:
+    """The polynomial through (full reverse, its command), (0, neutral), (full forward, its command), and
+    its thrust error over the points: the fit of last resort."""
+    ends = sorted(
+        {
+            (float(thrust.min()), float(cmd[np.argmin(thrust)])),
+            (0.0, neutral),
+            (float(thrust.max()), float(cmd[np.argmax(thrust)])),
+        }
+    )
+    x = np.array([e[0] for e in ends])
+    y = np.array([e[1] for e in ends])
+    poly = Polynomial.fit(x, y, len(ends) - 1).convert()
+    return float(np.abs(np.interp(np.round(poly(thrust)), table_cmd, table_thrust) - thrust).max()), poly
 
 
 def thrust_curve_fit(
@@ -94,37 +114,39 @@ def thrust_curve_fit(
     band) with thrust times the share its jet keeps; the fit is least squares weighted by the curve's
     slope dF/dPWM, so a residual counts as the thrust it costs; of the degrees up to
     ``MAX_THRUST_CURVE_DEGREE`` whose command rises over the whole range, the one with the smallest thrust
-    error is kept. Without a curve, a linear ESC (``LINEAR_ESC_US``) from −``reverse_n`` to +``forward_n``.
+    error is kept. Without a curve, a linear ESC (``LINEAR_ESC_US``): 1500 µs ± 400 µs at the larger of
+    ``forward_n`` and ``reverse_n``, exact as a line.
     """
     if curve is None:
-        thrust, cmd, table_cmd, table_thrust = _linear_esc(forward_n, reverse_n)
-        neutral = LINEAR_ESC_US[1]
-        dead_band = (round(neutral) - 1, round(neutral) + 1)  # no dead band: only neutral itself
+        # No curve: a linear ESC, the same µs per N both ways, full command at the stronger direction's
+        # limit — one line, which the polynomial is exactly.
+        full = max(forward_n, reverse_n)
+        _, mid, hi = LINEAR_ESC_US
+        gain = (hi - mid) / full if full > 0.0 else 0.0
         source = (
-            f"no curve in the design: a linear ESC assumed, {LINEAR_ESC_US[0]:g}-{LINEAR_ESC_US[2]:g} us "
-            f"for -{reverse_n:.4g}..+{forward_n:.4g} N about {neutral:g} us"
+            f"no curve in the design: a linear ESC assumed, {mid:g} us +/- {hi - mid:g} us at "
+            f"{full:.4g} N ({gain:.4g} us per N both ways), no dead band"
         )
-    else:
-        f_rev = -np.asarray(curve.reverse_thrust_n[1:])[::-1] * reverse_share
-        c_rev = np.asarray(curve.reverse_command_us[1:])[::-1]
-        f_fwd = np.asarray(curve.forward_thrust_n[1:]) * forward_share
-        c_fwd = np.asarray(curve.forward_command_us[1:])
-        keep_rev, keep_fwd = (reverse_share > 0.0), (forward_share > 0.0)
-        thrust = np.concatenate([f_rev if keep_rev else [], f_fwd if keep_fwd else []])
-        cmd = np.concatenate([c_rev if keep_rev else [], c_fwd if keep_fwd else []])
-        table_cmd = np.asarray(curve.command_us)
-        table_thrust = np.asarray(curve.thrust_n)
-        table_thrust = np.where(
-            table_thrust >= 0.0, table_thrust * forward_share, table_thrust * reverse_share
+        return ThrustCurveFit(
+            (clean(mid), clean(gain)), 0.0, 0.0, 2, (round(mid), round(mid)), round(mid), source
         )
-        neutral = curve.neutral_us
-        dead_band = (round(curve.dead_band_us[0]), round(curve.dead_band_us[1]))
-        source = f"the studio's curve at {curve.voltage_v:.4g} V"
+    f_rev = -np.asarray(curve.reverse_thrust_n[1:])[::-1] * reverse_share
+    c_rev = np.asarray(curve.reverse_command_us[1:])[::-1]
+    f_fwd = np.asarray(curve.forward_thrust_n[1:]) * forward_share
+    c_fwd = np.asarray(curve.forward_command_us[1:])
+    keep_rev, keep_fwd = (reverse_share > 0.0), (forward_share > 0.0)
+    thrust = np.concatenate([f_rev if keep_rev else [], f_fwd if keep_fwd else []])
+    cmd = np.concatenate([c_rev if keep_rev else [], c_fwd if keep_fwd else []])
+    table_cmd = np.asarray(curve.command_us)
+    table_thrust = np.asarray(curve.thrust_n)
+    table_thrust = np.where(table_thrust >= 0.0, table_thrust * forward_share, table_thrust * reverse_share)
+    neutral = curve.neutral_us
+    dead_band = (round(curve.dead_band_us[0]), round(curve.dead_band_us[1]))
+    source = f"the studio's curve at {curve.voltage_v:.4g} V"
     if thrust.size == 0:
         return ThrustCurveFit((clean(neutral),), 0.0, 0.0, 0, dead_band, round(neutral), source)
     slope = np.abs(np.gradient(thrust, cmd)) if thrust.size > 1 else np.ones(1)
     weights = np.maximum(slope, 1e-9 * float(slope.max()) + 1e-300)
-    grid = np.linspace(float(thrust.min()), float(thrust.max()), 512)
     best: tuple[float, Polynomial] | None = None
     # Zero thrust is anchored at neutral (weighted as the steepest point), so that no thrust asked is no
     # thrust made: the controller sends neutral for a PWM strictly inside the dead band.
@@ -135,24 +157,14 @@ def thrust_curve_fit(
         poly = Polynomial.fit(fit_f, fit_c, degree, w=fit_w).convert()
         # The command must rise with the thrust over the whole range, or a thrust near a limit would be
         # sent as a smaller one (a fit that bends back at full throttle); and zero must be neutral.
-        rises = degree == 1 or bool(np.all(poly.deriv()(grid) > 0.0))
+        rises = _rises(poly, float(thrust.min()), float(thrust.max()))
         if not rises or not dead_band[0] < round(float(poly(0.0))) < dead_band[1]:
             continue
         error = float(np.abs(np.interp(np.round(poly(thrust)), table_cmd, table_thrust) - thrust).max())
         if best is None or error < best[0]:
             best = (error, poly)
     if best is None:
-        # No polynomial up to the highest degree rises and meets neutral at zero (a branch so cut by its
-        # jet that it is all dead band): the line through full reverse, neutral and full forward.
-        poly = Polynomial.fit(
-            np.array([float(thrust.min()), 0.0, float(thrust.max())]),
-            np.array([float(cmd[np.argmin(thrust)]), neutral, float(cmd[np.argmax(thrust)])]),
-            1,
-        ).convert()
-        best = (
-            float(np.abs(np.interp(np.round(poly(thrust)), table_cmd, table_thrust) - thrust).max()),
-            poly,
-        )
+        best = _through_ends(thrust, cmd, neutral, table_cmd, table_thrust)
     error, poly = best
     return ThrustCurveFit(
         coefficients=tuple(clean(float(c)) for c in poly.coef),
