@@ -3,6 +3,8 @@ and controller configurations, and the assembled vehicle as a mesh — one modul
 
 ``export_design(analysis, fmt)`` returns a download's bytes for one of ``EXPORT_FORMATS``,
 ``export_files`` the format's files, ``export_file_name`` the download's name (see ``registry``).
+The formats in ``LIMIT_FORMATS`` write the analysis's thrust limits (``export_limits``: jet shares
+included), or the catalog's bollard ones with ``bollard_limits=True``.
 Every module states its consumer, frame and units; docs/exports.md says more. The studio's body frame is
 FRD (x forward, y starboard, z down); ROS, Gazebo and MuJoCo models are written in FLU (``frames``).
 """
@@ -23,6 +25,7 @@ from studio.io.exports.bundle import ExportFiles, file_stem, zip_bytes
 from studio.io.exports.design_file import DERIVED_KEYS, design_yaml
 from studio.io.exports.fossen import fossen_module
 from studio.io.exports.frames import FRD_TO_FLU, FRD_TO_GLTF, WRENCH_FRD_TO_FLU
+from studio.io.exports.limits import ExportLimits, export_limits
 from studio.io.exports.meshes import (
     THRUSTER_BODY_DIAMETER_M,
     THRUSTER_BODY_LENGTH_M,
@@ -40,6 +43,7 @@ from studio.io.exports.registry import (
     EXPORT_FORMATS,
     EXPORT_SUFFIXES,
     FORMATS,
+    LIMIT_FORMATS,
     ExportFormat,
     export_design,
     export_file_name,
@@ -59,6 +63,7 @@ __all__ = [
     "FORMATS",
     "FRD_TO_FLU",
     "FRD_TO_GLTF",
+    "LIMIT_FORMATS",
     "SUB_FRAME_VECTORED",
     "THRUSTER_BODY_DIAMETER_M",
     "THRUSTER_BODY_LENGTH_M",
@@ -67,6 +72,7 @@ __all__ = [
     "ArduSubFactors",
     "ExportFiles",
     "ExportFormat",
+    "ExportLimits",
     "allocation_csv",
     "ardusub_factors",
     "ardusub_json",
@@ -76,6 +82,7 @@ __all__ = [
     "export_design",
     "export_file_name",
     "export_files",
+    "export_limits",
     "file_stem",
     "fossen_module",
     "mesh_volumes",
