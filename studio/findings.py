@@ -48,6 +48,8 @@ FindingCode = Literal[
     "departure-static",
     "departure-authority",
     "open-loop-unstable",
+    "plane-not-held",
+    "plane-mode-unreached",
     "power-beyond-full-throttle",
 ]
 CODES: tuple[str, ...] = get_args(FindingCode)

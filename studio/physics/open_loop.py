@@ -22,6 +22,11 @@ the two to each other). A plane is stable when its characteristic polynomial is 
 cubic s³ + a₂s² + a₁s + a₀ all aᵢ > 0 and a₂a₁ > a₀; for the quadratic both coefficients > 0.
 Everything is vectorised over speeds, so the speed where a plane turns unstable is found on a grid and
 refined, in well under a millisecond.
+
+A plane with nothing damping or restoring one of its modes (no rotational damping, BG = 0, a sphere's
+yaw) has an eigenvalue on the imaginary axis: it is neither stable nor unstable but neutral, and is
+called so (``mode_verdict``) when its slowest mode would change by less than a factor of two within
+``NEUTRAL_HORIZON_S``, longer than any run the simulator makes.
 """
 
 from __future__ import annotations
@@ -33,11 +38,16 @@ from typing import Literal
 import numpy as np
 
 __all__ = [
+    "NEUTRAL_HORIZON_S",
+    "NEUTRAL_RATE_1_S",
     "PLANES",
     "LinearPlanes",
     "Plane",
     "PlaneReport",
+    "Verdict",
     "hurwitz_margin",
+    "mode_verdict",
+    "neutral_mode_words",
     "plane_report",
 ]
 
@@ -47,6 +57,36 @@ PLANES: tuple[Plane, ...] = ("pitch", "yaw")
 MAX_SPEED_M_S = 20.0
 _GRID = 161
 _REFINE = 48
+#: A mode that would not double or halve within this long (s, about 2.3 days; the simulator's longest run
+#: is 2e5 s) is neutral: neither damped nor growing on any time the studio looks at.
+NEUTRAL_HORIZON_S = 2.0e5
+#: The growth (or decay) rate below which a mode is neutral, ln 2 / NEUTRAL_HORIZON_S (1/s).
+NEUTRAL_RATE_1_S = math.log(2.0) / NEUTRAL_HORIZON_S
+
+Verdict = Literal["stable", "neutral", "unstable"]
+
+
+def mode_verdict(eigenvalues: np.ndarray) -> Verdict:
+    """Return whether a plane with these eigenvalues (1/s) is ``stable`` (every mode decays faster than
+    NEUTRAL_RATE_1_S), ``unstable`` (a mode grows faster than that) or ``neutral`` (its slowest mode
+    neither grows nor decays: undamped, or with nothing restoring it)."""
+    worst = float(np.max(np.real(np.asarray(eigenvalues)), initial=-math.inf))
+    if worst > NEUTRAL_RATE_1_S:
+        return "unstable"
+    if worst < -NEUTRAL_RATE_1_S:
+        return "stable"
+    return "neutral"
+
+
+def neutral_mode_words(eigenvalues: np.ndarray) -> str:
+    """Return the words for a neutral plane's slowest mode (see ``mode_verdict``): an undamped oscillation
+    at its frequency and period, or a drift that nothing damps or restores."""
+    eig = np.asarray(eigenvalues)
+    slowest = eig[int(np.argmax(np.real(eig)))]
+    omega = abs(float(np.imag(slowest)))
+    if omega > NEUTRAL_RATE_1_S:
+        return f"an undamped oscillation at {omega:.3g} rad/s ({2.0 * math.pi / omega:.3g} s period)"
+    return "a drift that nothing damps or restores"
 
 
 def _skew(r: np.ndarray) -> np.ndarray:

@@ -41,6 +41,18 @@ moment outright fails at 1 m/s for the same reason. LQR on the lag-augmented pla
 thrusters' own state, which is what it takes, and stays stable at every speed on the grid; what remains
 is what no gain can buy — moment authority. At the speed where the thrusters cannot make the moment the
 loop asks for, the attitude departs, and the run says so (``studio.sim.departure``).
+
+Planes the LQR cannot fully reach. A plane none of whose thrusters makes its moment (B's row is zero: a
+single thruster in the plane z = 0 makes no roll or pitch moment) is not held: its gains and its
+feed-forward are zero, it runs open loop, and the run says so (``ControllerArrays.held``). Within a held
+plane a mode may still be out of the moment's reach — the through-water velocity at rest when nothing
+damps it (no linear heave damping: the paper's Eq. 11 model, quadratic drag only, whose slope is zero at
+rest; or a lift table, whose linearisation damps w with the surge drag, zero at rest without X_u), which
+makes the Riccati equation's Hamiltonian singular. The gains are then solved on the reachable
+(controllable) subspace, found by the orthonormal Krylov staircase of (A, B) (Kalman's decomposition),
+and act on it alone; the unreached modes keep their open-loop eigenvalues, the fastest-growing of which
+is kept per plane (``unreached_rate_1_s``) so a run can say when one grows (more than
+``studio.physics.open_loop.NEUTRAL_RATE_1_S``): that part no moment can hold.
 """
 
 from __future__ import annotations
@@ -51,7 +63,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from studio.physics.open_loop import LinearPlanes
+from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, LinearPlanes
 from studio.physics.quaternion import rotation_matrix_into
 from studio.sim.dynamics import restoring
 
@@ -63,7 +75,9 @@ __all__ = [
     "care",
     "control_wrench",
     "design_controller",
+    "reachable_basis",
     "scheduled_gains",
+    "stabilising_gains",
     "update_integral",
 ]
 
@@ -91,6 +105,10 @@ _FREE_WEIGHT = 1e-9
 HELD_ANGLE_RAD = math.radians(3.0)
 #: The rotation loops' natural frequency stays below this many radians per control step.
 MAX_BANDWIDTH_STEPS = 0.3
+#: A moment row of B (m: N·m per N of thrust) no larger than this is reached by no thruster.
+UNREACHED_LEVER_M = 1e-12
+#: The staircase's relative tolerance: a new Krylov direction this small against ‖A‖·‖v‖ reaches nothing.
+_REACH_TOLERANCE = 1e-9
 
 
 class ControllerArrays(NamedTuple):
@@ -113,6 +131,14 @@ class ControllerArrays(NamedTuple):
     """(S, 4) the same for yaw."""
     capacity_si: np.ndarray
     """(6,) the layout's largest pure force or moment per DoF, for the integral's clamp (N, N·m)."""
+    held: np.ndarray
+    """(3,) 1.0 where roll, pitch, yaw are held; 0.0 where no thruster makes that moment and the plane runs
+    open loop (no feedback, no feed-forward)."""
+    unreached_rate_1_s: np.ndarray
+    """(3,) per plane the largest real part (1/s) of a mode its moment cannot reach, over the speed grid
+    (−inf: every mode is reached; nan: the plane is not held)."""
+    unreached_speed_m_s: np.ndarray
+    """(3,) the grid speed through the water (m/s) where that mode is (nan where there is none)."""
 
 
 def care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
@@ -132,12 +158,100 @@ def care(a: np.ndarray, b: np.ndarray, q: np.ndarray, r: float) -> np.ndarray:
     return 0.5 * (x + np.swapaxes(x, 1, 2))
 
 
+def reachable_basis(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return an orthonormal basis (n, r) of the subspace of (A, b) that the input reaches.
+
+    The Krylov staircase (Kalman's controllability decomposition, orthonormalised as in Arnoldi's method,
+    Gram–Schmidt twice): v₁ = b/‖b‖, then A·v_k less its part in the span so far, until a new direction is
+    no larger than ``_REACH_TOLERANCE``·‖A‖·‖v_k‖ — the span is then A-invariant.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    n = a.shape[0]
+    scale = max(float(np.linalg.norm(a)), 1.0)
+    norm_b = float(np.linalg.norm(b))
+    if norm_b == 0.0:
+        return np.zeros((n, 0))
+    basis = [b / norm_b]
+    while len(basis) < n:
+        v = np.stack(basis, axis=1)
+        w = a @ basis[-1]
+        for _ in range(2):
+            w = w - v @ (v.T @ w)
+        size = float(np.linalg.norm(w))
+        if size <= _REACH_TOLERANCE * scale:
+            break
+        basis.append(w / size)
+    return np.stack(basis, axis=1)
+
+
+def _reachable_ranks(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Return (S,) the dimension of ``reachable_basis`` for stacks A (S, n, n), b (S, n): the same
+    staircase, run on the whole stack at once (most planes are reached in full and need nothing more)."""
+    s_count, n = b.shape
+    scale = np.maximum(np.linalg.norm(a, axis=(1, 2)), 1.0)
+    norm_b = np.linalg.norm(b, axis=1)
+    active = norm_b > 0.0
+    rank = active.astype(int)
+    v = np.zeros((s_count, n, n))
+    v[:, :, 0] = b / np.where(active, norm_b, 1.0)[:, None]
+    for j in range(1, n):
+        w = np.einsum("sij,sj->si", a, v[:, :, j - 1])
+        for _ in range(2):
+            w = w - np.einsum("sij,sj->si", v[:, :, :j], np.einsum("sij,si->sj", v[:, :, :j], w))
+        size = np.linalg.norm(w, axis=1)
+        active = active & (size > _REACH_TOLERANCE * scale)
+        v[active, :, j] = w[active] / size[active, None]
+        rank += active
+    return rank
+
+
+def stabilising_gains(a: np.ndarray, b: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return the LQR gains K (S, n) of u = −K·x for the stacks A (S, n, n), b (S, n), the weight Q (n, n)
+    and R = 1, and per stack the largest real part (1/s) of a mode b cannot reach (−inf: none).
+
+    Where b reaches every state, or every mode it does not reach decays (faster than
+    ``NEUTRAL_RATE_1_S``: the pair is stabilisable), K = bᵀX with X from ``care``, as before. Otherwise
+    (``reachable_basis`` T of rank r < n with an unreached mode that does not decay) the Riccati equation
+    has no stabilising solution; the gains are solved on the reachable part (TᵀAT, Tᵀb, TᵀQT),
+    K = (Tᵀb)ᵀX_r·Tᵀ, and the unreached modes, those of NᵀAN with N completing T, keep their open-loop
+    eigenvalues (Kalman's decomposition: they are block-triangular to the rest).
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    s_count, n = a.shape[0], a.shape[1]
+    k = np.zeros((s_count, n))
+    rate = np.full(s_count, -math.inf)
+    riccati = _reachable_ranks(a, b) == n
+    reduced = {}
+    for i in np.flatnonzero(~riccati):
+        t = reachable_basis(a[i], b[i])
+        rest = np.linalg.svd(np.eye(n) - t @ t.T)[0][:, : n - t.shape[1]]  # N: the complement of T
+        rate[i] = float(np.real(np.linalg.eigvals(rest.T @ a[i] @ rest)).max())
+        if rate[i] < -NEUTRAL_RATE_1_S:
+            riccati[i] = (
+                True  # a decaying unreached mode leaves the Riccati equation its stabilising solution
+            )
+        else:
+            reduced[i] = t
+    if riccati.any():
+        x = care(a[riccati], b[riccati], q, 1.0)
+        k[riccati] = np.einsum("si,sij->sj", b[riccati], x)
+    for i, t in reduced.items():
+        if t.shape[1]:
+            bc = t.T @ b[i]
+            xc = care((t.T @ a[i] @ t)[None], bc[None], t.T @ q @ t, 1.0)[0]
+            k[i] = (bc @ xc) @ t.T
+    return k, rate
+
+
 def _lqr_gains(
     a_plane: np.ndarray, b_plane: np.ndarray, lag_s: float, inertia: float, capacity: float, dt: float
-) -> np.ndarray:
+) -> tuple[np.ndarray, np.ndarray]:
     """Return (S, 4) [K_θ, K_ω, K_v, K_τ] for plane models (S, m, m) over (θ, ω[, v]) with moment
-    input columns (S, m), behind a lag (K_τ = 0 without one; K_v = 0 for a plane without v). Weights as
-    in the module doc."""
+    input columns (S, m), behind a lag (K_τ = 0 without one; K_v = 0 for a plane without v), and (S,) the
+    largest real part of a mode the moment cannot reach (``stabilising_gains``). Weights as in the module
+    doc."""
     s_count, m = a_plane.shape[0], a_plane.shape[1]
     # Bryson's rule: an error of HELD_ANGLE_RAD may take the plane's whole moment capacity, unless that
     # would put the loop's natural frequency √(K_θ/M) beyond what the control step samples well.
@@ -156,13 +270,12 @@ def _lqr_gains(
         weights.append(free)
     else:
         a, b = a_plane, b_plane
-    x = care(a, b, np.diag(weights), 1.0)
-    k = np.einsum("si,sij->sj", b, x)  # K = R⁻¹BᵀX
+    k, rate = stabilising_gains(a, b, np.diag(weights))  # K = R⁻¹BᵀX
     out = np.zeros((s_count, 4))
     out[:, :m] = k[:, :m]
     if lag_s > 0.0:
         out[:, 3] = k[:, m]
-    return out
+    return out, rate
 
 
 def _plane_models(
@@ -243,17 +356,38 @@ def design_controller(
     # surge damping), through the water, with the current on top.
     dl, dq = float(planes.d_lin[0]), float(planes.d_quad[0])
     force = float(capacity[0])
-    top = force / dl if dq == 0.0 else (-dl + math.sqrt(dl * dl + 4.0 * dq * force)) / (2.0 * dq)
+    if dq > 0.0:
+        top = (-dl + math.sqrt(dl * dl + 4.0 * dq * force)) / (2.0 * dq)
+    elif dl > 0.0:
+        top = force / dl
+    else:
+        top = MAX_SPEED_M_S  # nothing drags in surge: no fastest speed, so the grid spans the analysed range
     top = max(SCHEDULE_MIN_SPEED_M_S, SCHEDULE_MARGIN * (top + abs(current_m_s)))
     step = top / SCHEDULE_INTERVALS
     speeds = -top + step * np.arange(2 * SCHEDULE_INTERVALS + 1)
+    # A plane whose moment no thruster makes is not held: zero gains (and, in the loop, no feed-forward).
+    held = (np.abs(np.asarray(b, dtype=float)[3:6]).max(axis=1, initial=0.0) > UNREACHED_LEVER_M).astype(
+        float
+    )
+    rate = np.full(3, math.nan)
+    where = np.full(3, math.nan)
     gains = {}
-    for name, axis, cross in (("pitch", 4, 2), ("yaw", 5, 1)):
-        a, bcol = _plane_models(planes, speeds, axis, cross)
-        gains[name] = _lqr_gains(a, bcol, lag[axis], inertia[axis], moment[axis - 3], dt)
-    a, bcol = _plane_models(planes, np.zeros(1), 3, None)
-    roll = _lqr_gains(a, bcol, lag[3], inertia[3], moment[0], dt)[0]
-    arrays = [kp, kd, omega, roll, gains["pitch"], gains["yaw"], capacity]
+    for name, axis, cross, grid in (
+        ("roll", 3, None, np.zeros(1)),
+        ("pitch", 4, 2, speeds),
+        ("yaw", 5, 1, speeds),
+    ):
+        if not held[axis - 3]:
+            gains[name] = np.zeros((grid.size, 4))
+            continue
+        a, bcol = _plane_models(planes, grid, axis, cross)
+        gains[name], unreached = _lqr_gains(a, bcol, lag[axis], inertia[axis], moment[axis - 3], dt)
+        worst = int(np.argmax(unreached))
+        rate[axis - 3] = float(unreached[worst])
+        if math.isfinite(rate[axis - 3]):
+            where[axis - 3] = float(grid[worst])
+    roll = gains["roll"][0]
+    arrays = [kp, kd, omega, roll, gains["pitch"], gains["yaw"], capacity, held, rate, where]
     for arr in arrays:
         arr.setflags(write=False)
     return ControllerArrays(
@@ -266,6 +400,9 @@ def design_controller(
         pitch_gains=gains["pitch"],
         yaw_gains=gains["yaw"],
         capacity_si=capacity,
+        held=held,
+        unreached_rate_1_s=rate,
+        unreached_speed_m_s=where,
     )
 
 
@@ -284,8 +421,9 @@ def scheduled_gains(
     feedback: np.ndarray,
 ) -> None:
     """Write the gains of this step for state ``x``: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i (6,) each, and
-    ``feedback`` (12,): [0…2 unused, the coupled through-water velocity of roll, pitch, yaw (0, w_r, v_r),
-    6…11 the thrusters' present wrench B·f, f = ``thrust_n`` (N,) the thrust they make now]."""
+    ``feedback`` (12,): [0…2 whether roll, pitch, yaw are held (1) or run open loop (0), the coupled
+    through-water velocity of roll, pitch, yaw (0, w_r, v_r), 6…11 the thrusters' present wrench B·f,
+    f = ``thrust_n`` (N,) the thrust they make now]."""
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
     # v_c^b = Rᵀ v_c^n, written out (Fossen 2021, Eq. 2.72).
@@ -305,7 +443,7 @@ def scheduled_gains(
         + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * c2
     )
     ur, vr, wr = x[7] - vc0, x[8] - vc1, x[9] - vc2
-    kp_t, kd_t, bandwidth, u0, du, roll, pitch, yaw, _ = ctrl
+    kp_t, kd_t, bandwidth, u0, du, roll, pitch, yaw, _, held, _, _ = ctrl
     # Linear interpolation in the speed grid, clamped at its ends.
     pos = (ur - u0) / du
     last = pitch.shape[0] - 1
@@ -335,6 +473,8 @@ def scheduled_gains(
             kt[3], kt[4], kt[5] = g_roll, g_pitch, g_yaw
     for i in range(6):
         ki[i] = kp[i] * bandwidth[i] / 10.0
+    for i in range(3):
+        feedback[i] = held[i]
     feedback[3] = 0.0
     feedback[4] = wr
     feedback[5] = vr
@@ -404,6 +544,10 @@ def control_wrench(
     g = scratch[15:21]
     restoring(rot, weight_n, buoyancy_n, r_g, r_b, g)
     for i in range(3, 6):
+        if feedback[i - 3] == 0.0:
+            # A plane no thruster can turn runs open loop: only the commanded moment, nothing to hold.
+            out[i] = wrench_cmd[i] if mode == MODE_HOLD_ATTITUDE else 0.0
+            continue
         # The feed-forward the feedback acts about, then the LQR state feedback (module doc).
         ff = g[i] - ki[i] * integral[i] + (wrench_cmd[i] if mode == MODE_HOLD_ATTITUDE else 0.0)
         out[i] = ff - kp[i] * err[i] - kd[i] * x[7 + i] - kv[i] * feedback[i] - kt[i] * (feedback[6 + i] - ff)

@@ -258,7 +258,8 @@ class Departure:
 class DepartureWatch:
     """Watch a run for the first departure, chunk by chunk (``simulate`` gives it the whole run).
 
-    ``closed_loop``: the controller acts on the attitude (hold or pose); ``allowance_rad``: the extra
+    ``closed_loop``: the controller acts on the attitude (hold or pose), in the planes ``held`` says;
+    ``allowance_rad``: the extra
     error a pose step may overshoot by. ``restoring_nm_per_rad`` (3,) and ``authority_nm`` (3,) per
     rotational DoF, ``planes`` the model's linearisation (for the Munk stiffness), ``current_ned`` the
     water's velocity.
@@ -274,6 +275,8 @@ class DepartureWatch:
     thruster_names: tuple[str, ...]
     dt_s: float
     allowance_rad: float = 0.0
+    held: tuple[bool, bool, bool] = (True, True, True)
+    """Per roll, pitch, yaw: the controller acts on that plane (a plane no thruster turns runs open loop)."""
     smallest_error_rad: float = math.inf
     fired: Departure | None = None
     _recent: deque = field(default_factory=deque)
@@ -344,7 +347,8 @@ class DepartureWatch:
             short_any = bool(short.any())
             sat_names = tuple(n for j, n in enumerate(self.thruster_names) if sat[:, j].any())
             short_moment = float(np.abs(res[:, 3 + axis]).max())
-        if self.closed_loop and short_any:
+        closed = self.closed_loop and self.held[axis]
+        if closed and short_any:
             cause = "authority"
         elif g < 0.0 and -g >= k:
             cause = "static"
@@ -361,5 +365,5 @@ class DepartureWatch:
             authority_nm=cap,
             saturated_thrusters=sat_names if cause == "authority" else (),
             moment_short_nm=short_moment if cause == "authority" else 0.0,
-            closed_loop=self.closed_loop,
+            closed_loop=closed,
         )

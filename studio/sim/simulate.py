@@ -24,11 +24,13 @@ import numpy.typing as npt
 from studio.errors import DesignError
 from studio.findings import Finding
 from studio.physics.allocation import DOF_NAMES
+from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, mode_verdict, neutral_mode_words
 from studio.physics.quaternion import quat_from_euler
 from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, LoopRunner, command
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE
 from studio.sim.departure import (
     OVERSHOOT_ALLOWANCE,
+    ROTATION_PLANES,
     Departure,
     DepartureWatch,
     attitude_error,
@@ -46,6 +48,7 @@ __all__ = [
     "SimulationResult",
     "angle_of_attack",
     "departure_watch",
+    "hold_findings",
     "simulate",
     "stability_summary",
     "stalled",
@@ -227,7 +230,55 @@ def departure_watch(
         thruster_names=runner.model.thruster_names,
         dt_s=runner.dt,
         allowance_rad=allowance_rad,
+        held=_held(runner),
     )
+
+
+def _held(runner: LoopRunner) -> tuple[bool, bool, bool]:
+    """Per roll, pitch, yaw: whether the run's controller holds that plane (``ControllerArrays.held``)."""
+    roll, pitch, yaw = (bool(h) for h in runner.controller.held)
+    return roll, pitch, yaw
+
+
+def hold_findings(runner: LoopRunner, max_wrench: np.ndarray) -> list[Finding]:
+    """Return what the controller of ``runner`` cannot hold, in words: each plane no thruster turns (it runs
+    open loop), and each plane with a mode its moment cannot reach that grows (the hold acts on the rest).
+    ``max_wrench`` (6, 2) is the layout's pure force/moment range per DoF (the analysis' ``max_wrench``)."""
+    ctrl = runner.controller
+    out = []
+    for i, plane in enumerate(ROTATION_PLANES):
+        low, high = -float(max_wrench[3 + i, 0]) + 0.0, float(max_wrench[3 + i, 1]) + 0.0
+        if not ctrl.held[i]:
+            out.append(
+                Finding(
+                    "plane-not-held",
+                    "warning",
+                    f"{plane} is not held: no thruster makes a {plane} moment (0 N·m either way), so {plane} "
+                    "runs open loop",
+                    {
+                        "moment_capacity_nm": min(low, high),
+                        "moment_positive_nm": high,
+                        "moment_negative_nm": low,
+                    },
+                    subject=plane,
+                )
+            )
+            continue
+        rate = float(ctrl.unreached_rate_1_s[i])
+        if rate > NEUTRAL_RATE_1_S:
+            speed = float(ctrl.unreached_speed_m_s[i]) + 0.0
+            out.append(
+                Finding(
+                    "plane-mode-unreached",
+                    "warning",
+                    f"{plane} is held only in part: at {speed:.3g} m/s through the water a mode growing at "
+                    f"{rate:.3g} 1/s (doubling every {math.log(2.0) / rate:.2g} s) is one no {plane} moment "
+                    "reaches; the hold acts on the rest",
+                    {"growth_rate_1_s": rate, "speed_m_s": speed},
+                    subject=plane,
+                )
+            )
+    return out
 
 
 _STABLE_SPEEDS: dict[str, dict[str, float]] = {}
@@ -255,15 +306,22 @@ def stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
     speeds = stable_speeds(model)
     for plane in ("pitch", "yaw"):
         eig = planes.eigenvalues(plane, max(peak_speed_m_s, 1e-6))
-        stable = bool(np.all(np.real(eig) < 0.0))
+        verdict = mode_verdict(eig)
         upto = speeds[plane]
         out[f"{plane}_eigenvalues"] = [[float(e.real), float(e.imag)] for e in eig]
-        out[f"{plane}_stable"] = stable
+        out[f"{plane}_stable"] = verdict == "stable"
+        out[f"{plane}_neutral"] = verdict == "neutral"
         out[f"{plane}_stable_up_to_m_s"] = None if math.isinf(upto) else upto
         limit = "at every speed" if math.isinf(upto) else f"up to {upto:.3g} m/s"
-        if stable:
+        if verdict == "stable":
             described.append(
                 f"open-loop stable in {plane} at the run's peak {peak_speed_m_s:.3g} m/s (stable {limit})"
+            )
+        elif verdict == "neutral":
+            # Nothing damps or restores the slowest mode (no rotational damping, BG = 0, a sphere's yaw).
+            described.append(
+                f"neutral in {plane} at the run's peak {peak_speed_m_s:.3g} m/s: {neutral_mode_words(eig)}, "
+                "so a disturbance there neither grows nor decays"
             )
         else:
             worst = float(np.real(eig).max())
@@ -386,6 +444,9 @@ def simulate(
                 {"t_s": done * dt},
             )
         )
+    held = _held(runner)
+    if mode != MODE_OPEN_LOOP:
+        warnings.extend(hold_findings(runner, analysis.max_wrench))
     # A departure is watched for unless the schedule itself turns the vehicle (an open-loop moment).
     departure = None
     if mode != MODE_OPEN_LOOP or not np.any(steps[:, 3:6] != 0.0):
@@ -495,20 +556,25 @@ def simulate(
     # Open-loop stability at the run's peak speed through the water (the final one can be a crawl).
     peak = float(np.linalg.norm(relative_velocity(states, model.current_ned), axis=1).max())
     summary["stability"] = stability_summary(model, peak)
-    if mode == MODE_OPEN_LOOP:
-        for plane in ("pitch", "yaw"):
-            upto = summary["stability"][f"{plane}_stable_up_to_m_s"]
-            if not summary["stability"][f"{plane}_stable"]:
-                warnings.append(
-                    Finding(
-                        "open-loop-unstable",
-                        "warning",
-                        f"open-loop unstable in {plane} above {upto:.3g} m/s and nothing holds it: this run "
-                        f"reached {peak:.3g} m/s through the water",
-                        {"stable_up_to_m_s": upto, "peak_speed_m_s": peak},
-                        subject=plane,
-                    )
-                )
+    for plane in ("pitch", "yaw"):
+        # Nothing holds a plane in an open-loop run, nor one the controller cannot hold (``held``).
+        if held[ROTATION_PLANES.index(plane)] and mode != MODE_OPEN_LOOP:
+            continue
+        st = summary["stability"]
+        if st[f"{plane}_stable"] or st[f"{plane}_neutral"]:
+            continue
+        upto = st[f"{plane}_stable_up_to_m_s"]
+        upto = MAX_SPEED_M_S if upto is None else upto
+        warnings.append(
+            Finding(
+                "open-loop-unstable",
+                "warning",
+                f"open-loop unstable in {plane} above {upto:.3g} m/s and nothing holds it: this run "
+                f"reached {peak:.3g} m/s through the water",
+                {"stable_up_to_m_s": upto, "peak_speed_m_s": peak},
+                subject=plane,
+            )
+        )
     if mode == MODE_POSE:
         track = np.concatenate(
             [states[:, 0:3], commanded_rotation(x0[3:7], target_q)[None, :] + err_vec], axis=1

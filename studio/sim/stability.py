@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from studio.physics.open_loop import Verdict, mode_verdict, neutral_mode_words
 from studio.physics.quaternion import quat_from_euler
 from studio.sim.dynamics import state_derivative
 from studio.sim.integrator import initial_state
@@ -39,33 +40,47 @@ class PlaneStability:
     yaw_eigenvalues: np.ndarray
 
     @property
+    def pitch_verdict(self) -> Verdict:
+        """``stable``, ``neutral`` or ``unstable`` (``studio.physics.open_loop.mode_verdict``)."""
+        return mode_verdict(self.pitch_eigenvalues)
+
+    @property
+    def yaw_verdict(self) -> Verdict:
+        """``stable``, ``neutral`` or ``unstable`` (``studio.physics.open_loop.mode_verdict``)."""
+        return mode_verdict(self.yaw_eigenvalues)
+
+    @property
     def pitch_stable(self) -> bool:
-        """All pitch-plane eigenvalues in the open left half-plane."""
-        return bool(np.all(np.real(self.pitch_eigenvalues) < 0.0))
+        """Every pitch-plane mode decays (the eigenvalues in the open left half-plane, beyond neutral)."""
+        return self.pitch_verdict == "stable"
 
     @property
     def yaw_stable(self) -> bool:
-        """All yaw-plane eigenvalues in the open left half-plane."""
-        return bool(np.all(np.real(self.yaw_eigenvalues) < 0.0))
+        """Every yaw-plane mode decays (the eigenvalues in the open left half-plane, beyond neutral)."""
+        return self.yaw_verdict == "stable"
 
     def describe(self) -> list[str]:
         """Sentences for the designer, e.g. 'open-loop unstable in yaw at 1 m/s (time to double 0.8 s)'."""
         out = []
-        for name, eig, stable in (
-            ("pitch", self.pitch_eigenvalues, self.pitch_stable),
-            ("yaw", self.yaw_eigenvalues, self.yaw_stable),
+        for name, eig, verdict in (
+            ("pitch", self.pitch_eigenvalues, self.pitch_verdict),
+            ("yaw", self.yaw_eigenvalues, self.yaw_verdict),
         ):
             worst = float(np.real(eig).max())
-            if stable:
+            if verdict == "stable":
                 out.append(
                     f"open-loop stable in {name} at {self.speed_m_s:g} m/s (slowest mode decays with "
                     f"time constant {1.0 / -worst:.2g} s)"
                 )
+            elif verdict == "neutral":
+                out.append(
+                    f"neutral in {name} at {self.speed_m_s:g} m/s: {neutral_mode_words(eig)}, so a "
+                    "disturbance there neither grows nor decays"
+                )
             else:
-                doubling = np.log(2.0) / worst if worst > 0 else float("inf")
                 out.append(
                     f"open-loop unstable in {name} at {self.speed_m_s:g} m/s (a disturbance doubles every "
-                    f"{doubling:.2g} s): needs active {name} control"
+                    f"{np.log(2.0) / worst:.2g} s): needs active {name} control"
                 )
         return out
 
