@@ -153,6 +153,11 @@ def test_a_single_thruster_says_which_planes_it_cannot_hold(edited) -> None:
             "open loop"
         )
         assert found[plane].numbers["moment_capacity_nm"] == 0.0
+    assert run.summary["planes_held"] == {"roll": False, "pitch": False, "yaw": True}
+    # The vehicle rolls away with nothing to hold it; the diagnosis says so, not that thrust fell short.
+    assert run.departure is not None and run.departure.plane in ("roll", "pitch")
+    assert not run.departure.closed_loop and run.departure.cause != "authority"
+    assert "nothing else holds the attitude open loop" in run.departure.finding().text
     # Open loop in a plane means no moment is asked there: nothing short in roll or pitch.
     assert np.abs(run.wrench_command[:, 3:5]).max() == 0.0
 

@@ -542,6 +542,8 @@ def simulate(
             )
         ),
         "current_ned_m_s": model.current_ned.tolist(),
+        # Per plane, whether the controller acts on it in this mode (a plane no thruster turns never).
+        "planes_held": {plane: mode != MODE_OPEN_LOOP and h for plane, h in zip(ROTATION_PLANES, held)},
         **_energy_summary(analysis, energy_wh, float(t[-1])),
         "departure": None
         if departure is None
