@@ -229,9 +229,8 @@ def stabilising_gains(a: np.ndarray, b: np.ndarray, q: np.ndarray) -> tuple[np.n
         rest = np.linalg.svd(np.eye(n) - t @ t.T)[0][:, : n - t.shape[1]]  # N: the complement of T
         rate[i] = float(np.real(np.linalg.eigvals(rest.T @ a[i] @ rest)).max())
         if rate[i] < -NEUTRAL_RATE_1_S:
-            riccati[i] = (
-                True  # a decaying unreached mode leaves the Riccati equation its stabilising solution
-            )
+            # A decaying unreached mode leaves the Riccati equation its stabilising solution.
+            riccati[i] = True
         else:
             reduced[i] = t
     if riccati.any():
