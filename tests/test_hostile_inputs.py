@@ -83,6 +83,63 @@ def test_exponent_numbers_read_as_numbers(paper_data) -> None:
     assert read_yaml("a: 1e3\nb: -2.5E-4\nc: 1_000\n") == {"a": 1000.0, "b": -2.5e-4, "c": 1000}
 
 
+def test_a_5000_digit_integer_is_one_clear_error_naming_its_key_and_line(paper_data) -> None:
+    # Python's int() refuses more than 4,300 digits with a ValueError, which PyYAML let escape.
+    text = _text(copy.deepcopy(paper_data)).replace("mass_kg: ", "mass_kg: " + "7" * 5000 + "  # ", 1)
+    assert 5000 < len(text) < 10_000
+    with pytest.raises(DesignError) as info:
+        loads(text, base_dir=PRESETS)
+    message = str(info.value)
+    assert "'mass_kg'" in message and "5000 characters" in message and "at most 1000" in message
+    line = next(i for i, t in enumerate(text.splitlines(), 1) if t.lstrip().startswith("mass_kg:"))
+    assert f"line {line}," in message and "\n" not in message and len(message) < 200
+    with pytest.raises(DesignError, match="5000 characters"):
+        read_yaml("- " + "1" * 5000)
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("1:30", "1:30"),  # YAML 1.1: the sexagesimal 90
+        ("-1:30:00", "-1:30:00"),
+        ("017", 17),  # YAML 1.1: octal 15
+        ("0o17", 15),
+        ("0x1F", 31),
+        ("0b101", "0b101"),  # YAML 1.1: 5
+        ("yes", "yes"),  # YAML 1.1: True
+        ("off", "off"),
+        ("true", True),
+        ("False", False),
+        ("2024-01-02", "2024-01-02"),  # YAML 1.1: a date
+        ("1_000", 1000),
+        ("1e3", 1000.0),
+        (".5", 0.5),
+        ("-.inf", float("-inf")),
+        ("~", None),
+        ("null", None),
+    ],
+)
+def test_plain_numbers_are_read_as_yaml_1_2_reads_them(text, value) -> None:
+    got = read_yaml(f"x: {text}\n")["x"]
+    assert got == value and type(got) is type(value)
+
+
+def test_a_sexagesimal_angle_in_a_design_is_refused_as_text(paper_data) -> None:
+    text = _text(copy.deepcopy(paper_data)).replace("max_depth_m: 50.0", "max_depth_m: 1:30")
+    assert "1:30" in text
+    with pytest.raises(DesignError) as info:
+        loads(text, base_dir=PRESETS)
+    assert "max_depth_m" in info.value.field and "'1:30'" in str(info.value)
+
+
+def test_explicit_non_core_tags_and_merge_keys_are_not_read() -> None:
+    with pytest.raises(DesignError, match="tag"):
+        read_yaml("x: !!binary aGk=\n")
+    with pytest.raises(DesignError, match="not an integer"):
+        read_yaml("x: !!int abc\n")
+    assert read_yaml("<<: {a: 1}\n") == {"<<": {"a": 1}}
+
+
 def test_errors_never_show_a_huge_value_whole() -> None:
     assert len(shown(list(range(10**6)))) < 200
     assert len(shown("x" * 100_000)) < 200

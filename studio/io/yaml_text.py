@@ -8,23 +8,30 @@ mappings, so this reader refuses, each with the line and column:
 - text longer than ``max_bytes`` (1 MiB by default, far above any real design);
 - anchors and aliases (``&name`` / ``*name``): a design states each value where it applies;
 - nesting deeper than ``MAX_DEPTH`` and more than ``MAX_NODES`` nodes;
-- a key given twice in one mapping.
+- a key given twice in one mapping;
+- a number written with more than ``MAX_NUMBER_CHARS`` characters (Python refuses to convert an integer
+  of more than 4,300 digits, and no design quantity needs more than a few dozen);
+- an explicit tag other than YAML's core ones (``!!binary``, ``!!set``, ``!!timestamp``…).
 
-It also reads ``1e3`` as the number 1000 (YAML 1.1 demands ``1.0e3`` and PyYAML would hand back the
-text "1e3", which the design reader then had to guess at).
+Plain scalars are resolved as YAML 1.2's core schema does, not as PyYAML's YAML 1.1 resolver: ``1:30`` is
+the text "1:30" (1.1 reads it as the sexagesimal 90), ``017`` is 17 (1.1: octal 15), ``0o17`` and
+``0x1F`` are octal and hexadecimal, ``yes``/``no``/``on``/``off`` are text (only ``true``/``false`` are
+booleans), ``2024-01-02`` is text (no dates), and ``<<`` is a plain key (no merge). Two extensions to the
+core schema are kept: ``1e3`` is the number 1000 (PyYAML would hand back the text "1e3"), and digits may
+be grouped with underscores (``1_000``), as in Python.
 """
 
 from __future__ import annotations
 
 import re
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import yaml
 
 from studio.errors import DesignError, shown
 
-__all__ = ["MAX_DEPTH", "MAX_NODES", "MAX_YAML_BYTES", "read_yaml", "read_yaml_file"]
+__all__ = ["MAX_DEPTH", "MAX_NODES", "MAX_NUMBER_CHARS", "MAX_YAML_BYTES", "read_yaml", "read_yaml_file"]
 
 #: Largest YAML text read (bytes of UTF-8).
 MAX_YAML_BYTES = 1 << 20
@@ -32,9 +39,26 @@ MAX_YAML_BYTES = 1 << 20
 MAX_DEPTH = 32
 #: Most nodes (scalars, lists, mappings) in one file.
 MAX_NODES = 200_000
+#: Longest number literal read (characters, sign and underscores included).
+MAX_NUMBER_CHARS = 1000
 
-# Floats as people write them: 1e3, -2.5E-4, .5e2 — the forms YAML 1.1 leaves as text.
-_FLOAT_WITHOUT_DOT = re.compile(r"^[-+]?(?:[0-9][0-9_]*|\.[0-9_]+|[0-9][0-9_]*\.[0-9_]*)[eE][-+]?[0-9]+$")
+_INT = "tag:yaml.org,2002:int"
+_FLOAT = "tag:yaml.org,2002:float"
+_BOOL = "tag:yaml.org,2002:bool"
+_NULL = "tag:yaml.org,2002:null"
+_STR = "tag:yaml.org,2002:str"
+_CORE_TAGS = frozenset({_INT, _FLOAT, _BOOL, _NULL, _STR, "tag:yaml.org,2002:map", "tag:yaml.org,2002:seq"})
+
+# YAML 1.2 core schema (https://yaml.org/spec/1.2.2/#1032-tag-resolution), plus underscores between
+# digits and exponents without a dot.
+_DIGITS = r"[0-9](?:_?[0-9])*"
+_INT_12 = re.compile(rf"^(?:[-+]?{_DIGITS}|0o[0-7](?:_?[0-7])*|0x[0-9a-fA-F](?:_?[0-9a-fA-F])*)$")
+_FLOAT_12 = re.compile(
+    rf"^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?{_DIGITS})?"
+    r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+)
+_BOOL_12 = re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$")
+_NULL_12 = re.compile(r"^(?:~|null|Null|NULL|)$")
 
 
 class _Refused(yaml.YAMLError):
@@ -45,7 +69,11 @@ class _Refused(yaml.YAMLError):
 
 
 class _BoundedLoader(yaml.SafeLoader):
-    """SafeLoader without aliases, with depth and node limits and unique keys."""
+    """SafeLoader without aliases, with depth, node and number-length limits, unique keys, core tags
+    only and YAML 1.2's resolution of plain scalars."""
+
+    # Replaced below by the YAML 1.2 core resolvers (the class attribute, not SafeLoader's, is changed).
+    yaml_implicit_resolvers: ClassVar[dict[Any, list[tuple[str, re.Pattern[str]]]]] = {}
 
     def __init__(self, stream: str) -> None:
         super().__init__(stream)
@@ -72,10 +100,22 @@ class _BoundedLoader(yaml.SafeLoader):
         finally:
             self._depth -= 1
 
+    def construct_object(self, node: yaml.Node, deep: bool = False) -> Any:
+        if node.tag not in _CORE_TAGS:
+            raise _Refused(
+                f"the tag {shown(node.tag)} is not allowed; write plain numbers, text, lists and mappings",
+                node.start_mark,
+            )
+        if node.tag in (_INT, _FLOAT) and isinstance(node, yaml.ScalarNode):
+            _check_length(node, None)
+        return super().construct_object(node, deep=deep)
+
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         seen: dict[Any, yaml.Node] = {}
-        for key_node, _ in node.value:
+        for key_node, value_node in node.value:
             key = self.construct_object(key_node, deep=deep)
+            if isinstance(value_node, yaml.ScalarNode) and value_node.tag in (_INT, _FLOAT):
+                _check_length(value_node, key)
             try:
                 duplicate = key in seen
             except TypeError:
@@ -90,7 +130,51 @@ class _BoundedLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
-_BoundedLoader.add_implicit_resolver("tag:yaml.org,2002:float", _FLOAT_WITHOUT_DOT, list("-+0123456789."))
+def _check_length(node: yaml.ScalarNode, key: object) -> None:
+    """Refuse a number literal longer than MAX_NUMBER_CHARS, naming its key when it has one."""
+    if len(node.value) > MAX_NUMBER_CHARS:
+        what = f"{shown(key)} is" if key is not None else "this is"
+        raise _Refused(
+            f"{what} a number of {len(node.value)} characters; at most {MAX_NUMBER_CHARS} are read",
+            node.start_mark,
+        )
+
+
+def _construct_int(loader: yaml.SafeLoader, node: yaml.Node) -> int:
+    """Return the YAML 1.2 integer ``node`` (decimal, ``0o`` octal or ``0x`` hexadecimal)."""
+    text = str(loader.construct_scalar(node)).replace("_", "")  # pyright: ignore[reportArgumentType]
+    try:
+        if text.startswith("0o"):
+            return int(text[2:], 8)
+        if text.startswith("0x"):
+            return int(text[2:], 16)
+        return int(text, 10)  # "017" is 17: leading zeros are decimal in YAML 1.2
+    except ValueError:  # an explicit !!int on text that is not one
+        raise _Refused(f"{shown(text)} is not an integer", node.start_mark) from None
+
+
+def _construct_float(loader: yaml.SafeLoader, node: yaml.Node) -> float:
+    """Return the YAML 1.2 float ``node`` (``.inf``, ``-.inf`` and ``.nan`` included)."""
+    text = str(loader.construct_scalar(node)).replace("_", "")  # pyright: ignore[reportArgumentType]
+    special = text.lower().lstrip("+-")
+    if special in (".inf", ".nan"):
+        value = float(special[1:])
+        return -value if text.startswith("-") else value
+    try:
+        return float(text)
+    except ValueError:  # an explicit !!float on text that is not one
+        raise _Refused(f"{shown(text)} is not a number", node.start_mark) from None
+
+
+for _tag, _pattern, _first in (
+    (_BOOL, _BOOL_12, "tTfF"),
+    (_NULL, _NULL_12, ["~", "n", "N", ""]),
+    (_INT, _INT_12, "-+0123456789"),
+    (_FLOAT, _FLOAT_12, "-+0123456789."),
+):
+    _BoundedLoader.add_implicit_resolver(_tag, _pattern, list(_first))
+_BoundedLoader.add_constructor(_INT, _construct_int)
+_BoundedLoader.add_constructor(_FLOAT, _construct_float)
 
 
 def read_yaml(text: str, *, what: str = "design file", max_bytes: int = MAX_YAML_BYTES) -> Any:
