@@ -8,10 +8,11 @@ import json
 import math
 import signal
 import sys
+import tempfile
 import threading
 from pathlib import Path
 
-from studio.errors import DesignError
+from studio.errors import DesignError, shown
 
 __all__ = ["main"]
 
@@ -118,6 +119,61 @@ def _output_path(text: str, args: argparse.Namespace, flag: str) -> Path:
     return out
 
 
+def _checked_outputs(args: argparse.Namespace, outputs: list[tuple[str, str | Path]]) -> list[Path]:
+    """Return the output files ``outputs`` ((flag, path) pairs) once all of them are safe to write, before
+    any work starts: each passes :func:`_output_path`, its folder exists and takes a new file, and no two
+    are the same file (``-o X --report X`` would keep only the last written)."""
+    checked: list[Path] = []
+    seen: dict[Path, str] = {}
+    for flag, text in outputs:
+        out = _output_path(str(text), args, flag)
+        folder = out.parent
+        if not folder.is_dir():
+            what = "is not a folder" if folder.exists() else "does not exist"
+            raise DesignError(flag, f"the folder {shown(str(folder))} of {text} {what}; create it first")
+        try:
+            with tempfile.TemporaryFile(dir=folder):
+                pass
+        except OSError as err:
+            raise DesignError(
+                flag, f"cannot write into the folder {shown(str(folder))}: {err.strerror or err}"
+            ) from None
+        key = out.resolve()
+        if key in seen:
+            raise DesignError(flag, f"{text} is also the {seen[key]} file; give each output its own file")
+        seen[key] = flag
+        checked.append(out)
+    return checked
+
+
+#: Bounds of the optimiser's and the cluster's counts: far above any useful run, low enough that a typo
+#: (--population 100000: 10⁵ members per parameter) is refused instead of running for days.
+MAX_GENERATIONS = 100_000
+MAX_POPULATION = 1_000
+MAX_LOCAL_EVALUATIONS = 10_000_000
+MAX_WORKERS = 1_024
+MAX_SEED = 2**63 - 1
+#: studio.vehicle.design.MAX_THRUSTERS, spelled out for the same reason as the formats (a test keeps them equal).
+MAX_THRUSTERS = 64
+#: (flag, argument, largest value) of every count a command takes; the smallest is the core's to check.
+_COUNT_BOUNDS = (
+    ("--thrusters", "thrusters", MAX_THRUSTERS),
+    ("--generations", "generations", MAX_GENERATIONS),
+    ("--population", "population", MAX_POPULATION),
+    ("--local-evaluations", "local_evaluations", MAX_LOCAL_EVALUATIONS),
+    ("--seed", "seed", MAX_SEED),
+    ("--workers", "workers", MAX_WORKERS),
+)
+
+
+def _check_counts(args: argparse.Namespace) -> None:
+    """Refuse a count above its bound, saying the bound, before anything is loaded or started."""
+    for flag, name, high in _COUNT_BOUNDS:
+        value = getattr(args, name, None)
+        if value is not None and value > high:
+            raise DesignError(flag, f"must be at most {high}, got {value}")
+
+
 def _analyze(args: argparse.Namespace) -> int:
     from studio.vehicle.analysis import analyze
     from studio.vehicle.report import text_report
@@ -221,12 +277,13 @@ def _compare(args: argparse.Namespace) -> int:
     from studio.io.presets import load_preset
     from studio.sim.compare import compare, render
 
+    outputs = _checked_outputs(args, [("--output", args.output)]) if args.output else []
     designs = [load_design(Path(p)) for p in args.designs] + [load_preset(n) for n in args.preset or []]
     if len(designs) < 2:
         raise DesignError("designs", f"compare needs at least two designs, got {len(designs)}")
     text = render(compare(designs, simulate_rows=not args.no_simulation), args.format)
-    if args.output:
-        _output_path(args.output, args, "--output").write_text(text, encoding="utf-8")
+    if outputs:
+        outputs[0].write_text(text, encoding="utf-8")
     else:
         sys.stdout.write(text)
     return 0
@@ -306,7 +363,10 @@ def _evaluator(args: argparse.Namespace):
         raise DesignError("--serial", "and --scheduler exclude each other")
     if args.workers is not None and args.workers < 1:
         raise DesignError("--workers", f"must be at least 1, got {args.workers}")
-    return Evaluator(SERIAL if args.serial else (args.scheduler or LOCAL), n_workers=args.workers)
+    try:
+        return Evaluator(SERIAL if args.serial else (args.scheduler or LOCAL), n_workers=args.workers)
+    except ValueError as err:
+        raise DesignError("--scheduler", str(err)) from None
 
 
 #: The flag each core field of an optimisation comes from, so a bad value names what the user typed.
@@ -434,9 +494,13 @@ def _optimize(args: argparse.Namespace) -> int:
     from studio.optimize.problem import SearchSettings
     from studio.optimize.search import optimize_layout, prepare
 
+    _check_counts(args)
+    out, *reports = _checked_outputs(
+        args, [("--output", args.output), *([("--report", args.report)] if args.report else [])]
+    )
+    report_path = reports[0] if reports else None
+    evaluator = _evaluator(args)  # a bad --scheduler is refused before the design is loaded
     design = _design_from_args(args)
-    out = _output_path(args.output, args, "--output")
-    report_path = _output_path(args.report, args, "--report") if args.report else None
     problem = _problem_from_args(args)
     from_flags = not args.spec
     try:
@@ -464,7 +528,7 @@ def _optimize(args: argparse.Namespace) -> int:
             bar.update(bar.total - 1 - bar.n)
         bar.set_postfix_str(f"{entry.phase}, best {best}, {entry.evaluations} evaluated", refresh=False)
 
-    with _evaluator(args) as evaluator:
+    with evaluator:
         print(
             f"optimising {problem.n_placed} thruster(s) on {design.name!r} for {problem.objective.kind} "
             f"({', '.join(problem.objective.dofs)}), seed {settings.seed}, on {evaluator.description}",
@@ -558,15 +622,16 @@ def _sweep(args: argparse.Namespace) -> int:
     from studio.sweep.run import run_sweep
     from studio.sweep.spec import load_sweep_spec
 
+    _check_counts(args)
     spec_path = Path(args.spec)
-    spec = load_sweep_spec(spec_path)
     prefix = Path(args.output) if args.output else Path(spec_path.stem)
     if prefix.is_dir() or prefix.name in ("", ".", ".."):
         prefix = prefix / spec_path.stem
     csv_path, html_path = prefix.with_name(prefix.name + ".csv"), prefix.with_name(prefix.name + ".html")
-    csv_path = _output_path(str(csv_path), args, "--output")
-    html_path = _output_path(str(html_path), args, "--output")
-    with _evaluator(args) as evaluator:
+    csv_path, html_path = _checked_outputs(args, [("--output", csv_path), ("--output", html_path)])
+    evaluator = _evaluator(args)
+    spec = load_sweep_spec(spec_path)
+    with evaluator:
         print(
             f"sweeping {spec.n_variants} variants of {spec.base_design.name!r} on {evaluator.description}",
             file=sys.stderr,
@@ -586,6 +651,15 @@ def _sweep(args: argparse.Namespace) -> int:
         result = run_sweep(spec, evaluator=evaluator, progress=progress)
         bar.close()
     csv_path.write_text(result.to_csv(), encoding="utf-8")
+    if result.interrupted:
+        # The report ranks a complete sweep; the CSV keeps what was done, its first line saying so.
+        print(result.summary())
+        print(
+            f"interrupted: wrote the {len(result.rows)} of {spec.n_variants} variants scored to {csv_path} "
+            "(its first line marks it partial); no HTML report",
+            file=sys.stderr,
+        )
+        return 130
     html_path.write_text(render_html(result), encoding="utf-8")
     print(result.summary())
     print(f"wrote {csv_path} and {html_path}")
@@ -750,9 +824,24 @@ def _parser() -> argparse.ArgumentParser:
         "--spec", help="problem YAML (groups, constraints, objective) instead of the flags above"
     )
     opt.add_argument("--seed", type=int, default=0, help="random seed (same seed, same result)")
-    opt.add_argument("--generations", type=int, default=150, help="differential-evolution generations")
-    opt.add_argument("--population", type=int, default=10, help="population per parameter (scipy's popsize)")
-    opt.add_argument("--local-evaluations", type=int, default=2000, help="budget of the local refinement")
+    opt.add_argument(
+        "--generations",
+        type=int,
+        default=150,
+        help="differential-evolution generations",
+    )
+    opt.add_argument(
+        "--population",
+        type=int,
+        default=10,
+        help="population per parameter (scipy's popsize)",
+    )
+    opt.add_argument(
+        "--local-evaluations",
+        type=int,
+        default=2000,
+        help="budget of the local refinement",
+    )
     opt.add_argument("-o", "--output", required=True, help="write the best design here (YAML)")
     opt.add_argument("--report", help="write the scores, constraints and objective history here (JSON)")
     opt.add_argument("--force", action="store_true", help="overwrite the output files if they exist")
@@ -786,7 +875,9 @@ def _cluster_arguments(parser: argparse.ArgumentParser) -> None:
     where.add_argument("--scheduler", help="address of an existing Dask scheduler (tcp://host:8786)")
     where.add_argument("--serial", action="store_true", help="evaluate in this process, no cluster")
     where.add_argument(
-        "--workers", type=int, help="worker processes of the local cluster (default: one per core)"
+        "--workers",
+        type=int,
+        help="worker processes of the local cluster (default: one per core)",
     )
 
 

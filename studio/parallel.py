@@ -15,6 +15,7 @@ while the same object is passed again, so a generation of an optimiser ships onl
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import itertools
 import logging
 import os
@@ -23,7 +24,7 @@ from typing import Any, cast
 
 log = logging.getLogger(__name__)
 
-__all__ = ["LOCAL", "SERIAL", "Evaluator", "default_workers"]
+__all__ = ["LOCAL", "SERIAL", "Evaluator", "Interrupted", "check_scheduler_address", "default_workers"]
 
 SERIAL = "serial"
 LOCAL = "local"
@@ -36,8 +37,47 @@ def default_workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C during ``Evaluator.map``: ``done`` holds the results finished by then, by item index."""
+
+    def __init__(self, done: dict[int, Any]) -> None:
+        super().__init__(f"interrupted with {len(done)} item(s) done")
+        self.done = done
+
+
+def check_scheduler_address(address: str) -> str:
+    """Return ``address`` (``tcp://host:port``, ``host:port``, …) stripped, or raise ValueError in one line.
+
+    Dask reads a bare ``host`` as ``tcp://host`` and then refuses it deep inside ``Client`` (no port);
+    this says so before anything is started.
+    """
+    from distributed.comm.addressing import parse_address, parse_host_port
+
+    text = address.strip()
+    try:
+        scheme, location = parse_address(text)
+        if scheme in ("tcp", "tls", "ws", "wss"):
+            parse_host_port(location)
+    except (ValueError, TypeError) as err:
+        raise ValueError(
+            f"{address!r} is not a Dask scheduler address ({err}); give one such as tcp://host:8786"
+        ) from None
+    return text
+
+
 def _run_chunk(fn: Callable[[Any, Any], Any], context: Any, items: Sequence[Any]) -> list[Any]:
     return [fn(context, item) for item in items]
+
+
+def _run_serially(fn: Callable[[Any, Any], Any], context: Any, items: Sequence[Any]) -> list[Any]:
+    """Return ``[fn(context, item) ...]``; on Ctrl-C raise Interrupted with the results done so far."""
+    results: list[Any] = []
+    try:
+        for item in items:
+            results.append(fn(context, item))  # noqa: PERF401 (a loop keeps what was done at a Ctrl-C)
+    except KeyboardInterrupt:
+        raise Interrupted(dict(enumerate(results))) from None
+    return results
 
 
 class Evaluator:
@@ -60,6 +100,8 @@ class Evaluator:
             raise ValueError(f"scheduler must be 'serial', 'local' or a scheduler address, got {scheduler!r}")
         if n_workers is not None and n_workers < 1:
             raise ValueError(f"n_workers must be at least 1, got {n_workers}")
+        if scheduler.strip() not in (SERIAL, LOCAL):
+            scheduler = check_scheduler_address(scheduler)
         self.scheduler = scheduler.strip()
         self._n_workers = n_workers
         self._timeout_s = float(timeout_s)
@@ -98,7 +140,7 @@ class Evaluator:
         else:
             try:
                 self._client = Client(self.scheduler, timeout=f"{self._timeout_s}s")
-            except (OSError, TimeoutError) as exc:
+            except (OSError, TimeoutError, ValueError) as exc:
                 raise ConnectionError(
                     f"could not reach the Dask scheduler at {self.scheduler!r}: {exc}"
                 ) from exc
@@ -146,12 +188,13 @@ class Evaluator:
         """Return ``[fn(context, item) for item in items]``, in order, evaluated where this evaluator runs.
 
         ``fn`` must be importable by the workers (a module-level function of the ``studio`` package).
+        Ctrl-C raises :class:`Interrupted` carrying the results finished by then (the rest is cancelled).
         """
         items = list(items)
         if not items:
             return []
         if self.scheduler == SERIAL:
-            return _run_chunk(fn, context, items)
+            return _run_serially(fn, context, items)
         self.start()
         client = self._client
         if client is None:
@@ -163,6 +206,16 @@ class Evaluator:
         bounds = [round(i * len(items) / n_chunks) for i in range(n_chunks + 1)]
         chunks = [items[a:b] for a, b in itertools.pairwise(bounds) if b > a]
         futures = client.map(_run_chunk, [fn] * len(chunks), [shared] * len(chunks), chunks, pure=False)
-        # A synchronous client's gather returns the results (an asynchronous one's, a coroutine).
-        gathered = cast("list[list[Any]]", client.gather(futures))
+        try:
+            # A synchronous client's gather returns the results (an asynchronous one's, a coroutine).
+            gathered = cast("list[list[Any]]", client.gather(futures))
+        except KeyboardInterrupt:
+            finished = [(k, f) for k, f in enumerate(futures) if f.status == "finished"]
+            client.cancel([f for f in futures if f.status != "finished"])
+            done: dict[int, Any] = {}
+            with contextlib.suppress(Exception):  # the cluster may be going down with this Ctrl-C
+                results = cast("list[list[Any]]", client.gather([f for _, f in finished]))
+                for (k, _), chunk in zip(finished, results):
+                    done.update(zip(range(bounds[k], bounds[k + 1]), chunk))
+            raise Interrupted(done) from None
         return [result for chunk in gathered for result in chunk]

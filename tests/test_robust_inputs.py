@@ -4,11 +4,24 @@ count is bounded; a bad scheduler address is one line; Ctrl-C during a sweep kee
 
 from __future__ import annotations
 
+import csv
+import os
+import signal
+import threading
+from pathlib import Path
+
+import pytest
 import yaml
 
+from studio.cli import main
 from studio.io.presets import preset_path
+from studio.parallel import SERIAL, Evaluator, Interrupted
+from studio.sweep.run import run_sweep
+from studio.sweep.spec import load_sweep_spec
 
 from .viser_client import ViserClient, wait_for
+
+SWEEPS = Path(__file__).resolve().parent.parent / "sweeps"
 
 
 def _paper_text_with(old: str, new: str) -> str:
@@ -42,3 +55,188 @@ def test_the_uploaded_preset_unchanged_still_opens(tab) -> None:
     text = preset_path("vectored-6-rov").read_text(encoding="utf-8")
     tab.upload_design("rov.yaml", text.encode())
     assert tab.design.name == yaml.safe_load(text)["name"]
+
+
+# ---- the CLI's outputs, counts and scheduler ----------------------------------------------------------
+
+
+def _optimize(tmp_path, *extra: str) -> list[str]:
+    return ["optimize", "--preset", "paper-sphere-hover", "--thrusters", "4", "--serial", "--quiet", *extra]
+
+
+def test_optimize_refuses_the_report_and_the_design_in_one_file_before_it_runs(tmp_path, capsys) -> None:
+    same = tmp_path / "x.yaml"
+    assert main([*_optimize(tmp_path), "-o", str(same), "--report", str(same)]) == 2
+    err = capsys.readouterr().err
+    assert "--report" in err and "also the --output file" in err and len(err.splitlines()) == 1
+    assert not same.exists()
+    # The same file by two spellings is the same file.
+    other = tmp_path / "sub" / ".." / "x.yaml"
+    (tmp_path / "sub").mkdir()
+    assert main([*_optimize(tmp_path), "-o", str(same), "--report", str(other)]) == 2
+    assert "also the --output file" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("command", ["optimize", "sweep", "compare"])
+def test_a_missing_output_folder_is_refused_before_the_work_starts(tmp_path, capsys, command) -> None:
+    missing = tmp_path / "no-such-folder" / "out"
+    argv = {
+        "optimize": [*_optimize(tmp_path), "-o", str(missing) + ".yaml"],
+        "sweep": ["sweep", str(SWEEPS / "oval-length-mass.yaml"), "--serial", "--quiet", "-o", str(missing)],
+        "compare": [
+            "compare",
+            "--preset",
+            "paper-oval-hover",
+            "--preset",
+            "vectored-6-rov",
+            "-o",
+            str(missing),
+        ],
+    }[command]
+    # Refused before any work: the optimiser, the sweep and the comparison would each take seconds or
+    # minutes; the refusal comes from the path check alone (no progress line was printed before it).
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "does not exist; create it first" in err and "no-such-folder" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "no-such-folder").exists()
+
+
+def test_an_output_folder_that_cannot_take_a_file_is_refused(tmp_path, capsys) -> None:
+    # A file where the folder should be.
+    (tmp_path / "plain").write_text("x")
+    assert main([*_optimize(tmp_path), "-o", str(tmp_path / "plain" / "x.yaml")]) == 2
+    assert "is not a folder" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("flag", "value", "bound"),
+    [
+        ("--population", "100000", "1000"),
+        ("--generations", "10000000", "100000"),
+        ("--local-evaluations", "100000000000", "10000000"),
+        ("--thrusters", "65", "64"),
+        ("--workers", "100000", "1024"),
+    ],
+)
+def test_every_optimiser_count_is_bounded_and_says_the_bound(tmp_path, capsys, flag, value, bound) -> None:
+    argv = ["optimize", "--preset", "paper-sphere-hover", "--quiet", "-o", str(tmp_path / "x.yaml")]
+    argv += ["--thrusters", "4"] if flag != "--thrusters" else []
+    argv += [] if flag == "--workers" else ["--serial"]
+    assert main([*argv, flag, value]) == 2
+    err = capsys.readouterr().err
+    assert f"{flag}: must be at most {bound}, got {value}" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_bounds_match_the_core() -> None:
+    from studio.cli import MAX_THRUSTERS
+    from studio.vehicle.design import MAX_THRUSTERS as CORE_MAX_THRUSTERS
+
+    assert MAX_THRUSTERS == CORE_MAX_THRUSTERS
+
+
+@pytest.mark.parametrize("command", ["optimize", "sweep"])
+@pytest.mark.parametrize("address", ["not-an-address", "tcp://host-without-port", "tcp://h:port"])
+def test_a_bad_scheduler_address_is_one_line(tmp_path, capsys, command, address) -> None:
+    argv = {
+        "optimize": [
+            "optimize",
+            "--preset",
+            "paper-sphere-hover",
+            "--thrusters",
+            "4",
+            "-o",
+            str(tmp_path / "x.yaml"),
+        ],
+        "sweep": ["sweep", str(SWEEPS / "oval-length-mass.yaml"), "-o", str(tmp_path / "x")],
+    }[command]
+    assert main([*argv, "--quiet", "--scheduler", address]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("auv-studio: error: --scheduler: ") and "tcp://host:8786" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---- Ctrl-C during a sweep ------------------------------------------------------------------------------
+
+
+def _big_spec(tmp_path) -> Path:
+    spec = tmp_path / "big.yaml"
+    spec.write_text(
+        "name: big\nbase: paper-oval-hover\nmode: grid\nvariables:\n"
+        "  - field: hull.length_m\n    range: {min: 0.46, max: 0.70, steps: 25}\n"
+        "  - field: mass.mass_kg\n    range: {min: 13.5, max: 17.5, steps: 16}\n",
+        encoding="utf-8",
+    )
+    return spec
+
+
+class _CtrlC:
+    """Press Ctrl-C (a real SIGINT to this process) once, from another thread, when ``armed`` is set."""
+
+    def __init__(self) -> None:
+        self.armed = threading.Event()
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def _run(self) -> None:
+        self.armed.wait()
+        os.kill(os.getpid(), signal.SIGINT)
+
+    def join(self) -> None:
+        self.armed.set()
+        self._thread.join()
+
+
+@pytest.mark.parametrize("where", ["--serial", "--workers=2"])
+def test_ctrl_c_during_a_sweep_writes_the_rows_done_marked_partial(
+    tmp_path, capsys, where, monkeypatch
+) -> None:
+    from studio.sweep import run as sweep_run
+
+    spec = _big_spec(tmp_path)
+    press = _CtrlC()
+    real_map = sweep_run.Evaluator.map
+    calls = []
+
+    def map_then_press(self, fn, context, items):
+        # Ctrl-C is pressed while the second batch is being evaluated, so it lands inside it.
+        calls.append(len(items))
+        if len(calls) == 2:
+            press.armed.set()
+        return real_map(self, fn, context, items)
+
+    monkeypatch.setattr(sweep_run.Evaluator, "map", map_then_press)
+    prefix = tmp_path / "out"
+    try:
+        code = main(["sweep", str(spec), "-o", str(prefix), "--quiet", where])
+    finally:
+        press.join()
+    assert code == 130
+    err = capsys.readouterr().err
+    assert "interrupted: wrote the" in err and "marks it partial" in err
+    lines = (tmp_path / "out.csv").read_text(encoding="utf-8").splitlines()
+    assert lines[0].startswith("# partial: interrupted after ") and lines[0].endswith(
+        "the variants missing were not scored"
+    )
+    done = int(lines[0].split("after ")[1].split(" of ")[0])
+    assert 0 < calls[0] <= done < 400 and lines[0].split(" of ")[1].startswith("400 variants")
+    assert len(lines) == 2 + done  # the note, the header, one line per variant done
+    assert not (tmp_path / "out.html").exists()
+    # The rows kept are the rows a complete sweep gives for those variants.
+    rows = list(csv.DictReader(lines[1:]))
+    full = run_sweep(load_sweep_spec(spec))
+    expected = {str(r["variant"]): r for r in csv.DictReader(full.to_csv().splitlines())}
+    assert all(expected[r["variant"]] == r for r in rows)
+    assert [int(r["variant"]) for r in rows] == sorted(int(r["variant"]) for r in rows)
+
+
+def test_a_serial_evaluator_interrupted_keeps_the_results_done() -> None:
+    def stop_at_five(_context, item):
+        if item == 5:
+            raise KeyboardInterrupt
+        return item * item
+
+    with pytest.raises(Interrupted) as info:
+        Evaluator(SERIAL).map(stop_at_five, None, range(10))
+    assert info.value.done == {0: 0, 1: 1, 2: 4, 3: 9, 4: 16}

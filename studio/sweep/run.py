@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from studio.errors import DesignError, shown
-from studio.parallel import SERIAL, Evaluator
+from studio.parallel import SERIAL, Evaluator, Interrupted
 from studio.sweep.metrics import KEY_METRICS, METRIC_COLUMNS, KeyMetric, variant_metrics
 from studio.sweep.spec import SweepSpec, SweepVariable, Variant
 from studio.sweep.variants import checked_design, pinned_base, variant_data, variants
@@ -94,11 +94,26 @@ def _cell(value: Any) -> str:
 
 @dataclass(frozen=True)
 class SweepResult:
-    """The rows of a sweep, one per variant in variant order, keyed by ``columns``."""
+    """The rows of a sweep, one per variant in variant order, keyed by ``columns``.
+
+    ``interrupted``: the sweep was stopped (Ctrl-C) before every variant was scored; ``rows`` holds the
+    variants done by then, still in variant order.
+    """
 
     spec: SweepSpec
     columns: tuple[str, ...]
     rows: tuple[dict[str, Any], ...]
+    interrupted: bool = False
+
+    @property
+    def partial_note(self) -> str:
+        """Return the line that marks an interrupted sweep's CSV ("" for a complete sweep)."""
+        if not self.interrupted:
+            return ""
+        return (
+            f"# partial: interrupted after {len(self.rows)} of {self.spec.n_variants} variants; "
+            "the variants missing were not scored"
+        )
 
     @property
     def variable_columns(self) -> tuple[str, ...]:
@@ -136,9 +151,13 @@ class SweepResult:
         """Return the table as CSV: one header row, then one row per variant.
 
         Numbers are written so they read back exactly; true/false for flags; an empty cell where a figure
-        does not exist (an invalid variant, a force that cannot be made).
+        does not exist (an invalid variant, a force that cannot be made). An interrupted sweep's table
+        starts with one comment line, ``# partial: interrupted after N of M variants; ...``
+        (``pandas.read_csv(path, comment="#")`` skips it).
         """
         buf = io.StringIO()
+        if self.interrupted:
+            buf.write(self.partial_note + "\n")
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
         for r in self.rows:
@@ -159,7 +178,8 @@ class SweepResult:
             else f"random sample (seed {spec.seed}) over {', '.join(spec.variable_names)}"
         )
         lines = [
-            f"{spec.title}: {how}, {len(self.rows)} variants on {spec.base_design.name}",
+            f"{spec.title}: {how}, {len(self.rows)} variants on {spec.base_design.name}"
+            + (f" (interrupted: {len(self.rows)} of {spec.n_variants} scored)" if self.interrupted else ""),
             f"{len(self.valid_rows)} analysed, {len(self.error_rows)} invalid",
         ]
         for m in KEY_METRICS:
@@ -193,6 +213,9 @@ def run_sweep(
     progress : callable(done, total) or None
         Called after each batch of variants: about ``PROGRESS_BATCHES`` of them serially, batches of at
         least ``CLUSTER_BATCH_PER_WORKER`` variants per worker on a cluster.
+
+    Ctrl-C (KeyboardInterrupt) stops the sweep: the result then holds every variant scored by then
+    (those of the batch under way included) and ``interrupted`` is True.
     """
     evaluator = evaluator or Evaluator(SERIAL)
     items = variants(spec)
@@ -202,9 +225,18 @@ def run_sweep(
     if evaluator.scheduler != SERIAL:
         size = max(size, CLUSTER_BATCH_PER_WORKER * evaluator.n_workers)
     rows: list[dict[str, Any]] = []
+    interrupted = False
     for start in range(0, total, size):
-        rows.extend(evaluator.map(evaluate_variant, context, items[start : start + size]))
-        if progress is not None:
-            progress(len(rows), total)
+        try:
+            rows.extend(evaluator.map(evaluate_variant, context, items[start : start + size]))
+            if progress is not None:
+                progress(len(rows), total)
+        except Interrupted as stop:  # Ctrl-C while the batch ran: keep the variants it finished
+            rows.extend(row for _, row in sorted(stop.done.items()))
+            interrupted = True
+            break
+        except KeyboardInterrupt:  # Ctrl-C between batches
+            interrupted = True
+            break
     columns = ("variant", *spec.variable_names, "error", *METRIC_COLUMNS)
-    return SweepResult(spec, columns, tuple(rows))
+    return SweepResult(spec, columns, tuple(rows), interrupted=interrupted)
