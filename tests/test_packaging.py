@@ -7,8 +7,10 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import site
 import subprocess
 import sys
+import sysconfig
 import urllib.request
 import zipfile
 from pathlib import Path
@@ -43,16 +45,55 @@ def installed(tmp_path_factory):
     assert built.returncode == 0, built.stderr[-3000:]
     (wheel,) = dist.glob("auv_studio-*.whl")
     venv = root / "venv"
-    # The dependencies (numpy, numba, viser, ...) come from this environment; the package itself only
-    # from the wheel.
-    made = _run([sys.executable, "-m", "venv", "--system-site-packages", str(venv)])
+    made = _run([sys.executable, "-m", "venv", str(venv)])
     assert made.returncode == 0, made.stderr
     python = venv / "bin" / "python"
+    # The dependencies (numpy, numba, viser, ...) come from the environment running the tests, the
+    # package itself only from the wheel. `--system-site-packages` would give the *base* interpreter's
+    # packages, which is not this environment when the tests run in a virtual environment (a newcomer's
+    # `python -m venv .venv`): a .pth file adds this environment's own site folders instead, after the
+    # fresh venv's, so the wheel installed there comes first.
+    site_dir = _run([str(python), "-c", "import sysconfig; print(sysconfig.get_path('purelib'))"])
+    assert site_dir.returncode == 0, site_dir.stderr
+    Path(site_dir.stdout.strip(), "_test_dependencies.pth").write_text(
+        "".join(f"{d}\n" for d in _dependency_dirs()), encoding="utf-8"
+    )
     inst = _run([str(python), "-m", "pip", "install", "--no-deps", "--quiet", str(wheel)])
     assert inst.returncode == 0, inst.stderr[-3000:]
     work = root / "elsewhere"
     work.mkdir()
     return python, venv / "bin" / "auv-studio", work, wheel
+
+
+def _dependency_dirs() -> list[str]:
+    """Return the folders this interpreter imports installed packages from, the checkout left out.
+
+    Plain paths in a .pth file are added to sys.path without processing the .pth files inside them, so
+    an editable install of this checkout there does not reach the fresh environment.
+    """
+    site_dirs = {*site.getsitepackages(), site.getusersitepackages()}
+    site_dirs.update(sysconfig.get_path(k) for k in ("purelib", "platlib"))
+    out = []
+    for entry in sys.path:
+        path = Path(entry or ".").resolve()
+        if not path.is_dir() or path == ROOT or ROOT in path.parents:
+            continue
+        # Site folders (and what their .pth files add, such as Debian's dist-packages), not the
+        # standard library, which the fresh environment has of its own.
+        if str(path) in site_dirs or path.name in ("site-packages", "dist-packages"):
+            out.append(str(path))
+    return list(dict.fromkeys(out))
+
+
+def test_the_fresh_environment_is_not_this_one(installed) -> None:
+    python, _, work, _ = installed
+    prefix = _run([str(python), "-c", "import sys; print(sys.prefix)"], cwd=work, env=_env(work))
+    assert Path(prefix.stdout.strip()) != Path(sys.prefix)
+    # The dependencies resolve (trimesh was what a venv's run could not import).
+    deps = _run(
+        [str(python), "-c", "import numpy, scipy, trimesh, viser, numba, yaml"], cwd=work, env=_env(work)
+    )
+    assert deps.returncode == 0, deps.stderr[-2000:]
 
 
 def _env(work: Path) -> dict:
