@@ -487,3 +487,60 @@ def test_open_hull_is_rejected_for_mass_properties():
     open_box = trimesh.Trimesh(box.vertices, box.faces[1:], process=False)
     with pytest.raises(DesignError, match=r"^hull: "):
         distributed_mass_properties(open_box, 1.0, [], np.empty((0, 3)))
+
+
+def _box_with_thin_fold() -> trimesh.Trimesh:
+    """A box with one top corner pushed 5 mm through the bottom face: closed, one body, consistently
+    wound, but folded; the overlap (< 0.1 % of the box) is too thin for a winding-number sample."""
+    box = trimesh.creation.box((0.4, 0.2, 0.2))
+    v = box.vertices.copy()
+    corner = int(np.argmax(v[:, 0] * 10 + v[:, 1] + v[:, 2]))
+    v[corner, 2] -= 0.205
+    return trimesh.Trimesh(v, box.faces, process=False)
+
+
+def test_a_thinly_folded_mesh_is_refused_naming_the_crossing_faces():
+    folded = _box_with_thin_fold()
+    assert folded.is_watertight and folded.is_winding_consistent and folded.body_count == 1
+    from studio.geometry import mesh_io
+
+    # The winding-number sample the loader already had does not see a fold this thin.
+    mesh_io._require_no_overlap(folded, FIELD, source="folded")
+    with pytest.raises(DesignError) as info:
+        mesh_from_bytes(mesh_bytes(folded, "stl"), file_type="stl", scale_m_per_unit=1.0, field=FIELD)
+    message = str(info.value)
+    assert message.startswith(f"{FIELD}: ") and "intersects itself" in message and "faces cross" in message
+
+
+def test_two_solids_touching_at_one_vertex_are_a_refused_bow_tie(tmp_path):
+    a = trimesh.creation.box((0.2, 0.2, 0.2))
+    a.apply_translation((0.1, 0.1, 0.1))
+    b = trimesh.creation.box((0.2, 0.2, 0.2))
+    b.apply_translation((-0.1, -0.1, -0.1))
+    bow_tie = trimesh.util.concatenate([a, b])
+    assert isinstance(bow_tie, trimesh.Trimesh) and bow_tie.is_watertight
+    path = _write(tmp_path, "bow-tie.stl", bow_tie)
+    with pytest.raises(DesignError) as info:
+        load_hull_mesh(path, scale_m_per_unit=1.0, field=FIELD)
+    message = str(info.value)
+    assert "pinches to a point at 1 vertex(es)" in message and "(0, 0, 0) m" in message
+    assert "bow-tie" in message
+
+
+def test_an_obj_face_naming_vertex_0_is_refused_with_its_line():
+    obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 0/1 4/1 3/1\n"
+    with pytest.raises(DesignError) as info:
+        mesh_from_bytes(obj.encode(), file_type="obj", scale_m_per_unit=1.0, field=FIELD)
+    assert "line 8" in str(info.value) and "vertex 0" in str(info.value)
+    # OBJ's 1-based and negative (counted from the last) indices both still read.
+    for face in ("f 1 4 3", "f -4 -1 -2"):
+        mesh = mesh_from_bytes(
+            obj.replace("f 0/1 4/1 3/1", face).encode(), file_type="obj", scale_m_per_unit=1.0, field=FIELD
+        )
+        assert mesh.volume == pytest.approx(1 / 6)
+
+
+@pytest.mark.parametrize("name", ["paper-oval.stl", "sphere.stl", "saucer.stl", "cylinder-rounded.stl"])
+def test_the_shipped_meshes_have_no_crossing_faces_or_pinched_vertices(name):
+    mesh = load_hull_mesh(MESHES_DIR / name, scale_m_per_unit=1.0, field=FIELD)
+    assert mesh.is_volume

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -139,15 +140,50 @@ def _checked_mesh(data: bytes, file_type: str, scale: float, field: str, *, sour
             f"{source} is {len(data) / 2**20:.1f} MiB; a hull mesh may be at most {MAX_MESH_BYTES / 2**20:.0f} MiB "
             "— simplify it (a hull needs a few thousand triangles)",
         )
+    if file_type == "obj":
+        _require_obj_indices(data, field, source=source)
     mesh = _parse(data, file_type, field, source=source)
-    mesh = _scaled_and_merged(mesh, scale, field, source=source)
+    return checked_solid(mesh, scale_m_per_unit=scale, field=field, source=source)
+
+
+def checked_solid(
+    mesh: trimesh.Trimesh, *, scale_m_per_unit: float, field: str, source: str
+) -> trimesh.Trimesh:
+    """Return ``mesh`` scaled to metres and cleaned once it is one closed, simple solid; the checks every
+    loader's parsed mesh goes through.
+
+    Degenerate (zero-area) faces are removed and inverted winding is repaired; a mesh that is open, falls
+    apart, touches itself at a vertex only (a bow-tie), crosses itself (a folded or self-intersecting
+    surface), overlaps itself or encloses no volume raises :class:`~studio.errors.DesignError` starting
+    with ``field`` and naming ``source``.
+    """
+    mesh = _scaled_and_merged(mesh, _require_scale(scale_m_per_unit, field), field, source=source)
     mesh = _without_degenerate_faces(mesh)
     _require_closed(mesh, field, source=source)
+    _require_manifold_vertices(mesh, field, source=source)
     _require_one_body(mesh, field, source=source)
     _orient_outward(mesh, field, source=source)
     _require_volume(mesh, field, source=source)
+    _require_no_crossing(mesh, field, source=source)
     _require_no_overlap(mesh, field, source=source)
     return mesh
+
+
+_OBJ_FACE = re.compile(rb"(?m)^[ \t]*f[ \t]+([^\r\n]*)")
+_OBJ_ZERO = re.compile(rb"(?:^|[ \t])[+-]?0+(?=[/ \t]|$)")
+
+
+def _require_obj_indices(data: bytes, field: str, *, source: str) -> None:
+    """Refuse an OBJ face that names vertex 0: OBJ counts vertices from 1 (negative numbers count back
+    from the last), so 0 names none, and trimesh silently reads it as some other vertex."""
+    for match in _OBJ_FACE.finditer(data):
+        if _OBJ_ZERO.search(match.group(1)) is not None:
+            line = data.count(b"\n", 0, match.start()) + 1
+            raise DesignError(
+                field,
+                f"{source} line {line}: a face names vertex 0, but OBJ numbers vertices from 1; the file "
+                "is damaged or was written by a faulty exporter, so export the hull again",
+            )
 
 
 def _parse(data: bytes, file_type: str, field: str, *, source: str) -> trimesh.Trimesh:
@@ -257,6 +293,48 @@ def _require_closed(mesh: trimesh.Trimesh, field: str, *, source: str) -> None:
     )
 
 
+def _require_manifold_vertices(mesh: trimesh.Trimesh, field: str, *, source: str) -> None:
+    """Raise if a vertex joins two or more fans of faces that meet only there (a bow-tie vertex).
+
+    Every edge of such a mesh joins two faces, so it passes as watertight, yet the surface pinches to a
+    point: two solids touching at a corner, or one folded onto itself. Each (face, corner) slot at a
+    vertex is joined to the slot of the face across each of its two edges through that vertex; a manifold
+    vertex's slots form one ring, a bow-tie's more than one.
+    """
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    faces = np.asarray(mesh.faces)
+    pairs = np.asarray(mesh.face_adjacency)  # (P, 2) faces sharing an edge
+    shared = np.asarray(mesh.face_adjacency_edges)  # (P, 2) that edge's vertices
+    if len(pairs) == 0:
+        return
+    slots_a, slots_b = [], []
+    for k in range(2):
+        vertex = shared[:, k]
+        corner_a = np.argmax(faces[pairs[:, 0]] == vertex[:, None], axis=1)
+        corner_b = np.argmax(faces[pairs[:, 1]] == vertex[:, None], axis=1)
+        slots_a.append(pairs[:, 0] * 3 + corner_a)
+        slots_b.append(pairs[:, 1] * 3 + corner_b)
+    a, b = np.concatenate(slots_a), np.concatenate(slots_b)
+    n = 3 * len(faces)
+    graph = coo_matrix((np.ones(len(a)), (a, b)), shape=(n, n))
+    _, ring = connected_components(graph, directed=False)
+    vertex_of_slot = faces.reshape(-1)
+    rings_per_vertex = np.bincount(
+        vertex_of_slot[np.unique(ring, return_index=True)[1]], minlength=len(mesh.vertices)
+    )
+    pinched = np.flatnonzero(rings_per_vertex > 1)
+    if len(pinched):
+        where = ", ".join(f"{v:.4g}" for v in mesh.vertices[pinched[0]])
+        raise DesignError(
+            field,
+            f"{source} pinches to a point at {len(pinched)} vertex(es) (the first at ({where}) m): separate "
+            "sheets of faces meet there and nowhere else (a bow-tie), so it is not one simple solid; "
+            "join the parts with a boolean union or move them apart before exporting",
+        )
+
+
 def _require_one_body(mesh: trimesh.Trimesh, field: str, *, source: str) -> None:
     """Raise, giving the count, if the mesh falls apart into more than one connected body."""
     bodies = int(mesh.body_count)
@@ -350,6 +428,85 @@ def _require_no_overlap(mesh: trimesh.Trimesh, field: str, *, source: str) -> No
             "a simple closed surface has 0 outside and 1 inside, so its volume is wrong where it overlaps; "
             "join the parts with a boolean union (or repair the folded faces) before exporting",
         )
+
+
+#: Tolerance of the crossing test, as a fraction of the barycentric and segment parameters: contacts
+#: closer than this to an edge or a corner are the mesh's own shared edges and vertices, not crossings.
+_CROSSING_TOLERANCE = 1e-7
+#: Triangle pairs tested at once (bounds the working memory to some 100 MB).
+_CROSSING_CHUNK = 200_000
+
+
+def _crossing_pairs(mesh: trimesh.Trimesh) -> np.ndarray:
+    """Return the (P, 2) pairs of faces (i < j) whose bounding boxes overlap, from trimesh's R-tree."""
+    tri = np.asarray(mesh.triangles, dtype=np.float64)
+    pad = 1e-9 * float(mesh.extents.max())
+    lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
+    tree = mesh.triangles_tree
+    if hasattr(tree, "intersection_v"):  # rtree >= 1.1: one call for every box
+        ids, counts = tree.intersection_v(lo, hi)
+        first = np.repeat(np.arange(len(tri)), np.asarray(counts, dtype=np.int64))
+        second = np.asarray(ids, dtype=np.int64)
+    else:
+        found = [np.fromiter(tree.intersection(np.r_[a, b]), dtype=np.int64) for a, b in zip(lo, hi)]
+        first = np.repeat(np.arange(len(tri)), [len(f) for f in found])
+        second = np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
+    keep = first < second
+    return np.column_stack((first[keep], second[keep]))
+
+
+def _segments_cross(p0: np.ndarray, p1: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Return which segments p0→p1 (n, 3) cross the interior of triangles ``tri`` (n, 3, 3).
+
+    Möller & Trumbore (1997), "Fast, minimum storage ray-triangle intersection", J. Graphics Tools 2(1),
+    with the ray parameter kept strictly inside the segment and the hit strictly inside the triangle.
+    """
+    eps = _CROSSING_TOLERANCE
+    e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
+    d = p1 - p0
+    h = np.cross(d, e2)
+    det = np.einsum("ij,ij->i", e1, h)
+    scale = np.linalg.norm(d, axis=1) * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    ok = np.abs(det) > 1e-12 * np.maximum(scale, 1e-300)  # not parallel to the plane
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    s = p0 - tri[:, 0]
+    u = np.einsum("ij,ij->i", s, h) * inv
+    q = np.cross(s, e1)
+    v = np.einsum("ij,ij->i", d, q) * inv
+    t = np.einsum("ij,ij->i", e2, q) * inv
+    return ok & (u > eps) & (v > eps) & (u + v < 1.0 - eps) & (t > eps) & (t < 1.0 - eps)
+
+
+def _require_no_crossing(mesh: trimesh.Trimesh, field: str, *, source: str) -> None:
+    """Raise if two faces cross each other (a folded or self-intersecting surface).
+
+    Two triangles of a simple closed surface meet only at their shared edge or corner; where two cross,
+    an edge of one passes through the inside of the other (every crossing of two non-coplanar triangles
+    has such an edge). Candidate pairs are those whose bounding boxes overlap (trimesh's R-tree), then each
+    edge of each is tested against the other (Möller–Trumbore). A fold too thin for the winding-number
+    sample below is caught here.
+    """
+    pairs = _crossing_pairs(mesh)
+    if len(pairs) == 0:
+        return
+    tri = np.asarray(mesh.triangles, dtype=np.float64)
+    for start in range(0, len(pairs), _CROSSING_CHUNK):
+        a, b = pairs[start : start + _CROSSING_CHUNK].T
+        hit = np.zeros(len(a), dtype=bool)
+        for one, other in ((a, b), (b, a)):
+            for k in range(3):
+                hit |= _segments_cross(tri[one, k], tri[one, (k + 1) % 3], tri[other])
+        if hit.any():
+            i, j = a[hit][0], b[hit][0]
+            where = ", ".join(f"{v:.4g}" for v in tri[i].mean(axis=0))
+            raise DesignError(
+                field,
+                f"{source} intersects itself: {int(hit.sum())} pair(s) of faces cross"
+                f"{' (at least)' if start + _CROSSING_CHUNK < len(pairs) else ''}, the first faces {i} and "
+                f"{j} near ({where}) m, so it is folded or two parts pass through each other and its "
+                "volume is wrong; join the parts with a boolean union (or repair the folded faces) before "
+                "exporting",
+            )
 
 
 def _volume_m3(mesh: trimesh.Trimesh) -> float:
