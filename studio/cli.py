@@ -690,6 +690,7 @@ def _serve(args: argparse.Namespace) -> int:
         host=args.host,
         port=args.port,
         design_path=args.design,
+        explicit=bool(args.preset),
         allowed_origins=tuple(args.allow_origin),
     )
     return 0

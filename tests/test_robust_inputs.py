@@ -7,6 +7,8 @@ from __future__ import annotations
 import csv
 import os
 import signal
+import subprocess
+import sys
 import threading
 from pathlib import Path
 
@@ -14,6 +16,7 @@ import pytest
 import yaml
 
 from studio.cli import main
+from studio.io.design_yaml import load_design, loads
 from studio.io.presets import preset_path
 from studio.parallel import SERIAL, Evaluator, Interrupted
 from studio.sweep.run import run_sweep
@@ -240,3 +243,57 @@ def test_a_serial_evaluator_interrupted_keeps_the_results_done() -> None:
     with pytest.raises(Interrupted) as info:
         Evaluator(SERIAL).map(stop_at_five, None, range(10))
     assert info.value.done == {0: 0, 1: 1, 2: 4, 3: 9, 4: 16}
+
+
+# ---- serve --preset wins over the autosave --------------------------------------------------------------
+
+
+def test_serve_preset_opens_the_preset_and_keeps_the_autosave(tmp_path) -> None:
+    home = tmp_path / "home"
+    home.mkdir()
+    autosave = home / "working-design.yaml"
+    autosave.write_text(
+        _paper_text_with("name: ", "name: my unsaved work  # was: ").replace("\n", "\n", 1), encoding="utf-8"
+    )
+    before = autosave.read_bytes()
+    rov = yaml.safe_load(preset_path("vectored-6-rov").read_text(encoding="utf-8"))["name"]
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env["AUV_STUDIO_HOME"] = str(home)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parent.parent)
+    with subprocess.Popen(
+        [sys.executable, "-m", "studio", "serve", "--preset", "vectored-6-rov", "--port", "0"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    ) as proc:
+        try:
+            assert proc.stdout is not None
+            lines = []
+            for line in proc.stdout:
+                lines.append(line)
+                if " at http://" in line:
+                    break
+            said = "".join(lines)
+            assert f"AUV Studio: {rov} at http://" in said, said
+            assert "opened" in said and "'my unsaved work'" in said and "is kept" in said
+            url = said.split(" at http://")[1].split()[0]
+            client = ViserClient(f"ws://{url}", decode=True)
+            try:
+                assert wait_for(
+                    lambda: client.find(
+                        "NotificationShowMessage",
+                        lambda m: "kept" in str(m.get("props", {}).get("title", "")),
+                    ),
+                    timeout_s=120.0,
+                ), "the page was not told the autosave is kept"
+            finally:
+                client.close()
+        finally:
+            proc.terminate()
+            proc.wait(timeout=60)
+    kept = home / "working-design.kept-1.yaml"
+    # The copy holds the design that would have resumed (as the studio wrote it on resuming).
+    assert load_design(kept) == loads(before.decode(), base_dir=preset_path("paper-oval-hover").parent)
+    assert yaml.safe_load(kept.read_text(encoding="utf-8"))["name"] == "my unsaved work"
+    assert yaml.safe_load(autosave.read_text(encoding="utf-8"))["name"] == rov

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import shutil
 import threading
 from pathlib import Path
 
@@ -20,6 +22,7 @@ def serve(
     host: str = "127.0.0.1",
     port: int = 8080,
     design_path: str | None = None,
+    explicit: bool = False,
     allowed_origins: tuple[str, ...] = (),
     stop: threading.Event | None = None,
 ) -> viser.ViserServer:
@@ -32,6 +35,10 @@ def serve(
     studio has open is refused (``--design``) or, for the default working file, the next free one is
     used. Only pages served by the studio itself (or of ``allowed_origins``, for a deliberate remote
     setup) may connect.
+
+    ``explicit``: ``design`` was asked for by name (``--preset``), so it is what opens, even when a working
+    design would resume; that working design is kept — copied to ``<stem>.kept-<n>.yaml`` beside the
+    working file and one Undo away — and every tab is told so.
     """
     from studio.ui.session import DesignSession
     from studio.ui.studio import Studio
@@ -48,6 +55,18 @@ def serve(
             flush=True,
         )
     working = session.working_file
+    kept_note = None
+    if explicit and not design_path and session.resumed_from is not None:
+        session.resumed_from = None  # the design asked for opens, not the one that would resume
+        previous = session.design
+        if previous != design:
+            kept = _keep_copy(working)
+            session.apply(design, label=f"open {design.name}")
+            kept_note = (
+                f"{previous.name!r}, the working design the studio would have resumed, is kept: Undo "
+                f"brings it back, and a copy is in {kept}"
+            )
+            print(f"AUV Studio: opened {design.name!r} as asked; {kept_note}", flush=True)
     if session.resumed_from is not None:
         print(
             f"AUV Studio: resumed your working design {session.design.name!r} from {working} (open the default "
@@ -56,6 +75,15 @@ def serve(
         )
     server = guarded_server(host, port, allowed_origins=allowed_origins)
     studio = Studio(server, session, resumed_from=session.resumed_from)
+    if kept_note is not None:
+        note = kept_note
+
+        @server.on_client_connect
+        def _(client: viser.ClientHandle) -> None:
+            client.add_notification(
+                "Your working design is kept", note, color="blue", auto_close_seconds=20.0
+            )
+
     print(
         f"AUV Studio: {session.design.name} at http://{host}:{server.get_port()}  (autosaving to {working}; "
         "Ctrl-C to stop)",
@@ -72,6 +100,18 @@ def serve(
         server.stop()
         session.close()
     return server
+
+
+def _keep_copy(working: Path) -> Path:
+    """Copy the working file to the first free ``<stem>.kept-<n>.yaml`` beside it (a temporary file,
+    then a rename, so the copy is whole or absent) and return the copy's path."""
+    n = 1
+    while (kept := working.with_name(f"{working.stem}.kept-{n}.yaml")).exists():
+        n += 1
+    partial = kept.with_name(kept.name + ".tmp")
+    shutil.copyfile(working, partial)
+    os.replace(partial, kept)
+    return kept
 
 
 def default_working_file() -> Path:
