@@ -29,11 +29,16 @@ from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design
 
-__all__ = ["DUCT_COLOURS", "FRAME_RADIUS_OF_EXTENT", "SceneView", "duct_rotation", "frame_camera"]
-
-#: The view frames a sphere of this radius per metre of the hull's largest extent: the hull and the
-#: thrusters around it, filling the view (a designer sees the vehicle, not the grid).
-FRAME_RADIUS_OF_EXTENT = 0.6
+__all__ = [
+    "DUCT_COLOURS",
+    "VIEW_DIRECTIONS",
+    "SceneView",
+    "bounding_sphere",
+    "duct_rotation",
+    "envelope_points_m",
+    "frame_camera",
+    "vehicle_points_m",
+]
 
 HULL_RGBA = (80, 130, 210, 150)
 #: Duct colours by state.
@@ -70,27 +75,64 @@ def duct_rotation(direction: np.ndarray) -> np.ndarray:
     return q / np.linalg.norm(q)
 
 
+#: Named view directions (from the framed centre toward the camera, NED body frame).
+VIEW_DIRECTIONS = {
+    "iso": (1.0, 0.9, -0.7),
+    "front": (1.0, 0.0, 0.0),
+    "side": (0.0, 1.0, 0.0),
+    "top": (0.0, 0.0, -1.0),
+}
+
+
 def frame_camera(
-    centre: np.ndarray, radius: float, view: str, fov_rad: float
+    centre: np.ndarray,
+    radius: float,
+    view: str | np.ndarray,
+    fov_rad: float,
+    *,
+    aspect: float = 1.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Return (camera position, up) that frames a sphere of ``radius`` at ``centre`` from ``view``.
 
     Views (NED body frame, up is −z): ``iso`` ahead, to starboard and above; ``front`` from ahead;
-    ``side`` from starboard; ``top`` from above (x up the screen). The sphere just fits the vertical
-    field of view.
+    ``side`` from starboard; ``top`` from above (x up the screen); or a vector from the centre toward
+    the camera (the present view direction). The sphere just fits the narrower of the vertical field
+    of view ``fov_rad`` and the horizontal one, 2·atan(aspect·tan(fov/2)) for a canvas ``aspect``
+    (width / height) wide: its silhouette's half-angle asin(r/d) equals that half-angle.
     """
-    directions = {
-        "iso": np.array([1.0, 0.9, -0.7]),
-        "front": np.array([1.0, 0.0, 0.0]),
-        "side": np.array([0.0, 1.0, 0.0]),
-        "top": np.array([0.0, 0.0, -1.0]),
-    }
-    if view not in directions:
-        raise ValueError(f"view must be one of {', '.join(directions)}, got {view!r}")
-    d = directions[view] / np.linalg.norm(directions[view])
-    distance = radius / math.sin(0.5 * fov_rad)
-    up = np.array([1.0, 0.0, 0.0]) if view == "top" else np.array([0.0, 0.0, -1.0])
+    if isinstance(view, str):
+        if view not in VIEW_DIRECTIONS:
+            raise ValueError(f"view must be one of {', '.join(VIEW_DIRECTIONS)}, got {view!r}")
+        raw = np.array(VIEW_DIRECTIONS[view])
+    else:
+        raw = np.asarray(view, dtype=float)
+        if raw.shape != (3,) or not np.isfinite(raw).all() or np.linalg.norm(raw) < 1e-9:
+            raise ValueError(f"view must be a named view or a nonzero 3-vector, got {raw!r}")
+    d = raw / np.linalg.norm(raw)
+    half = 0.5 * fov_rad
+    if aspect > 0.0 and math.isfinite(aspect):
+        half = min(half, math.atan(aspect * math.tan(half)))
+    distance = radius / math.sin(half)
+    up = np.array([1.0, 0.0, 0.0]) if isinstance(view, str) and view == "top" else np.array([0.0, 0.0, -1.0])
     return np.asarray(centre, dtype=float) + distance * d, up
+
+
+def vehicle_points_m(a: Analysis) -> np.ndarray:
+    """Points (k, 3) in the body frame that bound what is drawn of the vehicle: the hull's box corners and
+    each duct's reach around its mount."""
+    lo, hi = np.asarray(a.hull.mesh.bounds, dtype=float)
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    starts, _ = _mounts(a.design)
+    reach = DUCT_RADII_M[1] * np.vstack([np.eye(3), -np.eye(3)])
+    ducts = (starts[:, None, :] + reach[None]).reshape(-1, 3)
+    return np.vstack([corners, ducts])
+
+
+def bounding_sphere(points_m: np.ndarray) -> tuple[np.ndarray, float]:
+    """Return (centre, radius) of a sphere holding every point: centred on their box, out to the farthest."""
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+    return centre, float(np.linalg.norm(pts - centre, axis=1).max())
 
 
 def _mounts(design: Design) -> tuple[np.ndarray, np.ndarray]:
@@ -105,6 +147,24 @@ def _arrow_points(starts: np.ndarray, dirs: np.ndarray, thrust_n: np.ndarray) ->
     length = ARROW_LENGTH_M + ARROW_PER_N_M * np.abs(thrust_n)
     sign = np.sign(np.where(thrust_n == 0, 1.0, thrust_n))[:, None]
     return np.stack([starts, starts + sign * length[:, None] * dirs], axis=1).astype(np.float32)
+
+
+def _envelope_origin(a: Analysis, k: int) -> np.ndarray:
+    """Where envelope ``k`` (0 force, 1 torque) is drawn: beside the vehicle, to port and to starboard."""
+    beside = 1.2 * float(a.hull.extents_m.max())
+    return np.array([0.0, (-1.0 if k == 0 else 1.0) * beside * 1.6, 0.0])
+
+
+def envelope_points_m(a: Analysis) -> np.ndarray:
+    """Points (k, 3) in the scene that bound the drawn envelopes: their hulls and their titles."""
+    force, torque = a.force_torque_hulls()
+    beside = 1.2 * float(a.hull.extents_m.max())
+    out = []
+    for k, (poly, scale) in enumerate(((force, ENVELOPE_M_PER_N), (torque, ENVELOPE_M_PER_NM))):
+        origin = _envelope_origin(a, k)
+        out.append(origin + np.asarray(poly.vertices, dtype=float).reshape(-1, 3) * scale)
+        out.append((origin + [0.0, 0.0, -0.7 * beside])[None])
+    return np.vstack(out)
 
 
 def _duct_mesh() -> trimesh.Trimesh:
@@ -330,7 +390,7 @@ class SceneView:
             )
         ):
             root = f"/envelopes/{name}"
-            origin = np.array([0.0, (-1.0 if k == 0 else 1.0) * beside * 1.6, 0.0])
+            origin = _envelope_origin(a, k)
             frame = self.scene.add_frame(root, show_axes=False, position=tuple(origin))
             self._envelope_roots.append(frame)
             self._envelopes.append(frame)

@@ -32,9 +32,9 @@ from studio.ui.added_mass_watch import AddedMassWatch
 from studio.ui.drag_queue import DragQueue
 from studio.ui.live import LiveFrame, LiveRunner, LiveSimulation
 from studio.ui.panels.simulate import DRIVES
-from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, SceneView, frame_camera
+from studio.ui.scene import SceneView, bounding_sphere, frame_camera, vehicle_points_m
 from studio.ui.session import DesignSession
-from studio.ui.tab import TabView
+from studio.ui.tab import DEFAULT_ASPECT, DEFAULT_FOV_RAD, TabView
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
@@ -52,9 +52,6 @@ PLOT_EVERY_FRAMES = 10
 FOLLOW_EVERY_FRAMES = 3
 #: The standard step per DoF for one-click manoeuvres: 1 m, 20°, 20°, 45° (as studio.sim.manoeuvres).
 STEP_SIZES = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radians(45.0))
-
-#: viser's default vertical field of view (the initial camera is framed for it).
-INITIAL_FOV_RAD = math.radians(75.0)
 
 _THRUSTER_FIELD = re.compile(r"thrusters\[(\d+)\]")
 
@@ -311,6 +308,7 @@ class Studio:
 
     def _on_change(self, label: str) -> None:
         a = self.session.analysis
+        new_hull = (a.design.hull, a.design.water.density_kg_m3) != self._surface_key
         self._ensure_surface(a)
         for tab in list(self.tabs.values()):
             try:
@@ -323,6 +321,12 @@ class Studio:
         self.added_mass.check(a)
         for tab in list(self.tabs.values()):
             tab.hull.show_added_mass(self.added_mass.status)
+        if new_hull:
+            # A new hull (an upload, a preset, an undo) may be of another size: frame it, every tab keeping
+            # its direction of view.
+            self.frame_initial_camera(a)
+            for tab in list(self.tabs.values()):
+                tab.view("Fit view")
 
     def _show_added_mass(self, text: str) -> None:
         """The boundary-element solve's progress, in every tab's Hull panel and status line."""
@@ -338,9 +342,12 @@ class Studio:
 
     def set_scene_options(self, **options: bool) -> None:
         """Show or hide the envelopes, or make the hull opaque, for everyone; every tab's boxes follow."""
+        framing = options.get("envelopes", self.scene_options["envelopes"]) != self.scene_options["envelopes"]
         self.scene_options.update(options)
         for tab in list(self.tabs.values()):
             tab.hull.show_scene_options(self.scene_options)
+            if framing:  # the envelopes come or go: frame what is drawn
+                tab.view("Fit view")
         self._scene_wanted.set()
 
     def flush_scene(self) -> None:
@@ -382,9 +389,8 @@ class Studio:
 
     def frame_initial_camera(self, a: Analysis) -> None:
         """Frame the vehicle for every tab that connects from now on (iso view, vehicle filling the view)."""
-        centre = a.hull.centroid_m
-        radius = FRAME_RADIUS_OF_EXTENT * float(a.hull.extents_m.max())
-        position, up = frame_camera(centre, radius, "iso", INITIAL_FOV_RAD)
+        centre, radius = bounding_sphere(vehicle_points_m(a))
+        position, up = frame_camera(centre, radius, "iso", DEFAULT_FOV_RAD, aspect=DEFAULT_ASPECT)
         cam = self.server.initial_camera
         cam.up = tuple(up)
         cam.look_at = tuple(centre)
@@ -544,8 +550,9 @@ class Studio:
             tab.simulate.status.content = status
             if plot and len(thrust) == len(history):
                 tab.simulate.show_history(history, thrust, a.design.thruster_names)
-            if self._frames % FOLLOW_EVERY_FRAMES == 0:
-                tab.follow(frame.position_m)
+            # Every few frames while running; at once when a Reset (paused or not) brings it home.
+            if self._frames % FOLLOW_EVERY_FRAMES == 0 or not self.runner.playing.is_set():
+                tab.follow()
 
     def _report_findings(self, frame: LiveFrame) -> None:
         """Show what the run found (a departure and its cause, open-loop instability) in every tab's Simulate

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,6 +20,7 @@ from viser._messages import LiteralColor
 
 from studio.errors import DesignError, shown
 from studio.io.presets import DEFAULT_PRESET, preset_path
+from studio.physics.quaternion import rotation_matrix
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
@@ -27,7 +29,7 @@ from studio.ui.panels.optimise import OptimizePanel, build_optimize_panel
 from studio.ui.panels.simulate import SimulatePanel
 from studio.ui.panels.thrusters import ThrustersPanel
 from studio.ui.panels.verdict import VerdictPanel
-from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, frame_camera
+from studio.ui.scene import bounding_sphere, envelope_points_m, frame_camera, vehicle_points_m
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
@@ -40,6 +42,18 @@ __all__ = ["TabView"]
 log = logging.getLogger(__name__)
 
 SELECTED_RGB = (30, 120, 255)
+#: viser's default vertical field of view, and the canvas shape assumed before a tab reports its own
+#: (the narrowest window the studio is laid out for, 1024 × 700 less the 440 px panel, is 0.83 wide).
+DEFAULT_FOV_RAD = math.radians(75.0)
+DEFAULT_ASPECT = 0.8
+#: The view frames the vehicle's bounding sphere this much larger: room for the few frames a followed
+#: vehicle moves before the camera catches up.
+FRAME_MARGIN = 1.1
+#: The floating verdict window (CSS px): its size and its gap from the canvas's edges.
+VERDICT_SIZE_PX = (400, 250)
+VERDICT_GAP_PX = 12
+#: The selected thruster counts as under the verdict window within this many px of it (its duct's size).
+COVER_MARGIN_PX = 30
 
 
 class TabView:
@@ -73,9 +87,11 @@ class TabView:
         self.verdict_window = gui.add_panel()
         with self.verdict_window.add_tab("Verdict"):
             self.verdict = VerdictPanel(gui, self.analysis)
-        # Floating over the scene's bottom-left corner (the vehicle is framed in the middle): in view on
-        # every tab and while dragging, and sized to its lines (a docked panel takes half the column).
-        self.verdict_window.float(x=12, y=-12, width=400, height=250)
+        # Floating over a corner of the scene (the vehicle is framed in the middle): in view on every tab
+        # and while dragging, and sized to its lines (a docked panel takes half the column). It starts at
+        # the bottom left and moves to another corner when the selected thruster would be under it.
+        self._verdict_corner: tuple[int, int] | None = None
+        self._dock_verdict((1, -1))
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Thrusters"):
             self.thrusters = ThrustersPanel(gui, self)
@@ -112,6 +128,8 @@ class TabView:
         self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
         self.verdict.views.on_click(lambda e: self.view(e.target.value))
         self._built = True
+        self._canvas_px: tuple[int, int] | None = None
+        client.camera.on_update(self._camera_moved)
         self.refresh(self.analysis, "")
 
     # ------------------------------------------------------------------ state
@@ -168,6 +186,7 @@ class TabView:
         self.label.text = t.name
         self.label.visible = True
         self._place_gizmo(t)
+        self._keep_selection_clear()
 
     def _mark(self, position_m) -> None:
         """Put the selection's highlight at ``position_m`` and its name just above it."""
@@ -228,19 +247,103 @@ class TabView:
         if name == self.selected:
             self._mark(t.position_m)
 
-    def view(self, which: str) -> None:
-        """Frame the vehicle from ``which`` (Fit view keeps the present direction: iso on the first call)."""
+    # ------------------------------------------------------------------ camera
+
+    def framed(self, *, envelopes: bool | None = None) -> tuple[np.ndarray, float]:
+        """The sphere (centre, radius, m) this tab's camera frames: the vehicle where the run has it, and the
+        envelopes beside it when they are drawn (``envelopes`` None: as the scene shows them)."""
         a = self.analysis
-        centre = np.asarray(self.studio.vehicle_position(), dtype=float) + a.hull.centroid_m
-        radius = FRAME_RADIUS_OF_EXTENT * float(a.hull.extents_m.max())
+        x = np.asarray(self.studio.live.x, dtype=float)
+        points = vehicle_points_m(a) @ rotation_matrix(x[3:7]).T + x[0:3]
+        if self.studio.scene_options["envelopes"] if envelopes is None else envelopes:
+            points = np.vstack([points, envelope_points_m(a)])
+        return bounding_sphere(points)
+
+    def _lens(self) -> tuple[float, float]:
+        """This tab's vertical field of view (rad) and canvas aspect (width / height)."""
         cam = self.client.camera
-        fov = float(getattr(cam, "fov", 1.0) or 1.0)
-        direction = "iso" if which == "Fit view" else which
-        position, up = frame_camera(centre, radius, direction, fov)
+        try:
+            return float(cam.fov) or DEFAULT_FOV_RAD, float(cam.aspect)
+        except (AssertionError, ZeroDivisionError):  # viser asserts until the browser reports its camera
+            return DEFAULT_FOV_RAD, DEFAULT_ASPECT
+
+    def view(self, which: str) -> None:
+        """Frame the vehicle (and the envelopes when shown) from ``which``: a named view, or "Fit view",
+        which keeps the present direction (iso before the browser has reported its camera)."""
+        centre, radius = self.framed()
+        cam = self.client.camera
+        fov, aspect = self._lens()
+        direction: str | np.ndarray = "iso" if which == "Fit view" else which
+        if which == "Fit view":
+            try:
+                present = np.asarray(cam.position, dtype=float) - np.asarray(cam.look_at, dtype=float)
+            except AssertionError:
+                present = None
+            if present is not None and np.linalg.norm(present) > 1e-6:
+                direction = present
+        position, up = frame_camera(centre, FRAME_MARGIN * radius, direction, fov, aspect=aspect)
         with self.client.atomic():
-            cam.up_direction = tuple(up)
+            if isinstance(direction, str):
+                cam.up_direction = tuple(up)
+            # viser's position setter carries look_at along with it: set look_at after it.
             cam.position = tuple(position)
             cam.look_at = tuple(centre)
+
+    def _camera_moved(self, camera: viser.CameraHandle) -> None:
+        size = (int(camera.image_width), int(camera.image_height))
+        if size != self._canvas_px:
+            # A canvas of a new shape (the first report, a resized window, the panel docked after the first
+            # report: the browser may report the full window first): frame for it (the initial camera
+            # assumed DEFAULT_ASPECT).
+            self._canvas_px = size
+            self.view("Fit view")
+        self._keep_selection_clear()
+
+    def _keep_selection_clear(self) -> None:
+        """Float the verdict window in a corner of the canvas where the selected thruster is not."""
+        corner = (1, -1)
+        at = self._selected_on_screen()
+        if at is not None:
+            (u, v), (width, height) = at
+            w, h = VERDICT_SIZE_PX
+            for cx, cy in ((1, -1), (-1, -1), (-1, 1), (1, 1)):
+                x0 = VERDICT_GAP_PX if cx > 0 else width - VERDICT_GAP_PX - w
+                y0 = VERDICT_GAP_PX if cy > 0 else height - VERDICT_GAP_PX - h
+                m = COVER_MARGIN_PX
+                if not (x0 - m <= u <= x0 + w + m and y0 - m <= v <= y0 + h + m):
+                    corner = (cx, cy)
+                    break
+        self._dock_verdict(corner)
+
+    def _dock_verdict(self, corner: tuple[int, int]) -> None:
+        if corner == self._verdict_corner:
+            return
+        self._verdict_corner = corner
+        w, h = VERDICT_SIZE_PX
+        self.verdict_window.float(
+            x=corner[0] * VERDICT_GAP_PX, y=corner[1] * VERDICT_GAP_PX, width=w, height=h
+        )
+
+    def _selected_on_screen(self) -> tuple[tuple[float, float], tuple[int, int]] | None:
+        """Where the selected thruster is on this tab's canvas (px from its top left) and the canvas size,
+        or None (nothing selected, behind the camera, or the camera not reported yet)."""
+        if self.selected is None or self.selected not in self.design.thruster_names:
+            return None
+        cam = self.client.camera
+        try:
+            position, wxyz, fov = np.asarray(cam.position), np.asarray(cam.wxyz), float(cam.fov)
+            width, height = int(cam.image_width), int(cam.image_height)
+        except AssertionError:
+            return None
+        t = self.design.thrusters[self.design.thruster_names.index(self.selected)]
+        x = np.asarray(self.studio.live.x, dtype=float)
+        world = rotation_matrix(x[3:7]) @ np.asarray(t.position_m, dtype=float) + x[0:3]
+        # viser's camera pose: R_world_camera from wxyz, OpenCV axes (x right, y down, z ahead).
+        p = rotation_matrix(wxyz).T @ (world - position)
+        if p[2] <= 1e-6 or height <= 0:
+            return None
+        focal = 0.5 * height / math.tan(0.5 * fov)
+        return (0.5 * width + focal * p[0] / p[2], 0.5 * height + focal * p[1] / p[2]), (width, height)
 
     # ------------------------------------------------------------------ edits
 
@@ -472,19 +575,26 @@ class TabView:
             note.remove()  # the latest of a kind replaces the one before it: never a stack of them
         self._notes[kind] = self.client.add_notification(title, body, color=color, auto_close_seconds=8.0)
 
-    def follow(self, position_m) -> None:
-        """Keep the running vehicle in view: move the camera with it, keeping this tab's view offset."""
+    def follow(self) -> None:
+        """Keep the running vehicle in view: move the camera with it, keeping this tab's view offset (and so
+        the size the vehicle was framed at)."""
         if not self.simulate.follow.value:
             return
-        target = np.asarray(position_m, dtype=float) + self.analysis.hull.centroid_m
+        target, _ = self.framed(envelopes=False)
         cam = self.client.camera
-        look = np.asarray(cam.look_at, dtype=float)
+        try:
+            look = np.asarray(cam.look_at, dtype=float)
+            offset = np.asarray(cam.position, dtype=float) - look
+        except AssertionError:
+            return
         if np.linalg.norm(target - look) < 0.01:
             return
-        offset = np.asarray(cam.position, dtype=float) - look
         with self.client.atomic():
-            cam.look_at = tuple(target)
+            # viser's position setter moves look_at by as much as the position: setting look_at first (as
+            # this did) moved the look-at point twice over, and the camera drifted off the vehicle.
             cam.position = tuple(target + offset)
+            cam.look_at = tuple(target)
+        self._keep_selection_clear()
 
     def close(self) -> None:
         """Stop this tab's optimiser run."""

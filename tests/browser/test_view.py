@@ -1,0 +1,180 @@
+"""The studio's view in a real browser (issue 22, items 3, 4, 5 and 10): the camera keeps the running vehicle
+at its framed size in every drive mode, after Reset and after a step; a new hull, the envelopes and Fit are
+framed; a thruster a slimmer hull leaves hanging is offered the re-seat; and the small things — Compare's
+width, the Files list, the tab bar, the scene's labels — look right at the sizes designers use.
+
+"Framed" is measured from the page: the hull's bounding box, projected through the page's own camera
+(``window.__viserMutable.camera``), lies inside the canvas and spans a band of its size. Screenshots go to
+the folder the test prints (pytest's ``tmp_path``).
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from studio.io.presets import PRESETS_DIR, load_preset
+from studio.ui.origin_guard import guarded_server
+
+from .conftest import open_studio
+from .page_js import FRAMES, HAS_NODE, SHOWS, close_toast
+
+#: The projected box of the named nodes' meshes (CSS px), the scene canvas, and whether any corner is
+#: behind the camera.
+BOX = """(names) => {
+  const m = window.__viserMutable;
+  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
+  const r = canvas.getBoundingClientRect();
+  const cam = m.camera;
+  cam.updateMatrixWorld();
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity, behind = false, any = false;
+  for (const name of names) {
+    const root = m.nodeRefFromName[name];
+    if (!root) continue;
+    root.updateWorldMatrix(true, true);
+    const V = root.position.constructor;
+    root.traverse((o) => {
+      if (!o.geometry || !o.visible) return;
+      o.geometry.computeBoundingBox();
+      const b = o.geometry.boundingBox;
+      for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y]) for (const z of [b.min.z, b.max.z]) {
+        const p = new V(x, y, z).applyMatrix4(o.matrixWorld);
+        const toward = p.clone().sub(cam.position);
+        const ahead = toward.dot(cam.getWorldDirection(new V())) > 0;
+        if (!ahead) behind = true;
+        p.project(cam);
+        const sx = r.left + (p.x + 1) / 2 * r.width, sy = r.top + (1 - p.y) / 2 * r.height;
+        x0 = Math.min(x0, sx); x1 = Math.max(x1, sx); y0 = Math.min(y0, sy); y1 = Math.max(y1, sy); any = true;
+      }
+    });
+  }
+  return {any, behind, x0, y0, x1, y1, left: r.left, top: r.top, width: r.width, height: r.height};
+}"""
+
+#: A framed vehicle: its projected box inside the canvas and its larger side at least this share of the
+#: canvas's smaller side (the framing fills about 60-90 %).
+FRAMED_AT_LEAST = 0.3
+
+
+def framing(page, names=("/vehicle/hull",)) -> dict:
+    """The projected box of ``names`` and how it sits in the canvas."""
+    box = page.evaluate(BOX, list(names))
+    assert box["any"], f"none of {names} is in the page"
+    inside = (
+        not box["behind"]
+        and box["x0"] >= box["left"] - 1
+        and box["y0"] >= box["top"] - 1
+        and box["x1"] <= box["left"] + box["width"] + 1
+        and box["y1"] <= box["top"] + box["height"] + 1
+    )
+    share = max(box["x1"] - box["x0"], box["y1"] - box["y0"]) / min(box["width"], box["height"])
+    return {"inside": inside, "share": share, **box}
+
+
+def is_framed(f: dict) -> bool:
+    return bool(f["inside"]) and FRAMED_AT_LEAST <= f["share"] <= 1.0
+
+
+def described(f: dict) -> str:
+    """The framing in words, for a failure message."""
+    return (
+        f"box x {f['x0']:.0f}-{f['x1']:.0f}, y {f['y0']:.0f}-{f['y1']:.0f} px in a canvas {f['width']:.0f}x"
+        f"{f['height']:.0f} at ({f['left']:.0f}, {f['top']:.0f}); {f['share']:.0%} of its smaller side"
+        + ("; partly behind the camera" if f["behind"] else "")
+    )
+
+
+@pytest.fixture
+def fresh(tmp_path):
+    """A studio of its own on the default preset (these tests run, reset and reshape it)."""
+    from studio.ui.session import DesignSession
+    from studio.ui.studio import Studio
+
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    for p in PRESETS_DIR.glob("*.yaml"):
+        shutil.copy(p, presets / p.name)
+    server = guarded_server("127.0.0.1", 0)
+    st = Studio(
+        server,
+        DesignSession(load_preset(), working_file=tmp_path / "work.yaml"),
+        presets_dir=presets,
+        user_presets_dir=presets / "user",
+    )
+    yield st
+    st.close()
+    server.stop()
+
+
+def wait_framed(page, names=("/vehicle/hull",), *, frames: int = 300) -> dict:
+    """Wait (in drawn frames) until ``names`` are framed; return the last framing seen."""
+    f = framing(page, names)
+    for _ in range(frames):
+        if is_framed(f):
+            break
+        page.evaluate(FRAMES, 1)
+        f = framing(page, names)
+    return f
+
+
+def _ready(page, studio, size=(1024, 700)) -> None:
+    page.set_viewport_size({"width": size[0], "height": size[1]})
+    open_studio(page, studio)
+    page.wait_for_function(HAS_NODE, arg="/vehicle/hull", timeout=60_000)
+    page.evaluate(FRAMES, 3)
+    close_toast(page)
+
+
+VEHICLE_AT = "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle']; return [o.position.x, o.position.y, o.position.z]; }"
+
+
+def _run_until(page, done, *, samples: list, limit: int = 2000) -> None:
+    """Sample the framing while the vehicle runs, until ``done(position)``."""
+    for _ in range(limit):
+        page.evaluate(FRAMES, 5)
+        samples.append(framing(page))
+        if done(np.array(page.evaluate(VEHICLE_AT))):
+            return
+    raise AssertionError("the vehicle never got there")
+
+
+def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_drive_mode(
+    page, fresh
+) -> None:
+    from studio.ui.panels.simulate import DRIVES
+
+    _ready(page, fresh)
+    start = wait_framed(page)
+    assert is_framed(start), described(start)
+    page.get_by_role("tab", name="Simulate").click()
+    # Heave step, then Pause and Reset (issue 22 item 3's recipe).
+    page.get_by_role("combobox", name="step manoeuvre").click()
+    page.get_by_role("option", name="heave", exact=True).click()
+    page.get_by_role("button", name="Step (1 m / 20° / 45° from here)").click()
+    samples: list[dict] = []
+    _run_until(page, lambda p: p[2] > 0.3, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Reset").click()
+    page.wait_for_function(
+        "() => window.__viserMutable.nodeRefFromName['/vehicle'].position.length() < 1e-6", timeout=30_000
+    )
+    page.wait_for_function(SHOWS, arg="reset to the design pose", timeout=30_000)
+    page.evaluate(FRAMES, 6)
+    after_reset = framing(page)
+    # A pose target of (1, 0, 0.5), then Play.
+    fresh.sim_set(drive="pose target", target_pos=[1.0, 0.0, 0.5])
+    page.get_by_role("button", name="Play").click()
+    _run_until(page, lambda p: np.linalg.norm(p - [1.0, 0.0, 0.5]) < 0.4, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    # A 15 N surge run, attitude held.
+    fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    page.get_by_role("button", name="Play").click()
+    _run_until(page, lambda p: p[0] > 2.0, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    lost = [s for s in samples if not is_framed(s)]
+    assert is_framed(after_reset), described(after_reset)
+    assert not lost, (
+        f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[len(lost) // 2])}"
+    )
