@@ -383,12 +383,15 @@ def test_a_hull_choice_that_changes_drag_changes_station_keeping_power(paper) ->
 
 
 def test_the_text_report_lists_the_power_cases(paper) -> None:
-    from studio.vehicle.report import text_report
+    from studio.vehicle.report import POWER_RESOLUTION_W, resolved, text_report
 
     text = text_report(analyze(_battery_design(paper, hotel=10.0)))
     section = text.split("\nPower (12 V; battery 180 Wh, hotel load 10 W)\n", 1)[1]
     for case in analyze(_battery_design(paper, hotel=10.0)).performance.cases:
-        assert f"  {case.name:<26} {case.total_power_w:.3g} W, endurance {case.endurance_h:.2f} h" in section
+        assert case.total_power_w is not None
+        power = resolved(case.total_power_w, POWER_RESOLUTION_W)
+        assert f"  {case.name:<26} {power} W, endurance {case.endurance_h:.2f} h" in section
+    assert "  hover                      < 0.01 W" in section  # 5 mW of trim, not "0.00496 W"
     assert "steady top speed (thrust falling with inflow): surge " in section
 
 

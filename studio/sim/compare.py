@@ -43,6 +43,7 @@ from studio.sim.simulate import simulate
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
 from studio.vehicle.performance import power_case, steady_wrench
+from studio.vehicle.report import POWER_RESOLUTION_W, resolved
 
 __all__ = [
     "FORMATS",
@@ -77,6 +78,9 @@ class Row:
     values: tuple[Any, ...]
     better: Better = None
     best: frozenset[int] = field(default_factory=frozenset)
+    resolution: float | None = None
+    """The smallest step worth showing, in ``unit`` (None: four significant figures): a value below it shows
+    as "< resolution", others to three significant figures, never finer than it."""
 
 
 @dataclass(frozen=True)
@@ -106,9 +110,17 @@ def _mark(values: tuple[Any, ...], better: Better) -> frozenset[int]:
     return frozenset(i for i, v in nums if math.isclose(v, target, rel_tol=1e-9, abs_tol=1e-9))
 
 
-def _row(group: str, name: str, unit: str, values: list[Any], better: Better = None) -> Row:
+def _row(
+    group: str,
+    name: str,
+    unit: str,
+    values: list[Any],
+    better: Better = None,
+    *,
+    resolution: float | None = None,
+) -> Row:
     vals = tuple(values)
-    return Row(group, name, unit, vals, better, _mark(vals, better))
+    return Row(group, name, unit, vals, better, _mark(vals, better), resolution)
 
 
 def steady_speed(model: SimModel, axis: int, force_n: float) -> float:
@@ -252,7 +264,7 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
     add(
         "allocation",
         "σ_min (scaled)",
-        "N per N of thrust",
+        "N/N",
         lambda a: (
             float(a.allocation.singular_values[-1])
             if a.allocation.singular_values.size == 6 and a.allocation.rank == 6
@@ -384,7 +396,14 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
         for a in analyses
     ]
     rows.append(
-        _row("power", "hover power", "W", [a.performance.hover.total_power_w for a in analyses], "lower")
+        _row(
+            "power",
+            "hover power",
+            "W",
+            [a.performance.hover.total_power_w for a in analyses],
+            "lower",
+            resolution=POWER_RESOLUTION_W,
+        )
     )
     for k, u in enumerate(CURRENTS_M_S):
         rows.append(
@@ -394,6 +413,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
                 "W",
                 [c[k].total_power_w if c[k].held else "cannot hold" for c in cases],
                 "lower",
+                resolution=POWER_RESOLUTION_W,
             )
         )
     rows.append(
@@ -435,7 +455,9 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
 # Rendering.
 
 
-def _fmt(v: Any) -> str:
+def _fmt(v: Any, resolution: float | None = None) -> str:
+    if isinstance(v, float) and resolution is not None:
+        return resolved(v, resolution)
     if v is None:
         return "—"
     if isinstance(v, bool):
@@ -458,7 +480,13 @@ def _table(c: Comparison, *, star: str = " *") -> list[list[str]]:
     return [
         ["", *c.names],
         *(
-            [_label(row), *[_fmt(v) + (star if i in row.best else "") for i, v in enumerate(row.values)]]
+            [
+                _label(row),
+                *[
+                    _fmt(v, row.resolution) + (star if i in row.best else "")
+                    for i, v in enumerate(row.values)
+                ],
+            ]
             for row in c.rows
         ),
     ]
@@ -495,7 +523,7 @@ def _csv(c: Comparison) -> str:
                 row.group,
                 row.name,
                 row.unit,
-                *[_fmt(v) for v in row.values],
+                *[_fmt(v, row.resolution) for v in row.values],
                 ";".join(c.names[i] for i in sorted(row.best)),
             ]
         )
@@ -603,7 +631,7 @@ def _html(c: Comparison) -> str:
             group = row.group
             rows.append(f'<tr><th colspan="{len(c.names) + 1}" class="g">{html.escape(group)}</th></tr>')
         cells = "".join(
-            f'<td class="{"best" if i in row.best else ""}">{html.escape(_fmt(v))}</td>'
+            f'<td class="{"best" if i in row.best else ""}">{html.escape(_fmt(v, row.resolution))}</td>'
             for i, v in enumerate(row.values)
         )
         rows.append(f"<tr><td>{html.escape(_label(row))}</td>{cells}</tr>")

@@ -10,7 +10,10 @@ studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTM
   deselects — each by pressing the studio's own button of that name (so a key does exactly what the
   button does), and never while the designer types in a field;
 - viser's transport-level "uploaded successfully" toast is hidden; the studio's own notification says
-  whether the file was used (green) or refused and why (red).
+  whether the file was used (green) or refused and why (red);
+- a few style rules (``STYLE``): the panel's tabs are padded less, so all seven sit on one row in the
+  440 px panel; a modal that holds a ``.auv-wide`` element (Compare's wide view) takes most of the window
+  instead of viser's fixed ~440 px.
 
 If a viser release stops rendering raw HTML this way, the studio still works; only these extras are gone
 (a browser test checks the title and the keys).
@@ -20,7 +23,7 @@ from __future__ import annotations
 
 import html
 
-__all__ = ["PAGE_TITLE", "SHORTCUTS", "page_script_html"]
+__all__ = ["PAGE_TITLE", "SHORTCUTS", "STYLE", "WIDE_CLASS", "page_script_html"]
 
 PAGE_TITLE = "AUV Studio"
 #: Key → the label of the button it presses.
@@ -33,11 +36,23 @@ SHORTCUTS = {
     "escape": "Deselect",
 }
 
+#: The class that widens the modal it is in.
+WIDE_CLASS = "auv-wide"
+STYLE = (
+    ".mantine-Tabs-tab { padding-left: 9px !important; padding-right: 9px !important; }"
+    f" .mantine-Modal-content:has(.{WIDE_CLASS}) {{ flex: 0 0 min(94vw, 1500px) !important;"
+    " max-width: 94vw !important; }"
+    f" .mantine-Modal-content:has(.{WIDE_CLASS}) table {{ display: block; overflow-x: auto; }}"
+)
+
 _SCRIPT = """
 (function () {
   if (window.__auvStudio) return;
   window.__auvStudio = true;
   const title = %(title)s;
+  const style = document.createElement('style');
+  style.textContent = %(style)s;
+  document.head.appendChild(style);
   const keep = () => { if (document.title !== title) document.title = title; };
   keep();
   new MutationObserver(keep).observe(document.querySelector('title') || document.head, {childList: true, subtree: true, characterData: true});
@@ -68,6 +83,10 @@ def page_script_html() -> str:
     """Return the HTML element that installs the page script (see module doc)."""
     import json
 
-    code = _SCRIPT % {"title": json.dumps(PAGE_TITLE), "keys": json.dumps(SHORTCUTS)}
+    code = _SCRIPT % {
+        "title": json.dumps(PAGE_TITLE),
+        "keys": json.dumps(SHORTCUTS),
+        "style": json.dumps(STYLE),
+    }
     # An image that cannot load runs its onerror handler: the one place raw HTML here may run script.
     return f'<img alt="" style="display:none" src="data:image/gif;base64,AA==" onerror="{html.escape(code, quote=True)}">'

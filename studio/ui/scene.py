@@ -58,6 +58,9 @@ JET_DRAWN_M = 0.2
 ENVELOPE_M_PER_N = 0.002
 ENVELOPE_M_PER_NM = 0.02
 
+#: Screen scale of the CG/CB/CT/CD labels (1: viser's ~12 px text; 0.6 gave ~7 px).
+LABEL_SCALE = 1.0
+
 _Z = np.array([0.0, 0.0, 1.0])
 
 
@@ -215,11 +218,14 @@ class SceneView:
         )
         self.cg = scene.add_icosphere("/vehicle/cg", radius=0.012, color=(220, 40, 40), cast_shadow=False)
         self.cb = scene.add_icosphere("/vehicle/cb", radius=0.012, color=(40, 90, 220), cast_shadow=False)
+        # The four centres often lie within millimetres of one another: each label takes its own quadrant
+        # around its point (CG below right, CB above right, CT above left, CD below left), so they never
+        # stack, at a size that reads (LABEL_SCALE).
         self.cg_label = scene.add_label(
-            "/vehicle/cg/label", "CG", position=(0.0, 0.0, 0.02), font_screen_scale=0.6
+            "/vehicle/cg/label", "CG", font_screen_scale=LABEL_SCALE, anchor="top-left"
         )
         self.cb_label = scene.add_label(
-            "/vehicle/cb/label", "CB", position=(0.0, 0.0, -0.02), font_screen_scale=0.6
+            "/vehicle/cb/label", "CB", font_screen_scale=LABEL_SCALE, anchor="bottom-left"
         )
         self.offsets = scene.add_line_segments(
             "/vehicle/thrust-drag",
@@ -241,10 +247,10 @@ class SceneView:
             for d in DOF_NAMES[:3]
         ]
         self.ct_label = scene.add_label(
-            "/vehicle/centre-of-thrust/label", "CT", position=(0, 0, 0), font_screen_scale=0.55
+            "/vehicle/centre-of-thrust/label", "CT", font_screen_scale=LABEL_SCALE, anchor="bottom-right"
         )
         self.cd_label = scene.add_label(
-            "/vehicle/centre-of-drag/label", "CD", position=(0, 0, 0), font_screen_scale=0.55
+            "/vehicle/centre-of-drag/label", "CD", font_screen_scale=LABEL_SCALE, anchor="top-right"
         )
         self._hull_key: object = None
         self._hull_opaque = False
@@ -289,11 +295,11 @@ class SceneView:
             self.thrust_centres[k].visible = al.centre_of_thrust_m is not None
             if al.centre_of_thrust_m is not None:
                 self.thrust_centres[k].position = tuple(al.centre_of_thrust_m)
-        self.cd_label.position = tuple(a.alignment[0].centre_of_drag_m + [0.0, 0.0, 0.03])
+        self.cd_label.position = tuple(a.alignment[0].centre_of_drag_m)
         ct = a.alignment[0].centre_of_thrust_m
         self.ct_label.visible = ct is not None
         if ct is not None:
-            self.ct_label.position = tuple(ct + [0.0, 0.0, -0.03])
+            self.ct_label.position = tuple(ct)
         self._draw_envelopes(a, envelopes)
 
     def _draw_thrusters(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:

@@ -230,6 +230,7 @@ class TabView:
         self.analysis_panel.show(a)
         self.simulate.show_capacity(a.max_wrench)
         self.simulate.show_thrusters(names)
+        self.files.show_open(a.design.name)
         self._show_selection()
         if label:
             self.say(_said(label))
@@ -508,28 +509,43 @@ class TabView:
 
     def upload_mesh(self, file_name: str, content: bytes) -> None:
         self.files.offer_reseat(None)
+        # A hull that leaves thrusters hanging off it is accepted by the design's checks (they stand outside
+        # it): offer the re-seat before using it, as for one that swallows them.
+        hanging = self.studio.stranded_by(content, file_name)
+        if hanging and self._offer_reseat(file_name, content, hanging):
+            return
         try:
             self.studio.session.replace_hull_mesh(content, file_name=file_name, scale_m_per_unit=1.0)
         except DesignError as err:
-            offer = (
-                self.studio.reseat_offer(content, file_name) if err.field.startswith("thrusters[") else None
-            )
-            if offer is None:
+            if not (err.field.startswith("thrusters[") and self._offer_reseat(file_name, content, ())):
                 self._refused("Mesh not used", err, file_name)
-                return
-            moved, design = offer
-            self._pending_hull = (file_name, content, design)
-            listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
-            self.files.offer_reseat(
-                f"**{_plain_name(file_name)} would swallow or strand thrusters.** Re-seat {len(moved)} of them on its "
-                f"surface, stand-off and direction kept: {listed}."
-            )
-            self.files.status.content = "the new hull waits for your choice below"
             return
         except OSError as err:
             self._refused("Mesh not used", err, file_name)
             return
         self._accepted(f"hull replaced by {_plain_name(file_name)}")
+
+    def _offer_reseat(self, file_name: str, content: bytes, hanging: tuple[tuple[str, float], ...]) -> bool:
+        """Offer to re-seat the thrusters on an uploaded hull; False when there is nothing to offer."""
+        offer = self.studio.reseat_offer(content, file_name)
+        if offer is None:
+            return False
+        moved, design = offer
+        self._pending_hull = (file_name, content, design)
+        listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
+        off = (
+            " It would leave "
+            + ", ".join(f"{n} {d * 1e3:.0f} mm off it" for n, d in hanging)
+            + " (more than its duct and a bracket reach)."
+            if hanging
+            else ""
+        )
+        self.files.offer_reseat(
+            f"**{_plain_name(file_name)} would swallow or strand thrusters.**{off} Re-seat {len(moved)} of them "
+            f"on its surface, stand-off and direction kept: {listed}."
+        )
+        self.files.status.content = "the new hull waits for your choice below"
+        return True
 
     def accept_reseat(self) -> None:
         if self._pending_hull is None:

@@ -13,12 +13,47 @@ from studio.errors import DesignError
 from studio.geometry import mesh_queries
 from studio.vehicle.design import Design
 
-__all__ = ["INSIDE_TOLERANCE_M", "check_design", "depth_inside_hull_m"]
+__all__ = ["INSIDE_TOLERANCE_M", "check_design", "depth_inside_hull_m", "off_hull_limit_m", "stranded"]
 
 #: A thruster may sit this far below the hull surface (mounting tolerance, mesh faceting).
 INSIDE_TOLERANCE_M = 0.002
 #: Thrusters farther than this many hull sizes from the hull are taken for a unit mistake.
 FAR_FACTOR = 10.0
+#: A thruster's duct reaches about half its propeller diameter from its axis; a mounting bracket bridges a
+#: quarter diameter more. Beyond that the thruster no longer touches its hull.
+DUCT_REACH_OF_D = 0.5
+BRACKET_OF_D = 0.25
+
+
+def off_hull_limit_m(propeller_diameter_m: float, standoff_m: float = 0.0) -> float:
+    """Return the stand-off (m) beyond which a thruster of ``propeller_diameter_m`` hangs off its hull.
+
+    Judged against the thruster itself: its duct reaches D/2 from its axis and a bracket bridges D/4 more,
+    or the stand-off ``standoff_m`` it was designed with when that is larger (a thruster on a pylon keeps
+    its pylon): limit = max(standoff, D/2) + D/4. For a T200 (D = 76 mm) on the hull: 57 mm.
+    """
+    return (
+        max(float(standoff_m), DUCT_REACH_OF_D * propeller_diameter_m) + BRACKET_OF_D * propeller_diameter_m
+    )
+
+
+def stranded(
+    design: Design, old_offsets_m: np.ndarray, new_offsets_m: np.ndarray
+) -> tuple[tuple[str, float], ...]:
+    """Return (name, new stand-off m) of each external thruster a new hull leaves hanging: farther off it
+    than ``off_hull_limit_m`` of its own propeller diameter and the stand-off it had on the old hull.
+
+    ``old_offsets_m`` and ``new_offsets_m`` are each thruster's stand-off from the old and new hull
+    surfaces (m, + outside), in the design's order.
+    """
+    from studio.vehicle.jets import propeller_diameters
+
+    diameters = propeller_diameters(design)
+    return tuple(
+        (t.name, float(new))
+        for t, d, old, new in zip(design.thrusters, diameters, old_offsets_m, new_offsets_m)
+        if t.mount == "external" and new > off_hull_limit_m(float(d), float(old))
+    )
 
 
 def depth_inside_hull_m(mesh: trimesh.Trimesh, points_m: np.ndarray) -> np.ndarray:

@@ -11,7 +11,24 @@ from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import TRANSLATION_NAMES, Analysis
 from studio.vehicle.verdict import neutral_advice, plain, verdict_text
 
-__all__ = ["text_report"]
+__all__ = ["POWER_RESOLUTION_W", "resolved", "text_report"]
+
+#: Thruster power is shown to 10 mW: below that a hovering vehicle's draw is round-off of its trim.
+POWER_RESOLUTION_W = 0.01
+
+
+def resolved(value: float, resolution: float) -> str:
+    """Return ``value`` to three significant figures but never finer than ``resolution`` (same unit), and
+    below it as "< resolution": 0.004964 at 0.01 → "< 0.01", 0.0123 → "0.01", 12.345 → "12.3"."""
+    if not math.isfinite(value):
+        return "—"
+    if value == 0.0:
+        return "0"
+    if abs(value) < resolution:
+        return f"< {resolution:g}"
+    finest = max(0, -math.floor(math.log10(resolution) + 1e-9))
+    three = max(0, 2 - math.floor(math.log10(abs(value))))
+    return f"{value:.{min(finest, three)}f}"
 
 
 def _deg(rad: float | None) -> str:
@@ -127,7 +144,7 @@ def _power_lines(a: Analysis) -> list[str]:
     head += f"; battery {p.battery_energy_wh:g} Wh, hotel load {p.hotel_load_w:g} W)" if e.battery else ")"
     out = ["", head]
     for c in p.cases:
-        power = _opt(c.total_power_w, ".3g", " W")
+        power = "—" if c.total_power_w is None else f"{resolved(c.total_power_w, POWER_RESOLUTION_W)} W"
         held = "" if c.held else " (cannot hold: the figures are for the closest wrench)"
         endurance = f", endurance {_opt(c.endurance_h, '.2f', ' h')}" if c.endurance_h is not None else ""
         out.append(f"  {c.name:<26} {power}{endurance}{held}")

@@ -147,7 +147,6 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
 
     _ready(page, fresh)
     start = wait_framed(page)
-    assert is_framed(start), described(start)
     page.get_by_role("tab", name="Simulate").click()
     # Heave step, then Pause and Reset (issue 22 item 3's recipe).
     page.get_by_role("combobox", name="step manoeuvre").click()
@@ -175,6 +174,61 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
     page.get_by_role("button", name="Pause").click()
     lost = [s for s in samples if not is_framed(s)]
     assert is_framed(after_reset), described(after_reset)
+    assert is_framed(start), described(start)
     assert not lost, (
         f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[len(lost) // 2])}"
     )
+
+
+def _torpedo(tmp_path, length_m: float = 0.8, radius_m: float = 0.08):
+    """A torpedo hull, 0.8 m long and 160 mm across: slimmer than the default oval (250 × 200 mm)."""
+    import trimesh
+
+    body = trimesh.creation.capsule(height=length_m - 2 * radius_m, radius=radius_m)
+    body.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    path = tmp_path / "torpedo.stl"
+    path.write_bytes(body.export(file_type="stl"))
+    return path
+
+
+ENVELOPES = ("/vehicle/hull", "/envelopes/force/hull", "/envelopes/torque/hull")
+
+
+def test_a_slimmer_hull_offers_the_re_seat_and_new_things_are_framed(page, fresh, tmp_path) -> None:
+    _ready(page, fresh)
+    page.get_by_role("tab", name="Files").click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Upload hull mesh (STL/OBJ/GLB/PLY, metres)").click()
+    chooser.value.set_files(str(_torpedo(tmp_path)))
+    # The horizontal thrusters would hang 70 mm off the torpedo (their ducts reach 38 mm, a bracket 19 mm
+    # more): the studio offers the re-seat instead of taking the hull silently.
+    page.wait_for_function(SHOWS, arg="would swallow or strand thrusters", timeout=60_000)
+    assert "h-front-starboard 70 mm off it" in page.inner_text("body")
+    assert fresh.session.design.hull.shape != "mesh"
+    page.get_by_role("button", name="Re-seat them and use this hull").click()
+    page.wait_for_function(SHOWS, arg="re-seated", timeout=60_000)
+    assert fresh.session.design.hull.shape == "mesh"
+    page.wait_for_function(
+        "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle/hull']; if (!o) return false;"
+        " let n = 0; o.traverse((c) => { if (c.geometry) { c.geometry.computeBoundingBox();"
+        " n = Math.max(n, c.geometry.boundingBox.max.x - c.geometry.boundingBox.min.x); } }); return n > 0.75; }",
+        timeout=60_000,
+    )
+    hull = wait_framed(page)
+    assert is_framed(hull), "the torpedo: " + described(hull)
+    # The envelopes, beside the vehicle, are framed with it.
+    page.get_by_role("tab", name="Hull").click()
+    page.get_by_role("checkbox", name="draw force and torque envelopes").check()
+    page.wait_for_function(HAS_NODE, arg="/envelopes/torque/hull", timeout=60_000)
+    both = wait_framed(page, ENVELOPES)
+    assert is_framed(both), "the envelopes: " + described(both)
+    # Zoomed far out and off to one side, Fit frames them again.
+    tab = next(iter(fresh.tabs.values()))
+    with tab.client.atomic():
+        tab.client.camera.position = (20.0, 30.0, -5.0)
+        tab.client.camera.look_at = (5.0, 5.0, 0.0)
+    page.wait_for_function("() => window.__viserMutable.camera.position.length() > 20", timeout=30_000)
+    assert not is_framed(framing(page, ENVELOPES))
+    page.get_by_role("button", name="Fit view").click()
+    fitted = wait_framed(page, ENVELOPES)
+    assert is_framed(fitted), "after Fit: " + described(fitted)

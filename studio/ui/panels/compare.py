@@ -15,6 +15,7 @@ from studio.errors import DesignError, shown
 from studio.io.design_yaml import dumps, load_design
 from studio.io.presets import PRESETS_DIR, USER_PRESETS_DIR, preset_files
 from studio.sim.compare import compare, render
+from studio.ui.page_script import WIDE_CLASS
 from studio.vehicle.design import Design
 
 __all__ = ["ComparePanel", "build_compare_panel", "compare_markdown", "save_as_preset"]
@@ -128,6 +129,8 @@ def build_compare_panel(
         if not shown_table or event.client is None:
             return
         with event.client.gui.add_modal("Comparison") as modal:
+            # The marker widens this modal (studio.ui.page_script.STYLE): viser's modals are ~440 px wide.
+            event.client.gui.add_html(f'<span class="{WIDE_CLASS}"></span>')
             event.client.gui.add_markdown(shown_table[0])
             event.client.gui.add_button("Close").on_click(lambda _e: modal.close())
 

@@ -26,8 +26,12 @@ class FilesPanel:
     def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
         self.tab = tab
         studio = tab.studio
+        labels = self.preset_labels()
         self.preset = gui.add_dropdown(
-            "preset", self.preset_labels(), hint="shipped presets, and yours as user/NAME"
+            "preset",
+            labels,
+            initial_value=self._label_of(studio.session.design.name, labels) or labels[0],
+            hint="shipped presets, and yours as user/NAME",
         )
         self.open = gui.add_button("Open preset")
         self.default = gui.add_button("Open the default vehicle", hint="the paper's oval hovering AUV")
@@ -60,6 +64,17 @@ class FilesPanel:
     def preset_labels(self) -> tuple[str, ...]:
         """Return the presets' labels as the Files list shows them."""
         return tuple(preset_files(self.tab.studio.presets_dir, self.tab.studio.user_presets_dir))
+
+    @staticmethod
+    def _label_of(design_name: str, labels: tuple[str, ...]) -> str | None:
+        """The list's label of the preset called ``design_name`` (shipped first, then the designer's)."""
+        return next((label for label in (design_name, f"user/{design_name}") if label in labels), None)
+
+    def show_open(self, design_name: str) -> None:
+        """Select the open design's preset in the list, when it is one (the list never names another)."""
+        label = self._label_of(design_name, tuple(self.preset.options))
+        if label is not None:
+            set_if_changed(self.preset, "value", label)
 
     def refresh_presets(self) -> None:
         """Update the preset list (after a preset was saved)."""
