@@ -39,7 +39,8 @@ SHORTCUTS = {
 #: The class that widens the modal it is in.
 WIDE_CLASS = "auv-wide"
 STYLE = (
-    ".mantine-Tabs-tab { padding-left: 9px !important; padding-right: 9px !important; }"
+    "[role=tablist] { flex-wrap: nowrap !important; }"
+    " [role=tablist] > [role=tab] { padding-left: 7px !important; padding-right: 7px !important; }"
     f" .mantine-Modal-content:has(.{WIDE_CLASS}) {{ flex: 0 0 min(94vw, 1500px) !important;"
     " max-width: 94vw !important; }"
     f" .mantine-Modal-content:has(.{WIDE_CLASS}) table {{ display: block; overflow-x: auto; }}"

@@ -19,7 +19,7 @@ from studio.io.presets import PRESETS_DIR, load_preset
 from studio.ui.origin_guard import guarded_server
 
 from .conftest import open_studio
-from .page_js import FRAMES, HAS_NODE, SHOWS, close_toast
+from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast
 
 #: The projected box of the named nodes' meshes (CSS px), the scene canvas, and whether any corner is
 #: behind the camera.
@@ -232,3 +232,107 @@ def test_a_slimmer_hull_offers_the_re_seat_and_new_things_are_framed(page, fresh
     page.get_by_role("button", name="Fit view").click()
     fitted = wait_framed(page, ENVELOPES)
     assert is_framed(fitted), "after Fit: " + described(fitted)
+
+
+#: The rectangle (CSS px) of the floating verdict window: the nearest ancestor of its tab as wide as it.
+VERDICT_RECT = """() => {
+  const tab = [...document.querySelectorAll('[role=tab]')].find(t => t.textContent.trim() === 'Verdict');
+  let e = tab;
+  while (e && e.getBoundingClientRect().width < 390) e = e.parentElement;
+  const r = e.getBoundingClientRect();
+  return [r.left, r.top, r.right, r.bottom];
+}"""
+#: Each scene label's text, screen scale and anchor, as the page holds them.
+LABEL_PROPS = """(names) => {
+  const st = window.__viserSceneTree.getState();
+  return names.map((n) => { const p = st[n].message.props; return [p.text, p.font_screen_scale, p.anchor]; });
+}"""
+#: viser draws a screen-size label's text at 12 CSS px per unit of scale, on a padded box about this much
+#: wider per character and taller than the em.
+LABEL_EM_PX = 12.0
+CHAR_EM, PAD_EM, HEIGHT_EM = 0.62, 0.6, 1.5
+
+
+def _label_box(at, text: str, scale: float, anchor: str) -> tuple[float, float, float, float]:
+    """The screen box (CSS px) a label of ``text`` anchored at ``at`` takes."""
+    em = LABEL_EM_PX * scale
+    w, h = (len(text) * CHAR_EM + PAD_EM) * em, HEIGHT_EM * em
+    vertical, horizontal = anchor.split("-")
+    x0 = at[0] - {"left": 0.0, "center": 0.5 * w, "right": w}[horizontal]
+    y0 = at[1] - {"top": 0.0, "center": 0.5 * h, "bottom": h}[vertical]
+    return (x0, y0, x0 + w, y0 + h)
+
+
+def _overlap(a, b) -> bool:
+    """Whether boxes ``a`` and ``b`` share more than an edge (1 px)."""
+    return a[0] + 1 < b[2] and b[0] + 1 < a[2] and a[1] + 1 < b[3] and b[1] + 1 < a[3]
+
+
+def test_the_small_things_at_1280_by_800(page, fresh) -> None:
+    _ready(page, fresh, (1280, 800))
+    # The seven tabs of the panel on one row.
+    rows = page.evaluate(
+        "() => [...document.querySelectorAll('[role=tab]')].filter(t => t.textContent.trim() !== 'Verdict')"
+        ".map(t => Math.round(t.getBoundingClientRect().top))"
+    )
+    assert len(rows) == 7 and len(set(rows)) == 1, rows
+    # Files names the open design's preset.
+    page.get_by_role("tab", name="Files").click()
+    assert page.get_by_role("combobox", name="preset").input_value() == "paper-oval-hover"
+    # The CG, CB, CT and CD labels are text a person reads (≥ 10 px high) and none covers another.
+    a = fresh.session.analysis
+    names = [
+        "/vehicle/cg/label",
+        "/vehicle/cb/label",
+        "/vehicle/centre-of-thrust/label",
+        "/vehicle/centre-of-drag/label",
+    ]
+    ct = a.alignment[0].centre_of_thrust_m
+    points = [a.mass.centre_of_gravity_m, a.centre_of_buoyancy_m, ct, a.alignment[0].centre_of_drag_m]
+    boxes = {}
+    for (text, scale, anchor), point in zip(page.evaluate(LABEL_PROPS, names), points):
+        at = page.evaluate(PROJECT, ["/vehicle", [float(v) for v in point]])
+        boxes[text] = _label_box(at, text, float(scale), anchor)
+        assert LABEL_EM_PX * float(scale) >= 10, f"{text} is {LABEL_EM_PX * float(scale):.0f} px"
+    pairs = [(p, q) for p in boxes for q in boxes if p < q and _overlap(boxes[p], boxes[q])]
+    assert not pairs, f"labels overlap: {pairs} ({boxes})"
+    # Compare's wide view is wide.
+    page.get_by_role("tab", name="Compare").click()
+    page.get_by_role("checkbox", name="include simulated rows").uncheck()
+    page.get_by_role("checkbox", name="simple-3-rov").check()
+    page.get_by_role("button", name="Compare", exact=True).click()
+    page.wait_for_function(SHOWS, arg="paper-oval-hover (open)", timeout=120_000)
+    page.get_by_role("button", name="Open the table in a wide window").click()
+    page.locator(".auv-wide").wait_for(state="attached", timeout=30_000)
+    width = page.evaluate(
+        "() => document.querySelector('.auv-wide').closest('.mantine-Modal-content').getBoundingClientRect().width"
+    )
+    assert width >= 0.8 * 1280, f"the wide view is {width:.0f} px wide"
+    assert "hover power (W) | < 0.01" in page.inner_text("body").replace("\t", " | ") or "< 0.01" in (
+        page.inner_text(".mantine-Modal-content")
+    )
+
+
+@pytest.mark.parametrize("size", [(1024, 700), (1280, 800), (1920, 1080)])
+def test_screenshots_frame_the_vehicle_and_nothing_covers_the_selected_thruster(
+    page, fresh, size, tmp_path
+) -> None:
+    from .page_js import pick_thruster
+
+    _ready(page, fresh, size)
+    framed = wait_framed(page)
+    assert is_framed(framed), described(framed)
+    for name in fresh.session.design.thruster_names:
+        gizmo = pick_thruster(page, name, wait_for_gizmo=True)
+        at = page.evaluate(PROJECT, [gizmo, [0.0, 0.0, 0.0]])
+        for _ in range(100):  # the window moves after the camera reports: wait on the page, in frames
+            rect = page.evaluate(VERDICT_RECT)
+            if not (rect[0] - 20 <= at[0] <= rect[2] + 20 and rect[1] - 20 <= at[1] <= rect[3] + 20):
+                break
+            page.evaluate(FRAMES, 1)
+        assert not (rect[0] <= at[0] <= rect[2] and rect[1] <= at[1] <= rect[3]), (
+            f"the verdict window {rect} covers {name} at {at}"
+        )
+        shot = tmp_path / f"studio-{size[0]}x{size[1]}-{name}.png"
+        page.screenshot(path=str(shot))
+    print(f"screenshots in {tmp_path}")
