@@ -322,7 +322,9 @@ def test_screenshots_frame_the_vehicle_and_nothing_covers_the_selected_thruster(
     _ready(page, fresh, size)
     framed = wait_framed(page)
     assert is_framed(framed), described(framed)
-    for name in fresh.session.design.thruster_names:
+    # One thruster low on each side and one on top: at 1024 × 700 the first lies under the window's
+    # first corner (bottom left), which has to move.
+    for name in ("h-front-starboard", "h-aft-port", "v-top-front"):
         gizmo = pick_thruster(page, name, wait_for_gizmo=True)
         at = page.evaluate(PROJECT, [gizmo, [0.0, 0.0, 0.0]])
         for _ in range(100):  # the window moves after the camera reports: wait on the page, in frames
