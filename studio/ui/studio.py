@@ -32,12 +32,13 @@ from studio.ui.added_mass_watch import AddedMassWatch
 from studio.ui.drag_queue import DragQueue
 from studio.ui.live import LiveFrame, LiveRunner, LiveSimulation
 from studio.ui.panels.simulate import DRIVES
-from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, SceneView, frame_camera
+from studio.ui.scene import SceneView, bounding_sphere, frame_camera, vehicle_points_m
 from studio.ui.session import DesignSession
-from studio.ui.tab import TabView
+from studio.ui.tab import DEFAULT_ASPECT, DEFAULT_FOV_RAD, TabView
 from studio.ui.text import md_code, md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis, analyze
+from studio.vehicle.checks import stranded
 from studio.vehicle.design import Design
 
 __all__ = ["Studio"]
@@ -53,9 +54,6 @@ PLOT_EVERY_FRAMES = 10
 FOLLOW_EVERY_FRAMES = 3
 #: The standard step per DoF for one-click manoeuvres: 1 m, 20°, 20°, 45° (as studio.sim.manoeuvres).
 STEP_SIZES = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radians(45.0))
-
-#: viser's default vertical field of view (the initial camera is framed for it).
-INITIAL_FOV_RAD = math.radians(75.0)
 
 _THRUSTER_FIELD = re.compile(r"thrusters\[(\d+)\]")
 
@@ -229,23 +227,39 @@ class Studio:
         for tab in list(self.tabs.values()):
             tab.files.refresh_presets()
 
-    def reseat_offer(
-        self, content: bytes, file_name: str
-    ) -> tuple[tuple[tuple[str, float], ...], Design] | None:
-        """For an uploaded hull that would swallow or strand thrusters: which would move, and the design with
-        them re-seated on it (None when the mesh itself is unusable)."""
+    def _uploaded_surface(self, content: bytes, file_name: str) -> HullSurface | None:
+        """The surface an uploaded hull mesh would have, placed at the design's hull centre (None when the
+        mesh is unusable or the present hull is not known yet)."""
         try:
             mesh = mesh_from_bytes(
                 content, file_type=Path(file_name).suffix, scale_m_per_unit=1.0, field="hull.file"
             )
         except DesignError:
             return None
-        design = self.session.design
-        mesh.apply_translation(np.asarray(design.hull.centre_m, dtype=float))
-        if self.surface is None:
+        mesh.apply_translation(np.asarray(self.session.design.hull.centre_m, dtype=float))
+        return HullSurface(mesh) if self.surface is not None else None
+
+    def reseat_offer(
+        self, content: bytes, file_name: str
+    ) -> tuple[tuple[tuple[str, float], ...], Design] | None:
+        """For an uploaded hull that would swallow or strand thrusters: which would move, and the design with
+        them re-seated on it (None when the mesh itself is unusable)."""
+        new_surface = self._uploaded_surface(content, file_name)
+        if new_surface is None or self.surface is None:
             return None
-        new, moved = edits.reseat_thrusters(design, self.surface, HullSurface(mesh))
+        new, moved = edits.reseat_thrusters(self.session.design, self.surface, new_surface)
         return (moved, new) if moved else None
+
+    def stranded_by(self, content: bytes, file_name: str) -> tuple[tuple[str, float], ...]:
+        """The thrusters (name, stand-off m) an uploaded hull would leave hanging off it
+        (``studio.vehicle.checks.stranded``); empty when none would, or the mesh is unusable."""
+        new_surface = self._uploaded_surface(content, file_name)
+        if new_surface is None or self.surface is None:
+            return ()
+        design = self.session.design
+        points = [t.position_m for t in design.thrusters]
+        old = np.array([self.surface.offset_of(p) for p in points])
+        return stranded(design, old, np.array([new_surface.offset_of(p) for p in points]))
 
     # ------------------------------------------------------------------ dragging
 
@@ -312,6 +326,7 @@ class Studio:
 
     def _on_change(self, label: str) -> None:
         a = self.session.analysis
+        new_hull = (a.design.hull, a.design.water.density_kg_m3) != self._surface_key
         self._ensure_surface(a)
         for tab in list(self.tabs.values()):
             try:
@@ -324,6 +339,12 @@ class Studio:
         self.added_mass.check(a)
         for tab in list(self.tabs.values()):
             tab.hull.show_added_mass(self.added_mass.status)
+        if new_hull:
+            # A new hull (an upload, a preset, an undo) may be of another size: frame it, every tab keeping
+            # its direction of view.
+            self.frame_initial_camera(a)
+            for tab in list(self.tabs.values()):
+                tab.view("Fit view")
 
     def _show_added_mass(self, text: str) -> None:
         """The boundary-element solve's progress, in every tab's Hull panel and status line."""
@@ -339,9 +360,12 @@ class Studio:
 
     def set_scene_options(self, **options: bool) -> None:
         """Show or hide the envelopes, or make the hull opaque, for everyone; every tab's boxes follow."""
+        framing = options.get("envelopes", self.scene_options["envelopes"]) != self.scene_options["envelopes"]
         self.scene_options.update(options)
         for tab in list(self.tabs.values()):
             tab.hull.show_scene_options(self.scene_options)
+            if framing:  # the envelopes come or go: frame what is drawn
+                tab.view("Fit view")
         self._scene_wanted.set()
 
     def flush_scene(self) -> None:
@@ -383,9 +407,8 @@ class Studio:
 
     def frame_initial_camera(self, a: Analysis) -> None:
         """Frame the vehicle for every tab that connects from now on (iso view, vehicle filling the view)."""
-        centre = a.hull.centroid_m
-        radius = FRAME_RADIUS_OF_EXTENT * float(a.hull.extents_m.max())
-        position, up = frame_camera(centre, radius, "iso", INITIAL_FOV_RAD)
+        centre, radius = bounding_sphere(vehicle_points_m(a))
+        position, up = frame_camera(centre, radius, "iso", DEFAULT_FOV_RAD, aspect=DEFAULT_ASPECT)
         cam = self.server.initial_camera
         cam.up = tuple(up)
         cam.look_at = tuple(centre)
@@ -545,8 +568,9 @@ class Studio:
             tab.simulate.status.content = status
             if plot and len(thrust) == len(history):
                 tab.simulate.show_history(history, thrust, a.design.thruster_names)
-            if self._frames % FOLLOW_EVERY_FRAMES == 0:
-                tab.follow(frame.position_m)
+            # Every few frames while running; at once when a Reset (paused or not) brings it home.
+            if self._frames % FOLLOW_EVERY_FRAMES == 0 or not self.runner.playing.is_set():
+                tab.follow()
 
     def _report_findings(self, frame: LiveFrame) -> None:
         """Show what the run found (a departure and its cause, open-loop instability) in every tab's Simulate

@@ -1,0 +1,340 @@
+"""The studio's view in a real browser (issue 22, items 3, 4, 5 and 10): the camera keeps the running vehicle
+at its framed size in every drive mode, after Reset and after a step; a new hull, the envelopes and Fit are
+framed; a thruster a slimmer hull leaves hanging is offered the re-seat; and the small things — Compare's
+width, the Files list, the tab bar, the scene's labels — look right at the sizes designers use.
+
+"Framed" is measured from the page: the hull's bounding box, projected through the page's own camera
+(``window.__viserMutable.camera``), lies inside the canvas and spans a band of its size. Screenshots go to
+the folder the test prints (pytest's ``tmp_path``).
+"""
+
+from __future__ import annotations
+
+import shutil
+
+import numpy as np
+import pytest
+
+from studio.io.presets import PRESETS_DIR, load_preset
+from studio.ui.origin_guard import guarded_server
+
+from .conftest import open_studio
+from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast
+
+#: The projected box of the named nodes' meshes (CSS px), the scene canvas, and whether any corner is
+#: behind the camera.
+BOX = """(names) => {
+  const m = window.__viserMutable;
+  const canvas = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));
+  const r = canvas.getBoundingClientRect();
+  const cam = m.camera;
+  cam.updateMatrixWorld();
+  let x0 = Infinity, y0 = Infinity, x1 = -Infinity, y1 = -Infinity, behind = false, any = false;
+  for (const name of names) {
+    const root = m.nodeRefFromName[name];
+    if (!root) continue;
+    root.updateWorldMatrix(true, true);
+    const V = root.position.constructor;
+    root.traverse((o) => {
+      if (!o.geometry || !o.visible) return;
+      o.geometry.computeBoundingBox();
+      const b = o.geometry.boundingBox;
+      for (const x of [b.min.x, b.max.x]) for (const y of [b.min.y, b.max.y]) for (const z of [b.min.z, b.max.z]) {
+        const p = new V(x, y, z).applyMatrix4(o.matrixWorld);
+        const toward = p.clone().sub(cam.position);
+        const ahead = toward.dot(cam.getWorldDirection(new V())) > 0;
+        if (!ahead) behind = true;
+        p.project(cam);
+        const sx = r.left + (p.x + 1) / 2 * r.width, sy = r.top + (1 - p.y) / 2 * r.height;
+        x0 = Math.min(x0, sx); x1 = Math.max(x1, sx); y0 = Math.min(y0, sy); y1 = Math.max(y1, sy); any = true;
+      }
+    });
+  }
+  return {any, behind, x0, y0, x1, y1, left: r.left, top: r.top, width: r.width, height: r.height};
+}"""
+
+#: A framed vehicle: its projected box inside the canvas and its larger side at least this share of the
+#: canvas's smaller side (the framing fills about 60-90 %).
+FRAMED_AT_LEAST = 0.3
+
+
+def framing(page, names=("/vehicle/hull",)) -> dict:
+    """The projected box of ``names`` and how it sits in the canvas."""
+    box = page.evaluate(BOX, list(names))
+    assert box["any"], f"none of {names} is in the page"
+    inside = (
+        not box["behind"]
+        and box["x0"] >= box["left"] - 1
+        and box["y0"] >= box["top"] - 1
+        and box["x1"] <= box["left"] + box["width"] + 1
+        and box["y1"] <= box["top"] + box["height"] + 1
+    )
+    share = max(box["x1"] - box["x0"], box["y1"] - box["y0"]) / min(box["width"], box["height"])
+    return {"inside": inside, "share": share, **box}
+
+
+def is_framed(f: dict) -> bool:
+    return bool(f["inside"]) and FRAMED_AT_LEAST <= f["share"] <= 1.0
+
+
+def described(f: dict) -> str:
+    """The framing in words, for a failure message."""
+    return (
+        f"box x {f['x0']:.0f}-{f['x1']:.0f}, y {f['y0']:.0f}-{f['y1']:.0f} px in a canvas {f['width']:.0f}x"
+        f"{f['height']:.0f} at ({f['left']:.0f}, {f['top']:.0f}); {f['share']:.0%} of its smaller side"
+        + ("; partly behind the camera" if f["behind"] else "")
+    )
+
+
+@pytest.fixture
+def fresh(tmp_path):
+    """A studio of its own on the default preset (these tests run, reset and reshape it)."""
+    from studio.ui.session import DesignSession
+    from studio.ui.studio import Studio
+
+    presets = tmp_path / "presets"
+    presets.mkdir()
+    for p in PRESETS_DIR.glob("*.yaml"):
+        shutil.copy(p, presets / p.name)
+    server = guarded_server("127.0.0.1", 0)
+    st = Studio(
+        server,
+        DesignSession(load_preset(), working_file=tmp_path / "work.yaml"),
+        presets_dir=presets,
+        user_presets_dir=presets / "user",
+    )
+    yield st
+    st.close()
+    server.stop()
+
+
+def wait_framed(page, names=("/vehicle/hull",), *, frames: int = 300) -> dict:
+    """Wait (in drawn frames) until ``names`` are framed; return the last framing seen."""
+    f = framing(page, names)
+    for _ in range(frames):
+        if is_framed(f):
+            break
+        page.evaluate(FRAMES, 1)
+        f = framing(page, names)
+    return f
+
+
+def _ready(page, studio, size=(1024, 700)) -> None:
+    page.set_viewport_size({"width": size[0], "height": size[1]})
+    open_studio(page, studio)
+    page.wait_for_function(HAS_NODE, arg="/vehicle/hull", timeout=60_000)
+    page.evaluate(FRAMES, 3)
+    close_toast(page)
+
+
+VEHICLE_AT = "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle']; return [o.position.x, o.position.y, o.position.z]; }"
+
+
+def _run_until(page, done, *, samples: list, limit: int = 2000) -> None:
+    """Sample the framing while the vehicle runs, until ``done(position)``."""
+    for _ in range(limit):
+        page.evaluate(FRAMES, 5)
+        samples.append(framing(page))
+        if done(np.array(page.evaluate(VEHICLE_AT))):
+            return
+    raise AssertionError("the vehicle never got there")
+
+
+def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_drive_mode(
+    page, fresh
+) -> None:
+    from studio.ui.panels.simulate import DRIVES
+
+    _ready(page, fresh)
+    start = wait_framed(page)
+    page.get_by_role("tab", name="Simulate").click()
+    # Heave step, then Pause and Reset (issue 22 item 3's recipe).
+    page.get_by_role("combobox", name="step manoeuvre").click()
+    page.get_by_role("option", name="heave", exact=True).click()
+    page.get_by_role("button", name="Step (1 m / 20° / 45° from here)").click()
+    samples: list[dict] = []
+    _run_until(page, lambda p: p[2] > 0.3, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    page.get_by_role("button", name="Reset").click()
+    page.wait_for_function(
+        "() => window.__viserMutable.nodeRefFromName['/vehicle'].position.length() < 1e-6", timeout=30_000
+    )
+    page.wait_for_function(SHOWS, arg="reset to the design pose", timeout=30_000)
+    page.evaluate(FRAMES, 6)
+    after_reset = framing(page)
+    # A pose target of (1, 0, 0.5), then Play.
+    fresh.sim_set(drive="pose target", target_pos=[1.0, 0.0, 0.5])
+    page.get_by_role("button", name="Play").click()
+    _run_until(page, lambda p: np.linalg.norm(p - [1.0, 0.0, 0.5]) < 0.4, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    # A 15 N surge run, attitude held.
+    fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    page.get_by_role("button", name="Play").click()
+    _run_until(page, lambda p: p[0] > 2.0, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    lost = [s for s in samples if not is_framed(s)]
+    assert is_framed(after_reset), described(after_reset)
+    assert is_framed(start), described(start)
+    assert not lost, (
+        f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[len(lost) // 2])}"
+    )
+
+
+def _torpedo(tmp_path, length_m: float = 0.8, radius_m: float = 0.08):
+    """A torpedo hull, 0.8 m long and 160 mm across: slimmer than the default oval (250 × 200 mm)."""
+    import trimesh
+
+    body = trimesh.creation.capsule(height=length_m - 2 * radius_m, radius=radius_m)
+    body.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
+    path = tmp_path / "torpedo.stl"
+    path.write_bytes(body.export(file_type="stl"))
+    return path
+
+
+ENVELOPES = ("/vehicle/hull", "/envelopes/force/hull", "/envelopes/torque/hull")
+
+
+def test_a_slimmer_hull_offers_the_re_seat_and_new_things_are_framed(page, fresh, tmp_path) -> None:
+    _ready(page, fresh)
+    page.get_by_role("tab", name="Files").click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Upload hull mesh (STL/OBJ/GLB/PLY, metres)").click()
+    chooser.value.set_files(str(_torpedo(tmp_path)))
+    # The horizontal thrusters would hang 70 mm off the torpedo (their ducts reach 38 mm, a bracket 19 mm
+    # more): the studio offers the re-seat instead of taking the hull silently.
+    page.wait_for_function(SHOWS, arg="would swallow or strand thrusters", timeout=60_000)
+    assert "h-front-starboard 70 mm off it" in page.inner_text("body")
+    assert fresh.session.design.hull.shape != "mesh"
+    page.get_by_role("button", name="Re-seat them and use this hull").click()
+    page.wait_for_function(SHOWS, arg="re-seated", timeout=60_000)
+    assert fresh.session.design.hull.shape == "mesh"
+    page.wait_for_function(
+        "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle/hull']; if (!o) return false;"
+        " let n = 0; o.traverse((c) => { if (c.geometry) { c.geometry.computeBoundingBox();"
+        " n = Math.max(n, c.geometry.boundingBox.max.x - c.geometry.boundingBox.min.x); } }); return n > 0.75; }",
+        timeout=60_000,
+    )
+    hull = wait_framed(page)
+    assert is_framed(hull), "the torpedo: " + described(hull)
+    # The envelopes, beside the vehicle, are framed with it.
+    page.get_by_role("tab", name="Hull").click()
+    page.get_by_role("checkbox", name="draw force and torque envelopes").check()
+    page.wait_for_function(HAS_NODE, arg="/envelopes/torque/hull", timeout=60_000)
+    both = wait_framed(page, ENVELOPES)
+    assert is_framed(both), "the envelopes: " + described(both)
+    # Zoomed far out and off to one side, Fit frames them again.
+    tab = next(iter(fresh.tabs.values()))
+    with tab.client.atomic():
+        tab.client.camera.position = (20.0, 30.0, -5.0)
+        tab.client.camera.look_at = (5.0, 5.0, 0.0)
+    page.wait_for_function("() => window.__viserMutable.camera.position.length() > 20", timeout=30_000)
+    assert not is_framed(framing(page, ENVELOPES))
+    page.get_by_role("button", name="Fit view").click()
+    fitted = wait_framed(page, ENVELOPES)
+    assert is_framed(fitted), "after Fit: " + described(fitted)
+
+
+#: The rectangle (CSS px) of the floating verdict window: the nearest ancestor of its tab as wide as it.
+VERDICT_RECT = """() => {
+  const tab = [...document.querySelectorAll('[role=tab]')].find(t => t.textContent.trim() === 'Verdict');
+  let e = tab;
+  while (e && e.getBoundingClientRect().width < 390) e = e.parentElement;
+  const r = e.getBoundingClientRect();
+  return [r.left, r.top, r.right, r.bottom];
+}"""
+#: Each scene label's text, screen scale and anchor, as the page holds them.
+LABEL_PROPS = """(names) => {
+  const st = window.__viserSceneTree.getState();
+  return names.map((n) => { const p = st[n].message.props; return [p.text, p.font_screen_scale, p.anchor]; });
+}"""
+#: viser draws a screen-size label's text at 12 CSS px per unit of scale, on a padded box about this much
+#: wider per character and taller than the em.
+LABEL_EM_PX = 12.0
+CHAR_EM, PAD_EM, HEIGHT_EM = 0.62, 0.6, 1.5
+
+
+def _label_box(at, text: str, scale: float, anchor: str) -> tuple[float, float, float, float]:
+    """The screen box (CSS px) a label of ``text`` anchored at ``at`` takes."""
+    em = LABEL_EM_PX * scale
+    w, h = (len(text) * CHAR_EM + PAD_EM) * em, HEIGHT_EM * em
+    vertical, horizontal = anchor.split("-")
+    x0 = at[0] - {"left": 0.0, "center": 0.5 * w, "right": w}[horizontal]
+    y0 = at[1] - {"top": 0.0, "center": 0.5 * h, "bottom": h}[vertical]
+    return (x0, y0, x0 + w, y0 + h)
+
+
+def _overlap(a, b) -> bool:
+    """Whether boxes ``a`` and ``b`` share more than an edge (1 px)."""
+    return a[0] + 1 < b[2] and b[0] + 1 < a[2] and a[1] + 1 < b[3] and b[1] + 1 < a[3]
+
+
+def test_the_small_things_at_1280_by_800(page, fresh) -> None:
+    _ready(page, fresh, (1280, 800))
+    # The seven tabs of the panel on one row.
+    rows = page.evaluate(
+        "() => [...document.querySelectorAll('[role=tab]')].filter(t => t.textContent.trim() !== 'Verdict')"
+        ".map(t => Math.round(t.getBoundingClientRect().top))"
+    )
+    assert len(rows) == 7 and len(set(rows)) == 1, rows
+    # Files names the open design's preset.
+    page.get_by_role("tab", name="Files").click()
+    assert page.get_by_role("combobox", name="preset").input_value() == "paper-oval-hover"
+    # The CG, CB, CT and CD labels are text a person reads (≥ 10 px high) and none covers another.
+    a = fresh.session.analysis
+    names = [
+        "/vehicle/cg/label",
+        "/vehicle/cb/label",
+        "/vehicle/centre-of-thrust/label",
+        "/vehicle/centre-of-drag/label",
+    ]
+    ct = a.alignment[0].centre_of_thrust_m
+    points = [a.mass.centre_of_gravity_m, a.centre_of_buoyancy_m, ct, a.alignment[0].centre_of_drag_m]
+    boxes = {}
+    for (text, scale, anchor), point in zip(page.evaluate(LABEL_PROPS, names), points):
+        at = page.evaluate(PROJECT, ["/vehicle", [float(v) for v in point]])
+        boxes[text] = _label_box(at, text, float(scale), anchor)
+        assert LABEL_EM_PX * float(scale) >= 10, f"{text} is {LABEL_EM_PX * float(scale):.0f} px"
+    pairs = [(p, q) for p in boxes for q in boxes if p < q and _overlap(boxes[p], boxes[q])]
+    assert not pairs, f"labels overlap: {pairs} ({boxes})"
+    # Compare's wide view is wide.
+    page.get_by_role("tab", name="Compare").click()
+    page.get_by_role("checkbox", name="include simulated rows").uncheck()
+    page.get_by_role("checkbox", name="simple-3-rov").check()
+    page.get_by_role("button", name="Compare", exact=True).click()
+    page.wait_for_function(SHOWS, arg="paper-oval-hover (open)", timeout=120_000)
+    page.get_by_role("button", name="Open the table in a wide window").click()
+    page.locator(".auv-wide").wait_for(state="attached", timeout=30_000)
+    width = page.evaluate(
+        "() => document.querySelector('.auv-wide').closest('.mantine-Modal-content').getBoundingClientRect().width"
+    )
+    assert width >= 0.8 * 1280, f"the wide view is {width:.0f} px wide"
+    assert "hover power (W) | < 0.01" in page.inner_text("body").replace("\t", " | ") or "< 0.01" in (
+        page.inner_text(".mantine-Modal-content")
+    )
+
+
+@pytest.mark.parametrize("size", [(1024, 700), (1280, 800), (1920, 1080)])
+def test_screenshots_frame_the_vehicle_and_nothing_covers_the_selected_thruster(
+    page, fresh, size, tmp_path
+) -> None:
+    from .page_js import pick_thruster
+
+    _ready(page, fresh, size)
+    framed = wait_framed(page)
+    assert is_framed(framed), described(framed)
+    # One thruster low on each side and one on top: at 1024 × 700 the first lies under the window's
+    # first corner (bottom left), which has to move.
+    for name in ("h-front-starboard", "h-aft-port", "v-top-front"):
+        gizmo = pick_thruster(page, name, wait_for_gizmo=True)
+        at = page.evaluate(PROJECT, [gizmo, [0.0, 0.0, 0.0]])
+        for _ in range(100):  # the window moves after the camera reports: wait on the page, in frames
+            rect = page.evaluate(VERDICT_RECT)
+            if not (rect[0] - 20 <= at[0] <= rect[2] + 20 and rect[1] - 20 <= at[1] <= rect[3] + 20):
+                break
+            page.evaluate(FRAMES, 1)
+        assert not (rect[0] <= at[0] <= rect[2] and rect[1] <= at[1] <= rect[3]), (
+            f"the verdict window {rect} covers {name} at {at}"
+        )
+        shot = tmp_path / f"studio-{size[0]}x{size[1]}-{name}.png"
+        page.screenshot(path=str(shot))
+    print(f"screenshots in {tmp_path}")
