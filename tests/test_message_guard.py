@@ -76,11 +76,12 @@ def test_out_of_list_choices_and_huge_text_are_refused(studio, tab) -> None:
     selected = tab.thrusters.pick.value
     tab.ws.send(_update(tab.thrusters.pick, value="no-such-thruster"))
     tab.ws.send(_update(tab.thrusters.name, value="x" * 10_000))
-    tab.ws.send(_update(tab.thrusters.position, value=[0.1, 0.2]))
+    box = tab.thrusters.position.boxes[0].handle  # a number box is text: a list is not text
+    tab.ws.send(_update(box, value=[0.1, 0.2]))
     assert _refused(studio, 3)
     assert tab.thrusters.pick.value == selected
     assert len(tab.thrusters.name.value) < 100
-    assert len(tab.thrusters.position.value) == 3
+    assert isinstance(box.value, str)
 
 
 def test_an_upload_larger_than_its_limit_or_than_announced_is_refused(studio, tab) -> None:

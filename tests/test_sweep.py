@@ -526,7 +526,7 @@ def test_html_is_offline_and_plots_every_variable() -> None:
         assert forbidden not in page
     # The errors are listed, escaped.
     assert "Invalid variants (4)" in page
-    assert "thrusters[0].position_m: [0.1, 0.15, 0.0] is inside the hull" in page
+    assert "at (100.0, 150.0, 0.0) mm is inside the hull" in page  # in words, in millimetres
     # A one-variable sweep draws lines, a sweep of several draws points only.
     assert "<polyline" not in page
     one = run_sweep(spec({"field": "mass.mass_kg", "range": {"min": 14, "max": 16, "steps": 5}}))

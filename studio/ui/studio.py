@@ -22,7 +22,7 @@ import numpy as np
 import viser
 from viser._messages import LiteralColor
 
-from studio.errors import DesignError
+from studio.errors import DesignError, vector_text
 from studio.geometry.mesh_io import mesh_from_bytes
 from studio.geometry.surface import HullSurface, slide
 from studio.io.presets import PRESETS_DIR, USER_PRESETS_DIR
@@ -527,8 +527,8 @@ class Studio:
         status = (
             "**the simulation diverged and stopped** — press Reset"
             if frame.diverged
-            else f"t {frame.t_s:.1f} s · position {np.round(frame.position_m, 2).tolist()} m · roll/pitch/yaw "
-            f"{np.round(rpy, 1).tolist()}°"
+            else f"t {frame.t_s:.1f} s · position {vector_text(frame.position_m, 'm', 2)} · roll/pitch/yaw "
+            f"{vector_text(rpy, '°', 1)}"
             + (
                 f" · thrusters {frame.power_w:.1f} W, {frame.energy_wh:.3g} Wh used"
                 if frame.power_w is not None and frame.energy_wh is not None

@@ -17,7 +17,7 @@ import numpy as np
 import viser
 from viser._messages import LiteralColor
 
-from studio.errors import DesignError, shown
+from studio.errors import DesignError, quantity_text, shown
 from studio.io.presets import DEFAULT_PRESET, preset_path
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
@@ -49,6 +49,8 @@ class TabView:
         self.studio = studio
         self.client = client
         self.selected: str | None = studio.session.design.thruster_names[0]
+        #: The design this tab last showed: a thruster renamed since (here or in another tab) is followed.
+        self._shown_design: Design | None = None
         self._pending_hull: tuple[str, bytes, Design] | None = None
         self._notes: dict[str, viser.NotificationHandle] = {}
         self._built = False  # the browser may send a pick before every panel exists
@@ -150,11 +152,13 @@ class TabView:
             return
         self.selected = name
         if self._built:
-            self._show_selection()
+            self._show_selection(force=True)
 
-    def _show_selection(self) -> None:
+    def _show_selection(self, *, force: bool = False) -> None:
+        """Show the selection in the scene and the Thrusters panel (``force``: over what is typed too)."""
         design = self.design
         if self.selected is None:
+            self.thrusters.clear()
             self.highlight.visible = False
             self.label.visible = False
             if self.gizmo is not None:
@@ -162,7 +166,7 @@ class TabView:
                 self.gizmo = None
             return
         t = design.thrusters[design.thruster_names.index(self.selected)]
-        self.thrusters.show(t)
+        self.thrusters.show(t, force=force)
         self._mark(t.position_m)
         self.highlight.visible = True
         self.label.text = t.name
@@ -204,8 +208,8 @@ class TabView:
     def refresh(self, a: Analysis, label: str) -> None:
         """Show analysis ``a`` of the current design in every panel of this tab."""
         names = a.design.thruster_names
-        if self.selected not in names:
-            self.selected = names[0] if names else None
+        self.selected = _followed(self.selected, self._shown_design, a.design)
+        self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
         self.analysis_panel.show(a)
@@ -220,7 +224,7 @@ class TabView:
         self.verdict.update(a)
         t = a.design.thrusters[a.design.thruster_names.index(name)]
         if name == self.selected:
-            self.thrusters.show(t)
+            self.thrusters.show(t, force=True)  # a drag is newer than anything typed
         # The page applies a batch of panel-only messages at once, but one that also moves scene nodes
         # waits for the next 3-D frame (on a software renderer, a few hundred ms while dragging): send the
         # numbers on their own first, then the scene's part.
@@ -247,11 +251,19 @@ class TabView:
     def _edit(self, fn, label: str) -> bool:
         ok, message = self.studio.edit(fn, label)
         self.say(message)
+        if not ok:
+            self.thrusters.say_note(message.removeprefix("**Not applied:** "))
         return ok
+
+    def _show_committed(self) -> None:
+        """After a commit or undo here: every box shows the design, over what was typed."""
+        self.hull.show(self.design, force=True)
+        self._show_selection(force=True)
 
     def undo(self) -> None:
         label = self.studio.session.undo_label()
         if self.studio.session.undo():
+            self._show_committed()
             self.say(f"undone: {label}")
         else:
             self.say("nothing to undo" + self.studio.history_note())
@@ -259,6 +271,7 @@ class TabView:
     def redo(self) -> None:
         label = self.studio.session.redo_label()
         if self.studio.session.redo():
+            self._show_committed()
             self.say(f"redone: {label}")
         else:
             self.say("nothing to redo")
@@ -276,6 +289,7 @@ class TabView:
             return new
 
         if self._edit(change, f"set {name} by numbers"):
+            self._show_selection(force=True)
             self.say(f"moved {' and '.join(moved[0])} by numbers" if moved else f"set {name}")
 
     def snap_selected(self) -> None:
@@ -329,7 +343,7 @@ class TabView:
         surface = self.studio.surface
         if name is None or surface is None:
             return
-        made: list[str] = []
+        made: list[edits.Duplicate] = []
 
         def change(design: Design) -> Design:
             new, copy = edits.duplicate_thruster(design, name, surface)
@@ -337,8 +351,10 @@ class TabView:
             return new
 
         if self._edit(change, f"duplicate {name}"):
-            self.select(made[-1])
-            self.say(f"duplicated {name} as {made[-1]}")
+            copy = made[-1]
+            self.select(copy.name)
+            self.say(copy.said)
+            self.thrusters.say_note(copy.said, refusal=False)
 
     def delete(self) -> None:
         name = self.selected
@@ -357,15 +373,17 @@ class TabView:
             )
             return dataclasses.replace(design, hull=hull, mass=mass)
 
-        self._edit(change, f"hull {shape}, mass {fields['mass_kg']:g} kg")
+        if self._edit(change, f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}"):
+            self.hull.show(self.design, force=True)
 
     def make_neutral(self) -> None:
         a = self.analysis
         mass = float(a.design.water.density_kg_m3 * a.displaced_volume_m3)
-        self._edit(
+        if self._edit(
             lambda d: dataclasses.replace(d, mass=dataclasses.replace(d.mass, mass_kg=mass)),
-            f"mass set to {mass:.3f} kg for neutral buoyancy",
-        )
+            f"mass set to {quantity_text(mass, 'kg', 3)} for neutral buoyancy",
+        ):
+            self.hull.show(self.design, force=True)
 
     # ------------------------------------------------------------------ files
 
@@ -494,6 +512,20 @@ class TabView:
 def _plain_name(name: str) -> str:
     """A file name as the designer typed it, when it is plain printable text of reasonable length."""
     return name if name.isprintable() and len(name) <= 80 else shown(name)
+
+
+def _followed(selected: str | None, before: Design | None, after: Design) -> str | None:
+    """The thruster a tab that had ``selected`` in ``before`` shows in ``after``: the same one, under its new
+    name if it was renamed (same place in the list, a name ``before`` did not have); none stays none; the
+    first thruster if it is gone."""
+    names = after.thruster_names
+    if selected is None or selected in names:
+        return selected
+    if before is not None and selected in before.thruster_names and len(before.thrusters) == len(names):
+        renamed = names[before.thruster_names.index(selected)]
+        if renamed not in before.thruster_names:
+            return renamed
+    return names[0] if names else None
 
 
 def _said(label: str) -> str:

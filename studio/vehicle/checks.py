@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import trimesh
 
-from studio.errors import DesignError
+from studio.errors import DesignError, position_text
 from studio.geometry import mesh_queries
 from studio.vehicle.design import Design
 
@@ -54,7 +54,8 @@ def check_design(design: Design) -> None:
         i = inside[0]
         raise DesignError(
             f"thrusters[{i}].position_m",
-            f"{list(design.thrusters[i].position_m)} is inside the hull: thruster {design.thrusters[i].name!r} sits "
+            f"thruster {design.thrusters[i].name!r} at {position_text(design.thrusters[i].position_m)} is inside "
+            "the hull: it sits "
             f"{depth[i] * 1e3:.1f} mm below its surface{_also(design, inside[1:], depth, 'mm', 1e3)}; external "
             "thrusters mount on or outside the hull (a thruster in a tunnel through the hull takes mount: tunnel)",
         )

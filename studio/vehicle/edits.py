@@ -2,7 +2,7 @@
 
 The studio's buttons and drags call these; they hold no UI state and are tested on their own. Moving in
 mirror mode moves the port/starboard twin too; duplicating makes the twin, or for a thruster on the
-centreline (which is its own mirror image) an offset copy; a thruster typed in far off the hull can be
+centreline (which is its own mirror image) an offset copy, never within a thruster's size of another; a thruster typed in far off the hull can be
 snapped back onto it; and when a new hull arrives, the thrusters can be re-seated on its surface with
 their stand-offs and directions kept.
 """
@@ -15,13 +15,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from studio.errors import DesignError
+from studio.errors import DesignError, position_text, quantity_text
 from studio.geometry.surface import HullSurface, mirror_y, slide
+from studio.vehicle.catalog import CATALOG
 from studio.vehicle.design import Design, Thruster
+from studio.vehicle.jets import DEFAULT_PROPELLER_DIAMETER_M
 
 __all__ = [
     "CENTRELINE_TOLERANCE_M",
     "OFF_HULL_M",
+    "Duplicate",
     "MirrorCheck",
     "add_thruster",
     "delete_thruster",
@@ -33,6 +36,7 @@ __all__ = [
     "rename_thruster",
     "reseat_thrusters",
     "snap_to_hull",
+    "thruster_size_m",
     "unique_name",
 ]
 
@@ -169,26 +173,92 @@ def add_thruster(
     return dataclasses.replace(design, thrusters=(*design.thrusters, new)), new_name
 
 
-def duplicate_thruster(design: Design, name: str, surface: HullSurface) -> tuple[Design, str]:
-    """Add a copy of ``name``: its port/starboard mirror image, or — for a centreline thruster, which is its
-    own mirror image — a copy slid ``DUPLICATE_OFFSET_M`` aft over the hull at the same stand-off."""
+@dataclass(frozen=True)
+class Duplicate:
+    """Where :func:`duplicate_thruster` put the copy, and why there."""
+
+    name: str
+    """The copy's name."""
+    source: str
+    """The thruster copied."""
+    position_m: tuple[float, float, float]
+    """The copy's mount point, body frame, m."""
+    mirror: bool
+    """Whether the copy is the source's exact port/starboard mirror image."""
+    reason: str
+    """Why it is not the mirror image (empty when it is)."""
+
+    @property
+    def said(self) -> str:
+        """What the studio tells the designer: the name, the place in millimetres, and why there."""
+        where = f"duplicated {self.source} as {self.name} at {position_text(self.position_m)}"
+        return f"{where}, its mirror image" if self.mirror else f"{where}: {self.reason}"
+
+
+def thruster_size_m(t: Thruster) -> float:
+    """The thruster's outer size (m): its catalog model's nozzle diameter, else its propeller diameter
+    (76 mm without one) — the closest two thruster centres may come without their ducts overlapping."""
+    if t.model in CATALOG:
+        return CATALOG[t.model].nozzle_diameter_m
+    return t.propeller_diameter_m or DEFAULT_PROPELLER_DIAMETER_M
+
+
+def duplicate_thruster(design: Design, name: str, surface: HullSurface) -> tuple[Design, Duplicate]:
+    """Add a copy of ``name`` where no thruster is within a thruster's size of it.
+
+    First choice: its port/starboard mirror image (for a thruster off the centreline). When that place is
+    taken — its twin already sits there — or for a centreline thruster (its own mirror image), the copy
+    slides over the hull from there in steps of ``DUPLICATE_OFFSET_M`` (at least the thruster's size), aft
+    first, then forward, at the same stand-off, to the first free place. Raises DesignError, changing
+    nothing, when none of those places is free.
+    """
     t = design.thrusters[_index(design, name)]
-    if abs(t.position_m[1]) < CENTRELINE_TOLERANCE_M:
-        p, d = slide(
-            surface,
-            np.array(t.position_m),
-            np.array(t.direction),
-            np.array(t.position_m) - [DUPLICATE_OFFSET_M, 0.0, 0.0],
-            mode="free",
-        )
+    size = thruster_size_m(t)
+    others = [(np.array(o.position_m, dtype=float), max(size, thruster_size_m(o))) for o in design.thrusters]
+
+    def taken_by(p: np.ndarray) -> str | None:
+        for other, (q, clearance) in zip(design.thrusters, others, strict=True):
+            if float(np.linalg.norm(p - q)) < clearance - 1e-9:
+                return other.name
+        return None
+
+    centreline = abs(t.position_m[1]) < CENTRELINE_TOLERANCE_M
+    if centreline:
+        base_p, base_d = np.array(t.position_m, dtype=float), np.array(t.direction, dtype=float)
         new_name = unique_name(design, f"{name}-copy")
+        reason = f"{name} is on the centreline (its own mirror image)"
+        mirrored = False
     else:
-        p, d = mirror_y(np.array(t.position_m), np.array(t.direction))
+        base_p, base_d = mirror_y(np.array(t.position_m), np.array(t.direction))
         side = "port" if t.position_m[1] > 0 else "starboard"
         base = name.replace("starboard", "port") if side == "port" else name.replace("port", "starboard")
         new_name = unique_name(design, base if base != name else f"{name}-{side}")
-    copy = dataclasses.replace(t, name=new_name, position_m=_vec(p), direction=_vec(d))
-    return dataclasses.replace(design, thrusters=(*design.thrusters, copy)), new_name
+        twin = taken_by(base_p)
+        if twin is None:
+            copy = dataclasses.replace(t, name=new_name, position_m=_vec(base_p), direction=_vec(base_d))
+            return dataclasses.replace(design, thrusters=(*design.thrusters, copy)), Duplicate(
+                new_name, name, _vec(base_p), True, ""
+            )
+        reason = f"its mirror image is taken by {twin}"
+        mirrored = True
+    step = max(DUPLICATE_OFFSET_M, size)
+    for k in range(1, 13):
+        for sign, way in ((-1.0, "aft"), (1.0, "forward")):
+            p, d = slide(surface, base_p, base_d, base_p + [sign * k * step, 0.0, 0.0], mode="free")
+            if taken_by(p) is not None:
+                continue
+            moved = quantity_text(float(np.linalg.norm(p - base_p)) * 1e3, "mm", 0)
+            of = "its mirror image" if mirrored else name
+            copy = dataclasses.replace(t, name=new_name, position_m=_vec(p), direction=_vec(d))
+            return dataclasses.replace(design, thrusters=(*design.thrusters, copy)), Duplicate(
+                new_name, name, _vec(p), False, f"{reason}, so it went {moved} {way} of {of} over the hull"
+            )
+    raise DesignError(
+        "thruster",
+        f"no free place for a copy of {name!r}: {reason}, and every place up to "
+        f"{quantity_text(12 * step * 1e3, 'mm', 0)} fore and aft over the hull is within "
+        f"{quantity_text(size * 1e3, 'mm', 0)} (a thruster's size) of another thruster",
+    )
 
 
 def off_hull(

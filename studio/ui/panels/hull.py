@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from studio.ui.widgets import set_if_changed
+from studio.ui.widgets import NumberBox, VectorBox, read_boxes, set_if_changed
 from studio.vehicle.design import SHAPE_FIELDS, Design
 
 if TYPE_CHECKING:
@@ -40,35 +40,46 @@ class HullPanel:
         self.mesh_note = gui.add_markdown("", visible=False)
         #: The boundary-element solve of a mesh hull: its progress, then its result (empty otherwise).
         self.added_mass_note = gui.add_markdown("", visible=False)
-        self.dims = {
-            k: gui.add_number(label, 0.2, min=0.01, max=100.0, step=0.001, hint=hint)
-            for k, (label, hint) in DIMENSIONS.items()
-        }
+        # Text boxes in a form: what is typed stays as typed; Apply (or Enter in a box) commits them.
+        self.forms = [gui.add_form(None)]
+        with self.forms[-1]:
+            self.dims = {
+                k: NumberBox(gui, label, 0.2, unit="m", decimals=4, minimum=0.01, maximum=100.0, hint=hint)
+                for k, (label, hint) in DIMENSIONS.items()
+            }
         self.ends = gui.add_dropdown(
             "cylinder ends",
             ("rounded", "flat"),
             initial_value="rounded",
             hint="rounded: hemispherical ends, counted in the length; flat: discs",
         )
-        self.mass = gui.add_number(
-            "mass (kg)",
-            design.mass.mass_kg,
-            min=0.01,
-            max=1e6,
-            step=0.01,
-            hint="total mass, kilograms (thrusters and components included)",
-        )
+        self.forms.append(gui.add_form(None))
+        with self.forms[-1]:
+            self.mass = NumberBox(
+                gui,
+                "mass (kg)",
+                design.mass.mass_kg,
+                unit="kg",
+                decimals=3,
+                minimum=0.01,
+                maximum=1e6,
+                hint="total mass, kilograms (thrusters and components included)",
+            )
         self.cg_given = gui.add_checkbox(
             "CG given (else computed)",
             design.mass.centre_of_gravity_m is not None,
             hint="computed: the hull as a uniform solid plus the point masses",
         )
-        self.cg = gui.add_vector3(
-            "CG (m)",
-            (0.0, 0.0, 0.0),
-            step=0.001,
-            hint="centre of gravity in the body frame, metres (used when 'CG given')",
-        )
+        self.forms.append(gui.add_form(None))
+        with self.forms[-1]:
+            self.cg = VectorBox(
+                gui,
+                "CG",
+                (0.0, 0.0, 0.0),
+                unit="m",
+                decimals=4,
+                hint="centre of gravity in the body frame, metres (used when 'CG given')",
+            )
         self.apply = gui.add_button("Apply hull and mass")
         self.neutral = gui.add_button(
             "Make neutrally buoyant (set mass)", hint="set the mass to ρ × displaced volume"
@@ -82,7 +93,9 @@ class HullPanel:
             "opaque hull", False, hint="draw the hull solid instead of see-through"
         )
         self.shape.on_update(lambda e: self._shape_changed() if e.client is not None else None)
-        self.apply.on_click(lambda _e: tab.apply_hull(self.read()))
+        self.apply.on_click(lambda _e: self.commit())
+        for form in self.forms:
+            form.on_submit(lambda _e: self.commit())
         self.neutral.on_click(lambda _e: tab.make_neutral())
         self.envelopes.on_update(
             lambda e: tab.studio.set_scene_options(envelopes=self.envelopes.value) if e.client else None
@@ -92,24 +105,41 @@ class HullPanel:
         )
         self.show(design)
 
+    def commit(self) -> None:
+        """Apply the hull and mass fields as typed; a box that holds no complete number in range says so
+        under it, and nothing changes."""
+        try:
+            fields = self.read()
+        except ValueError as err:
+            self.tab.say(f"**Not applied:** {err} — nothing changed.")
+            return
+        self.tab.apply_hull(fields)
+
     def read(self) -> dict:
-        """Return the hull and mass fields as typed: shape, its dimensions, mass, CG or None."""
+        """Return the hull and mass fields as typed: shape, its dimensions, mass, CG or None.
+
+        Raises ValueError naming every box that holds no complete number in range (each says so too)."""
         shape = self.shape.value
-        dims: dict[str, float | str] = {
-            k: float(self.dims[k].value) for k in SHAPE_FIELDS[shape] if k in self.dims
-        }
+        keys = [k for k in SHAPE_FIELDS[shape] if k in self.dims]
+        boxes = [self.dims[k] for k in keys] + [self.mass]
+        if self.cg_given.value:
+            boxes += list(self.cg.boxes)
+        values, problems = read_boxes(boxes)
+        if problems:
+            raise ValueError("; ".join(problems))
+        dims: dict[str, float | str] = dict(zip(keys, values[: len(keys)], strict=True))
         if "ends" in SHAPE_FIELDS[shape]:
             dims["ends"] = self.ends.value
-        cg = tuple(float(v) for v in self.cg.value) if self.cg_given.value else None
-        return {"shape": shape, "dimensions": dims, "mass_kg": float(self.mass.value), "cg_m": cg}
+        cg = tuple(values[len(keys) + 1 :]) if self.cg_given.value else None
+        return {"shape": shape, "dimensions": dims, "mass_kg": values[len(keys)], "cg_m": cg}
 
     def _shape_changed(self) -> None:
         self._visibility(self.shape.value)
 
     def _visibility(self, shape: str) -> None:
         wanted = SHAPE_FIELDS.get(shape, ())
-        for k, handle in self.dims.items():
-            set_if_changed(handle, "visible", k in wanted)
+        for k, box in self.dims.items():
+            box.visible = k in wanted
         set_if_changed(self.ends, "visible", "ends" in wanted)
 
     def show_added_mass(self, text: str) -> None:
@@ -122,14 +152,15 @@ class HullPanel:
         set_if_changed(self.envelopes, "value", bool(options["envelopes"]))
         set_if_changed(self.opaque, "value", bool(options["opaque"]))
 
-    def show(self, design: Design) -> None:
-        """Show the design's hull and mass (after any edit, undo, open or another tab's change)."""
+    def show(self, design: Design, *, force: bool = False) -> None:
+        """Show the design's hull and mass (after any edit, undo, open or another tab's change); a box the
+        designer is typing in keeps its text unless ``force`` (after a commit here)."""
         hull = design.hull
         set_if_changed(self.shape, "value", _shape(design))
-        for k, handle in self.dims.items():
+        for k, box in self.dims.items():
             value = getattr(hull, k)
             if value is not None:
-                set_if_changed(handle, "value", float(value))
+                box.show(float(value), force=force)
         if hull.ends is not None:
             set_if_changed(self.ends, "value", hull.ends)
         self._visibility(hull.shape if hull.shape != "mesh" else "")
@@ -142,12 +173,10 @@ class HullPanel:
             if is_mesh
             else "",
         )
-        set_if_changed(self.mass, "value", float(design.mass.mass_kg))
+        self.mass.show(float(design.mass.mass_kg), force=force)
         given = design.mass.centre_of_gravity_m
         set_if_changed(self.cg_given, "value", given is not None)
-        set_if_changed(
-            self.cg, "value", tuple(float(v) for v in (given or self.tab.analysis.mass.centre_of_gravity_m))
-        )
+        self.cg.show(tuple(given or self.tab.analysis.mass.centre_of_gravity_m), force=force)
 
 
 def _shape(design: Design) -> str:

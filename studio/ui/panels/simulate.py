@@ -10,8 +10,9 @@ import numpy as np
 import viser
 from viser import uplot
 
+from studio.errors import vector_text
 from studio.physics.allocation import DOF_NAMES
-from studio.ui.widgets import set_if_changed
+from studio.ui.widgets import VectorBox, read_boxes, set_if_changed
 
 if TYPE_CHECKING:
     from studio.ui.tab import TabView
@@ -79,23 +80,38 @@ class SimulatePanel:
                     hint=f"commanded {dof}, within the layout's capacity ±{reach:.1f} {unit}",
                 )
             )
-        self.target_pos = gui.add_vector3(
-            "target position (m, NED)",
-            tuple(state["target_pos"]),
-            step=0.05,
-            hint="pose target: north, east, down in metres",
-        )
-        self.target_rpy = gui.add_vector3(
-            "target roll/pitch/yaw (°)",
-            tuple(state["target_rpy"]),
-            step=1.0,
-            hint="pose target attitude, degrees",
-        )
-        self.current = gui.add_vector3(
-            "current (m/s, NED)",
-            tuple(state["current"]),
-            step=0.05,
-            hint="water velocity over ground: north, east, down, metres per second",
+        # Text boxes in a form: what is typed stays as typed; Set (or Enter in a box) commits them.
+        self.form = gui.add_form(None)
+        with self.form:
+            self.target_pos = VectorBox(
+                gui,
+                "target",
+                tuple(state["target_pos"]),
+                unit="m",
+                decimals=3,
+                axes=("north", "east", "down"),
+                hint="pose target position in metres, NED",
+            )
+            self.target_rpy = VectorBox(
+                gui,
+                "target",
+                tuple(state["target_rpy"]),
+                unit="°",
+                decimals=1,
+                axes=("roll", "pitch", "yaw"),
+                hint="pose target attitude, degrees",
+            )
+            self.current = VectorBox(
+                gui,
+                "current",
+                tuple(state["current"]),
+                unit="m/s",
+                decimals=3,
+                axes=("north", "east", "down"),
+                hint="water velocity over ground, metres per second, NED",
+            )
+        self.set_water = gui.add_button(
+            "Set target and current", hint="use the target and current above (Enter in a box)"
         )
         self.step_dof = gui.add_dropdown("step manoeuvre", DOF_NAMES, initial_value="surge")
         self.step = gui.add_button("Step (1 m / 20° / 45° from here)")
@@ -132,25 +148,36 @@ class SimulatePanel:
             handle.on_update(
                 lambda e: studio.sim_set(wrench=[float(s.value) for s in self.wrench]) if e.client else None
             )
-        self.target_pos.on_update(
-            lambda e: studio.sim_set(target_pos=list(self.target_pos.value)) if e.client else None
+        self.set_water.on_click(lambda _e: self.commit())
+        self.form.on_submit(lambda _e: self.commit())
+
+    def commit(self) -> None:
+        """Use the typed target and current: every box must hold a complete number, else nothing changes
+        and each bad box says why under it."""
+        boxes = (*self.target_pos.boxes, *self.target_rpy.boxes, *self.current.boxes)
+        values, problems = read_boxes(boxes)
+        if problems:
+            self.tab.say(f"**Not set:** {'; '.join(problems)} — nothing changed.")
+            return
+        self.tab.studio.sim_set(
+            target_pos=list(values[0:3]), target_rpy=list(values[3:6]), current=list(values[6:9])
         )
-        self.target_rpy.on_update(
-            lambda e: studio.sim_set(target_rpy=list(self.target_rpy.value)) if e.client else None
-        )
-        self.current.on_update(
-            lambda e: studio.sim_set(current=list(self.current.value)) if e.client else None
+        self.show_settings(self.tab.studio.sim_settings, force=True)
+        self.tab.say(
+            f"pose target {vector_text(values[0:3], 'm', 3)}, {vector_text(values[3:6], '°', 1)}; "
+            f"current {vector_text(values[6:9], 'm/s', 3)} (north, east, down)"
         )
 
-    def show_settings(self, state: dict) -> None:
-        """Show the shared run's settings (another tab, a step or the target gizmo changed them)."""
+    def show_settings(self, state: dict, *, force: bool = False) -> None:
+        """Show the shared run's settings (another tab, a step or the target gizmo changed them); a box the
+        designer is typing in keeps its text unless ``force`` (after a commit here)."""
         set_if_changed(self.speed, "value", float(state["speed"]))
         set_if_changed(self.drive, "value", state["drive"])
         for handle, value in zip(self.wrench, state["wrench"]):
             set_if_changed(handle, "value", float(np.clip(value, handle.min, handle.max)))
-        set_if_changed(self.target_pos, "value", tuple(float(v) for v in state["target_pos"]))
-        set_if_changed(self.target_rpy, "value", tuple(float(v) for v in state["target_rpy"]))
-        set_if_changed(self.current, "value", tuple(float(v) for v in state["current"]))
+        self.target_pos.show(state["target_pos"], force=force)
+        self.target_rpy.show(state["target_rpy"], force=force)
+        self.current.show(state["current"], force=force)
         set_if_changed(self.ideal, "value", bool(state["ideal"]))
 
     def show_capacity(self, capacity: np.ndarray) -> None:

@@ -4,11 +4,13 @@ and to make a twin that is not a mirror image into one."""
 
 from __future__ import annotations
 
+import html
 from typing import TYPE_CHECKING
 
 import viser
 
-from studio.ui.widgets import set_if_changed
+from studio.errors import quantity_text
+from studio.ui.widgets import VectorBox, read_boxes, set_if_changed
 from studio.vehicle.design import Thruster
 from studio.vehicle.edits import OFF_HULL_M, mirror_check
 
@@ -18,6 +20,9 @@ if TYPE_CHECKING:
 __all__ = ["DIRECTION_MODES", "ThrustersPanel"]
 
 DIRECTION_MODES = ("free", "normal", "tangent", "fixed-x", "fixed-y", "fixed-z")
+#: The thruster list's entry while no thruster is selected (after Esc or Deselect).
+NONE = "(none selected)"
+NO_SELECTION = "no thruster is selected (Esc): pick one in the list above or click one in the scene"
 
 
 class ThrustersPanel:
@@ -32,21 +37,32 @@ class ThrustersPanel:
             initial_value=tab.selected or names[0],
             hint="the thruster this tab edits; click one in the scene to pick it",
         )
-        self.position = gui.add_vector3(
-            "position (m)",
-            (0.0, 0.0, 0.0),
-            step=0.001,
-            hint="mount point in the body frame: x forward, y starboard, z down, metres",
-        )
-        self.direction = gui.add_vector3(
-            "push direction",
-            (1.0, 0.0, 0.0),
-            step=0.01,
-            hint="the way it pushes the vehicle at positive thrust (unit vector, body frame)",
-        )
+        # Text boxes in a form: what is typed stays as typed; Apply (or Enter in a box) commits them.
+        self.form = gui.add_form(None)
+        with self.form:
+            self.position = VectorBox(
+                gui,
+                "position",
+                (0.0, 0.0, 0.0),
+                unit="m",
+                decimals=4,
+                hint="mount point in the body frame (x forward, y starboard, z down), metres",
+                on_typed=self._typed,
+            )
+            self.direction = VectorBox(
+                gui,
+                "direction",
+                (1.0, 0.0, 0.0),
+                unit="",
+                decimals=4,
+                hint="the way it pushes the vehicle at positive thrust (unit vector, body frame)",
+                on_typed=self._typed,
+            )
         self.apply = gui.add_button(
-            "Apply position and direction", hint="move the thruster to the numbers above"
+            "Apply position and direction", hint="move the thruster to the numbers above (Enter in a box)"
         )
+        #: Why the last Apply, Rename, Duplicate … was refused, or where a duplicate went (wraps in full).
+        self.note = gui.add_html("", visible=False)
         self.off_hull = gui.add_markdown("", visible=False)
         self.snap = gui.add_button(
             "Snap onto the hull",
@@ -65,6 +81,7 @@ class ThrustersPanel:
         self.mirror_note = gui.add_markdown("", visible=False)
         self.make_mirror = gui.add_button("Make the twin its mirror image", visible=False)
         self.name = gui.add_text("name", tab.selected or names[0], hint="a new name, then Rename (no '/')")
+        self._name_written = self.name.value
         self.rename = gui.add_button("Rename")
         self.add = gui.add_button(
             "Add thruster (on top of the hull)",
@@ -78,31 +95,94 @@ class ThrustersPanel:
 
     def _wire(self) -> None:
         tab = self.tab
-        self.pick.on_update(lambda e: tab.select(self.pick.value) if e.client is not None else None)
-        self.apply.on_click(lambda _e: tab.apply_numbers(self.position.value, self.direction.value))
+        self.pick.on_update(
+            lambda e: (
+                tab.select(None if self.pick.value == NONE else self.pick.value)
+                if e.client is not None
+                else None
+            )
+        )
+        self.apply.on_click(lambda _e: self.commit())
+        self.form.on_submit(lambda _e: self.commit())
         self.snap.on_click(lambda _e: tab.snap_selected())
         self.make_mirror.on_click(lambda _e: tab.make_twin_mirror())
-        self.mirror.on_update(lambda _e: self.show(tab.design.thrusters[tab.index()]))
+        self.mirror.on_update(
+            lambda _e: self.show(tab.design.thrusters[tab.index()]) if tab.selected is not None else None
+        )
         self.rename.on_click(lambda _e: tab.rename(self.name.value))
         self.add.on_click(lambda _e: tab.add_thruster())
         self.duplicate.on_click(lambda _e: tab.duplicate())
         self.delete.on_click(lambda _e: tab.delete())
 
-    def show(self, t: Thruster) -> None:
-        """Show thruster ``t``: every field is the design's value, the notes say what is off."""
+    def _typed(self) -> None:
+        set_if_changed(self.note, "visible", False)
+
+    def commit(self) -> None:
+        """Apply the typed position and direction: every box must hold a complete number, else nothing
+        changes and each bad box says why under it."""
+        if self.tab.selected is None:
+            self.say_note(NO_SELECTION)
+            return
+        position, bad = read_boxes(self.position.boxes)
+        direction, bad_direction = read_boxes(self.direction.boxes)
+        if bad or bad_direction:
+            self.say_note("nothing changed: " + "; ".join(bad + bad_direction))
+            return
+        self.tab.apply_numbers(position, direction)
+
+    def say_note(self, text: str, *, refusal: bool = True) -> None:
+        """Say ``text`` (Markdown-free words) in full under Apply, red for a refusal."""
+        colour = "#c0141c" if refusal else "inherit"
+        lead = "<b>Not applied:</b> " if refusal else ""
+        set_if_changed(
+            self.note,
+            "content",
+            f'<div class="auv-note" style="color:{colour};font-size:0.85em;white-space:normal;'
+            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em">{lead}{html.escape(text)}</div>',
+        )
+        set_if_changed(self.note, "visible", True)
+
+    def clear(self) -> None:
+        """No thruster selected (Esc): the boxes empty, the acting buttons off, and the panel says so."""
+        names = self.tab.design.thruster_names
+        set_if_changed(self.pick, "options", (NONE, *names))
+        set_if_changed(self.pick, "value", NONE)
+        for box in (*self.position.boxes, *self.direction.boxes):
+            box.blank()
+        self._show_name("")
+        for handle in (self.apply, self.rename, self.duplicate, self.delete, self.snap, self.make_mirror):
+            set_if_changed(handle, "disabled", True)
+        for handle in (self.off_hull, self.snap, self.mirror_note, self.make_mirror):
+            set_if_changed(handle, "visible", False)
+        self.say_note(NO_SELECTION, refusal=False)
+
+    def _show_name(self, name: str, *, force: bool = True) -> None:
+        if self.name.value != self._name_written and not force:
+            return  # the designer is typing a new name
+        self._name_written = name
+        set_if_changed(self.name, "value", name)
+
+    def show(self, t: Thruster, *, force: bool = False) -> None:
+        """Show thruster ``t``: every field is the design's value, the notes say what is off. A box the
+        designer is typing in keeps its text unless ``force`` (a new selection, a commit, a drag)."""
         tab = self.tab
         names = tab.design.thruster_names
         set_if_changed(self.pick, "options", names)
         set_if_changed(self.pick, "value", t.name)
-        set_if_changed(self.position, "value", tuple(float(v) for v in t.position_m))
-        set_if_changed(self.direction, "value", tuple(float(v) for v in t.direction))
-        set_if_changed(self.name, "value", t.name)
+        self.position.show(t.position_m, force=force)
+        self.direction.show(t.direction, force=force)
+        self._show_name(t.name, force=force)
+        for handle in (self.apply, self.rename, self.duplicate, self.delete, self.snap, self.make_mirror):
+            set_if_changed(handle, "disabled", False)
+        if force and self.note.visible and NO_SELECTION in self.note.content:
+            set_if_changed(self.note, "visible", False)
         standoff = tab.standoff(t.name)
         far = standoff is not None and standoff > OFF_HULL_M and t.mount == "external"
         set_if_changed(
             self.off_hull,
             "content",
-            f"**{t.name} is {standoff * 1e3:.0f} mm off the hull** (more than {OFF_HULL_M * 1e3:.0f} mm)."
+            f"**{t.name} is {quantity_text(standoff * 1e3, 'mm', 0)} off the hull** (more than "
+            f"{quantity_text(OFF_HULL_M * 1e3, 'mm', 0)})."
             if far and standoff is not None
             else "",
         )
@@ -115,8 +195,9 @@ class ThrustersPanel:
                 note = f"{t.name} has no thruster on the other side: moves act on it alone."
             elif not check.exact:
                 note = (
-                    f"**{check.twin} is not {t.name}'s mirror image** ({check.position_error_m * 1e3:.1f} mm, "
-                    f"{check.direction_error_deg:.1f}° off): moves act on {t.name} alone."
+                    f"**{check.twin} is not {t.name}'s mirror image** "
+                    f"({quantity_text(check.position_error_m * 1e3, 'mm')}, "
+                    f"{quantity_text(check.direction_error_deg, '°')} off): moves act on {t.name} alone."
                 )
                 offer = True
             else:
