@@ -216,32 +216,39 @@ def test_after_esc_the_panel_shows_no_thruster_and_says_why_rename_is_off(page, 
     assert not page.get_by_role("button", name="Rename").is_disabled()
 
 
-def test_a_rename_in_another_tab_keeps_this_tabs_selection_on_the_renamed_thruster(browser, fresh) -> None:
-    a = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
-    b = browser.new_context(viewport={"width": 1280, "height": 800}).new_page()
+def test_a_rename_in_another_tab_keeps_this_tabs_selection_on_the_renamed_thruster(page, fresh) -> None:
+    from viser import _messages as messages
+
+    from tests.viser_client import ViserClient, wait_for
+
+    open_studio(page, fresh)
+    tab_a = newest_tab(fresh)
+    pick_thruster(page, "v-top-aft")
+    _wait_box(page, "name", "v-top-aft")
+    # The other tab: a second page speaking viser's protocol (two software-rendered pages in one
+    # browser starve each other on this machine), renaming the same thruster as a designer would.
+    other = ViserClient(f"ws://127.0.0.1:{fresh.server.get_port()}", decode=True)
     try:
-        open_studio(a, fresh)
-        tab_a = newest_tab(fresh)
-        open_studio(b, fresh)
-        newest_tab(fresh, (tab_a,))
-        pick_thruster(a, "v-top-aft")
-        pick_thruster(b, "v-top-aft")
-        _wait_box(b, "name", "v-top-aft")
-        name = _box(b, "name")
-        name.click()
-        name.press("Control+a")
-        b.keyboard.type("v-top-rear")
-        b.get_by_role("button", name="Rename").click()
-        _wait(b, "rename v-top-aft → v-top-rear")
-        a.wait_for_function(
-            "() => [...document.querySelectorAll('input')].some(i => i.value === 'v-top-rear')",
-            timeout=30_000,
+        tab_b = newest_tab(fresh, (tab_a,))
+        other.select_thruster("v-top-aft")
+        assert wait_for(lambda: tab_b.selected == "v-top-aft")
+        name_box, rename = (
+            other.gui_uuid("GuiTextMessage", "name"),
+            other.gui_uuid("GuiButtonMessage", "Rename"),
         )
-        assert tab_a.selected == "v-top-rear"
-        assert a.get_by_role("combobox", name="thruster").input_value() == "v-top-rear"
+        assert name_box is not None and rename is not None
+        other.send(messages.GuiUpdateMessage(uuid=name_box, updates={"value": "v-top-rear"}))
+        assert wait_for(lambda: tab_b.thrusters.name.value == "v-top-rear")
+        other.send(messages.GuiUpdateMessage(uuid=rename, updates={"value": True}))
+        assert wait_for(lambda: "v-top-rear" in fresh.session.design.thruster_names)
     finally:
-        a.context.close()
-        b.context.close()
+        other.close()
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('input')].some(i => i.value === 'v-top-rear')", timeout=30_000
+    )
+    assert tab_a.selected == "v-top-rear"
+    assert page.get_by_role("combobox", name="thruster").input_value() == "v-top-rear"
+    _wait_box(page, "name", "v-top-rear")
 
 
 # ---------------------------------------------------------------- every shape into every kind of box
