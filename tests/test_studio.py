@@ -3,6 +3,8 @@ drags, undo, mirror mode, the verdict, presets and uploads, and the live animati
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import threading
 
 import numpy as np
@@ -318,3 +320,110 @@ def test_an_uploaded_mesh_gets_its_boundary_element_added_mass_with_progress(
     assert wait_for(lambda: "panels" in tab.hull.added_mass_note.content, timeout_s=10.0)
     assert studio.session.history_labels[-1].startswith("replace hull with capsule.stl")  # no undo step added
     assert "boundary-element" in tab.analysis_panel.report.content  # the report says where it came from
+
+
+# ---------------------------------------------------------------- issue 22: typed numbers, duplicates, words
+
+
+@pytest.mark.parametrize(
+    ("text", "value"),
+    [
+        ("-0.12", -0.12),
+        ("-.5", -0.5),
+        ("1e-3", 0.001),
+        ("-0", 0.0),
+        ("0.", 0.0),
+        (",5", 0.5),
+        ("0,25", 0.25),
+        ("\u22120.5", -0.5),
+        (" +2 ", 2.0),
+        ("1E3", 1000.0),
+    ],
+)
+def test_every_shape_of_a_typed_number_is_read_as_meant(text: str, value: float) -> None:
+    from studio.ui.widgets import parse_number
+
+    parsed = parse_number(text)
+    assert parsed == value and math.copysign(1.0, parsed) == math.copysign(1.0, value + 0.0)  # never -0
+
+
+@pytest.mark.parametrize(
+    "text", ["", "-", ".", "-.", "1e", "1e-", "1,000.5", "1.2.3", "inf", "nan", "0x10", "1e999"]
+)
+def test_an_unfinished_or_foreign_number_is_refused_in_words(text: str) -> None:
+    from studio.ui.widgets import parse_number
+
+    with pytest.raises(ValueError, match=r"empty|not a complete number|too large"):
+        parse_number(text)
+
+
+def test_numbers_in_words_have_a_precision_a_unit_and_no_minus_zero() -> None:
+    from studio.errors import number_text, position_text, quantity_text, vector_text
+
+    assert position_text([-0.0005328577438445363, 0.0, 0.01]) == "(\u22120.5, 0.0, 10.0) mm"
+    assert position_text([-0.00001, -0.0, 0.0]) == "(0.0, 0.0, 0.0) mm"
+    assert vector_text([-0.001, 1.234, -2.0], "m", 2) == "(0.00, 1.23, \u22122.00) m"
+    assert quantity_text(-0.04, "mm") == "0.0 mm"
+    assert [number_text(v, 4) for v in (-0.12, -0.00004, 0.2, 3.0, 0.52)] == [
+        "-0.12",
+        "0",
+        "0.2",
+        "3",
+        "0.52",
+    ]
+
+
+def test_a_box_keeps_what_is_typed_until_it_is_committed(studio, tab) -> None:
+    tab.select("v-top-front")
+    z = tab.thrusters.position.boxes[2]
+    z.handle.value = "-0"  # half-way through typing "-0.12"
+    tab.refresh(tab.analysis, "")  # another tab's edit arrives
+    assert z.text == "-0"  # not overwritten
+    z.handle.value = "-0.12"
+    tab.thrusters.commit()
+    assert _thruster(tab, "v-top-front").position_m[2] == -0.12
+    assert z.text == "-0.12" and not z.typing
+    z.handle.value = "-"
+    before = tab.design
+    tab.thrusters.commit()
+    assert tab.design == before
+    assert z.error.visible and "position z (m): '-' is not a complete number" in z.error.content
+
+
+def test_a_duplicate_whose_mirror_place_is_taken_goes_to_a_free_place_and_says_where() -> None:
+    from studio.geometry.surface import HullSurface
+    from studio.io.presets import load_preset
+    from studio.vehicle.analysis import analyze
+    from studio.vehicle.edits import duplicate_thruster, thruster_size_m
+
+    design = load_preset()
+    surface = HullSurface(analyze(design).hull.mesh)
+    new, copy = duplicate_thruster(design, "h-aft-port", surface)
+    made = new.thrusters[-1]
+    assert made.name == copy.name and not copy.mirror
+    gaps = [np.linalg.norm(np.subtract(made.position_m, t.position_m)) for t in design.thrusters]
+    assert min(gaps) >= thruster_size_m(made)  # 100 mm, the T200's nozzle
+    assert surface.offset_of(made.position_m) == pytest.approx(
+        surface.offset_of(design.thrusters[design.thruster_names.index("h-aft-starboard")].position_m),
+        abs=2e-3,
+    )
+    assert "its mirror image is taken by h-aft-starboard" in copy.said and ") mm" in copy.said
+    # Without the twin, the copy is the mirror image itself.
+    alone = dataclasses.replace(
+        design, thrusters=tuple(t for t in design.thrusters if t.name != "h-aft-starboard")
+    )
+    _, copy = duplicate_thruster(alone, "h-aft-port", surface)
+    assert copy.mirror and copy.position_m == (-0.1, 0.15, 0.0) and copy.said.endswith("its mirror image")
+
+
+def test_a_renamed_thruster_stays_selected_and_a_deleted_one_falls_back() -> None:
+    from studio.io.presets import load_preset
+    from studio.ui.tab import _followed
+    from studio.vehicle.edits import delete_thruster, rename_thruster
+
+    design = load_preset()
+    renamed = rename_thruster(design, "v-top-aft", "v-top-rear")
+    assert _followed("v-top-aft", design, renamed) == "v-top-rear"
+    assert _followed("h-aft-port", design, renamed) == "h-aft-port"
+    assert _followed(None, design, renamed) is None
+    assert _followed("v-top-aft", design, delete_thruster(design, "v-top-aft")) == design.thruster_names[0]

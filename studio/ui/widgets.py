@@ -184,7 +184,7 @@ class NumberBox:
             self.error,
             "content",
             f'<div class="auv-box-error" style="color:#c0141c;font-size:0.8em;white-space:normal;'
-            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em"><b>Not applied:</b> {html.escape(problem)}</div>',
+            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em"><b>Not applied:</b> {html.escape(problem, quote=False)}</div>',
         )
         set_if_changed(self.error, "visible", True)
 

@@ -75,7 +75,7 @@ def test_the_panel_acts_on_the_thruster_it_shows_after_a_preset_is_opened(page, 
     first = fresh.session.design.thrusters[0]
     page.wait_for_function(
         "([l, x]) => { const v = (" + _BOXES_JS + ")(l); return v && Math.abs(v[0] - x) < 1e-6; }",
-        arg=["position (m)", first.position_m[0]],
+        arg=["position x (m)", first.position_m[0]],
         timeout=30_000,
     )
     _pick(page, "v-top-front")
@@ -117,7 +117,7 @@ def test_boxes_follow_a_mouse_drag_and_apply_does_not_send_it_back(page, fresh) 
     )
     page.wait_for_function(
         "([l, x]) => { const v = (" + _BOXES_JS + ")(l); return v && Math.abs(v[0] - x) < 1e-3; }",
-        arg=["position (m)", moved.position_m[0]],
+        arg=["position x (m)", moved.position_m[0]],
         timeout=30_000,
     )
     page.get_by_role("button", name="Apply position and direction").click()
@@ -292,14 +292,9 @@ def test_the_run_plots_in_seconds_resets_when_paused_and_the_camera_keeps_up(pag
     _wait(page, "reset to the design pose")
 
 
+# The number in the box labelled `label` (viser's label is a sibling of the input, not tied to it), as [x].
 _BOXES_JS = """(label) => {
-  const leaves = [...document.querySelectorAll('*')].filter(e => e.childElementCount === 0 && e.textContent.trim() === label);
-  for (const l of leaves) {
-    let box = l.parentElement;
-    for (let i = 0; i < 6 && box; i++, box = box.parentElement) {
-      const inputs = box.querySelectorAll('input');
-      if (inputs.length === 3) return [...inputs].map(x => parseFloat(x.value));
-    }
-  }
-  return null;
+  const x = document.evaluate(`//label[normalize-space(.)='${label}']/ancestor::*[.//input][1]//input`, document,
+                              null, XPathResult.FIRST_ORDERED_NODE_TYPE, null).singleNodeValue;
+  return x && x.value !== '' ? [parseFloat(x.value)] : null;
 }"""

@@ -138,7 +138,7 @@ class ThrustersPanel:
             self.note,
             "content",
             f'<div class="auv-note" style="color:{colour};font-size:0.85em;white-space:normal;'
-            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em">{lead}{html.escape(text)}</div>',
+            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em">{lead}{html.escape(text, quote=False)}</div>',
         )
         set_if_changed(self.note, "visible", True)
 
