@@ -16,10 +16,9 @@ import shutil
 import numpy as np
 import pytest
 
-from studio.errors import number_text
 from studio.io.presets import PRESETS_DIR, load_preset
 from studio.ui.origin_guard import guarded_server
-from studio.vehicle.edits import thruster_size_m
+from studio.vehicle.catalog import CATALOG
 
 from .conftest import newest_tab, open_studio
 from .page_js import SHOWS, pick_thruster
@@ -147,7 +146,7 @@ def test_a_duplicate_never_lands_on_another_thruster_and_says_where_it_went(page
     for other in fresh.session.design.thrusters:
         if other.name != copy_name:
             gap = float(np.linalg.norm(np.subtract(copy.position_m, other.position_m)))
-            assert gap >= thruster_size_m(copy) - 1e-9, (other.name, gap)
+            assert gap >= CATALOG[str(copy.model)].nozzle_diameter_m - 1e-9, (other.name, gap)  # ducts clear
     where = "(" + ", ".join(f"{v * 1e3:.1f}".replace("-", "\u2212") for v in copy.position_m) + ") mm"
     assert said.startswith(f"duplicated h-aft-port as {copy_name} at {where}")
     assert "h-aft-starboard" in said  # why not the mirror image: its twin is there
@@ -270,6 +269,8 @@ def _apply_each_shape(page, tab, label: str, press, read, check) -> None:
 
 
 def test_every_shape_of_number_in_every_kind_of_box(page, fresh) -> None:
+    from studio.errors import number_text
+
     page.set_viewport_size({"width": 1280, "height": 900})
     open_studio(page, fresh)
     tab = newest_tab(fresh)
