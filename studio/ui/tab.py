@@ -248,11 +248,13 @@ class TabView:
 
     # ------------------------------------------------------------------ edits
 
-    def _edit(self, fn, label: str) -> bool:
+    def _edit(self, fn, label: str, *, panel=None) -> bool:
+        """Apply ``fn`` as one undoable step; a refusal is said in the status line and in full in
+        ``panel``'s note (the Thrusters panel unless another is given)."""
         ok, message = self.studio.edit(fn, label)
         self.say(message)
         if not ok:
-            self.thrusters.say_note(message.removeprefix("**Not applied:** "))
+            (panel or self.thrusters).say_note(message.removeprefix("**Not applied:** "))
         return ok
 
     def _show_committed(self) -> None:
@@ -373,7 +375,9 @@ class TabView:
             )
             return dataclasses.replace(design, hull=hull, mass=mass)
 
-        if self._edit(change, f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}"):
+        if self._edit(
+            change, f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}", panel=self.hull
+        ):
             self.hull.show(self.design, force=True)
 
     def make_neutral(self) -> None:
@@ -382,6 +386,7 @@ class TabView:
         if self._edit(
             lambda d: dataclasses.replace(d, mass=dataclasses.replace(d.mass, mass_kg=mass)),
             f"mass set to {quantity_text(mass, 'kg', 3)} for neutral buoyancy",
+            panel=self.hull,
         ):
             self.hull.show(self.design, force=True)
 

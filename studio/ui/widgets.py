@@ -23,7 +23,7 @@ import viser
 
 from studio.errors import number_text, shown
 
-__all__ = ["NumberBox", "VectorBox", "parse_number", "read_boxes", "set_if_changed"]
+__all__ = ["NumberBox", "VectorBox", "parse_number", "read_boxes", "say_note", "set_if_changed"]
 
 
 def set_if_changed(handle, attribute: str, value) -> None:
@@ -249,6 +249,20 @@ def read_boxes(boxes: Sequence[NumberBox]) -> tuple[tuple[float, ...], list[str]
         except ValueError as err:
             problems.append(str(err))
     return tuple(values), problems
+
+
+def say_note(note: viser.GuiHtmlHandle, text: str, *, refusal: bool = True) -> None:
+    """Show ``text`` (plain words) in full in the HTML element ``note``: wrapped, red for a refusal — a long
+    message is never cut off the way the status line under the verdict cuts it."""
+    colour = "#c0141c" if refusal else "inherit"
+    lead = "<b>Not applied:</b> " if refusal else ""
+    set_if_changed(
+        note,
+        "content",
+        f'<div class="auv-note" style="color:{colour};font-size:0.85em;white-space:normal;'
+        f'overflow-wrap:anywhere;padding:0 0.5em 0.4em">{lead}{html.escape(text, quote=False)}</div>',
+    )
+    set_if_changed(note, "visible", True)
 
 
 def _step(decimals: int, unit: str) -> str:

@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from studio.ui.widgets import NumberBox, VectorBox, read_boxes, set_if_changed
+from studio.ui.widgets import NumberBox, VectorBox, read_boxes, say_note, set_if_changed
 from studio.vehicle.design import SHAPE_FIELDS, Design
 
 if TYPE_CHECKING:
@@ -80,7 +80,9 @@ class HullPanel:
                 decimals=4,
                 hint="centre of gravity in the body frame, metres (used when 'CG given')",
             )
-        self.apply = gui.add_button("Apply hull and mass")
+        self.apply = gui.add_button("Apply hull and mass", hint="use the numbers above (Enter in a box)")
+        #: Why the last Apply was refused, in full (the status line under the verdict is short).
+        self.note = gui.add_html("", visible=False)
         self.neutral = gui.add_button(
             "Make neutrally buoyant (set mass)", hint="set the mass to ρ × displaced volume"
         )
@@ -108,12 +110,17 @@ class HullPanel:
     def commit(self) -> None:
         """Apply the hull and mass fields as typed; a box that holds no complete number in range says so
         under it, and nothing changes."""
+        set_if_changed(self.note, "visible", False)
         try:
             fields = self.read()
         except ValueError as err:
             self.tab.say(f"**Not applied:** {err} — nothing changed.")
             return
         self.tab.apply_hull(fields)
+
+    def say_note(self, text: str, *, refusal: bool = True) -> None:
+        """Say ``text`` in full under Apply, red for a refusal."""
+        say_note(self.note, text, refusal=refusal)
 
     def read(self) -> dict:
         """Return the hull and mass fields as typed: shape, its dimensions, mass, CG or None.

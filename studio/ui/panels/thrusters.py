@@ -4,13 +4,12 @@ and to make a twin that is not a mirror image into one."""
 
 from __future__ import annotations
 
-import html
 from typing import TYPE_CHECKING
 
 import viser
 
 from studio.errors import quantity_text
-from studio.ui.widgets import VectorBox, read_boxes, set_if_changed
+from studio.ui.widgets import VectorBox, read_boxes, say_note, set_if_changed
 from studio.vehicle.design import Thruster
 from studio.vehicle.edits import OFF_HULL_M, mirror_check
 
@@ -131,16 +130,8 @@ class ThrustersPanel:
         self.tab.apply_numbers(position, direction)
 
     def say_note(self, text: str, *, refusal: bool = True) -> None:
-        """Say ``text`` (Markdown-free words) in full under Apply, red for a refusal."""
-        colour = "#c0141c" if refusal else "inherit"
-        lead = "<b>Not applied:</b> " if refusal else ""
-        set_if_changed(
-            self.note,
-            "content",
-            f'<div class="auv-note" style="color:{colour};font-size:0.85em;white-space:normal;'
-            f'overflow-wrap:anywhere;padding:0 0.5em 0.4em">{lead}{html.escape(text, quote=False)}</div>',
-        )
-        set_if_changed(self.note, "visible", True)
+        """Say ``text`` in full under Apply, red for a refusal."""
+        say_note(self.note, text, refusal=refusal)
 
     def clear(self) -> None:
         """No thruster selected (Esc): the boxes empty, the acting buttons off, and the panel says so."""
