@@ -22,7 +22,7 @@ import numpy as np
 import viser
 from viser._messages import LiteralColor
 
-from studio.errors import DesignError
+from studio.errors import DesignError, vector_text
 from studio.geometry.mesh_io import mesh_from_bytes
 from studio.geometry.surface import HullSurface, slide
 from studio.io.presets import PRESETS_DIR, USER_PRESETS_DIR
@@ -202,13 +202,15 @@ class Studio:
 
         return _THRUSTER_FIELD.sub(named, text)
 
-    def edit(self, fn, label: str) -> tuple[bool, str]:
-        """Apply ``fn(design)`` as one undoable step; return (done, what to tell the tab, as Markdown)."""
+    def edit(self, fn, label: str) -> tuple[bool, str, str]:
+        """Apply ``fn(design)`` as one undoable step; return (done, what to tell the tab as Markdown, the
+        same in plain words — the refusal itself, for a note that shows it whole)."""
         try:
             self.session.edit(fn, label=label)
         except DesignError as err:
-            return False, f"**Not applied:** {md_text(self.describe(err))}"
-        return True, md_text(label)
+            described = self.describe(err)
+            return False, f"**Not applied:** {md_text(described)}", described
+        return True, md_text(label), label
 
     def history_note(self) -> str:
         """Say where the undo history starts when it is empty after a restart."""
@@ -317,7 +319,7 @@ class Studio:
             return new
 
         label = f"drag {name}"
-        ok, message = self.edit(change, label)
+        ok, message, _ = self.edit(change, label)
         if owner is not None:
             owner.say(md_text(f"dragged {' and '.join(moved[0])}") if ok and moved else message)
         return ok
@@ -551,8 +553,8 @@ class Studio:
         status = (
             "**the simulation diverged and stopped** — press Reset"
             if frame.diverged
-            else f"t {frame.t_s:.1f} s · position {np.round(frame.position_m, 2).tolist()} m · roll/pitch/yaw "
-            f"{np.round(rpy, 1).tolist()}°"
+            else f"t {frame.t_s:.1f} s · position {vector_text(frame.position_m, 'm', 2)} · roll/pitch/yaw "
+            f"{vector_text(rpy, '°', 1)}"
             + (
                 f" · thrusters {frame.power_w:.1f} W, {frame.energy_wh:.3g} Wh used"
                 if frame.power_w is not None and frame.energy_wh is not None
