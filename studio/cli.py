@@ -61,7 +61,7 @@ def _mesh_added_mass(design, *, quiet: bool) -> None:
     (seconds; a progress bar on standard error); the result is cached on disk, so later loads and the
     analysis itself find it at once. Without the extra the analysis keeps the estimate and says so.
     """
-    if design.hull.shape != "mesh":
+    if design.hull.shape not in ("mesh", "myring"):
         return
     from studio.physics.bem import bem_available
     from studio.vehicle.mesh_added_mass import cached_added_mass, compute_added_mass
@@ -71,7 +71,7 @@ def _mesh_added_mass(design, *, quiet: bool) -> None:
         return
     from tqdm import tqdm
 
-    name = Path(design.hull.file).name
+    name = Path(design.hull.file).name if design.hull.file is not None else "the Myring hull"
     with tqdm(
         total=100,
         desc=f"added mass of {name} (BEM)",

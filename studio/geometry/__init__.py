@@ -13,12 +13,14 @@ from studio.geometry.hulls import (
 )
 from studio.geometry.mass_properties import MassProperties, distributed_mass_properties, inertia_about_point
 from studio.geometry.mesh_io import SUPPORTED_FILE_TYPES, load_hull_mesh, mesh_from_bytes
+from studio.geometry.myring import MyringShape, myring_mesh
 from studio.geometry.projected import projected_area, projected_areas
 
 __all__ = [
     "SUPPORTED_FILE_TYPES",
     "CylinderEnds",
     "MassProperties",
+    "MyringShape",
     "cylinder_mesh",
     "cylinder_projected_areas_m2",
     "cylinder_volume_m3",
@@ -29,6 +31,7 @@ __all__ = [
     "inertia_about_point",
     "load_hull_mesh",
     "mesh_from_bytes",
+    "myring_mesh",
     "projected_area",
     "projected_areas",
 ]

@@ -73,6 +73,11 @@ _HULL_UNITS = {
     "width_m": "m",
     "height_m": "m",
     "diameter_m": "m",
+    "nose_length_m": "m",
+    "mid_length_m": "m",
+    "tail_length_m": "m",
+    "nose_exponent": "(dimensionless)",
+    "tail_half_angle_rad": "rad",
     "scale_m_per_unit": "m per unit",
 }
 

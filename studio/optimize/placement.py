@@ -89,7 +89,7 @@ class SurfaceMap:
                 )
             self.frame_m = (lo, hi)
             self.centre_m = 0.5 * (lo + hi)
-        elif shape.shape == "mesh":
+        elif shape.shape in ("mesh", "myring"):  # no closed-form surface point: the ray-cast grid
             self._cast_grid(hull)
 
     @property

@@ -48,7 +48,8 @@ class AddedMassWatch:
     def check(self, a: Analysis) -> None:
         """After every change: solve the added mass of ``a``'s hull if it is a mesh still on the estimate."""
         hull = a.design.hull
-        key = (hull, float(a.design.water.density_kg_m3)) if hull.shape == "mesh" else None
+        solved = hull.shape in ("mesh", "myring")
+        key = (hull, float(a.design.water.density_kg_m3)) if solved else None
         with self._lock:
             if key == self._key:
                 return  # the same hull: a solve under way goes on, a result stays said
@@ -62,7 +63,8 @@ class AddedMassWatch:
             self.status = f"added mass: {source.text}" if key is not None and source.kind == "bem" else ""
             return
         self._say(
-            "boundary-element added mass of the mesh: starting the solver (the estimate is used meanwhile)…"
+            f"boundary-element added mass of the {'Myring hull' if hull.shape == 'myring' else 'mesh'}: "
+            "starting the solver (the estimate is used meanwhile)…"
         )
         try:
             job = start_added_mass(

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal, TypeVar
 
 from studio.errors import DesignError, shown
+from studio.geometry.myring import MyringShape
 from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.damping import LINEAR_DAMPING_NAMES, QUADRATIC_DAMPING_NAMES
 
@@ -51,7 +52,7 @@ MAX_THRUSTERS = 64
 
 Vec3 = tuple[float, float, float]
 T = TypeVar("T")
-HullShape = Literal["oval", "sphere", "cylinder", "saucer", "mesh"]
+HullShape = Literal["oval", "sphere", "cylinder", "saucer", "myring", "mesh"]
 WaterKind = Literal["fresh", "sea", "custom"]
 
 #: Which dimension fields each hull shape takes (all required, no others allowed).
@@ -60,9 +61,31 @@ SHAPE_FIELDS: dict[str, tuple[str, ...]] = {
     "sphere": ("diameter_m",),
     "cylinder": ("length_m", "diameter_m", "ends"),
     "saucer": ("diameter_m", "height_m"),
+    "myring": (
+        "nose_length_m",
+        "mid_length_m",
+        "tail_length_m",
+        "diameter_m",
+        "nose_exponent",
+        "tail_half_angle_rad",
+    ),
     "mesh": ("file", "scale_m_per_unit"),
 }
-_DIMENSION_FIELDS = ("length_m", "width_m", "height_m", "diameter_m", "ends", "file", "scale_m_per_unit")
+_MYRING_FIELDS = SHAPE_FIELDS["myring"]
+_DIMENSION_FIELDS = (
+    "length_m",
+    "width_m",
+    "height_m",
+    "diameter_m",
+    "ends",
+    "nose_length_m",
+    "mid_length_m",
+    "tail_length_m",
+    "nose_exponent",
+    "tail_half_angle_rad",
+    "file",
+    "scale_m_per_unit",
+)
 
 #: (density kg/m³, kinematic viscosity m²/s): fresh water at 20 °C (293.2 K, the paper's Table 2) and
 #: sea water at 15 °C, 35 g/kg (ITTC 7.5-02-01-03).
@@ -177,7 +200,8 @@ class Hull:
     Shapes (the paper's Table 1): ``oval`` — tri-axial ellipsoid of full length × width × height;
     ``sphere`` — diameter; ``cylinder`` — overall length and diameter along x, ``ends`` rounded
     (hemispheres, counted in the length) or flat; ``saucer`` — oblate spheroid of diameter and
-    height (height < diameter); ``mesh`` — an STL/OBJ/GLB/PLY file, vertices × ``scale_m_per_unit``.
+    height (height < diameter); ``myring`` — the torpedo profile of Myring (1976): nose, mid-body and tail
+    lengths, diameter, nose exponent and tail half-angle (:mod:`studio.geometry.myring`); ``mesh`` — an STL/OBJ/GLB/PLY file, vertices × ``scale_m_per_unit``.
     """
 
     shape: HullShape = "oval"
@@ -186,6 +210,11 @@ class Hull:
     height_m: float | None = None
     diameter_m: float | None = None
     ends: Literal["rounded", "flat"] | None = None
+    nose_length_m: float | None = None
+    mid_length_m: float | None = None
+    tail_length_m: float | None = None
+    nose_exponent: float | None = None
+    tail_half_angle_rad: float | None = None
     file: str | None = None
     """Absolute path once loaded (a YAML design gives it relative to the design file)."""
     scale_m_per_unit: float | None = None
@@ -206,10 +235,19 @@ class Hull:
                 raise DesignError(
                     name, f"does not apply to shape {shown(self.shape)} (it takes {', '.join(wanted)})"
                 )
-        for name in ("length_m", "width_m", "height_m", "diameter_m", "scale_m_per_unit"):
+        for name in ("length_m", "width_m", "height_m", "diameter_m", "nose_length_m", "tail_length_m"):
             if getattr(self, name) is not None:
-                _positive(name, getattr(self, name), "m" if name.endswith("_m") else "m per unit")
-        for name in ("length_m", "width_m", "height_m", "diameter_m"):
+                _positive(name, getattr(self, name), "m")
+        if self.scale_m_per_unit is not None:
+            _positive("scale_m_per_unit", self.scale_m_per_unit, "m per unit")
+        if self.mid_length_m is not None:
+            _non_negative("mid_length_m", self.mid_length_m, "m")
+        for name in ("nose_exponent", "tail_half_angle_rad"):
+            if getattr(self, name) is not None:
+                _finite(name, getattr(self, name), "(dimensionless)")
+        if self.shape == "myring":
+            self.myring  # noqa: B018 - builds the profile, which checks the exponent and the tail angle
+        for name in ("length_m", "width_m", "height_m", "diameter_m", "nose_length_m", "tail_length_m"):
             if getattr(self, name) is not None:
                 _at_least(name, getattr(self, name), 0.01, "m", "a hull smaller than 1 cm is a unit slip")
         if self.scale_m_per_unit is not None:
@@ -238,7 +276,7 @@ class Hull:
 
     @property
     def semi_axes_m(self) -> Vec3 | None:
-        """The ellipsoid semi-axes (a, b, c) along x, y, z, or None for cylinder and mesh hulls."""
+        """The ellipsoid semi-axes (a, b, c) along x, y, z, or None for cylinder, Myring and mesh hulls."""
         if self.shape == "oval":
             return (
                 _given(self.length_m, "length_m") / 2,
@@ -261,6 +299,12 @@ class Hull:
             _given(self.diameter_m, "diameter_m"),
             _given(self.ends, "ends"),
         )
+
+    @property
+    def myring(self) -> MyringShape:
+        """A Myring hull's profile (its exact volume, centroid and areas); DesignError for another shape."""
+        values = [float(_given(getattr(self, name), name)) for name in _MYRING_FIELDS]
+        return MyringShape(*values)
 
     @property
     def mesh_file(self) -> tuple[str, float]:

@@ -22,6 +22,7 @@ from studio.geometry import (
     ellipsoid_projected_areas_m2,
     ellipsoid_volume_m3,
     load_hull_mesh,
+    myring_mesh,
     projected_areas,
 )
 from studio.physics import damping
@@ -162,6 +163,8 @@ def _shape_mesh(hull: Hull) -> trimesh.Trimesh:
     if hull.shape == "cylinder":
         length_m, diameter_m, ends = hull.cylinder
         return cylinder_mesh(length_m, diameter_m, ends=ends)
+    if hull.shape == "myring":
+        return myring_mesh(hull.myring)
     path, scale = hull.mesh_file
     return load_hull_mesh(path, scale_m_per_unit=scale, field="hull.file")
 
@@ -221,8 +224,11 @@ def _drag(
     """C_D per translation axis on the projected areas, and the source of each."""
     cd = np.empty(3)
     sources: list[str] = []
-    if hull.shape == "cylinder":
-        length, diameter = float(hull.length_m or 0.0), float(hull.diameter_m or 0.0)
+    if hull.shape in ("cylinder", "myring"):
+        if hull.shape == "myring":
+            length, diameter = hull.myring.length_m, hull.myring.diameter_m
+        else:
+            length, diameter = float(hull.length_m or 0.0), float(hull.diameter_m or 0.0)
         ratio = length / diameter
         reynolds = DRAG_REFERENCE_SPEED_M_S * length / kinematic_viscosity_m2_s
         if hull.ends == "flat":
@@ -294,7 +300,7 @@ def hull_model(hull: Hull, rho_kg_m3: float, kinematic_viscosity_m2_s: float) ->
     used by the next call.
     """
     global _cache_bytes
-    bem = cached_added_mass(hull, rho_kg_m3) if hull.shape == "mesh" else None
+    bem = cached_added_mass(hull, rho_kg_m3) if hull.shape in ("mesh", "myring") else None
     key = (
         hull,
         float(rho_kg_m3),
@@ -348,6 +354,14 @@ def _build_hull_model(
     elif hull.shape == "cylinder":
         volume = cylinder_volume_m3(*hull.cylinder)
         areas = cylinder_projected_areas_m2(*hull.cylinder)
+    elif hull.shape == "myring":
+        # Exact integrals of the profile; the side shadow's centroid (where cross flow pushes) is not the
+        # volume centroid on a body with a blunt nose and a long tail.
+        profile = hull.myring
+        volume = profile.volume_m3
+        areas = profile.projected_areas_m2()
+        side_x = float(profile.body_x_m(profile.side_centroid_from_nose_m))
+        centres = centres + np.array([[0.0, 0.0, 0.0], [side_x, 0.0, 0.0], [side_x, 0.0, 0.0]])
     else:
         volume = float(mesh.volume)
         areas, centres = projected_areas(mesh)
@@ -360,6 +374,16 @@ def _build_hull_model(
         source = AddedMassSource("lamb", "Lamb (1932) §§114–115, ellipsoid (exact)")
     elif hull.shape == "cylinder":
         a_centre, source = _cylinder_added_mass(hull, rho_kg_m3)
+    elif bem is not None and hull.shape == "myring":
+        a_centre = np.array(bem.matrix)
+        source = AddedMassSource(
+            "bem",
+            f"axisymmetric boundary-element solve of this Myring profile ({bem.solver}, {bem.panels} panels, "
+            f"{bem.elapsed_s:.1f} s)",
+            panels=bem.panels,
+            solver=bem.solver,
+            elapsed_s=bem.elapsed_s,
+        )
     elif bem is not None:
         # Solved about the mesh's own volume centroid, which is where ``centroid`` sits in the body.
         a_centre = np.array(bem.matrix)

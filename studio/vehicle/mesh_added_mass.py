@@ -1,6 +1,7 @@
-"""Boundary-element added mass of a mesh hull: computed once, off the calling thread if wanted, cached on disk.
+"""Boundary-element added mass of a mesh or Myring hull: computed once, off the calling thread if wanted,
+cached on disk.
 
-A designer's mesh has no closed-form added mass; the boundary-element solve (:mod:`studio.physics.bem`,
+A designer's mesh, and the Myring torpedo profile, have no closed-form added mass; the boundary-element solve (:mod:`studio.physics.bem`,
 the ``bem`` extra) takes seconds, so its result is kept:
 
 - in this process, per mesh content, scale, water density and panel budget;
@@ -14,7 +15,10 @@ thread would freeze a server — and returns a :class:`BemJob` whose future comp
 
 The result is about the mesh's own volume centroid in the file's (scaled) coordinates, so it does not
 depend on where the design places the hull; :func:`studio.vehicle.hull_model.hull_model` moves it to the
-body origin.
+body origin. A Myring hull is solved as the body of revolution it is (Capytaine's rotation symmetry,
+:func:`studio.physics.bem.added_mass_bem_axisymmetric`) on its exact meridian, about its volume centroid,
+at ``MYRING_PANELS_PER_DIAMETER`` panels across: within 0.3 % of twice as fine on REMUS 100
+(tests/test_myring.py checks it against a 3-D solve of the same body).
 """
 
 from __future__ import annotations
@@ -34,12 +38,15 @@ from typing import Any
 import numpy as np
 
 from studio.geometry import load_hull_mesh
+from studio.geometry.myring import myring_profile_xr
+from studio.geometry.panels import sectors_for_panel_size
 from studio.physics.bem import (
     DEFAULT_MAX_PANELS,
     BemAddedMass,
     BemUnavailableError,
     ProgressCallback,
     added_mass_bem,
+    added_mass_bem_axisymmetric,
     bem_available,
     capytaine_version,
 )
@@ -47,6 +54,7 @@ from studio.vehicle.design import Hull
 
 __all__ = [
     "CACHE_ENV",
+    "MYRING_PANELS_PER_DIAMETER",
     "BemJob",
     "cache_dir",
     "cache_key",
@@ -59,6 +67,9 @@ __all__ = [
 CACHE_ENV = "AUV_STUDIO_BEM_CACHE"
 #: Bump when the remeshing or the solve changes what a key's result would be.
 CACHE_VERSION = 1
+#: Panel size of a Myring hull's axisymmetric solve, as a fraction of its diameter: on REMUS 100, 10 and 20
+#: panels across differ by 0.8 % in surge and under 0.1 % in sway and pitch, and 16 sits within 0.3 % of 20.
+MYRING_PANELS_PER_DIAMETER = 16
 
 _lock = threading.Lock()
 _results: dict[str, BemAddedMass] = {}
@@ -86,8 +97,17 @@ def cache_dir() -> Path:
 
 def _require_mesh_hull(hull: Hull) -> tuple[Path, float]:
     if hull.shape != "mesh" or hull.file is None or hull.scale_m_per_unit is None:
-        raise ValueError(f"boundary-element added mass is for mesh hulls, got shape {hull.shape!r}")
+        raise ValueError(
+            f"boundary-element added mass is for mesh and Myring hulls, got shape {hull.shape!r}"
+        )
     return Path(hull.file), float(hull.scale_m_per_unit)
+
+
+def _myring_panels(hull: Hull) -> tuple[np.ndarray, int]:
+    """The meridian and the sectors of a Myring hull's axisymmetric panel mesh."""
+    shape = hull.myring
+    panel_m = shape.diameter_m / MYRING_PANELS_PER_DIAMETER
+    return myring_profile_xr(shape, panel_m=panel_m), sectors_for_panel_size(shape.diameter_m, panel_m)
 
 
 def _file_digest(path: Path) -> str:
@@ -102,16 +122,19 @@ def _file_digest(path: Path) -> str:
 
 
 def cache_key(hull: Hull, rho_kg_m3: float, *, max_panels: int = DEFAULT_MAX_PANELS) -> str:
-    """Return the cache key of a mesh hull's result: its content, scale, ρ, panel budget and solver."""
-    path, scale = _require_mesh_hull(hull)
-    parts = {
-        "mesh_sha256": _file_digest(path),
-        "scale_m_per_unit": repr(scale),
+    """Return the cache key of a hull's result: its content (mesh bytes and scale, or the Myring profile's
+    numbers), ρ, panel budget and solver."""
+    parts: dict[str, Any] = {
         "rho_kg_m3": repr(float(rho_kg_m3)),
-        "max_panels": int(max_panels),
         "solver": capytaine_version(),
         "cache_version": CACHE_VERSION,
     }
+    if hull.shape == "myring":
+        parts["myring"] = [repr(float(v)) for v in hull.myring.__dict__.values()]
+        parts["panels_per_diameter"] = MYRING_PANELS_PER_DIAMETER
+    else:
+        path, scale = _require_mesh_hull(hull)
+        parts.update(mesh_sha256=_file_digest(path), scale_m_per_unit=repr(scale), max_panels=int(max_panels))
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:32]
 
 
@@ -152,7 +175,7 @@ def _store(key: str, hull: Hull, result: BemAddedMass) -> BemAddedMass:
         result = _results.setdefault(key, result)
     record = {
         "key": key,
-        "mesh_file": Path(hull.file or "").name,
+        "mesh_file": Path(hull.file or "").name if hull.shape == "mesh" else "myring",
         "scale_m_per_unit": hull.scale_m_per_unit,
         "result": result.to_dict(),
     }
@@ -213,9 +236,28 @@ def _solve_mesh(
 
 
 def _load(hull: Hull) -> tuple[np.ndarray, np.ndarray]:
+    """What the solve needs: a mesh's (vertices, faces), or a Myring's (meridian, [sectors])."""
+    if hull.shape == "myring":
+        profile, sectors = _myring_panels(hull)
+        return profile, np.array([sectors], dtype=np.int64)
     path, scale = _require_mesh_hull(hull)
     mesh = load_hull_mesh(path, scale_m_per_unit=scale, field="hull.file")
     return np.asarray(mesh.vertices, dtype=float), np.asarray(mesh.faces, dtype=np.int64)
+
+
+def _solve(
+    points: np.ndarray,
+    cells: np.ndarray,
+    rho_kg_m3: float,
+    max_panels: int,
+    progress: ProgressCallback | None,
+) -> BemAddedMass:
+    """Solve what :func:`_load` gave: a body of revolution when ``cells`` holds only its sector count."""
+    if points.shape[1] == 2:
+        return added_mass_bem_axisymmetric(
+            points, sectors=int(cells[0]), rho_kg_m3=rho_kg_m3, progress=progress
+        )
+    return _solve_mesh(points, cells, rho_kg_m3, max_panels, progress)
 
 
 def compute_added_mass(
@@ -243,13 +285,13 @@ def compute_added_mass(
         raise BemUnavailableError()
     key = cache_key(hull, rho_kg_m3, max_panels=max_panels)
     vertices, faces = _load(hull)
-    return _store(key, hull, _solve_mesh(vertices, faces, rho_kg_m3, max_panels, progress))
+    return _store(key, hull, _solve(vertices, faces, rho_kg_m3, max_panels, progress))
 
 
 def _child(vertices: np.ndarray, faces: np.ndarray, rho: float, max_panels: int, queue: Any) -> None:
     """Child-process entry: solve and send progress and the result (or the error) back."""
     try:
-        result = _solve_mesh(
+        result = _solve(
             vertices, faces, rho, max_panels, lambda fraction, stage: queue.put(("progress", fraction, stage))
         )
         queue.put(("done", result.to_dict()))

@@ -54,7 +54,7 @@ def hull_geom(analysis: Analysis, mesh_name: str) -> dict[str, str]:
 
 
 def mjcf_model(analysis: Analysis) -> ExportFiles:
-    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh hull, ``<name>_hull.stl``."""
+    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh or Myring hull, ``<name>_hull.stl``."""
     design = analysis.design
     stem = file_stem(design.name)
     water = design.water
@@ -98,7 +98,7 @@ def mjcf_model(analysis: Analysis) -> ExportFiles:
 
     files: list[tuple[str, bytes]] = []
     mesh_name = f"{stem}_hull"
-    if design.hull.shape == "mesh":
+    if hull_primitive(design.hull) is None:  # a mesh or a Myring hull: MuJoCo takes its mesh
         asset = child(root, "asset")
         child(asset, "mesh", name=mesh_name, file=f"{mesh_name}.stl")
         hull = analysis.hull.mesh

@@ -27,7 +27,7 @@ class HullPrimitive:
 
 
 def hull_primitive(hull: Hull) -> HullPrimitive | None:
-    """Return the hull's exact primitive, or None for a mesh hull."""
+    """Return the hull's exact primitive, or None for a mesh or Myring hull (no primitive has its shape)."""
     axes = hull.semi_axes_m
     if axes is not None:
         return HullPrimitive("sphere" if hull.shape == "sphere" else "ellipsoid", semi_axes_m=axes)
