@@ -185,3 +185,18 @@ def test_the_added_mass_equals_a_converged_three_dimensional_solve_of_the_same_b
     np.testing.assert_allclose(finest[keep], coarse[keep], rtol=0.01)
     # … and the studio's value is within 2 % of it.
     np.testing.assert_allclose(studio_value[keep], finest[keep], rtol=0.02)
+
+
+def test_every_export_writes_a_myring_design_and_mujoco_compiles_its_mesh(paper_data, tmp_path) -> None:
+    from studio.io.exports.registry import FORMATS, export_files
+
+    a = analyze(loads(_remus_design_yaml(paper_data), base_dir=tmp_path))
+    for fmt in FORMATS:
+        assert export_files(a, fmt.name).files, fmt.name
+    mujoco = pytest.importorskip("mujoco")
+    files = dict(export_files(a, "mjcf").files)
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    xml = next(name for name in files if name.endswith(".xml"))
+    model = mujoco.MjModel.from_xml_path(str(tmp_path / xml))
+    assert model.nmesh == 1  # the hull is its mesh: no primitive has a Myring's shape

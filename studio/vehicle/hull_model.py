@@ -202,7 +202,7 @@ def _cylinder_added_mass(hull: Hull, rho_kg_m3: float) -> tuple[np.ndarray, Adde
     )
 
 
-def _mesh_estimate_source() -> AddedMassSource:
+def _mesh_estimate_source(what: str = "a mesh hull") -> AddedMassSource:
     err = MESH_ESTIMATE_ERROR
     how = (
         "the boundary-element value is computed on load (auv-studio analyze/serve, or "
@@ -212,7 +212,7 @@ def _mesh_estimate_source() -> AddedMassSource:
     )
     return AddedMassSource(
         "estimate",
-        "Lamb's ellipsoid of equal volume and extent ratios (estimate for a mesh hull: "
+        f"Lamb's ellipsoid of equal volume and extent ratios (estimate for {what}: "
         f"{err['surge'][0]:+.0%}…{err['surge'][1]:+.0%} in surge, "
         f"{err['pitch/yaw'][0]:+.0%}…{err['pitch/yaw'][1]:+.0%} in pitch/yaw; {how})",
     )
@@ -396,7 +396,7 @@ def _build_hull_model(
         )
     else:
         a_centre = ellipsoid_added_mass(_equivalent_semi_axes(extents, volume), rho_kg_m3)
-        source = _mesh_estimate_source()
+        source = _mesh_estimate_source("a Myring hull" if hull.shape == "myring" else "a mesh hull")
     added = transform_to_origin(a_centre, centroid)
 
     cd, drag_sources = _drag(hull, extents, kinematic_viscosity_m2_s)
