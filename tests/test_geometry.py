@@ -361,7 +361,9 @@ def test_two_bodies_are_rejected(tmp_path):
         ("garbage.stl", b"this is not a mesh\n" * 20, "contains no triangles"),
         ("garbage.ply", b"this is not a mesh\n" * 20, "could not be read as PLY"),
         ("garbage.glb", b"this is not a mesh\n" * 20, "could not be read as GLB"),
-        ("hull.step", b"ISO-10303-21;", "not a supported mesh type"),
+        ("hull.iges", b"IGES", "does not read: export the hull from your CAD tool as STEP"),
+        ("hull.dwg", b"AC1032", "does not read"),
+        ("hull.xyz", b"1 2 3", "not a supported mesh type"),
         ("hull", b"solid", "no extension"),
     ],
 )

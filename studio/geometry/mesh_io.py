@@ -12,8 +12,11 @@ convention of the file format (glTF's y-up, for instance) is applied.
 
 from __future__ import annotations
 
+import hashlib
 import io
 import math
+import threading
+from collections import OrderedDict
 from pathlib import Path
 
 import numpy as np
@@ -21,7 +24,36 @@ import trimesh
 
 from studio.errors import DesignError, shown
 
-SUPPORTED_FILE_TYPES: tuple[str, ...] = ("stl", "obj", "glb", "ply")
+SUPPORTED_FILE_TYPES: tuple[str, ...] = ("stl", "obj", "glb", "ply", "step", "stp")
+#: CAD exchange formats a designer may try that the studio does not read, and what to do instead.
+_CAD_ONLY = (
+    "iges",
+    "igs",
+    "sat",
+    "sab",
+    "x_t",
+    "x_b",
+    "3dm",
+    "sldprt",
+    "ipt",
+    "catpart",
+    "prt",
+    "f3d",
+    "dwg",
+    "dxf",
+)
+#: STEP (ISO 10303) files name their own length unit; OpenCASCADE (through cascadio) tessellates them in
+#: metres, so their scale is 1 and any other is a slip.
+_STEP_TYPES = ("step", "stp")
+CAD_EXTRA_HINT = 'reading STEP files needs the optional cad extra: pip install "auv-studio[cad]"'
+#: OpenCASCADE tessellates a STEP file at about 5 s per MiB of faceted B-rep on this 2-core machine (a
+#: curved CAD hull is far smaller than the triangles it becomes); 8 MiB bounds an upload to well under a
+#: minute. The tessellated meshes of the last few files are kept, so a reload does not tessellate again.
+MAX_STEP_BYTES = 8 * 2**20
+_STEP_MEMO_SIZE = 8
+_step_memo: OrderedDict[str, trimesh.Trimesh] = OrderedDict()
+_step_memo_lock = threading.Lock()
+
 
 #: Limits on a hull mesh, checked before the mesh is built (so a small file cannot expand to gigabytes):
 #: file size, triangles after every instance is placed, and placed instances of a GLB scene. A hull
@@ -41,7 +73,7 @@ def load_hull_mesh(path: str | Path, *, scale_m_per_unit: float, field: str) -> 
     Parameters
     ----------
     path : str or Path
-        An STL, OBJ, GLB or PLY file; the type is taken from the extension.
+        An STL, OBJ, GLB, PLY or STEP file; the type is taken from the extension.
     scale_m_per_unit : float
         Metres per file unit: 1.0 for a file in metres, 0.001 for millimetres.
     field : str
@@ -82,7 +114,7 @@ def mesh_from_bytes(data: bytes, *, file_type: str, scale_m_per_unit: float, fie
     data : bytes
         The file's contents, as a browser upload delivers them.
     file_type : str
-        ``"stl"``, ``"obj"``, ``"glb"`` or ``"ply"`` (case and a leading dot are ignored).
+        ``"stl"``, ``"obj"``, ``"glb"``, ``"ply"``, ``"step"`` or ``"stp"`` (case and a leading dot are ignored).
     scale_m_per_unit : float
         Metres per file unit: 1.0 for a file in metres, 0.001 for millimetres.
     field : str
@@ -121,6 +153,12 @@ def _require_scale(scale_m_per_unit: float, field: str) -> float:
 def _require_file_type(file_type: str, field: str, *, source: str) -> str:
     """Return the normalised file type, or raise listing the supported ones."""
     kind = file_type.lower().lstrip(".")
+    if kind in _CAD_ONLY:
+        raise DesignError(
+            field,
+            f"{source} is a '.{kind}' CAD file, which the studio does not read: export the hull from your CAD "
+            "tool as STEP (.step, .stp) or as a closed STL mesh",
+        )
     if kind not in SUPPORTED_FILE_TYPES:
         shown = f"'.{kind}'" if kind else "no extension"
         raise DesignError(
@@ -139,7 +177,24 @@ def _checked_mesh(data: bytes, file_type: str, scale: float, field: str, *, sour
             f"{source} is {len(data) / 2**20:.1f} MiB; a hull mesh may be at most {MAX_MESH_BYTES / 2**20:.0f} MiB "
             "— simplify it (a hull needs a few thousand triangles)",
         )
-    mesh = _parse(data, file_type, field, source=source)
+    if file_type in _STEP_TYPES:
+        _require_step_reader(field)
+        if scale != 1.0:
+            raise DesignError(
+                field,
+                f"{source} is a STEP file, which states its own length unit (the studio reads it in metres): "
+                f"scale_m_per_unit must be 1.0, got {shown(scale)}",
+            )
+        if len(data) > MAX_STEP_BYTES:
+            raise DesignError(
+                field,
+                f"{source} is {len(data) / 2**20:.1f} MiB; a STEP hull may be at most "
+                f"{MAX_STEP_BYTES / 2**20:.0f} MiB (tessellating it takes seconds per MiB) — simplify it, "
+                "or export a closed STL",
+            )
+        mesh = _step_mesh(data, field, source=source)
+    else:
+        mesh = _parse(data, file_type, field, source=source)
     mesh = _scaled_and_merged(mesh, scale, field, source=source)
     mesh = _without_degenerate_faces(mesh)
     _require_closed(mesh, field, source=source)
@@ -150,12 +205,37 @@ def _checked_mesh(data: bytes, file_type: str, scale: float, field: str, *, sour
     return mesh
 
 
+def _require_step_reader(field: str) -> None:
+    """Raise saying how to get it unless cascadio (OpenCASCADE's STEP reader for trimesh) is installed."""
+    import importlib.util
+
+    if importlib.util.find_spec("cascadio") is None:
+        raise DesignError(field, CAD_EXTRA_HINT)
+
+
+def _step_mesh(data: bytes, field: str, *, source: str) -> trimesh.Trimesh:
+    """Tessellate a STEP file (or take the mesh of the same bytes tessellated lately)."""
+    digest = hashlib.sha256(data).hexdigest()
+    with _step_memo_lock:
+        known = _step_memo.get(digest)
+        if known is not None:
+            _step_memo.move_to_end(digest)
+            return known.copy()
+    mesh = _parse(data, "step", field, source=source)
+    with _step_memo_lock:
+        _step_memo[digest] = mesh.copy()
+        while len(_step_memo) > _STEP_MEMO_SIZE:
+            _step_memo.popitem(last=False)
+    return mesh
+
+
 def _parse(data: bytes, file_type: str, field: str, *, source: str) -> trimesh.Trimesh:
     """Parse bytes into one mesh, baking scene transforms and concatenating every triangle geometry."""
     if not data:
         raise DesignError(field, f"{source} is empty (0 bytes); export the hull again")
     try:
-        # load_scene gives one code path for single meshes and for GLB scenes with node transforms.
+        # load_scene gives one code path for single meshes and for GLB scenes with node transforms; trimesh
+        # hands STEP to cascadio, which tessellates the B-rep with OpenCASCADE into such a scene.
         scene = trimesh.load_scene(io.BytesIO(data), file_type=file_type)
         _require_bounded_scene(scene, field, source=source)
         meshes = [g for g in scene.dump() if isinstance(g, trimesh.Trimesh) and len(g.faces) > 0]
