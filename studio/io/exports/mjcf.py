@@ -55,8 +55,8 @@ def hull_geom(analysis: Analysis, mesh_name: str) -> dict[str, str]:
 
 
 def mjcf_model(analysis: Analysis, *, limits: ExportLimits | None = None) -> ExportFiles:
-    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh hull, ``<name>_hull.stl``; each
-    actuator's ``ctrlrange`` is ``limits`` (default: the analysis's, ``export_limits``)."""
+    """Return ``<name>.xml``, ``auv_studio_hydro.py`` and, for a mesh or Myring hull, ``<name>_hull.stl``;
+    each actuator's ``ctrlrange`` is ``limits`` (default: the analysis's, ``export_limits``)."""
     design = analysis.design
     lim = limits if limits is not None else export_limits(analysis)
     stem = file_stem(design.name)
@@ -101,7 +101,7 @@ def mjcf_model(analysis: Analysis, *, limits: ExportLimits | None = None) -> Exp
 
     files: list[tuple[str, bytes]] = []
     mesh_name = f"{stem}_hull"
-    if design.hull.shape == "mesh":
+    if hull_primitive(design.hull) is None:  # a mesh or a Myring hull: MuJoCo takes its mesh
         asset = child(root, "asset")
         child(asset, "mesh", name=mesh_name, file=f"{mesh_name}.stl")
         hull = analysis.hull.mesh
