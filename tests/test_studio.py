@@ -7,6 +7,7 @@ import dataclasses
 import html
 import math
 import threading
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -430,3 +431,39 @@ def test_a_renamed_thruster_stays_selected_and_a_deleted_one_falls_back() -> Non
     assert _followed("h-aft-port", design, renamed) == "h-aft-port"
     assert _followed(None, design, renamed) is None
     assert _followed("v-top-aft", design, delete_thruster(design, "v-top-aft")) == design.thruster_names[0]
+
+
+def test_the_hull_tab_reads_a_myring_hull_with_its_tail_angle_in_degrees(tab) -> None:
+    panel = tab.hull
+    panel.shape.value = "myring"
+    panel._shape_changed()
+    assert panel.dims["nose_length_m"].visible and not panel.dims["width_m"].visible
+    typed = {
+        "nose_length_m": "0.191",
+        "mid_length_m": "0.654",
+        "tail_length_m": "0.541",
+        "diameter_m": "0.191",
+        "nose_exponent": "2",
+        "tail_half_angle_rad": "25",
+    }
+    for key, text in typed.items():
+        panel.dims[key].handle.value = text
+    fields = panel.read()
+    assert fields["shape"] == "myring"
+    assert fields["dimensions"]["tail_half_angle_rad"] == pytest.approx(math.radians(25.0))
+    assert fields["dimensions"]["nose_length_m"] == pytest.approx(0.191)
+
+
+def test_an_uploaded_step_hull_replaces_the_hull_as_its_stl_would(studio, tab) -> None:
+    pytest.importorskip("cascadio")
+    from tests.step_files import faceted_step_bytes
+
+    oval = trimesh.load_mesh(Path(__file__).resolve().parents[1] / "meshes" / "paper-oval.stl")
+    in_mm = oval.copy()
+    in_mm.apply_scale(1000.0)
+    tab.upload_mesh("oval hull.step", faceted_step_bytes(in_mm))
+    assert tab.design.hull.shape == "mesh", tab.files.status.content
+    assert tab.design.hull.file is not None and tab.design.hull.file.endswith(".step")
+    assert tab.analysis.hull.volume_m3 == pytest.approx(float(oval.volume), rel=1e-9)
+    tab.upload_mesh("hull.iges", b"IGES")
+    assert "export the hull from your CAD tool as STEP" in html.unescape(tab.files.status.content)

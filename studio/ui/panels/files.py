@@ -41,7 +41,7 @@ class FilesPanel:
             hint=f"a design file, at most {MAX_YAML_BYTES // 2**20} MiB",
         )
         self.upload_mesh = gui.add_upload_button(
-            "Upload hull mesh (STL/OBJ/GLB/PLY, metres)",
+            "Upload hull mesh (STL/OBJ/GLB/PLY in metres, or STEP)",
             mime_type="*/*",
             hint=f"one closed solid in metres, at most {MAX_MESH_BYTES // 2**20} MiB",
         )

@@ -3,6 +3,7 @@ neutral-mass button, the envelopes and the hull's transparency. Every field show
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
 
 import viser
@@ -16,12 +17,66 @@ if TYPE_CHECKING:
 
 __all__ = ["DIMENSIONS", "HullPanel"]
 
-#: Dimension field → (label with unit, tooltip).
-DIMENSIONS = {
-    "length_m": ("length (m)", "overall length along x, metres"),
-    "width_m": ("width (m)", "overall width along y, metres"),
-    "height_m": ("height (m)", "overall height along z, metres"),
-    "diameter_m": ("diameter (m)", "overall diameter, metres"),
+#: Dimension field → (label with unit, tooltip, unit, decimals, lowest, highest, design value per box
+#: unit). Lengths are typed in metres; the Myring tail's half-angle in degrees (the design keeps radians).
+DIMENSIONS: dict[str, tuple[str, str, str, int, float, float, float]] = {
+    "length_m": ("length (m)", "overall length along x, metres", "m", 4, 0.01, 100.0, 1.0),
+    "width_m": ("width (m)", "overall width along y, metres", "m", 4, 0.01, 100.0, 1.0),
+    "height_m": ("height (m)", "overall height along z, metres", "m", 4, 0.01, 100.0, 1.0),
+    "diameter_m": (
+        "diameter (m)",
+        "overall diameter, metres (a Myring hull's mid-body)",
+        "m",
+        4,
+        0.01,
+        100.0,
+        1.0,
+    ),
+    "nose_length_m": (
+        "nose length a (m)",
+        "Myring nose, from its tip to the mid-body, metres",
+        "m",
+        4,
+        0.01,
+        100.0,
+        1.0,
+    ),
+    "mid_length_m": (
+        "mid-body length b (m)",
+        "Myring parallel mid-body, metres (0: none)",
+        "m",
+        4,
+        0.0,
+        100.0,
+        1.0,
+    ),
+    "tail_length_m": (
+        "tail length c (m)",
+        "Myring tail, from the mid-body to its tip, metres",
+        "m",
+        4,
+        0.01,
+        100.0,
+        1.0,
+    ),
+    "nose_exponent": (
+        "nose exponent n",
+        "Myring nose shape: 2 elliptic, larger blunter (0.5–10)",
+        "",
+        2,
+        0.5,
+        10.0,
+        1.0,
+    ),
+    "tail_half_angle_rad": (
+        "tail half-angle θ (°)",
+        "Myring tail's angle to the axis at its tip, degrees (REMUS 100: 25°)",
+        "°",
+        2,
+        0.0,
+        89.0,
+        math.pi / 180.0,
+    ),
 }
 SHAPES = tuple(k for k in SHAPE_FIELDS if k != "mesh")
 
@@ -45,8 +100,10 @@ class HullPanel:
         self.forms = [gui.add_form(None)]
         with self.forms[-1]:
             self.dims = {
-                k: NumberBox(gui, label, 0.2, unit="m", decimals=4, minimum=0.01, maximum=100.0, hint=hint)
-                for k, (label, hint) in DIMENSIONS.items()
+                k: NumberBox(
+                    gui, label, 0.2, unit=unit, decimals=places, minimum=low, maximum=high, hint=hint
+                )
+                for k, (label, hint, unit, places, low, high, _) in DIMENSIONS.items()
             }
         self.ends = gui.add_dropdown(
             "cylinder ends",
@@ -135,7 +192,9 @@ class HullPanel:
         values, problems = read_boxes(boxes)
         if problems:
             raise ValueError("; ".join(problems))
-        dims: dict[str, float | str] = dict(zip(keys, values[: len(keys)], strict=True))
+        dims: dict[str, float | str] = {
+            k: v * DIMENSIONS[k][6] for k, v in zip(keys, values[: len(keys)], strict=True)
+        }
         if "ends" in SHAPE_FIELDS[shape]:
             dims["ends"] = self.ends.value
         cg = tuple(values[len(keys) + 1 :]) if self.cg_given.value else None
@@ -168,7 +227,7 @@ class HullPanel:
         for k, box in self.dims.items():
             value = getattr(hull, k)
             if value is not None:
-                box.show(float(value), force=force)
+                box.show(float(value) / DIMENSIONS[k][6], force=force)
         if hull.ends is not None:
             set_if_changed(self.ends, "value", hull.ends)
         self._visibility(hull.shape if hull.shape != "mesh" else "")
