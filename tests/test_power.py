@@ -113,11 +113,16 @@ def test_station_keeping_power_against_0_4_m_s_by_hand(paper) -> None:
         amps = np.r_[0.0, low[:, 3][low[:, 5] != 0]]
         assert np.all(np.diff(kgf) > 0)
         watts += 12.0 * float(np.interp(b / 9.80665, kgf, amps))
-    case = power_case(paper, "station keeping", "station-keeping", u)
+    # The least-norm split is the allocator's; the report's default (least power) draws no more.
+    case = power_case(paper, "station keeping", "station-keeping", u, allocation="least-norm")
     assert case.held
+    assert case.allocation == "least-norm"
     np.testing.assert_allclose(case.thrust_n, f, rtol=1e-6, atol=1e-9)
     assert case.total_power_w == pytest.approx(watts, rel=0.01)
-    assert paper.performance.station_keeping[0].total_power_w == pytest.approx(case.total_power_w, rel=1e-12)
+    least = paper.performance.station_keeping[0]
+    assert least.allocation == "least-power"
+    assert least.held
+    assert least.total_power_w <= case.total_power_w
     assert 1.0 < watts < 10.0  # a few watts to hold 0.8 N against 0.4 m/s
 
 

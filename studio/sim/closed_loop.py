@@ -8,7 +8,10 @@ Per step k (control held over the step, as on a real vehicle's control cycle):
    it turns the state into a commanded body wrench τ_k (open loop: the scheduled wrench), feeding back the
    thrust the thrusters make now;
 3. the bounded allocator turns τ_k into thrusts within those inflow limits, warm-started from the previous
-   step, and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
+   step — of the thrusts that make τ_k (or its closest wrench), the ones that draw least electrical power
+   on the thrusters' power tables at rest (``studio.physics.power_allocation``, the power report's
+   function), or with ``allocation="least-norm"`` (and for a thruster without a curve) the least-norm
+   ones — and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
    at its inflow (``command_for_thrust_kernel``). With ideal thrust the wrench acts as commanded instead
    (least-norm thrusts written straight into the state, no lag, no bounds, no inflow loss);
 4. the error integrals advance unless the allocator could not deliver (anti-windup);
@@ -31,6 +34,16 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.power_allocation import (
+    DEFAULT_MAX_OUTER,
+    DEFAULT_REGULARIZATION,
+    DEFAULT_TOLERANCE,
+    Allocation,
+    allocate_least_power,
+    branch_power,
+    least_power_fwork_size,
+    least_power_iwork_size,
+)
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 from studio.sim.allocator import BoundedAllocator, allocate_prepared, fwork_size, iwork_size
 from studio.sim.control import (
@@ -91,6 +104,10 @@ class AllocatorArrays(NamedTuple):
     """(N, 6) the moment-weighted pseudo-inverse of B."""
     full_rank: bool
     """B has rank 6: B⁺τ makes τ exactly (the loop's shortcut while no thruster is at a bound)."""
+    least_power: bool
+    """Allocate for least power (``power_allocation.allocate_least_power``) instead of least norm."""
+    wrench_weights: np.ndarray
+    """(6,) the diagonal of W."""
 
 
 class Workspace(NamedTuple):
@@ -128,6 +145,12 @@ class Workspace(NamedTuple):
     """(12,) what the controller feeds back besides the state (``control.scheduled_gains``)."""
     ctrl_scratch: np.ndarray
     step: StepWork
+    split_n: np.ndarray
+    """(2N,) the least-power allocator's forward and reverse parts of the last thrusts, carried."""
+    split_state: np.ndarray
+    """(2N,) int64 its active set, carried."""
+    power_fwork: np.ndarray
+    power_iwork: np.ndarray
 
 
 class Command(NamedTuple):
@@ -180,6 +203,10 @@ def new_workspace(n_thrusters: int) -> Workspace:
         feedback=np.zeros(12),
         ctrl_scratch=np.zeros(32),
         step=new_step_work(STATE_BASE + n),
+        split_n=np.zeros(2 * n),
+        split_state=np.zeros(2 * n, dtype=np.int64),
+        power_fwork=np.zeros(least_power_fwork_size(n)),
+        power_iwork=np.full(least_power_iwork_size(n), -1, dtype=np.int64),
     )
 
 
@@ -235,7 +262,20 @@ def run_closed_loop(
     # every access (see ``dynamics.derivative_of``).
     mode, wrench, target_pos, target_q = command
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
-    h, btw, eps, alloc_min, alloc_max, max_iter, max_refine, ideal, least_norm, full_rank = alloc
+    (
+        h,
+        btw,
+        eps,
+        alloc_min,
+        alloc_max,
+        max_iter,
+        max_refine,
+        ideal,
+        least_norm,
+        full_rank,
+        least_power,
+        wrench_weights,
+    ) = alloc
     (
         fwork,
         iwork,
@@ -258,6 +298,10 @@ def run_closed_loop(
         feedback,
         scratch,
         step,
+        split,
+        split_state,
+        power_fwork,
+        power_iwork,
     ) = ws
     capacity = ctrl.capacity_si
     b = model.b_si
@@ -279,6 +323,8 @@ def run_closed_loop(
     energy = energy_carried[0]
     energy_out[0] = energy
     trial = np.empty(n)
+    cut_lower, cut_upper, cut_f = np.empty(n), np.empty(n), np.empty(n)
+    cut_split, cut_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
     root_max, root_min = np.empty(n), np.empty(n)
     for j in range(n):
         root_max[j] = math.sqrt(max(alloc_max[j], 0.0))
@@ -352,8 +398,8 @@ def run_closed_loop(
             # stays strictly inside every bound. Otherwise the box QP, warm-started; from its second
             # call on H is the same, so it may reuse its factorisation (skipped steps leave it as it was;
             # the bounds may move with the inflow, which the factor does not depend on).
-            inside = free
-            if free:
+            inside = free and not least_power
+            if inside:
                 for j in range(n):
                     s = 0.0
                     for i in range(6):
@@ -365,6 +411,55 @@ def run_closed_loop(
             if inside:
                 for j in range(n):
                     f_cmd[j] = trial[j]
+            elif least_power:
+                it = allocate_least_power(
+                    b,
+                    wrench_weights,
+                    DEFAULT_REGULARIZATION,
+                    lower,
+                    upper,
+                    tau,
+                    pw_n,
+                    pw_w,
+                    pw_full,
+                    f_cmd,
+                    split,
+                    split_state,
+                    power_fwork,
+                    power_iwork,
+                    DEFAULT_MAX_OUTER,
+                    DEFAULT_TOLERANCE,
+                    0.0,
+                )
+                if it >= 0:
+                    it = _cut_traces(
+                        b,
+                        wrench_weights,
+                        lower,
+                        upper,
+                        tau,
+                        pw_n,
+                        pw_w,
+                        pw_full,
+                        gain,
+                        advance,
+                        f_cmd,
+                        split,
+                        split_state,
+                        power_fwork,
+                        power_iwork,
+                        cut_lower,
+                        cut_upper,
+                        cut_f,
+                        cut_split,
+                        cut_state,
+                    )
+                if it < 0:
+                    power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+                    for j in range(n):
+                        thrust_out[k, j] = made[j]
+                    energy_carried[0] = energy
+                    return k, STATUS_ALLOCATOR_FAILED
             else:
                 it = allocate_prepared(
                     h,
@@ -404,7 +499,11 @@ def run_closed_loop(
             # Each thrust asked for, as the command that makes it at the thruster's inflow.
             for j in range(n):
                 fj = f_cmd[j]
-                if fj >= 0.0:
+                if fj == 0.0:
+                    # Off: no command, no thrust (a command would first have to hold the propeller
+                    # against the inflow, ``command_for_thrust_kernel``'s root, before it made any).
+                    cmd[j] = 0.0
+                elif fj > 0.0:
                     cmd[j] = command_for_thrust_kernel(fj, advance[j], gain[j, 0])
                 else:
                     cmd[j] = -command_for_thrust_kernel(fj, -advance[j], gain[j, 1])
@@ -428,6 +527,110 @@ def run_closed_loop(
         thrust_out[n_steps, j] = made[j]
     energy_carried[0] = energy
     return n_steps, STATUS_OK
+
+
+#: A least-power thrust below this share of the largest is a trace the reweighting left (as the report's).
+_TRACE_SHARE = 0.02
+#: The share of power switching the traces off must save.
+_CUT_MARGIN = 0.02
+
+
+@njit(cache=True)
+def _inflow_power(f, pw_n, pw_w, gain, advance):
+    """The thrusters' power (W) at thrusts f against their inflow: each command at its inflow, 0 W when off."""
+    total = 0.0
+    for j in range(f.shape[0]):
+        if f[j] > 0.0:
+            total += branch_power(pw_n, pw_w, j, 0, command_for_thrust_kernel(f[j], advance[j], gain[j, 0]))
+        elif f[j] < 0.0:
+            total += branch_power(pw_n, pw_w, j, 1, command_for_thrust_kernel(f[j], -advance[j], gain[j, 1]))
+    return total
+
+
+@njit(cache=True)
+def _cut_traces(
+    b,
+    weights,
+    lower,
+    upper,
+    tau,
+    pw_n,
+    pw_w,
+    pw_full,
+    gain,
+    advance,
+    f,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    lo2,
+    hi2,
+    f2,
+    split2,
+    state2,
+):
+    """Against an inflow, switch off the traces of thrust reweighting leaves when that makes the same wrench
+    for less power: a trace costs the command that holds its propeller against the inflow (the report does
+    the same, ``PowerLayout._least_power``). Returns 0, or the allocator's negative code."""
+    n = f.shape[0]
+    top = 0.0
+    for j in range(n):
+        top = max(top, abs(f[j]))
+    cut = False
+    for j in range(n):
+        va = advance[j] if f[j] > 0.0 else -advance[j]
+        trace = f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va > 0.0
+        lo2[j] = 0.0 if trace else lower[j]
+        hi2[j] = 0.0 if trace else upper[j]
+        cut = cut or trace
+    if not cut:
+        return 0
+    for k in range(2 * n):
+        split2[k] = split[k]
+        state2[k] = split_state[k]
+    it = allocate_least_power(
+        b,
+        weights,
+        DEFAULT_REGULARIZATION,
+        lo2,
+        hi2,
+        tau,
+        pw_n,
+        pw_w,
+        pw_full,
+        f2,
+        split2,
+        state2,
+        fwork,
+        iwork,
+        DEFAULT_MAX_OUTER,
+        DEFAULT_TOLERANCE,
+        0.0,
+    )
+    if it < 0:
+        return it
+    miss, miss2, scale = 0.0, 0.0, 0.0
+    for i in range(6):
+        s1 = tau[i]
+        s2 = tau[i]
+        for j in range(n):
+            s1 -= b[i, j] * f[j]
+            s2 -= b[i, j] * f2[j]
+        w = math.sqrt(weights[i])
+        miss = max(miss, abs(s1) * w)
+        miss2 = max(miss2, abs(s2) * w)
+        scale = max(scale, abs(tau[i]) * w)
+    # Only a clear saving switches the traces off, so that a near tie cannot flip from step to step.
+    if miss2 <= miss + 1e-9 * scale and _inflow_power(f2, pw_n, pw_w, gain, advance) < (
+        1.0 - _CUT_MARGIN
+    ) * _inflow_power(f, pw_n, pw_w, gain, advance):
+        for j in range(n):
+            f[j] = f2[j]
+        for k in range(2 * n):
+            split[k] = split2[k]
+            split_state[k] = state2[k]
+    return 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -463,7 +666,13 @@ class LoopRunner:
     """
 
     def __init__(
-        self, model: SimModel, max_wrench: np.ndarray, *, dt: float, ideal_thrust: bool = False
+        self,
+        model: SimModel,
+        max_wrench: np.ndarray,
+        *,
+        dt: float,
+        ideal_thrust: bool = False,
+        allocation: Allocation = "least-power",
     ) -> None:
         if not ideal_thrust:
             check_time_step(dt, model.time_constant_s, model.thruster_names)
@@ -472,7 +681,13 @@ class LoopRunner:
         self.source_model = model
         self.model = model.ideal() if ideal_thrust else model
         self.max_wrench = np.asarray(max_wrench, dtype=float)
-        self.allocator = _allocator(model, ideal_thrust)
+        if allocation not in ("least-power", "least-norm"):
+            raise ValueError(f"allocation must be 'least-power' or 'least-norm', got {allocation!r}")
+        #: How the thrusts are chosen: least power needs every thruster's curve, else least norm.
+        self.allocation: Allocation = (
+            "least-power" if allocation == "least-power" and model.has_power else "least-norm"
+        )
+        self.allocator = _allocator(model, ideal_thrust, self.allocation == "least-power")
         self.workspace = new_workspace(model.n_thrusters)
         self.x = initial_state(model.n_thrusters)
         self.t_s = 0.0
@@ -597,7 +812,7 @@ def _design(model: SimModel, max_wrench: np.ndarray, ideal_thrust: bool, dt: flo
     )
 
 
-def _allocator(model: SimModel, ideal_thrust: bool) -> AllocatorArrays:
+def _allocator(model: SimModel, ideal_thrust: bool, least_power: bool) -> AllocatorArrays:
     alloc = BoundedAllocator.from_layout(
         model.b, model.f_min, model.f_max, reference_length_m=model.reference_length_m
     )
@@ -620,4 +835,6 @@ def _allocator(model: SimModel, ideal_thrust: bool) -> AllocatorArrays:
         bool(ideal_thrust),
         least_norm,
         full_rank,
+        bool(least_power),
+        np.ascontiguousarray(alloc.wrench_weights),
     )

@@ -17,10 +17,14 @@ centre, the added-mass Coriolis (Munk) moment −v_r × (M_A ν_r), table lift, 
 attitude; rigid-body Coriolis vanishes for pure translation. A test checks that the simulator's
 ``state_derivative`` gives zero acceleration at the thrusts found here.
 
-The thrusts come from bounded least-squares allocation (the studio's allocator problem, Fossen 2021 §11.2:
-min ‖W^½(Bf − τ)‖² over f_min ≤ f ≤ f_max, W = diag(1, 1, 1, 1/L², 1/L², 1/L²)), solved by
-``studio.physics.box_qp`` with a vanishing regulariser, so among exact solutions the least-norm one is taken
-as the simulator's allocator does. The bounds are each thruster's limits after jet obstruction
+The thrusts come from the studio's allocation (``allocation``, Fossen 2021 §11.2): the wrench first —
+min ‖W^½(Bf − τ)‖² over f_min ≤ f ≤ f_max, W = diag(1, 1, 1, 1/L², 1/L², 1/L²) — and among the thrusts that
+make it, by default (``least-power``) those that draw least electrical power, priced on each thruster's
+curve at its voltage, its jet shares and its inflow (``studio.physics.power_allocation``, the function the
+simulator, the live studio and the optimiser use too); ``least-norm`` takes the least-norm ones instead
+(``bounded_allocation``, solved by ``studio.physics.box_qp`` with a vanishing regulariser), as the studio
+did before. A layout with a thruster that has no curve has no power to minimise and takes least-norm. Each
+case says which thrusters carry the load and why the others do not (``PowerCase.load``). The bounds are each thruster's limits after jet obstruction
 (``studio.vehicle.jets``) and after advance speed: at inflow V_a a thruster at full throttle keeps
 1 − V_a/(n_max·D·J₀) of its thrust (``studio.physics.propeller``). Each thrust is then turned back into the
 bollard thrust of the same command (divided by its jet share, and through the bilinear model at its
@@ -43,7 +47,8 @@ from numpy.typing import ArrayLike, NDArray
 from studio.findings import Finding
 from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
 from studio.physics.envelope import wrench_envelope
-from studio.physics.propeller import advance_speeds, bollard_equivalent, thrust_left
+from studio.physics.power_allocation import Allocation, least_power
+from studio.physics.propeller import advance_speeds, bollard_equivalent, delivered_thrust, thrust_left
 from studio.physics.thruster_curve import VoltageCurve
 from studio.vehicle import catalog
 from studio.vehicle.jets import propeller_diameters
@@ -71,6 +76,8 @@ HOLD_REL_TOL = 1e-6
 #: Bisection steps for a steady top speed (relative accuracy ≈ 2⁻⁴⁰).
 TOP_SPEED_STEPS = 40
 _REGULARIZATION = 1e-9
+#: A least-power thrust below this share of the largest is a trace the reweighting left; it is tried off.
+_IDLE_SHARE = 0.02
 _REFINEMENTS = 6
 
 
@@ -101,6 +108,10 @@ class PowerCase:
     endurance_h: float | None
     """Battery energy over thruster power plus hotel load; None without a battery or a power figure."""
     endurance_thrusters_only_h: float | None
+    allocation: Allocation = "least-norm"
+    """How the thrusts were chosen among those that make the wrench."""
+    load: str = ""
+    """Which thrusters carry the load and why the others do not, in words."""
 
     def to_dict(self) -> dict[str, Any]:
         """Return the case as JSON-ready data (an endless endurance, at zero load, as None)."""
@@ -115,6 +126,8 @@ class PowerCase:
             "total_power_w": self.total_power_w,
             "endurance_h": _finite(self.endurance_h),
             "endurance_thrusters_only_h": _finite(self.endurance_thrusters_only_h),
+            "allocation": self.allocation,
+            "load": self.load,
         }
 
 
@@ -226,12 +239,17 @@ def bounded_allocation(
         )
     if it < 0:
         raise RuntimeError(f"box QP failed with code {it}; H is positive definite by construction")
-    sw = np.sqrt(w)
+    return f, _holds(B, f, tau, reference_length_m)
+
+
+def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> bool:
+    """Whether B f makes τ within HOLD_REL_TOL of the weighted wrench scale."""
+    sw = np.sqrt(np.array([1.0, 1.0, 1.0, *(3 * [1.0 / reference_length_m**2])]))
+    tau = np.asarray(tau, dtype=float)
     scale = max(
         float(np.max(np.abs(tau) * sw)), float((np.abs(B * f[None, :]).sum(axis=1) * sw).max(initial=0.0))
     )
-    held = bool(np.all(np.abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)))
-    return f, held
+    return bool(np.all(np.abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)))
 
 
 def _lift_coefficient(alpha: float, table_alpha: FloatArray, table_cl: FloatArray) -> float:
@@ -326,6 +344,10 @@ class Held:
     bollard_thrust_n: FloatArray
     power_w: FloatArray | None
     total_power_w: float | None
+    allocation: Allocation = "least-norm"
+    least_norm_thrust_n: FloatArray | None = None
+    """The least-norm thrusts of the same wrench (for saying why a thruster idles)."""
+    least_norm_power_w: FloatArray | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -395,10 +417,166 @@ class PowerLayout:
         )
         return self.f_min * keep_r, self.f_max * keep_f, va_f, va_r
 
-    def hold(self, tau: FloatArray, nu_r: FloatArray) -> Held:
+    @property
+    def has_power(self) -> bool:
+        """Whether every thruster has a curve (so that power can be minimised and reported)."""
+        return all(c is not None for c in self.curves)
+
+    def power_tables(self, va_f: FloatArray, va_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Return the power tables (``studio.physics.power_allocation``) at advance speeds V_a (m/s).
+
+        Each curve point of bollard thrust T and power P becomes the delivered thrust s·T_d(T, V_a) (the jet
+        share s times the bilinear model's thrust at the inflow, ``propeller.delivered_thrust``) at the same
+        power; points that deliver nothing at that inflow are dropped (the thruster would rather be off).
+        Branch 0 is forward, 1 reverse; short branches are padded with full throttle's power.
+        """
+        if not self.has_power:
+            raise ValueError("power tables need a curve for every thruster")
+        nf, nr, tf, tr = self.full_speeds()
+        branches: list[tuple[FloatArray, FloatArray]] = []
+        for j, c in enumerate(self.curves):
+            assert c is not None
+            for table_n, table_w, share, va, t_max, n_max in (
+                (c.forward_thrust_n, c.forward_power_w, self.jet_forward[j], va_f[j], tf[j], nf[j]),
+                (c.reverse_thrust_n, c.reverse_power_w, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
+            ):
+                got = share * delivered_thrust(
+                    np.asarray(table_n), va, t_max, n_max, self.diameters[j], self.j0[j]
+                )
+                keep = np.concatenate([[True], got[1:] > np.maximum.accumulate(got)[:-1]])
+                t, w = got[keep], np.asarray(table_w)[keep]
+                t[0], w[0] = 0.0, 0.0
+                # Against an inflow the smallest thrust already takes the command that holds the propeller
+                # against it (bollard T_max·a², ``propeller.bollard_equivalent`` at zero): from just above
+                # zero it costs that command's power.
+                start = float(bollard_equivalent(0.0, va, t_max, n_max, self.diameters[j], self.j0[j]))
+                if start > 0.0 and t.size > 1:
+                    t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
+                    w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(start)))], w[1:]])
+                branches.append((t, w))
+        m = max(t.size for t, _ in branches) + 1
+        n = len(self.curves)
+        tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+        for i, (t, w) in enumerate(branches):
+            j, k = divmod(i, 2)
+            tn[j, k, : t.size], tw[j, k, : t.size] = t, w
+            tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+            tw[j, k, t.size :] = w[-1]
+            full[j, k] = t[-1]
+        return tn, tw, full
+
+    def price(self, f: FloatArray, va_f: FloatArray, va_r: FloatArray) -> FloatArray:
+        """Return each thruster's power (W) at thrusts f (N) and advance speeds V_a: undo the jet share, then
+        the inflow (``bollard_equivalent``), and read the curve. Every curve must be there."""
+        nf, nr, tf, tr = self.full_speeds()
+        forward = f >= 0.0
+        prop = np.abs(f) / np.maximum(np.where(forward, self.jet_forward, self.jet_reverse), 1e-12)
+        bollard = bollard_equivalent(
+            prop,
+            np.where(forward, va_f, va_r),
+            np.where(forward, tf, tr),
+            np.where(forward, nf, nr),
+            self.diameters,
+            self.j0,
+        )
+        out = np.zeros(f.size)
+        for j, c in enumerate(self.curves):
+            if f[j] != 0.0 and c is not None:
+                branch = (
+                    (c.forward_thrust_n, c.forward_power_w)
+                    if forward[j]
+                    else (c.reverse_thrust_n, c.reverse_power_w)
+                )
+                out[j] = np.interp(bollard[j], *branch)
+        return out
+
+    def _least_power(
+        self,
+        tau: FloatArray,
+        f_min: FloatArray,
+        f_max: FloatArray,
+        f_ln: FloatArray,
+        held: bool,
+        tables: tuple[FloatArray, FloatArray, FloatArray],
+        va_f: FloatArray,
+        va_r: FloatArray,
+    ) -> FloatArray:
+        """The least-power thrusts, best of several starts (the report can afford what a control step cannot).
+
+        At rest every branch's power is convex-ish in the thrust and one start finds the minimum; against an
+        inflow a thruster costs a step of power to start (``power_tables``), the problem has a local minimum
+        per set of idle thrusters, and reweighting finds the one its start leads to. The starts: cold, the
+        least-norm split, and (against an inflow) the least-norm split with each thruster off in turn; from
+        each, the traces of thrust reweighting leaves are switched off one by one while that saves power;
+        the cheapest on the curves (``price``) wins, the least-norm split itself included.
+        """
+        L = self.reference_length_m
+        starts: list[FloatArray | None] = [None, f_ln]
+        if np.any(va_f > 0.0) or np.any(va_r > 0.0):
+            # The simulator weighs by the curves at rest (``studio.sim.closed_loop``): its answer is a start.
+            zero = np.zeros_like(va_f)
+            starts.append(
+                least_power(self.B, f_min, f_max, tau, *self.power_tables(zero, zero), reference_length_m=L)
+            )
+            # Reweighting can lock out a thruster that would pay its way; with a floor under the weights
+            # none is (``allocate_least_power``), and the traces it leaves are switched off below.
+            starts.append(
+                least_power(self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1)
+            )
+            for j in range(f_ln.size):
+                lo, hi = f_min.copy(), f_max.copy()
+                lo[j] = hi[j] = 0.0
+                g, made = bounded_allocation(self.B, lo, hi, tau, L)
+                if made or not held:
+                    starts.append(g)
+
+        def ok(c: FloatArray) -> bool:
+            return not held or _holds(self.B, c, tau, L)
+
+        def solve(lo: FloatArray, hi: FloatArray, start: FloatArray | None) -> tuple[FloatArray, float]:
+            c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
+            return c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+
+        best, best_w = f_ln, float(self.price(f_ln, va_f, va_r).sum())
+        for g in starts:
+            f, watts = solve(f_min, f_max, g)
+            # Reweighting leaves an idle thruster a trace of thrust, and against an inflow even a trace
+            # costs the step to start: the traces are switched off one by one (smallest first) while that
+            # holds the wrench for less, the rest solved again each time.
+            off = np.zeros(f.size, dtype=bool)
+            changed = True
+            while changed:
+                changed = False
+                top = float(np.max(np.abs(f), initial=0.0))
+                for j in np.argsort(np.abs(f)):
+                    if off[j] or f[j] == 0.0 or abs(f[j]) >= _IDLE_SHARE * top:
+                        continue
+                    trial = off.copy()
+                    trial[j] = True
+                    c, w = solve(
+                        np.where(trial, 0.0, f_min), np.where(trial, 0.0, f_max), np.where(trial, 0.0, f)
+                    )
+                    if w < watts:
+                        f, watts, off, changed = c, w, trial, True
+                        break
+            if watts < best_w:
+                best, best_w = f, watts
+        return best
+
+    def hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation = "least-power") -> Held:
         """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring)."""
         f_min, f_max, va_f, va_r = self.limits_at(nu_r)
-        f, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m)
+        f_ln, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m)
+        f = f_ln
+        used: Allocation = "least-norm"
+        tables = None
+        if allocation == "least-power" and self.has_power:
+            tables = self.power_tables(va_f, va_r)
+            f = self._least_power(tau, f_min, f_max, f_ln, held, tables, va_f, va_r)
+            used = "least-power"
+            held = _holds(self.B, f, tau, self.reference_length_m)
+        elif allocation not in ("least-power", "least-norm"):
+            raise ValueError(f"allocation must be 'least-power' or 'least-norm', got {allocation!r}")
         w = np.array([1.0, 1.0, 1.0, *(3 * [1.0 / self.reference_length_m])])
         shortfall = float(np.linalg.norm((np.asarray(tau) - self.B @ f) * w))
         nf, nr, tf, tr = self.full_speeds()
@@ -417,27 +595,68 @@ class PowerLayout:
                 self.j0,
             ),
         )
-        power = total = None
-        curves = [c for c in self.curves if c is not None]
-        if len(curves) == len(self.curves):
-            power = np.array(
-                [
-                    float(c.power_for_thrust(np.array(math.copysign(b, fi))))
-                    for c, b, fi in zip(curves, bollard, f)
-                ]
-            )
+        power = total = ln_power = None
+        if self.has_power:
+            # A thruster at zero thrust is off and draws nothing, inflow or not.
+            power = self.price(f, va_f, va_r)
             total = float(power.sum())
-        return Held(f, held, shortfall, f_min, f_max, bollard, power, total)
+            ln_power = self.price(f_ln, va_f, va_r)
+        return Held(f, held, shortfall, f_min, f_max, bollard, power, total, used, f_ln, ln_power)
+
+
+def _load(names: tuple[str, ...], h: Held, lay: PowerLayout) -> str:
+    """Say which thrusters carry the load and why the others idle (least-power) — in words, 2 digits."""
+    f = np.asarray(h.thrust_n)
+    top = float(np.max(np.abs(f), initial=0.0))
+    if top <= 0.0:
+        return "no thrust is needed"
+    busy = np.abs(f) > 0.05 * top
+    carried = ", ".join(
+        f"{names[j]} {abs(f[j]):.3g} N {'forward' if f[j] > 0 else 'reverse'}"
+        + ("" if h.power_w is None else f" ({h.power_w[j]:.3g} W)")
+        for j in np.flatnonzero(busy)
+    )
+    text = f"carried by {carried}"
+    if h.allocation != "least-power" or h.least_norm_thrust_n is None or h.least_norm_power_w is None:
+        return text + " (least-norm split)"
+    reasons = []
+    for j in np.flatnonzero(~busy):
+        g = float(h.least_norm_thrust_n[j])
+        if abs(g) <= 0.05 * top:
+            continue
+        share = float(lay.jet_forward[j] if g > 0 else lay.jet_reverse[j])
+        why = (
+            f"its {'forward' if g > 0 else 'reverse'} jet keeps {share:.0%} of its thrust"
+            if share < 0.995
+            else "others make the same wrench for less"
+        )
+        reasons.append(
+            f"{names[j]} idles: the least-norm split would give it {abs(g):.3g} N for "
+            f"{h.least_norm_power_w[j]:.3g} W — {why}"
+        )
+    return "; ".join([text, *reasons])
 
 
 def power_case(
-    analysis: Analysis, name: str, kind: CaseKind, speed_m_s: float, *, _layout: PowerLayout | None = None
+    analysis: Analysis,
+    name: str,
+    kind: CaseKind,
+    speed_m_s: float,
+    *,
+    allocation: Allocation = "least-power",
+    _layout: PowerLayout | None = None,
+    _memo: dict[float, Held] | None = None,
 ) -> PowerCase:
     """Return one steady case of ``analysis`` with the water flowing past at ``speed_m_s`` from ahead."""
     lay = _layout or PowerLayout.of(analysis)
     nu_r = np.array([speed_m_s, 0.0, 0.0, 0.0, 0.0, 0.0])
     tau = steady_wrench(analysis, nu_r)
-    h = lay.hold(tau, nu_r)
+    # Station keeping in a current of U and transit at U are the same flow (module docstring): held once.
+    h = None if _memo is None else _memo.get(float(speed_m_s))
+    if h is None:
+        h = lay.hold(tau, nu_r, allocation)
+        if _memo is not None:
+            _memo[float(speed_m_s)] = h
     f, held, f_min, f_max, bollard, power, total = (
         h.thrust_n,
         h.held,
@@ -469,6 +688,8 @@ def power_case(
         total_power_w=total,
         endurance_h=endurance,
         endurance_thrusters_only_h=thrusters_only,
+        allocation=h.allocation,
+        load=_load(tuple(t.name for t in analysis.design.thrusters), h, lay),
     )
 
 
@@ -495,17 +716,28 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
     return lo
 
 
-def performance(analysis: Analysis) -> Performance:
+def performance(analysis: Analysis, allocation: Allocation = "least-power") -> Performance:
     """Return the power report of ``analysis`` (the module docstring says what each figure is)."""
     lay = PowerLayout.of(analysis)
     settings = analysis.design.analysis
-    hover = power_case(analysis, "hover", "hover", 0.0, _layout=lay)
+    a = allocation
+    memo: dict[float, Held] = {}
+    hover = power_case(analysis, "hover", "hover", 0.0, allocation=a, _layout=lay, _memo=memo)
     station = tuple(
-        power_case(analysis, f"station keeping {u:g} m/s", "station-keeping", u, _layout=lay)
+        power_case(
+            analysis,
+            f"station keeping {u:g} m/s",
+            "station-keeping",
+            u,
+            allocation=a,
+            _layout=lay,
+            _memo=memo,
+        )
         for u in settings.currents_m_s
     )
     transit = tuple(
-        power_case(analysis, f"transit {u:g} m/s", "transit", u, _layout=lay) for u in settings.speeds_m_s
+        power_case(analysis, f"transit {u:g} m/s", "transit", u, allocation=a, _layout=lay, _memo=memo)
+        for u in settings.speeds_m_s
     )
     left = []
     bollard_env = analysis.envelope

@@ -1,0 +1,381 @@
+"""Least-power thrust allocation: of the thrusts that make the wrench within limits, the one that draws least.
+
+Given a commanded wrench τ (N, N·m), thruster limits f_min ≤ 0 ≤ f_max (N) and each thruster's electrical
+power against the thrust it delivers, P_i(f_i) (W; one branch per direction, both rising from 0 W at 0 N),
+find
+
+    minimise Σ_i P_i(f_i)   over the f that minimise ‖W^½(B f − τ)‖²   with f_min ≤ f ≤ f_max,
+
+i.e. the wrench first (all of it when it can be made, else the closest, as the least-squares allocator
+``studio.sim.allocator`` takes it; Fossen 2021, §11.2), the power second. The tables P_i carry everything
+that makes one thruster dearer than another: its curve at its supply voltage, the share of thrust its jet
+keeps in each direction (a jet that keeps s of the thrust needs f/s of it, at that thrust's power), and its
+inflow (the caller builds the table at the thruster's advance speed).
+
+Method: iteratively reweighted least squares, a majorise–minimise scheme (Lange 2016, *MM Optimization
+Algorithms*, §4.5; the weights of Weiszfeld's algorithm). Electrical power grows more slowly than the square
+of thrust (about as f^1.5, momentum theory), so on each branch φ(u) = P(√u) is concave in u = f², and
+P(f) ≤ P(f_k) + φ'(f_k²)(f² − f_k²): a weighted quadratic with weight D = P'(f_k)/(2 f_k) lies above the
+power and touches it at f_k. Minimising the weighted quadratic therefore never raises the power, and at the
+fixed point 2 D_i f_i = P_i'(f_i) = λᵀb_i: the first-order condition of the power problem itself. Each
+weighted problem is a box QP, solved with the exact active-set kernel ``studio.physics.box_qp``:
+
+    minimise ‖W^½(B̃ x − τ)‖² + ε Σ_k D_k x_k²,   0 ≤ x ≤ [f_max; −f_min],   B̃ = [B, −B],   f = x⁺ − x⁻,
+
+where each thruster's thrust is split into its forward part x⁺ and its reverse part x⁻, each with its own
+branch's weight, so the box QP also picks the direction (both parts non-zero is never optimal: lowering both
+keeps B̃x and lowers the cost). ε = ``regularization`` · trace(BᵀWB)/N with D normalised to mean 1 makes the
+wrench the first goal; proximal passes with the same D (Rockafellar 1976; as ``studio.sim.allocator``) then
+remove its bias on the wrench without moving the choice among the exact solutions. The weight of a branch
+at zero would be infinite (P'(0)/0); it is taken at the branch's smallest steady thrust, below which the
+table is a straight line to zero (``studio.physics.thruster_curve``), so an idle thruster can start.
+Measured tables are stair-stepped at low thrust (power read in 0.74 W steps), so P' is taken as the slope
+over ±25 % of the thrust, not of one segment.
+
+Accuracy: the fixed point is the minimum of the smoothed curve; tests check it against a dense search of the
+null space of B on the tables themselves (``tests/test_power_allocation.py``), within 2 %.
+
+Tables: ``table_n`` (N, 2, m) delivered thrust magnitudes (N, rising from 0; branch 0 forward, 1 reverse),
+``table_w`` (N, 2, m) their power (W), ``full_n`` (N, 2) the last real point of each branch (beyond it a table
+may be padded). This is the layout of the simulator's power tables (``studio.sim.model``), which are the
+thrust at rest; the power report builds them at each case's inflow (``studio.vehicle.performance``).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from studio.physics.box_qp import fwork_size, iwork_size, solve_box_qp
+
+__all__ = [
+    "ALLOCATIONS",
+    "DEFAULT_MAX_OUTER",
+    "DEFAULT_REGULARIZATION",
+    "DEFAULT_TOLERANCE",
+    "Allocation",
+    "allocate_least_power",
+    "branch_power",
+    "least_power",
+    "least_power_fwork_size",
+    "least_power_iwork_size",
+    "table_power",
+]
+
+#: The allocations the studio offers: least electrical power (this module; the default wherever every
+#: thruster has a curve), or the least-norm thrusts of the bounded least-squares allocator.
+Allocation = Literal["least-power", "least-norm"]
+ALLOCATIONS: tuple[Allocation, ...] = ("least-power", "least-norm")
+#: ε relative to trace(BᵀWB)/N.
+DEFAULT_REGULARIZATION = 1e-6
+#: Reweighting passes allowed per call (a cold start typically takes 8–20; a warm one 1–3).
+DEFAULT_MAX_OUTER = 60
+#: Reweighting stops when no thrust moved by more than this share of the largest thrust.
+DEFAULT_TOLERANCE = 1e-4
+#: The weight of a branch at zero is taken at this share of its full thrust (P'(0)/0 is infinite).
+_ZERO_SHARE = 1e-3
+#: Half-width of the window of the slope, as a share of the thrust.
+_SLOPE_WINDOW = 0.25
+#: Proximal passes per reweighting pass, and when they stop (as ``studio.sim.allocator``).
+_MAX_REFINE = 30
+_REFINE_TOL = 1e-13
+
+
+def least_power_fwork_size(n_thrusters: int) -> int:
+    """Return the float work length ``allocate_least_power`` needs for N thrusters."""
+    m = 2 * n_thrusters
+    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 7 * m + fwork_size(m)
+
+
+def least_power_iwork_size(n_thrusters: int) -> int:
+    """Return the integer work length ``allocate_least_power`` needs for N thrusters."""
+    return iwork_size(2 * n_thrusters)
+
+
+@njit(cache=True)
+def branch_power(table_n, table_w, j, b, a):
+    """Return the power (W) of thruster j's branch b at thrust magnitude a (N): linear between the points,
+    full throttle's beyond the last."""
+    t = table_n[j, b]
+    m = t.shape[0]
+    if a <= t[0]:
+        return table_w[j, b, 0]
+    if a >= t[m - 1]:
+        return table_w[j, b, m - 1]
+    lo, hi = 0, m - 1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if t[mid] <= a:
+            lo = mid
+        else:
+            hi = mid
+    w = table_w[j, b]
+    return w[lo] + (w[hi] - w[lo]) * (a - t[lo]) / (t[hi] - t[lo])
+
+
+@njit(cache=True)
+def table_power(table_n, table_w, f):
+    """Return the summed power (W) of signed thrusts f (N,) on the tables."""
+    total = 0.0
+    for j in range(f.shape[0]):
+        if f[j] >= 0.0:
+            total += branch_power(table_n, table_w, j, 0, f[j])
+        else:
+            total += branch_power(table_n, table_w, j, 1, -f[j])
+    return total
+
+
+@njit(cache=True)
+def _weight(table_n, table_w, full_n, j, b, a, least):
+    """Return the majoriser's weight D = P'(a)/(2a) of branch b of thruster j at magnitude a (module doc),
+    a taken at least at ``least`` and at the branch's smallest steady thrust."""
+    full = full_n[j, b]
+    if not full > 0.0:
+        return 1.0
+    floor = max(_ZERO_SHARE * full, least)
+    a = min(max(a, floor), full)
+    lo = a * (1.0 - _SLOPE_WINDOW)
+    hi = min(a * (1.0 + _SLOPE_WINDOW), full)
+    slope = 0.0
+    if hi > lo:
+        slope = (branch_power(table_n, table_w, j, b, hi) - branch_power(table_n, table_w, j, b, lo)) / (
+            hi - lo
+        )
+    if not slope > 0.0:
+        slope = branch_power(table_n, table_w, j, b, a) / a
+    if not slope > 0.0:
+        return 1.0
+    return slope / (2.0 * a)
+
+
+@njit(cache=True)
+def allocate_least_power(
+    B,
+    wrench_weights,
+    regularization,
+    f_min,
+    f_max,
+    tau,
+    table_n,
+    table_w,
+    full_n,
+    f_out,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    max_outer,
+    tolerance,
+    floor_share,
+):
+    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
+
+    Parameters
+    ----------
+    B : (6, N) float
+        Allocation matrix.
+    wrench_weights : (6,) float
+        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
+    regularization : float
+        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
+        factorisation).
+    f_min, f_max : (N,) float
+        Limits (N), f_min ≤ 0 ≤ f_max.
+    tau : (6,) float
+        Wrench to make.
+    table_n, table_w, full_n :
+        The power tables (module docstring).
+    f_out : (N,) float
+        Out: the thrusts.
+    split : (2N,) float
+        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
+    split_state : (2N,) int64
+        The box QP's active set, carried with ``split``.
+    fwork, iwork :
+        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
+    max_outer : int
+        Reweighting passes allowed.
+    tolerance : float
+        Stop when no thrust moves by more than this share of the largest.
+    floor_share : float
+        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
+        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
+        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
+        thruster in play, at the price of traces on those that should idle (the report tries both).
+
+    Returns
+    -------
+    int
+        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
+        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
+    """
+    n = B.shape[1]
+    m = 2 * n
+    o = 0
+    H = fwork[o : o + m * m].reshape((m, m))
+    o += m * m
+    A = fwork[o : o + n * n].reshape((n, n))
+    o += n * n
+    btw = fwork[o : o + 6 * n].reshape((n, 6))
+    o += 6 * n
+    c0 = fwork[o : o + m]
+    o += m
+    c = fwork[o : o + m]
+    o += m
+    d = fwork[o : o + m]
+    o += m
+    lo = fwork[o : o + m]
+    o += m
+    hi = fwork[o : o + m]
+    o += m
+    prev = fwork[o : o + m]
+    o += m
+    last = fwork[o : o + m]
+    o += m
+    qp = fwork[o:]
+    for i in range(n):
+        for k in range(6):
+            btw[i, k] = B[k, i] * wrench_weights[k]
+    trace = 0.0
+    for i in range(n):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(6):
+                s += btw[i, k] * B[k, j]
+            A[i, j] = s
+            A[j, i] = s
+        trace += A[i, i]
+    eps = regularization * trace / n if trace > 0.0 else regularization
+    cmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(6):
+            s += btw[i, k] * tau[k]
+        c0[i] = -s
+        c0[n + i] = s
+        cmax = max(cmax, abs(s))
+        lo[i] = 0.0
+        lo[n + i] = 0.0
+        hi[i] = max(f_max[i], 0.0)
+        hi[n + i] = max(-f_min[i], 0.0)
+    # A thrust split both ways is brought to its net value (the cheaper state of the same wrench).
+    for i in range(n):
+        net = split[i] - split[n + i]
+        split[i] = max(net, 0.0)
+        split[n + i] = max(-net, 0.0)
+    passes = 0
+    for outer in range(max_outer):
+        passes = outer + 1
+        mean = 0.0
+        least = 0.0
+        for k in range(m):
+            least = max(least, split[k])
+        least *= floor_share
+        for i in range(n):
+            d[i] = _weight(table_n, table_w, full_n, i, 0, split[i], least)
+            d[n + i] = _weight(table_n, table_w, full_n, i, 1, split[n + i], least)
+        for k in range(m):
+            mean += d[k]
+        mean /= m
+        for k in range(m):
+            d[k] /= mean
+        for a in range(m):
+            ia = a if a < n else a - n
+            sa = 1.0 if a < n else -1.0
+            for b in range(m):
+                ib = b if b < n else b - n
+                sb = 1.0 if b < n else -1.0
+                H[a, b] = sa * sb * A[ia, ib]
+            H[a, a] += eps * d[a]
+        for k in range(m):
+            prev[k] = split[k]
+        it = solve_box_qp(H, c0, lo, hi, split, split_state, qp, iwork, 10 * m + 50, False)
+        if it < 0:
+            return it
+        hmax = 0.0
+        for a in range(m):
+            for b in range(m):
+                hmax = max(hmax, abs(H[a, b]))
+        for _ in range(_MAX_REFINE):
+            for k in range(m):
+                c[k] = c0[k] - eps * d[k] * split[k]
+            before = 0.0
+            for k in range(m):
+                before = max(before, abs(split[k]))
+            for k in range(m):
+                last[k] = split[k]
+            it = solve_box_qp(H, c, lo, hi, split, split_state, qp, iwork, 10 * m + 50, True)
+            if it < 0:
+                return it
+            dmax = 0.0
+            for k in range(m):
+                dmax = max(dmax, abs(split[k] - last[k]) * d[k])
+            if eps * dmax <= _REFINE_TOL * (cmax + hmax * before):
+                break
+        moved = 0.0
+        size = 0.0
+        for i in range(n):
+            f_new = split[i] - split[n + i]
+            moved = max(moved, abs(f_new - (prev[i] - prev[n + i])))
+            size = max(size, abs(f_new))
+        if moved <= tolerance * size or size == 0.0:
+            break
+    for i in range(n):
+        f_out[i] = split[i] - split[n + i]
+    return passes
+
+
+def least_power(
+    B: np.ndarray,
+    f_min: np.ndarray,
+    f_max: np.ndarray,
+    tau: np.ndarray,
+    table_n: np.ndarray,
+    table_w: np.ndarray,
+    full_n: np.ndarray,
+    *,
+    reference_length_m: float,
+    warm_start: np.ndarray | None = None,
+    floor_share: float = 0.0,
+) -> np.ndarray:
+    """Return the least-power thrusts (N,) for τ from ``warm_start`` (zeros: cold), the Python face of
+    ``allocate_least_power``.
+
+    Raises RuntimeError if the box QP fails, which would be a bug: every weighted problem is strictly convex.
+    """
+    Bm = np.ascontiguousarray(B, dtype=np.float64)
+    n = Bm.shape[1]
+    inv_l2 = 1.0 / (reference_length_m * reference_length_m)
+    weights = np.array([1.0, 1.0, 1.0, inv_l2, inv_l2, inv_l2])
+    f = np.zeros(n)
+    split = np.zeros(2 * n)
+    if warm_start is not None:
+        w0 = np.asarray(warm_start, dtype=np.float64)
+        split[:n], split[n:] = np.maximum(w0, 0.0), np.maximum(-w0, 0.0)
+    state = np.zeros(2 * n, dtype=np.int64)
+    fwork = np.zeros(least_power_fwork_size(n))
+    iwork = np.full(least_power_iwork_size(n), -1, dtype=np.int64)
+    code = allocate_least_power(
+        Bm,
+        weights,
+        DEFAULT_REGULARIZATION,
+        np.ascontiguousarray(f_min, dtype=np.float64),
+        np.ascontiguousarray(f_max, dtype=np.float64),
+        np.ascontiguousarray(tau, dtype=np.float64),
+        np.ascontiguousarray(table_n, dtype=np.float64),
+        np.ascontiguousarray(table_w, dtype=np.float64),
+        np.ascontiguousarray(full_n, dtype=np.float64),
+        f,
+        split,
+        state,
+        fwork,
+        iwork,
+        DEFAULT_MAX_OUTER,
+        DEFAULT_TOLERANCE,
+        float(floor_share),
+    )
+    if code < 0:
+        raise RuntimeError(f"box QP failed with code {code}; every weighted problem is strictly convex")
+    return f
