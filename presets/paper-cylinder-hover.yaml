@@ -21,6 +21,12 @@
 #   spheroid in surge), Fossen's time-constant linear damping and Hoerner's drag coefficients; with no
 #   lift table, lift is what the damping terms give and no stall angle is claimed.
 # - Analysis warnings: none expected (full rank 6, every single thruster loss keeps rank 6).
+# - Jets: the paper's layout blows jets onto the hull, and this preset keeps it as the paper draws it:
+#   the top verticals' reverse jets (along +z) strike the hull below them, the bottom verticals' forward
+#   jets the hull above them, and each ±45° horizontal blows one way across the hull (jet checks,
+#   studio/vehicle/jets.py). The analysis cuts those limits to what gets through, the verdict's jets line
+#   lists each with its share, and least-power allocation lifts with the pair whose jets are clear
+#   (docs/thrusters-and-power.md). A built vehicle would stand the verticals off or angle them.
 schema_version: 1
 name: paper-cylinder-hover
 description: The paper's 8-thruster hovering layout on its 13.6 L round-ended cylinder hull — equal-volume twin of paper-oval-hover

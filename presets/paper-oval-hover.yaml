@@ -23,6 +23,12 @@
 #   C_dc·(A_plan/V^(2/3))·sin²α·cos α with C_dc = 1.2 (Allen & Perkins 1951, NACA TR 1048), since the paper
 #   prints no absolute value; C_L(15°) = 1.6·C_L(10°) is read off the shape of Fig. 12. In simulation the
 #   lift follows this table; drag comes from the damping terms (the C_D column is for reference).
+# - Jets: the paper's layout blows jets onto the hull, and this preset keeps it as the paper draws it:
+#   the top verticals' reverse jets (along +z) strike the hull below them, the bottom verticals' forward
+#   jets the hull above them, and each ±45° horizontal blows one way across the hull (jet checks,
+#   studio/vehicle/jets.py). The analysis cuts those limits to what gets through, the verdict's jets line
+#   lists each with its share, and least-power allocation lifts with the pair whose jets are clear
+#   (docs/thrusters-and-power.md). A built vehicle would stand the verticals off or angle them.
 schema_version: 1
 name: paper-oval-hover
 description: The paper's 6-DoF hovering AUV — 13.6 L oval hull, neutrally buoyant, 50 m rating, 8 thrusters

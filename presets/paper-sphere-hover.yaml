@@ -22,6 +22,11 @@
 #   simulator's lift is what the damping terms give and no stall angle is claimed; the per-axis
 #   (diagonal) quadratic damping leaves a small spurious lift at oblique flow that a real sphere lacks.
 # - Analysis warnings: none expected (full rank 6, every single thruster loss keeps rank 6).
+# - Jets: the paper's layout blows jets onto the hull, and this preset keeps it as the paper draws it:
+#   the top verticals' reverse jets (along +z) strike the hull below them and the bottom verticals'
+#   forward jets the hull above them (jet checks, studio/vehicle/jets.py). The analysis cuts those limits
+#   to what gets through, the verdict's jets line lists each with its share, and least-power allocation
+#   lifts with the pair whose jets are clear (docs/thrusters-and-power.md).
 schema_version: 1
 name: paper-sphere-hover
 description: The paper's 8-thruster hovering layout on its 13.6 L sphere hull — equal-volume twin of paper-oval-hover

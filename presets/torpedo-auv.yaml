@@ -26,6 +26,10 @@
 #   'tunnel-lateral-front' / 'tunnel-lateral-aft' loses sway, yaw" and "losing thruster
 #   'tunnel-vertical-front' / 'tunnel-vertical-aft' loses heave, pitch" (each pair makes its two DoF
 #   only together).
+# - Jets: the stern propeller's reverse jet (along +x) washes forward over the tail cone, as on every
+#   single-screw torpedo AUV whose propeller sits on the hull's axis (REMUS 100 included); no stand-off
+#   clears it. The analysis cuts the stern's reverse limit to what gets through and the verdict's jets
+#   line says so; the tunnel thrusters' jets run through their tunnels by design.
 schema_version: 1
 name: torpedo-auv
 description: Hover-capable torpedo AUV (approximate) — stern T200 + 2 lateral and 2 vertical T100 tunnel thrusters, no roll control

@@ -21,6 +21,7 @@ from studio.vehicle.analysis import NEUTRAL_TOLERANCE, Analysis, analyze
 from studio.vehicle.catalog import CATALOG
 from studio.vehicle.checks import depth_inside_hull_m
 from studio.vehicle.design import Design, Hydrodynamics
+from studio.vehicle.verdict import verdict
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER_PRESET = "paper-oval-hover"
@@ -65,10 +66,10 @@ EXPECTED_WARNINGS: dict[str, frozenset[str]] = {
 ALL_DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 
 #: The jets of each preset that meet the hull or another thruster (``studio.vehicle.jets``), as (thruster,
-#: the thrust whose jet it is, what it meets). The presets predate the jet model and place thrusters as
-#: points a few millimetres off the hull: vertical thrusters above and below it blow one way into it, and
-#: ±45° vectored horizontals whose axes cross the hull blow one way onto it. Their headers do not yet say
-#: so; until the presets are revised these findings are listed here rather than in the headers.
+#: the thrust whose jet it is, what it meets). The paper's presets keep the paper's layout, whose
+#: verticals above and below the hull blow one way into it and whose ±45° horizontals blow one way across
+#: it, and the torpedo's stern propeller washes its tail cone in reverse: their headers say so
+#: (``HEADER_EXPLAINS``). The three ROV presets are still to be re-mounted on stand-offs (issue 21).
 EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     **{
         name: frozenset(
@@ -121,6 +122,10 @@ EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     ),
 }
 JET_CODES = ("jet-hits-hull", "jet-hits-thruster")
+#: Presets whose header explains every jet of theirs that meets the hull (a "- Jets:" paragraph).
+HEADER_EXPLAINS = frozenset(
+    {"paper-oval-hover", "paper-cylinder-hover", "paper-sphere-hover", "paper-saucer-hover", "torpedo-auv"}
+)
 
 
 @functools.cache
@@ -325,3 +330,26 @@ def test_paper_twin_hulls_are_the_table_1_shapes(name: str) -> None:
     for key, value in entries[0]["parameters"].items():
         assert getattr(hull, key) == value
     assert _analysis(name).hull.volume_m3 == pytest.approx(entries[0]["volume_m3"], rel=1e-6)
+
+
+@pytest.mark.parametrize("name", sorted(HEADER_EXPLAINS))
+def test_a_preset_whose_jets_meet_the_hull_says_so_in_its_header_and_verdict(name: str) -> None:
+    text = (PRESETS_DIR / f"{name}.yaml").read_text(encoding="utf-8")
+    header = [line for line in text.splitlines() if line.startswith("#")]
+    jets = next(i for i, line in enumerate(header) if line.startswith("# - Jets:"))
+    paragraph = " ".join([header[jets], *(h for h in header[jets + 1 :] if h.startswith("#   "))])
+    a = analyze(_design(name))
+    onto_hull = [h for h in a.jets.hits if h.target == "hull"]
+    assert onto_hull
+    for h in onto_hull:
+        # Each hit's kind of thruster and the direction of its jet are named.
+        kind = (
+            "stern"
+            if h.thruster == "stern"
+            else ("vertical" if h.thruster.startswith("v-") else "horizontal")
+        )
+        assert kind in paragraph, (name, h.thruster)
+    line = next(v for v in verdict(a) if v.key == "jets")
+    assert line.level == "warning"
+    for h in onto_hull:
+        assert f"{h.thruster} {h.side} keeps" in line.text

@@ -8,7 +8,10 @@ report say the same thing:
    750 g"), never a signed "ballast −750 g" or a "−0 cm³";
 3. **thrust–drag** — the worst offset of a thrust line from its drag line (surge, sway, heave);
 4. **conditioning** — the condition number of the moment-scaled allocation matrix;
-5. **redundancy** — the worst single-thruster loss: a DoF lost, or the capacity left.
+5. **redundancy** — the worst single-thruster loss: a DoF lost, or the capacity left;
+6. **jets** — the jets that meet the hull or another thruster and what each keeps of its thrust (a
+   warning: the layout places them so; the analysis and the simulator use the cut limits, and a preset
+   whose source's layout does this says so in its header).
 
 Each line carries a severity (``ok``, ``warning``, ``error``) for colour, chosen by the same thresholds
 the analysis' findings use.
@@ -33,7 +36,7 @@ Level = Literal["ok", "warning", "error"]
 class VerdictLine:
     """One line of the verdict: a short label, the sentence, and how much it matters."""
 
-    key: Literal["control", "buoyancy", "thrust-drag", "conditioning", "redundancy"]
+    key: Literal["control", "buoyancy", "thrust-drag", "conditioning", "redundancy", "jets"]
     label: str
     text: str
     level: Level
@@ -127,9 +130,28 @@ def _redundancy(a: Analysis) -> VerdictLine:
     return VerdictLine("redundancy", "N−1", text, "warning" if ratio < 0.25 else "ok")
 
 
+def _jets(a: Analysis) -> VerdictLine:
+    report = a.jets
+    hits = () if report is None else report.hits
+    if not hits:
+        return VerdictLine("jets", "jets", "no jet meets the hull or another thruster", "ok")
+    onto_hull = sum(1 for h in hits if h.target == "hull")
+    parts = [
+        f"{h.thruster} {h.side} keeps {h.thrust_ratio * 100:.0f} %"
+        + ("" if h.target == "hull" else f" (into {h.target})")
+        for h in hits
+    ]
+    text = (
+        f"{len(hits)} jet{'s' if len(hits) != 1 else ''} meet{'' if len(hits) != 1 else 's'} "
+        f"{'the hull' if onto_hull == len(hits) else 'the hull or a thruster'} as the layout places them, "
+        f"thrust cut to what gets through: " + ", ".join(parts)
+    )
+    return VerdictLine("jets", "jets", text, "warning")
+
+
 def verdict(a: Analysis) -> tuple[VerdictLine, ...]:
-    """Return the five verdict lines of ``a`` (see module doc)."""
-    return (_control(a), _buoyancy(a), _offset(a), _conditioning(a), _redundancy(a))
+    """Return the six verdict lines of ``a`` (see module doc)."""
+    return (_control(a), _buoyancy(a), _offset(a), _conditioning(a), _redundancy(a), _jets(a))
 
 
 def verdict_text(a: Analysis) -> str:
