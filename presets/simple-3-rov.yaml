@@ -5,8 +5,10 @@
 #   two horizontal thrusters aft, port and starboard, for surge and (by differential thrust) yaw, and one
 #   vertical thruster on the centre line for heave. Sizes, positions and thrusters here are this preset's
 #   own approximations, not OpenROV's parts: horizontals at x = −0.10 m, y = ±0.09 m in the plane z = 0,
-#   the vertical at the hull centre 70 mm above the axis, so its line of thrust passes through the centre
-#   of drag.
+#   the vertical at the hull centre, so its line of thrust passes through the centre of drag. The
+#   vertical is mounted as the OpenROV 2.8 mounts it, in the opening through the middle of the body, so
+#   its jet runs through the body and meets no hull (mount: tunnel; placed on top of the tube, 70 mm
+#   above the axis, its reverse jet struck the tube and kept a few per cent of that thrust).
 # - Thrusters: Blue Robotics T100 data sheet at 12 V (catalog model T100-12V: 23.1 N forward, 18.1 N
 #   reverse, 295 g, 0.160 L each).
 # - Hull: a flat-ended cylinder 0.30 m × 0.10 m (a 4-inch electronics tube with its end caps; the
@@ -41,7 +43,7 @@ mass:
 thrusters:
 - {name: h-starboard, model: T100-12V, position_m: [-0.1, 0.09, 0.0], direction: [1.0, 0.0, 0.0]}
 - {name: h-port, model: T100-12V, position_m: [-0.1, -0.09, 0.0], direction: [1.0, 0.0, 0.0]}
-- {name: v-centre, model: T100-12V, position_m: [0.0, 0.0, -0.07], direction: [0.0, 0.0, 1.0]}
+- {name: v-centre, model: T100-12V, mount: tunnel, position_m: [0.0, 0.0, 0.0], direction: [0.0, 0.0, 1.0]}
 water:
   kind: fresh
   max_depth_m: 100.0

@@ -69,7 +69,8 @@ ALL_DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: the thrust whose jet it is, what it meets). The paper's presets keep the paper's layout, whose
 #: verticals above and below the hull blow one way into it and whose ±45° horizontals blow one way across
 #: it, and the torpedo's stern propeller washes its tail cone in reverse: their headers say so
-#: (``HEADER_EXPLAINS``). The three ROV presets are still to be re-mounted on stand-offs (issue 21).
+#: (``HEADER_EXPLAINS``). The simple ROV's vertical runs in a tunnel through the body, as the OpenROV 2.8's does; the two
+#: vectored ROV presets are still to be re-mounted on stand-offs (issue 21).
 EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     **{
         name: frozenset(
@@ -97,7 +98,7 @@ EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
         )
         for name in ("paper-sphere-hover", "paper-saucer-hover")
     },
-    "simple-3-rov": frozenset({("v-centre", "reverse", "hull")}),
+    "simple-3-rov": frozenset(),
     "torpedo-auv": frozenset({("stern", "reverse", "hull")}),
     "vectored-6-rov": frozenset(
         {

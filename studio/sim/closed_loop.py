@@ -151,6 +151,8 @@ class Workspace(NamedTuple):
     """(2N,) int64 its active set, carried."""
     power_fwork: np.ndarray
     power_iwork: np.ndarray
+    asked_for: np.ndarray
+    """(6 + 2N,) the wrench and bounds the least-power allocator last solved for (NaN: none), carried."""
 
 
 class Command(NamedTuple):
@@ -207,6 +209,7 @@ def new_workspace(n_thrusters: int) -> Workspace:
         split_state=np.zeros(2 * n, dtype=np.int64),
         power_fwork=np.zeros(least_power_fwork_size(n)),
         power_iwork=np.full(least_power_iwork_size(n), -1, dtype=np.int64),
+        asked_for=np.full(6 + 2 * n, np.nan),
     )
 
 
@@ -302,6 +305,7 @@ def run_closed_loop(
         split_state,
         power_fwork,
         power_iwork,
+        asked_for,
     ) = ws
     capacity = ctrl.capacity_si
     b = model.b_si
@@ -411,6 +415,10 @@ def run_closed_loop(
             if inside:
                 for j in range(n):
                     f_cmd[j] = trial[j]
+            elif least_power and _same_problem(asked_for, tau, lower, upper):
+                # The same wrench within the same bounds as last step: the same thrusts. (Reweighting
+                # from its own answer would creep on, slowly, towards idling a thruster.)
+                pass
             elif least_power:
                 it = allocate_least_power(
                     b,
@@ -529,6 +537,24 @@ def run_closed_loop(
     return n_steps, STATUS_OK
 
 
+@njit(cache=True)
+def _same_problem(asked_for, tau, lower, upper):
+    """Whether τ and the bounds equal those recorded in ``asked_for``; if not, record them (and say False)."""
+    n = lower.shape[0]
+    same = True
+    for i in range(6):
+        same = same and asked_for[i] == tau[i]
+    for j in range(n):
+        same = same and asked_for[6 + j] == lower[j] and asked_for[6 + n + j] == upper[j]
+    if not same:
+        for i in range(6):
+            asked_for[i] = tau[i]
+        for j in range(n):
+            asked_for[6 + j] = lower[j]
+            asked_for[6 + n + j] = upper[j]
+    return same
+
+
 #: A least-power thrust below this share of the largest is a trace the reweighting left (as the report's).
 _TRACE_SHARE = 0.02
 #: The share of power switching the traces off must save.
@@ -580,7 +606,8 @@ def _cut_traces(
     cut = False
     for j in range(n):
         va = advance[j] if f[j] > 0.0 else -advance[j]
-        trace = f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va > 0.0
+        g = gain[j, 0] if f[j] > 0.0 else gain[j, 1]
+        trace = f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va * g > 0.0
         lo2[j] = 0.0 if trace else lower[j]
         hi2[j] = 0.0 if trace else upper[j]
         cut = cut or trace
