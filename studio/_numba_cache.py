@@ -27,6 +27,7 @@ _COMPILED = (
     "sim/integrator.py",
     "physics/quaternion.py",
     "physics/box_qp.py",
+    "physics/power_allocation.py",
     "physics/interaction.py",
     "physics/propeller.py",
     "geometry/rays.py",
