@@ -5,7 +5,9 @@
 #   BlueROV2's four 45° vectored horizontal thrusters plus four vertical thrusters at the corners of the
 #   frame, which add pitch control. Positions are approximate, after community simulation models
 #   (horizontals at x = ±0.15 m, y = ±0.10 m; verticals at x = ±0.12 m, y = ±0.22 m), all in the plane
-#   z = 0 through the hull centre.
+#   z = 0 through the hull centre. Each thruster's positive direction is its ArduSub motor's
+#   (SUB_FRAME_VECTORED_6DOF, libraries/AP_Motors/AP_Motors6DOF.cpp): the front pair, motors 1 and 2,
+#   push aft and outwards at positive thrust, so the export is the firmware's factor table exactly.
 # - Thrusters: Blue Robotics T200 data sheet at 16 V (catalog model T200-16V: 51.5 N forward, 40.2 N
 #   reverse, 344 g, 0.188 L each). The vehicle runs on a 14.8 V battery, so its real bollard thrust is
 #   somewhat lower; the 16 V sheet is the nearest catalog entry.
@@ -36,8 +38,8 @@ mass:
   - {name: electronics, mass_kg: 1.0, position_m: [0.0, 0.0, 0.0]}
   - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12]}
 thrusters:
-- {name: h-front-starboard, model: T200-16V, position_m: [0.15, 0.1, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
-- {name: h-front-port, model: T200-16V, position_m: [0.15, -0.1, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-front-starboard, model: T200-16V, position_m: [0.15, 0.1, 0.0], direction: [-0.7071067811865475, 0.7071067811865475, 0.0]}
+- {name: h-front-port, model: T200-16V, position_m: [0.15, -0.1, 0.0], direction: [-0.7071067811865475, -0.7071067811865475, 0.0]}
 - {name: h-aft-starboard, model: T200-16V, position_m: [-0.15, 0.1, 0.0], direction: [0.7071067811865475, 0.7071067811865475, 0.0]}
 - {name: h-aft-port, model: T200-16V, position_m: [-0.15, -0.1, 0.0], direction: [0.7071067811865475, -0.7071067811865475, 0.0]}
 - {name: v-front-starboard, model: T200-16V, position_m: [0.12, 0.22, 0.0], direction: [0.0, 0.0, 1.0]}

@@ -336,24 +336,7 @@ def test_every_rov_preset_names_its_ardusub_frame() -> None:
     )
 
 
-@pytest.mark.parametrize(
-    "preset",
-    [
-        pytest.param(
-            p,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="presets/vectored-8-heavy-rov.yaml: its front pair pushes forward-inwards where "
-                "ArduSub's motors 1 and 2 push aft-outwards (directions to negate: h-front-starboard "
-                "[-0.7071, 0.7071, 0], h-front-port [-0.7071, -0.7071, 0], as vectored-6-rov); presets "
-                "are edited on another branch",
-            ),
-        )
-        if p == "vectored-8-heavy-rov"
-        else p
-        for p in ROV_FRAMES
-    ],
-)
+@pytest.mark.parametrize("preset", list(ROV_FRAMES))
 def test_each_rov_preset_is_its_ardusub_frame_exactly(preset: str) -> None:
     # Export the preset file as shipped, parse the C++ as the firmware's table, compare digit for digit.
     text = export_design(analyze(load_preset(preset)), "ardusub").decode()
@@ -362,20 +345,6 @@ def test_each_rov_preset_is_its_ardusub_frame_exactly(preset: str) -> None:
     assert sorted(rows) == list(range(1, len(rows) + 1)) and len(rows) <= len(table)
     np.testing.assert_array_equal([rows[k] for k in sorted(rows)], np.array(table[: len(rows)], dtype=float))
     assert "Mixer decoupled for symmetric thrust: yes" in text
-
-
-def test_vectored_8_with_its_front_pair_pushing_aft_is_sub_frame_vectored_6dof_exactly() -> None:
-    # What the shipped preset lacks (the xfail above): ArduSub's motors 1 and 2 (front starboard, front
-    # port) push aft and outwards. With those two directions negated the export is the firmware's table.
-    design = load_preset("vectored-8-heavy-rov")
-    thrusters = list(design.thrusters)
-    for k in (0, 1):
-        thrusters[k] = dataclasses.replace(thrusters[k], direction=tuple(-v for v in thrusters[k].direction))
-    text = export_design(analyze(dataclasses.replace(design, thrusters=tuple(thrusters))), "ardusub").decode()
-    rows = _snippet_rows(text)
-    np.testing.assert_array_equal(
-        [rows[k] for k in range(1, 9)], np.array(ARDUSUB_FRAMES["SUB_FRAME_VECTORED_6DOF"], dtype=float)
-    )
 
 
 def test_ardusub_reports_the_leakage_of_asymmetric_thrust_next_to_decoupled() -> None:

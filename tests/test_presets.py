@@ -111,12 +111,14 @@ EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     ),
     "vectored-8-heavy-rov": frozenset(
         {
-            ("h-front-starboard", "reverse", "hull"),
-            ("h-front-port", "reverse", "hull"),
+            # The front pair's positive direction is ArduSub's (aft and outwards), so its hull-side jet is
+            # its forward one.
+            ("h-front-starboard", "forward", "hull"),
+            ("h-front-port", "forward", "hull"),
             ("h-aft-starboard", "forward", "hull"),
             ("h-aft-port", "forward", "hull"),
-            ("h-front-starboard", "forward", "v-front-starboard"),
-            ("h-front-port", "forward", "v-front-port"),
+            ("h-front-starboard", "reverse", "v-front-starboard"),
+            ("h-front-port", "reverse", "v-front-port"),
             ("h-aft-starboard", "reverse", "v-aft-starboard"),
             ("h-aft-port", "reverse", "v-aft-port"),
         }
