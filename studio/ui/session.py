@@ -4,8 +4,11 @@ Every tab of the studio edits the same vehicle, and viser runs GUI callbacks on 
 state lives here behind one re-entrant lock. A change is all-or-nothing: the new design is checked
 against its hull (``check_design``) and analysed before anything is touched, then written atomically to
 the working file, and only then made current; a ``DesignError`` anywhere leaves the design, the history
-and the file exactly as they were. Listeners are told of each change, in order, while the lock is held,
-so each sees the state that change produced.
+and the file exactly as they were. A save the disk refuses (a read-only folder, a full disk) does not
+refuse the edit: the change is kept in memory, ``save_error`` says why it is not on disk (the page shows
+it) and the next save that succeeds clears it. Listeners are told of each change, in order, after the
+lock is released — a slow listener (a tab being refreshed) never holds up an edit from another tab — so a
+listener reads the state as it is when it runs (the latest change), not necessarily the one it was told of.
 
 The working file is what makes a browser refresh or a server restart resume where the designer was:
 ``DesignSession.resume`` opens it again, or falls back (keeping a corrupt file aside for inspection).
@@ -13,6 +16,7 @@ The working file is what makes a browser refresh or a server restart resume wher
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import logging
 import os
@@ -93,6 +97,12 @@ class DesignSession:
         self._undo: deque[tuple[Design, str]] = deque(maxlen=MAX_UNDO_STEPS)
         self._redo: list[tuple[Design, str]] = []
         self._listeners: list[Listener] = []
+        #: Labels of committed changes whose listeners have not run yet, oldest first; one thread at a
+        #: time delivers them (``_deliver``), outside the session lock.
+        self._pending: deque[str] = deque()
+        self._delivering = threading.Lock()
+        #: Why the last save did not reach the disk (None: the working file holds the current design).
+        self.save_error: str | None = None
         #: The comment block of the designer's own file, written back on every autosave.
         self._header = header_comment(self._working_file) if designer_file else None
         self._backed_up = False
@@ -105,7 +115,7 @@ class DesignSession:
             return
         # The studio's own working file always holds the current design, even before the first edit
         # (after a fallback it replaces the missing or corrupt file).
-        self._save(design)
+        self._save(design, strict=True)
 
     # ------------------------------------------------------------------ state
 
@@ -187,7 +197,8 @@ class DesignSession:
             if new_design == self._design:
                 return self._design
             self._step(new_design, analysis, label)
-            return new_design
+        self._deliver()
+        return new_design
 
     def edit(self, fn: Callable[[Design], Design], *, label: str) -> Design:
         """Apply ``fn(current)`` as one step, without losing a concurrent edit.
@@ -205,15 +216,19 @@ class DesignSession:
                 return base
             analysis = self._validated(new_design)
             with self._lock:
-                if self._revision == revision:
+                committed = self._revision == revision
+                if committed:
                     self._step(new_design, analysis, label)
-                    return new_design
+            if committed:
+                self._deliver()
+                return new_design
         with self._lock:  # edits keep landing under us: finish this one holding the lock
             new_design = fn(self._design)
             if new_design == self._design:
                 return self._design
             self._step(new_design, self._validated(new_design), label)
-            return new_design
+        self._deliver()
+        return new_design
 
     def _step(self, new_design: Design, analysis: Analysis, label: str) -> None:
         """Save, record and commit one undoable change (caller holds the lock)."""
@@ -234,6 +249,7 @@ class DesignSession:
             if self._design is not design or analysis.hull is self._analysis.hull:
                 return False
             self._commit(design, analysis, label)
+        self._deliver()
         return True
 
     def undo(self) -> bool:
@@ -247,7 +263,8 @@ class DesignSession:
             self._undo.pop()
             self._redo.append((self._design, label))
             self._commit(previous, analysis, f"undo {label}")
-            return True
+        self._deliver()
+        return True
 
     def redo(self) -> bool:
         """Redo the last undone step; return False when there is nothing to redo."""
@@ -260,7 +277,8 @@ class DesignSession:
             self._redo.pop()
             self._undo.append((self._design, label))
             self._commit(following, analysis, f"redo {label}")
-            return True
+        self._deliver()
+        return True
 
     def load_text(self, text: str | bytes, *, base_dir: Path, uploaded: bool = False) -> Design:
         """Open a design from YAML text (or uploaded UTF-8 bytes) as one undoable step, "open NAME".
@@ -414,11 +432,13 @@ class DesignSession:
         """Return the analysis of a design that passed validation before (from the history)."""
         return analyze(design)
 
-    def _save(self, design: Design) -> None:
-        """Autosave ``design``; an unwritable working file is a DesignError (nothing has changed yet).
+    def _save(self, design: Design, *, strict: bool = False) -> None:
+        """Autosave ``design``; a write the disk refuses sets ``save_error`` and keeps the change in memory.
 
         A designer's own file keeps its header comments, and before the studio first overwrites it the
-        file as it was is copied beside it (``<name>.backup.yaml``).
+        file as it was is copied beside it (``<name>.backup.yaml``), through a temporary file and a rename
+        like the design itself, so a full disk never leaves half a backup. With ``strict`` (the first save
+        of a new session) an unwritable working file is a DesignError instead.
         """
         if not self._autosave:
             return
@@ -426,25 +446,59 @@ class DesignSession:
             self._working_file.parent.mkdir(parents=True, exist_ok=True)
             if self._designer_file and not self._backed_up and self._working_file.is_file():
                 backup = self._working_file.with_name(self._working_file.stem + ".backup.yaml")
-                shutil.copy2(self._working_file, backup)
+                _copy_atomically(self._working_file, backup)
                 self.backup_file = backup
                 self._backed_up = True
             save_design(design, self._working_file, header=self._header)
         except OSError as err:
-            self._working_file.with_name(self._working_file.name + ".tmp").unlink(missing_ok=True)
-            raise DesignError("working_file", f"cannot save to {str(self._working_file)!r}: {err}") from None
+            with contextlib.suppress(OSError):  # a read-only folder refuses the clean-up too
+                self._working_file.with_name(self._working_file.name + ".tmp").unlink(missing_ok=True)
+            reason = err.strerror or str(err)
+            if strict:
+                raise DesignError(
+                    "working_file", f"cannot save to {str(self._working_file)!r}: {reason}"
+                ) from None
+            self.save_error = f"cannot save to {self._working_file}: {reason}"
+            log.warning("%s; the design is kept in memory", self.save_error)
+            return
+        self.save_error = None
 
     def _commit(self, design: Design, analysis: Analysis, label: str) -> None:
-        """Make ``design`` current and tell the listeners (caller holds the lock)."""
+        """Make ``design`` current and queue the change for the listeners (caller holds the lock; the
+        caller calls ``_deliver`` once it has released it)."""
         self._design = design
         self._analysis = analysis
         self._revision += 1
-        for callback in tuple(self._listeners):
+        self._pending.append(label)
+
+    def _deliver(self) -> None:
+        """Tell the listeners of every queued change, in order, outside the session lock.
+
+        One thread delivers at a time; a thread that finds another delivering leaves its change in the
+        queue for that thread (which drains it), so no edit waits for another tab's refresh. A listener
+        that edits the design queues its change the same way and sees it delivered after its own.
+        """
+        while True:
+            if not self._delivering.acquire(blocking=False):
+                return
             try:
-                callback(self, label)
-            except Exception:
-                # One broken panel must not stop the others from updating, nor undo the change.
-                log.exception("design listener %r failed after %r", callback, label)
+                while True:
+                    with self._lock:
+                        if not self._pending:
+                            break
+                        label = self._pending.popleft()
+                        listeners = tuple(self._listeners)
+                    for callback in listeners:
+                        try:
+                            callback(self, label)
+                        except Exception:
+                            # One broken panel must not stop the others from updating, nor undo the change.
+                            log.exception("design listener %r failed after %r", callback, label)
+            finally:
+                self._delivering.release()
+            with self._lock:  # a change queued between the last check and the release: deliver it too
+                if not self._pending:
+                    return
 
 
 def _write_atomically(path: Path, data: bytes) -> None:
@@ -454,7 +508,19 @@ def _write_atomically(path: Path, data: bytes) -> None:
         tmp.write_bytes(data)
         os.replace(tmp, path)
     finally:
-        tmp.unlink(missing_ok=True)
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+
+
+def _copy_atomically(source: Path, target: Path) -> None:
+    """Copy ``source`` to ``target`` (contents and times) through a temporary file and a rename."""
+    tmp = target.with_name(target.name + ".tmp")
+    try:
+        shutil.copy2(source, tmp)
+        os.replace(tmp, target)
+    finally:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
 
 
 def _keep_corrupt(path: Path) -> Path | None:
