@@ -5,14 +5,19 @@ another module (the RK4 loop inlines the equations of motion), editing that modu
 cache stale and the old physics runs silently. This drops every cached kernel of the package when any
 compiled module changed since the cache was written. It runs at package import, before any kernel is
 loaded, and costs a hash of a few source files.
+
+It also keeps a stamp saying the live simulator's kernels were compiled into the cache for these sources
+(``warm_stamp``), so the studio knows at start whether it must compile them first (``studio.ui.warmup``).
 """
 
 from __future__ import annotations
 
 import hashlib
+import os
+import platform
 from pathlib import Path
 
-__all__ = ["drop_stale_numba_cache"]
+__all__ = ["drop_stale_numba_cache", "is_warm", "mark_warm", "warm_stamp"]
 
 _ROOT = Path(__file__).resolve().parent
 #: Every module that holds numba kernels (a test keeps the list true): editing any other module — the
@@ -34,14 +39,18 @@ _COMPILED = (
 _STAMP = _ROOT / "__pycache__" / "numba-sources.sha1"
 
 
-def drop_stale_numba_cache() -> bool:
-    """Delete cached numba kernels if the compiled sources changed; return True if it did."""
+def _sources_digest() -> str:
     digest = hashlib.sha1()
     for pattern in _COMPILED:
         for path in sorted(_ROOT.glob(pattern)):
             digest.update(path.name.encode())
             digest.update(path.read_bytes())
-    current = digest.hexdigest()
+    return digest.hexdigest()
+
+
+def drop_stale_numba_cache() -> bool:
+    """Delete cached numba kernels if the compiled sources changed; return True if it did."""
+    current = _sources_digest()
     try:
         if _STAMP.is_file() and _STAMP.read_text() == current:
             return False
@@ -53,3 +62,38 @@ def drop_stale_numba_cache() -> bool:
         # A read-only install cannot hold a cache either; numba then compiles in memory.
         return False
     return True
+
+
+def warm_stamp() -> Path:
+    """The file that says the simulator's kernels are in the cache numba uses now ($NUMBA_CACHE_DIR, or
+    the package's own ``__pycache__`` folders)."""
+    folder = os.environ.get("NUMBA_CACHE_DIR") or str(_ROOT / "__pycache__")
+    return Path(folder) / "auv-studio-simulator-warm.txt"
+
+
+def _warm_key() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        numba_version = version("numba")
+    except PackageNotFoundError:
+        numba_version = "unknown"
+    return f"{_sources_digest()} numba {numba_version} python {platform.python_version()}"
+
+
+def is_warm() -> bool:
+    """Whether the live simulator's kernels were compiled into the cache for the present sources."""
+    try:
+        return warm_stamp().read_text() == _warm_key()
+    except OSError:
+        return False
+
+
+def mark_warm() -> None:
+    """Record that the live simulator's kernels are in the cache (nothing happens if it cannot be written)."""
+    stamp = warm_stamp()
+    try:
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(_warm_key())
+    except OSError:
+        pass

@@ -49,6 +49,7 @@ ALLOWED: dict[str, set[str]] = {
         "studio.parallel",
         "studio.optimize",
         "studio.sweep",
+        "studio._numba_cache",  # the warm-up reads and writes the compiled-cache stamp (a leaf module)
     },
     "studio.cli": {"*"},
     "studio.__main__": {"studio.cli"},

@@ -314,15 +314,28 @@ class LiveSimulation:
 
 
 class LiveRunner:
-    """Advance a LiveSimulation from a background thread at ``fps`` frames a second, × ``speed``."""
+    """Advance a LiveSimulation from a background thread at ``fps`` frames a second, × ``speed``.
+
+    With a ``ready`` event the thread advances nothing until it is set, playing or not: the studio sets it
+    once the simulator's kernels are compiled (``studio.ui.warmup``), so the first Play never compiles
+    them inside the simulation's lock, which edits and every tab's view of the run wait on.
+    """
 
     def __init__(
-        self, sim: LiveSimulation, on_frame: Callable[[LiveFrame], None], *, fps: float = 30.0
+        self,
+        sim: LiveSimulation,
+        on_frame: Callable[[LiveFrame], None],
+        *,
+        fps: float = 30.0,
+        ready: threading.Event | None = None,
     ) -> None:
         self.sim = sim
         self.on_frame = on_frame
         self.fps = fps
         self.speed = 1.0
+        self.ready = ready if ready is not None else threading.Event()
+        if ready is None:
+            self.ready.set()
         self.playing = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="live-simulation", daemon=True)
@@ -361,6 +374,10 @@ class LiveRunner:
             self.playing.wait()
             if self._stop.is_set():
                 break
+            if not self.ready.is_set():
+                self._stop.wait(0.05)  # the kernels are still being compiled elsewhere
+                next_time = time.perf_counter()
+                continue
             frame = self.sim.advance(period * self.speed)
             try:
                 self.on_frame(frame)

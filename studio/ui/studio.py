@@ -7,6 +7,11 @@ browser tab gets a ``TabView`` with its own GUI, selection and camera. When the 
 tab, undo/redo, a preset, an upload, the optimiser — every tab is refreshed from the new design, and the
 scene follows a moment later from its own thread (on a software renderer a scene change blocks the page
 for ~150 ms, and the numbers should not wait behind it).
+
+The live run's kernels are compiled at start, in the background (``studio.ui.warmup``), with every tab's
+Simulate status saying so; until they are ready the run's settings are only recorded, and the run's
+thread waits, so neither an edit nor another tab ever waits on a compile. Tabs are built concurrently,
+each on its own thread of viser's pool; a tab that leaves while its view is built is let go at once.
 """
 
 from __future__ import annotations
@@ -35,6 +40,7 @@ from studio.ui.panels.simulate import DRIVES
 from studio.ui.scene import FRAME_RADIUS_OF_EXTENT, SceneView, frame_camera
 from studio.ui.session import DesignSession
 from studio.ui.tab import TabView
+from studio.ui.warmup import SimulatorWarmup
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
@@ -119,11 +125,19 @@ class Studio:
         )
         self.drags = DragQueue(self.preview_drag, self.drag_release)
         self.live = LiveSimulation(session.analysis)
-        self.runner = LiveRunner(self.live, self._on_frame, fps=fps)
+        #: Set once the simulator's kernels are compiled and the run holds the latest design and settings.
+        self.sim_ready = threading.Event()
+        self.runner = LiveRunner(self.live, self._on_frame, fps=fps, ready=self.sim_ready)
+        self.simulator = SimulatorWarmup(
+            session.analysis, on_progress=self._show_preparing, on_ready=self._simulator_ready
+        )
+        #: Browser tabs that left (newest last, bounded): a view finished after its tab left is dropped.
+        self._departed: deque[int] = deque(maxlen=4096)
         self._history: deque = deque(maxlen=PLOT_SAMPLES)
         self._thrust_history: deque = deque(maxlen=PLOT_SAMPLES)
         self._frames = 0
-        self._compiled = False
+        #: The save error every tab was last told of (None: saved).
+        self._save_error_shown: str | None = None
         self._flags: dict[str, bool] = {}
         self._notified: set[tuple[str, str | None]] = set()
         self._closing = threading.Event()
@@ -141,23 +155,40 @@ class Studio:
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
         self.runner.start()
+        self.simulator.start()
 
     # ------------------------------------------------------------------ tabs
 
     def _connect(self, client: viser.ClientHandle) -> None:
+        # Built outside the studio's lock, so a burst of new tabs is built side by side on viser's
+        # threads instead of one after another (each view only reads the design and writes its own GUI).
         with self._lock:
             if client.client_id in self.tabs:
                 return
-            try:
-                tab = TabView(self, client)
-            except Exception:
-                if client.client_id not in self.server.get_clients():
-                    # The tab closed while its view was being built: nothing to show it any more.
-                    log.info("browser tab %s left while its view was built", client.client_id)
-                    return
-                raise
-            self.tabs[client.client_id] = tab
+        try:
+            tab = TabView(self, client)
+        except Exception:
+            if client.client_id not in self.server.get_clients():
+                # The tab closed while its view was being built: nothing to show it any more.
+                log.info("browser tab %s left while its view was built", client.client_id)
+                return
+            raise
+        with self._lock:
+            gone = client.client_id in self._departed or client.client_id not in self.server.get_clients()
+            if not gone and client.client_id not in self.tabs:
+                self.tabs[client.client_id] = tab
+            else:
+                gone = True
+        if gone:
+            # The tab left (or another build won) while this view was built: release it now, or it would
+            # be refreshed on every edit for as long as the studio runs.
+            tab.close()
+            return
         tab.hull.show_added_mass(self.added_mass.status)
+        if not self.sim_ready.is_set():
+            tab.simulate.status.content = self.simulator.progress
+        if self.session.save_error is not None:
+            tab.say(self._save_note())
         if self.resumed_from is not None:
             tab.say(
                 f"Resumed your working design **{self.session.design.name}** from `{self.resumed_from}` "
@@ -172,6 +203,7 @@ class Studio:
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
+            self._departed.append(client.client_id)
             tab = self.tabs.pop(client.client_id, None)
         if tab is not None:
             tab.close()
@@ -317,12 +349,37 @@ class Studio:
                 tab.refresh(a, label)
             except Exception:
                 log.exception("refreshing tab %s failed", tab.client.client_id)
-        self.live.set_design(a)
+        with self._lock:
+            if self.sim_ready.is_set():  # until then the warm-up installs the latest design itself
+                self.live.set_design(a)
         self._scene_pending = a
         self._scene_wanted.set()
         self.added_mass.check(a)
         for tab in list(self.tabs.values()):
             tab.hull.show_added_mass(self.added_mass.status)
+        self._show_save_error()
+
+    def _save_note(self) -> str:
+        """What every tab says while the design cannot be saved."""
+        return (
+            f"**Not saved:** {self.session.save_error}. Your design is kept in memory (do not close the "
+            "studio); it is saved at the next change once the folder can be written; Files → Download keeps a copy."
+        )
+
+    def _show_save_error(self) -> None:
+        """Tell every tab when saves start failing, and when they work again."""
+        error = self.session.save_error
+        if error == self._save_error_shown:
+            return
+        self._save_error_shown = error
+        for tab in list(self.tabs.values()):
+            if error is not None:
+                tab.say(self._save_note())
+                tab.notify("save", "Not saved", f"{error}; the design is kept in memory", "red")
+            else:
+                tab.notify(
+                    "save", "Saved again", f"the design is saved to {self.session.working_file}", "green"
+                )
 
     def _show_added_mass(self, text: str) -> None:
         """The boundary-element solve's progress, in every tab's Hull panel and status line."""
@@ -401,12 +458,15 @@ class Studio:
         self.sim_settings.update(changes)
         if "speed" in changes:
             self.runner.speed = float(changes["speed"])
+        with self._lock:
+            if self.sim_ready.is_set():  # until then only recorded: the warm-up applies them
+                if "current" in changes:
+                    self.live.set_current(np.array(changes["current"], dtype=float))
+                if "ideal" in changes:
+                    self.live.set_ideal_thrust(bool(changes["ideal"]))
+                self._drive()
         if "current" in changes:
-            self.live.set_current(np.array(changes["current"], dtype=float))
             self._scene_wanted.set()
-        if "ideal" in changes:
-            self.live.set_ideal_thrust(bool(changes["ideal"]))
-        self._drive()
         for tab in list(self.tabs.values()):
             tab.simulate.show_settings(self.sim_settings)
 
@@ -424,14 +484,39 @@ class Studio:
             self.live.drive_wrench(np.array(s["wrench"], dtype=float), hold_attitude=s["drive"] == DRIVES[0])
 
     def sim_play(self) -> None:
-        """Play the shared run (the first play on a cold numba cache says it compiles)."""
-        self._drive()
-        if not self._compiled:
-            for tab in self.tabs.values():
-                tab.simulate.status.content = (
-                    "starting the simulation (the first run compiles it: up to a minute)…"
-                )
-        self.runner.play()
+        """Play the shared run; while the simulator is still being prepared, say so (it starts once ready)."""
+        with self._lock:
+            ready = self.sim_ready.is_set()
+            if ready:
+                self._drive()
+            self.runner.play()
+        if not ready:
+            text = self.simulator.progress + " The run starts as soon as it is ready."
+            for tab in list(self.tabs.values()):
+                tab.simulate.status.content = text
+
+    def _show_preparing(self, text: str) -> None:
+        """The warm-up's progress, in every tab's Simulate status (from the warm-up thread)."""
+        if self.sim_ready.is_set():
+            return
+        if self.runner.playing.is_set():
+            text += " The run starts as soon as it is ready."
+        for tab in list(self.tabs.values()):
+            tab.simulate.status.content = text
+
+    def _simulator_ready(self) -> None:
+        """The kernels are compiled: give the run the latest design and settings, then let it run."""
+        with self._lock:
+            s = self.sim_settings
+            self.live.set_current(np.array(s["current"], dtype=float))
+            self.live.set_ideal_thrust(bool(s["ideal"]))
+            self.live.set_design(self.session.analysis)
+            self._drive()
+            self.sim_ready.set()
+            playing = self.runner.playing.is_set()
+        if not playing:
+            for tab in list(self.tabs.values()):
+                tab.simulate.status.content = "the simulator is ready: press Play"
 
     def sim_pause(self) -> None:
         self.runner.pause()
@@ -440,7 +525,10 @@ class Studio:
 
     def sim_reset(self) -> None:
         """Back to the design pose with the plots and trail cleared, also when paused."""
-        self.runner.reset()  # hands the design-pose frame to _on_frame, playing or not
+        with self._lock:
+            ready = self.sim_ready.is_set()
+        if ready:
+            self.runner.reset()  # hands the design-pose frame to _on_frame, playing or not
         self._history.clear()
         self._thrust_history.clear()
         self._notified.clear()
@@ -458,7 +546,12 @@ class Studio:
         """One-click manoeuvre: track a target one standard step away in ``dof`` from the present pose."""
         k = DOF_NAMES.index(dof)
         pos = self.live.x[0:3].copy()
-        rpy = np.degrees(np.array(self.live.frame().attitude_rpy_rad))
+        # Before the simulator is ready the vehicle has not moved from the design pose (level).
+        rpy = (
+            np.degrees(np.array(self.live.frame().attitude_rpy_rad))
+            if self.sim_ready.is_set()
+            else np.zeros(3)
+        )
         if k < 3:
             pos[k] += STEP_SIZES[k]
         else:
@@ -503,7 +596,6 @@ class Studio:
             self._flags[key] = on
 
     def _on_frame(self, frame: LiveFrame) -> None:
-        self._compiled = True
         self._warn_on_changes(frame)
         self._history.append((frame.t_s, *frame.velocity_body[0:3], *np.degrees(frame.attitude_rpy_rad)))
         self._thrust_history.append(np.asarray(frame.thrust_n, dtype=float))
@@ -567,7 +659,8 @@ class Studio:
             self._notify(f.code, f.code.replace("-", " ").capitalize(), f.text, SEVERITY_COLOUR[f.severity])
 
     def close(self) -> None:
-        """Stop the simulation, the drag worker, the scene thread and every tab's optimiser."""
+        """Stop the simulation, its warm-up, the drag worker, the scene thread and every tab's optimiser."""
+        self.simulator.close()
         for tab in list(self.tabs.values()):
             tab.close()
         self.drags.close()
