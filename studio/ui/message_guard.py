@@ -13,7 +13,13 @@ right type, finite poses, and uploads of the size it announced, so that is all t
 - scene interaction messages (gizmo updates, node drags, clicks, the camera): finite numbers of the
   right length;
 - uploads: a name up to ``MAX_UPLOAD_NAME_CHARS`` without NUL, a declared size up to the upload button's
-  limit (``max_upload_bytes``), and parts that never exceed it.
+  limit (``max_upload_bytes``), and parts that never exceed it. viser holds the parts of an unfinished
+  upload in memory, so the bytes announced by unfinished uploads are also capped per tab
+  (``MAX_PENDING_UPLOAD_BYTES_PER_TAB``) and over all tabs (``MAX_PENDING_UPLOAD_BYTES``); an upload that
+  sends nothing for ``UPLOAD_IDLE_S`` is dropped and its parts freed, as are a departed tab's.
+
+Every message is checked, a tab's first included: the guard wraps each connection as the websocket
+opens, before viser reads the camera message that makes it a tab.
 
 A refused message is dropped before any handler runs (the tab is told why, once per kind), so the
 design, the other tabs and the studio's threads are untouched.
@@ -22,19 +28,31 @@ design, the other tabs and the studio's threads are untouched.
 from __future__ import annotations
 
 import contextlib
+import ctypes
+import ctypes.util
 import functools
 import logging
 import math
+import time
 import types
 import typing
 from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 import viser
 from viser import _messages as messages
 
-__all__ = ["DEFAULT_MAX_UPLOAD_BYTES", "MAX_TEXT_CHARS", "MAX_UPLOAD_NAME_CHARS", "MessageGuard"]
+__all__ = [
+    "DEFAULT_MAX_UPLOAD_BYTES",
+    "MAX_PENDING_UPLOAD_BYTES",
+    "MAX_PENDING_UPLOAD_BYTES_PER_TAB",
+    "MAX_TEXT_CHARS",
+    "MAX_UPLOAD_NAME_CHARS",
+    "UPLOAD_IDLE_S",
+    "MessageGuard",
+]
 
 log = logging.getLogger(__name__)
 
@@ -44,6 +62,14 @@ MAX_TEXT_CHARS = 200
 MAX_UPLOAD_NAME_CHARS = 120
 #: Upload size allowed when the button sets no limit of its own (bytes).
 DEFAULT_MAX_UPLOAD_BYTES = 1 << 20
+#: Bytes that one tab's unfinished uploads may announce together: one hull mesh (64 MiB) and a design.
+MAX_PENDING_UPLOAD_BYTES_PER_TAB = 80 * 2**20
+#: Bytes that all tabs' unfinished uploads may announce together.
+MAX_PENDING_UPLOAD_BYTES = 192 * 2**20
+#: An unfinished upload that sends nothing for this long is dropped (s).
+UPLOAD_IDLE_S = 30.0
+#: How often stalled uploads are looked for (s).
+_SWEEP_EVERY_S = 2.0
 
 _REJECTED = "_studio_rejected"
 
@@ -71,13 +97,31 @@ class MessageGuard:
         self.refused: deque[str] = deque(maxlen=100)
         self._told: set[tuple[int, str]] = set()
         self._upload_limits: dict[str, int] = {}
-        self._transfers: dict[str, list[int]] = {}  # transfer uuid -> [declared, received] bytes
+        #: Unfinished uploads this guard admitted, by transfer uuid.
+        self._transfers: dict[str, _Transfer] = {}
+        self.upload_idle_s = UPLOAD_IDLE_S
         infra = server._websock_server  # viser gives no public hook for incoming messages
         self._wrap(infra)
+        # Each connection as it opens, before its first message is read (viser reads the tab's first
+        # camera message before its own connect callbacks run).
+        infra.on_client_connect(self._wrap)
 
         @server.on_client_connect
         def _(client: viser.ClientHandle) -> None:
-            self._wrap(client._websock_connection)  # the tab's own GUI and scene handlers
+            self._wrap(client._websock_connection)  # a connection opened before the guard was installed
+
+        @server.on_client_disconnect
+        def _(client: viser.ClientHandle) -> None:
+            for uuid in [u for u, t in self._transfers.items() if t.client_id == client.client_id]:
+                self._transfers.pop(uuid, None)  # viser drops the departed tab's parts itself
+            _release_memory()
+
+        server._event_loop.call_soon_threadsafe(self._sweep_later)
+
+    @property
+    def pending_upload_bytes(self) -> int:
+        """The bytes announced by the unfinished uploads of every tab."""
+        return sum(t.declared for t in list(self._transfers.values()))
 
     def limit_upload(self, button: viser.GuiUploadButtonHandle, max_bytes: int) -> None:
         """Refuse uploads through ``button`` larger than ``max_bytes``."""
@@ -121,24 +165,54 @@ class MessageGuard:
         if isinstance(message, messages.GuiUpdateMessage):
             return self._gui_update_refusal(client_id, message)
         if isinstance(message, messages.FileTransferStartUpload | messages.FileTransferPart):
-            return self._upload_refusal(message)
+            return self._upload_refusal(client_id, message)
         return _shape_refusal(message)
 
-    def _upload_refusal(self, message: messages.Message) -> str | None:
+    def _upload_refusal(self, client_id: int, message: messages.Message) -> str | None:
         if isinstance(message, messages.FileTransferStartUpload):
-            return self._upload_start_refusal(message)
+            return self._upload_start_refusal(client_id, message)
         if isinstance(message, messages.FileTransferPart):
-            sizes = self._transfers.get(message.transfer_uuid)
-            if sizes is None:
+            transfer = self._transfers.get(message.transfer_uuid)
+            if transfer is None:
                 return None  # not an upload this guard admitted: viser ignores unknown transfers
-            sizes[1] += len(message.content)
-            if sizes[1] > sizes[0]:
-                self._transfers.pop(message.transfer_uuid, None)
+            transfer.received += len(message.content)
+            transfer.last_s = time.monotonic()
+            if transfer.received > transfer.declared:
+                self._drop(message.transfer_uuid)
                 return "the upload sent more bytes than it announced"
-            if sizes[1] == sizes[0]:
+            if transfer.received == transfer.declared:
                 self._transfers.pop(message.transfer_uuid, None)  # complete: forget it
             return None
         return None
+
+    # -------------------------------------------------------------------- unfinished uploads
+
+    def _drop(self, transfer_uuid: str) -> _Transfer | None:
+        """Forget an unfinished upload and free the parts viser holds of it (on viser's event loop)."""
+        transfer = self._transfers.pop(transfer_uuid, None)
+        states = [self.server.gui._current_file_upload_states]
+        states += [c.gui._current_file_upload_states for c in self.server.get_clients().values()]
+        for held in states:
+            held.pop(transfer_uuid, None)
+        _release_memory()
+        return transfer
+
+    def _sweep_later(self) -> None:
+        with contextlib.suppress(RuntimeError):  # the loop is closing
+            self.server._event_loop.call_later(_SWEEP_EVERY_S, self._sweep)
+
+    def _sweep(self) -> None:
+        """Drop the uploads that sent nothing for ``upload_idle_s`` and tell their tabs."""
+        now = time.monotonic()
+        for uuid, transfer in list(self._transfers.items()):
+            if now - transfer.last_s > self.upload_idle_s:
+                self._drop(uuid)
+                self._report(
+                    transfer.client_id,
+                    "FileTransferPart",
+                    f"the upload of {transfer.name} stalled for {self.upload_idle_s:.0f} s and was dropped",
+                )
+        self._sweep_later()
 
     def _gui_update_refusal(self, client_id: int, message: messages.GuiUpdateMessage) -> str | None:
         updates = message.updates
@@ -163,7 +237,7 @@ class MessageGuard:
                 handle = client.gui._gui_input_handle_from_uuid.get(uuid)
         return handle
 
-    def _upload_start_refusal(self, message: messages.FileTransferStartUpload) -> str | None:
+    def _upload_start_refusal(self, client_id: int, message: messages.FileTransferStartUpload) -> str | None:
         name = message.filename
         if not isinstance(name, str) or not name or "\x00" in name or len(name) > MAX_UPLOAD_NAME_CHARS:
             return f"an uploaded file needs a name of 1 to {MAX_UPLOAD_NAME_CHARS} characters without NUL"
@@ -175,7 +249,53 @@ class MessageGuard:
                 f"{name} is {message.size_bytes / 2**20:.1f} MiB, more than the {limit / 2**20:.0f} MiB "
                 "this upload takes; nothing was changed"
             )
-        self._transfers[message.transfer_uuid] = [message.size_bytes, 0]
+        pending = list(self._transfers.values())
+        tab_bytes = sum(t.declared for t in pending if t.client_id == client_id)
+        if tab_bytes + message.size_bytes > MAX_PENDING_UPLOAD_BYTES_PER_TAB:
+            return (
+                f"this tab's unfinished uploads already hold {tab_bytes / 2**20:.1f} MiB; {name} "
+                f"({message.size_bytes / 2**20:.1f} MiB) would pass the "
+                f"{MAX_PENDING_UPLOAD_BYTES_PER_TAB / 2**20:.0f} MiB a tab may upload at once; wait for "
+                "them to finish"
+            )
+        all_bytes = sum(t.declared for t in pending)
+        if all_bytes + message.size_bytes > MAX_PENDING_UPLOAD_BYTES:
+            return (
+                f"the studio is receiving {all_bytes / 2**20:.1f} MiB of uploads already; {name} "
+                f"({message.size_bytes / 2**20:.1f} MiB) would pass the {MAX_PENDING_UPLOAD_BYTES / 2**20:.0f} "
+                "MiB it takes at once; try again in a moment"
+            )
+        self._transfers[message.transfer_uuid] = _Transfer(
+            client_id, name, message.size_bytes, 0, time.monotonic()
+        )
+        return None
+
+
+@dataclass
+class _Transfer:
+    """An unfinished upload: whose, what, how many bytes announced and received, when last heard of."""
+
+    client_id: int
+    name: str
+    declared: int
+    received: int
+    last_s: float
+
+
+def _release_memory() -> None:
+    """Give freed upload buffers back to the system (glibc keeps large freed blocks for reuse otherwise)."""
+    libc = _libc()
+    if libc is not None:
+        libc.malloc_trim(0)
+
+
+@functools.cache
+def _libc() -> Any:
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6")
+        libc.malloc_trim.argtypes = [ctypes.c_size_t]
+        return libc
+    except (OSError, AttributeError):
         return None
 
 
