@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import signal
 import threading
 from pathlib import Path
 
@@ -62,6 +64,7 @@ def serve(
         flush=True,
     )
     stop = stop or threading.Event()
+    restore = _stop_on_signals(stop)
     try:
         while not stop.wait(0.5):
             pass
@@ -71,7 +74,34 @@ def serve(
         studio.close()
         server.stop()
         session.close()
+        restore()
     return server
+
+
+#: After SIGTERM or Ctrl-C the studio has this long to close its threads before the process exits (s).
+SHUTDOWN_S = 0.8
+
+
+def _stop_on_signals(stop: threading.Event):
+    """Make SIGTERM and Ctrl-C set ``stop`` and end the process within ``SHUTDOWN_S`` whatever it is doing
+    (the design is saved after every change, so nothing is lost); return what restores the old handlers.
+    Only the main thread can install handlers: a ``serve`` run on another thread is stopped by ``stop``."""
+    if threading.current_thread() is not threading.main_thread():
+        return lambda: None
+
+    def handler(signum, _frame) -> None:
+        stop.set()
+        deadline = threading.Timer(SHUTDOWN_S, os._exit, args=(128 + signum,))
+        deadline.daemon = True
+        deadline.start()
+
+    previous = {sig: signal.signal(sig, handler) for sig in (signal.SIGTERM, signal.SIGINT)}
+
+    def restore() -> None:
+        for sig, old in previous.items():
+            signal.signal(sig, old)
+
+    return restore
 
 
 def default_working_file() -> Path:
