@@ -19,8 +19,15 @@ _URL = re.compile(r"at http://([^:\s]+):(\d+)")
 class ServedStudio:
     """``python -m studio serve --design DESIGN --port 0`` with its own home folder; ``.port`` once up."""
 
-    def __init__(self, design: Path, home: Path, *extra: str, timeout_s: float = 120.0) -> None:
-        env = dict(os.environ, AUV_STUDIO_HOME=str(home), PYTHONUNBUFFERED="1")
+    def __init__(
+        self,
+        design: Path,
+        home: Path,
+        *extra: str,
+        timeout_s: float = 120.0,
+        env: dict[str, str] | None = None,
+    ) -> None:
+        env = dict(os.environ, AUV_STUDIO_HOME=str(home), PYTHONUNBUFFERED="1", **(env or {}))
         self.design = design
         self.process = subprocess.Popen(
             [sys.executable, "-m", "studio", "serve", "--design", str(design), "--port", "0", *extra],

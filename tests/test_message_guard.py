@@ -144,3 +144,109 @@ def test_honest_values_still_get_through(studio, tab) -> None:
     options = tab.thrusters.pick.options
     tab.ws.send(_update(tab.thrusters.pick, value=options[2]))
     assert wait_for(lambda: tab.selected == options[2])
+
+
+def test_a_tabs_first_message_is_checked_too(studio) -> None:
+    """viser reads a tab's first camera message before its connect callbacks run: a non-finite camera as
+    the very first message is refused, and no view is built for that tab."""
+    from .viser_client import ViserClient
+
+    port = studio.server.get_port()
+    bad = ViserClient(f"ws://127.0.0.1:{port}", camera=False)
+    bad.send_raw(
+        {
+            "type": "ViewerCameraMessage",
+            "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": [float("nan"), 1.0, -1.0],
+            "fov": 1.0,
+            "near": 0.01,
+            "far": 100.0,
+            "image_height": 600,
+            "image_width": 960,
+            "look_at": [0.0, 0.0, 0.0],
+            "up_direction": [0.0, 0.0, -1.0],
+        }
+    )
+    assert _refused(studio, 1)
+    assert "ViewerCameraMessage" in studio.server.message_guard.refused[-1]
+    good = ViserClient(f"ws://127.0.0.1:{port}")  # an honest tab after it is served as usual
+    assert wait_for(lambda: len(studio.tabs) == 1, timeout_s=60.0)
+    # Refused before viser's own handler read it: the bad connection never became a tab.
+    assert len(studio.server.get_clients()) == 1
+    assert all(np.all(np.isfinite(t.client.camera.position)) for t in studio.tabs.values())
+    bad.close()
+    good.close()
+
+
+def _start_upload(ws, button, transfer: str, size_bytes: int, *, part: bytes = b"") -> None:
+    ws.send(
+        messages.FileTransferStartUpload(
+            source_component_uuid=button._impl.uuid,
+            transfer_uuid=transfer,
+            filename=f"{transfer}.stl",
+            mime_type="model/stl",
+            part_count=4,
+            size_bytes=size_bytes,
+        )
+    )
+    if part:
+        ws.send(
+            messages.FileTransferPart(
+                source_component_uuid=button._impl.uuid, transfer_uuid=transfer, part_index=0, content=part
+            )
+        )
+
+
+def _held_by_viser(studio) -> int:
+    """How many unfinished uploads viser holds parts of, over the shared GUI and every tab's own."""
+    states = [studio.server.gui._current_file_upload_states]
+    states += [c.gui._current_file_upload_states for c in studio.server.get_clients().values()]
+    return sum(len(s) for s in states)
+
+
+def test_unfinished_uploads_are_capped_per_tab_and_overall_and_freed(studio) -> None:
+    from studio.ui.message_guard import (
+        MAX_PENDING_UPLOAD_BYTES,
+        MAX_PENDING_UPLOAD_BYTES_PER_TAB,
+    )
+
+    from .viser_client import ViserClient
+
+    port = studio.server.get_port()
+    guard = studio.server.message_guard
+    clients = [ViserClient(f"ws://127.0.0.1:{port}") for _ in range(4)]
+    assert wait_for(lambda: len(studio.tabs) == 4, timeout_s=120.0)
+    views = {v.client.client_id: v for v in studio.tabs.values()}
+    tabs = [views[cid] for cid in sorted(views)]
+    mib = 2**20
+    size = 60 * mib  # under a mesh upload's own 64 MiB limit
+    assert size <= MAX_PENDING_UPLOAD_BYTES_PER_TAB < 2 * size
+    assert 3 * size <= MAX_PENDING_UPLOAD_BYTES < 4 * size
+    # The views were built for these clients in connection order.
+    for ws, view in zip(clients, tabs):
+        view.ws = ws
+    part = b"s" * mib
+    _start_upload(tabs[0].ws, tabs[0].files.upload_mesh, "a1", size, part=part)
+    _start_upload(tabs[0].ws, tabs[0].files.upload_mesh, "a2", size, part=part)  # the same tab again
+    assert _refused(studio, 1)
+    assert "a tab may upload at once" in guard.refused[-1]
+    for k, view in enumerate(tabs[1:3], start=1):
+        _start_upload(view.ws, view.files.upload_mesh, f"b{k}", size, part=part)
+    assert wait_for(lambda: guard.pending_upload_bytes == 3 * size)
+    _start_upload(tabs[3].ws, tabs[3].files.upload_mesh, "c", size, part=part)  # a fourth: over the total
+    assert _refused(studio, 2)
+    assert "it takes at once" in guard.refused[-1]
+    assert wait_for(lambda: _held_by_viser(studio) == 3)
+    # A tab that leaves mid-upload frees its part; a stalled upload is dropped after the idle time.
+    tabs[1].ws.close()
+    assert wait_for(lambda: guard.pending_upload_bytes == 2 * size and _held_by_viser(studio) == 2)
+    guard.upload_idle_s = 0.5
+    assert wait_for(lambda: guard.pending_upload_bytes == 0 and _held_by_viser(studio) == 0, timeout_s=30)
+    assert any("stalled" in text for text in guard.refused)
+    # Room again: the same tab may upload once more.
+    count = len(guard.refused)
+    _start_upload(tabs[0].ws, tabs[0].files.upload_mesh, "a3", size, part=part)
+    assert wait_for(lambda: guard.pending_upload_bytes == size)
+    assert len(guard.refused) == count
+    for ws in clients:
+        ws.close()

@@ -40,7 +40,13 @@ class ViserClient:
     """One websocket connection to a viser server at ``url`` (ws://host:port)."""
 
     def __init__(
-        self, url: str, *, origin: str | None = None, open_timeout_s: float = 10.0, decode: bool = False
+        self,
+        url: str,
+        *,
+        origin: str | None = None,
+        open_timeout_s: float = 10.0,
+        decode: bool = False,
+        camera: bool = True,
     ) -> None:
         self.connection: ClientConnection = connect(
             url,
@@ -60,7 +66,10 @@ class ViserClient:
         self._closed = threading.Event()
         self._drain = threading.Thread(target=self._run, daemon=True)
         self._drain.start()
-        # viser counts a tab as connected (and dispatches its events) once it has reported its camera.
+        # viser counts a tab as connected (and dispatches its events) once it has reported its camera;
+        # ``camera=False`` leaves the first message to the test.
+        if not camera:
+            return
         self.send(
             messages.ViewerCameraMessage(
                 wxyz=(1.0, 0.0, 0.0, 0.0),
