@@ -326,3 +326,32 @@ def test_concurrent_edits_are_serialised(paper: Design, tmp_path: Path) -> None:
     while s.undo():
         pass
     assert s.design == paper
+
+
+def test_a_slow_listener_does_not_hold_up_other_edits(paper: Design, tmp_path: Path) -> None:
+    """Listeners run after the session lock is released: while one tab's refresh is stuck, another tab's edit
+    is made, and every change still reaches every listener once, in order."""
+    s = DesignSession(paper, working_file=tmp_path / "design.yaml")
+    inside, release = threading.Event(), threading.Event()
+    seen: list[str] = []
+
+    def slow(_s: DesignSession, label: str) -> None:
+        seen.append(label)
+        if label == "first":
+            inside.set()
+            release.wait(60.0)
+
+    s.subscribe(slow)
+    first = threading.Thread(target=lambda: s.edit(lambda d: moved(d, 0, 0.001), label="first"))
+    first.start()
+    assert inside.wait(60.0)
+    second = threading.Thread(target=lambda: s.edit(lambda d: moved(d, 1, 0.001), label="second"))
+    second.start()
+    second.join(60.0)
+    made = not second.is_alive() and s.revision == 2  # made while the first listener still runs
+    release.set()
+    first.join(60.0)
+    second.join(60.0)
+    assert made
+    assert seen == ["first", "second"]  # the stuck thread delivered the second change after its own
+    assert load_design(s.working_file) == s.design
