@@ -21,6 +21,7 @@ import math
 import re
 import threading
 from collections import deque
+from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,9 @@ PLOT_EVERY_FRAMES = 10
 FOLLOW_EVERY_FRAMES = 3
 #: The standard step per DoF for one-click manoeuvres: 1 m, 20°, 20°, 45° (as studio.sim.manoeuvres).
 STEP_SIZES = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radians(45.0))
+
+#: How many browser tabs' views are built at once.
+TAB_BUILDERS = 2
 
 #: viser's default vertical field of view (the initial camera is framed for it).
 INITIAL_FOV_RAD = math.radians(75.0)
@@ -133,6 +137,7 @@ class Studio:
         )
         #: Browser tabs that left (newest last, bounded): a view finished after its tab left is dropped.
         self._departed: deque[int] = deque(maxlen=4096)
+        self._builder = ThreadPoolExecutor(max_workers=TAB_BUILDERS, thread_name_prefix="studio-tab")
         self._history: deque = deque(maxlen=PLOT_SAMPLES)
         self._thrust_history: deque = deque(maxlen=PLOT_SAMPLES)
         self._frames = 0
@@ -160,25 +165,36 @@ class Studio:
     # ------------------------------------------------------------------ tabs
 
     def _connect(self, client: viser.ClientHandle) -> None:
-        # Built outside the studio's lock, so a burst of new tabs is built side by side on viser's
-        # threads instead of one after another (each view only reads the design and writes its own GUI).
+        # Views are built by the studio's own few builders, not on viser's thread pool: a burst of tabs
+        # then neither fills the pool that runs every tab's clicks nor shares the CPU among dozens of
+        # half-built views; a tab that left before its turn costs nothing, and at most ``TAB_BUILDERS``
+        # views of departed tabs are ever finished in vain.
+        future = self._builder.submit(self._build, client)
+        future.add_done_callback(_log_failure)
+
+    def _left(self, client: viser.ClientHandle) -> bool:
+        """Whether the browser tab ``client`` has gone (its socket may close before viser says so)."""
+        if client.client_id in self._departed or client.client_id not in self.server.get_clients():
+            return True
+        state = getattr(client._websock_connection, "_state", None)
+        return bool(getattr(getattr(state, "message_buffer", None), "done", False))
+
+    def _build(self, client: viser.ClientHandle) -> None:
         with self._lock:
-            if client.client_id in self.tabs:
-                return
+            if client.client_id in self.tabs or self._left(client):
+                return  # built already, or gone before its turn came: a burst costs nothing for those
         try:
-            tab = TabView(self, client)
+            tab = TabView(self, client)  # outside the studio's lock: it reads the design, writes its own GUI
         except Exception:
-            if client.client_id not in self.server.get_clients():
+            if self._left(client):
                 # The tab closed while its view was being built: nothing to show it any more.
                 log.info("browser tab %s left while its view was built", client.client_id)
                 return
             raise
         with self._lock:
-            gone = client.client_id in self._departed or client.client_id not in self.server.get_clients()
-            if not gone and client.client_id not in self.tabs:
+            gone = self._left(client) or client.client_id in self.tabs
+            if not gone:
                 self.tabs[client.client_id] = tab
-            else:
-                gone = True
         if gone:
             # The tab left (or another build won) while this view was built: release it now, or it would
             # be refreshed on every edit for as long as the studio runs.
@@ -661,6 +677,7 @@ class Studio:
     def close(self) -> None:
         """Stop the simulation, its warm-up, the drag worker, the scene thread and every tab's optimiser."""
         self.simulator.close()
+        self._builder.shutdown(wait=False, cancel_futures=True)
         for tab in list(self.tabs.values()):
             tab.close()
         self.drags.close()
@@ -669,3 +686,9 @@ class Studio:
         self._scene_wanted.set()
         self._scene_thread.join(timeout=5.0)
         self.runner.stop()
+
+
+def _log_failure(future: Future) -> None:
+    """Log a view build that failed (a thread pool would otherwise keep the exception to itself)."""
+    if not future.cancelled() and future.exception() is not None:
+        log.error("building a browser tab's view failed", exc_info=future.exception())
