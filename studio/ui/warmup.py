@@ -181,6 +181,14 @@ def main() -> None:
     from studio.io.presets import load_preset
     from studio.vehicle.analysis import analyze
 
+    parent = os.getppid()
+
+    def orphaned() -> None:  # the studio stopped (even by kill -9): do not compile on for nobody
+        while os.getppid() == parent:
+            time.sleep(0.5)
+        os._exit(1)
+
+    threading.Thread(target=orphaned, daemon=True).start()
     exercise(analyze(load_preset()), lambda k: print(f"part {k} of {len(PARTS)}", flush=True))
 
 
