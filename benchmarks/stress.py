@@ -1,6 +1,7 @@
 """Stress the studio: N websocket tabs dragging thrusters and pressing Undo/Redo for a fixed time.
 
-Usage: python benchmarks/stress.py [--clients 10] [--seconds 30] [--pace-hz 20]
+Usage: python benchmarks/stress.py [--clients 10] [--seconds 30] [--pace-hz 20] [--cold] [--play]
+       python benchmarks/stress.py --cold --play --seconds 600   (the 10-minute soak on a cold cache)
 
 Starts ``auv-studio serve`` in its own process on a copy of the default vehicle (its own home folder),
 connects N raw websocket tabs that speak viser's protocol, and has each drag a random thruster along a
@@ -10,7 +11,11 @@ or Redo. Then it waits for quiet and prints:
 - crashes: whether the server process is still alive and a fresh tab still gets the scene (must be 0);
 - consistency: whether every tab's gizmo (on its own selected thruster) sits where the saved design has it;
 - edit latency: release sent → the tab receives the committed gizmo position (p50, p99, max);
-- server memory (RSS) before and after.
+- stalls: releases answered later than ``STALL_S`` (2 s) or not at all (within 5 s);
+- server memory (RSS) before and after, and sampled every ``RSS_EVERY_S`` during the run.
+
+``--cold`` gives the server a fresh, empty numba cache (``NUMBA_CACHE_DIR``), as on a fresh install: the
+simulator then compiles while the tabs work; ``--play`` presses Play as the tabs start.
 """
 
 from __future__ import annotations
@@ -36,19 +41,17 @@ from studio.io.presets import preset_path
 from tests.served import ServedStudio
 from tests.viser_client import ViserClient, wait_for
 
+#: An edit answered later than this is a stall (s).
+STALL_S = 2.0
+#: How often the server's memory is sampled during the run (s).
+RSS_EVERY_S = 10.0
+
 
 def rss_mb(pid: int) -> float:
     for line in Path(f"/proc/{pid}/status").read_text().splitlines():
         if line.startswith("VmRSS:"):
             return int(line.split()[1]) / 1024
     return float("nan")
-
-
-def button_uuid(tab: ViserClient, label: str) -> str | None:
-    for m in tab.find("GuiButtonMessage"):
-        if (m.get("props") or {}).get("label") == label:
-            return m["uuid"]
-    return None
 
 
 def tab_loop(
@@ -59,13 +62,14 @@ def tab_loop(
     pace_s: float,
     latencies: list[float],
     seed: int,
+    unanswered: list[float],
 ) -> None:
     rng = random.Random(seed)
-    undo, redo = button_uuid(tab, "Undo"), button_uuid(tab, "Redo")
+    edit = tab.gui_uuid("GuiButtonGroupMessage", "edit")  # Undo / Redo / Fit view / Deselect
     while not stop.is_set():
-        if undo and rng.random() < 0.15:
-            uuid = undo if rng.random() < 0.6 else redo
-            tab.send(messages.GuiUpdateMessage(uuid=uuid, updates={"value": True}))
+        if edit is not None and rng.random() < 0.15:
+            press = "Undo" if rng.random() < 0.6 else "Redo"
+            tab.send(messages.GuiUpdateMessage(uuid=edit, updates={"value": press}))
             time.sleep(pace_s or 0.01)
             continue
         name = rng.choice(names)
@@ -99,41 +103,56 @@ def tab_loop(
         tab.send(messages.TransformControlsDragEndMessage(name=gizmo, owner=owner))
         if seen.wait(5.0):
             latencies.append(time.perf_counter() - t0)
+        else:
+            unanswered.append(time.perf_counter() - t0)
         tab.on_message = None
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--clients", type=int, default=10)
     parser.add_argument("--seconds", type=float, default=30.0)
     parser.add_argument(
         "--pace-hz", type=float, default=20.0, help="gizmo updates per second (0 = back to back)"
     )
+    parser.add_argument("--cold", action="store_true", help="start the server on a fresh, empty numba cache")
+    parser.add_argument("--play", action="store_true", help="press Play as the tabs start")
     args = parser.parse_args()
 
     root = Path(tempfile.mkdtemp(prefix="auv-stress-"))
     design_file = root / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design_file)
-    served = ServedStudio(design_file, root / "home")
+    env = {"NUMBA_CACHE_DIR": str(root / "numba-cache")} if args.cold else None
+    served = ServedStudio(design_file, root / "home", timeout_s=600.0, env=env)
     try:
         base = load_design(design_file)
         names = list(base.thruster_names)
         start = {t.name: t.position_m for t in base.thrusters}
         tabs = [ViserClient(served.ws_url, decode=True) for _ in range(args.clients)]
         for tab in tabs:
-            wait_for(lambda tab=tab: button_uuid(tab, "Undo") is not None, timeout_s=60)
+            wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
         rss0 = rss_mb(served.process.pid)
         stop = threading.Event()
         latencies: list[float] = []
+        unanswered: list[float] = []
         pace = 1.0 / args.pace_hz if args.pace_hz > 0 else 0.0
         workers = [
-            threading.Thread(target=tab_loop, args=(tab, names, start, stop, pace, latencies, i), daemon=True)
+            threading.Thread(
+                target=tab_loop, args=(tab, names, start, stop, pace, latencies, i, unanswered), daemon=True
+            )
             for i, tab in enumerate(tabs)
         ]
+        if args.play:
+            run = tabs[0].gui_uuid("GuiButtonGroupMessage", "run")
+            if run is not None:
+                tabs[0].send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
         t0 = time.perf_counter()
         for w in workers:
             w.start()
-        time.sleep(args.seconds)
+        samples: list[tuple[float, float]] = []
+        while (elapsed_s := time.perf_counter() - t0) < args.seconds:
+            samples.append((elapsed_s, rss_mb(served.process.pid)))
+            time.sleep(min(RSS_EVERY_S, max(0.0, args.seconds - elapsed_s)))
         stop.set()
         for w in workers:
             w.join(timeout=30)
@@ -171,6 +190,23 @@ def main() -> None:
         print(
             f"consistency: {'every tab ends on the saved design' if ok else 'TABS DISAGREE WITH THE SAVED DESIGN'}"
         )
+        stalls = sum(x > 1e3 * STALL_S for x in lat) + len(unanswered)
+        print(
+            f"stalls over {STALL_S:g} s: {stalls}  ({len(unanswered)} releases unanswered within 5 s)"
+            + (" on a cold numba cache" if args.cold else "")
+        )
+        if samples:
+            rss = [mb for _, mb in samples]
+            print(
+                f"server memory during the run: min {min(rss):.0f} MB, max {max(rss):.0f} MB, "
+                f"first {rss[0]:.0f} MB, last {rss[-1]:.0f} MB ({len(rss)} samples every {RSS_EVERY_S:g} s)"
+            )
+            print(
+                "  "
+                + ", ".join(
+                    f"{t / 60:.1f} min {mb:.0f} MB" for t, mb in samples[:: max(1, len(samples) // 12)]
+                )
+            )
         if lat:
             p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
             print(

@@ -10,6 +10,7 @@ from __future__ import annotations
 import struct
 import threading
 import time
+from collections.abc import Callable
 
 import msgspec.msgpack
 import viser
@@ -60,7 +61,7 @@ class ViserClient:
         #: With ``decode``: the latest message of each (type, name or uuid) the server sent, and a hook
         #: called with every decoded message (type dict) as it arrives.
         self.latest: dict[tuple[str, str], dict] = {}
-        self.on_message = None
+        self.on_message: Callable[[dict], None] | None = None
         self._decode = decode
         self._lock = threading.Lock()
         self._closed = threading.Event()

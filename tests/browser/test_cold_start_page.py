@@ -1,0 +1,41 @@
+"""First Play on a fresh install (issue 22 item 9): on a cold numba cache the page says the simulator is being
+prepared, with its progress, before anyone presses Play; a Play pressed meanwhile says it starts once ready,
+and the run then moves. ``auv-studio serve`` in its own process with a fresh NUMBA_CACHE_DIR, in chromium."""
+
+from __future__ import annotations
+
+import shutil
+
+from studio.io.presets import preset_path
+from tests.served import ServedStudio
+
+from .page_js import SHOWS, close_toast
+
+#: Resolves once the Simulate status reports simulated time past `t` seconds.
+RUN_PAST = r"""(t) => {
+  const m = document.body.innerText.match(/\bt (\d+(?:\.\d+)?) s · position/);
+  return !!m && parseFloat(m[1]) > t;
+}"""
+
+
+def test_the_page_says_the_simulator_is_being_prepared_and_play_works_once_ready(page, tmp_path) -> None:
+    design = tmp_path / "design.yaml"
+    shutil.copy(preset_path("paper-oval-hover"), design)
+    served = ServedStudio(
+        design, tmp_path / "home", timeout_s=600.0, env={"NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
+    )
+    try:
+        page.goto(served.url)
+        page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=120_000)
+        close_toast(page)
+        page.get_by_role("tab", name="Simulate").click()
+        page.wait_for_function(SHOWS, arg="preparing the simulator (first run only", timeout=120_000)
+        page.wait_for_function(SHOWS, arg="parts ready", timeout=30_000)  # with its progress
+        page.get_by_role("button", name="Play", exact=True).click()
+        page.wait_for_function(SHOWS, arg="The run starts as soon as it is ready", timeout=60_000)
+        # Once compiled the run moves by itself: the Play pressed while it was being prepared was kept.
+        page.wait_for_function(RUN_PAST, arg=0.5, timeout=900_000)
+        assert "preparing the simulator" not in page.inner_text("body")
+        assert served.alive()
+    finally:
+        served.stop()
