@@ -10,6 +10,7 @@ from __future__ import annotations
 import struct
 import threading
 import time
+from collections.abc import Callable
 
 import msgspec.msgpack
 import viser
@@ -40,7 +41,13 @@ class ViserClient:
     """One websocket connection to a viser server at ``url`` (ws://host:port)."""
 
     def __init__(
-        self, url: str, *, origin: str | None = None, open_timeout_s: float = 10.0, decode: bool = False
+        self,
+        url: str,
+        *,
+        origin: str | None = None,
+        open_timeout_s: float = 10.0,
+        decode: bool = False,
+        camera: bool = True,
     ) -> None:
         self.connection: ClientConnection = connect(
             url,
@@ -54,13 +61,16 @@ class ViserClient:
         #: With ``decode``: the latest message of each (type, name or uuid) the server sent, and a hook
         #: called with every decoded message (type dict) as it arrives.
         self.latest: dict[tuple[str, str], dict] = {}
-        self.on_message = None
+        self.on_message: Callable[[dict], None] | None = None
         self._decode = decode
         self._lock = threading.Lock()
         self._closed = threading.Event()
         self._drain = threading.Thread(target=self._run, daemon=True)
         self._drain.start()
-        # viser counts a tab as connected (and dispatches its events) once it has reported its camera.
+        # viser counts a tab as connected (and dispatches its events) once it has reported its camera;
+        # ``camera=False`` leaves the first message to the test.
+        if not camera:
+            return
         self.send(
             messages.ViewerCameraMessage(
                 wxyz=(1.0, 0.0, 0.0, 0.0),
