@@ -166,3 +166,17 @@ def test_ideal_thrust_can_be_switched_under_the_running_vehicle(paper) -> None:
     assert (
         frame.thrust_fraction is not None and frame.thrust_fraction.max() > 1.0
     )  # beyond the data sheet, as ideal thrust may be
+
+
+def test_a_plane_no_thruster_turns_is_said_in_the_live_run_as_simulate_says_it() -> None:
+    # The torpedo's thrusters make no roll moment: held, its roll runs open loop, in simulate() and here.
+    a = analyze(load_preset("torpedo-auv"))
+    live = LiveSimulation(a)
+    live.drive_wrench(np.array([5.0, 0, 0, 0, 0, 0]), hold_attitude=True)
+    frame = live.advance(0.5)
+    said = {f.code: f for f in frame.findings}
+    assert "plane-not-held" in said and said["plane-not-held"].subject == "roll"
+    run = simulate(a, duration_s=0.5, wrench=(5.0, 0, 0, 0, 0, 0), hold_attitude=True)
+    assert any(w.code == "plane-not-held" and w.subject == "roll" for w in run.warnings)
+    live.drive_wrench(np.array([5.0, 0, 0, 0, 0, 0]), hold_attitude=False)
+    assert "plane-not-held" not in {f.code for f in live.advance(0.1).findings}

@@ -36,6 +36,7 @@ from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_OK, LoopRunne
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE
 from studio.sim.departure import (
     OVERSHOOT_ALLOWANCE,
+    ROTATION_PLANES,
     Departure,
     DepartureWatch,
     attitude_error,
@@ -43,7 +44,7 @@ from studio.sim.departure import (
 )
 from studio.sim.integrator import initial_state
 from studio.sim.model import SimModel
-from studio.sim.simulate import departure_watch, stable_speeds
+from studio.sim.simulate import departure_watch, hold_findings, stable_speeds
 from studio.vehicle.analysis import Analysis
 
 __all__ = ["LiveFrame", "LiveRunner", "LiveSimulation"]
@@ -145,7 +146,9 @@ class LiveSimulation:
         )
         self.departure: Departure | None = None
         self._findings = {
-            k: v for k, v in getattr(self, "_findings", {}).items() if not k.startswith("departure")
+            k: v
+            for k, v in getattr(self, "_findings", {}).items()
+            if not k.startswith(("departure", "plane-"))
         }
 
     @property
@@ -256,12 +259,17 @@ class LiveSimulation:
             if dep is not None:
                 self.departure = dep
                 self._findings[dep.code] = dep.finding()
+        closed = self.mode != MODE_OPEN_LOOP
+        if closed:
+            # What the controller cannot hold (a plane no thruster turns runs open loop), as simulate() says.
+            for finding in hold_findings(self._runner, self.analysis.max_wrench):
+                self._findings.setdefault(f"{finding.code}:{finding.subject}", finding)
         speed = float(np.linalg.norm(relative_velocity(chunk.states, self.current_ned), axis=1).max())
         if speed > self._peak_speed:
             self._peak_speed = speed
             for plane, upto in stable_speeds(self.model).items():
                 if speed > upto and math.isfinite(upto):
-                    held = self.mode != MODE_OPEN_LOOP
+                    held = closed and bool(self._runner.controller.held[ROTATION_PLANES.index(plane)])
                     self._findings[f"open-loop-unstable:{plane}"] = Finding(
                         "open-loop-unstable",
                         "info" if held else "warning",
