@@ -308,8 +308,14 @@ def test_the_loops_least_norm_shortcut_is_the_bounded_allocators_answer() -> Non
 
     a = analyze(load_preset())
     m = SimModel.from_analysis(a)
-    run = simulate(a, duration_s=10.0, target=(1.0, 0.5, 0.0, 0.0, 0.0, 1.0), current_ned_m_s=(0.0, 0.3, 0.0))
-    # Each step's bounds are the most each thruster makes at that step's inflow (a full command's thrust).
+    run = simulate(
+        a,
+        duration_s=10.0,
+        target=(1.0, 0.5, 0.0, 0.0, 0.0, 1.0),
+        current_ned_m_s=(0.0, 0.3, 0.0),
+        allocation="least-norm",
+    )
+    # The least-norm loop (the power-aware one is tests/test_power_allocation.py's): each step's bounds are the most each thruster makes at that step's inflow (a full command's thrust).
     current = np.array([0.0, 0.3, 0.0])
     v_r = relative_velocity(np.column_stack([run.position_m, run.quaternion, run.velocity_body]), current)
     nu_r = np.column_stack([v_r, run.velocity_body[:, 3:]])

@@ -46,7 +46,9 @@ def test_a_5000_digit_integer_upload_is_refused_in_the_uploading_tab_only(studio
         tab.upload_design("huge.yaml", text.encode())
         assert tab.design == before and studio.session.design == before
         status = tab.files.status.content
-        assert "Not opened" in status and "5000 characters" in status and "'mass_kg'" in status
+        assert (
+            "Not opened" in status and "5000 characters" in status and "'mass\\_kg'" in status
+        )  # the key, escaped for Markdown
         assert "unchanged" in status
         assert other.files.status.content == other_status  # the other tab is not told of it
     finally:

@@ -104,7 +104,7 @@ def test_a_full_disk_leaves_no_half_backup_and_keeps_the_edit(small_disk: Path) 
 def test_the_page_says_a_save_failed_and_when_it_works_again(studio, tab, read_only) -> None:
     folder = studio.session.working_file.parent
     read_only.on(folder)
-    ok, _ = studio.edit(lambda d: _renamed(d, "unsaved"), "rename")
+    ok, _, _ = studio.edit(lambda d: _renamed(d, "unsaved"), "rename")
     assert ok and studio.session.design.name == "unsaved"
     assert wait_for(lambda: "Not saved" in tab.verdict.status.content)
     assert "kept in memory" in tab.verdict.status.content

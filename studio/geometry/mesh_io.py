@@ -24,6 +24,7 @@ import numpy as np
 import trimesh
 
 from studio.errors import DesignError, shown
+from studio.geometry import mesh_queries
 
 SUPPORTED_FILE_TYPES: tuple[str, ...] = ("stl", "obj", "glb", "ply", "step", "stp")
 #: CAD exchange formats a designer may try that the studio does not read, and what to do instead.
@@ -519,20 +520,7 @@ _CROSSING_CHUNK = 200_000
 
 def _crossing_pairs(mesh: trimesh.Trimesh) -> np.ndarray:
     """Return the (P, 2) pairs of faces (i < j) whose bounding boxes overlap, from trimesh's R-tree."""
-    tri = np.asarray(mesh.triangles, dtype=np.float64)
-    pad = 1e-9 * float(mesh.extents.max())
-    lo, hi = tri.min(axis=1) - pad, tri.max(axis=1) + pad
-    tree = mesh.triangles_tree
-    if hasattr(tree, "intersection_v"):  # rtree >= 1.1: one call for every box
-        ids, counts = tree.intersection_v(lo, hi)
-        first = np.repeat(np.arange(len(tri)), np.asarray(counts, dtype=np.int64))
-        second = np.asarray(ids, dtype=np.int64)
-    else:
-        found = [np.fromiter(tree.intersection(np.r_[a, b]), dtype=np.int64) for a, b in zip(lo, hi)]
-        first = np.repeat(np.arange(len(tri)), [len(f) for f in found])
-        second = np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
-    keep = first < second
-    return np.column_stack((first[keep], second[keep]))
+    return mesh_queries.overlapping_face_pairs(mesh, pad_m=1e-9 * float(mesh.extents.max()))
 
 
 def _segments_cross(p0: np.ndarray, p1: np.ndarray, tri: np.ndarray) -> np.ndarray:

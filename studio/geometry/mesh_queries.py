@@ -19,7 +19,7 @@ import numpy as np
 import trimesh
 from numpy.typing import NDArray
 
-__all__ = ["QUERY_LOCK", "closest_point", "ray_hits", "signed_distance", "warm"]
+__all__ = ["QUERY_LOCK", "closest_point", "overlapping_face_pairs", "ray_hits", "signed_distance", "warm"]
 
 #: The one lock every R-tree query on a mesh holds (re-entrant: a query may build a cache that queries).
 QUERY_LOCK = threading.RLock()
@@ -51,6 +51,24 @@ def ray_hits(
             origins_m, directions, multiple_hits=multiple_hits
         )
     return np.asarray(locations, dtype=np.float64), np.asarray(index_ray), np.asarray(index_tri)
+
+
+def overlapping_face_pairs(mesh: trimesh.Trimesh, *, pad_m: float) -> NDArray[np.int64]:
+    """Return the (P, 2) pairs of faces (i < j) whose bounding boxes, grown by ``pad_m``, overlap."""
+    tri = np.asarray(mesh.triangles, dtype=np.float64)
+    lo, hi = tri.min(axis=1) - pad_m, tri.max(axis=1) + pad_m
+    with QUERY_LOCK:
+        tree = mesh.triangles_tree
+        if hasattr(tree, "intersection_v"):  # rtree >= 1.1: one call for every box
+            ids, counts = tree.intersection_v(lo, hi)
+            first = np.repeat(np.arange(len(tri)), np.asarray(counts, dtype=np.int64))
+            second = np.asarray(ids, dtype=np.int64)
+        else:
+            found = [np.fromiter(tree.intersection(np.r_[a, b]), dtype=np.int64) for a, b in zip(lo, hi)]
+            first = np.repeat(np.arange(len(tri)), [len(f) for f in found])
+            second = np.concatenate(found) if found else np.zeros(0, dtype=np.int64)
+    keep = first < second
+    return np.column_stack((first[keep], second[keep]))
 
 
 def warm(mesh: trimesh.Trimesh) -> None:

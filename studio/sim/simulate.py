@@ -25,6 +25,7 @@ from studio.errors import DesignError
 from studio.findings import Finding
 from studio.physics.allocation import DOF_NAMES
 from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, mode_verdict, neutral_mode_words
+from studio.physics.power_allocation import Allocation
 from studio.physics.quaternion import quat_from_euler
 from studio.sim.closed_loop import STATUS_ALLOCATOR_FAILED, STATUS_DIVERGED, LoopRunner, command
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE
@@ -367,6 +368,7 @@ def simulate(
     initial_velocity: tuple[float, ...] = (0.0,) * 6,
     ideal_thrust: bool = False,
     model: SimModel | None = None,
+    allocation: Allocation = "least-power",
 ) -> SimulationResult:
     """Simulate ``design`` for ``duration_s``.
 
@@ -376,8 +378,12 @@ def simulate(
     overrides the design's water current. ``ideal_thrust``: no lag and no saturation, the controller's
     (or the schedule's) wrench acts exactly as commanded. The controller is the model's own (gain
     scheduled, ``studio.sim.control``), for every caller. A thruster lag the step cannot integrate is
-    refused up front (DesignError naming ``thrusters[i].time_constant_s``).
+    refused up front (DesignError naming ``thrusters[i].time_constant_s``). ``allocation``: each step's
+    thrusts draw least electrical power (``"least-power"``, the power report's split) or are the
+    least-norm split (``"least-norm"``) of the wrench.
     """
+    if allocation not in ("least-power", "least-norm"):
+        raise DesignError("allocation", f"must be 'least-power' or 'least-norm', got {allocation!r}")
     if target is not None and (wrench is not None or hold_attitude):
         raise DesignError("target", "pose tracking takes no wrench and no --hold-attitude")
     if not (math.isfinite(duration_s) and duration_s > 0):
@@ -391,7 +397,7 @@ def simulate(
     model = model or SimModel.from_analysis(analysis)
     if current_ned_m_s is not None:
         model = model.with_current(_vector("current", current_ned_m_s, 3))
-    runner = LoopRunner(model, analysis.max_wrench, dt=dt, ideal_thrust=ideal_thrust)
+    runner = LoopRunner(model, analysis.max_wrench, dt=dt, ideal_thrust=ideal_thrust, allocation=allocation)
 
     x0 = initial_state(
         model.n_thrusters,

@@ -70,13 +70,11 @@ def page(browser) -> Iterator[object]:
     context.close()
 
 
-@pytest.fixture(scope="module")
-def studio(tmp_path_factory):
+def _own_studio(root: Path):
     """A studio on the default preset, with its own copy of the presets and its own working file."""
     from studio.ui.session import DesignSession
     from studio.ui.studio import Studio
 
-    root = tmp_path_factory.mktemp("studio")
     presets = root / "presets"
     presets.mkdir()
     for p in PRESETS_DIR.glob("*.yaml"):
@@ -87,6 +85,18 @@ def studio(tmp_path_factory):
     yield st
     st.close()
     server.stop()
+
+
+@pytest.fixture(scope="module")
+def studio(tmp_path_factory):
+    """A studio on the default preset shared by a test module (its own presets and working file)."""
+    yield from _own_studio(tmp_path_factory.mktemp("studio"))
+
+
+@pytest.fixture
+def fresh(tmp_path):
+    """A studio of its own for one test, which may run, reset and reshape it."""
+    yield from _own_studio(tmp_path)
 
 
 def open_studio(page, studio) -> None:

@@ -11,13 +11,10 @@ from __future__ import annotations
 
 import math
 import re
-import shutil
 
 import numpy as np
 import pytest
 
-from studio.io.presets import PRESETS_DIR, load_preset
-from studio.ui.origin_guard import guarded_server
 from studio.vehicle.catalog import CATALOG
 
 from .conftest import newest_tab, open_studio
@@ -30,27 +27,6 @@ SHAPES = (("-0.12", -0.12), ("-.5", -0.5), ("1e-3", 0.001), ("-0", 0.0), ("0.", 
 SHOWN = {-0.12: "-0.12", -0.5: "-0.5", 0.001: "0.001", 0.0: "0", 0.5: "0.5"}
 #: The toast viser's number box raised for each intermediate keystroke outside its range.
 RANGE_TOAST = "outside this input's range"
-
-
-@pytest.fixture
-def fresh(tmp_path):
-    from studio.ui.session import DesignSession
-    from studio.ui.studio import Studio
-
-    presets = tmp_path / "presets"
-    presets.mkdir()
-    for p in PRESETS_DIR.glob("*.yaml"):
-        shutil.copy(p, presets / p.name)
-    server = guarded_server("127.0.0.1", 0)
-    st = Studio(
-        server,
-        DesignSession(load_preset(), working_file=tmp_path / "work.yaml"),
-        presets_dir=presets,
-        user_presets_dir=presets / "user",
-    )
-    yield st
-    st.close()
-    server.stop()
 
 
 def _box(page, label: str):

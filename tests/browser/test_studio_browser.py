@@ -10,13 +10,9 @@ the vehicle filled ~4 % of the view, and a refused upload showed a green "upload
 from __future__ import annotations
 
 import io
-import shutil
 
 import numpy as np
 import pytest
-
-from studio.io.presets import PRESETS_DIR, load_preset
-from studio.ui.origin_guard import guarded_server
 
 from .conftest import open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, pick_thruster
@@ -29,27 +25,6 @@ NODE_POS = """(name) => {
 
 # Screen position (CSS px) of a body-frame point under the node `name`.
 SHARE_SCREENSHOT = "/tmp/auv-studio-framed.png"
-
-
-@pytest.fixture
-def fresh(tmp_path):
-    from studio.ui.session import DesignSession
-    from studio.ui.studio import Studio
-
-    presets = tmp_path / "presets"
-    presets.mkdir()
-    for p in PRESETS_DIR.glob("*.yaml"):
-        shutil.copy(p, presets / p.name)
-    server = guarded_server("127.0.0.1", 0)
-    st = Studio(
-        server,
-        DesignSession(load_preset(), working_file=tmp_path / "work.yaml"),
-        presets_dir=presets,
-        user_presets_dir=presets / "user",
-    )
-    yield st
-    st.close()
-    server.stop()
 
 
 def _wait(page, text: str, timeout: int = 30_000) -> None:

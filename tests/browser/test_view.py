@@ -10,13 +10,8 @@ the folder the test prints (pytest's ``tmp_path``).
 
 from __future__ import annotations
 
-import shutil
-
 import numpy as np
 import pytest
-
-from studio.io.presets import PRESETS_DIR, load_preset
-from studio.ui.origin_guard import guarded_server
 
 from .conftest import open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast
@@ -84,28 +79,6 @@ def described(f: dict) -> str:
         f"{f['height']:.0f} at ({f['left']:.0f}, {f['top']:.0f}); {f['share']:.0%} of its smaller side"
         + ("; partly behind the camera" if f["behind"] else "")
     )
-
-
-@pytest.fixture
-def fresh(tmp_path):
-    """A studio of its own on the default preset (these tests run, reset and reshape it)."""
-    from studio.ui.session import DesignSession
-    from studio.ui.studio import Studio
-
-    presets = tmp_path / "presets"
-    presets.mkdir()
-    for p in PRESETS_DIR.glob("*.yaml"):
-        shutil.copy(p, presets / p.name)
-    server = guarded_server("127.0.0.1", 0)
-    st = Studio(
-        server,
-        DesignSession(load_preset(), working_file=tmp_path / "work.yaml"),
-        presets_dir=presets,
-        user_presets_dir=presets / "user",
-    )
-    yield st
-    st.close()
-    server.stop()
 
 
 def wait_framed(page, names=("/vehicle/hull",), *, frames: int = 300) -> dict:
@@ -198,7 +171,7 @@ def test_a_slimmer_hull_offers_the_re_seat_and_new_things_are_framed(page, fresh
     _ready(page, fresh)
     page.get_by_role("tab", name="Files").click()
     with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Upload hull mesh (STL/OBJ/GLB/PLY, metres)").click()
+        page.get_by_role("button", name="Upload hull mesh (STL/OBJ/GLB/PLY in metres, or STEP)").click()
     chooser.value.set_files(str(_torpedo(tmp_path)))
     # The horizontal thrusters would hang 70 mm off the torpedo (their ducts reach 38 mm, a bracket 19 mm
     # more): the studio offers the re-seat instead of taking the hull silently.
