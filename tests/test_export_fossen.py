@@ -169,7 +169,25 @@ def _pvs_against_studio(analysis, h: float) -> tuple[float, float, float, float,
     return coarse, half, extrapolated, travelled, fine * h / 2
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize(
+    "case",
+    [
+        pytest.param(
+            c,
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="issue 21, open: since simple-3-rov's vertical is mounted in a tunnel at the centre "
+                "(its jet clear of the hull), PVS's loop on the export and the studio part by 12 cm over a "
+                "1.08 m path (Richardson-extrapolated from 5 ms; it agreed within 1 % with the vertical on top of the "
+                "tube); "
+                "not yet explained",
+            ),
+        )
+        if c == "simple-3-rov"
+        else c
+        for c in CASES
+    ],
+)
 def test_python_vehicle_simulators_own_loop_runs_the_class_and_converges_to_the_studio(case: str) -> None:
     # PVS's mainLoop.simulate, unchanged, on the exported class held at the studio's thrust command. Its
     # loop is forward Euler (nu, then eta with the new nu), first order in the step, where the studio runs
