@@ -11,6 +11,9 @@ studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTM
   button does), and never while the designer types in a field;
 - viser's transport-level "uploaded successfully" toast is hidden; the studio's own notification says
   whether the file was used (green) or refused and why (red);
+- a click or an Enter right after typing waits until the last keystroke has reached the studio
+  (``SETTLE_MS``): viser's page keeps only the latest of the GUI messages it throttles, so a quick Apply
+  could otherwise apply the number as it stood one keystroke earlier;
 - a few style rules (``STYLE``): the panel's tabs are padded less, so all seven sit on one row in the
   440 px panel; a modal that holds a ``.auv-wide`` element (Compare's wide view) takes most of the window
   instead of viser's fixed ~440 px.
@@ -23,7 +26,7 @@ from __future__ import annotations
 
 import html
 
-__all__ = ["PAGE_TITLE", "SHORTCUTS", "STYLE", "WIDE_CLASS", "page_script_html"]
+__all__ = ["PAGE_TITLE", "SETTLE_MS", "SHORTCUTS", "STYLE", "WIDE_CLASS", "page_script_html"]
 
 PAGE_TITLE = "AUV Studio"
 #: Key → the label of the button it presses.
@@ -35,6 +38,10 @@ SHORTCUTS = {
     "f": "Fit view",
     "escape": "Deselect",
 }
+
+#: How long after the last keystroke a click or an Enter waits (ms): viser's page sends GUI messages through
+#: one sender throttled to 50 ms that keeps only the latest, so the last keystroke goes out within 50 ms.
+SETTLE_MS = 130
 
 #: The class that widens the modal it is in.
 WIDE_CLASS = "auv-wide"
@@ -70,6 +77,32 @@ _SCRIPT = """
     const label = keys[name];
     if (label && press(label)) { e.preventDefault(); e.stopPropagation(); }
   }, true);
+  // viser 1.1.1 sends every GUI message (a box's text, a click, a form's submit) through one throttled
+  // sender that keeps only the latest message in each 50 ms: typing "-0.11" and pressing Enter or Apply
+  // at once could send the submit in place of the last keystroke, and the server then read "-0" as 0
+  // (or "1e" for "1e-3"). A click or an Enter this soon after typing waits until the last keystroke has
+  // gone out (SETTLE_MS), then happens as it would have.
+  const SETTLE_MS = %(settle_ms)d;
+  let lastInput = -1e9;
+  let replaying = false;
+  document.addEventListener('input', () => { lastInput = performance.now(); }, true);
+  const afterTyping = (e, replay) => {
+    const wait = SETTLE_MS - (performance.now() - lastInput);
+    if (replaying || wait <= 0) return;
+    e.preventDefault();
+    e.stopImmediatePropagation();
+    setTimeout(() => { replaying = true; try { replay(); } finally { replaying = false; } }, wait);
+  };
+  document.addEventListener('click', (e) => {
+    const b = e.target && e.target.closest ? e.target.closest('button') : null;
+    if (b) afterTyping(e, () => b.click());
+  }, true);
+  document.addEventListener('keydown', (e) => {
+    const t = e.target;
+    if (e.key !== 'Enter' || !t || t.tagName !== 'INPUT') return;
+    const form = t.form || t.closest('form');
+    if (form) afterTyping(e, () => form.requestSubmit());
+  }, true);
   const hideFalseToasts = () => {
     for (const el of document.querySelectorAll('.mantine-Notification-root, [class*="Notification-root"]')) {
       if (el.textContent.includes('File uploaded successfully.')) el.style.display = 'none';
@@ -88,6 +121,7 @@ def page_script_html() -> str:
         "title": json.dumps(PAGE_TITLE),
         "keys": json.dumps(SHORTCUTS),
         "style": json.dumps(STYLE),
+        "settle_ms": SETTLE_MS,
     }
     # An image that cannot load runs its onerror handler: the one place raw HTML here may run script.
     return f'<img alt="" style="display:none" src="data:image/gif;base64,AA==" onerror="{html.escape(code, quote=True)}">'
