@@ -57,7 +57,7 @@ SCENE_DEFER_S = 0.03
 #: Samples kept for the plots, and how many animation frames between plot refreshes.
 PLOT_SAMPLES = 600
 PLOT_EVERY_FRAMES = 10
-#: The camera follows the vehicle every this many frames.
+#: The water-current arrow is redrawn at the vehicle every this many frames.
 FOLLOW_EVERY_FRAMES = 3
 #: The standard step per DoF for one-click manoeuvres: 1 m, 20°, 20°, 45° (as studio.sim.manoeuvres).
 STEP_SIZES = (1.0, 1.0, 1.0, math.radians(20.0), math.radians(20.0), math.radians(45.0))
@@ -678,9 +678,9 @@ class Studio:
             tab.simulate.status.content = status
             if plot and len(thrust) == len(history):
                 tab.simulate.show_history(history, thrust, a.design.thruster_names)
-            # Every few frames while running; at once when a Reset (paused or not) brings it home.
-            if self._frames % FOLLOW_EVERY_FRAMES == 0 or not self.runner.playing.is_set():
-                tab.follow()
+            # Every frame, as the vehicle moves (every third lagged 15 cm behind a 15 N surge, far enough
+            # to carry a framed vehicle off the canvas's edge); a camera that moved less than 1 cm is not sent.
+            tab.follow()
 
     def _report_findings(self, frame: LiveFrame) -> None:
         """Show what the run found (a departure and its cause, open-loop instability) in every tab's Simulate

@@ -150,6 +150,7 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
     assert is_framed(start), described(start)
     assert not lost, (
         f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[len(lost) // 2])}"
+        f" (frames {[samples.index(s) for s in lost]})"
     )
 
 
