@@ -412,6 +412,7 @@ def run_closed_loop(
                         inside = False
                         break
                     trial[j] = s
+            it = 0
             if inside:
                 for j in range(n):
                     f_cmd[j] = trial[j]
@@ -462,12 +463,6 @@ def run_closed_loop(
                         cut_split,
                         cut_state,
                     )
-                if it < 0:
-                    power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
-                    for j in range(n):
-                        thrust_out[k, j] = made[j]
-                    energy_carried[0] = energy
-                    return k, STATUS_ALLOCATOR_FAILED
             else:
                 it = allocate_prepared(
                     h,
@@ -484,17 +479,18 @@ def run_closed_loop(
                     max_refine,
                     factored,
                 )
-                if it < 0:
-                    power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+                if it >= 0:
+                    factored = True
+                    free = full_rank
                     for j in range(n):
-                        thrust_out[k, j] = made[j]
-                    energy_carried[0] = energy
-                    return k, STATUS_ALLOCATOR_FAILED
-                factored = True
-                free = full_rank
+                        if alloc_state[j] != 0:
+                            free = False
+            if it < 0:  # either allocator failed: the run stops at this step
+                power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
                 for j in range(n):
-                    if alloc_state[j] != 0:
-                        free = False
+                    thrust_out[k, j] = made[j]
+                energy_carried[0] = energy
+                return k, STATUS_ALLOCATOR_FAILED
             for i in range(6):
                 s = tau[i]
                 for j in range(n):
