@@ -150,6 +150,11 @@ class LiveSimulation:
             for k, v in getattr(self, "_findings", {}).items()
             if not k.startswith(("departure", "plane-"))
         }
+        if self.mode != MODE_OPEN_LOOP:
+            # What the controller cannot hold (a plane no thruster turns runs open loop), as simulate() says:
+            # fixed for a layout and a mode, so said once per watch, not per chunk.
+            for finding in hold_findings(self._runner, self.analysis.max_wrench):
+                self._findings[f"{finding.code}:{finding.subject}"] = finding
 
     @property
     def x(self) -> np.ndarray:
@@ -260,10 +265,6 @@ class LiveSimulation:
                 self.departure = dep
                 self._findings[dep.code] = dep.finding()
         closed = self.mode != MODE_OPEN_LOOP
-        if closed:
-            # What the controller cannot hold (a plane no thruster turns runs open loop), as simulate() says.
-            for finding in hold_findings(self._runner, self.analysis.max_wrench):
-                self._findings.setdefault(f"{finding.code}:{finding.subject}", finding)
         speed = float(np.linalg.norm(relative_velocity(chunk.states, self.current_ned), axis=1).max())
         if speed > self._peak_speed:
             self._peak_speed = speed
