@@ -36,6 +36,7 @@ from studio.physics.envelope import (
     envelope_unchecked,
     moment_weights,
     numerical_rank,
+    scaled_svd,
 )
 from studio.physics.redundancy import capacities_without_each
 
@@ -333,7 +334,7 @@ def n_minus_one(
 
     weights = moment_weights(length_m)
     Bs = weights[:, None] * B
-    U, sv_full, Vt = np.linalg.svd(Bs, full_matrices=True)
+    U, sv_full, Vt = scaled_svd(Bs)
     rank_full = numerical_rank(sv_full, tol)
     controllable = _axes_in_span(U, rank_full)
 
@@ -401,8 +402,8 @@ def _scaled_svd(Bs: FloatArray, rel_tol: float) -> tuple[FloatArray, FloatArray,
     """Return (U (6, 6), singular values (min(6, N),), rank) of an already scaled matrix."""
     if Bs.shape[1] == 0:
         return np.eye(6), np.zeros(0), 0
-    U, sv, _ = np.linalg.svd(Bs, full_matrices=True)
-    return U, sv, numerical_rank(sv, rel_tol)
+    U, sv, _ = scaled_svd(Bs)
+    return U, sv.copy(), numerical_rank(sv, rel_tol)
 
 
 def _batched_rank(sv: FloatArray, rel_tol: float) -> NDArray[np.intp]:

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
+from studio.physics.memo import ContentMemo, array_key
 
 __all__ = [
     "WrenchEnvelope",
@@ -213,6 +214,32 @@ def moment_weights(reference_length_m: float) -> FloatArray:
     return np.array([1.0, 1.0, 1.0, inv, inv, inv])
 
 
+#: The full SVDs of the moment-scaled B, by content: the allocation report, the envelope and the N−1 check
+#: all need the SVD of the same matrix, and a layout analysed again (a drag's release after its last
+#: preview, an undo, a new tab) needs it once more.
+_SVD_MEMO: ContentMemo[tuple[FloatArray, FloatArray, FloatArray]] = ContentMemo(maxsize=64)
+
+
+def scaled_svd(Bs: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Return ``np.linalg.svd(Bs, full_matrices=True)`` as read-only arrays, computed once per content.
+
+    The same call on the same bytes gives the same bits, so the result is the one a fresh call returns.
+    """
+
+    def compute() -> tuple[FloatArray, FloatArray, FloatArray]:
+        U, sv, Vt = np.linalg.svd(Bs, full_matrices=True)
+        for arr in (U, sv, Vt):
+            arr.setflags(write=False)
+        return U, sv, Vt
+
+    return _SVD_MEMO.get(array_key(Bs), compute)
+
+
+def clear_svd_memo() -> None:
+    """Forget the SVDs kept by :func:`scaled_svd`."""
+    _SVD_MEMO.clear()
+
+
 def numerical_rank(singular_values: FloatArray, rel_tol: float) -> int:
     """Count singular values above rel_tol times the largest; an all-zero matrix has rank 0."""
     if singular_values.size == 0 or not singular_values[0] > 0.0:
@@ -314,7 +341,7 @@ def envelope_unchecked(
     active = np.flatnonzero(f_max > f_min)
     Bs = weights[:, None] * B[:, active]
     if active.size:
-        U, sv, _ = np.linalg.svd(Bs, full_matrices=True)
+        U, sv, _ = scaled_svd(Bs)
         rank = numerical_rank(sv, rel_tol)
     else:
         U, rank = np.eye(6), 0

@@ -28,8 +28,9 @@ from studio.physics.allocation import (
     analyze_allocation,
     n_minus_one,
 )
-from studio.physics.envelope import WrenchEnvelope, wrench_envelope
+from studio.physics.envelope import WrenchEnvelope, clear_svd_memo, wrench_envelope
 from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydrostatics, volumetric_reynolds
+from studio.physics.memo import ContentMemo, array_key
 from studio.physics.open_loop import PLANES, LinearPlanes, PlaneReport, plane_report
 from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matrix
 from studio.physics.zonotope3 import force_torque_hulls
@@ -37,11 +38,12 @@ from studio.vehicle import catalog
 from studio.vehicle.design import Design, LiftDragTable, helmbold_lift_slope
 from studio.vehicle.hull_model import GIVEN, AddedMassSource, HullModel, hull_model, transform_to_origin
 from studio.vehicle.jets import JetReport, jet_report
+from studio.vehicle.jets import clear_cache as clear_jet_cache
 
 if TYPE_CHECKING:
     from studio.vehicle.performance import Performance
 
-__all__ = ["Analysis", "MassAnalysis", "OpenLoopStability", "analyze", "vehicle_hull"]
+__all__ = ["Analysis", "MassAnalysis", "OpenLoopStability", "analyze", "clear_caches", "vehicle_hull"]
 
 TRANSLATION_NAMES = DOF_NAMES[:3]
 #: Net buoyancy within this fraction of the weight counts as neutral.
@@ -470,6 +472,42 @@ def _open_loop(a: Analysis) -> OpenLoopStability:
     return OpenLoopStability(planes, reports[0], reports[1])
 
 
+#: What depends on B and the thrust limits only (the allocation report, the envelope, the N−1 check, the
+#: thrust–drag alignment), by content: a drag's release analyses the layout its last preview did, an undo
+#: or a redo one seen before, a new tab the current one.
+_THRUST_MEMO: ContentMemo[tuple[AllocationReport, WrenchEnvelope, tuple, tuple]] = ContentMemo(maxsize=64)
+
+
+def _thrust_block(
+    b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, ref_len: float, drag_centres_m: np.ndarray
+) -> tuple[AllocationReport, WrenchEnvelope, tuple, tuple[AxisAlignment, AxisAlignment, AxisAlignment]]:
+    """Return (allocation report, envelope, N−1 losses, alignment) of B within limits [f_min, f_max],
+    computed once per content (every input byte is in the key, so a hit is what a fresh call returns)."""
+    centres = np.asarray(drag_centres_m, dtype=float)
+
+    def compute():
+        alloc = analyze_allocation(b, reference_length_m=ref_len)
+        env = wrench_envelope(b, f_min, f_max, reference_length_m=ref_len)
+        losses = n_minus_one(b, f_min, f_max, reference_length_m=ref_len, envelope=env)
+        alignment = thrust_drag_alignment(b, centres)
+        for al in alignment:  # shared between analyses from now on: nobody may write into them
+            for arr in (al.centre_of_thrust_m, al.offset_m, al.parasitic_moment_nm_per_n):
+                if arr is not None:
+                    arr.setflags(write=False)
+        return alloc, env, losses, alignment
+
+    return _THRUST_MEMO.get((array_key(b, f_min, f_max, centres), float(ref_len)), compute)
+
+
+def clear_caches() -> None:
+    """Forget every result the analysis keeps by content (the SVDs of B, the allocation report, envelope,
+    N−1 check and alignment of each B, the jet casts of each thruster pose); the hull models stay. The
+    next :func:`analyze` then computes everything that depends on the thrusters afresh."""
+    _THRUST_MEMO.clear()
+    clear_svd_memo()
+    clear_jet_cache()
+
+
 def analyze(design: Design) -> Analysis:
     """Return the full analysis of ``design`` (see the module docstring)."""
     hull = vehicle_hull(design)
@@ -512,11 +550,8 @@ def analyze(design: Design) -> Analysis:
 
     ref_len = design.analysis.reference_length_m or 0.5 * float(hull.extents_m.max())
     b = allocation_matrix(positions, directions)
-    alloc = analyze_allocation(b, reference_length_m=ref_len)
-    env = wrench_envelope(b, f_min, f_max, reference_length_m=ref_len)
-    losses = n_minus_one(b, f_min, f_max, reference_length_m=ref_len, envelope=env)
-    losses = tuple(_named(loss, t.name) for loss, t in zip(losses, thrusters))
-    alignment = thrust_drag_alignment(b, hull.drag_centres_m)
+    alloc, env, raw_losses, alignment = _thrust_block(b, f_min, f_max, ref_len, hull.drag_centres_m)
+    losses = tuple(_named(loss, t.name) for loss, t in zip(raw_losses, thrusters))
 
     return Analysis(
         design=design,

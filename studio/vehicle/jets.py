@@ -179,6 +179,13 @@ _caches: dict[Hull, OrderedDict[tuple, tuple]] = {}
 _cache_lock = threading.Lock()
 
 
+def clear_cache() -> None:
+    """Forget every cached hull cast and finding (the next jet report casts every thruster)."""
+    with _cache_lock:
+        _caches.clear()
+    _finding.cache_clear()
+
+
 def _cached_hull_hits(
     hull: HullModel,
     poses: list[tuple[tuple, tuple]],

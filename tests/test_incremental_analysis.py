@@ -1,0 +1,188 @@
+"""The analysis of a drag reuses what it kept by content, and gives the numbers of the full analysis.
+
+A drag moves one thruster (or a mirrored pair) over the hull, or one component; each layout is analysed
+right after the previous one, so the hull casts of the unmoved thrusters, the SVDs and the thrust block of
+a layout seen before come from the content-keyed memos. The reference is the same layout analysed with
+every memo emptied first (``clear_caches``): the full computation. Every number of the two analyses —
+each field of ``Analysis``, walked recursively — must agree to 1e-12 relative.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from studio.geometry.surface import DirectionMode, HullSurface, slide
+from studio.io.presets import load_preset, preset_names
+from studio.physics.memo import ContentMemo, array_key
+from studio.vehicle import analysis as analysis_module
+from studio.vehicle import edits
+from studio.vehicle.analysis import Analysis, analyze, clear_caches
+
+REL = 1e-12
+MODES: tuple[DirectionMode, ...] = ("free", "normal", "tangent")
+DRAGS_PER_PRESET = 6
+
+
+def _differences(a: object, b: object, path: str, out: list[str]) -> None:
+    """Append to ``out`` every place where ``a`` and ``b`` differ by more than REL relative."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        x, y = np.asarray(a), np.asarray(b)
+        if x.shape != y.shape or x.dtype.kind != y.dtype.kind:
+            out.append(f"{path}: shape/dtype {x.shape} {x.dtype} vs {y.shape} {y.dtype}")
+        elif x.dtype.kind == "f":
+            same_nan = np.isnan(x) == np.isnan(y)
+            both = ~np.isnan(x) & ~np.isnan(y)
+            close = np.abs(x[both] - y[both]) <= REL * np.maximum(np.abs(x[both]), np.abs(y[both]))
+            if not same_nan.all() or not close.all():
+                out.append(f"{path}: {x!r} vs {y!r}")
+        elif not np.array_equal(x, y):
+            out.append(f"{path}: {x!r} vs {y!r}")
+        return
+    if isinstance(a, float) and isinstance(b, float):
+        if math.isnan(a) and math.isnan(b):
+            return
+        if not (a == b or abs(a - b) <= REL * max(abs(a), abs(b))):
+            out.append(f"{path}: {a!r} vs {b!r}")
+        return
+    if dataclasses.is_dataclass(a) and not isinstance(a, type):
+        if type(a) is not type(b):
+            out.append(f"{path}: {type(a).__name__} vs {type(b).__name__}")
+            return
+        for field in dataclasses.fields(a):
+            _differences(getattr(a, field.name), getattr(b, field.name), f"{path}.{field.name}", out)
+        return
+    if isinstance(a, (tuple, list)):
+        if not isinstance(b, (tuple, list)) or len(a) != len(b):
+            out.append(f"{path}: {a!r} vs {b!r}")
+            return
+        for k, (x, y) in enumerate(zip(a, b)):
+            _differences(x, y, f"{path}[{k}]", out)
+        return
+    if isinstance(a, dict):
+        if not isinstance(b, dict) or a.keys() != b.keys():
+            out.append(f"{path}: keys {a.keys()!r} vs {b!r}")
+            return
+        for key in a:
+            _differences(a[key], b[key], f"{path}[{key!r}]", out)
+        return
+    if a != b:
+        out.append(f"{path}: {a!r} vs {b!r}")
+
+
+def analysis_differences(a: Analysis, b: Analysis) -> list[str]:
+    """Every field of two analyses of the same design where their numbers differ (the hull model, shared
+    by both, is compared by its key)."""
+    out: list[str] = []
+    assert a.design == b.design
+    for field in dataclasses.fields(Analysis):
+        if field.name in ("design", "hull"):
+            continue
+        _differences(getattr(a, field.name), getattr(b, field.name), field.name, out)
+    return out
+
+
+def _drags(design, rng: np.random.Generator):
+    """Yield designs along random drags: a thruster slid over the hull (mirrored when it has a twin, half
+    of the time) or, when the design has components, a component moved."""
+    surface = HullSurface(analyze(design).hull.mesh)
+    for _ in range(DRAGS_PER_PRESET):
+        components = design.mass.components
+        if components and rng.random() < 0.25:
+            k = int(rng.integers(len(components)))
+            c = components[k]
+            moved = dataclasses.replace(
+                c, position_m=tuple(float(x) for x in c.position_m + rng.normal(0, 0.01, 3))
+            )
+            spec = dataclasses.replace(design.mass, components=(*components[:k], moved, *components[k + 1 :]))
+            design = dataclasses.replace(design, mass=spec)
+            yield design
+            continue
+        t = design.thrusters[int(rng.integers(len(design.thrusters)))]
+        target = np.asarray(t.position_m) + rng.normal(0.0, 0.03, 3)
+        mode = MODES[int(rng.integers(len(MODES)))]
+        position, direction = slide(surface, np.array(t.position_m), np.array(t.direction), target, mode=mode)
+        design, _ = edits.move_thruster(design, t.name, position, direction, mirror=bool(rng.random() < 0.5))
+        yield design
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_incremental_analysis_matches_full_on_random_drags(name: str) -> None:
+    rng = np.random.default_rng(sum(map(ord, name)))
+    design = load_preset(name)
+    clear_caches()
+    analyze(design)  # the drag starts from an analysed layout, as in the studio
+    checked = 0
+    for moved in _drags(design, rng):
+        incremental = analyze(moved)  # memos warm from the previous layouts of the drag
+        again = analyze(moved)  # the release: the same layout, everything from the memos
+        clear_caches()
+        full = analyze(moved)
+        assert analysis_differences(incremental, full) == []
+        assert analysis_differences(again, full) == []
+        checked += 1
+    assert checked == DRAGS_PER_PRESET
+
+
+def test_a_repeated_layout_reuses_the_thrust_block() -> None:
+    """The release after a preview (the same layout) computes no allocation, envelope or N−1 again."""
+    clear_caches()
+    design = load_preset()
+    first = analyze(design)
+    hits = analysis_module._THRUST_MEMO.hits
+    second = analyze(design)
+    assert analysis_module._THRUST_MEMO.hits == hits + 1
+    assert second.envelope is first.envelope and second.allocation is first.allocation
+    assert analysis_differences(first, second) == []
+
+
+def test_a_moved_thruster_recomputes_the_thrust_block() -> None:
+    """A different B is never answered from the memo, however small the move."""
+    clear_caches()
+    design = load_preset()
+    first = analyze(design)
+    t = design.thrusters[0]
+    nudged = dataclasses.replace(t, position_m=(t.position_m[0] + 1e-9, *t.position_m[1:]))
+    moved = analyze(dataclasses.replace(design, thrusters=(nudged, *design.thrusters[1:])))
+    assert moved.envelope is not first.envelope
+    assert not np.array_equal(moved.allocation_matrix, first.allocation_matrix)
+
+
+def test_content_memo_keys_on_every_byte() -> None:
+    """Arrays equal in value but not in dtype or shape, or differing in one bit, get their own entries."""
+    memo: ContentMemo[int] = ContentMemo(maxsize=8)
+    calls: list[int] = []
+
+    def value(k: int):
+        def compute() -> int:
+            calls.append(k)
+            return k
+
+        return compute
+
+    x = np.array([1.0, 2.0, 3.0])
+    assert memo.get(array_key(x), value(1)) == 1
+    assert memo.get(array_key(x.copy()), value(2)) == 1  # same content, another object
+    assert memo.get(array_key(x.reshape(3, 1)), value(3)) == 3
+    assert memo.get(array_key(x.astype(np.float32)), value(4)) == 4
+    assert memo.get(array_key(np.nextafter(x, 4.0)), value(5)) == 5
+    assert calls == [1, 3, 4, 5]
+    with pytest.raises(ValueError, match="maxsize"):
+        ContentMemo(0)
+
+
+def test_the_comparison_sees_a_difference() -> None:
+    """The field walk is not vacuous: two layouts a micrometre apart differ in B, the envelope and N−1."""
+    design = load_preset()
+    t = design.thrusters[0]
+    nudged = dataclasses.replace(t, position_m=(t.position_m[0] + 1e-6, *t.position_m[1:]))
+    a = analyze(design)
+    b = analyze(dataclasses.replace(design, thrusters=(nudged, *design.thrusters[1:])))
+    b = dataclasses.replace(b, design=a.design)  # compare the numbers, not the designs
+    found = analysis_differences(a, b)
+    assert any(p.startswith("allocation_matrix") for p in found)
+    assert any(p.startswith("envelope.normals") for p in found)
+    assert any(p.startswith("n_minus_one") for p in found)
