@@ -1,14 +1,23 @@
-"""Time the full analysis of a layout, as the studio runs it on every drag.
+"""Time the analysis of a layout as the studio runs it: in full, per drag event, a drag's preview, the power report.
 
 Usage: python benchmarks/analysis.py [--repeat 300]
 
-Prints the median and 90th-percentile time of ``studio.vehicle.analysis.analyze`` for layouts of N = 4, 6, 8
-and 12 thrusters on the paper's hull (targets: ≤ 1 ms median at N = 8, ≤ 5 ms at N = 12, one core).
-The hull model is built once before timing, as it is in the studio: a drag changes thrusters only.
-Each timed call moves one thruster to a position not seen before, so its jet casts against the hull are
-recomputed (the others come from the per-pose cache, as in a drag) and no other result can come from a cache.
-The last line times the power report of the paper preset (``Analysis.performance``, computed on first use,
-not part of a drag's analysis).
+Every figure is printed beside its target (issue 24), with the machine's load average before and after:
+on the shared 2-core machine a load above 2 means other work took turns on the cores, and the figures
+are then upper bounds (the minimum is printed too, as the least disturbed run).
+
+- **full analysis**, N = 4, 6, 8, 12 thrusters on the paper's hull: every content-keyed memo emptied before
+  each call (``clear_caches``), the hull model kept (it is built once per hull, as in the studio).
+- **drag analysis**: thruster 0 moves to a position not seen before on every call, the memos warm from the
+  previous call, as in a drag: the unmoved thrusters' jet casts are reused, everything that depends on B
+  is computed (B changed).
+- **release**: the layout of the last preview analysed again (the drag's release, an undo, a new tab): all
+  of the thrust block comes from the memo.
+- **drag preview** (paper preset, 8 thrusters): what the server computes per gizmo event — slide the
+  thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time as the studio
+  does, and measured once at the drag's start as ``slide(offset_m=…)`` allows), the design edit, the
+  analysis and the verdict's HTML.
+- **power report** of the paper preset (``Analysis.performance``, on first use, not part of a drag).
 """
 
 from __future__ import annotations
@@ -24,9 +33,12 @@ import numpy as np
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from studio.geometry.surface import HullSurface, slide
 from studio.io.presets import load_preset
-from studio.vehicle.analysis import analyze
-from studio.vehicle.design import Thruster
+from studio.ui.panels.verdict import verdict_html
+from studio.vehicle import edits
+from studio.vehicle.analysis import analyze, clear_caches
+from studio.vehicle.design import Design, Thruster
 
 
 def ring_layout(n: int) -> tuple[Thruster, ...]:
@@ -45,39 +57,96 @@ def ring_layout(n: int) -> tuple[Thruster, ...]:
     return tuple(out)
 
 
+def nudged(design: Design, k: int) -> Design:
+    """``design`` with thruster 0 moved by k µm along x (a position no earlier call saw)."""
+    t0 = design.thrusters[0]
+    moved = dataclasses.replace(t0, position_m=(t0.position_m[0] + 1e-6 * (k + 1), *t0.position_m[1:]))
+    return dataclasses.replace(design, thrusters=(moved, *design.thrusters[1:]))
+
+
+def line(label: str, times: list[float], target: str) -> None:
+    ms = np.asarray(times) * 1e3
+    print(
+        f"  {label:<44s} {np.median(ms):7.3f} ms median, {np.percentile(ms, 90):7.3f} p90, "
+        f"{ms.min():7.3f} min   target {target}"
+    )
+
+
+def timed(call, before=None) -> float:
+    if before is not None:
+        before()
+    start = time.perf_counter()
+    call()
+    return time.perf_counter() - start
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--repeat", type=int, default=300)
     args = parser.parse_args()
+    repeat = args.repeat
+    load0 = os.getloadavg()
+    print(
+        f"load average (1, 5, 15 min) at start: {load0[0]:.2f}, {load0[1]:.2f}, {load0[2]:.2f}; {os.cpu_count()} cores"
+    )
     base = load_preset()
-    print(f"full analysis per layout (median / p90 of {args.repeat} calls, hull model cached)")
+    targets = {8: "<= 0.5 ms", 12: "<= 1 ms"}
+    print(f"analysis per layout ({repeat} calls each)")
     for n in (4, 6, 8, 12):
         design = dataclasses.replace(base, thrusters=ring_layout(n))
-        analyze(design)  # warm the hull cache and numpy paths
-        times = []
-        for k in range(args.repeat):
-            t0 = design.thrusters[0]
-            moved = dataclasses.replace(
-                t0, position_m=(t0.position_m[0] + 1e-6 * (k + 1), *t0.position_m[1:])
-            )
-            d = dataclasses.replace(design, thrusters=(moved, *design.thrusters[1:]))
-            start = time.perf_counter()
-            a = analyze(d)
-            times.append(time.perf_counter() - start)
-        med, p90 = np.median(times) * 1e3, np.percentile(times, 90) * 1e3
-        print(f"  N = {n:2d}: {med:6.3f} ms median, {p90:6.3f} ms p90   (rank {a.allocation.rank})")
-    paper = analyze(base)
-    _ = paper.performance  # compile and warm
-    times = []
-    for _ in range(max(args.repeat // 20, 5)):
-        fresh = analyze(base)
-        start = time.perf_counter()
-        _ = fresh.performance
-        times.append(time.perf_counter() - start)
-    print(
-        f"power report of {base.name} (hover, 3 currents, 3 speeds, thrust left, top speeds): "
-        f"{np.median(times) * 1e3:.1f} ms median"
+        analyze(design)  # the hull model and numpy's paths
+        layouts = [nudged(design, k) for k in range(2 * repeat)]
+        full = [timed(lambda d=d: analyze(d), clear_caches) for d in layouts[:repeat]]
+        drag = [timed(lambda d=d: analyze(d)) for d in layouts[repeat:]]
+        last = layouts[-1]
+        release = [timed(lambda d=last: analyze(d)) for _ in range(repeat)]
+        rank = analyze(last).allocation.rank
+        line(f"N = {n:2d} full (memos emptied), rank {rank}", full, targets.get(n, "-"))
+        line(f"N = {n:2d} drag (one thruster moved)", drag, targets.get(n, "-"))
+        line(f"N = {n:2d} release (layout seen before)", release, "-")
+
+    a0 = analyze(base)
+    surface = HullSurface(a0.hull.mesh)
+    t = base.thrusters[0]
+    start_p, start_d = np.array(t.position_m), np.array(t.direction)
+    offset = surface.offset_of(start_p)
+    rng = np.random.default_rng(0)
+    targets_m = [start_p + rng.normal(0.0, 0.01, 3) for _ in range(repeat)]
+
+    def preview(p: np.ndarray, offset_m: float | None) -> None:
+        position, direction = slide(surface, start_p, start_d, p, mode="free", offset_m=offset_m)
+        moved, _ = edits.move_thruster(base, t.name, position, direction, mirror=False)
+        verdict_html(analyze(moved))
+
+    for p in targets_m[:10]:
+        preview(p, None)
+    print(f"drag preview of {base.name} ({len(base.thrusters)} thrusters: slide + edit + analysis + verdict)")
+    line(
+        "stand-off measured per event (as the studio)",
+        [timed(lambda p=p: preview(p, None)) for p in targets_m],
+        "<= 3 ms",
     )
+    line(
+        "stand-off measured at the drag's start",
+        [timed(lambda p=p: preview(p, offset)) for p in targets_m],
+        "<= 3 ms",
+    )
+    line(
+        "of which the slide alone (per event)",
+        [timed(lambda p=p: slide(surface, start_p, start_d, p, mode="free")) for p in targets_m],
+        "-",
+    )
+
+    _ = a0.performance  # compile and warm
+    times = []
+    for _ in range(max(repeat // 20, 5)):
+        clear_caches()
+        fresh = analyze(base)
+        times.append(timed(lambda fresh=fresh: fresh.performance))
+    print("power report (hover, 3 currents, 3 speeds, thrust left, top speeds)")
+    line(f"{base.name}", times, "<= 3 ms")
+    load1 = os.getloadavg()
+    print(f"load average (1, 5, 15 min) at end: {load1[0]:.2f}, {load1[1]:.2f}, {load1[2]:.2f}")
 
 
 if __name__ == "__main__":
