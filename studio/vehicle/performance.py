@@ -37,6 +37,7 @@ comparison, over the thrusters' power alone).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
@@ -200,15 +201,8 @@ class Performance:
 # Pure pieces, arrays in and out (the optimiser calls them per candidate).
 
 
-def bounded_allocation(
-    B: FloatArray, f_min: FloatArray, f_max: FloatArray, tau: FloatArray, reference_length_m: float
-) -> tuple[FloatArray, bool]:
-    """Return (thrusts (N,), whether they make τ) minimising ‖W^½(Bf − τ)‖² over the box (module docstring).
-
-    A regulariser of 1e-9 of the mean curvature keeps the QP strictly convex; proximal passes remove its
-    bias (Rockafellar 1976), so the result is the exact bounded least-squares solution, least-norm among
-    equals.
-    """
+def _qp_matrices(B: FloatArray, reference_length_m: float) -> tuple[FloatArray, FloatArray, float]:
+    """Return (BᵀW, H = BᵀWB + εI, ε) of the bounded least-squares QP (``bounded_allocation``)."""
     B = np.ascontiguousarray(B, dtype=float)
     n = B.shape[1]
     w = np.array([1.0, 1.0, 1.0, *(3 * [1.0 / reference_length_m**2])])
@@ -216,6 +210,30 @@ def bounded_allocation(
     H = btw @ B
     eps = _REGULARIZATION * (float(np.trace(H)) / n if np.trace(H) > 0.0 else 1.0)
     H = np.ascontiguousarray(H + eps * np.eye(n))
+    for arr in (btw, H):
+        arr.setflags(write=False)
+    return btw, H, eps
+
+
+def bounded_allocation(
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    tau: FloatArray,
+    reference_length_m: float,
+    *,
+    _qp: tuple[FloatArray, FloatArray, float] | None = None,
+) -> tuple[FloatArray, bool]:
+    """Return (thrusts (N,), whether they make τ) minimising ‖W^½(Bf − τ)‖² over the box (module docstring).
+
+    A regulariser of 1e-9 of the mean curvature keeps the QP strictly convex; proximal passes remove its
+    bias (Rockafellar 1976), so the result is the exact bounded least-squares solution, least-norm among
+    equals. ``_qp`` is ``_qp_matrices(B, reference_length_m)`` when the caller keeps it (a layout's many
+    cases share it).
+    """
+    B = np.ascontiguousarray(B, dtype=float)
+    n = B.shape[1]
+    btw, H, eps = _qp_matrices(B, reference_length_m) if _qp is None else _qp
     c0 = -btw @ np.asarray(tau, dtype=float)
     lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
     hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
@@ -242,9 +260,17 @@ def bounded_allocation(
     return f, _holds(B, f, tau, reference_length_m)
 
 
+@functools.lru_cache(maxsize=64)
+def _root_weights(reference_length_m: float) -> FloatArray:
+    """W^½ = diag(1, 1, 1, 1/L, 1/L, 1/L) of the allocation's wrench weights, read-only."""
+    sw = np.sqrt(np.array([1.0, 1.0, 1.0, *(3 * [1.0 / reference_length_m**2])]))
+    sw.setflags(write=False)
+    return sw
+
+
 def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> bool:
     """Whether B f makes τ within HOLD_REL_TOL of the weighted wrench scale."""
-    sw = np.sqrt(np.array([1.0, 1.0, 1.0, *(3 * [1.0 / reference_length_m**2])]))
+    sw = _root_weights(reference_length_m)
     tau = np.asarray(tau, dtype=float)
     scale = max(
         float(np.max(np.abs(tau) * sw)), float((np.abs(B * f[None, :]).sum(axis=1) * sw).max(initial=0.0))
@@ -277,7 +303,10 @@ def steady_wrench(analysis: Analysis, relative_velocity_body: ArrayLike) -> Floa
     t = np.zeros(6)
     # Added-mass Coriolis with ω = 0: C_A(ν_r)ν_r = [0; v_r × a], a = (M_A ν_r)[0:3].
     a = analysis.added_mass[:3, :3] @ nu[:3]
-    t[3:] -= np.cross(nu[:3], a)
+    # v_r × a written out (np.cross costs ~25 µs on two 3-vectors; the same products and differences).
+    t[3] -= nu[1] * a[2] - nu[2] * a[1]
+    t[4] -= nu[2] * a[0] - nu[0] * a[2]
+    t[5] -= nu[0] * a[1] - nu[1] * a[0]
     # Damping at the drag centres.
     d_lin = -analysis.linear_damping
     d_quad = -analysis.quadratic_damping
@@ -398,23 +427,41 @@ class PowerLayout:
 
     def full_speeds(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Full-throttle shaft speeds (rev/s) and bollard thrusts (N), forward and reverse; NaN without a curve."""
+        return self._full_speeds
+
+    @functools.cached_property
+    def _full_speeds(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        # Once per layout (read-only): every case, every step of the top-speed search and every price
+        # asks for them.
         nf, nr, tf, tr = (np.full(len(self.curves), np.nan) for _ in range(4))
         for i, c in enumerate(self.curves):
             if c is not None:
                 nf[i], nr[i] = c.full_throttle_speed_rps
                 tf[i], tr[i] = c.max_forward_n, c.max_reverse_n
+        for arr in (nf, nr, tf, tr):
+            arr.setflags(write=False)
         return nf, nr, tf, tr
+
+    @functools.cached_property
+    def _curve_speeds(self) -> tuple[NDArray[np.bool_], NDArray[np.bool_], FloatArray, FloatArray]:
+        # Which thrusters have no curve (forward, reverse), and the full speeds with 1 where they have none.
+        nf, nr, _, _ = self._full_speeds
+        out = (np.isnan(nf), np.isnan(nr), np.nan_to_num(nf, nan=1.0), np.nan_to_num(nr, nan=1.0))
+        for arr in out:
+            arr.setflags(write=False)
+        return out
+
+    @functools.cached_property
+    def qp(self) -> tuple[FloatArray, FloatArray, float]:
+        """The bounded least-squares QP's matrices of this layout (``_qp_matrices``), built once."""
+        return _qp_matrices(self.B, self.reference_length_m)
 
     def limits_at(self, nu_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r."""
         va_f, va_r = advance_speeds(nu_r, self.positions, self.directions)
-        nf, nr, _, _ = self.full_speeds()
-        keep_f = np.where(
-            np.isnan(nf), 1.0, thrust_left(va_f, np.nan_to_num(nf, nan=1.0), self.diameters, self.j0)
-        )
-        keep_r = np.where(
-            np.isnan(nr), 1.0, thrust_left(va_r, np.nan_to_num(nr, nan=1.0), self.diameters, self.j0)
-        )
+        no_f, no_r, nf, nr = self._curve_speeds
+        keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
+        keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
         return self.f_min * keep_r, self.f_max * keep_f, va_f, va_r
 
     @property
@@ -526,7 +573,7 @@ class PowerLayout:
             for j in range(f_ln.size):
                 lo, hi = f_min.copy(), f_max.copy()
                 lo[j] = hi[j] = 0.0
-                g, made = bounded_allocation(self.B, lo, hi, tau, L)
+                g, made = bounded_allocation(self.B, lo, hi, tau, L, _qp=self.qp)
                 if made or not held:
                     starts.append(g)
 
@@ -566,7 +613,7 @@ class PowerLayout:
     def hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation = "least-power") -> Held:
         """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring)."""
         f_min, f_max, va_f, va_r = self.limits_at(nu_r)
-        f_ln, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m)
+        f_ln, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m, _qp=self.qp)
         f = f_ln
         used: Allocation = "least-norm"
         tables = None
@@ -700,7 +747,8 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         nu = np.zeros(6)
         nu[axis] = u
         f_min, f_max, _, _ = lay.limits_at(nu)
-        return bounded_allocation(lay.B, f_min, f_max, steady_wrench(analysis, nu), lay.reference_length_m)[1]
+        tau = steady_wrench(analysis, nu)
+        return bounded_allocation(lay.B, f_min, f_max, tau, lay.reference_length_m, _qp=lay.qp)[1]
 
     if not holds(0.0):
         return 0.0
