@@ -36,9 +36,13 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 from studio.geometry.surface import HullSurface, slide
 from studio.io.presets import load_preset
 from studio.ui.panels.verdict import verdict_html
+from studio.vehicle import analysis as analysis_module
 from studio.vehicle import edits
-from studio.vehicle.analysis import analyze, clear_caches
+from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Design, Thruster
+
+# The same script measures the studio before its content memos (issue 24), where every call is a full one.
+clear_caches = getattr(analysis_module, "clear_caches", lambda: None)
 
 
 def ring_layout(n: int) -> tuple[Thruster, ...]:
@@ -89,6 +93,8 @@ def main() -> None:
     print(
         f"load average (1, 5, 15 min) at start: {load0[0]:.2f}, {load0[1]:.2f}, {load0[2]:.2f}; {os.cpu_count()} cores"
     )
+    if not hasattr(analysis_module, "clear_caches"):
+        print("this studio keeps no analysis by content: 'full', 'drag' and 'release' are all full analyses")
     base = load_preset()
     targets = {8: "<= 0.5 ms", 12: "<= 1 ms"}
     print(f"analysis per layout ({repeat} calls each)")
