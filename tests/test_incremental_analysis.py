@@ -4,7 +4,8 @@ A drag moves one thruster (or a mirrored pair) over the hull, or one component; 
 right after the previous one, so the hull casts of the unmoved thrusters, the SVDs and the thrust block of
 a layout seen before come from the content-keyed memos. The reference is the same layout analysed with
 every memo emptied first (``clear_caches``): the full computation. Every number of the two analyses —
-each field of ``Analysis``, walked recursively — must agree to 1e-12 relative.
+each field of ``Analysis``, walked recursively, and the drawn force/torque hulls — must agree to 1e-12
+relative.
 """
 
 from __future__ import annotations
@@ -118,11 +119,17 @@ def test_incremental_analysis_matches_full_on_random_drags(name: str) -> None:
     checked = 0
     for moved in _drags(design, rng):
         incremental = analyze(moved)  # memos warm from the previous layouts of the drag
+        drawn = incremental.force_torque_hulls()
         again = analyze(moved)  # the release: the same layout, everything from the memos
+        drawn_again = again.force_torque_hulls()
+        assert drawn_again is drawn
         clear_caches()
         full = analyze(moved)
         assert analysis_differences(incremental, full) == []
         assert analysis_differences(again, full) == []
+        hull_differences: list[str] = []
+        _differences(drawn, full.force_torque_hulls(), "force_torque_hulls()", hull_differences)
+        assert hull_differences == []
         checked += 1
     assert checked == DRAGS_PER_PRESET
 

@@ -33,7 +33,7 @@ from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydr
 from studio.physics.memo import ContentMemo, array_key
 from studio.physics.open_loop import PLANES, LinearPlanes, PlaneReport, plane_report
 from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matrix
-from studio.physics.zonotope3 import force_torque_hulls
+from studio.physics.zonotope3 import Polytope3, force_torque_hulls
 from studio.vehicle import catalog
 from studio.vehicle.design import Design, LiftDragTable, helmbold_lift_slope
 from studio.vehicle.hull_model import GIVEN, AddedMassSource, HullModel, hull_model, transform_to_origin
@@ -157,8 +157,9 @@ class Analysis:
         return self.envelope.max_wrench
 
     def force_torque_hulls(self):
-        """Return the 3-D force and torque envelopes for drawing (computed on demand)."""
-        return force_torque_hulls(self.allocation_matrix, self.thrust_min_n, self.thrust_max_n)
+        """Return the 3-D force and torque envelopes for drawing (computed on demand, once per content of B
+        and the limits: every tab's redraw of a layout, an undo or a redo asks for the same ones)."""
+        return _drawn_hulls(self.allocation_matrix, self.thrust_min_n, self.thrust_max_n)
 
     def to_dict(self) -> dict[str, Any]:
         """Return a JSON-ready dict of the analysis (``auv-studio analyze --json``)."""
@@ -475,7 +476,7 @@ def _open_loop(a: Analysis) -> OpenLoopStability:
 #: What depends on B and the thrust limits only (the allocation report, the envelope, the N−1 check, the
 #: thrust–drag alignment), by content: a drag's release analyses the layout its last preview did, an undo
 #: or a redo one seen before, a new tab the current one.
-_THRUST_MEMO: ContentMemo[tuple[AllocationReport, WrenchEnvelope, tuple, tuple]] = ContentMemo(maxsize=64)
+_THRUST_MEMO: ContentMemo[tuple[AllocationReport, WrenchEnvelope, tuple, tuple]] = ContentMemo(maxsize=16)
 
 
 def _thrust_block(
@@ -499,11 +500,29 @@ def _thrust_block(
     return _THRUST_MEMO.get((array_key(b, f_min, f_max, centres), float(ref_len)), compute)
 
 
+_HULLS_MEMO: ContentMemo[tuple[Polytope3, Polytope3]] = ContentMemo(maxsize=16)
+
+
+def _drawn_hulls(b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> tuple[Polytope3, Polytope3]:
+    """``force_torque_hulls(b, f_min, f_max)``, kept by content (read-only: shared between analyses)."""
+
+    def compute() -> tuple[Polytope3, Polytope3]:
+        hulls = force_torque_hulls(b, f_min, f_max)
+        for h in hulls:
+            h.vertices.setflags(write=False)
+            h.faces.setflags(write=False)
+        return hulls
+
+    return _HULLS_MEMO.get(array_key(b, f_min, f_max), compute)
+
+
 def clear_caches() -> None:
     """Forget every result the analysis keeps by content (the SVDs of B, the allocation report, envelope,
-    N−1 check and alignment of each B, the jet casts of each thruster pose); the hull models stay. The
+    N−1 check, alignment and drawn force/torque hulls of each B, the jet casts of each thruster pose); the
+    hull models stay. The
     next :func:`analyze` then computes everything that depends on the thrusters afresh."""
     _THRUST_MEMO.clear()
+    _HULLS_MEMO.clear()
     clear_svd_memo()
     clear_jet_cache()
 
