@@ -5,6 +5,14 @@ thrusters: buoyancy and trim, added mass and damping (computed or overridden), t
 and its rank and conditioning, the wrench envelope, the N−1 check and the centre-of-thrust versus
 centre-of-drag alignment. It runs on every drag in the browser, so it stays within a millisecond or
 two (see ``benchmarks/analysis.py``).
+
+What a drag does not change is not computed again, and reuse is by content, never by identity: the hull
+model per hull and water, the jet casts per thruster pose (``studio.vehicle.jets``), the SVD of the scaled
+B (``studio.physics.envelope.scaled_svd``, shared by the allocation report, the envelope and N−1) and,
+per B and thrust limits, the allocation report, envelope, N−1 check, alignment and drawn hulls. A drag's
+release, an undo, a redo, a new tab or a moved component (B unchanged) therefore costs a fraction of a
+full analysis, with the same numbers (``tests/test_incremental_analysis.py``); ``clear_caches`` forgets
+all of it.
 """
 
 from __future__ import annotations
