@@ -13,6 +13,8 @@ are then upper bounds (the minimum is printed too, as the least disturbed run).
   is computed (B changed).
 - **release**: the layout of the last preview analysed again (the drag's release, an undo, a new tab): all
   of the thrust block comes from the memo.
+- **drag of a component**: one of the preset's components moves (mass, CG, inertia and trim change; B and
+  the thrust limits do not, so the thrust block comes from the memo).
 - **drag preview** (paper preset, 8 thrusters): what the server computes per gizmo event — slide the
   thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time as the studio
   does, and measured once at the drag's start as ``slide(offset_m=…)`` allows), the design edit, the
@@ -68,6 +70,14 @@ def nudged(design: Design, k: int) -> Design:
     return dataclasses.replace(design, thrusters=(moved, *design.thrusters[1:]))
 
 
+def component_moved(design: Design, k: int) -> Design:
+    """``design`` with its first component moved by k µm along x (mass and CG change, B does not)."""
+    c = design.mass.components[0]
+    moved = dataclasses.replace(c, position_m=(c.position_m[0] + 1e-6 * (k + 1), *c.position_m[1:]))
+    spec = dataclasses.replace(design.mass, components=(moved, *design.mass.components[1:]))
+    return dataclasses.replace(design, mass=spec)
+
+
 def line(label: str, times: list[float], target: str) -> None:
     ms = np.asarray(times) * 1e3
     print(
@@ -106,10 +116,13 @@ def main() -> None:
         drag = [timed(lambda d=d: analyze(d)) for d in layouts[repeat:]]
         last = layouts[-1]
         release = [timed(lambda d=last: analyze(d)) for _ in range(repeat)]
+        carried = [component_moved(last, k) for k in range(repeat)]
+        component = [timed(lambda d=d: analyze(d)) for d in carried]
         rank = analyze(last).allocation.rank
         line(f"N = {n:2d} full (memos emptied), rank {rank}", full, targets.get(n, "-"))
         line(f"N = {n:2d} drag (one thruster moved)", drag, targets.get(n, "-"))
         line(f"N = {n:2d} release (layout seen before)", release, "-")
+        line(f"N = {n:2d} drag of a component (B unchanged)", component, "-")
 
     a0 = analyze(base)
     surface = HullSurface(a0.hull.mesh)
