@@ -69,8 +69,10 @@ ALL_DOFS = ("surge", "sway", "heave", "roll", "pitch", "yaw")
 #: the thrust whose jet it is, what it meets). The paper's presets keep the paper's layout, whose
 #: verticals above and below the hull blow one way into it and whose ±45° horizontals blow one way across
 #: it, and the torpedo's stern propeller washes its tail cone in reverse: their headers say so
-#: (``HEADER_EXPLAINS``). The simple ROV's vertical runs in a tunnel through the body, as the OpenROV 2.8's does; the two
-#: vectored ROV presets are still to be re-mounted on stand-offs (issue 21).
+#: (``HEADER_EXPLAINS``). The other presets mount their thrusters so that no jet meets anything: the simple
+#: ROV's vertical runs in a tunnel through the body, as the OpenROV 2.8's does; the two vectored ROVs carry
+#: their horizontals on stand-offs at the frame's corners, whose jets pass the buoyancy block's end corners,
+#: and the heavy ROV's verticals sit in its side modules, outboard of and above the horizontals.
 EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     **{
         name: frozenset(
@@ -100,29 +102,8 @@ EXPECTED_JET_HITS: dict[str, frozenset[tuple[str, str, str]]] = {
     },
     "simple-3-rov": frozenset(),
     "torpedo-auv": frozenset({("stern", "reverse", "hull")}),
-    "vectored-6-rov": frozenset(
-        {
-            # The front pair pushes aft, as ArduSub's SUB_FRAME_VECTORED has it: its forward jet hits.
-            ("h-front-starboard", "forward", "hull"),
-            ("h-front-port", "forward", "hull"),
-            ("h-aft-starboard", "forward", "hull"),
-            ("h-aft-port", "forward", "hull"),
-        }
-    ),
-    "vectored-8-heavy-rov": frozenset(
-        {
-            # The front pair's positive direction is ArduSub's (aft and outwards), so its hull-side jet is
-            # its forward one.
-            ("h-front-starboard", "forward", "hull"),
-            ("h-front-port", "forward", "hull"),
-            ("h-aft-starboard", "forward", "hull"),
-            ("h-aft-port", "forward", "hull"),
-            ("h-front-starboard", "reverse", "v-front-starboard"),
-            ("h-front-port", "reverse", "v-front-port"),
-            ("h-aft-starboard", "reverse", "v-aft-starboard"),
-            ("h-aft-port", "reverse", "v-aft-port"),
-        }
-    ),
+    "vectored-6-rov": frozenset(),
+    "vectored-8-heavy-rov": frozenset(),
 }
 JET_CODES = ("jet-hits-hull", "jet-hits-thruster")
 #: Presets whose header explains every jet of theirs that meets the hull (a "- Jets:" paragraph).
@@ -226,6 +207,39 @@ def test_preset_jets_are_the_known_ones(name: str) -> None:
     assert sorted(str(w.subject) for w in jets) == sorted(h.thruster for h in a.jets.hits)
     np.testing.assert_array_equal(a.thrust_max_n, a.bollard_thrust_max_n * a.jets.forward_ratio)
     np.testing.assert_array_equal(a.thrust_min_n, a.bollard_thrust_min_n * a.jets.reverse_ratio)
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_preset_shows_no_red_finding_and_no_jet_hit_its_header_does_not_explain(name: str) -> None:
+    # What the studio shows in red for a shipped preset is only what its source's layout is: a DoF no
+    # thruster acts on (the BlueROV2's pitch, the torpedo's roll), quoted in its header, with the infinite
+    # condition number that follows from it. A jet meets the hull or a thruster only on a preset that
+    # keeps its source's layout and says so in a "- Jets:" paragraph (HEADER_EXPLAINS); every other
+    # preset is mounted so that its verdict's jets line is clear.
+    a = _analysis(name)
+    header = " ".join(" ".join(_header(name)).split())
+    for w in a.warnings:
+        if w.severity == "error":
+            assert w.text in EXPECTED_WARNINGS[name], f"{name}: undocumented red finding {w.text!r}"
+            assert f'"{w.text}"' in header, f"{name}'s header does not explain {w.text!r}"
+    for line in verdict(a):
+        if line.level != "error":
+            continue
+        assert line.key in ("control", "conditioning"), f"{name}: red verdict line {line.label}: {line.text}"
+        assert a.allocation.rank < 6
+        for lost in a.allocation.describe():
+            assert f'"{lost}"' in header, f"{name}'s header does not explain {lost!r}"
+    jets = next(v for v in verdict(a) if v.key == "jets")
+    if name in HEADER_EXPLAINS:
+        assert a.jets.hits and jets.level == "warning"
+        assert any(line.startswith("- Jets:") for line in _header(name))
+    else:
+        assert a.jets.hits == (), f"{name}: jets meet {[(h.thruster, h.side, h.target) for h in a.jets.hits]}"
+        assert not any(w.code in JET_CODES for w in a.warnings)
+        assert jets.level == "ok" and jets.text == "no jet meets the hull or another thruster"
+        # Nothing is deducted: the envelope uses the thrusters' own limits.
+        np.testing.assert_array_equal(a.thrust_max_n, a.bollard_thrust_max_n)
+        np.testing.assert_array_equal(a.thrust_min_n, a.bollard_thrust_min_n)
 
 
 @pytest.mark.parametrize("name", preset_names())
