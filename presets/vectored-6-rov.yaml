@@ -3,17 +3,19 @@
 # Sources and derivations (an approximation, not Blue Robotics' own model; see docs/design-schema.md):
 # - Layout: Blue Robotics BlueROV2, standard configuration (public product documentation; frame 0.457 ×
 #   0.338 × 0.254 m): four horizontal thrusters at the frame corners angled 45° ("vectored"), two vertical
-#   thrusters in the side panels on the transverse centre line, all in one plane z = 0 through the hull
-#   centre. Community simulation models of the vehicle (e.g. HippoCampus Robotics' hippo_sim BlueROV
-#   thrusters) put the horizontals at about x = ±0.14 m, y = ±0.10 m and the verticals at y = ±0.11 m,
-#   around the real 4-inch electronics tube.
+#   thrusters in the side panels on the transverse centre line. The Gazebo model of the vehicle for
+#   ArduSub's simulator (clydemcqueen/bluerov2_gz, models/bluerov2/configs.yaml) puts the horizontals at
+#   x = ±0.14 m, y = ±0.092 m in the plane of the origin and the verticals at x = 0, y = ±0.109 m (77 mm
+#   above that plane), around the real 4-inch electronics tube. Here all six lie in the plane z = 0 (a
+#   vertical's height changes none of its ArduSub factors).
 # - Mounting: the hull below stands for the whole frame's buoyancy, so it is fatter than that tube and runs
-#   the vehicle's full length; at the model's positions the horizontals' inboard jets struck its ends (each
-#   kept 56 % of its forward thrust). The horizontals therefore stand on stand-offs at the frame's corners,
-#   x = ±0.21 m, y = ±0.16 m, where each jet's axis passes the hull's end rim 42 mm off (more than the 38 mm
-#   propeller radius), and the verticals at y = ±0.125 m, their axes 43 mm clear of its side. No jet meets
-#   the hull or another thruster: the nearest, a horizontal's intake side 54° off a vertical 0.21 m away,
-#   would cost that vertical 0.5 % (Dang & Laheij), far below the 5 % the analysis neglects.
+#   the vehicle's full length; at the model's positions the horizontals' inboard jets struck its side at
+#   45° (each kept 54 % of its forward thrust). The horizontals therefore stand on stand-offs at the
+#   frame's corners, x = ±0.21 m, y = ±0.16 m, where each jet's axis passes the hull's end rim 42 mm off
+#   (more than the 38 mm propeller radius), and the verticals at y = ±0.125 m, their axes 43 mm clear of
+#   its side. No jet meets the hull or another thruster: the nearest, a horizontal's intake side 54° off a
+#   vertical 0.21 m away, would cost that vertical 0.5 % (Dang & Laheij), far below the 5 % the analysis
+#   neglects.
 # - Thrust directions and order reproduce ArduSub's own BlueROV2 frame exactly: the SUB_FRAME_VECTORED table
 #   in ArduPilot's libraries/AP_Motors/AP_Motors6DOF.cpp (AP_Motors6DOF::setup_motors), motors 1-6 = the
 #   thrusters below in order. On a positive command the thrust on the vehicle points aft and to starboard

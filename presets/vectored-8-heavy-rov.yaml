@@ -8,10 +8,10 @@
 #   models/bluerov2_heavy/configs.yaml) puts the horizontals at x = ±0.14 m, y = ±0.092 m in the plane of
 #   the origin and the verticals at x = ±0.118 m, y = ±0.215 m, 64 mm above that plane.
 # - Mounting: the hull below stands for the whole frame's buoyancy, so it is fatter than the real tube and
-#   runs the vehicle's full length; at the model's positions the horizontals' inboard jets struck its ends
-#   (each kept 54 % of its forward thrust). The horizontals therefore stand on stand-offs at the frame's
-#   corners, x = ±0.21 m, y = ±0.16 m, in the plane z = 0, where each jet's axis passes the hull's end rim
-#   40 mm off (more than the 38 mm propeller radius). The verticals keep the model's x = ±0.118 m,
+#   runs the vehicle's full length; at the model's positions the horizontals' inboard jets struck its side
+#   at 45° (each kept 54 % of its forward thrust). The horizontals therefore stand on stand-offs at the
+#   frame's corners, x = ±0.21 m, y = ±0.16 m, in the plane z = 0, where each jet's axis passes the hull's
+#   end rim 40 mm off (more than the 38 mm propeller radius). The verticals keep the model's x = ±0.118 m,
 #   y = ±0.215 m, 130 mm outboard of the hull's side, but sit 100 mm above the horizontals (z = −0.1 m):
 #   64 mm up, each stood 34° off its horizontal's outboard (intake-side) jet and lost 6 % of its thrust to
 #   it; 100 mm up it is 45° off, 0.147 m away, and would lose 1.9 % (Dang & Laheij), below the 5 % the
