@@ -18,7 +18,8 @@
 #   near the OpenROV 2.8's ~2.6 kg. The battery low in the tube and a small ballast weight on the skids put
 #   the CG below the CB (BG ≈ 8 mm), which is what keeps roll and pitch level: no thruster acts on them.
 #   The electronics (with the camera) sit 90 mm forward so that the CG is under the CB despite the two
-#   aft thrusters; with them amidships the vehicle would trim 49° nose-up.
+#   aft thrusters; with them amidships the vehicle would trim 49° nose-up. The ballast hangs 10 mm below
+#   the tube on the skids, so it is an external component (a point: its ~18 cm³ of lead is neglected).
 # - Analysis warnings, all expected for this layout: "sway cannot be controlled", "roll cannot be
 #   controlled" and "pitch cannot be controlled" (rank 3: the horizontals push only along x in the plane
 #   z = 0 and the vertical's line passes through the origin); "losing thruster 'h-starboard' / 'h-port'
@@ -39,7 +40,7 @@ mass:
   components:
   - {name: battery, mass_kg: 0.6, position_m: [0.0, 0.0, 0.035]}
   - {name: electronics, mass_kg: 0.3, position_m: [0.09, 0.0, 0.0]}
-  - {name: ballast, mass_kg: 0.2, position_m: [0.0, 0.0, 0.06]}
+  - {name: ballast, mass_kg: 0.2, position_m: [0.0, 0.0, 0.06], kind: ballast, mount: external}
 thrusters:
 - {name: h-starboard, model: T100-12V, position_m: [-0.1, 0.09, 0.0], direction: [1.0, 0.0, 0.0]}
 - {name: h-port, model: T100-12V, position_m: [-0.1, -0.09, 0.0], direction: [1.0, 0.0, 0.0]}

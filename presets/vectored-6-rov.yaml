@@ -27,6 +27,8 @@
 #   m = ρ·V = 1025 × (9.654 L + 6 × 0.188 L) = 11.051 kg (B − W ≈ 0). The battery tube below the main
 #   tube and lead ballast on the skids put the CG below the CB (BG ≈ 18 mm); the real vehicle's foam on
 #   top raises its CB further, which this uniform block leaves out.
+#   Both sit outside the main tube, so they are external components, given as points: the battery
+#   tube's and the lead's own displacement is left out, as before.
 # - Analysis warnings, all expected for this layout: "pitch cannot be controlled" (both verticals sit on
 #   the transverse centre line and the horizontals push in the plane z = 0, so no thruster makes a pitch
 #   moment: rank 5; the vehicle relies on its BG to stay level), and "losing thruster 'v-starboard' /
@@ -44,9 +46,9 @@ hull:
 mass:
   mass_kg: 11.051
   components:
-  - {name: battery, mass_kg: 1.1, position_m: [0.0, 0.0, 0.09]}
+  - {name: battery, mass_kg: 1.1, position_m: [0.0, 0.0, 0.09], kind: battery, mount: external}
   - {name: electronics, mass_kg: 1.0, position_m: [0.0, 0.0, 0.0]}
-  - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12]}
+  - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12], kind: ballast, mount: external}
 thrusters:
 - {name: h-front-starboard, model: T200-16V, position_m: [0.15, 0.1, 0.0], direction: [-0.7071067811865475, 0.7071067811865475, 0.0]}
 - {name: h-front-port, model: T200-16V, position_m: [0.15, -0.1, 0.0], direction: [-0.7071067811865475, -0.7071067811865475, 0.0]}

@@ -20,6 +20,8 @@
 # - Mass: 12.049 kg (the Heavy's extra thrusters and foam over the standard vehicle's ~11 kg; approximate),
 #   chosen for neutral buoyancy: m = ρ·V = 1025 × (10.251 L + 8 × 0.188 L) = 12.049 kg (B − W ≈ 0). The
 #   battery tube below the main tube and lead ballast on the skids put the CG below the CB (BG ≈ 16 mm).
+#   Both sit outside the main tube, so they are external components, given as points: the battery
+#   tube's and the lead's own displacement is left out, as before.
 # - Analysis warnings: none expected (rank 6; losing any one thruster keeps rank 6).
 schema_version: 1
 name: vectored-8-heavy-rov
@@ -34,9 +36,9 @@ hull:
 mass:
   mass_kg: 12.049
   components:
-  - {name: battery, mass_kg: 1.1, position_m: [0.0, 0.0, 0.09]}
+  - {name: battery, mass_kg: 1.1, position_m: [0.0, 0.0, 0.09], kind: battery, mount: external}
   - {name: electronics, mass_kg: 1.0, position_m: [0.0, 0.0, 0.0]}
-  - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12]}
+  - {name: ballast, mass_kg: 0.8, position_m: [0.0, 0.0, 0.12], kind: ballast, mount: external}
 thrusters:
 - {name: h-front-starboard, model: T200-16V, position_m: [0.15, 0.1, 0.0], direction: [-0.7071067811865475, 0.7071067811865475, 0.0]}
 - {name: h-front-port, model: T200-16V, position_m: [0.15, -0.1, 0.0], direction: [-0.7071067811865475, -0.7071067811865475, 0.0]}

@@ -35,6 +35,8 @@ FindingCode = Literal[
     "jet-hits-thruster",
     "thruster-off-its-voltage",
     "added-mass-estimate",
+    "component-outside-hull",
+    "components-overlap",
     # Power and endurance (studio.vehicle.performance).
     "cannot-hold-station",
     # A simulated run.

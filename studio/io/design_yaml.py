@@ -20,6 +20,8 @@ from studio.io.mapping import MISSING, MappingReader, as_number, as_vector
 from studio.io.yaml_text import read_yaml
 from studio.vehicle import catalog
 from studio.vehicle.design import (
+    COMPONENT_KINDS,
+    COMPONENT_SHAPES,
     SCHEMA_VERSION,
     SHAPE_FIELDS,
     AnalysisSettings,
@@ -118,6 +120,25 @@ def _hull(s: MappingReader, base_dir: Path, mesh_root: Path | None = None) -> Hu
     return _build(s.path, Hull, **kwargs)
 
 
+_COMPONENT_KEYS = ("name", "mass_kg", "position_m", "kind", "shape", "size_m", "volume_m3", "mount")
+
+
+def _component_dict(c: PointMass) -> dict[str, Any]:
+    """A component's YAML mapping: the optional keys only when they differ from their defaults."""
+    item: dict[str, Any] = {"name": c.name, "mass_kg": c.mass_kg, "position_m": _floats(c.position_m)}
+    if c.kind != "other":
+        item["kind"] = c.kind
+    if c.shape != "point":
+        item["shape"] = c.shape
+    if c.size_m is not None:
+        item["size_m"] = _floats(c.size_m)
+    if c.volume_m3 is not None:
+        item["volume_m3"] = c.volume_m3
+    if c.mount != "internal":
+        item["mount"] = c.mount
+    return item
+
+
 def _mass(s: MappingReader) -> MassSpec:
     rows = s.items("inertia_kg_m2", None, what="3×3 matrix (3 rows of 3) in kg·m²")
     inertia = None
@@ -137,8 +158,13 @@ def _mass(s: MappingReader) -> MassSpec:
             name=c.text("name"),
             mass_kg=c.number("mass_kg", "kg"),
             position_m=c.vector("position_m", 3, "m"),
+            kind=c.choice("kind", COMPONENT_KINDS, "other"),
+            shape=c.choice("shape", COMPONENT_SHAPES, "point"),
+            size_m=c.vector("size_m", 3, "m", None),
+            volume_m3=c.number("volume_m3", "m³", None),
+            mount=c.choice("mount", ("internal", "external"), "internal"),
         )
-        c.finish(("name", "mass_kg", "position_m"))
+        c.finish(_COMPONENT_KEYS)
         components.append(comp)
     spec = _build(
         s.path,
@@ -521,9 +547,7 @@ def design_to_dict(design: Design, *, base_dir: str | Path | None = None) -> dic
     if m.inertia_kg_m2 is not None:
         mass["inertia_kg_m2"] = [_floats(row) for row in m.inertia_kg_m2]
     if m.components:
-        mass["components"] = [
-            {"name": c.name, "mass_kg": c.mass_kg, "position_m": _floats(c.position_m)} for c in m.components
-        ]
+        mass["components"] = [_component_dict(c) for c in m.components]
     thrusters = []
     for t in design.thrusters:
         item: dict[str, Any] = {"name": t.name}

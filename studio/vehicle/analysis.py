@@ -33,7 +33,7 @@ from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydr
 from studio.physics.open_loop import PLANES, LinearPlanes, PlaneReport, plane_report
 from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matrix
 from studio.physics.zonotope3 import force_torque_hulls
-from studio.vehicle import catalog
+from studio.vehicle import catalog, components
 from studio.vehicle.design import Design, LiftDragTable, helmbold_lift_slope
 from studio.vehicle.hull_model import GIVEN, AddedMassSource, HullModel, hull_model, transform_to_origin
 from studio.vehicle.jets import JetReport, jet_report
@@ -171,12 +171,8 @@ def vehicle_hull(design: Design) -> HullModel:
 
 def _mass(design: Design, hull: HullModel) -> MassAnalysis:
     spec = design.mass
-    battery = design.electrical.battery
-    carried = () if battery is None else (battery,)
-    points_m = [t.mass_kg for t in design.thrusters] + [c.mass_kg for c in (*spec.components, *carried)]
-    points_r = [t.position_m for t in design.thrusters] + [c.position_m for c in (*spec.components, *carried)]
-    m_pts = np.asarray(points_m, dtype=float)
-    r_pts = np.asarray(points_r, dtype=float).reshape(-1, 3)
+    points = components.mass_points(design)
+    m_pts, r_pts = points.mass_kg, points.position_m
     hull_mass = spec.mass_kg - float(m_pts.sum())
     dist_cg = (hull_mass * hull.centroid_m + m_pts @ r_pts) / spec.mass_kg
     cg = dist_cg if spec.centre_of_gravity_m is None else np.asarray(spec.centre_of_gravity_m, dtype=float)
@@ -188,6 +184,7 @@ def _mass(design: Design, hull: HullModel) -> MassAnalysis:
         )
         d = r_pts - cg
         inertia = inertia + float(m_pts @ np.einsum("ki,ki->k", d, d)) * np.eye(3) - (d.T * m_pts) @ d
+        inertia = inertia + points.own_inertia_kg_m2  # box and cylinder components about their centres
     else:
         inertia = np.asarray(spec.inertia_kg_m2, dtype=float)
     return MassAnalysis(
@@ -482,13 +479,9 @@ def analyze(design: Design) -> Analysis:
     jets = jet_report(design, hull)
     f_max = bollard_max * jets.forward_ratio
     f_min = bollard_min * jets.reverse_ratio
-    volumes = np.array([t.volume_m3 for t in thrusters], dtype=float)
-    volume_at = positions
-    battery = design.electrical.battery
-    if battery is not None and battery.mount == "external":
-        # An external battery housing displaces water at its position, like the thruster bodies.
-        volumes = np.append(volumes, battery.volume_m3)
-        volume_at = np.vstack([positions, battery.position_m])
+    # Thruster bodies, an external battery housing and external components displace water where they sit.
+    extra = components.displaced_volumes(design)
+    volumes, volume_at = extra.volume_m3, extra.position_m
 
     a_mass = _mass(design, hull)
     displaced = hull.volume_m3 + float(volumes.sum())
@@ -560,6 +553,7 @@ def analyze(design: Design) -> Analysis:
             *_warnings(a_mass, hs, alloc, alignment, losses, added_source),
             *jets.findings(),
             *_voltage_findings(design),
+            *components.placement_findings(design, hull.mesh),
         ),
         jets=jets,
         bollard_thrust_min_n=bollard_min,

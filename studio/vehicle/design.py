@@ -22,6 +22,8 @@ from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.damping import LINEAR_DAMPING_NAMES, QUADRATIC_DAMPING_NAMES
 
 __all__ = [
+    "COMPONENT_KINDS",
+    "COMPONENT_SHAPES",
     "DEFAULT_SPEEDS_M_S",
     "FRESH_WATER",
     "MAX_THRUSTERS",
@@ -30,6 +32,7 @@ __all__ = [
     "SHAPE_FIELDS",
     "AnalysisSettings",
     "Battery",
+    "Component",
     "Design",
     "Electrical",
     "Fin",
@@ -312,18 +315,98 @@ class Hull:
         return _given(self.file, "file"), _given(self.scale_m_per_unit, "scale_m_per_unit")
 
 
+#: What a mass component is: it sets how the studio draws it and what the balance solver may add.
+COMPONENT_KINDS = ("battery", "electronics", "payload", "foam", "ballast", "other")
+#: A component's shape: a point, a box (edges along body x, y, z) or a cylinder along body x.
+COMPONENT_SHAPES = ("point", "box", "cylinder")
+ComponentKind = Literal["battery", "electronics", "payload", "foam", "ballast", "other"]
+ComponentShape = Literal["point", "box", "cylinder"]
+ComponentMount = Literal["internal", "external"]
+
+
 @dataclass(frozen=True)
 class PointMass:
-    """A component lumped at a point (battery, electronics pod, ballast), for computed CG and inertia."""
+    """A mass component (battery, electronics pod, payload, foam, ballast), for computed CG, inertia and
+    buoyancy.
+
+    ``shape`` ``point`` lumps the mass at ``position_m``; ``box`` spreads it uniformly over a box of edges
+    ``size_m`` (along body x, y, z) centred there; ``cylinder`` over a cylinder along body x of length
+    ``size_m[0]`` and diameter ``size_m[1]`` (= ``size_m[2]``). ``mount`` ``internal``: inside the sealed
+    hull, whose volume already holds it (no extra buoyancy); ``external``: outside the hull, its volume
+    (``volume_m3``, or the shape's own when None) adds displacement at ``position_m``, like
+    ``Battery.mount``.
+    """
 
     name: str
     mass_kg: float
     position_m: Vec3
+    kind: ComponentKind = "other"
+    shape: ComponentShape = "point"
+    size_m: Vec3 | None = None
+    volume_m3: float | None = None
+    mount: ComponentMount = "internal"
 
     def __post_init__(self) -> None:
         _name("name", self.name)
         _non_negative("mass_kg", self.mass_kg, "kg")
         _vec3("position_m", self.position_m, "m")
+        if self.kind not in COMPONENT_KINDS:
+            raise DesignError("kind", f"must be one of {', '.join(COMPONENT_KINDS)}, got {shown(self.kind)}")
+        if self.shape not in COMPONENT_SHAPES:
+            raise DesignError(
+                "shape", f"must be one of {', '.join(COMPONENT_SHAPES)}, got {shown(self.shape)}"
+            )
+        if self.mount not in ("internal", "external"):
+            raise DesignError("mount", f"must be 'internal' or 'external', got {shown(self.mount)}")
+        if self.shape == "point":
+            if self.size_m is not None:
+                raise DesignError(
+                    "size_m", "does not apply to a point component (give shape box or cylinder)"
+                )
+        else:
+            if self.size_m is None:
+                raise DesignError(
+                    "size_m", f"is required for shape {shown(self.shape)}: [x, y, z] edges in m"
+                )
+            if isinstance(self.size_m, list):
+                object.__setattr__(self, "size_m", tuple(self.size_m))
+            _vec3("size_m", self.size_m, "m")
+            for i, v in enumerate(self.size_m):
+                if v <= 0.0:
+                    raise DesignError(f"size_m[{i}]", f"must be > 0 m, got {shown(v)}")
+            if self.shape == "cylinder" and self.size_m[1] != self.size_m[2]:
+                raise DesignError(
+                    "size_m",
+                    "a cylinder lies along body x: give [length, diameter, diameter] with the two diameters "
+                    f"equal, got {shown(list(self.size_m))}",
+                )
+        if self.volume_m3 is not None:
+            _non_negative("volume_m3", self.volume_m3, "m³")
+            if self.volume_m3 > 10.0:
+                raise DesignError(
+                    "volume_m3",
+                    f"must be in m³ (1 L = 0.001), got {shown(self.volume_m3)} — is it in litres?",
+                )
+
+    @property
+    def shape_volume_m3(self) -> float:
+        """The shape's own volume: box x·y·z, cylinder π·d²/4·length, 0 for a point (m³)."""
+        if self.size_m is None:
+            return 0.0
+        if self.shape == "box":
+            return self.size_m[0] * self.size_m[1] * self.size_m[2]
+        return math.pi * self.size_m[1] * self.size_m[1] / 4.0 * self.size_m[0]
+
+    @property
+    def displaced_volume_m3(self) -> float:
+        """The water it displaces beyond the hull's: its volume when external, 0 when internal (m³)."""
+        if self.mount != "external":
+            return 0.0
+        return self.shape_volume_m3 if self.volume_m3 is None else self.volume_m3
+
+
+#: The contract's name for a mass component (PointMass keeps its name for existing code).
+Component = PointMass
 
 
 @dataclass(frozen=True)
