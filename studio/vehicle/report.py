@@ -9,7 +9,9 @@ import numpy as np
 from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import TRANSLATION_NAMES, Analysis
-from studio.vehicle.verdict import neutral_advice, plain, verdict_text
+from studio.vehicle.endurance import endurance_figure
+from studio.vehicle.trim import static_trim
+from studio.vehicle.verdict import neutral_advice, plain, trim_text, verdict_text
 
 __all__ = ["POWER_RESOLUTION_W", "resolved", "text_report"]
 
@@ -76,6 +78,7 @@ def text_report(a: Analysis) -> str:
         f"CB {_v(a.centre_of_buoyancy_m)} mm",
         f"  BG {hs.metacentric_height_m * 1e3:+.1f} mm ({'stable' if hs.statically_stable else 'NOT stable'}); "
         f"static trim roll {_deg(hs.trim_roll_rad)}, pitch {_deg(hs.trim_pitch_rad)}",
+        *_trim_lines(a),
         f"  natural periods roll {_opt(hs.roll_period_s, '.2f', ' s')}, pitch {_opt(hs.pitch_period_s, '.2f', ' s')}",
         "",
         "Hydrodynamics",
@@ -135,6 +138,17 @@ def text_report(a: Analysis) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _trim_lines(a: Analysis) -> list[str]:
+    """The static trim's cause and remedy, from the function the verdict's trim line uses."""
+    t = static_trim(a)
+    text, _ = trim_text(t)
+    return [
+        f"  moments at level attitude: pitch M = {plain(t.pitch_moment_nm, '+.4f')} N·m (+ nose up), "
+        f"roll K = {plain(t.roll_moment_nm, '+.4f')} N·m (+ starboard down)",
+        f"  trim: {text}",
+    ]
+
+
 def _power_lines(a: Analysis) -> list[str]:
     """The power report (studio.vehicle.performance): watts per case, endurance with a battery."""
     p = a.performance
@@ -148,6 +162,7 @@ def _power_lines(a: Analysis) -> list[str]:
         held = "" if c.held else " (cannot hold: the figures are for the closest wrench)"
         endurance = f", endurance {_opt(c.endurance_h, '.2f', ' h')}" if c.endurance_h is not None else ""
         out.append(f"  {c.name:<26} {power}{endurance}{held}")
+    out.append(f"  endurance: {endurance_figure(a).text()}")
     out.append(
         "  steady top speed (thrust falling with inflow): "
         + ", ".join(f"{n} {_opt(v, '.2f', ' m/s')}" for n, v in zip(TRANSLATION_NAMES, p.top_speeds_m_s))

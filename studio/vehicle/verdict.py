@@ -11,7 +11,12 @@ report say the same thing:
 5. **redundancy** — the worst single-thruster loss: a DoF lost, or the capacity left;
 6. **jets** — the jets that meet the hull or another thruster and what each keeps of its thrust (a
    warning: the layout places them so; the analysis and the simulator use the cut limits, and a preset
-   whose source's layout does this says so in its header).
+   whose source's layout does this says so in its header);
+7. **trim** — the static roll and pitch the vehicle rests at, the moment at level attitude that tips it
+   there, BG and what would level it (``studio.vehicle.trim.static_trim``, as the report): warning beyond
+   1°, red beyond 5°, red when the CG is not below the CB;
+8. **endurance** — hover endurance where a battery is set, else the field it needs
+   (``studio.vehicle.endurance.endurance_figure``, as the report).
 
 Each line carries a severity (``ok``, ``warning``, ``error``) for colour, chosen by the same thresholds
 the analysis' findings use.
@@ -26,8 +31,10 @@ from typing import Literal
 import numpy as np
 
 from studio.vehicle.analysis import CONDITION_WARNING, NEUTRAL_TOLERANCE, OFFSET_WARNING_M, Analysis
+from studio.vehicle.endurance import endurance_figure
+from studio.vehicle.trim import TRIM_ERROR_RAD, TRIM_WARNING_RAD, StaticTrim, static_trim
 
-__all__ = ["VerdictLine", "neutral_advice", "plain", "verdict", "verdict_text"]
+__all__ = ["VerdictLine", "neutral_advice", "plain", "trim_text", "verdict", "verdict_text"]
 
 Level = Literal["ok", "warning", "error"]
 
@@ -36,7 +43,9 @@ Level = Literal["ok", "warning", "error"]
 class VerdictLine:
     """One line of the verdict: a short label, the sentence, and how much it matters."""
 
-    key: Literal["control", "buoyancy", "thrust-drag", "conditioning", "redundancy", "jets"]
+    key: Literal[
+        "control", "buoyancy", "thrust-drag", "conditioning", "redundancy", "jets", "trim", "endurance"
+    ]
     label: str
     text: str
     level: Level
@@ -149,9 +158,69 @@ def _jets(a: Analysis) -> VerdictLine:
     return VerdictLine("jets", "jets", text, "warning")
 
 
+def _moment(value_nm: float, axis: str, plus: str, minus: str) -> str:
+    """A level-attitude moment in words: "0.883 N·m nose up"; below 0.5 mN·m "no pitch moment"."""
+    if abs(value_nm) < 5e-4:
+        return f"no {axis} moment"
+    return f"{abs(value_nm):.3g} N·m {plus if value_nm > 0 else minus}"
+
+
+def trim_text(t: StaticTrim) -> tuple[str, Level]:
+    """Say the static trim in words with its level: attitude, the moment at level attitude, BG and what
+    would level it (the verdict's trim line and the report's Trim lines)."""
+    bg = f"BG {plain(t.bg_m * 1e3, '+.1f')} mm"
+    if t.roll_rad is None or t.pitch_rad is None:
+        return f"no restoring moment: weight and buoyancy act at one point (W·r_G = B·r_B); {bg}", "error"
+    if t.bg_m <= 0.0:
+        return (
+            f"CG not below CB ({bg}): it rests rolled {plain(math.degrees(t.roll_rad), '+.0f')}°, pitched "
+            f"{plain(math.degrees(t.pitch_rad), '+.0f')}° — lower the heavy components or raise the buoyancy",
+            "error",
+        )
+    roll = math.degrees(t.roll_rad)
+    pitch = math.degrees(t.pitch_rad)
+    attitude = (
+        f"pitch {plain(pitch, '+.1f')}°{' nose up' if pitch > 0.05 else ' nose down' if pitch < -0.05 else ''}, "
+        f"roll {plain(roll, '+.1f')}°"
+    )
+    if t.level:
+        return f"level ({attitude}), {bg}", "ok"
+    level: Level = (
+        "error" if t.worst_rad > TRIM_ERROR_RAD else "warning" if t.worst_rad > TRIM_WARNING_RAD else "ok"
+    )
+    moments = ", ".join(
+        (
+            _moment(t.pitch_moment_nm, "pitch", "nose up", "nose down"),
+            _moment(t.roll_moment_nm, "roll", "starboard down", "port down"),
+        )
+    )
+    return f"rests at {attitude}: {moments} at level; {bg} — to level: {t.leveller.text}", level
+
+
+def _trim(a: Analysis) -> VerdictLine:
+    text, level = trim_text(static_trim(a))
+    return VerdictLine("trim", "trim", text, level)
+
+
+def _endurance(a: Analysis) -> VerdictLine:
+    figure = endurance_figure(a)
+    if figure.missing is not None:
+        return VerdictLine("endurance", "endurance", figure.text(), "warning")
+    return VerdictLine("endurance", "endurance", figure.text(), "ok" if figure.held else "warning")
+
+
 def verdict(a: Analysis) -> tuple[VerdictLine, ...]:
-    """Return the six verdict lines of ``a`` (see module doc)."""
-    return (_control(a), _buoyancy(a), _offset(a), _conditioning(a), _redundancy(a), _jets(a))
+    """Return the eight verdict lines of ``a`` (see module doc)."""
+    return (
+        _control(a),
+        _buoyancy(a),
+        _trim(a),
+        _offset(a),
+        _conditioning(a),
+        _redundancy(a),
+        _jets(a),
+        _endurance(a),
+    )
 
 
 def verdict_text(a: Analysis) -> str:
