@@ -35,6 +35,7 @@ __all__ = [
     "Leveller",
     "StaticTrim",
     "component_weight_in_water_n",
+    "moment_vector",
     "movable_components",
     "static_trim",
 ]
