@@ -152,6 +152,7 @@ def test_the_endurance_figure_is_the_power_reports_hover_case_in_verdict_and_rep
     fresh = analyze(d)
     hover = fresh.performance.hover  # the power report, computed on its own
     assert hover.endurance_h is not None and math.isfinite(hover.endurance_h)
+    assert hover.total_power_w is not None
     figure = endurance_figure(a)
     assert figure.hours == pytest.approx(hover.endurance_h, rel=1e-12)
     # E / (P + hotel): the definition, by hand from the case's power.
