@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 
+from studio.geometry.mesh_queries import signed_distance
 from studio.io.presets import load_preset
 from studio.vehicle.analysis import NEUTRAL_TOLERANCE, analyze
 from studio.vehicle.balance import DEFAULT_BG_MARGIN_M, make_neutral_and_level
@@ -53,7 +54,8 @@ def test_the_issue_case_heavy_with_battery_aft_gets_foam_outside_the_hull_that_l
     assert foam.kind == "foam" and foam.mount == "external"
     # Outside the hull: every corner, edge and face point of the block.
     mesh = analyze(design).hull.mesh
-    assert float(outside_depth_m(mesh, sample_points_m(foam)).min()) >= 0.0
+    assert float(outside_depth_m(design.hull, mesh, sample_points_m(foam)).min()) >= 0.0
+    assert float(signed_distance(mesh, sample_points_m(foam)).max()) <= 0.0  # and outside the mesh
     # Aft of the middle (it lifts the tail the battery sank) and as much net lift as the vehicle lacked.
     assert foam.position_m[0] < 0.0
     rho = design.water.density_kg_m3
@@ -72,7 +74,8 @@ def test_a_vehicle_that_floats_gets_ballast_inside_the_hull() -> None:
     assert ballast.kind == "ballast" and ballast.mount == "internal"
     assert ballast.mass_kg == pytest.approx(analyze(design).hydrostatics.net_buoyancy_n / 9.81, rel=1e-9)
     mesh = analyze(design).hull.mesh
-    assert float(outside_depth_m(mesh, sample_points_m(ballast)).max()) <= 0.0
+    assert float(outside_depth_m(design.hull, mesh, sample_points_m(ballast)).max()) <= 0.0
+    assert float(signed_distance(mesh, sample_points_m(ballast)).min()) >= -0.002  # the mesh is faceted
     # Low in the hull (below the axis), which is what keeps BG.
     assert ballast.position_m[2] > 0.05
 

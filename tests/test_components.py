@@ -13,10 +13,11 @@ import yaml
 
 from studio.errors import DesignError
 from studio.findings import of_code
+from studio.geometry.mesh_queries import signed_distance
 from studio.io.design_yaml import design_from_dict, design_to_dict, dumps, loads
 from studio.io.presets import load_preset
-from studio.vehicle.analysis import analyze
-from studio.vehicle.components import overlap, own_inertia_kg_m2
+from studio.vehicle.analysis import analyze, vehicle_hull
+from studio.vehicle.components import outside_depth_m, overlap, own_inertia_kg_m2
 from studio.vehicle.design import COMPONENT_KINDS, Component, Design, Hull, PointMass
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -217,6 +218,28 @@ HULLS = {
     ),
     "mesh": Hull(shape="mesh", file=str(ROOT / "meshes" / "cylinder-rounded.stl"), scale_m_per_unit=1.0),
 }
+
+
+@pytest.mark.parametrize(
+    "hull",
+    [
+        *(h for k, h in HULLS.items() if k != "mesh"),
+        Hull(shape="cylinder", length_m=0.6, diameter_m=0.2, ends="rounded", centre_m=(0.05, 0.0, 0.01)),
+        Hull(shape="saucer", diameter_m=0.5, height_m=0.2),
+    ],
+    ids=lambda h: h.shape + ("-" + h.ends if h.ends else ""),
+)
+def test_the_parametric_inside_test_agrees_with_the_hull_mesh(hull: Hull) -> None:
+    design = dataclasses.replace(_oval(), hull=hull)
+    mesh = vehicle_hull(design).mesh
+    lo, hi = mesh.bounds
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(lo - 0.03, hi + 0.03, size=(4000, 3))
+    ours = outside_depth_m(hull, mesh, pts)
+    mesh_out = -signed_distance(mesh, pts)
+    clear = np.abs(mesh_out) > 0.003  # away from the faceting of the surface
+    assert clear.sum() > 3000
+    assert np.array_equal(ours[clear] > 0.0, mesh_out[clear] > 0.0)
 
 
 @pytest.mark.parametrize("kind", sorted(HULLS))

@@ -239,7 +239,10 @@ def _add_foam(a: Analysis, d: np.ndarray, lift_kg: float, density: float, margin
         size_m=size,
         mount="external",
     )
-    if float(outside_depth_m(a.hull.mesh, sample_points_m(foam)).min()) < -PLACEMENT_TOLERANCE_M:
+    if (
+        float(outside_depth_m(a.design.hull, a.hull.mesh, sample_points_m(foam)).min())
+        < -PLACEMENT_TOLERANCE_M
+    ):
         return BalanceProposal(
             "impossible", f"the foam at {_at(np.asarray(foam.position_m))} would cut into the hull", None
         )
@@ -273,7 +276,7 @@ def _add_ballast(
     )
     # Raise it until every corner is inside (a narrowing hull bottom), at most to the axis of the hull.
     for _ in range(40):
-        if float(outside_depth_m(a.hull.mesh, sample_points_m(ballast)).max()) <= 0.0:
+        if float(outside_depth_m(a.design.hull, a.hull.mesh, sample_points_m(ballast)).max()) <= 0.0:
             break
         ballast = dataclasses.replace(
             ballast,
@@ -359,11 +362,11 @@ def _move(a: Analysis, d: np.ndarray, move: str | None, margin: float) -> Balanc
         target = np.asarray(c.position_m, dtype=float) + shift
         position: Vec3 = (float(target[0]), float(target[1]), float(target[2]))
         moved_c = dataclasses.replace(c, position_m=position)
-        depth = outside_depth_m(a.hull.mesh, sample_points_m(moved_c))
+        depth = outside_depth_m(a.design.hull, a.hull.mesh, sample_points_m(moved_c))
         fits = (
             float(depth.max()) <= PLACEMENT_TOLERANCE_M
             if c.mount == "internal"
-            else float(outside_depth_m(a.hull.mesh, target)[0]) >= -PLACEMENT_TOLERANCE_M
+            else float(outside_depth_m(a.design.hull, a.hull.mesh, target)[0]) >= -PLACEMENT_TOLERANCE_M
         )
         if not fits:
             tried.append(f"{c.name} would have to move {_shift_text(shift)}, out of the hull")

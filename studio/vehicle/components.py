@@ -30,7 +30,7 @@ import trimesh
 from studio.errors import position_text
 from studio.findings import Finding
 from studio.geometry import mesh_queries
-from studio.vehicle.design import Battery, Design, PointMass
+from studio.vehicle.design import Battery, Design, Hull, PointMass
 
 __all__ = [
     "PLACEMENT_TOLERANCE_M",
@@ -146,9 +146,41 @@ def sample_points_m(c: PointMass | Battery) -> np.ndarray:
     return centre + np.vstack([*rings, ends])
 
 
-def outside_depth_m(mesh: trimesh.Trimesh, points_m: np.ndarray) -> np.ndarray:
-    """Return how far each point lies outside the hull mesh (m; ≤ 0 inside)."""
-    return -mesh_queries.signed_distance(mesh, np.asarray(points_m, dtype=float).reshape(-1, 3))
+def outside_depth_m(hull: Hull, mesh: trimesh.Trimesh, points_m: np.ndarray) -> np.ndarray:
+    """Return how far each point lies outside the hull (m; ≤ 0 inside).
+
+    The parametric hulls answer from their own geometry, exactly or as a close bound, with no mesh query
+    (a component drag re-asks on every frame): an ellipsoid (oval, sphere, saucer) by the radial distance
+    |p|·(1 − 1/q), q² = Σ(p_i/a_i)²; a cylinder by its exact signed distance (flat ends) or a capsule's
+    (rounded); a Myring hull by r − R(s), its profile radius at the station. A mesh hull (``mesh``, placed
+    at ``Hull.centre_m``) by trimesh's signed distance.
+    """
+    pts = np.asarray(points_m, dtype=float).reshape(-1, 3)
+    if hull.shape == "mesh":
+        return -mesh_queries.signed_distance(mesh, pts)
+    p = pts - np.asarray(hull.centre_m, dtype=float)
+    r = np.hypot(p[:, 1], p[:, 2])
+    semi = hull.semi_axes_m
+    if semi is not None:
+        q = np.sqrt(((p / np.asarray(semi, dtype=float)) ** 2).sum(axis=1))
+        norm = np.linalg.norm(p, axis=1)
+        safe = np.where(q > 0.0, q, 1.0)
+        return np.where(q > 0.0, norm * (1.0 - 1.0 / safe), -min(semi))
+    if hull.shape == "cylinder":
+        length, diameter, ends = hull.cylinder
+        radius = diameter / 2.0
+        if ends == "rounded":
+            half = length / 2.0 - radius
+            return np.hypot(np.maximum(np.abs(p[:, 0]) - half, 0.0), r) - radius
+        dx = np.abs(p[:, 0]) - length / 2.0
+        dr = r - radius
+        outside = np.hypot(np.maximum(dx, 0.0), np.maximum(dr, 0.0))
+        return np.where((dx > 0.0) | (dr > 0.0), outside, np.maximum(dx, dr))
+    shape = hull.myring
+    s = shape.centroid_from_nose_m - p[:, 0]
+    beyond = np.maximum(np.maximum(-s, s - shape.length_m), 0.0)
+    radial = r - shape.radius_m(np.clip(s, 0.0, shape.length_m))
+    return np.where(beyond > 0.0, np.hypot(beyond, np.maximum(r, 0.0)), radial)
 
 
 def _box_yz(c: PointMass) -> tuple[float, float, float, float]:
@@ -192,16 +224,16 @@ _CACHE_SIZE = 256
 
 def placement_findings(design: Design, mesh: trimesh.Trimesh) -> tuple[Finding, ...]:
     """Return a warning per component that pokes out of the hull (internal), sits inside it (external) or
-    overlaps another, naming it; the battery counts as a point component. Cached per hull mesh and
-    components, so a drag of a thruster does not query the mesh again."""
+    overlaps another, naming it; the battery counts as a point component. Cached per hull and components,
+    so a drag of a thruster asks nothing again."""
     battery = design.electrical.battery
-    key = (id(mesh), design.mass.components, battery)
+    key = (id(mesh), design.hull, design.mass.components, battery)
     with _CACHE_LOCK:
         hit = _CACHE.get(key)
         if hit is not None and hit[0] is mesh:
             _CACHE.move_to_end(key)
             return hit[1]
-    found = _placement_findings(design.mass.components, battery, mesh)
+    found = _placement_findings(design.mass.components, battery, design.hull, mesh)
     with _CACHE_LOCK:
         _CACHE[key] = (mesh, found)  # the mesh is kept so its id is not reused while the entry lives
         while len(_CACHE) > _CACHE_SIZE:
@@ -210,14 +242,14 @@ def placement_findings(design: Design, mesh: trimesh.Trimesh) -> tuple[Finding, 
 
 
 def _placement_findings(
-    components: tuple[PointMass, ...], battery: Battery | None, mesh: trimesh.Trimesh
+    components: tuple[PointMass, ...], battery: Battery | None, hull: Hull, mesh: trimesh.Trimesh
 ) -> tuple[Finding, ...]:
     placed: list[PointMass | Battery] = [*components, *(() if battery is None else (battery,))]
     out: list[Finding] = []
     if placed:
         samples = [sample_points_m(c) for c in placed]
         centres = np.array([c.position_m for c in placed], dtype=float)
-        depth = outside_depth_m(mesh, np.vstack([*samples, centres]))
+        depth = outside_depth_m(hull, mesh, np.vstack([*samples, centres]))
         centre_depth = depth[len(depth) - len(placed) :]
         start = 0
         for c, pts, at_centre in zip(placed, samples, centre_depth):

@@ -125,8 +125,10 @@ def _fits(a: Analysis, c: PointMass | Battery, position: np.ndarray) -> bool:
     moved = dataclasses.replace(c, position_m=tuple(float(v) for v in position))
     mesh = a.hull.mesh
     if c.mount == "internal":
-        return float(outside_depth_m(mesh, sample_points_m(moved)).max()) <= PLACEMENT_TOLERANCE_M
-    return float(outside_depth_m(mesh, position)[0]) >= -PLACEMENT_TOLERANCE_M
+        return (
+            float(outside_depth_m(a.design.hull, mesh, sample_points_m(moved)).max()) <= PLACEMENT_TOLERANCE_M
+        )
+    return float(outside_depth_m(a.design.hull, mesh, position)[0]) >= -PLACEMENT_TOLERANCE_M
 
 
 def leveller(a: Analysis, d: np.ndarray | None = None) -> Leveller:
