@@ -11,7 +11,7 @@ import pytest
 
 from studio.io.presets import load_preset
 from studio.vehicle.analysis import analyze
-from studio.vehicle.design import Battery, Design, Electrical
+from studio.vehicle.design import Battery, Design, Electrical, PointMass
 from studio.vehicle.endurance import endurance_figure
 from studio.vehicle.report import text_report
 from studio.vehicle.trim import static_trim
@@ -160,3 +160,27 @@ def test_the_endurance_figure_is_the_power_reports_hover_case_in_verdict_and_rep
     assert f"{hover.endurance_h:.2f} h hovering" in line.text
     assert endurance_figure(fresh).text() in text_report(fresh)
     assert line.text == endurance_figure(fresh).text()
+
+
+def test_when_no_component_can_move_far_enough_the_mass_to_add_levels_it() -> None:
+    d = load_preset("paper-oval-hover")
+    # Heavy aft thrusters (4 kg each, the total unchanged): the battery would have to move 0.24 m forward,
+    # out of the hull there (50 mm below the axis of a 0.26 m half-length ellipsoid).
+    thrusters = tuple(
+        dataclasses.replace(t, mass_kg=4.0) if t.name.startswith("h-aft") else t for t in d.thrusters
+    )
+    heavy = dataclasses.replace(d, thrusters=thrusters)
+    a = analyze(heavy)
+    t = static_trim(a)
+    assert t.leveller.kind == "none"
+    assert "battery would need" in t.leveller.text and "forward" in t.leveller.text
+    x = 0.8 * 0.26
+    mass = t.pitch_moment_nm / (9.81 * x)  # m·g·x balances the nose-up moment M = −d_x
+    assert f"add {mass * 1e3:.0f} g at x = {x * 1e3:.0f} mm (forward)" in t.leveller.text
+    pod = PointMass("added", mass, (x, 0.0, 0.0))
+    spec = heavy.mass
+    levelled = dataclasses.replace(
+        heavy, mass=dataclasses.replace(spec, mass_kg=spec.mass_kg + mass, components=(*spec.components, pod))
+    )
+    pitch = analyze(levelled).hydrostatics.trim_pitch_rad
+    assert pitch is not None and abs(pitch) < 1e-9

@@ -160,20 +160,40 @@ def leveller(a: Analysis, d: np.ndarray | None = None) -> Leveller:
                 f"move {c.name} {_shift_words(shift)}",
             )
         tried.append(f"{c.name} would need {_shift_words(shift)}")
+    added = _added_mass_text(a, d)
     if not tried:
         return Leveller(
             "none",
             None,
             None,
-            f"move {_shift_words(shift_cg)} of CG: the design has no component to move (add one, or ballast)",
+            f"move the CG {_shift_words(shift_cg)} — the design has no component to move; {added}",
         )
     return Leveller(
         "none",
         None,
         None,
-        "no single component can move far enough inside the hull ("
-        + "; ".join(tried[:2])
-        + "): add ballast or foam (make neutral and level)",
+        "no single component can move far enough inside the hull (" + "; ".join(tried[:2]) + f"); {added}",
+    )
+
+
+def _added_mass_text(a: Analysis, d: np.ndarray) -> str:
+    """Say what mass, added on the centre line at 80 % of the hull's half-length (or to the side at 80 % of
+    its half-width) where the moment needs it, would level the pitch (or roll): m = |d_x|/(g·|x|)."""
+    lo, hi = a.hull.mesh.bounds
+    g = a.design.water.gravity_m_s2
+    centre = (lo + hi) / 2.0
+    k, words = (0, ("forward", "aft")) if abs(d[0]) >= abs(d[1]) else (1, ("to starboard", "to port"))
+    # m·g·r_k = −d_k: a mass on the side opposite to d_k.
+    side = 1.0 if d[k] < 0.0 else -1.0
+    reach = 0.8 * (hi[k] - lo[k]) / 2.0
+    position = float(centre[k] + side * reach)
+    if abs(position) < 1e-6 or position * side <= 0.0:
+        return "or add ballast or foam (make neutral and level)"
+    mass = abs(float(d[k])) / (g * abs(position))
+    axis = "x" if k == 0 else "y"
+    return (
+        f"or add {mass * 1e3:.0f} g at {axis} = {position * 1e3:.0f} mm ({words[0] if side > 0 else words[1]}), "
+        "then trim the buoyancy (make neutral and level)"
     )
 
 
