@@ -132,9 +132,11 @@ def _with_battery(design: Design, **changes) -> Design:
     )
 
 
-def test_the_endurance_line_names_the_missing_battery() -> None:
-    line = next(v for v in verdict(analyze(load_preset("paper-oval-hover"))) if v.key == "endurance")
-    assert "electrical.battery" in line.text and line.level == "warning"
+def test_without_a_battery_the_verdict_has_no_endurance_line_and_the_report_names_the_field() -> None:
+    a = analyze(load_preset("paper-oval-hover"))
+    assert a.design.electrical.battery is None
+    assert [v for v in verdict(a) if v.key == "endurance"] == []
+    assert "electrical.battery" in endurance_figure(a).text()
 
 
 def test_the_endurance_line_names_a_thruster_without_a_power_curve() -> None:

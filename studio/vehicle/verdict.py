@@ -15,7 +15,7 @@ report say the same thing:
 7. **trim** — the static roll and pitch the vehicle rests at, the moment at level attitude that tips it
    there, BG and what would level it (``studio.vehicle.trim.static_trim``, as the report): warning beyond
    1°, red beyond 5°, red when the CG is not below the CB;
-8. **endurance** — hover endurance where a battery is set, else the field it needs
+8. **endurance** — where a battery is set: hover endurance, or the field it still needs
    (``studio.vehicle.endurance.endurance_figure``, as the report).
 
 Each line carries a severity (``ok``, ``warning``, ``error``) for colour, chosen by the same thresholds
@@ -202,7 +202,9 @@ def _trim(a: Analysis) -> VerdictLine:
     return VerdictLine("trim", "trim", text, level)
 
 
-def _endurance(a: Analysis) -> VerdictLine:
+def _endurance(a: Analysis) -> VerdictLine | None:
+    if a.design.electrical.battery is None:
+        return None  # no battery, no endurance line: the report and Compare name the field it needs
     figure = endurance_figure(a)
     if figure.missing is not None:
         return VerdictLine("endurance", "endurance", figure.text(), "warning")
@@ -210,8 +212,8 @@ def _endurance(a: Analysis) -> VerdictLine:
 
 
 def verdict(a: Analysis) -> tuple[VerdictLine, ...]:
-    """Return the eight verdict lines of ``a`` (see module doc)."""
-    return (
+    """Return the verdict lines of ``a`` (see module doc): seven, and endurance where a battery is set."""
+    lines = (
         _control(a),
         _buoyancy(a),
         _trim(a),
@@ -221,6 +223,7 @@ def verdict(a: Analysis) -> tuple[VerdictLine, ...]:
         _jets(a),
         _endurance(a),
     )
+    return tuple(line for line in lines if line is not None)
 
 
 def verdict_text(a: Analysis) -> str:
