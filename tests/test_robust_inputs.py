@@ -43,7 +43,7 @@ def test_a_5000_digit_integer_upload_is_refused_in_the_uploading_tab_only(studio
         data = yaml.safe_load(preset_path("paper-oval-hover").read_text(encoding="utf-8"))
         text = _paper_text_with(f"mass_kg: {data['mass']['mass_kg']}", "mass_kg: " + "9" * 5000)
         assert len(text.encode()) < 10_000
-        tab.upload_design("huge.yaml", text.encode())
+        tab.file_ops.upload_design("huge.yaml", text.encode())
         assert tab.design == before and studio.session.design == before
         status = tab.files.status.content
         assert (
@@ -58,7 +58,7 @@ def test_a_5000_digit_integer_upload_is_refused_in_the_uploading_tab_only(studio
 def test_the_uploaded_preset_unchanged_still_opens(tab) -> None:
     # The control: the same path with the plain preset text opens it (the refusal above is the number's).
     text = preset_path("vectored-6-rov").read_text(encoding="utf-8")
-    tab.upload_design("rov.yaml", text.encode())
+    tab.file_ops.upload_design("rov.yaml", text.encode())
     assert tab.design.name == yaml.safe_load(text)["name"]
 
 

@@ -126,7 +126,7 @@ def test_undo_says_what_it_undid(tab) -> None:
 
 def test_open_a_preset_and_the_fields_follow(tab) -> None:
     tab.select("v-top-front")
-    tab.open_preset("vectored-6-rov")
+    tab.file_ops.open_preset("vectored-6-rov")
     assert tab.design.name == "vectored-6-rov"
     assert "pitch cannot be controlled" in tab.verdict.text.content
     # The selection is a thruster of the new design and the boxes show that thruster.
@@ -138,7 +138,7 @@ def test_open_a_preset_and_the_fields_follow(tab) -> None:
 
 def test_a_broken_upload_is_refused_in_red_and_keeps_the_design(tab) -> None:
     before = tab.design
-    tab.upload_design("bad.yaml", b"schema_version: 1\nname: [broken\n")
+    tab.file_ops.upload_design("bad.yaml", b"schema_version: 1\nname: [broken\n")
     assert tab.design == before
     assert "Not opened" in tab.files.status.content and "unchanged" in tab.files.status.content
 
@@ -146,11 +146,11 @@ def test_a_broken_upload_is_refused_in_red_and_keeps_the_design(tab) -> None:
 def test_an_uploaded_hull_that_swallows_a_thruster_is_offered_a_re_seat(studio, tab) -> None:
     capsule = trimesh.creation.capsule(height=0.34, radius=0.105)
     capsule.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
-    tab.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
+    tab.file_ops.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
     assert tab.design.hull.shape != "mesh"  # not applied yet
     assert tab.files.reseat.visible and "Re-seat" in tab.files.reseat_note.content
     before = tab.design
-    tab.accept_reseat()
+    tab.file_ops.accept_reseat()
     after = tab.design
     assert after.hull.shape == "mesh" and "re-seated" in tab.files.status.content
     assert studio.session.history_labels[-1].startswith("replace hull with capsule.stl")
@@ -284,8 +284,8 @@ def test_the_pose_target_follows_its_numbers(studio, tab) -> None:
 
 
 def test_open_the_default_vehicle(tab) -> None:
-    tab.open_preset("vectored-6-rov")
-    tab.open_default()
+    tab.file_ops.open_preset("vectored-6-rov")
+    tab.file_ops.open_default()
     assert tab.design.name == "paper-oval-hover"
 
 
@@ -309,9 +309,9 @@ def test_an_uploaded_mesh_gets_its_boundary_element_added_mass_with_progress(
     # its odd length makes its content (the cache key) new to this process too.
     capsule = trimesh.creation.capsule(height=0.2713, radius=0.07, count=[24, 12])
     capsule.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, (0, 1, 0)))
-    tab.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
+    tab.file_ops.upload_mesh("capsule.stl", capsule.export(file_type="stl"))
     if tab.files.reseat.visible:
-        tab.accept_reseat()
+        tab.file_ops.accept_reseat()
     assert tab.design.hull.shape == "mesh"
     assert wait_for(lambda: studio.session.analysis.hull.added_mass_source.kind == "bem", timeout_s=180.0), (
         said
@@ -461,9 +461,9 @@ def test_an_uploaded_step_hull_replaces_the_hull_as_its_stl_would(studio, tab) -
     oval = trimesh.load_mesh(Path(__file__).resolve().parents[1] / "meshes" / "paper-oval.stl")
     in_mm = oval.copy()
     in_mm.apply_scale(1000.0)
-    tab.upload_mesh("oval hull.step", faceted_step_bytes(in_mm))
+    tab.file_ops.upload_mesh("oval hull.step", faceted_step_bytes(in_mm))
     assert tab.design.hull.shape == "mesh", tab.files.status.content
     assert tab.design.hull.file is not None and tab.design.hull.file.endswith(".step")
     assert tab.analysis.hull.volume_m3 == pytest.approx(float(oval.volume), rel=1e-9)
-    tab.upload_mesh("hull.iges", b"IGES")
+    tab.file_ops.upload_mesh("hull.iges", b"IGES")
     assert "export the hull from your CAD tool as STEP" in html.unescape(tab.files.status.content)

@@ -11,16 +11,14 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-import math
-from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
 from viser._messages import LiteralColor
 
-from studio.errors import DesignError, quantity_text, shown
-from studio.io.presets import DEFAULT_PRESET, preset_path
-from studio.physics.quaternion import rotation_matrix
+from studio.errors import quantity_text
+from studio.ui.file_actions import FileActions
+from studio.ui.host import StudioHost
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
@@ -29,44 +27,28 @@ from studio.ui.panels.optimise import OptimizePanel, build_optimize_panel
 from studio.ui.panels.simulate import SimulatePanel
 from studio.ui.panels.thrusters import ThrustersPanel
 from studio.ui.panels.verdict import VerdictPanel
-from studio.ui.scene import bounding_sphere, envelope_points_m, frame_camera, vehicle_points_m
+from studio.ui.tab_camera import DEFAULT_ASPECT, DEFAULT_FOV_RAD, TabCamera
 from studio.ui.text import md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
 
-if TYPE_CHECKING:
-    from studio.ui.studio import Studio
-
-__all__ = ["TabView"]
+__all__ = ["DEFAULT_ASPECT", "DEFAULT_FOV_RAD", "TabView"]
 
 log = logging.getLogger(__name__)
 
 SELECTED_RGB = (30, 120, 255)
-#: viser's default vertical field of view, and the canvas shape assumed before a tab reports its own
-#: (the narrowest window the studio is laid out for, 1024 × 700 less the 440 px panel, is 0.83 wide).
-DEFAULT_FOV_RAD = math.radians(75.0)
-DEFAULT_ASPECT = 0.8
-#: The view frames the vehicle's bounding sphere this much larger: room for the few frames a followed
-#: vehicle moves before the camera catches up.
-FRAME_MARGIN = 1.1
-#: The floating verdict window (CSS px): its size and its gap from the canvas's edges.
-VERDICT_SIZE_PX = (400, 250)
-VERDICT_GAP_PX = 12
-#: The selected thruster counts as under the verdict window within this many px of it (its duct's size).
-COVER_MARGIN_PX = 30
 
 
 class TabView:
     """The studio in one browser tab (see module doc)."""
 
-    def __init__(self, studio: Studio, client: viser.ClientHandle) -> None:
+    def __init__(self, studio: StudioHost, client: viser.ClientHandle) -> None:
         self.studio = studio
         self.client = client
         self.selected: str | None = studio.session.design.thruster_names[0]
         #: The design this tab last showed: a thruster renamed since (here or in another tab) is followed.
         self._shown_design: Design | None = None
-        self._pending_hull: tuple[str, bytes, Design] | None = None
         self._notes: dict[str, viser.NotificationHandle] = {}
         self._built = False  # the browser may send a pick before every panel exists
         self.gizmo: viser.TransformControlsHandle | None = None
@@ -93,8 +75,31 @@ class TabView:
         # Floating over a corner of the scene (the vehicle is framed in the middle): in view on every tab
         # and while dragging, and sized to its lines (a docked panel takes half the column). It starts at
         # the bottom left and moves to another corner when the selected thruster would be under it.
-        self._verdict_corner: tuple[int, int] | None = None
-        self._dock_verdict((1, -1))
+        self.camera = TabCamera(
+            studio,
+            client,
+            self.verdict_window,
+            selected_point=self._selected_point,
+            following=lambda: bool(self.simulate.follow.value),
+        )
+        self.file_ops = FileActions(studio, client, self.say)
+        self._build_panels(gui)
+        self.file_ops.attach(self.files)
+        edit_actions = {
+            "Undo": self.undo,
+            "Redo": self.redo,
+            "Fit view": lambda: self.view("Fit view"),
+            "Deselect": lambda: self.select(None),
+        }
+        self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
+        self.verdict.views.on_click(lambda e: self.view(e.target.value))
+        self._built = True
+        self.camera.start()
+        self.refresh(self.analysis, "")
+
+    def _build_panels(self, gui: viser.GuiApi) -> None:
+        """Build the tabs of the control panel, one panel per concern, in the order they are shown."""
+        studio = self.studio
         self.tabs = gui.add_tab_group()
         with self.tabs.add_tab("Thrusters"):
             self.thrusters = ThrustersPanel(gui, self)
@@ -104,7 +109,9 @@ class TabView:
             self.analysis_panel = AnalysisPanel(gui, self.analysis)
         self.simulate_tab = self.tabs.add_tab("Simulate")
         with self.simulate_tab:
-            self.simulate = SimulatePanel(gui, self)
+            self.simulate = SimulatePanel(
+                gui, studio, self.analysis, say=self.say, container=self.simulate_tab
+            )
         with self.tabs.add_tab("Compare"):
             self.compare = build_compare_panel(
                 gui,
@@ -115,25 +122,13 @@ class TabView:
             )
         with self.tabs.add_tab("Optimise"):
             self.optimise = OptimizePanel(
-                client,
+                self.client,
                 studio.session,
                 build_optimize_panel(gui, studio.session.design),
                 scene_root="/vehicle",
             )
         with self.tabs.add_tab("Files"):
-            self.files = FilesPanel(gui, self)
-        edit_actions = {
-            "Undo": self.undo,
-            "Redo": self.redo,
-            "Fit view": lambda: self.view("Fit view"),
-            "Deselect": lambda: self.select(None),
-        }
-        self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
-        self.verdict.views.on_click(lambda e: self.view(e.target.value))
-        self._built = True
-        self._canvas_px: tuple[int, int] | None = None
-        client.camera.on_update(self._camera_moved)
-        self.refresh(self.analysis, "")
+            self.files = FilesPanel(gui, self.file_ops)
 
     # ------------------------------------------------------------------ state
 
@@ -192,7 +187,7 @@ class TabView:
         self.label.text = t.name
         self.label.visible = True
         self._place_gizmo(t)
-        self._keep_selection_clear()
+        self.camera.keep_selection_clear()
 
     def _mark(self, position_m) -> None:
         """Put the selection's highlight at ``position_m`` and its name just above it."""
@@ -256,101 +251,19 @@ class TabView:
 
     # ------------------------------------------------------------------ camera
 
-    def framed(self, *, envelopes: bool | None = None) -> tuple[np.ndarray, float]:
-        """The sphere (centre, radius, m) this tab's camera frames: the vehicle where the run has it, and the
-        envelopes beside it when they are drawn (``envelopes`` None: as the scene shows them)."""
-        a = self.analysis
-        x = np.asarray(self.studio.live.x, dtype=float)
-        points = vehicle_points_m(a) @ rotation_matrix(x[3:7]).T + x[0:3]
-        if self.studio.scene_options["envelopes"] if envelopes is None else envelopes:
-            points = np.vstack([points, envelope_points_m(a)])
-        return bounding_sphere(points)
-
-    def _lens(self) -> tuple[float, float]:
-        """This tab's vertical field of view (rad) and canvas aspect (width / height)."""
-        cam = self.client.camera
-        try:
-            return float(cam.fov) or DEFAULT_FOV_RAD, float(cam.aspect)
-        except (AssertionError, ZeroDivisionError):  # viser asserts until the browser reports its camera
-            return DEFAULT_FOV_RAD, DEFAULT_ASPECT
-
     def view(self, which: str) -> None:
-        """Frame the vehicle (and the envelopes when shown) from ``which``: a named view, or "Fit view",
-        which keeps the present direction (iso before the browser has reported its camera)."""
-        centre, radius = self.framed()
-        cam = self.client.camera
-        fov, aspect = self._lens()
-        direction: str | np.ndarray = "iso" if which == "Fit view" else which
-        if which == "Fit view":
-            try:
-                present = np.asarray(cam.position, dtype=float) - np.asarray(cam.look_at, dtype=float)
-            except AssertionError:
-                present = None
-            if present is not None and np.linalg.norm(present) > 1e-6:
-                direction = present
-        position, up = frame_camera(centre, FRAME_MARGIN * radius, direction, fov, aspect=aspect)
-        with self.client.atomic():
-            if isinstance(direction, str):
-                cam.up_direction = tuple(up)
-            # viser's position setter carries look_at along with it: set look_at after it.
-            cam.position = tuple(position)
-            cam.look_at = tuple(centre)
+        """Frame the vehicle from ``which`` (``TabCamera.view``)."""
+        self.camera.view(which)
 
-    def _camera_moved(self, camera: viser.CameraHandle) -> None:
-        size = (int(camera.image_width), int(camera.image_height))
-        if size != self._canvas_px:
-            # A canvas of a new shape (the first report, a resized window, the panel docked after the first
-            # report: the browser may report the full window first): frame for it (the initial camera
-            # assumed DEFAULT_ASPECT).
-            self._canvas_px = size
-            self.view("Fit view")
-        self._keep_selection_clear()
-
-    def _keep_selection_clear(self) -> None:
-        """Float the verdict window in a corner of the canvas where the selected thruster is not."""
-        corner = (1, -1)
-        at = self._selected_on_screen()
-        if at is not None:
-            (u, v), (width, height) = at
-            w, h = VERDICT_SIZE_PX
-            for cx, cy in ((1, -1), (-1, -1), (-1, 1), (1, 1)):
-                x0 = VERDICT_GAP_PX if cx > 0 else width - VERDICT_GAP_PX - w
-                y0 = VERDICT_GAP_PX if cy > 0 else height - VERDICT_GAP_PX - h
-                m = COVER_MARGIN_PX
-                if not (x0 - m <= u <= x0 + w + m and y0 - m <= v <= y0 + h + m):
-                    corner = (cx, cy)
-                    break
-        self._dock_verdict(corner)
-
-    def _dock_verdict(self, corner: tuple[int, int]) -> None:
-        if corner == self._verdict_corner:
-            return
-        self._verdict_corner = corner
-        w, h = VERDICT_SIZE_PX
-        self.verdict_window.float(
-            x=corner[0] * VERDICT_GAP_PX, y=corner[1] * VERDICT_GAP_PX, width=w, height=h
-        )
-
-    def _selected_on_screen(self) -> tuple[tuple[float, float], tuple[int, int]] | None:
-        """Where the selected thruster is on this tab's canvas (px from its top left) and the canvas size,
-        or None (nothing selected, behind the camera, or the camera not reported yet)."""
+    def _selected_point(self) -> np.ndarray | None:
+        """The selected thruster's body-frame position (m), or None when none is selected."""
         if self.selected is None or self.selected not in self.design.thruster_names:
             return None
-        cam = self.client.camera
-        try:
-            position, wxyz, fov = np.asarray(cam.position), np.asarray(cam.wxyz), float(cam.fov)
-            width, height = int(cam.image_width), int(cam.image_height)
-        except AssertionError:
-            return None
-        t = self.design.thrusters[self.design.thruster_names.index(self.selected)]
-        x = np.asarray(self.studio.live.x, dtype=float)
-        world = rotation_matrix(x[3:7]) @ np.asarray(t.position_m, dtype=float) + x[0:3]
-        # viser's camera pose: R_world_camera from wxyz, OpenCV axes (x right, y down, z ahead).
-        p = rotation_matrix(wxyz).T @ (world - position)
-        if p[2] <= 1e-6 or height <= 0:
-            return None
-        focal = 0.5 * height / math.tan(0.5 * fov)
-        return (0.5 * width + focal * p[0] / p[2], 0.5 * height + focal * p[1] / p[2]), (width, height)
+        return np.asarray(self.design.thrusters[self.index()].position_m, dtype=float)
+
+    def set_scene_options(self, **options: bool) -> None:
+        """Change the scene options every tab shares (envelopes, opaque hull)."""
+        self.studio.set_scene_options(**options)
 
     # ------------------------------------------------------------------ edits
 
@@ -496,119 +409,6 @@ class TabView:
         ):
             self.hull.show(self.design, force=True)
 
-    # ------------------------------------------------------------------ files
-
-    def open_preset(self, label: str) -> None:
-        from studio.io.presets import preset_files
-
-        path = preset_files(self.studio.presets_dir, self.studio.user_presets_dir).get(label)
-        if path is None:
-            self.files.status.content = f"**Not opened:** no preset {md_text(shown(label))}"
-            return
-        self._open_file(path, f"opened preset {label}")
-
-    def open_default(self) -> None:
-        self._open_file(preset_path(DEFAULT_PRESET), f"opened the default vehicle ({DEFAULT_PRESET})")
-
-    def _open_file(self, path, said: str) -> None:
-        try:
-            data = path.read_bytes()
-            self.studio.session.load_text(data, base_dir=path.parent)
-        except (DesignError, OSError) as err:
-            self._refused("Not opened", err)
-            return
-        self.studio.opened()
-        self.files.status.content = md_text(said)
-        self.say(md_text(said))
-
-    def upload_design(self, file_name: str, content: bytes) -> None:
-        try:
-            self.studio.session.load_text(
-                content, base_dir=self.studio.session.working_file.parent, uploaded=True
-            )
-        except (DesignError, OSError) as err:
-            self._refused("Not opened", err, file_name)
-            return
-        self.studio.opened()
-        self._accepted(f"opened {_plain_name(file_name)}")
-
-    def upload_mesh(self, file_name: str, content: bytes) -> None:
-        self.files.offer_reseat(None)
-        # A hull that leaves thrusters hanging off it is accepted by the design's checks (they stand outside
-        # it): offer the re-seat before using it, as for one that swallows them.
-        hanging = self.studio.stranded_by(content, file_name)
-        if hanging and self._offer_reseat(file_name, content, hanging):
-            return
-        try:
-            self.studio.session.replace_hull_mesh(content, file_name=file_name, scale_m_per_unit=1.0)
-        except DesignError as err:
-            if not (err.field.startswith("thrusters[") and self._offer_reseat(file_name, content, ())):
-                self._refused("Mesh not used", err, file_name)
-            return
-        except OSError as err:
-            self._refused("Mesh not used", err, file_name)
-            return
-        self._accepted(f"hull replaced by {_plain_name(file_name)}")
-
-    def _offer_reseat(self, file_name: str, content: bytes, hanging: tuple[tuple[str, float], ...]) -> bool:
-        """Offer to re-seat the thrusters on an uploaded hull; False when there is nothing to offer."""
-        offer = self.studio.reseat_offer(content, file_name)
-        if offer is None:
-            return False
-        moved, design = offer
-        self._pending_hull = (file_name, content, design)
-        listed = ", ".join(f"{n} ({d * 1e3:.0f} mm)" for n, d in moved)
-        off = (
-            " It would leave "
-            + md_text(", ".join(f"{n} {d * 1e3:.0f} mm off it" for n, d in hanging))
-            + " (more than its duct and a bracket reach)."
-            if hanging
-            else ""
-        )
-        self.files.offer_reseat(
-            f"**{md_text(_plain_name(file_name))} would swallow or strand thrusters.**{off} Re-seat {len(moved)} "
-            f"of them on its surface, stand-off and direction kept: {md_text(listed)}."
-        )
-        self.files.status.content = "the new hull waits for your choice below"
-        return True
-
-    def accept_reseat(self) -> None:
-        if self._pending_hull is None:
-            return
-        file_name, content, _ = self._pending_hull
-        self._pending_hull = None
-        self.files.offer_reseat(None)
-        before = {t.name: t.position_m for t in self.design.thrusters}
-        try:
-            after = self.studio.session.replace_hull_mesh(
-                content, file_name=file_name, scale_m_per_unit=1.0, reseat=True
-            )
-        except (DesignError, OSError) as err:
-            self._refused("Mesh not used", err, file_name)
-            return
-        moved = [t.name for t in after.thrusters if t.position_m != before.get(t.name)]
-        self._accepted(
-            f"hull replaced by {shown(file_name)}; re-seated {', '.join(moved) or 'none'} (one undo step)"
-        )
-
-    def cancel_reseat(self) -> None:
-        self._pending_hull = None
-        self.files.offer_reseat(None)
-        self.files.status.content = "kept the old hull"
-
-    def _accepted(self, text: str) -> None:
-        self.files.status.content = md_text(text)
-        self.say(md_text(text))
-        self.client.add_notification("Done", text, color="green", auto_close_seconds=5.0)
-
-    def _refused(self, what: str, err: Exception, file_name: str | None = None) -> None:
-        described = self.studio.describe(err)
-        text = f"**{what}:** {md_text(described)} — the open design is unchanged."
-        self.files.status.content = text
-        self.say(text)
-        title = f"{what}: {_plain_name(file_name)}" if file_name else what
-        self.client.add_notification(title, described, color="red", auto_close_seconds=10.0)
-
     def notify(self, kind: str, title: str, body: str, color: LiteralColor) -> None:
         """Show a notification of ``kind``; a later one of the same kind updates it instead of stacking."""
         note = self._notes.pop(kind, None)
@@ -617,34 +417,12 @@ class TabView:
         self._notes[kind] = self.client.add_notification(title, body, color=color, auto_close_seconds=8.0)
 
     def follow(self) -> None:
-        """Keep the running vehicle in view: move the camera with it, keeping this tab's view offset (and so
-        the size the vehicle was framed at)."""
-        if not self.simulate.follow.value:
-            return
-        target, _ = self.framed(envelopes=False)
-        cam = self.client.camera
-        try:
-            look = np.asarray(cam.look_at, dtype=float)
-            offset = np.asarray(cam.position, dtype=float) - look
-        except AssertionError:
-            return
-        if np.linalg.norm(target - look) < 0.01:
-            return
-        with self.client.atomic():
-            # viser's position setter moves look_at by as much as the position: setting look_at first (as
-            # this did) moved the look-at point twice over, and the camera drifted off the vehicle.
-            cam.position = tuple(target + offset)
-            cam.look_at = tuple(target)
-        self._keep_selection_clear()
+        """Keep the running vehicle in view (``TabCamera.follow``)."""
+        self.camera.follow()
 
     def close(self) -> None:
         """Stop this tab's optimiser run."""
         self.optimise.close()
-
-
-def _plain_name(name: str) -> str:
-    """A file name as the designer typed it, when it is plain printable text of reasonable length."""
-    return name if name.isprintable() and len(name) <= 80 else shown(name)
 
 
 def _followed(selected: str | None, before: Design | None, after: Design) -> str | None:

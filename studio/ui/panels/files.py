@@ -4,7 +4,8 @@ download the open design in every export format."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from pathlib import Path
+from typing import Any, Protocol
 
 import viser
 
@@ -13,24 +14,41 @@ from studio.io.presets import preset_files
 from studio.io.yaml_text import MAX_YAML_BYTES
 from studio.ui.panels.export import build_export_panel
 from studio.ui.widgets import set_if_changed
+from studio.vehicle.analysis import Analysis
 
-if TYPE_CHECKING:
-    from studio.ui.tab import TabView
+__all__ = ["FilesHost", "FilesPanel"]
 
-__all__ = ["FilesPanel"]
+
+class FilesHost(Protocol):
+    """What the Files panel needs: where presets are, the upload guard, the open design's analysis, and
+    the file operations its buttons ask for (``studio.ui.file_actions.FileActions``)."""
+
+    @property
+    def presets_dir(self) -> Path: ...
+    @property
+    def user_presets_dir(self) -> Path: ...
+    @property
+    def message_guard(self) -> Any: ...
+    @property
+    def analysis(self) -> Analysis: ...
+    def open_preset(self, label: str) -> None: ...
+    def open_default(self) -> None: ...
+    def upload_design(self, file_name: str, content: bytes) -> None: ...
+    def upload_mesh(self, file_name: str, content: bytes) -> None: ...
+    def accept_reseat(self) -> None: ...
+    def cancel_reseat(self) -> None: ...
 
 
 class FilesPanel:
     """Handles of the Files tab in one browser tab."""
 
-    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+    def __init__(self, gui: viser.GuiApi, tab: FilesHost) -> None:
         self.tab = tab
-        studio = tab.studio
         labels = self.preset_labels()
         self.preset = gui.add_dropdown(
             "preset",
             labels,
-            initial_value=self._label_of(studio.session.design.name, labels) or labels[0],
+            initial_value=self._label_of(tab.analysis.design.name, labels) or labels[0],
             hint="shipped presets, and yours as user/NAME",
         )
         self.open = gui.add_button("Open preset")
@@ -45,7 +63,7 @@ class FilesPanel:
             mime_type="*/*",
             hint=f"one closed solid in metres, at most {MAX_MESH_BYTES // 2**20} MiB",
         )
-        guard = getattr(studio.server, "message_guard", None)
+        guard = tab.message_guard
         if guard is not None:
             guard.limit_upload(self.upload_design, MAX_YAML_BYTES)
             guard.limit_upload(self.upload_mesh, MAX_MESH_BYTES)
@@ -63,7 +81,7 @@ class FilesPanel:
 
     def preset_labels(self) -> tuple[str, ...]:
         """Return the presets' labels as the Files list shows them."""
-        return tuple(preset_files(self.tab.studio.presets_dir, self.tab.studio.user_presets_dir))
+        return tuple(preset_files(self.tab.presets_dir, self.tab.user_presets_dir))
 
     @staticmethod
     def _label_of(design_name: str, labels: tuple[str, ...]) -> str | None:

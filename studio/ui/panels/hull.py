@@ -4,18 +4,16 @@ neutral-mass button, the envelopes and the hull's transparency. Every field show
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import Any, Protocol
 
 import viser
 
 from studio.ui.text import md_text
 from studio.ui.widgets import NumberBox, VectorBox, read_boxes, say_note, set_if_changed
+from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import SHAPE_FIELDS, Design
 
-if TYPE_CHECKING:
-    from studio.ui.tab import TabView
-
-__all__ = ["DIMENSIONS", "HullPanel"]
+__all__ = ["DIMENSIONS", "HullHost", "HullPanel"]
 
 #: Dimension field → (label with unit, tooltip, unit, decimals, lowest, highest, design value per box
 #: unit). Lengths are typed in metres; the Myring tail's half-angle in degrees (the design keeps radians).
@@ -81,10 +79,24 @@ DIMENSIONS: dict[str, tuple[str, str, str, int, float, float, float]] = {
 SHAPES = tuple(k for k in SHAPE_FIELDS if k != "mesh")
 
 
+class HullHost(Protocol):
+    """What the Hull panel needs of its browser tab: the design and its analysis, the status line, the
+    edits its buttons ask for, and the shared scene options."""
+
+    @property
+    def design(self) -> Design: ...
+    @property
+    def analysis(self) -> Analysis: ...
+    def say(self, text: str) -> None: ...
+    def apply_hull(self, fields: dict[str, Any]) -> None: ...
+    def make_neutral(self) -> None: ...
+    def set_scene_options(self, **options: bool) -> None: ...
+
+
 class HullPanel:
     """Handles of the Hull tab in one browser tab."""
 
-    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+    def __init__(self, gui: viser.GuiApi, tab: HullHost) -> None:
         self.tab = tab
         design = tab.design
         self.shape = gui.add_dropdown(
@@ -158,11 +170,9 @@ class HullPanel:
             form.on_submit(lambda _e: self.commit())
         self.neutral.on_click(lambda _e: tab.make_neutral())
         self.envelopes.on_update(
-            lambda e: tab.studio.set_scene_options(envelopes=self.envelopes.value) if e.client else None
+            lambda e: tab.set_scene_options(envelopes=self.envelopes.value) if e.client else None
         )
-        self.opaque.on_update(
-            lambda e: tab.studio.set_scene_options(opaque=self.opaque.value) if e.client else None
-        )
+        self.opaque.on_update(lambda e: tab.set_scene_options(opaque=self.opaque.value) if e.client else None)
         self.show(design)
 
     def commit(self) -> None:

@@ -4,7 +4,8 @@ attitude and each thruster's thrust against time in seconds."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Callable
+from typing import Any, Protocol
 
 import numpy as np
 import viser
@@ -13,9 +14,7 @@ from viser import uplot
 from studio.errors import vector_text
 from studio.physics.allocation import DOF_NAMES
 from studio.ui.widgets import VectorBox, read_boxes, set_if_changed
-
-if TYPE_CHECKING:
-    from studio.ui.tab import TabView
+from studio.vehicle.analysis import Analysis
 
 __all__ = ["DRIVES", "SimulatePanel"]
 
@@ -51,13 +50,38 @@ _PALETTE = (
 )
 
 
-class SimulatePanel:
-    """Handles of the Simulate tab in one browser tab; its values mirror the shared run's settings."""
+class SimulateHost(Protocol):
+    """What the Simulate panel needs of the shared live run: its settings and the controls that drive it."""
 
-    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
-        self.tab = tab
-        studio = tab.studio
-        state = studio.sim_settings
+    sim_settings: dict[str, Any]
+
+    def sim_play(self) -> None: ...
+    def sim_pause(self) -> None: ...
+    def sim_reset(self) -> None: ...
+    def sim_step(self, dof: str) -> None: ...
+    def sim_set(self, **changes) -> None: ...
+
+
+class SimulatePanel:
+    """Handles of the Simulate tab in one browser tab; its values mirror the shared run's settings.
+
+    ``run`` is the shared live run, ``analysis`` the design's when the panel is built (the sliders' reach
+    and the thrust plot's series), ``say`` the tab's status line and ``container`` the tab the panel sits
+    in (the thrust plot is rebuilt there when the thrusters change)."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        run: SimulateHost,
+        analysis: Analysis,
+        *,
+        say: Callable[[str], None],
+        container: viser.GuiTabHandle,
+    ) -> None:
+        self.run_host = run
+        self._say = say
+        self._container = container
+        state = run.sim_settings
         self.run = gui.add_button_group(
             "run",
             ("Play", "Pause", "Reset"),
@@ -65,7 +89,7 @@ class SimulatePanel:
         )
         self.speed = gui.add_slider("speed (× real time)", 0.25, 4.0, 0.25, state["speed"])
         self.drive = gui.add_dropdown("drive", DRIVES, initial_value=state["drive"])
-        capacity = studio.session.analysis.max_wrench
+        capacity = analysis.max_wrench
         self.wrench = []
         for k, dof in enumerate(DOF_NAMES):
             reach = float(max(abs(capacity[k, 0]), abs(capacity[k, 1]), 0.1))
@@ -123,30 +147,28 @@ class SimulatePanel:
         self.follow = gui.add_checkbox("camera follows the vehicle", True)
         self.status = gui.add_markdown("paused")
         self.findings = gui.add_html("")
-        n = len(studio.session.design.thrusters)
+        n = len(analysis.design.thrusters)
         self.plots = {
             "velocity": _plot(gui, "velocity", "m/s", ("u", "v", "w"), _PALETTE[:3]),
             "attitude": _plot(gui, "attitude", "°", ("roll", "pitch", "yaw"), _PALETTE[:3]),
-            "thrust": _plot(
-                gui, "thrust per thruster", "N", studio.session.design.thruster_names, _PALETTE * 4
-            )
+            "thrust": _plot(gui, "thrust per thruster", "N", analysis.design.thruster_names, _PALETTE * 4)
             if n
             else None,
         }
-        self._thrust_names = studio.session.design.thruster_names
+        self._thrust_names = analysis.design.thruster_names
         self._gui = gui
         self._wire()
 
     def _wire(self) -> None:
-        studio = self.tab.studio
-        actions = {"Play": studio.sim_play, "Pause": studio.sim_pause, "Reset": studio.sim_reset}
+        live = self.run_host
+        actions = {"Play": live.sim_play, "Pause": live.sim_pause, "Reset": live.sim_reset}
         self.run.on_click(lambda e: actions[e.target.value]())
-        self.step.on_click(lambda _e: studio.sim_step(self.step_dof.value))
-        self.speed.on_update(lambda e: studio.sim_set(speed=float(self.speed.value)) if e.client else None)
-        self.drive.on_update(lambda e: studio.sim_set(drive=self.drive.value) if e.client else None)
+        self.step.on_click(lambda _e: live.sim_step(self.step_dof.value))
+        self.speed.on_update(lambda e: live.sim_set(speed=float(self.speed.value)) if e.client else None)
+        self.drive.on_update(lambda e: live.sim_set(drive=self.drive.value) if e.client else None)
         for handle in self.wrench:
             handle.on_update(
-                lambda e: studio.sim_set(wrench=[float(s.value) for s in self.wrench]) if e.client else None
+                lambda e: live.sim_set(wrench=[float(s.value) for s in self.wrench]) if e.client else None
             )
         self.set_water.on_click(lambda _e: self.commit())
         self.form.on_submit(lambda _e: self.commit())
@@ -157,13 +179,13 @@ class SimulatePanel:
         boxes = (*self.target_pos.boxes, *self.target_rpy.boxes, *self.current.boxes)
         values, problems = read_boxes(boxes)
         if problems:
-            self.tab.say(f"**Not set:** {'; '.join(problems)} — nothing changed.")
+            self._say(f"**Not set:** {'; '.join(problems)} — nothing changed.")
             return
-        self.tab.studio.sim_set(
+        self.run_host.sim_set(
             target_pos=list(values[0:3]), target_rpy=list(values[3:6]), current=list(values[6:9])
         )
-        self.show_settings(self.tab.studio.sim_settings, force=True)
-        self.tab.say(
+        self.show_settings(self.run_host.sim_settings, force=True)
+        self._say(
             f"pose target {vector_text(values[0:3], 'm', 3)}, {vector_text(values[3:6], '°', 1)}; "
             f"current {vector_text(values[6:9], 'm/s', 3)} (north, east, down)"
         )
@@ -195,7 +217,7 @@ class SimulatePanel:
         order = old.order if old is not None else None
         if old is not None:
             old.remove()
-        with self.tab.simulate_tab:
+        with self._container:
             self.plots["thrust"] = self._gui.add_uplot(
                 (np.zeros(1),) * (len(names) + 1),
                 (uplot.Series(label="t (s)"),)

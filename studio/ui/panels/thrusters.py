@@ -4,20 +4,18 @@ and to make a twin that is not a mirror image into one."""
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import Protocol
 
 import viser
 
 from studio.errors import quantity_text
 from studio.ui.text import md_text
 from studio.ui.widgets import VectorBox, read_boxes, say_note, set_if_changed
-from studio.vehicle.design import Thruster
+from studio.vehicle.design import Design, Thruster
 from studio.vehicle.edits import OFF_HULL_M, mirror_check
 
-if TYPE_CHECKING:
-    from studio.ui.tab import TabView
-
-__all__ = ["DIRECTION_MODES", "ThrustersPanel"]
+__all__ = ["DIRECTION_MODES", "ThrustersHost", "ThrustersPanel"]
 
 DIRECTION_MODES = ("free", "normal", "tangent", "fixed-x", "fixed-y", "fixed-z")
 #: The thruster list's entry while no thruster is selected (after Esc or Deselect).
@@ -25,10 +23,30 @@ NONE = "(none selected)"
 NO_SELECTION = "no thruster is selected (Esc): pick one in the list above or click one in the scene"
 
 
+class ThrustersHost(Protocol):
+    """What the Thrusters panel needs of its browser tab: the design, the tab's selection, and the edits
+    its buttons ask for (each one undoable step, its outcome said by the tab)."""
+
+    @property
+    def design(self) -> Design: ...
+    @property
+    def selected(self) -> str | None: ...
+    def select(self, name: str | None) -> None: ...
+    def index(self) -> int: ...
+    def standoff(self, name: str) -> float | None: ...
+    def apply_numbers(self, position: Sequence[float], direction: Sequence[float]) -> None: ...
+    def snap_selected(self) -> None: ...
+    def make_twin_mirror(self) -> None: ...
+    def rename(self, new: str) -> None: ...
+    def add_thruster(self) -> None: ...
+    def duplicate(self) -> None: ...
+    def delete(self) -> None: ...
+
+
 class ThrustersPanel:
     """Handles of the Thrusters tab in one browser tab."""
 
-    def __init__(self, gui: viser.GuiApi, tab: TabView) -> None:
+    def __init__(self, gui: viser.GuiApi, tab: ThrustersHost) -> None:
         self.tab = tab
         names = tab.design.thruster_names
         self.pick = gui.add_dropdown(
