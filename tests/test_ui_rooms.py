@@ -1,0 +1,72 @@
+"""The UI code keeps its rooms (issue 20, item 7): an AST walk over ``studio/ui``.
+
+A panel talks to its tab through a narrow interface of its own (a Protocol in its module, or the callbacks
+it is given), so no panel imports the tab or the studio module — not even under ``TYPE_CHECKING`` — and the
+tab talks to the studio through ``studio.ui.host.StudioHost``, so ``tab.py`` never imports ``studio.py``:
+nothing in the UI imports in a circle. And no UI file grows past ``MAX_LINES``.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+UI = ROOT / "studio" / "ui"
+PANELS = UI / "panels"
+MAX_LINES = 500
+#: Files still over ``MAX_LINES``, with who is splitting them; the test fails once one is under (strike
+#: it from the list) so the list only shrinks.
+OVER_LIMIT: dict[str, str] = {
+    "studio.py": "helper soak owns it this round (issue 20 item 7: split the live-run plumbing out)",
+    "session.py": "helper soak owns it this round",
+}
+
+
+def _imported(path: Path) -> set[str]:
+    """Every module ``path`` imports, anywhere in it (a ``TYPE_CHECKING`` block or a function included),
+    with ``from x import y`` giving both ``x`` and ``x.y``."""
+    names: set[str] = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module is not None:
+            names.add(node.module)
+            names.update(f"{node.module}.{alias.name}" for alias in node.names)
+    return names
+
+
+def _panel_files() -> list[Path]:
+    return sorted(PANELS.glob("*.py"))
+
+
+@pytest.mark.parametrize("path", _panel_files(), ids=lambda p: p.name)
+def test_no_panel_imports_the_tab_or_the_studio(path: Path) -> None:
+    imported = _imported(path)
+    banned = {"studio.ui.tab", "studio.ui.studio", "studio.ui.file_actions", "studio.ui.tab_camera"}
+    assert not imported & banned, f"{path.name} imports {sorted(imported & banned)}"
+
+
+def test_the_tab_does_not_import_the_studio() -> None:
+    for name in ("tab.py", "tab_camera.py", "file_actions.py", "host.py"):
+        assert "studio.ui.studio" not in _imported(UI / name), name
+
+
+def test_the_check_sees_an_import_under_type_checking(tmp_path: Path) -> None:
+    sneaky = tmp_path / "sneaky.py"
+    sneaky.write_text(
+        "from typing import TYPE_CHECKING\nif TYPE_CHECKING:\n    from studio.ui.tab import TabView\n"
+    )
+    assert "studio.ui.tab" in _imported(sneaky)
+
+
+@pytest.mark.parametrize("path", sorted(UI.rglob("*.py")), ids=lambda p: str(p.relative_to(UI)))
+def test_no_ui_file_is_over_the_limit(path: Path) -> None:
+    lines = len(path.read_text(encoding="utf-8").splitlines())
+    name = str(path.relative_to(UI))
+    if name in OVER_LIMIT:
+        assert lines > MAX_LINES, f"{name} is {lines} lines now: strike it from OVER_LIMIT"
+    else:
+        assert lines <= MAX_LINES, f"{name} is {lines} lines, over {MAX_LINES}: split a concern out"
