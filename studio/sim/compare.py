@@ -43,7 +43,7 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
-from studio.vehicle.performance import power_case, steady_wrench
+from studio.vehicle.performance import power_case, steady_wrench, thruster_curves
 from studio.vehicle.report import POWER_RESOLUTION_W, resolved
 
 __all__ = [
@@ -51,8 +51,10 @@ __all__ = [
     "Comparison",
     "Row",
     "compare",
+    "endurance_needs",
     "markdown_table",
     "max_surge_speed",
+    "power_needs",
     "render",
     "steady_speed",
     "straight_run",
@@ -83,6 +85,9 @@ class Row:
     resolution: float | None = None
     """The smallest step worth showing, in ``unit`` (None: four significant figures): a value below it shows
     as "< resolution", others to three significant figures, never finer than it."""
+    missing: tuple[str | None, ...] = ()
+    """Per design, what a figure that cannot be given (None, or endless) needs that the design lacks, in
+    words naming the field ("needs electrical.battery"); shown beside the "—"."""
 
 
 @dataclass(frozen=True)
@@ -120,9 +125,34 @@ def _row(
     better: Better = None,
     *,
     resolution: float | None = None,
+    missing: list[str | None] | None = None,
 ) -> Row:
     vals = tuple(values)
-    return Row(group, name, unit, vals, better, _mark(vals, better), resolution)
+    return Row(group, name, unit, vals, better, _mark(vals, better), resolution, tuple(missing or ()))
+
+
+def power_needs(a: Analysis) -> str | None:
+    """What ``a``'s power figures need that its design lacks: a catalog model (with a curve) on every
+    thruster (``studio.vehicle.performance.thruster_curves``); None when nothing is missing."""
+    curves, _ = thruster_curves(a)
+    lacking = [i for i, c in enumerate(curves) if c is None]
+    if not lacking:
+        return None
+    more = f" and {len(lacking) - 1} more" if len(lacking) > 1 else ""
+    return f"needs thrusters[{lacking[0]}].model{more}: a catalog model with a curve"
+
+
+def endurance_needs(a: Analysis, endurance_h: float | None) -> str | None:
+    """What an endurance figure of ``a`` (``endurance_h``, None or endless when it cannot be given) needs
+    that the design lacks: a power figure, a battery, or a load to drain it; None when it is given."""
+    if endurance_h is not None and math.isfinite(endurance_h):
+        return None
+    if a.design.electrical.battery is None:
+        return "needs electrical.battery"
+    needs = power_needs(a)
+    if needs is not None:
+        return needs
+    return "no load drains the battery: needs electrical.hotel_load_w"
 
 
 def steady_speed(model: SimModel, axis: int, force_n: float) -> float:
@@ -405,6 +435,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
             [a.performance.hover.total_power_w for a in analyses],
             "lower",
             resolution=POWER_RESOLUTION_W,
+            missing=[power_needs(a) for a in analyses],
         )
     )
     for k, u in enumerate(CURRENTS_M_S):
@@ -416,11 +447,17 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
                 [c[k].total_power_w if c[k].held else "cannot hold" for c in cases],
                 "lower",
                 resolution=POWER_RESOLUTION_W,
+                missing=[power_needs(a) for a in analyses],
             )
         )
     rows.append(
         _row(
-            "power", "endurance hovering", "h", [a.performance.hover.endurance_h for a in analyses], "higher"
+            "power",
+            "endurance hovering",
+            "h",
+            [a.performance.hover.endurance_h for a in analyses],
+            "higher",
+            missing=[endurance_needs(a, a.performance.hover.endurance_h) for a in analyses],
         )
     )
     for k, u in enumerate(CURRENTS_M_S):
@@ -431,6 +468,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
                 "h",
                 [c[k].endurance_h if c[k].held else "cannot hold" for c in cases],
                 "higher",
+                missing=[endurance_needs(a, c[k].endurance_h) for a, c in zip(analyses, cases)],
             )
         )
     rows.append(
@@ -474,6 +512,15 @@ def _fmt(v: Any, resolution: float | None = None) -> str:
     return str(v)
 
 
+def _value_text(row: Row, i: int) -> str:
+    """Design ``i``'s value in ``row`` as text: a figure that cannot be given says what it needs."""
+    v = row.values[i]
+    needs = row.missing[i] if i < len(row.missing) else None
+    if needs is not None and (v is None or (isinstance(v, float) and not math.isfinite(v))):
+        return f"— ({needs})"
+    return _fmt(v, row.resolution)
+
+
 def _label(row: Row) -> str:
     return f"{row.name} ({row.unit})" if row.unit else row.name
 
@@ -486,8 +533,8 @@ def _table(c: Comparison, *, star: str = " *", cell: Callable[[str], str] = str)
             [
                 cell(_label(row)),
                 *[
-                    cell(_fmt(v, row.resolution)) + (star if i in row.best else "")
-                    for i, v in enumerate(row.values)
+                    cell(_value_text(row, i)) + (star if i in row.best else "")
+                    for i in range(len(row.values))
                 ],
             ]
             for row in c.rows
@@ -528,7 +575,7 @@ def _csv(c: Comparison) -> str:
                 row.group,
                 row.name,
                 row.unit,
-                *[_fmt(v, row.resolution) for v in row.values],
+                *[_value_text(row, i) for i in range(len(row.values))],
                 ";".join(c.names[i] for i in sorted(row.best)),
             ]
         )
@@ -551,6 +598,7 @@ def _json(c: Comparison) -> str:
                         "values": [clean(v) for v in r.values],
                         "better": r.better,
                         "best": [c.names[i] for i in sorted(r.best)],
+                        **({"missing": list(r.missing)} if any(m is not None for m in r.missing) else {}),
                     }
                     for r in c.rows
                 ],
@@ -636,8 +684,8 @@ def _html(c: Comparison) -> str:
             group = row.group
             rows.append(f'<tr><th colspan="{len(c.names) + 1}" class="g">{html.escape(group)}</th></tr>')
         cells = "".join(
-            f'<td class="{"best" if i in row.best else ""}">{html.escape(_fmt(v, row.resolution))}</td>'
-            for i, v in enumerate(row.values)
+            f'<td class="{"best" if i in row.best else ""}">{html.escape(_value_text(row, i))}</td>'
+            for i in range(len(row.values))
         )
         rows.append(f"<tr><td>{html.escape(_label(row))}</td>{cells}</tr>")
     head = "".join(f"<th>{html.escape(n)}</th>" for n in c.names)

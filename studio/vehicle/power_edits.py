@@ -1,0 +1,123 @@
+"""Edits of the vehicle's power: a thruster's catalog model, the supply voltage, the battery, the hotel load.
+
+Pure functions: each takes a design and returns a new one (``dataclasses.replace``), raising
+``DesignError`` naming the field and changing nothing when the edit cannot be made. The total mass
+``mass.mass_kg`` is kept: a thruster model's or a battery's mass is carried inside it (the hull's uniform
+share gives up what they take, ``studio.vehicle.analysis``), as for every point mass.
+
+A catalog model that follows the supply (``T200``, ``T100``; ``studio.vehicle.catalog``) takes its limits from
+its curve at the design's voltage, as the design file's loader fills them (``studio.io.design_yaml``): so
+every edit that changes the voltage re-fills those thrusters' limits too.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+from studio.errors import DesignError, shown
+from studio.vehicle import catalog
+from studio.vehicle.design import Battery, Design, Electrical, Thruster
+
+__all__ = ["NO_MODEL", "remove_battery", "set_battery", "set_supply", "set_thruster_model"]
+
+#: What a thruster without a catalog model is called in the studio (its limits are as typed in the file).
+NO_MODEL = "(none: limits as given)"
+
+
+def _model(name: str, field: str) -> catalog.ThrusterModel:
+    try:
+        return catalog.lookup(name)
+    except KeyError as err:
+        raise DesignError(field, str(err.args[0])) from None
+
+
+def _limits_at(entry: catalog.ThrusterModel, voltage_v: float | None, field: str) -> tuple[float, float]:
+    """Model ``entry``'s full-throttle (forward, reverse) thrust (N) at supply ``voltage_v`` (None: nominal)."""
+    volts = catalog.model_voltage(entry, voltage_v)
+    if entry.curve is None or volts is None or volts == entry.voltage_v:
+        return entry.max_forward_n, entry.max_reverse_n
+    try:
+        at = catalog.voltage_curve(entry.name, volts)
+    except DesignError as err:
+        raise DesignError(field, f"{entry.name} at {volts:g} V: {err.problem}") from None
+    return at.max_forward_n, at.max_reverse_n
+
+
+def _refilled(design: Design, electrical: Electrical, field: str) -> Design:
+    """``design`` with ``electrical``, every supply-following catalog thruster's limits at its voltage."""
+    thrusters = []
+    for t in design.thrusters:
+        entry = catalog.CATALOG.get(t.model) if t.model is not None else None
+        if entry is not None and not entry.pinned_voltage:
+            forward, reverse = _limits_at(entry, electrical.voltage_v, field)
+            t = dataclasses.replace(t, max_forward_n=forward, max_reverse_n=reverse)
+        thrusters.append(t)
+    return dataclasses.replace(design, electrical=electrical, thrusters=tuple(thrusters))
+
+
+def set_thruster_model(design: Design, name: str, model: str | None) -> Design:
+    """Give thruster ``name`` catalog model ``model``: its limits (at the design's voltage), time constant,
+    mass and displaced volume come from the catalog; None keeps the figures and drops the model (its power
+    and endurance then cannot be figured)."""
+    try:
+        i = design.thruster_names.index(name)
+    except ValueError:
+        raise DesignError("thruster", f"no thruster named {shown(name)}; it may have been deleted") from None
+    t = design.thrusters[i]
+    field = f"thrusters[{i}].model"
+    if model is None:
+        new: Thruster = dataclasses.replace(t, model=None)
+    else:
+        entry = _model(model, field)
+        forward, reverse = _limits_at(entry, design.electrical.voltage_v, field)
+        new = dataclasses.replace(
+            t,
+            model=entry.name,
+            max_forward_n=forward,
+            max_reverse_n=reverse,
+            time_constant_s=entry.time_constant_s,
+            mass_kg=entry.mass_kg,
+            volume_m3=entry.volume_m3,
+        )
+    thrusters = list(design.thrusters)
+    thrusters[i] = new
+    return dataclasses.replace(design, thrusters=tuple(thrusters))
+
+
+def set_supply(design: Design, *, supply_voltage_v: float | None, hotel_load_w: float) -> Design:
+    """Set the supply voltage (V; None: none named, the battery's when there is one) and the hotel load (W)."""
+    e = design.electrical
+    battery = e.battery
+    if supply_voltage_v is not None and battery is not None and supply_voltage_v != battery.voltage_v:
+        raise DesignError(
+            "electrical.supply_voltage_v",
+            f"{supply_voltage_v:g} V conflicts with the battery's {battery.voltage_v:g} V: the thrusters run "
+            "at the battery's voltage (change the battery's, or remove the battery)",
+        )
+    try:
+        electrical = Electrical(supply_voltage_v=supply_voltage_v, battery=battery, hotel_load_w=hotel_load_w)
+    except DesignError as err:
+        raise DesignError(f"electrical.{err.field}", err.problem) from None
+    return _refilled(design, electrical, "electrical.supply_voltage_v")
+
+
+def set_battery(design: Design, battery: Battery) -> Design:
+    """Fit ``battery`` (replacing any battery before it). A mass component of the same name (the point mass
+    a design without a battery lumps it as) is the battery from now on: it leaves the components, so its
+    mass is counted once. A supply voltage that differs from the battery's is dropped (the thrusters run at
+    the battery's)."""
+    e = design.electrical
+    supply = e.supply_voltage_v if e.supply_voltage_v == battery.voltage_v else None
+    electrical = Electrical(supply_voltage_v=supply, battery=battery, hotel_load_w=e.hotel_load_w)
+    components = tuple(c for c in design.mass.components if c.name != battery.name)
+    mass = dataclasses.replace(design.mass, components=components)
+    return _refilled(dataclasses.replace(design, mass=mass), electrical, "electrical.battery.voltage_v")
+
+
+def remove_battery(design: Design) -> Design:
+    """Remove the battery (its mass goes back into the hull's uniform share; no endurance is figured)."""
+    e = design.electrical
+    if e.battery is None:
+        raise DesignError("electrical.battery", "there is no battery to remove")
+    electrical = Electrical(supply_voltage_v=e.supply_voltage_v, hotel_load_w=e.hotel_load_w)
+    return _refilled(design, electrical, "electrical.supply_voltage_v")
