@@ -24,6 +24,7 @@ from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
 from studio.ui.panels.hull import HullPanel
 from studio.ui.panels.optimise import OptimizePanel, build_optimize_panel
+from studio.ui.panels.power import PowerPanel
 from studio.ui.panels.simulate import SimulatePanel
 from studio.ui.panels.thrusters import ThrustersPanel
 from studio.ui.panels.verdict import VerdictPanel
@@ -105,6 +106,12 @@ class TabView:
             self.thrusters = ThrustersPanel(gui, self)
         with self.tabs.add_tab("Hull"):
             self.hull = HullPanel(gui, self)
+        with self.tabs.add_tab("Power"):
+            self.power = PowerPanel(
+                gui,
+                lambda: studio.session.design,
+                lambda fn, label: self._edit(fn, label, panel=self.power),
+            )
         with self.tabs.add_tab("Analysis"):
             self.analysis_panel = AnalysisPanel(gui, self.analysis)
         self.simulate_tab = self.tabs.add_tab("Simulate")
@@ -228,6 +235,7 @@ class TabView:
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
+        self.power.show(a.design)
         self.analysis_panel.show(a)
         self.simulate.show_capacity(a.max_wrench)
         self.simulate.show_thrusters(names)
@@ -279,6 +287,7 @@ class TabView:
     def _show_committed(self) -> None:
         """After a commit or undo here: every box shows the design, over what was typed."""
         self.hull.show(self.design, force=True)
+        self.power.show(self.design, force=True)
         self._show_selection(force=True)
 
     def undo(self) -> None:
