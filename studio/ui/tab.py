@@ -94,6 +94,7 @@ class TabView:
         }
         self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
         self.verdict.views.on_click(lambda e: self.view(e.target.value))
+        self.verdict.collapse.on_click(lambda _e: self.collapse_verdict(not self.verdict.collapsed))
         self._built = True
         self.camera.start()
         self.refresh(self.analysis, "")
@@ -268,6 +269,11 @@ class TabView:
         if self.selected is None or self.selected not in self.design.thruster_names:
             return None
         return np.asarray(self.design.thrusters[self.index()].position_m, dtype=float)
+
+    def collapse_verdict(self, collapsed: bool) -> None:
+        """Collapse the verdict window to one line (or expand it), sized to match."""
+        self.verdict.set_collapsed(collapsed)
+        self.camera.size_verdict(collapsed)
 
     def set_scene_options(self, **options: bool) -> None:
         """Change the scene options every tab shares (envelopes, opaque hull)."""

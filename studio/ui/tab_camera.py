@@ -22,6 +22,7 @@ __all__ = [
     "DEFAULT_ASPECT",
     "DEFAULT_FOV_RAD",
     "FRAME_MARGIN",
+    "VERDICT_COLLAPSED_PX",
     "VERDICT_GAP_PX",
     "VERDICT_SIZE_PX",
     "TabCamera",
@@ -37,6 +38,8 @@ DEFAULT_ASPECT = 0.8
 FRAME_MARGIN = 1.1
 #: The floating verdict window (CSS px): its size and its gap from the canvas's edges.
 VERDICT_SIZE_PX = (400, 250)
+#: Its size collapsed to one line (the line and the button that expands it).
+VERDICT_COLLAPSED_PX = (400, 110)
 VERDICT_GAP_PX = 12
 #: The selected object counts as under the verdict window within this many px of it (a duct's size).
 COVER_MARGIN_PX = 30
@@ -147,6 +150,13 @@ class TabCamera:
         at = self._selected_on_screen()
         corner = verdict_corner(at[0], at[1], self.verdict_size_px) if at is not None else CORNERS[0]
         self.dock_verdict(corner)
+
+    def size_verdict(self, collapsed: bool) -> None:
+        """Size the verdict window to its lines, or (``collapsed``) to one line; it stays in its corner, which
+        is then chosen again for the new size."""
+        self.verdict_size_px = VERDICT_COLLAPSED_PX if collapsed else VERDICT_SIZE_PX
+        self.dock_verdict(self._verdict_corner or CORNERS[0], force=True)
+        self.keep_selection_clear()
 
     def dock_verdict(self, corner: tuple[int, int], *, force: bool = False) -> None:
         """Float the verdict window in ``corner`` at its present size (``force``: even if it is there)."""
