@@ -52,8 +52,8 @@ def test_a_t100_and_a_14_8_v_battery_fill_compares_endurance_rows(page, fresh) -
         assert before[row] == "— (needs electrical.battery)"  # the row says what it needs
 
     page.get_by_role("tab", name="Power").click()
-    _choose(page, "thruster", "h-front-port")
-    _choose(page, "model", "T100")
+    _choose(page, "set the model of", "h-front-port")
+    _choose(page, "catalog model", "T100")
     page.get_by_role("button", name="Set thruster model").click()
     page.wait_for_function(SHOWS, arg="h-front-port model T100", timeout=30_000)
     _box(page, "battery voltage (V)").fill("14.8")

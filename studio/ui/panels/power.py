@@ -43,10 +43,13 @@ class PowerPanel:
         design = current()
         gui.add_markdown("**Thruster models** (Blue Robotics catalog; limits, mass and curve)")
         self.thruster = gui.add_dropdown(
-            "thruster", (ALL_THRUSTERS, *design.thruster_names), initial_value=design.thruster_names[0]
+            "set the model of",
+            (ALL_THRUSTERS, *design.thruster_names),
+            initial_value=design.thruster_names[0],
+            hint="the thruster Set thruster model changes (this list is its own, apart from the selection)",
         )
         self.model = gui.add_dropdown(
-            "model",
+            "catalog model",
             (NO_MODEL, *CATALOG),
             initial_value=NO_MODEL,
             hint="T200 and T100 follow the supply voltage; -12V/-16V models are pinned to theirs",
