@@ -22,6 +22,8 @@ from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.damping import LINEAR_DAMPING_NAMES, QUADRATIC_DAMPING_NAMES
 
 __all__ = [
+    "COMPONENT_KINDS",
+    "COMPONENT_SHAPES",
     "DEFAULT_SPEEDS_M_S",
     "FRESH_WATER",
     "MAX_THRUSTERS",
@@ -30,6 +32,7 @@ __all__ = [
     "SHAPE_FIELDS",
     "AnalysisSettings",
     "Battery",
+    "Component",
     "Design",
     "Electrical",
     "Fin",
@@ -312,18 +315,63 @@ class Hull:
         return _given(self.file, "file"), _given(self.scale_m_per_unit, "scale_m_per_unit")
 
 
+#: What a mass component is (the studio colours it by this).
+COMPONENT_KINDS = ("battery", "electronics", "payload", "foam", "ballast", "other")
+#: The shape a mass component is drawn (and checked against the hull) as.
+COMPONENT_SHAPES = ("point", "box", "cylinder")
+
+
 @dataclass(frozen=True)
 class PointMass:
-    """A component lumped at a point (battery, electronics pod, ballast), for computed CG and inertia."""
+    """A component lumped at a point (battery, electronics pod, ballast), for computed CG and inertia.
+
+    ``size_m``: box edge lengths along body x, y, z, or cylinder (length along x, diameter, diameter);
+    None for a point. ``mount`` ``internal``: inside the sealed hull (no extra buoyancy); ``external``:
+    outside it, displacing ``volume_m3`` (None: the shape's own volume) at ``position_m``.
+    """
 
     name: str
     mass_kg: float
     position_m: Vec3
+    kind: str = "other"
+    shape: str = "point"
+    size_m: Vec3 | None = None
+    volume_m3: float | None = None
+    mount: str = "internal"
 
     def __post_init__(self) -> None:
+        # Contract stub for the merge; vehicle20 owns the real one (validation, YAML).
         _name("name", self.name)
         _non_negative("mass_kg", self.mass_kg, "kg")
         _vec3("position_m", self.position_m, "m")
+        if self.kind not in COMPONENT_KINDS:
+            raise DesignError("kind", f"must be one of {', '.join(COMPONENT_KINDS)}, got {shown(self.kind)}")
+        if self.shape not in COMPONENT_SHAPES:
+            raise DesignError(
+                "shape", f"must be one of {', '.join(COMPONENT_SHAPES)}, got {shown(self.shape)}"
+            )
+        if self.size_m is not None:
+            _vec3("size_m", self.size_m, "m")
+        if self.volume_m3 is not None:
+            _non_negative("volume_m3", self.volume_m3, "m³")
+        if self.mount not in ("internal", "external"):
+            raise DesignError("mount", f"must be 'internal' or 'external', got {shown(self.mount)}")
+
+    @property
+    def displaced_volume_m3(self) -> float:
+        """The water it displaces (m³): 0 inside the hull; outside, ``volume_m3`` or its shape's volume."""
+        if self.mount == "internal":
+            return 0.0
+        if self.volume_m3 is not None:
+            return float(self.volume_m3)
+        if self.size_m is None or self.shape == "point":
+            return 0.0
+        if self.shape == "box":
+            return float(self.size_m[0] * self.size_m[1] * self.size_m[2])
+        return float(math.pi / 4.0 * self.size_m[1] * self.size_m[2] * self.size_m[0])
+
+
+Component = PointMass
 
 
 @dataclass(frozen=True)
