@@ -21,6 +21,7 @@ from viser._messages import LiteralColor
 from studio.errors import DesignError, quantity_text, shown
 from studio.io.presets import DEFAULT_PRESET, preset_path
 from studio.physics.quaternion import rotation_matrix
+from studio.ui.component_scene import ComponentsView
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
@@ -100,6 +101,8 @@ class TabView:
             self.thrusters = ThrustersPanel(gui, self)
         with self.tabs.add_tab("Hull"):
             self.hull = HullPanel(gui, self)
+        with self.tabs.add_tab("Components"):
+            self.components = ComponentsView(gui, self)
         with self.tabs.add_tab("Analysis"):
             self.analysis_panel = AnalysisPanel(gui, self.analysis)
         self.simulate_tab = self.tabs.add_tab("Simulate")
@@ -233,6 +236,7 @@ class TabView:
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
+        self.components.show(a)
         self.analysis_panel.show(a)
         self.simulate.show_capacity(a.max_wrench)
         self.simulate.show_thrusters(names)
@@ -638,8 +642,9 @@ class TabView:
         self._keep_selection_clear()
 
     def close(self) -> None:
-        """Stop this tab's optimiser run."""
+        """Stop this tab's optimiser run and its component drags."""
         self.optimise.close()
+        self.components.close()
 
 
 def _plain_name(name: str) -> str:
