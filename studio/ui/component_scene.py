@@ -90,7 +90,7 @@ class ComponentScene:
                     np.asarray(mesh.vertices, dtype=np.float32),
                     np.asarray(mesh.faces, dtype=np.uint32),
                     color=FLAGGED_RGB if info.name in flagged else KIND_COLOURS[info.kind],
-                    opacity=0.9,
+                    # Opaque: drawn before the translucent hull, so seen through it.
                     position=info.position_m,
                     cast_shadow=False,
                     receive_shadow=False,
@@ -166,7 +166,6 @@ class ComponentsView:
                 GIZMO,
                 scale=0.08,
                 disable_rotations=True,
-                disable_sliders=True,
                 depth_test=False,
                 position=info.position_m,
             )
