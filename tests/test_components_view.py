@@ -131,3 +131,12 @@ def test_a_component_poking_out_of_a_smaller_hull_is_named(studio, tab) -> None:
     assert view.panel.problems.visible
     assert "battery pokes" in view.panel.problems.content and "out of the hull" in view.panel.problems.content
     assert "electronics" not in view.panel.problems.content
+
+
+def test_one_gizmo_at_a_time(tab) -> None:
+    view = tab.components
+    view.pick("battery")
+    assert view.gizmo is not None and tab.gizmo is None
+    tab.select("v-top-front")
+    assert view.selected is None and view.gizmo is None and tab.gizmo is not None
+    assert view.panel.pick.value == "(none selected)"

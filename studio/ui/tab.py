@@ -175,6 +175,8 @@ class TabView:
             return
         self.selected = name
         if self._built:
+            if name is not None:
+                self.components.pick(None)  # one gizmo at a time: the thruster's
             self._show_selection(force=True)
 
     def _show_selection(self, *, force: bool = False) -> None:
