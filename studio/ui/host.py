@@ -6,6 +6,7 @@ tab), so the tab module never imports the studio module: the studio builds tabs,
 
 from __future__ import annotations
 
+import threading
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -14,6 +15,7 @@ import viser
 from studio.geometry.surface import HullSurface
 from studio.ui.drag_queue import DragQueue
 from studio.ui.live import LiveSimulation
+from studio.ui.scene import SceneView
 from studio.ui.session import DesignSession
 from studio.vehicle.design import Design
 
@@ -28,6 +30,9 @@ class StudioHost(Protocol):
     session: DesignSession
     surface: HullSurface | None
     drags: DragQueue
+    scene: SceneView
+    _lock: threading.RLock
+    """The studio's commit lock: a drag preview checks it is not stale, and shows, under it."""
     live: LiveSimulation
     scene_options: dict[str, bool]
     sim_settings: dict[str, Any]

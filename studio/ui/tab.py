@@ -17,6 +17,7 @@ import viser
 from viser._messages import LiteralColor
 
 from studio.errors import quantity_text
+from studio.ui.component_scene import ComponentsView
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
 from studio.ui.panels.analysis import AnalysisPanel
@@ -107,6 +108,8 @@ class TabView:
             self.thrusters = ThrustersPanel(gui, self)
         with self.tabs.add_tab("Hull"):
             self.hull = HullPanel(gui, self)
+        with self.tabs.add_tab("Components"):
+            self.components = ComponentsView(gui, self)
         with self.tabs.add_tab("Power"):
             self.power = PowerPanel(
                 gui,
@@ -175,6 +178,8 @@ class TabView:
             return
         self.selected = name
         if self._built:
+            if name is not None:
+                self.components.pick(None)  # one gizmo at a time: the thruster's
             self._show_selection(force=True)
 
     def _show_selection(self, *, force: bool = False) -> None:
@@ -236,6 +241,7 @@ class TabView:
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
+        self.components.show(a)
         self.power.show(a.design)
         self.analysis_panel.show(a)
         self.simulate.show_capacity(a.max_wrench)
@@ -436,8 +442,9 @@ class TabView:
         self.camera.follow()
 
     def close(self) -> None:
-        """Stop this tab's optimiser run."""
+        """Stop this tab's optimiser run and its component drags."""
         self.optimise.close()
+        self.components.close()
 
 
 def _followed(selected: str | None, before: Design | None, after: Design) -> str | None:
