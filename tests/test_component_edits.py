@@ -88,8 +88,8 @@ def test_a_drag_out_of_the_hull_stops_at_the_hull(default) -> None:
     new, moved = ce.move_component(default, "battery", (0.0, 0.0, 0.3), clamp=True)
     assert moved.clamped
     z = new.mass.components[0].position_m[2]
-    # The oval's bottom under the centre is at z = 0.10 m; the mesh's facets sit up to a few mm inside it.
-    assert 0.09 < z <= 0.1 + 1e-3
+    # The oval's bottom under the centre is at z = 0.10 m; the placement test uses its exact surface.
+    assert 0.1 - 2e-4 < z <= 0.1
     inside = ((np.array(new.mass.components[0].position_m) / SEMI_AXES) ** 2).sum()
     assert inside <= 1.0 + 1e-2
 

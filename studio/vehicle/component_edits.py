@@ -385,7 +385,8 @@ class Moved:
 
 def _clamped(design: Design, info: ComponentInfo, target: np.ndarray) -> tuple[np.ndarray, bool]:
     """The farthest point toward ``target`` from where the component is at which it is still inside the
-    hull (bisection on the straight line, 0.1 mm), and whether that is short of ``target``."""
+    hull's surface (bisection on the straight line, 0.1 mm), and whether that is short of ``target``. A
+    target within the placement tolerance is taken as it is; a clamped drag stops at the surface itself."""
     if _out_by_m(design, info, target) <= INSIDE_TOLERANCE_M:
         return target, False
     start = np.asarray(info.position_m, dtype=float)
@@ -396,7 +397,7 @@ def _clamped(design: Design, info: ComponentInfo, target: np.ndarray) -> tuple[n
     span = float(np.linalg.norm(target - start))
     while (hi - lo) * span > 1e-4:
         mid = 0.5 * (lo + hi)
-        if _out_by_m(design, info, start + mid * (target - start)) <= INSIDE_TOLERANCE_M:
+        if _out_by_m(design, info, start + mid * (target - start)) <= 0.0:
             lo = mid
         else:
             hi = mid
