@@ -23,6 +23,7 @@ import viser
 
 from studio.errors import DesignError
 from studio.ui.drag_queue import DragQueue
+from studio.ui.panels.balance import BalancePanel
 from studio.ui.panels.components import ComponentsPanel
 from studio.ui.text import md_text
 from studio.vehicle import component_edits as ce
@@ -133,6 +134,7 @@ class ComponentsView:
         self.tab = tab
         self.selected: str | None = None
         self.panel = ComponentsPanel(gui, self, tab.analysis)
+        self.balance = BalancePanel(gui, lambda: tab.design, self._edit)
         self.scene = ComponentScene(tab.client.scene, self.pick)
         self.gizmo: viser.TransformControlsHandle | None = None
         self._gizmo_for: str | None = None
@@ -148,6 +150,7 @@ class ComponentsView:
         if self.selected is not None and self.selected not in names:
             self.selected = None  # removed (here, in another tab, or by an undo)
         self.panel.show_balance(a)
+        self.balance.show(design)
         selected = None if self.selected is None else ce.component(design, self.selected)
         self.panel.show(ce.components(design), selected, force=force)
         self.scene.draw(design, self.selected)
