@@ -27,14 +27,13 @@ class BatchResult:
     """Per layout: the final state (13 + N_max,), the steps completed, the thrust commands used (each as
     the thrust it makes at rest: the wrench is allocated once, at rest, and the commands held, so thrust
     falls with the inflow as the vehicle speeds up), and the thrusters' energy over the steps done (Wh;
-    meaningful where every thruster has a curve, ``SimModel.has_power``; None when the preview was asked
-    for the motion alone)."""
+    meaningful where every thruster has a curve, ``SimModel.has_power``)."""
 
     final_states: np.ndarray
     steps_done: np.ndarray
     thrust_commands: np.ndarray
     n_steps: int
-    energy_wh: np.ndarray | None
+    energy_wh: np.ndarray
 
     @property
     def diverged(self) -> np.ndarray:
@@ -43,9 +42,8 @@ class BatchResult:
 
 
 @njit(cache=True)
-def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, with_energy):
-    """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis);
-    its energy goes into ``energy[i]`` (J) when ``with_energy``, else the power is not looked up."""
+def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy):
+    """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis)."""
     n_layouts = x0s.shape[0]
     width = x0s.shape[1]
     work = StepWork(
@@ -99,7 +97,7 @@ def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, with_energy
         k = 0
         used = 0.0
         while k < n_steps:
-            de = rk4_step(x, f_cmds[i], zero, dt, model, y, work, with_energy)[1]
+            de = rk4_step(x, f_cmds[i], zero, dt, model, y, work)[1]
             if not state_is_sane(y):
                 break
             used += de
@@ -235,16 +233,9 @@ def _allocate_all(b, f_min, f_max, n_thrusters, inv_length2, wrench, max_iter, m
 
 
 def preview_batch(
-    models: list[SimModel],
-    wrench: np.ndarray,
-    *,
-    duration_s: float,
-    dt: float = 0.01,
-    with_energy: bool = True,
+    models: list[SimModel], wrench: np.ndarray, *, duration_s: float, dt: float = 0.01
 ) -> BatchResult:
-    """Run every model open loop for ``duration_s`` under the same body ``wrench`` (6,); without
-    ``with_energy`` (a sweep that reads only the motion) the thrusters' power is not integrated and
-    ``energy_wh`` is None."""
+    """Run every model open loop for ``duration_s`` under the same body ``wrench`` (6,)."""
     n_max = max(m.n_thrusters for m in models)
     count = len(models)
     stack = _stack(models)
@@ -269,5 +260,5 @@ def preview_batch(
     done = np.zeros(count, dtype=np.int64)
     energy = np.zeros(count)
     n_steps = int(round(duration_s / dt))
-    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, bool(with_energy))
-    return BatchResult(final, done, f_cmds, n_steps, energy / 3600.0 if with_energy else None)
+    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy)
+    return BatchResult(final, done, f_cmds, n_steps, energy / 3600.0)

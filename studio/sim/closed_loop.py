@@ -214,11 +214,9 @@ def new_workspace(n_thrusters: int) -> Workspace:
 
 
 @njit(cache=True, inline="always")
-def _thrust_at(x, model: ModelArrays, advance, made):
+def _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made):
     """Write each thruster's advance speed b_jᵀν_r into ``advance`` and the thrust its command makes there
     into ``made`` (ν_r = ν − [Rᵀv_c; 0], the thrust as ``dynamics.derivative_of`` applies it)."""
-    b, gain, current = model.b_si, model.inflow_gain, model.current_ned_m_s
-    cn0, cn1, cn2 = current[0], current[1], current[2]
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     ur = x[7] - (
         (1.0 - 2.0 * (q2 * q2 + q3 * q3)) * cn0
@@ -263,9 +261,9 @@ def run_closed_loop(
     the outputs past the returned count are not meaningful. With ideal thrust the thrust state of the
     sample a step starts from is set to that step's thrusts.
     """
-    # The command, trace, allocator and workspace tuples are unpacked once, here, into the locals the loop
-    # reads; the model and the controller go on whole to the stages that take them.
-    wrench = command.wrench_si
+    # Every named tuple is unpacked once, here: a tuple's fields read inside the loop are reloaded on
+    # every access (see ``dynamics.derivative_of``).
+    mode, wrench, target_pos, target_q = command
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     (
         h,
@@ -281,14 +279,48 @@ def run_closed_loop(
         least_power,
         wrench_weights,
     ) = alloc
-    fwork, iwork, alloc_state, f_cmd = ws.fwork, ws.iwork, ws.alloc_state, ws.f_cmd_n
-    energy_carried, cmd, advance, made = ws.energy_j, ws.command_n, ws.advance_m_s, ws.thrust_n
-    lower, upper, tau, tau_ext = ws.lower_n, ws.upper_n, ws.tau_si, ws.tau_ext_si
-    split, split_state, power_fwork, power_iwork = ws.split_n, ws.split_state, ws.power_fwork, ws.power_iwork
-    step, asked_for = ws.step, ws.asked_for
+    (
+        fwork,
+        iwork,
+        alloc_state,
+        f_cmd,
+        integral,
+        energy_carried,
+        cmd,
+        advance,
+        made,
+        lower,
+        upper,
+        tau,
+        tau_ext,
+        kp,
+        kd,
+        kv,
+        kt,
+        ki,
+        feedback,
+        scratch,
+        step,
+        split,
+        split_state,
+        power_fwork,
+        power_iwork,
+        asked_for,
+    ) = ws
+    capacity = ctrl.capacity_si
     b = model.b_si
     gain = model.inflow_gain
-    pw_n, pw_w, pw_full = model.power_command_n, model.power_w, model.power_full_n
+    pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full = (
+        model.power_command_n,
+        model.power_w,
+        model.power_slope_w_n,
+        model.power_cell_index,
+        model.power_cells_per_n,
+        model.power_full_n,
+    )
+    current = model.current_ned_m_s
+    cn0, cn1, cn2 = current[0], current[1], current[2]
+    weight, buoyancy, r_g, r_b = model.weight_n, model.buoyancy_n, model.r_g_m, model.r_b_m
     n_steps = states.shape[0] - 1
     n = b.shape[1]
     states[0, :] = x0
@@ -313,9 +345,28 @@ def run_closed_loop(
         kw = k if wrench.shape[0] > 1 else 0
         # Each thruster's advance speed and the thrust its command makes there; below, the most it can make
         # either way: a full command's thrust at that inflow.
-        _thrust_at(x, model, advance, made)
-        scheduled_gains(ctrl, x, model, ws)
-        control_wrench(command, wrench[kw], x, model, ws)
+        _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made)
+        scheduled_gains(ctrl, x, current, b, made, kp, kd, kv, kt, ki, feedback)
+        control_wrench(
+            mode,
+            x,
+            wrench[kw],
+            target_pos,
+            target_q,
+            integral,
+            kp,
+            kd,
+            kv,
+            kt,
+            ki,
+            feedback,
+            weight,
+            buoyancy,
+            r_g,
+            r_b,
+            tau,
+            scratch,
+        )
         shortfall = 0.0
         scale = 1.0
         if ideal:
@@ -435,7 +486,7 @@ def run_closed_loop(
                         if alloc_state[j] != 0:
                             free = False
             if it < 0:  # either allocator failed: the run stops at this step
-                power_out[k] = thruster_power(x, model)
+                power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
                 for j in range(n):
                     thrust_out[k, j] = made[j]
                 energy_carried[0] = energy
@@ -464,7 +515,9 @@ def run_closed_loop(
             f_cmd_out[k, j] = cmd[j]
             asked_out[k, j] = f_cmd[j]
             thrust_out[k, j] = made[j]
-        update_integral(command, x, ctrl, ws, dt, shortfall > 1e-6 * scale)
+        update_integral(
+            mode, x, target_pos, target_q, integral, dt, shortfall > 1e-6 * scale, ki, capacity, scratch
+        )
         power, used = rk4_step(x, cmd, tau_ext, dt, model, states[k + 1], step)
         power_out[k] = power
         energy += used
@@ -472,8 +525,8 @@ def run_closed_loop(
         if not state_is_sane(states[k + 1]):
             energy_carried[0] = energy - used
             return k, STATUS_DIVERGED
-    power_out[n_steps] = thruster_power(states[n_steps], model)
-    _thrust_at(states[n_steps], model, advance, made)
+    power_out[n_steps] = thruster_power(states[n_steps], pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+    _thrust_at(states[n_steps], cn0, cn1, cn2, b, gain, advance, made)
     for j in range(n):
         thrust_out[n_steps, j] = made[j]
     energy_carried[0] = energy

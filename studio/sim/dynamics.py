@@ -265,16 +265,12 @@ def _point_power(
 
 
 @njit(cache=True, inline="always")
-def thruster_power(x, model: ModelArrays):
+def thruster_power(
+    x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
+):
     """Return the thrusters' summed electrical power P (W) in state ``x``: each thruster's curve at the
     bollard thrust of its command (module doc). It depends on the state alone, so the integrator evaluates
     it at each stage for Ė = P (``stage_powers``: the same for the four stages of a step at once)."""
-    power_command_n, power_w, power_slope_w_n = model.power_command_n, model.power_w, model.power_slope_w_n
-    power_cell_index, power_cells_per_n, power_full_n = (
-        model.power_cell_index,
-        model.power_cells_per_n,
-        model.power_full_n,
-    )
     total = 0.0
     for j in range(power_w.shape[0]):
         total += _point_power(
@@ -291,7 +287,21 @@ def thruster_power(x, model: ModelArrays):
 
 
 @njit(cache=True, inline="always")
-def stage_powers(x, k1, k2, k3, half, dt, hint, model: ModelArrays):
+def stage_powers(
+    x,
+    k1,
+    k2,
+    k3,
+    half,
+    dt,
+    hint,
+    power_command_n,
+    power_w,
+    power_slope_w_n,
+    power_cell_index,
+    power_cells_per_n,
+    power_full_n,
+):
     """Return ``thruster_power`` at the four RK4 stage states of a step from ``x`` — the commands c,
     c + h/2·k₁, c + h/2·k₂ and c + h·k₃ — in one pass. A step moves a command little, so the later stages
     mostly stay between the first stage's two curve points, where the curve is linear and the power is the
@@ -300,10 +310,10 @@ def stage_powers(x, k1, k2, k3, half, dt, hint, model: ModelArrays):
     each thruster's curve point of the last call and is updated: the first stage starts there when its
     command is still between the same two points (a hint only: any values give the same powers)."""
     p1 = p2 = p3 = p4 = 0.0
-    tn, tw, ts = model.power_command_n, model.power_w, model.power_slope_w_n
-    ti, tc, tf = model.power_cell_index, model.power_cells_per_n, model.power_full_n
+    tn, tw, ts = power_command_n, power_w, power_slope_w_n
+    ti, tc, tf = power_cell_index, power_cells_per_n, power_full_n
     last = tn.shape[2] - 1
-    for j in range(tw.shape[0]):
+    for j in range(power_w.shape[0]):
         i = STATE_BASE + j
         f1 = x[i]
         f2 = f1 + half * k1[i]
@@ -333,50 +343,47 @@ def stage_powers(x, k1, k2, k3, half, dt, hint, model: ModelArrays):
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def derivative_of(x, c_sat, tau_ext, model: ModelArrays, out):
-    """Write ẋ into ``out``: ``state_derivative`` for kernels that inline it (``rk4_step``, four times).
+def derivative_of(
+    x,
+    c_sat,
+    tau_ext,
+    m_rb_si,
+    m_a_si,
+    m_inv_si,
+    d_lin_si,
+    d_quad_si,
+    d_fade_s_m,
+    weight_n,
+    buoyancy_n,
+    r_g_m,
+    r_b_m,
+    drag_centres_m,
+    current_ned_m_s,
+    half_rho_area_kg_m,
+    lift_both_planes,
+    lift_alpha_rad,
+    lift_cl,
+    lift_centre_m,
+    munk_delta_kg,
+    fin_position_m,
+    fin_normal,
+    fin_gain_kg_m,
+    b_si,
+    inv_lag_1_s,
+    inflow_gain,
+    out,
+):
+    """Write ẋ into ``out``: ``state_derivative`` with the model's fields as arguments, for kernels that
+    unpack the model once (``rk4_step``) and inline this four times.
     ``c_sat`` is the command already saturated at ``f_min_n``/``f_max_n`` (it is held over a step, so the
-    caller clamps it once); the power is ``thruster_power``'s.
+    caller clamps it once); the power is ``thruster_power``'s. At most 30 arguments: Python compiles a
+    call with more as ``f(*args)``, which numba cannot inline.
 
-    The model is unpacked into locals once, at the top: inlined, that is one unpacking per stage of the
-    caller's named tuple (passed by value, so its fields are SSA values, not loads), and every intermediate
-    stays in a local, not an array, so that the compiler keeps it in registers (stores to scratch arrays
-    would force reloads, since they might alias the inputs).
+    Every intermediate stays in a local, not an array, so that the compiler keeps it in registers:
+    stores to scratch arrays would force reloads, since they might alias the inputs. (A named tuple's
+    fields read inside a long function are reloaded the same way — 25 % slower per step, measured —
+    hence the unpacked form.)
     """
-    (
-        m_rb_si,
-        m_a_si,
-        m_inv_si,
-        d_lin_si,
-        d_quad_si,
-        d_fade_s_m,
-        weight_n,
-        buoyancy_n,
-        r_g_m,
-        r_b_m,
-        drag_centres_m,
-        current_ned_m_s,
-        half_rho_area_kg_m,
-        lift_both_planes,
-        lift_alpha_rad,
-        lift_cl,
-        lift_centre_m,
-        munk_delta_kg,
-        fin_position_m,
-        fin_normal,
-        fin_gain_kg_m,
-        b_si,
-        _f_min_n,
-        _f_max_n,
-        inv_lag_1_s,
-        inflow_gain,
-        _power_command_n,
-        _power_w,
-        _power_slope_w_n,
-        _power_cell_index,
-        _power_cells_per_n,
-        _power_full_n,
-    ) = model
     m_rb, m_a, d_lin, d_quad, b = m_rb_si, m_a_si, d_lin_si, d_quad_si, b_si
     n = b.shape[1]
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
@@ -573,8 +580,73 @@ def state_derivative(
     Coriolis and restoring terms are written out (the same formulas as ``coriolis_times_velocity`` and
     ``restoring``; a test checks they agree).
     """
+    (
+        m_rb_si,
+        m_a_si,
+        m_inv_si,
+        d_lin_si,
+        d_quad_si,
+        d_fade_s_m,
+        weight_n,
+        buoyancy_n,
+        r_g_m,
+        r_b_m,
+        drag_centres_m,
+        current_ned_m_s,
+        half_rho_area_kg_m,
+        lift_both_planes,
+        lift_alpha_rad,
+        lift_cl,
+        lift_centre_m,
+        munk_delta_kg,
+        fin_position_m,
+        fin_normal,
+        fin_gain_kg_m,
+        b_si,
+        f_min_n,
+        f_max_n,
+        inv_lag_1_s,
+        inflow_gain,
+        power_command_n,
+        power_w,
+        power_slope_w_n,
+        power_cell_index,
+        power_cells_per_n,
+        power_full_n,
+    ) = model
     c_sat = np.empty(f_cmd.shape[0])
     for j in range(f_cmd.shape[0]):
-        c_sat[j] = min(max(f_cmd[j], model.f_min_n[j]), model.f_max_n[j])
-    derivative_of(x, c_sat, tau_ext, model, out)
-    return thruster_power(x, model)
+        c_sat[j] = min(max(f_cmd[j], f_min_n[j]), f_max_n[j])
+    derivative_of(
+        x,
+        c_sat,
+        tau_ext,
+        m_rb_si,
+        m_a_si,
+        m_inv_si,
+        d_lin_si,
+        d_quad_si,
+        d_fade_s_m,
+        weight_n,
+        buoyancy_n,
+        r_g_m,
+        r_b_m,
+        drag_centres_m,
+        current_ned_m_s,
+        half_rho_area_kg_m,
+        lift_both_planes,
+        lift_alpha_rad,
+        lift_cl,
+        lift_centre_m,
+        munk_delta_kg,
+        fin_position_m,
+        fin_normal,
+        fin_gain_kg_m,
+        b_si,
+        inv_lag_1_s,
+        inflow_gain,
+        out,
+    )
+    return thruster_power(
+        x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
+    )
