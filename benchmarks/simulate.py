@@ -2,21 +2,26 @@
 
 Usage: python benchmarks/simulate.py [--repeat 20]
 
-Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time for
-- the live loop: pose tracking with the gain-scheduled controller and the bounded allocator every step,
-  through ``simulate()`` with its result assembly, departure watch and stability summary (target ≥ 2500×),
-- the live studio's own chunked loop (``LiveSimulation.advance`` in 1/30 s frames), for comparison,
-- an open-loop preview: a constant wrench allocated once, then integrated (target ≥ 7500×),
-and the wall time of a batch of 1000 layouts × 10 s open loop (target ≤ 1 s), all on one core. Each
-figure is the median of ``--repeat`` runs; the machine's other load moves them, so the CPU time of the
-process is printed beside the wall time. Compilation is excluded (numba caches it on disk; the first
-call of a fresh checkout pays it once).
+Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time, each beside its target
+(issue 24), for
+- the closed loop: pose tracking with the gain-scheduled controller and the bounded allocator every step,
+  through ``simulate()`` with its result assembly, departure watch and stability summary (target ≥ 5000×),
+  with each allocation (least power, the default, and least norm), and the compiled loop alone
+  (``LoopRunner.run``) beside it, so the result assembly's share shows;
+- the live studio's own chunked loop (``LiveSimulation.advance`` in 1/30 s frames), for comparison;
+- an open-loop preview: a constant wrench allocated once, then integrated (target ≥ 20000×);
+and the wall time of a batch of 1000 layouts × 10 s open loop (target ≤ 0.5 s, ≥ 20000×), all on one
+core. Each figure is the median of ``--repeat`` runs; the
+machine's other load moves them, so the load average is printed before and after, and the CPU time of
+the process beside the wall time. Compilation is excluded (numba caches it on disk; the first call of a
+fresh checkout pays it once).
 """
 
 from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import os
 import time
 
@@ -27,7 +32,10 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 import numpy as np
 
 from studio.io.presets import load_preset
+from studio.physics.power_allocation import Allocation
 from studio.sim.batch import preview_batch
+from studio.sim.closed_loop import LoopRunner, command
+from studio.sim.control import MODE_POSE, quaternion_from_rpy
 from studio.sim.integrator import initial_state, run_open_loop
 from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
@@ -46,8 +54,14 @@ def _best(fn, repeat: int) -> tuple[float, float]:
     return float(np.median(wall)), float(np.median(cpu))
 
 
+def _load() -> str:
+    """The machine's load average (1, 5, 15 min) and its core count, in words."""
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
+
+
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--repeat", type=int, default=20)
     parser.add_argument("--layouts", type=int, default=1000)
     args = parser.parse_args()
@@ -55,20 +69,41 @@ def main() -> None:
     model = SimModel.from_analysis(analysis)
     n = model.n_thrusters
 
-    live, live_cpu = _best(
-        lambda: simulate(
-            analysis,
-            duration_s=10.0,
-            target=(1.0, 0.0, 0.0, 0.0, 0.0, 1.57),
-            current_ned_m_s=(0.0, 0.4, 0.0),
-            model=model,
-        ),
-        args.repeat,
-    )
-    print(
-        f"live loop (pose tracking + allocation every step, {n} thrusters): {live * 1e3:7.2f} ms per 10 s "
-        f"= {10.0 / live:8.0f}× real time (CPU {10.0 / live_cpu:6.0f}×)   (simulate() call, with result assembly)"
-    )
+    print(f"before: {_load()}")
+    allocations: tuple[Allocation, ...] = ("least-power", "least-norm")
+    for allocation in allocations:
+        live, live_cpu = _best(
+            functools.partial(
+                simulate,
+                analysis,
+                duration_s=10.0,
+                target=(1.0, 0.0, 0.0, 0.0, 0.0, 1.57),
+                current_ned_m_s=(0.0, 0.4, 0.0),
+                model=model,
+                allocation=allocation,
+            ),
+            args.repeat,
+        )
+        print(
+            f"closed loop, {allocation} (pose tracking + allocation every step, {n} thrusters, simulate()): "
+            f"{live * 1e3:7.2f} ms per 10 s = {10.0 / live:6.0f}× real time (CPU {10.0 / live_cpu:6.0f}×; "
+            f"target ≥ 5000×)"
+        )
+        runner = LoopRunner(
+            model.with_current(np.array([0.0, 0.4, 0.0])), analysis.max_wrench, dt=0.01, allocation=allocation
+        )
+        pose = command(MODE_POSE, None, np.array([1.0, 0.0, 0.0]), quaternion_from_rpy(0.0, 0.0, 1.57))
+
+        def loop_alone(runner=runner, pose=pose) -> None:
+            runner.set_state(initial_state(n), t_s=0.0, energy_j=0.0)
+            runner.workspace.integral[:] = 0.0
+            runner.run(1000, pose)
+
+        kernel, kernel_cpu = _best(loop_alone, args.repeat)
+        print(
+            f"  of which the compiled loop (LoopRunner.run):                  {kernel * 1e3:7.2f} ms per 10 s "
+            f"= {10.0 / kernel:6.0f}× real time (CPU {10.0 / kernel_cpu:6.0f}×)"
+        )
 
     from studio.ui.live import LiveSimulation
 
@@ -101,7 +136,7 @@ def main() -> None:
     )
     print(
         f"open-loop preview (constant wrench, allocated once):        {preview * 1e3:7.2f} ms per 10 s "
-        f"= {10.0 / preview:8.0f}× real time (CPU {10.0 / preview_cpu:6.0f}×)"
+        f"= {10.0 / preview:8.0f}× real time (CPU {10.0 / preview_cpu:6.0f}×; target ≥ 20000×)"
     )
 
     rng = np.random.default_rng(0)
@@ -122,8 +157,10 @@ def main() -> None:
     batch, batch_cpu = min(batches)
     print(
         f"batch of {args.layouts} layouts × 10 s open loop: {batch:6.3f} s wall, {batch_cpu:6.3f} s CPU "
-        f"({args.layouts * 10.0 / batch:8.0f}× real time; {int((result.steps_done == 1000).sum())} completed)"
+        f"({args.layouts * 10.0 / batch:6.0f}× real time; {int((result.steps_done == 1000).sum())} completed; "
+        "target ≤ 0.5 s, ≥ 20000×)"
     )
+    print(f"after:  {_load()}")
 
 
 if __name__ == "__main__":

@@ -36,6 +36,10 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+#: The cached properties of a ``SimModel`` that do not depend on the water current.
+_STILL_WATER_CACHED = ("still_water_key", "_planes")
+
+
 @dataclass(frozen=True, eq=False)
 class SimModel:
     """Everything the dynamics need (``arrays``, the compiled kernels' input) and what describes it.
@@ -208,8 +212,13 @@ class SimModel:
         return dataclasses.replace(self, arrays=self.arrays._replace(**changes))
 
     def with_current(self, current_ned_m_s: np.ndarray) -> SimModel:
-        """Return the model in another water current (NED, m/s)."""
-        return self._with(current_ned_m_s=_frozen(np.asarray(current_ned_m_s, dtype=float)))
+        """Return the model in another water current (NED, m/s). What does not depend on the current — the
+        still-water digest and the linearised planes, once found — is carried over, not found again."""
+        moved = self._with(current_ned_m_s=_frozen(np.asarray(current_ned_m_s, dtype=float)))
+        for name in _STILL_WATER_CACHED:
+            if name in self.__dict__:
+                moved.__dict__[name] = self.__dict__[name]
+        return moved
 
     def ideal(self) -> SimModel:
         """Return the model with ideal thrust: no lag (1/T = 0, the loop writes the thrust into the state),
