@@ -32,8 +32,10 @@ def test_with_current_carries_what_the_current_leaves_alone(name):
             )
 
 
-def test_a_model_without_a_cache_carries_none():
+def test_runs_in_many_currents_share_one_digest():
     model = SimModel.from_analysis(analyze(load_preset()))
-    moved = model.with_current(np.array([0.0, 0.3, 0.0]))
-    assert "still_water_key" not in moved.__dict__ and "_planes" not in moved.__dict__
-    assert moved.still_water_key == model.still_water_key
+    first = model.with_current(np.array([0.0, 0.3, 0.0]))
+    second = first.with_current(np.array([0.2, 0.0, 0.0]))
+    assert first.still_water_key is model.still_water_key is second.still_water_key
+    assert first.linear_planes() is model.linear_planes() is second.linear_planes()
+    assert dataclasses.replace(second).still_water_key == model.still_water_key

@@ -213,11 +213,11 @@ class SimModel:
 
     def with_current(self, current_ned_m_s: np.ndarray) -> SimModel:
         """Return the model in another water current (NED, m/s). What does not depend on the current — the
-        still-water digest and the linearised planes, once found — is carried over, not found again."""
+        still-water digest and the linearised planes — is found once, on this model, and shared, so that
+        runs of one layout in many currents (each ``simulate`` with a current) do not find it again."""
         moved = self._with(current_ned_m_s=_frozen(np.asarray(current_ned_m_s, dtype=float)))
         for name in _STILL_WATER_CACHED:
-            if name in self.__dict__:
-                moved.__dict__[name] = self.__dict__[name]
+            moved.__dict__[name] = getattr(self, name)
         return moved
 
     def ideal(self) -> SimModel:
