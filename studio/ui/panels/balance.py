@@ -13,7 +13,7 @@ import viser
 
 from studio.errors import DesignError
 from studio.ui.text import html_text
-from studio.ui.widgets import NumberBox, read_boxes, say_note, set_if_changed
+from studio.ui.widgets import NumberBox, read_boxes, set_if_changed
 from studio.vehicle.balance import DEFAULT_BG_MARGIN_M, BalanceProposal, make_neutral_and_level
 from studio.vehicle.component_edits import components
 from studio.vehicle.design import Design
@@ -124,4 +124,11 @@ class BalancePanel:
 
     def _show_text(self, text: str, *, refusal: bool) -> None:
         set_if_changed(self.accept, "disabled", True)
-        say_note(self.proposal, text, refusal=refusal)
+        colour, lead = ("#c0141c", "Not applied: ") if refusal else ("inherit", "")
+        set_if_changed(
+            self.proposal,
+            "content",
+            f'<div class="auv-balance-proposal" style="color:{colour};font-size:0.85em;overflow-wrap:anywhere">'
+            f"<b>{html_text(lead)}</b>{html_text(text)}</div>",
+        )
+        set_if_changed(self.proposal, "visible", True)
