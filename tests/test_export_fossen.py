@@ -11,6 +11,7 @@ import importlib.machinery
 import importlib.util
 import math
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from types import ModuleType
 
@@ -135,16 +136,20 @@ def _exported_class(analysis):
 
 
 PVS_DURATION_S = 3.0
+#: PVS's steps tried, halving; its path is compared with the studio's on the coarsest one's samples.
+PVS_STEPS_S = (0.005, 0.0025, 0.00125, 0.000625, 0.0003125)
+#: The studio's RK4 step for the reference path (its error, fourth order, is far below PVS's first).
+STUDIO_DT_S = 0.0003125
 
 
-def _pvs_against_studio(analysis, h: float) -> tuple[float, float, float, float, float]:
-    """Run PVS's loop on the exported class at steps h and h/2 against the studio's run at h/2; return
-    (error at h, error at h/2, error of the Richardson extrapolation, path length, seconds compared)."""
+def _pvs_against_studio(analysis) -> tuple[np.ndarray, float, Callable[[float], np.ndarray]]:
+    """Return (the studio's path on PVS's coarsest step's samples, seconds compared, run): ``run(h)`` is the
+    path of PVS's own loop on the exported class at step h, on the same samples."""
     pvs = _pvs_main_loop()
     cls = _exported_class(analysis)
     at_rest = SimModel.from_analysis(analysis).without(inflow=True)
     result = simulate(
-        analysis, duration_s=PVS_DURATION_S, dt=h / 2, wrench=constant_wrench(analysis), model=at_rest
+        analysis, duration_s=PVS_DURATION_S, dt=STUDIO_DT_S, wrench=constant_wrench(analysis), model=at_rest
     )
     cmd = result.thrust_command_n[0]
     np.testing.assert_array_equal(
@@ -152,60 +157,52 @@ def _pvs_against_studio(analysis, h: float) -> tuple[float, float, float, float,
     )
     # Euler angles are singular at 90° of pitch: compare while the studio's run stays below 85°.
     pitch = np.abs(result.attitude_rpy_rad[:, 1])
-    fine = round(PVS_DURATION_S / (h / 2))
+    stride = round(PVS_STEPS_S[0] / STUDIO_DT_S)
+    samples = round(PVS_DURATION_S / PVS_STEPS_S[0])
     if (pitch > np.radians(85.0)).any():
-        fine = (int(np.argmax(pitch > np.radians(85.0))) - 1) // 2 * 2
-    runs = []
+        samples = (int(np.argmax(pitch > np.radians(85.0))) - 1) // stride
     n = len(cmd)
-    for steps, dt in ((fine // 2, h), (fine, h / 2)):
-        sim_time, sim_data = pvs.simulate(steps, dt, cls("stepInput", u_control=cmd))
+
+    def run(h: float) -> np.ndarray:
+        every = round(PVS_STEPS_S[0] / h)
+        steps = samples * every
+        sim_time, sim_data = pvs.simulate(steps, h, cls("stepInput", u_control=cmd))
         assert sim_data.shape == (steps + 1, 12 + 2 * n) and sim_time.shape == (steps + 1, 1)
         np.testing.assert_array_equal(sim_data[:, 12 : 12 + n], np.broadcast_to(cmd, (steps + 1, n)))
-        runs.append(sim_data[:: steps // (fine // 2), 0:3])
-    reference = result.position_m[: fine + 1 : 2]
-    coarse, half = (float(np.linalg.norm(r - reference, axis=1).max()) for r in runs)
-    extrapolated = float(np.linalg.norm(2 * runs[1] - runs[0] - reference, axis=1).max())
-    travelled = float(np.linalg.norm(reference - reference[0], axis=1).max())
-    return coarse, half, extrapolated, travelled, fine * h / 2
+        return sim_data[::every, 0:3]
+
+    return result.position_m[: samples * stride + 1 : stride], samples * PVS_STEPS_S[0], run
 
 
-@pytest.mark.parametrize(
-    "case",
-    [
-        pytest.param(
-            c,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 21, open: since simple-3-rov's vertical is mounted in a tunnel at the centre "
-                "(its jet clear of the hull), PVS's loop on the export and the studio part by 12 cm over a "
-                "1.08 m path (Richardson-extrapolated from 5 ms; it agreed within 1 % with the vertical on top of the "
-                "tube); "
-                "not yet explained",
-            ),
-        )
-        if c == "simple-3-rov"
-        else c
-        for c in CASES
-    ],
-)
+@pytest.mark.parametrize("case", CASES)
 def test_python_vehicle_simulators_own_loop_runs_the_class_and_converges_to_the_studio(case: str) -> None:
     # PVS's mainLoop.simulate, unchanged, on the exported class held at the studio's thrust command. Its
     # loop is forward Euler (nu, then eta with the new nu), first order in the step, where the studio runs
-    # RK4 on a quaternion: so its path converges on the studio's, the error halving with the step, and
-    # the Richardson extrapolation 2·x(h/2) − x(h) of two PVS runs lands on the studio's path. The step
-    # starts at 5 ms and is halved (at most three times) until the error does halve — a fast spin
-    # (simple-3-rov, about 8 rad/s) needs ~1 ms before forward Euler is in its asymptotic range.
+    # RK4 on a quaternion: so its path converges on the studio's, the error halving with the step, and the
+    # Richardson extrapolation 2·x(h/2) − x(h) of two PVS runs lands on the studio's path, once the step is
+    # in forward Euler's asymptotic range. One halving of the error does not show that: on simple-3-rov,
+    # tumbling at up to 12 rad/s in roll, the error falls 0.46 → 0.27 → 0.15 → 0.080 → 0.041 m from 5 ms
+    # to 0.31 ms (ratios 0.60, 0.55, 0.53, 0.52), and extrapolating from 5 ms, where one ratio first fell
+    # within 0.4-0.6, left 12 cm. So the step is halved until two successive ratios both lie within
+    # 0.45-0.55, and the two finest runs are extrapolated.
     analysis = case_analysis(case)
-    for h in (0.005, 0.0025, 0.00125, 0.000625):
-        coarse, half, extrapolated, travelled, seconds = _pvs_against_studio(analysis, h)
-        if 0.4 <= half / coarse <= 0.6:
+    reference, seconds, run = _pvs_against_studio(analysis)
+    travelled = float(np.linalg.norm(reference - reference[0], axis=1).max())
+    assert seconds >= 0.9 and travelled > 0.3
+    paths: list[np.ndarray] = []
+    errors: list[float] = []
+    for h in PVS_STEPS_S:
+        paths.append(run(h))
+        errors.append(float(np.linalg.norm(paths[-1] - reference, axis=1).max()))
+        ratios = [b / a for a, b in zip(errors[-3:], errors[-2:])]
+        if len(ratios) == 2 and all(0.45 <= r <= 0.55 for r in ratios):
             break
     else:
-        pytest.fail(f"PVS's error does not halve with the step down to 0.3 ms: {coarse:.3g} -> {half:.3g} m")
-    assert seconds >= 0.9 and travelled > 0.3
-    # Measured: 0.0-1.3 mm (0.00-0.05 % of the path) at 5 ms on every case but simple-3-rov, 9 mm (0.8 %)
-    # at 1.25 ms there.
-    assert extrapolated <= 0.01 * travelled, (h, extrapolated, travelled)
+        pytest.fail(f"PVS's error does not settle to halving with the step: {errors} m")
+    extrapolated = float(np.linalg.norm(2 * paths[-1] - paths[-2] - reference, axis=1).max())
+    # Measured: 0.0001-0.31 mm (at most 0.013 % of the path) from 2.5 and 1.25 ms on every case but
+    # simple-3-rov, 4.3 mm (0.40 %) from 0.63 and 0.31 ms there.
+    assert extrapolated <= 0.01 * travelled, (h, errors, extrapolated, travelled)
 
 
 def test_python_vehicle_simulators_vehicle_report_reads_the_class(capsys) -> None:
