@@ -18,7 +18,9 @@ import pytest
 import scipy.linalg
 
 from studio.io.presets import load_preset
+from studio.physics.power_allocation import branch_power, inflow_tables, least_power, start_power
 from studio.physics.propeller import bollard_equivalent
+from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Battery, Electrical
@@ -139,13 +141,15 @@ def test_the_simulator_hovers_on_the_power_the_report_finds(heavy) -> None:
     )
 
 
-def test_station_keeping_against_a_current_is_the_dense_minimum() -> None:
+@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
+def test_station_keeping_against_a_current_is_the_dense_minimum(preset) -> None:
     # Against 0.4 m/s each horizontal thruster needs a command just to hold its propeller against the
     # inflow: the cheapest way is one pair alone, not all four as the least-norm split has it.
-    a = analyze(load_preset("paper-oval-hover"))
+    a = analyze(load_preset(preset))
     lay = PowerLayout.of(a)
     nu = np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
-    watts, _ = _dense_minimum(lay, steady_wrench(a, nu), nu)
+    tau = steady_wrench(a, nu)
+    watts, _ = _dense_minimum(lay, tau, nu)
     case = performance(a).station_keeping[0]
     assert case.held
     assert case.total_power_w == pytest.approx(watts, rel=0.02)
@@ -153,3 +157,41 @@ def test_station_keeping_against_a_current_is_the_dense_minimum() -> None:
     assert case.total_power_w is not None and least_norm is not None
     assert case.total_power_w < least_norm
     assert int(np.sum(np.abs(case.thrust_n[:4]) > 0.0)) == 2
+    # One call of the allocator, from cold, on the tables at the inflow, finds it too (the report's
+    # several starts are not what finds it): the steps where a branch starts are searched on and off.
+    f_min, f_max, va_f, va_r = lay.limits_at(nu)
+    f = least_power(
+        lay.B, f_min, f_max, tau, *lay.power_tables(va_f, va_r), reference_length_m=lay.reference_length_m
+    )
+    np.testing.assert_allclose(lay.B @ f, tau, atol=1e-6 * np.abs(tau).max())
+    assert float(lay.price(f, va_f, va_r).sum()) == pytest.approx(watts, rel=0.02)
+
+
+@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
+def test_the_simulators_tables_at_an_inflow_are_the_reports(preset) -> None:
+    # The simulator builds each step's tables from its command tables at rest (``inflow_tables``), the
+    # report from the curves (``PowerLayout.power_tables``): the same power at every thrust, the start's
+    # step included (it stands at 1e-9 of full thrust in one, 1e-6 of the first point in the other).
+    a = analyze(load_preset(preset))
+    lay = PowerLayout.of(a)
+    model = SimModel.from_analysis(a)
+    arrays = model.arrays
+    nu = np.array([0.4, 0.1, -0.05, 0.0, 0.0, 0.2])
+    _, _, va_f, va_r = lay.limits_at(nu)
+    tn, tw, full = lay.power_tables(va_f, va_r)
+    rest_n, rest_w, rest_full = arrays.power_command_n, arrays.power_w, arrays.power_full_n
+    m = rest_n.shape[2] + 1
+    n = rest_n.shape[0]
+    out_n, out_w, out_full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+    inflow_tables(rest_n, rest_w, rest_full, arrays.inflow_gain, va_f, out_n, out_w, out_full)
+    np.testing.assert_allclose(out_full, full, rtol=1e-9)
+    for j in range(n):
+        for b in range(2):
+            assert (start_power(out_n, out_w, out_full, j, b) > 0.0) == (
+                start_power(tn, tw, full, j, b) > 0.0
+            )
+            assert start_power(out_n, out_w, out_full, j, b) == pytest.approx(start_power(tn, tw, full, j, b))
+            for t in np.linspace(1e-3, 1.0, 97) * full[j, b]:
+                assert branch_power(out_n, out_w, j, b, t) == pytest.approx(
+                    branch_power(tn, tw, j, b, t), rel=1e-5, abs=1e-9
+                )

@@ -181,21 +181,7 @@ def test_a_steady_straight_run_ends_at_the_power_reports_top_speed() -> None:
     assert max_surge_speed(a, m)[0] == top  # the heavy ROV holds: the very figure of the power report
 
 
-@pytest.mark.parametrize(
-    "preset",
-    [
-        "paper-oval-hover",
-        pytest.param(
-            "vectored-8-heavy-rov",
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="issue 21, open: with its front pair's positive direction ArduSub's, the simulator's "
-                "per-step least-power allocation against 0.4 m/s settles on 7.4 W, 3 % above the least-norm "
-                "split's 7.2 W (the report finds 6.4 W): a local minimum of the reweighting",
-            ),
-        ),
-    ],
-)
+@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
 def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None:
     a = analyze(load_preset(preset))
     case = a.performance.station_keeping[0]
@@ -205,26 +191,23 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     assert not run.warnings
     assert run.power_w is not None and case.total_power_w is not None
     steady = run.t_s > 50.0
-    # Steady on the paper's oval; on the heavy ROV the simulator's least-power allocation runs a slow
-    # sawtooth of about 7 % (a trace of thrust switched off against the inflow and creeping back): a known
-    # limit of the per-step allocation (issue 21, open), bounded here rather than hidden.
-    assert np.ptp(run.power_w[steady]) < (0.01 if preset == "paper-oval-hover" else 0.12) * case.total_power_w
+    # Steady: each step allocates on the power tables at its own inflow (``inflow_tables``), the report's,
+    # and searches the on/off choices of the branches an inflow makes start with a step, so a trace of
+    # thrust can neither linger nor creep back (it ran a 10 % sawtooth at 7.4 W on the heavy ROV while the
+    # steps weighed the curves at rest).
+    assert np.ptp(run.power_w[steady]) < 0.01 * case.total_power_w
     lay = PowerLayout.of(a)
     least_norm = power_case(a, "", "station-keeping", 0.4, allocation="least-norm")
     assert least_norm.total_power_w is not None
-    # Against a current the power to minimise has a step where a thruster starts (its propeller held
-    # against the inflow), and so a local minimum per set of idle thrusters: the simulator's per-step
-    # allocation (one warm-started reweighting, on the curves at rest) and the report's (the best of
-    # several starts, on the curves at the inflow) need not pick the same one. Both hold the same wrench,
-    # and the simulator draws less than the least-norm split and within 20 % of the report's figure
-    # (2.40 W against 2.40 W on the paper's oval; 6.5 W against 5.53 W on the heavy ROV).
+    # The simulator draws what the report finds, both from ``allocate_least_power`` on the same tables
+    # (2.40 W on the paper's oval; 6.40 W on the heavy ROV, its front pair alone, against 7.20 W for the
+    # least-norm split's four).
     drawn = float(np.mean(run.power_w[steady]))
     assert drawn < least_norm.total_power_w
-    assert drawn == pytest.approx(case.total_power_w, rel=0.2)
-    # The wrench the last step asks for is the steady one (to 0.2 %; 2 % on the heavy ROV's sawtooth).
-    share = 2e-3 if preset == "paper-oval-hover" else 2e-2
+    assert drawn == pytest.approx(case.total_power_w, rel=0.02)
+    # The wrench the last step asks for is the steady one (to 0.2 %).
     np.testing.assert_allclose(
-        lay.B @ run.thrust_command_n[-1], lay.B @ case.thrust_n, atol=share * np.abs(case.wrench).max()
+        lay.B @ run.thrust_command_n[-1], lay.B @ case.thrust_n, atol=2e-3 * np.abs(case.wrench).max()
     )
 
 

@@ -32,8 +32,26 @@ table is a straight line to zero (``studio.physics.thruster_curve``), so an idle
 Measured tables are stair-stepped at low thrust (power read in 0.74 W steps), so P' is taken as the slope
 over ±25 % of the thrust, not of one segment.
 
+Steps where a branch starts: against an inflow that meets its jet a thruster must first hold its propeller
+against the water before it makes any thrust, so its branch starts with a step of power (``start_power``;
+the tables at an inflow, ``inflow_tables`` for the simulator, ``PowerLayout.power_tables`` for the report).
+The power is then no longer convex: it has a local minimum per set of running branches, and reweighting,
+which weighs each branch by its slope, leaves traces of thrust on branches that cost their whole step
+(the simulator drew 7.4 W against the current on the heavy ROV, above the least-norm split's 7.2 W, where
+its front pair alone holds the wrench on 6.4 W). After the reweighting, every subset of the stepped
+branches it leaves running (the ``_MAX_STEPPED`` smallest) is switched off in turn and the rest solved
+again; the cheapest on the tables that makes the wrench as closely wins: an exhaustive search of those
+on/off choices (the fixed-charge problem, Wolsey 1998, *Integer Programming*, §1.6), each choice a convex
+problem solved as above. A branch left off by the reweighting is not searched on: its convex part alone
+did not pay its way, and its step adds to that. From a warm start (the last control step's answer) a
+choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm start had off is charged
+its step once more: two choices in a near tie (the paper's oval against a current, its front pair or its
+aft pair) would otherwise swap from step to step, each swap spinning propellers up and down through their
+lags, and the run would draw 10-30 % more than either. A cold start (the report's first) is not biased.
+
 Accuracy: the fixed point is the minimum of the smoothed curve; tests check it against a dense search of the
-null space of B on the tables themselves (``tests/test_power_allocation.py``), within 2 %.
+null space of B on the tables themselves (``tests/test_power_allocation.py``), within 2 %, at rest and
+against a current from a cold start.
 
 Tables: ``table_n`` (N, 2, m) delivered thrust magnitudes (N, rising from 0; branch 0 forward, 1 reverse),
 ``table_w`` (N, 2, m) their power (W), ``full_n`` (N, 2) the last real point of each branch (beyond it a table
@@ -49,6 +67,7 @@ import numpy as np
 from numba import njit
 
 from studio.physics.box_qp import fwork_size, iwork_size, solve_box_qp
+from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 
 __all__ = [
     "ALLOCATIONS",
@@ -58,9 +77,11 @@ __all__ = [
     "Allocation",
     "allocate_least_power",
     "branch_power",
+    "inflow_tables",
     "least_power",
     "least_power_fwork_size",
     "least_power_iwork_size",
+    "start_power",
     "table_power",
 ]
 
@@ -81,17 +102,27 @@ _SLOPE_WINDOW = 0.25
 #: Proximal passes per reweighting pass, and when they stop (as ``studio.sim.allocator``).
 _MAX_REFINE = 30
 _REFINE_TOL = 1e-13
+#: A branch whose second point stands below this share of its full thrust with power above 0 W starts
+#: with a step (``start_power``).
+_START_SHARE = 1e-6
+#: Stepped branches whose on/off choices are searched exhaustively (2^4 − 1 = 15 solves at most).
+_MAX_STEPPED = 4
+#: A choice of branches to switch off may miss the wrench by this share of its size more than the
+#: reweighting's (the regularisation's bias, far below any thruster's resolution).
+_MISS_SHARE = 1e-7
+#: The share of power a choice of branches to switch off must save over the reweighting's own answer.
+_SWITCH_SHARE = 0.01
 
 
 def least_power_fwork_size(n_thrusters: int) -> int:
     """Return the float work length ``allocate_least_power`` needs for N thrusters."""
     m = 2 * n_thrusters
-    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 7 * m + fwork_size(m)
+    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 11 * m + fwork_size(m)
 
 
 def least_power_iwork_size(n_thrusters: int) -> int:
     """Return the integer work length ``allocate_least_power`` needs for N thrusters."""
-    return iwork_size(2 * n_thrusters)
+    return 4 * n_thrusters + iwork_size(2 * n_thrusters)
 
 
 @njit(cache=True)
@@ -151,120 +182,99 @@ def _weight(table_n, table_w, full_n, j, b, a, least):
 
 
 @njit(cache=True)
-def allocate_least_power(
-    B,
-    wrench_weights,
-    regularization,
-    f_min,
-    f_max,
-    tau,
+def start_power(table_n, table_w, full_n, j, b):
+    """Return the power (W) branch b of thruster j takes to make any thrust at all: the step from 0 W that
+    an inflow puts at the branch's start (``inflow_tables``; ``PowerLayout.power_tables``), 0 W without
+    one. The step is the table's second point standing at a thrust below ``_START_SHARE`` of the branch."""
+    full = full_n[j, b]
+    if not full > 0.0 or table_n.shape[2] < 3:
+        return 0.0
+    if table_n[j, b, 1] <= _START_SHARE * full and table_w[j, b, 1] > 0.0:
+        return table_w[j, b, 1]
+    return 0.0
+
+
+@njit(cache=True)
+def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_full):
+    """Write the power tables at the thrusters' inflow from those at rest (the simulator's, delivered thrust
+    = command at rest): each point of command c makes c − g√c·V_a⁺ (``propeller.command_thrust_kernel``,
+    Blanke's bilinear model) at the same power; points that make no more than one below them are dropped,
+    and where the inflow meets the jet (g·V_a > 0) the smallest thrust already takes the command that holds
+    the propeller against it, (g·V_a)² (``command_for_thrust_kernel`` at 0), so the branch starts with a
+    step to that command's power, as ``PowerLayout.power_tables`` builds them for the report.
+
+    ``advance`` (N,) is each thruster's advance speed V_a along its forward direction (m/s; the reverse
+    branch meets −V_a); ``gain`` (N, 2) the bilinear gains; ``out_*`` have one point more than ``rest_*``."""
+    n = rest_n.shape[0]
+    m_in = rest_n.shape[2]
+    m_out = out_n.shape[2]
+    for j in range(n):
+        for b in range(2):
+            va = advance[j] if b == 0 else -advance[j]
+            g = gain[j, b]
+            full = rest_full[j, b]
+            p = 0
+            out_n[j, b, 0] = 0.0
+            out_w[j, b, 0] = 0.0
+            p = 1
+            if g * va > 0.0 and full > 0.0:
+                hold = command_for_thrust_kernel(0.0, va, g)
+                if hold < full:
+                    # The start: just above zero thrust, the power of the command that holds the propeller.
+                    out_n[j, b, 1] = 1e-9 * full
+                    out_w[j, b, 1] = branch_power(rest_n, rest_w, j, b, hold)
+                    p = 2
+            top = out_n[j, b, p - 1]
+            for q in range(1, m_in):
+                c = rest_n[j, b, q]
+                if c > full:
+                    break
+                t = command_thrust_kernel(c, va, g)
+                if t > top and p < m_out:
+                    out_n[j, b, p] = t
+                    out_w[j, b, p] = rest_w[j, b, q]
+                    top = t
+                    p += 1
+            last = p - 1
+            out_full[j, b] = out_n[j, b, last]
+            for q in range(p, m_out):
+                out_n[j, b, q] = out_n[j, b, last] + 1e-9 * (q - last)
+                out_w[j, b, q] = out_w[j, b, last]
+
+
+@njit(cache=True)
+def _reweight(
+    A,
+    c0,
+    eps,
+    cmax,
+    lo,
+    hi,
     table_n,
     table_w,
     full_n,
-    f_out,
     split,
     split_state,
-    fwork,
+    H,
+    c,
+    d,
+    prev,
+    last,
+    qp,
     iwork,
     max_outer,
     tolerance,
     floor_share,
 ):
-    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
-
-    Parameters
-    ----------
-    B : (6, N) float
-        Allocation matrix.
-    wrench_weights : (6,) float
-        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
-    regularization : float
-        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
-        factorisation).
-    f_min, f_max : (N,) float
-        Limits (N), f_min ≤ 0 ≤ f_max.
-    tau : (6,) float
-        Wrench to make.
-    table_n, table_w, full_n :
-        The power tables (module docstring).
-    f_out : (N,) float
-        Out: the thrusts.
-    split : (2N,) float
-        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
-    split_state : (2N,) int64
-        The box QP's active set, carried with ``split``.
-    fwork, iwork :
-        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
-    max_outer : int
-        Reweighting passes allowed.
-    tolerance : float
-        Stop when no thrust moves by more than this share of the largest.
-    floor_share : float
-        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
-        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
-        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
-        thruster in play, at the price of traces on those that should idle (the report tries both).
-
-    Returns
-    -------
-    int
-        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
-        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
-    """
-    n = B.shape[1]
+    """The reweighting passes (module doc) on the split problem set up by ``allocate_least_power``; return
+    the passes done, or the box QP's negative code."""
+    n = A.shape[0]
     m = 2 * n
-    o = 0
-    H = fwork[o : o + m * m].reshape((m, m))
-    o += m * m
-    A = fwork[o : o + n * n].reshape((n, n))
-    o += n * n
-    btw = fwork[o : o + 6 * n].reshape((n, 6))
-    o += 6 * n
-    c0 = fwork[o : o + m]
-    o += m
-    c = fwork[o : o + m]
-    o += m
-    d = fwork[o : o + m]
-    o += m
-    lo = fwork[o : o + m]
-    o += m
-    hi = fwork[o : o + m]
-    o += m
-    prev = fwork[o : o + m]
-    o += m
-    last = fwork[o : o + m]
-    o += m
-    qp = fwork[o:]
-    for i in range(n):
-        for k in range(6):
-            btw[i, k] = B[k, i] * wrench_weights[k]
-    trace = 0.0
-    for i in range(n):
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(6):
-                s += btw[i, k] * B[k, j]
-            A[i, j] = s
-            A[j, i] = s
-        trace += A[i, i]
-    eps = regularization * trace / n if trace > 0.0 else regularization
-    cmax = 0.0
-    for i in range(n):
-        s = 0.0
-        for k in range(6):
-            s += btw[i, k] * tau[k]
-        c0[i] = -s
-        c0[n + i] = s
-        cmax = max(cmax, abs(s))
-        lo[i] = 0.0
-        lo[n + i] = 0.0
-        hi[i] = max(f_max[i], 0.0)
-        hi[n + i] = max(-f_min[i], 0.0)
     # A thrust split both ways is brought to its net value (the cheaper state of the same wrench).
     for i in range(n):
         net = split[i] - split[n + i]
-        split[i] = max(net, 0.0)
-        split[n + i] = max(-net, 0.0)
+        split[i] = min(max(net, 0.0), hi[i])
+        split[n + i] = min(max(-net, 0.0), hi[n + i])
     passes = 0
     for outer in range(max_outer):
         passes = outer + 1
@@ -322,6 +332,291 @@ def allocate_least_power(
             size = max(size, abs(f_new))
         if moved <= tolerance * size or size == 0.0:
             break
+    return passes
+
+
+@njit(cache=True)
+def _split_power(table_n, table_w, split):
+    """The summed table power (W) of a split [x⁺; x⁻], each part on its own branch."""
+    n = split.shape[0] // 2
+    total = 0.0
+    for i in range(n):
+        if split[i] > 0.0:
+            total += branch_power(table_n, table_w, i, 0, split[i])
+        if split[n + i] > 0.0:
+            total += branch_power(table_n, table_w, i, 1, split[n + i])
+    return total
+
+
+@njit(cache=True)
+def _switch_cost(table_n, table_w, full_n, split, was, warm):
+    """The steps (W) of the stepped branches running in ``split`` that the warm start ``was`` had off (0 W
+    from a cold start)."""
+    if not warm:
+        return 0.0
+    n = split.shape[0] // 2
+    total = 0.0
+    for k in range(2 * n):
+        if split[k] > 0.0 and was[k] == 0.0:
+            total += start_power(table_n, table_w, full_n, k % n, k // n)
+    return total
+
+
+@njit(cache=True)
+def _split_miss(B, wrench_weights, tau, split):
+    """‖W^½(B f − τ)‖ of a split's net thrusts."""
+    n = split.shape[0] // 2
+    s2 = 0.0
+    for k in range(6):
+        r = -tau[k]
+        for i in range(n):
+            r += B[k, i] * (split[i] - split[n + i])
+        s2 += wrench_weights[k] * r * r
+    return np.sqrt(s2)
+
+
+@njit(cache=True)
+def allocate_least_power(
+    B,
+    wrench_weights,
+    regularization,
+    f_min,
+    f_max,
+    tau,
+    table_n,
+    table_w,
+    full_n,
+    f_out,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    max_outer,
+    tolerance,
+    floor_share,
+):
+    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
+
+    Parameters
+    ----------
+    B : (6, N) float
+        Allocation matrix.
+    wrench_weights : (6,) float
+        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
+    regularization : float
+        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
+        factorisation).
+    f_min, f_max : (N,) float
+        Limits (N), f_min ≤ 0 ≤ f_max.
+    tau : (6,) float
+        Wrench to make.
+    table_n, table_w, full_n :
+        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
+    f_out : (N,) float
+        Out: the thrusts.
+    split : (2N,) float
+        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
+    split_state : (2N,) int64
+        The box QP's active set, carried with ``split``.
+    fwork, iwork :
+        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
+    max_outer : int
+        Reweighting passes allowed.
+    tolerance : float
+        Stop when no thrust moves by more than this share of the largest.
+    floor_share : float
+        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
+        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
+        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
+        thruster in play, at the price of traces on those that should idle (the report tries both).
+
+    Returns
+    -------
+    int
+        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
+        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
+    """
+    n = B.shape[1]
+    m = 2 * n
+    o = 0
+    H = fwork[o : o + m * m].reshape((m, m))
+    o += m * m
+    A = fwork[o : o + n * n].reshape((n, n))
+    o += n * n
+    btw = fwork[o : o + 6 * n].reshape((n, 6))
+    o += 6 * n
+    c0 = fwork[o : o + m]
+    o += m
+    c = fwork[o : o + m]
+    o += m
+    d = fwork[o : o + m]
+    o += m
+    lo = fwork[o : o + m]
+    o += m
+    hi = fwork[o : o + m]
+    o += m
+    prev = fwork[o : o + m]
+    o += m
+    last = fwork[o : o + m]
+    o += m
+    base = fwork[o : o + m]
+    o += m
+    best = fwork[o : o + m]
+    o += m
+    hi0 = fwork[o : o + m]
+    o += m
+    was = fwork[o : o + m]
+    o += m
+    qp = fwork[o:]
+    states = iwork[: 2 * m]
+    qi = iwork[2 * m :]
+    for i in range(n):
+        for k in range(6):
+            btw[i, k] = B[k, i] * wrench_weights[k]
+    trace = 0.0
+    for i in range(n):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(6):
+                s += btw[i, k] * B[k, j]
+            A[i, j] = s
+            A[j, i] = s
+        trace += A[i, i]
+    eps = regularization * trace / n if trace > 0.0 else regularization
+    cmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(6):
+            s += btw[i, k] * tau[k]
+        c0[i] = -s
+        c0[n + i] = s
+        cmax = max(cmax, abs(s))
+        lo[i] = 0.0
+        lo[n + i] = 0.0
+        hi[i] = max(f_max[i], 0.0)
+        hi[n + i] = max(-f_min[i], 0.0)
+    warm = False
+    for k in range(m):
+        was[k] = split[k]
+        warm = warm or split[k] != 0.0
+    passes = _reweight(
+        A,
+        c0,
+        eps,
+        cmax,
+        lo,
+        hi,
+        table_n,
+        table_w,
+        full_n,
+        split,
+        split_state,
+        H,
+        c,
+        d,
+        prev,
+        last,
+        qp,
+        qi,
+        max_outer,
+        tolerance,
+        floor_share,
+    )
+    if passes < 0:
+        return passes
+    # The steps where a branch starts (an inflow meeting its jet) make the power a step function of which
+    # branches run; the smooth reweighting cannot see them. Of the stepped branches it leaves running (at
+    # most _MAX_STEPPED, the smallest first), every subset is switched off in turn and the rest solved
+    # again; the cheapest on the tables that makes the wrench as closely wins (an exhaustive search of
+    # those on/off choices, Wolsey 1998 §1.6's fixed-charge problem).
+    n_stepped = 0
+    for _ in range(_MAX_STEPPED):
+        pick = -1
+        for k in range(m):
+            if split[k] > 0.0 and start_power(table_n, table_w, full_n, k % n, k // n) > 0.0:
+                taken = False
+                for q in range(n_stepped):
+                    taken = taken or states[m + q] == k
+                if not taken and (pick < 0 or split[k] < split[pick]):
+                    pick = k
+        if pick < 0:
+            break
+        states[m + n_stepped] = pick
+        n_stepped += 1
+    if n_stepped > 0:
+        for k in range(m):
+            base[k] = split[k]
+            best[k] = split[k]
+            hi0[k] = hi[k]
+            states[k] = split_state[k]
+        # Only a clear saving switches a branch off, so that a near tie cannot flip from step to step
+        # (each flip spins propellers up and down through their lags).
+        # A warm start carries the last step's choice: starting a stepped branch it had off is charged its
+        # step once more (a step, not a tie, must pay for the switch).
+        best_w = (1.0 - _SWITCH_SHARE) * _split_power(table_n, table_w, split) + _switch_cost(
+            table_n, table_w, full_n, split, was, warm
+        )
+        miss0 = _split_miss(B, wrench_weights, tau, split)
+        scale = 0.0
+        for k in range(6):
+            scale = max(scale, abs(tau[k]) * np.sqrt(wrench_weights[k]))
+        allowed = max(miss0, 0.0) + _MISS_SHARE * scale
+        won = 0
+        for mask in range(1, 1 << n_stepped):
+            for k in range(m):
+                split[k] = base[k]
+                split_state[k] = states[k]
+                hi[k] = hi0[k]
+            for q in range(n_stepped):
+                if mask & (1 << q):
+                    k = states[m + q]
+                    hi[k] = 0.0
+                    split[k] = 0.0
+                    split_state[k] = 0
+            it = _reweight(
+                A,
+                c0,
+                eps,
+                cmax,
+                lo,
+                hi,
+                table_n,
+                table_w,
+                full_n,
+                split,
+                split_state,
+                H,
+                c,
+                d,
+                prev,
+                last,
+                qp,
+                qi,
+                max_outer,
+                tolerance,
+                floor_share,
+            )
+            if it < 0:
+                return it
+            watts = _split_power(table_n, table_w, split) + _switch_cost(
+                table_n, table_w, full_n, split, was, warm
+            )
+            if watts < best_w and _split_miss(B, wrench_weights, tau, split) <= allowed:
+                best_w = watts
+                won = mask
+                for k in range(m):
+                    best[k] = split[k]
+        for k in range(m):
+            hi[k] = hi0[k]
+            split[k] = best[k]
+        if won == 0:
+            for k in range(m):
+                split_state[k] = states[k]
+        else:
+            for k in range(m):
+                # The active set of the winner's bounds does not hold under the full ones: rebuilt by the
+                # box QP from the split on the next call.
+                split_state[k] = 0
     for i in range(n):
         f_out[i] = split[i] - split[n + i]
     return passes

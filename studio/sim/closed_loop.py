@@ -9,9 +9,9 @@ Per step k (control held over the step, as on a real vehicle's control cycle):
    thrust the thrusters make now;
 3. the bounded allocator turns τ_k into thrusts within those inflow limits, warm-started from the previous
    step — of the thrusts that make τ_k (or its closest wrench), the ones that draw least electrical power
-   on the thrusters' power tables at rest (``studio.physics.power_allocation``, the power report's
-   function), or with ``allocation="least-norm"`` (and for a thruster without a curve) the least-norm
-   ones — and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
+   on the thrusters' power tables at this step's inflow (``power_allocation.inflow_tables``; the power
+   report's function on the report's tables), or with ``allocation="least-norm"`` (and for a thruster
+   without a curve) the least-norm ones — and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
    at its inflow (``command_for_thrust_kernel``). With ideal thrust the wrench acts as commanded instead
    (least-norm thrusts written straight into the state, no lag, no bounds, no inflow loss);
 4. the error integrals advance unless the allocator could not deliver (anti-windup);
@@ -41,6 +41,7 @@ from studio.physics.power_allocation import (
     Allocation,
     allocate_least_power,
     branch_power,
+    inflow_tables,
     least_power_fwork_size,
     least_power_iwork_size,
 )
@@ -327,6 +328,12 @@ def run_closed_loop(
     energy = energy_carried[0]
     energy_out[0] = energy
     trial = np.empty(n)
+    # The power tables at each step's inflow, as the report prices a steady case (one truth).
+    in_n, in_w, in_full = (
+        np.empty((n, 2, pw_n.shape[2] + 1)),
+        np.empty((n, 2, pw_n.shape[2] + 1)),
+        np.empty((n, 2)),
+    )
     cut_lower, cut_upper, cut_f = np.empty(n), np.empty(n), np.empty(n)
     cut_split, cut_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
     root_max, root_min = np.empty(n), np.empty(n)
@@ -421,6 +428,7 @@ def run_closed_loop(
                 # from its own answer would creep on, slowly, towards idling a thruster.)
                 pass
             elif least_power:
+                inflow_tables(pw_n, pw_w, pw_full, gain, advance, in_n, in_w, in_full)
                 it = allocate_least_power(
                     b,
                     wrench_weights,
@@ -428,9 +436,9 @@ def run_closed_loop(
                     lower,
                     upper,
                     tau,
-                    pw_n,
-                    pw_w,
-                    pw_full,
+                    in_n,
+                    in_w,
+                    in_full,
                     f_cmd,
                     split,
                     split_state,

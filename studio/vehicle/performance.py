@@ -436,9 +436,9 @@ class PowerLayout:
         branches: list[tuple[FloatArray, FloatArray]] = []
         for j, c in enumerate(self.curves):
             assert c is not None
-            for table_n, table_w, share, va, t_max, n_max in (
-                (c.forward_thrust_n, c.forward_power_w, self.jet_forward[j], va_f[j], tf[j], nf[j]),
-                (c.reverse_thrust_n, c.reverse_power_w, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
+            for sign, table_n, table_w, share, va, t_max, n_max in (
+                (1.0, c.forward_thrust_n, c.forward_power_w, self.jet_forward[j], va_f[j], tf[j], nf[j]),
+                (-1.0, c.reverse_thrust_n, c.reverse_power_w, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
             ):
                 got = share * delivered_thrust(
                     np.asarray(table_n), va, t_max, n_max, self.diameters[j], self.j0[j]
@@ -452,7 +452,8 @@ class PowerLayout:
                 start = float(bollard_equivalent(0.0, va, t_max, n_max, self.diameters[j], self.j0[j]))
                 if start > 0.0 and t.size > 1:
                     t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
-                    w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(start)))], w[1:]])
+                    # (On its own branch: the reverse one's start was read on the forward curve.)
+                    w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(sign * start)))], w[1:]])
                 branches.append((t, w))
         m = max(t.size for t, _ in branches) + 1
         n = len(self.curves)
