@@ -7,7 +7,9 @@ took their model, controller, allocator and workspace as named tuples, issue 24)
 records the equations of motion at seeded random states, an open-loop run with commands that lag and
 saturate, the closed loop in every mode (pose tracking and attitude hold with least-norm allocation, ideal
 thrust, a scheduled open-loop wrench) in a water current, and a batch preview of all
-presets. ``tests/test_kernel_reference.py`` replays the same runs and compares.
+presets. Re-recorded on the same kernels when vectored-6-rov and vectored-8-heavy-rov were re-mounted (issue
+21): the named-tuple rewrite had been reverted, so the kernels were still 50facd6's; a preset's change is a
+new reference, a kernel's is what this holds. ``tests/test_kernel_reference.py`` replays the same runs and compares.
 
 Least-power allocation is left out: it decides discretely (a repeated problem is skipped on exact equality,
 traces are cut past a threshold, the reweighting stops at a tolerance), so the round-off of one compile
