@@ -19,7 +19,9 @@ from pathlib import Path
 
 __all__ = ["drop_stale_numba_cache", "is_warm", "mark_warm", "warm_stamp"]
 
-_ROOT = Path(__file__).resolve().parent
+#: The package folder as Python imported it (``os.path.abspath``, symbolic links kept), which is how numba
+#: names a kernel's source folder.
+_ROOT = Path(os.path.abspath(os.path.dirname(__file__)))
 #: Every module that holds numba kernels (a test keeps the list true): editing any other module — the
 #: run summaries, the comparison — leaves the compiled kernels valid and their cache in place.
 _COMPILED = (
@@ -37,7 +39,42 @@ _COMPILED = (
     "physics/propeller.py",
     "geometry/rays.py",
 )
-_STAMP = _ROOT / "__pycache__" / "numba-sources.sha1"
+
+
+def _cache_dir() -> str | None:
+    """numba's cache location override, ``$NUMBA_CACHE_DIR`` (None or empty: unset, as numba reads it)."""
+    return os.environ.get("NUMBA_CACHE_DIR") or None
+
+
+def _cache_folders() -> list[Path]:
+    """The folders numba writes this package's kernels to.
+
+    numba (``numba.core.caching``) tries ``UserProvidedCacheLocator`` first: with ``NUMBA_CACHE_DIR`` set,
+    the kernels of a source file ``F`` go to ``$NUMBA_CACHE_DIR/<name of F's folder>_<sha1 of F's folder's
+    absolute path>``; otherwise ``InTreeCacheLocator`` puts them in the ``__pycache__`` beside ``F``.
+    """
+    cache_dir = _cache_dir()
+    folders: list[Path] = []
+    for pattern in _COMPILED:
+        source_dir = os.path.dirname(os.path.abspath(_ROOT / pattern))
+        if cache_dir is None:
+            folder = Path(source_dir) / "__pycache__"
+        else:
+            digest = hashlib.sha1(source_dir.encode()).hexdigest()
+            folder = Path(cache_dir) / f"{os.path.basename(source_dir)}_{digest}"
+        if folder not in folders:
+            folders.append(folder)
+    return folders
+
+
+def _stamp() -> Path:
+    """The file recording which sources the cache in use was written for: beside the kernels, so a cache
+    moved with ``NUMBA_CACHE_DIR`` has its own (one per checkout of the package sharing that folder)."""
+    cache_dir = _cache_dir()
+    if cache_dir is None:
+        return _ROOT / "__pycache__" / "numba-sources.sha1"
+    root = hashlib.sha1(str(_ROOT).encode()).hexdigest()[:12]
+    return Path(cache_dir) / f"auv-studio-{root}-numba-sources.sha1"
 
 
 def _sources_digest() -> str:
@@ -50,15 +87,20 @@ def _sources_digest() -> str:
 
 
 def drop_stale_numba_cache() -> bool:
-    """Delete cached numba kernels if the compiled sources changed; return True if it did."""
+    """Delete cached numba kernels if the compiled sources changed; return True if it did.
+
+    Looks where numba caches them now: ``$NUMBA_CACHE_DIR`` when set, else the package's ``__pycache__``
+    folders (``_cache_folders``)."""
     current = _sources_digest()
+    stamp = _stamp()
     try:
-        if _STAMP.is_file() and _STAMP.read_text() == current:
+        if stamp.is_file() and stamp.read_text() == current:
             return False
-        for cached in list(_ROOT.rglob("__pycache__/*.nbi")) + list(_ROOT.rglob("__pycache__/*.nbc")):
-            cached.unlink(missing_ok=True)
-        _STAMP.parent.mkdir(exist_ok=True)
-        _STAMP.write_text(current)
+        for folder in _cache_folders():
+            for cached in list(folder.glob("*.nbi")) + list(folder.glob("*.nbc")):
+                cached.unlink(missing_ok=True)
+        stamp.parent.mkdir(parents=True, exist_ok=True)
+        stamp.write_text(current)
     except OSError:
         # A read-only install cannot hold a cache either; numba then compiles in memory.
         return False

@@ -221,7 +221,9 @@ def test_stale_numba_cache_is_dropped_when_a_compiled_module_changes(tmp_path, m
     (tmp_path / "physics" / "quaternion.py").write_text("y = 2\n")
     kernel = tmp_path / "sim" / "__pycache__" / "closed_loop.run-1.py311.nbi"
     monkeypatch.setattr(cache, "_ROOT", tmp_path)
-    monkeypatch.setattr(cache, "_STAMP", tmp_path / "__pycache__" / "numba-sources.sha1")
+    monkeypatch.delenv(
+        "NUMBA_CACHE_DIR", raising=False
+    )  # the in-tree cache (tests/test_numba_cache.py: the override)
     assert cache.drop_stale_numba_cache()  # first sight: no stamp, so nothing cached is trusted
     kernel.write_text("cached")
     assert not cache.drop_stale_numba_cache() and kernel.exists()  # unchanged sources keep the cache
