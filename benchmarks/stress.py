@@ -21,13 +21,16 @@ simulator then compiles while the tabs work; ``--play`` presses Play as the tabs
 from __future__ import annotations
 
 import argparse
+import os
 import random
 import shutil
 import statistics
+import subprocess
 import sys
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -43,8 +46,12 @@ from tests.viser_client import ViserClient, wait_for
 
 #: An edit answered later than this is a stall (s).
 STALL_S = 2.0
+#: A release not answered within this long is counted unanswered (s).
+ANSWER_S = 5.0
 #: How often the server's memory is sampled during the run (s).
 RSS_EVERY_S = 10.0
+#: At most one py-spy dump of the server this often (s).
+DUMP_EVERY_S = 3.0
 
 
 def rss_mb(pid: int) -> float:
@@ -54,26 +61,77 @@ def rss_mb(pid: int) -> float:
     return float("nan")
 
 
+@dataclass(frozen=True)
+class Release:
+    """One drag release: when it was sent (s into the run), which tab, and how long until the tab saw the
+    committed gizmo pose (s; None: not within ``ANSWER_S``)."""
+
+    at_s: float
+    tab: int
+    latency_s: float | None
+
+
+class StallDumper:
+    """With ``--dump-stalls``: a py-spy dump of the server's threads whenever a release has waited
+    ``STALL_S`` (at most one dump every ``DUMP_EVERY_S``), so a stall shows what the server was doing."""
+
+    def __init__(self, pid: int, folder: Path | None) -> None:
+        self.pid = pid
+        self.folder = folder
+        self.count = 0
+        self._lock = threading.Lock()
+        self._last = -1e9
+
+    def stalled(self, label: str) -> None:
+        if self.folder is None or shutil.which("py-spy") is None:
+            return
+        with self._lock:
+            now = time.monotonic()
+            if now - self._last < DUMP_EVERY_S:
+                return
+            self._last = now
+            self.count += 1
+            out = self.folder / f"stall-{self.count:03d}.txt"
+        dump = subprocess.run(
+            ["py-spy", "dump", "--pid", str(self.pid)], capture_output=True, text=True, check=False
+        )
+        out.write_text(f"{label}\n{dump.stdout}{dump.stderr}")
+
+
 def tab_loop(
+    index: int,
     tab: ViserClient,
     names: list[str],
     start: dict,
     stop: threading.Event,
     pace_s: float,
-    latencies: list[float],
-    seed: int,
-    unanswered: list[float],
+    t0: float,
+    releases: list[Release],
+    client_errors: list[str],
+    dumper: StallDumper,
 ) -> None:
-    rng = random.Random(seed)
+    """Drag, release and undo/redo in one tab until ``stop``; a failure of this client is recorded in
+    ``client_errors`` (and the tab carries on) rather than ending the run."""
+    rng = random.Random(index)
     edit = tab.gui_uuid("GuiButtonGroupMessage", "edit")  # Undo / Redo / Fit view / Deselect
     while not stop.is_set():
+        if tab.closed:
+            client_errors.append(f"tab {index}: the server closed its connection")
+            return
         if edit is not None and rng.random() < 0.15:
             press = "Undo" if rng.random() < 0.6 else "Redo"
             tab.send(messages.GuiUpdateMessage(uuid=edit, updates={"value": press}))
             time.sleep(pace_s or 0.01)
             continue
         name = rng.choice(names)
-        owner = tab.select_thruster(name)  # the gizmo is on the tab's selected thruster only
+        try:
+            owner = tab.select_thruster(
+                name, timeout_s=ANSWER_S
+            )  # the gizmo is on the selected thruster only
+        except TimeoutError as err:
+            client_errors.append(f"tab {index} at {time.perf_counter() - t0:.0f} s: {err}")
+            dumper.stalled(f"tab {index}: selection of {name} unanswered")
+            continue
         gizmo = f"/vehicle/drag/{name}"
         p0 = np.array(start[name])
         end = p0 + np.array([rng.uniform(-0.04, 0.04), rng.uniform(-0.04, 0.04), rng.uniform(-0.03, 0.03)])
@@ -91,6 +149,8 @@ def tab_loop(
         before = (tab.latest.get(("SetPositionMessage", gizmo)) or {}).get("position")
 
         def hook(m, gizmo=gizmo, before=before, seen=seen):
+            # The studio answers a release by putting the gizmo where the committed design has the
+            # thruster (the page's own drag is not echoed back to it).
             if (
                 m.get("type") == "SetPositionMessage"
                 and m.get("name") == gizmo
@@ -99,13 +159,26 @@ def tab_loop(
                 seen.set()
 
         tab.on_message = hook
-        t0 = time.perf_counter()
+        sent = time.perf_counter()
         tab.send(messages.TransformControlsDragEndMessage(name=gizmo, owner=owner))
-        if seen.wait(5.0):
-            latencies.append(time.perf_counter() - t0)
-        else:
-            unanswered.append(time.perf_counter() - t0)
+        answered = seen.wait(STALL_S)
+        if not answered:
+            dumper.stalled(f"tab {index}: release of {name} waiting {STALL_S:g} s")
+            answered = seen.wait(ANSWER_S - STALL_S)
+        releases.append(Release(sent - t0, index, time.perf_counter() - sent if answered else None))
         tab.on_message = None
+
+
+def cpu_s(pid: int) -> float:
+    """CPU time (user + system, s) process ``pid`` has used so far (/proc/PID/stat)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def load_average() -> str:
+    """The machine's 1, 5 and 15 minute load averages and its core count, as ``uptime`` says them."""
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 def main() -> None:
@@ -117,14 +190,25 @@ def main() -> None:
     )
     parser.add_argument("--cold", action="store_true", help="start the server on a fresh, empty numba cache")
     parser.add_argument("--play", action="store_true", help="press Play as the tabs start")
+    parser.add_argument(
+        "--dump-stalls",
+        type=Path,
+        default=None,
+        metavar="FOLDER",
+        help="write a py-spy dump of the server's threads into FOLDER whenever a release waits 2 s",
+    )
     args = parser.parse_args()
 
+    print(f"start: {load_average()}", flush=True)
     root = Path(tempfile.mkdtemp(prefix="auv-stress-"))
     design_file = root / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design_file)
     env = {"NUMBA_CACHE_DIR": str(root / "numba-cache")} if args.cold else None
     served = ServedStudio(design_file, root / "home", timeout_s=600.0, env=env)
     try:
+        if args.dump_stalls is not None:
+            args.dump_stalls.mkdir(parents=True, exist_ok=True)
+        dumper = StallDumper(served.process.pid, args.dump_stalls)
         base = load_design(design_file)
         names = list(base.thruster_names)
         start = {t.name: t.position_m for t in base.thrusters}
@@ -132,31 +216,55 @@ def main() -> None:
         for tab in tabs:
             wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
         rss0 = rss_mb(served.process.pid)
+        cpu0 = cpu_s(served.process.pid)
         stop = threading.Event()
-        latencies: list[float] = []
-        unanswered: list[float] = []
+        releases: list[Release] = []
+        client_errors: list[str] = []
         pace = 1.0 / args.pace_hz if args.pace_hz > 0 else 0.0
-        workers = [
-            threading.Thread(
-                target=tab_loop, args=(tab, names, start, stop, pace, latencies, i, unanswered), daemon=True
-            )
-            for i, tab in enumerate(tabs)
-        ]
         if args.play:
             run = tabs[0].gui_uuid("GuiButtonGroupMessage", "run")
             if run is not None:
                 tabs[0].send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
         t0 = time.perf_counter()
+        workers = [
+            threading.Thread(
+                target=_reported,
+                args=(
+                    client_errors,
+                    i,
+                    tab_loop,
+                    i,
+                    tab,
+                    names,
+                    start,
+                    stop,
+                    pace,
+                    t0,
+                    releases,
+                    client_errors,
+                    dumper,
+                ),
+                daemon=True,
+            )
+            for i, tab in enumerate(tabs)
+        ]
         for w in workers:
             w.start()
         samples: list[tuple[float, float]] = []
+        live_from_s: float | None = None
+        next_sample_s = 0.0
         while (elapsed_s := time.perf_counter() - t0) < args.seconds:
-            samples.append((elapsed_s, rss_mb(served.process.pid)))
-            time.sleep(min(RSS_EVERY_S, max(0.0, args.seconds - elapsed_s)))
+            if elapsed_s >= next_sample_s:
+                samples.append((elapsed_s, rss_mb(served.process.pid)))
+                next_sample_s += RSS_EVERY_S
+            if live_from_s is None and args.play and _running(tabs[0]):
+                live_from_s = elapsed_s
+            time.sleep(min(0.5, max(0.0, args.seconds - elapsed_s)))
         stop.set()
         for w in workers:
             w.join(timeout=30)
         elapsed = time.perf_counter() - t0
+        cpu_run = cpu_s(served.process.pid) - cpu0
 
         def consistent() -> bool:
             try:
@@ -180,41 +288,30 @@ def main() -> None:
         fresh = ViserClient(served.ws_url) if alive else None
         answered = fresh is not None and wait_for(lambda: fresh.received_bytes > 20_000, timeout_s=30)
         rss1 = rss_mb(served.process.pid) if alive else float("nan")
-        lat = sorted(1e3 * x for x in latencies)
+        report(args, elapsed, releases, client_errors, samples, alive, answered, ok, rss0, rss1, dumper)
         print(
-            f"{args.clients} tabs × {elapsed:.0f} s at {args.pace_hz:g} Hz gizmo updates: {len(lat)} drags committed"
+            f"server CPU during the run: {cpu_run:.0f} s ({100 * cpu_run / elapsed:.0f} % of one core), "
+            f"{1e3 * cpu_run / max(1, len(releases)):.0f} ms per release (previews, commits, refreshes, "
+            "reports, the live run and the websocket together; the warm-up's compile process not counted)"
         )
-        print(
-            f"crashes: {0 if alive and answered else 1}  (server alive: {alive}, a fresh tab got the scene: {answered})"
-        )
-        print(
-            f"consistency: {'every tab ends on the saved design' if ok else 'TABS DISAGREE WITH THE SAVED DESIGN'}"
-        )
-        stalls = sum(x > 1e3 * STALL_S for x in lat) + len(unanswered)
-        print(
-            f"stalls over {STALL_S:g} s: {stalls}  ({len(unanswered)} releases unanswered within 5 s)"
-            + (" on a cold numba cache" if args.cold else "")
-        )
-        if samples:
-            rss = [mb for _, mb in samples]
+        if args.play:
             print(
-                f"server memory during the run: min {min(rss):.0f} MB, max {max(rss):.0f} MB, "
-                f"first {rss[0]:.0f} MB, last {rss[-1]:.0f} MB ({len(rss)} samples every {RSS_EVERY_S:g} s)"
-            )
-            print(
-                "  "
-                + ", ".join(
-                    f"{t / 60:.1f} min {mb:.0f} MB" for t, mb in samples[:: max(1, len(samples) // 12)]
+                "live run (Play): "
+                + (
+                    f"moving from {live_from_s:.0f} s"
+                    if live_from_s is not None
+                    else "never started in the run"
                 )
+                + " (before that the simulator was being prepared)"
             )
-        if lat:
-            p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
-            print(
-                f"edit latency (release → committed pose at the tab): p50 {statistics.median(lat):.0f} ms, "
-                f"p99 {p99:.0f} ms, max {lat[-1]:.0f} ms"
+        log_text = served.log()
+        print(f"refusals and errors in the server log: {log_text.count('Traceback')} tracebacks")
+        if "Traceback" in log_text:
+            lines = log_text[log_text.index("Traceback") :].splitlines()
+            end = next(
+                (k for k, line in enumerate(lines) if k and not line.startswith((" ", "Traceback"))), 0
             )
-        print(f"server memory: {rss0:.0f} MB → {rss1:.0f} MB")
-        print(f"refusals and errors in the server log: {served.log().count('Traceback')} tracebacks")
+            print("  the first: " + " | ".join(line.strip() for line in lines[: end + 1][-12:]))
         for tab in tabs:
             tab.close()
         if fresh is not None:
@@ -222,6 +319,78 @@ def main() -> None:
     finally:
         served.stop()
         shutil.rmtree(root, ignore_errors=True)
+        print(f"end: {load_average()}")
+
+
+def _running(tab: ViserClient) -> bool:
+    """Whether the tab's Simulate status shows a moving run ("t 1.2 s · position …")."""
+    for m in tab.find("GuiUpdateMessage"):
+        content = (m.get("updates") or {}).get("content")
+        if isinstance(content, str) and content.startswith("t ") and " s · position" in content:
+            return True
+    return False
+
+
+def _reported(errors: list[str], index: int, target, *args) -> None:
+    """Run ``target(*args)``; an exception in this benchmark client is recorded, not a dead run."""
+    try:
+        target(*args)
+    except Exception as err:  # noqa: BLE001 - a client fault is reported with the figures
+        errors.append(f"tab {index}: its client thread died: {type(err).__name__}: {err}")
+
+
+def report(args, elapsed, releases, client_errors, samples, alive, answered, ok, rss0, rss1, dumper) -> None:
+    """Print the figures: crashes, consistency, stalls (with when they happened), latency, memory."""
+    lat = sorted(1e3 * r.latency_s for r in releases if r.latency_s is not None)
+    unanswered = [r for r in releases if r.latency_s is None]
+    late = [r for r in releases if r.latency_s is not None and r.latency_s > STALL_S]
+    print(
+        f"{args.clients} tabs × {elapsed:.0f} s at {args.pace_hz:g} Hz gizmo updates"
+        + (" on a cold numba cache" if args.cold else "")
+        + (", Play pressed" if args.play else "")
+        + f": {len(releases)} releases, {len(lat)} answered"
+    )
+    print(
+        f"crashes: {0 if alive and answered else 1}  (server alive: {alive}, a fresh tab got the scene: {answered})"
+    )
+    print(
+        f"consistency: {'every tab ends on the saved design' if ok else 'TABS DISAGREE WITH THE SAVED DESIGN'}"
+    )
+    stalls = sorted(late + unanswered, key=lambda r: r.at_s)
+    print(
+        f"stalls over {STALL_S:g} s: {len(stalls)}  ({len(late)} answered late, {len(unanswered)} unanswered "
+        f"within {ANSWER_S:g} s)"
+    )
+    if stalls:
+        minutes = sorted({int(r.at_s // 60) for r in stalls})
+        print(
+            "  at "
+            + ", ".join(f"{r.at_s:.0f} s" for r in stalls[:20])
+            + (" …" if len(stalls) > 20 else "")
+            + f"  (in minute{'s' if len(minutes) > 1 else ''} {', '.join(str(m + 1) for m in minutes)})"
+        )
+    if dumper.count:
+        print(f"  {dumper.count} py-spy dumps of the server's threads in {dumper.folder}")
+    print(f"benchmark client errors (not counted as stalls): {len(client_errors)}")
+    for text in client_errors[:10]:
+        print(f"  {text}")
+    if lat:
+        p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
+        print(
+            f"edit latency (release → committed pose at the tab): p50 {statistics.median(lat):.0f} ms, "
+            f"p99 {p99:.0f} ms, max {lat[-1]:.0f} ms"
+        )
+    if samples:
+        rss = [mb for _, mb in samples]
+        print(
+            f"server memory during the run: min {min(rss):.0f} MB, max {max(rss):.0f} MB, "
+            f"first {rss[0]:.0f} MB, last {rss[-1]:.0f} MB ({len(rss)} samples every {RSS_EVERY_S:g} s)"
+        )
+        print(
+            "  "
+            + ", ".join(f"{t / 60:.1f} min {mb:.0f} MB" for t, mb in samples[:: max(1, len(samples) // 12)])
+        )
+    print(f"server memory: {rss0:.0f} MB → {rss1:.0f} MB")
 
 
 if __name__ == "__main__":

@@ -139,13 +139,22 @@ class ViserClient:
 
     def select_thruster(self, name: str, timeout_s: float = 30.0) -> str:
         """Pick thruster ``name`` in the studio's dropdown, as a designer would; return the owner id of
-        the gizmo the studio then puts on it (this tab's own scene)."""
-        assert wait_for(lambda: self.gui_uuid("GuiDropdownMessage", "thruster") is not None, timeout_s)
+        the gizmo the studio then puts on it (this tab's own scene).
+
+        Raises ``TimeoutError`` (saying what did not come) when the dropdown or the gizmo is not there
+        within ``timeout_s``.
+        """
+        if not wait_for(lambda: self.gui_uuid("GuiDropdownMessage", "thruster") is not None, timeout_s):
+            raise TimeoutError(f"no thruster dropdown within {timeout_s:g} s")
         uuid = self.gui_uuid("GuiDropdownMessage", "thruster")
         assert uuid is not None
         self.send(messages.GuiUpdateMessage(uuid=uuid, updates={"value": name}))
         gizmo = f"/vehicle/drag/{name}"
-        assert wait_for(lambda: self.latest.get(("TransformControlsMessage", gizmo)) is not None, timeout_s)
+        if not wait_for(lambda: self.latest.get(("TransformControlsMessage", gizmo)) is not None, timeout_s):
+            shown = sorted(m["name"] for m in self.find("TransformControlsMessage"))
+            raise TimeoutError(
+                f"picked {name!r} but no gizmo {gizmo!r} came within {timeout_s:g} s (gizmos shown: {shown})"
+            )
         return str(self.latest[("TransformControlsMessage", gizmo)].get("owner", ""))
 
     def drag(self, gizmo: str, positions, *, owner: str = "") -> None:
