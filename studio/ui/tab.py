@@ -10,8 +10,10 @@ which shows the current design's values in every field; nothing a tab shows is l
 from __future__ import annotations
 
 import dataclasses
+import functools
 import logging
 import math
+import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -42,6 +44,20 @@ __all__ = ["TabView"]
 
 log = logging.getLogger(__name__)
 
+
+def _serialised(method):
+    """Run ``method`` holding the tab's lock: a pick (viser's thread pool), a refresh (the thread that
+    committed a change) and a drag preview (the drag worker) each write the selection's dropdown and
+    gizmo, and interleaved they left the gizmo on the thruster picked before (soak: a tab waited 30 s)."""
+
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self._lock:
+            return method(self, *args, **kwargs)
+
+    return locked
+
+
 SELECTED_RGB = (30, 120, 255)
 #: viser's default vertical field of view, and the canvas shape assumed before a tab reports its own
 #: (the narrowest window the studio is laid out for, 1024 × 700 less the 440 px panel, is 0.83 wide).
@@ -61,6 +77,7 @@ class TabView:
     """The studio in one browser tab (see module doc)."""
 
     def __init__(self, studio: Studio, client: viser.ClientHandle) -> None:
+        self._lock = threading.RLock()  # see _serialised
         self.studio = studio
         self.client = client
         self.selected: str | None = studio.session.design.thruster_names[0]
@@ -166,6 +183,7 @@ class TabView:
 
     # ------------------------------------------------------------------ selection
 
+    @_serialised
     def select(self, name: str | None) -> None:
         """Make ``name`` this tab's selected thruster (None: none): the one place the selection changes."""
         if name is not None and name not in self.design.thruster_names:
@@ -226,14 +244,17 @@ class TabView:
 
     # ------------------------------------------------------------------ refresh
 
-    def refresh(self, a: Analysis, label: str) -> None:
-        """Show analysis ``a`` of the current design in every panel of this tab."""
+    @_serialised
+    def refresh(self, a: Analysis, label: str, *, report: bool = True) -> None:
+        """Show analysis ``a`` of the current design in every panel of this tab (``report`` False: all but
+        the Analysis tab's report, which the studio shows once it is computed)."""
         names = a.design.thruster_names
         self.selected = _followed(self.selected, self._shown_design, a.design)
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
-        self.analysis_panel.show(a)
+        if report:
+            self.analysis_panel.show(a)
         self.simulate.show_capacity(a.max_wrench)
         self.simulate.show_thrusters(names)
         self.files.show_open(a.design.name)
@@ -241,6 +262,7 @@ class TabView:
         if label:
             self.say(md_text(_said(label)))
 
+    @_serialised
     def show_preview(self, a: Analysis, name: str) -> None:
         """While a thruster is dragged: the verdict and the thruster's numbers of the layout under the pointer."""
         self.verdict.update(a)
