@@ -355,3 +355,50 @@ def test_a_slow_listener_does_not_hold_up_other_edits(paper: Design, tmp_path: P
     assert made
     assert seen == ["first", "second"]  # the stuck thread delivered the second change after its own
     assert load_design(s.working_file) == s.design
+
+
+def test_edits_committed_without_delivery_are_told_in_order_at_the_next_delivery(
+    session: DesignSession, paper: Design
+) -> None:
+    seen: list[tuple[str, int]] = []
+    session.subscribe(lambda s, label: seen.append((label, s.revision)))
+    for k in range(3):
+        session.edit(lambda d, k=k: moved(d, 0, 0.01 * (k + 1)), label=f"drag {k}", deliver=False)
+    # Committed: current, saved and undoable, but nobody told yet.
+    assert session.revision == 3 and session.history_labels == ("drag 0", "drag 1", "drag 2")
+    assert load_design(session.working_file) == session.design
+    assert seen == []
+    session.deliver()
+    # Each change is told, oldest first; each listener reads the state as it is now (the latest).
+    assert seen == [("drag 0", 3), ("drag 1", 3), ("drag 2", 3)]
+    session.deliver()  # nothing left to tell
+    assert len(seen) == 3
+    assert session.undo() and seen[-1] == ("undo drag 2", 4)  # an undo right after keeps the order
+
+
+def test_undo_and_redo_reuse_the_analysis_of_a_recent_design(session: DesignSession, paper: Design) -> None:
+    first = session.analysis
+    session.apply(moved(paper, 0, 0.01), label="nudge")
+    nudged = session.analysis
+    assert session.undo() and session.analysis is first  # its costly report parts are computed once
+    assert session.redo() and session.analysis is nudged
+    assert session.analysis.design == session.design
+
+
+def test_undo_analyses_afresh_when_the_hull_model_changed_since(
+    session: DesignSession, paper: Design, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import studio.ui.session as module
+    from studio.vehicle.analysis import analyze
+
+    first = session.analysis
+    session.apply(moved(paper, 0, 0.01), label="nudge")
+    # A new hull model for the same hull (as when a boundary-element added mass lands in the cache): the
+    # kept analysis is of the old one, so undo must not reuse it.
+    fresh = analyze(paper).hull
+    newer = replace(fresh, volume_m3=fresh.volume_m3)
+    monkeypatch.setattr(module, "vehicle_hull", lambda design: newer)
+    monkeypatch.setattr(module, "analyze", lambda design: replace(analyze(design), hull=newer))
+    assert session.undo()
+    assert session.analysis is not first and session.analysis.hull is newer
+    assert session.analysis.design == paper

@@ -321,6 +321,7 @@ def test_an_uploaded_mesh_gets_its_boundary_element_added_mass_with_progress(
     assert any("%" in s and "boundary-element added mass" in s for s in said), said  # progress, in words
     assert wait_for(lambda: "panels" in tab.hull.added_mass_note.content, timeout_s=10.0)
     assert studio.session.history_labels[-1].startswith("replace hull with capsule.stl")  # no undo step added
+    assert studio.report_shown()  # the report follows from its own thread
     assert "boundary-element" in tab.analysis_panel.report.content  # the report says where it came from
 
 
@@ -467,3 +468,44 @@ def test_an_uploaded_step_hull_replaces_the_hull_as_its_stl_would(studio, tab) -
     assert tab.analysis.hull.volume_m3 == pytest.approx(float(oval.volume), rel=1e-9)
     tab.upload_mesh("hull.iges", b"IGES")
     assert "export the hull from your CAD tool as STEP" in html.unescape(tab.files.status.content)
+
+
+def test_a_refused_release_puts_the_tab_back_on_the_design(studio, tab, monkeypatch) -> None:
+    import studio.ui.studio as module
+    from studio.errors import DesignError
+
+    name = "v-top-front"
+    tab.select(name)
+    t0 = _thruster(tab, name)
+    before = studio.session.revision
+    a = studio.preview_drag(name, np.array([0.05, 0.06, -0.2]), None, tab)  # the pointer moved it
+    assert a is not None and tab.highlight.position != pytest.approx(t0.position_m)
+    tab.gizmo.position = (0.05, 0.06, -0.2)  # where the page's gizmo was let go
+
+    def refused(*_args, **_kwargs):
+        raise DesignError("thrusters[0].position_m", "refused here")
+
+    monkeypatch.setattr(module.edits, "move_thruster", refused)
+    assert not studio.drag_release(name, np.array([0.05, 0.06, -0.2]), tab)
+    assert studio.session.revision == before  # nothing committed
+    # The gizmo, the marker, the boxes and the verdict are the design's again, not the preview's.
+    assert tab.gizmo.position == pytest.approx(t0.position_m)
+    assert tab.highlight.position == pytest.approx(t0.position_m)
+    assert tab.thrusters.position.value == pytest.approx(t0.position_m)
+    assert tab.verdict.text.content == verdict_html(studio.session.analysis)
+    assert "Not applied" in tab.verdict.status.content and "refused here" in tab.verdict.status.content
+
+
+def test_drags_released_in_a_burst_are_each_one_undo_step_and_every_tab_shows_the_last(studio, tab) -> None:
+    names = ("v-top-front", "h-front-starboard", "v-top-aft")
+    start = {n: _thruster(tab, n).position_m for n in names}
+    for n in names:  # committed by the drag worker's half, the tabs not yet refreshed
+        assert studio._commit_release(n, np.add(start[n], (0.02, 0.02, 0.0)), tab)
+    studio._drags_settled()
+    assert studio.session.history_labels[-3:] == tuple(f"drag {n}" for n in names)
+    tab.select("v-top-aft")
+    assert tab.gizmo.position == pytest.approx(_thruster(tab, "v-top-aft").position_m)
+    assert tab.verdict.text.content == verdict_html(studio.session.analysis)
+    assert studio.report_shown()
+    for n in reversed(names):  # undone in the opposite order, each to where it was
+        assert studio.session.undo() and _thruster(tab, n).position_m == start[n]

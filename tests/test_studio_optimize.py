@@ -86,7 +86,7 @@ def test_accept_applies_the_layout_as_one_undo_step(studio, tab) -> None:
     assert studio.session.history_labels[-1] == ACCEPT_LABEL
     assert panel.outcome is None and panel.ghost_names == ()
     assert set(tab.thrusters.pick.options) == set(best.thruster_names)  # the studio shows the new layout
-    assert "without T1s" in tab.analysis_panel.report.content
+    assert studio.report_shown() and "without T1s" in tab.analysis_panel.report.content
     assert studio.session.undo()
     assert studio.session.design == before
 

@@ -5,8 +5,14 @@ the thruster and re-analysed the layout on its own thread: they raced on the hul
 died) and could finish out of order, so a preview computed before the release overwrote the numbers of
 the committed drag (11 % of drags). Here the events are taken in arrival order (the gizmo callback is
 ``async`` and only records them) and handled by one thread: a release is always handled, in order; of
-the previews only the newest per thruster is, and one that a release overtook is reported stale so its
-numbers are never shown.
+the previews only the newest per (tab, thruster) is, and none that a release overtook — such a preview
+is stale (its numbers would never be shown), so it is dropped unseen, and one already being computed
+when a release comes is reported stale.
+
+A burst of releases (four tabs letting go at once) is committed back to back, and ``settle`` is called
+once the last of them is done — before any preview — so the studio refreshes its tabs once for the
+burst instead of once per release with each release waiting behind the refreshes of those before it
+(the cause of the soak's 2 s stalls: a refresh computes the whole analysis report).
 """
 
 from __future__ import annotations
@@ -43,6 +49,8 @@ class DragQueue:
         :meth:`is_stale` with ``seq`` before showing what it computed.
     release : callable(name, point_m, owner)
         Commit the drag of ``name`` ending at ``point_m`` (one undo step).
+    settle : callable(), optional
+        Called after a release when no other release is queued (a burst of them is committed first).
 
     ``owner`` is whatever the caller submitted with the event (the browser tab that drags); previews are
     coalesced per (owner, thruster).
@@ -52,9 +60,11 @@ class DragQueue:
         self,
         preview: Callable[[str, np.ndarray, int, object], object],
         release: Callable[[str, np.ndarray, object], object],
+        settle: Callable[[], object] | None = None,
     ) -> None:
         self._preview = preview
         self._release = release
+        self._settle = settle
         self._cond = threading.Condition()
         self._seq = 0
         self._last_release_seq = 0
@@ -73,7 +83,9 @@ class DragQueue:
             key = (id(owner), name)
             if release:
                 self._last_release_seq = event.seq
-                self._previews.pop(key, None)  # the release supersedes the moves before it
+                # Every preview queued so far is now stale (``is_stale``): drop them all unseen, this
+                # tab's own moves and other tabs' alike (a tab still dragging sends a newer one).
+                self._previews.clear()
                 self._releases.append(event)
             else:
                 self._previews[key] = event
@@ -112,6 +124,10 @@ class DragQueue:
             key = min(self._previews, key=lambda k: self._previews[k].seq)
             return self._previews.pop(key)
 
+    def _release_queued(self) -> bool:
+        with self._cond:
+            return bool(self._releases)
+
     def _run(self) -> None:
         while (event := self._next()) is not None:
             try:
@@ -121,3 +137,8 @@ class DragQueue:
                     self._preview(event.name, event.point_m, event.seq, event.owner)
             except Exception:
                 log.exception("drag event for %r failed", event.name)
+            if event.release and self._settle is not None and not self._release_queued():
+                try:
+                    self._settle()
+                except Exception:
+                    log.exception("settling the drags failed")

@@ -33,7 +33,7 @@ from studio.io.design_yaml import header_comment, load_design, loads, save_desig
 from studio.io.file_lock import WorkingFileLock
 from studio.io.file_names import safe_file_stem
 from studio.io.yaml_text import MAX_YAML_BYTES
-from studio.vehicle.analysis import Analysis, analyze
+from studio.vehicle.analysis import Analysis, analyze, vehicle_hull
 from studio.vehicle.checks import check_design
 from studio.vehicle.design import Design, Hull
 
@@ -47,6 +47,8 @@ MAX_UNDO_STEPS = 200
 _EDIT_ATTEMPTS = 4
 #: Uploaded hull meshes are stored in this folder beside the working file.
 MESH_DIR_NAME = "meshes"
+#: How many of the latest current analyses are kept for Undo and Redo to reuse (``_analysis_of``).
+RECENT_ANALYSES = 8
 
 Listener = Callable[["DesignSession", str], None]
 
@@ -97,6 +99,9 @@ class DesignSession:
         self._undo: deque[tuple[Design, str]] = deque(maxlen=MAX_UNDO_STEPS)
         self._redo: list[tuple[Design, str]] = []
         self._listeners: list[Listener] = []
+        #: The analyses last made current, newest last: Undo and Redo go back to a design of moments ago,
+        #: and reusing its analysis reuses what the tabs' report computed of it once (its performance).
+        self._recent: deque[Analysis] = deque([analysis], maxlen=RECENT_ANALYSES)
         #: Labels of committed changes whose listeners have not run yet, oldest first; one thread at a
         #: time delivers them (``_deliver``), outside the session lock.
         self._pending: deque[str] = deque()
@@ -200,12 +205,16 @@ class DesignSession:
         self._deliver()
         return new_design
 
-    def edit(self, fn: Callable[[Design], Design], *, label: str) -> Design:
+    def edit(self, fn: Callable[[Design], Design], *, label: str, deliver: bool = True) -> Design:
         """Apply ``fn(current)`` as one step, without losing a concurrent edit.
 
         ``fn`` is applied to the current design and the result validated outside the lock; if another
         edit landed meanwhile, ``fn`` is applied again to the new current design (it must be a pure
         function of its argument). A ``DesignError`` raised by ``fn`` itself changes nothing either.
+
+        With ``deliver`` False the change is committed (saved, undoable, current) but its listeners are
+        told only at the next ``deliver`` (or by the next change delivered from any thread): a caller with
+        a burst of edits commits them all and has the tabs refreshed once, for the latest.
         """
         _check_label(label)
         for _ in range(_EDIT_ATTEMPTS):
@@ -220,14 +229,16 @@ class DesignSession:
                 if committed:
                     self._step(new_design, analysis, label)
             if committed:
-                self._deliver()
+                if deliver:
+                    self._deliver()
                 return new_design
         with self._lock:  # edits keep landing under us: finish this one holding the lock
             new_design = fn(self._design)
             if new_design == self._design:
                 return self._design
             self._step(new_design, self._validated(new_design), label)
-        self._deliver()
+        if deliver:
+            self._deliver()
         return new_design
 
     def _step(self, new_design: Design, analysis: Analysis, label: str) -> None:
@@ -429,7 +440,15 @@ class DesignSession:
         return analyze(design)
 
     def _analysis_of(self, design: Design) -> Analysis:
-        """Return the analysis of a design that passed validation before (from the history)."""
+        """Return the analysis of a design that passed validation before (from the history): one of the
+        latest analyses when it is of this design on the hull model ``analyze`` would use now (a hull's
+        boundary-element added mass may have landed since), else a new one."""
+        hull = vehicle_hull(design)
+        with self._lock:
+            recent = tuple(self._recent)
+        for a in reversed(recent):
+            if a.hull is hull and a.design == design:
+                return a
         return analyze(design)
 
     def _save(self, design: Design, *, strict: bool = False) -> None:
@@ -468,8 +487,15 @@ class DesignSession:
         caller calls ``_deliver`` once it has released it)."""
         self._design = design
         self._analysis = analysis
+        if not any(a is analysis for a in self._recent):
+            self._recent.append(analysis)
         self._revision += 1
         self._pending.append(label)
+
+    def deliver(self) -> None:
+        """Tell the listeners of every committed change they have not been told of yet (``edit`` with
+        ``deliver`` False), in order; returns at once if another thread is delivering (it tells them)."""
+        self._deliver()
 
     def _deliver(self) -> None:
         """Tell the listeners of every queued change, in order, outside the session lock.

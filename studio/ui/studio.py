@@ -20,6 +20,7 @@ import logging
 import math
 import re
 import threading
+import time
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -54,6 +55,10 @@ log = logging.getLogger(__name__)
 
 #: How long the scene redraw waits behind the text it goes with (s).
 SCENE_DEFER_S = 0.03
+#: The Analysis report is computed once the design has been quiet this long (s) …
+REPORT_QUIET_S = 0.5
+#: … or this long after the first change it waits on, whichever comes first (s).
+REPORT_LATEST_S = 2.0
 #: Samples kept for the plots, and how many animation frames between plot refreshes.
 PLOT_SAMPLES = 600
 PLOT_EVERY_FRAMES = 10
@@ -126,7 +131,9 @@ class Studio:
             head_radius=0.01,
             head_length=0.02,
         )
-        self.drags = DragQueue(self.preview_drag, self.drag_release)
+        #: Released drags committed but not yet settled (``_drags_settled``): (tab, what to say, changed).
+        self._released: list[tuple[TabView | None, str, bool]] = []
+        self.drags = DragQueue(self.preview_drag, self._commit_release, settle=self._drags_settled)
         self.live = LiveSimulation(session.analysis)
         #: Set once the simulator's kernels are compiled and the run holds the latest design and settings.
         self.sim_ready = threading.Event()
@@ -153,6 +160,11 @@ class Studio:
             self._redraw_scene(session.analysis)
         self._scene_thread = threading.Thread(target=self._scene_loop, name="studio-scene", daemon=True)
         self._scene_thread.start()
+        self._report_wanted = threading.Event()
+        #: The analysis every tab's report showed last (tabs are built showing the current one).
+        self._reported: Analysis | None = session.analysis
+        self._report_thread = threading.Thread(target=self._report_loop, name="studio-report", daemon=True)
+        self._report_thread.start()
         self.added_mass = AddedMassWatch(self._show_added_mass, lambda label: session.reanalyse(label=label))
         self.added_mass.check(session.analysis)
         session.subscribe(lambda _s, label: self._on_change(label))
@@ -199,6 +211,7 @@ class Studio:
             # be refreshed on every edit for as long as the studio runs.
             tab.close()
             return
+        self._report_wanted.set()  # a change may have landed while the view was built: its report follows
         tab.hull.show_added_mass(self.added_mass.status)
         if not self.sim_ready.is_set():
             tab.simulate.status.content = self.simulator.progress
@@ -250,11 +263,12 @@ class Studio:
 
         return _THRUSTER_FIELD.sub(named, text)
 
-    def edit(self, fn, label: str) -> tuple[bool, str, str]:
+    def edit(self, fn, label: str, *, deliver: bool = True) -> tuple[bool, str, str]:
         """Apply ``fn(design)`` as one undoable step; return (done, what to tell the tab as Markdown, the
-        same in plain words — the refusal itself, for a note that shows it whole)."""
+        same in plain words — the refusal itself, for a note that shows it whole). ``deliver`` False: the
+        tabs are refreshed at the session's next delivery (``DesignSession.edit``)."""
         try:
-            self.session.edit(fn, label=label)
+            self.session.edit(fn, label=label, deliver=deliver)
         except DesignError as err:
             described = self.describe(err)
             return False, f"**Not applied:** {md_text(described)}", described
@@ -351,26 +365,57 @@ class Studio:
         return a
 
     def drag_release(self, name: str, point_m: np.ndarray, owner=None) -> bool:
-        """Commit the drag of ``name`` ending at ``point_m``: one undo step, labelled with the names moved."""
+        """Commit the drag of ``name`` ending at ``point_m``: one undo step, labelled with the names moved;
+        every tab shows it and the dragging tab says what moved."""
+        ok = self._commit_release(name, point_m, owner)
+        self._drags_settled()
+        return ok
+
+    def _commit_release(self, name: str, point_m: np.ndarray, owner=None) -> bool:
+        """The drag worker's half of ``drag_release``: commit the drag, and leave refreshing the tabs to
+        ``_drags_settled``, which the worker calls once no other release is queued — so a burst of releases
+        from several tabs costs one refresh, not one each with every release waiting behind the others'."""
         design = self.session.design
         surface = self.surface
         if name not in design.thruster_names or surface is None:
-            if owner is not None:
-                owner.say(f"**Not applied:** {md_text(name)} was deleted while it was dragged")
+            self._released.append(
+                (owner, f"**Not applied:** {md_text(name)} was deleted while it was dragged", False)
+            )
             return False
         position, direction, mirror = self._slid(design, surface, name, point_m, owner)
         moved: list[tuple[str, ...]] = []
+        changed: list[bool] = []
 
         def change(current: Design) -> Design:
             new, names = edits.move_thruster(current, name, position, direction, mirror=mirror)
             moved[:] = [names]
+            changed[:] = [new != current]
             return new
 
         label = f"drag {name}"
-        ok, message, _ = self.edit(change, label)
-        if owner is not None:
-            owner.say(md_text(f"dragged {' and '.join(moved[0])}") if ok and moved else message)
+        ok, message, _ = self.edit(change, label, deliver=False)
+        said = md_text(f"dragged {' and '.join(moved[0])}") if ok and moved else message
+        self._released.append((owner, said, ok and bool(changed) and changed[0]))
         return ok
+
+    def _drags_settled(self) -> None:
+        """After a burst of releases: refresh every tab once (the session delivers the committed drags), then
+        answer each dragging tab. A release that changed nothing (refused, or slid back where it was) still
+        puts that tab's gizmo, marker, numbers, verdict and the scene back on the design — the page left
+        them where the pointer let go, on the preview's layout."""
+        self.session.deliver()
+        released, self._released = self._released, []
+        unchanged = False
+        for owner, said, changed in released:
+            if owner is None:
+                continue
+            if not changed and owner.client.client_id in self.tabs:
+                owner.refresh(self.session.analysis, "", report=False)
+                unchanged = True
+            owner.say(said)
+        if unchanged:
+            self._scene_pending = self.session.analysis
+            self._scene_wanted.set()
 
     # ------------------------------------------------------------------ redraw
 
@@ -380,9 +425,10 @@ class Studio:
         self._ensure_surface(a)
         for tab in list(self.tabs.values()):
             try:
-                tab.refresh(a, label)
+                tab.refresh(a, label, report=False)  # the report follows from its own thread
             except Exception:
                 log.exception("refreshing tab %s failed", tab.client.client_id)
+        self._report_wanted.set()
         with self._lock:
             if self.sim_ready.is_set():  # until then the warm-up installs the latest design itself
                 self.live.set_design(a)
@@ -460,6 +506,47 @@ class Studio:
                     self._redraw_scene(self._scene_pending)
             except Exception:
                 log.exception("scene redraw failed")
+
+    def _report_loop(self) -> None:
+        """Show the latest design's report in every tab's Analysis tab, computed here: its performance part
+        (top speeds, least-power holds) takes 0.1–0.4 s of CPU, and computed in the refresh it held every
+        drag's answer and every other change behind it (the soak's stalls). Changes that land meanwhile
+        are shown together, as the latest."""
+        while not self._closing.is_set():
+            self._report_wanted.wait()
+            # Wait for the design to be quiet a moment (a drag, four tabs dragging), but not for ever: one
+            # report for a burst of changes, and its CPU (which the drags' answers share) not spent on
+            # layouts that were gone before anyone could read their report.
+            first_s = time.monotonic()
+            while True:
+                self._report_wanted.clear()
+                if self._closing.wait(REPORT_QUIET_S) or not self._report_wanted.is_set():
+                    break
+                if time.monotonic() - first_s >= REPORT_LATEST_S:
+                    break
+            self._report_wanted.clear()
+            if self._closing.is_set():
+                break
+            a = self.session.analysis
+            try:
+                a.performance  # noqa: B018 - computed once here (the analysis caches it), off every lock
+                for tab in list(self.tabs.values()):
+                    if a is not self.session.analysis:
+                        break  # a newer change has set _report_wanted: show that one instead
+                    tab.analysis_panel.show(a)
+                else:
+                    self._reported = a
+            except Exception:
+                log.exception("showing the analysis report failed")
+
+    def report_shown(self, timeout_s: float = 60.0) -> bool:
+        """Wait until every tab's Analysis report shows the current design (for tests and scripts)."""
+        end = time.monotonic() + timeout_s
+        while self._reported is not self.session.analysis or self._report_wanted.is_set():
+            if time.monotonic() > end:
+                return False
+            time.sleep(0.02)
+        return True
 
     def _redraw_scene(self, a: Analysis) -> None:
         self.scene.draw(
@@ -711,7 +798,9 @@ class Studio:
         self.added_mass.close()
         self._closing.set()
         self._scene_wanted.set()
+        self._report_wanted.set()
         self._scene_thread.join(timeout=5.0)
+        self._report_thread.join(timeout=5.0)
         self.runner.stop()
 
 
