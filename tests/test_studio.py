@@ -509,3 +509,18 @@ def test_drags_released_in_a_burst_are_each_one_undo_step_and_every_tab_shows_th
     assert studio.report_shown()
     for n in reversed(names):  # undone in the opposite order, each to where it was
         assert studio.session.undo() and _thruster(tab, n).position_m == start[n]
+
+
+def test_a_pick_waits_for_a_refresh_of_the_same_tab_to_finish(studio, tab) -> None:
+    # A refresh (on the thread that committed a change) and a pick (on viser's pool) both place the gizmo:
+    # run together they left it on the thruster picked before. The pick waits while the tab is held.
+    tab.select("v-top-front")
+    picked = threading.Event()
+    with tab._lock:  # as a refresh of this tab holds it
+        worker = threading.Thread(target=lambda: (tab.select("h-front-starboard"), picked.set()))
+        worker.start()
+        assert not picked.wait(0.5)
+        assert tab.selected == "v-top-front" and tab.gizmo.name == "/vehicle/drag/v-top-front"
+    assert picked.wait(30.0)
+    worker.join(30.0)
+    assert tab.selected == "h-front-starboard" and tab.gizmo.name == "/vehicle/drag/h-front-starboard"

@@ -47,8 +47,9 @@ log = logging.getLogger(__name__)
 
 def _serialised(method):
     """Run ``method`` holding the tab's lock: a pick (viser's thread pool), a refresh (the thread that
-    committed a change) and a drag preview (the drag worker) each write the selection's dropdown and
-    gizmo, and interleaved they left the gizmo on the thruster picked before (soak: a tab waited 30 s)."""
+    committed a change), an undo here and a drag preview (the drag worker) each write the selection's
+    dropdown and gizmo, and interleaved they left the gizmo on the thruster picked before (soak: a tab
+    waited 30 s) or wrote to the one another had just removed."""
 
     @functools.wraps(method)
     def locked(self, *args, **kwargs):
@@ -192,6 +193,7 @@ class TabView:
         if self._built:
             self._show_selection(force=True)
 
+    @_serialised
     def _show_selection(self, *, force: bool = False) -> None:
         """Show the selection in the scene and the Thrusters panel (``force``: over what is typed too)."""
         design = self.design
