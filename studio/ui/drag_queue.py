@@ -142,3 +142,4 @@ class DragQueue:
                     self._settle()
                 except Exception:
                     log.exception("settling the drags failed")
+            del event  # while the worker waits, the last event must not keep its tab's view alive

@@ -527,17 +527,19 @@ class Studio:
             self._report_wanted.clear()
             if self._closing.is_set():
                 break
-            a = self.session.analysis
             try:
-                a.performance  # noqa: B018 - computed once here (the analysis caches it), off every lock
-                for tab in list(self.tabs.values()):
-                    if a is not self.session.analysis:
-                        break  # a newer change has set _report_wanted: show that one instead
-                    tab.analysis_panel.show(a)
-                else:
-                    self._reported = a
+                self._show_report(self.session.analysis)
             except Exception:
                 log.exception("showing the analysis report failed")
+
+    def _show_report(self, a: Analysis) -> None:
+        """Show ``a``'s report in every tab (its own frame: a departed tab is not kept alive by the loop)."""
+        a.performance  # noqa: B018 - computed once here (the analysis caches it), off every lock
+        for tab in list(self.tabs.values()):
+            if a is not self.session.analysis:
+                return  # a newer change has set _report_wanted: that one is shown next
+            tab.analysis_panel.show(a)
+        self._reported = a
 
     def report_shown(self, timeout_s: float = 60.0) -> bool:
         """Wait until every tab's Analysis report shows the current design (for tests and scripts)."""
