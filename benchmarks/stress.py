@@ -1,7 +1,8 @@
 """Stress the studio: N websocket tabs dragging thrusters and pressing Undo/Redo for a fixed time.
 
 Usage: python benchmarks/stress.py [--clients 10] [--seconds 30] [--pace-hz 20] [--cold] [--play]
-       python benchmarks/stress.py --cold --play --seconds 600   (the 10-minute soak on a cold cache)
+                                  [--dump-stalls FOLDER]
+       python benchmarks/stress.py --clients 4 --cold --play --seconds 600   (the 10-minute soak, cold cache)
 
 Starts ``auv-studio serve`` in its own process on a copy of the default vehicle (its own home folder),
 connects N raw websocket tabs that speak viser's protocol, and has each drag a random thruster along a
@@ -11,8 +12,14 @@ or Redo. Then it waits for quiet and prints:
 - crashes: whether the server process is still alive and a fresh tab still gets the scene (must be 0);
 - consistency: whether every tab's gizmo (on its own selected thruster) sits where the saved design has it;
 - edit latency: release sent → the tab receives the committed gizmo position (p50, p99, max);
-- stalls: releases answered later than ``STALL_S`` (2 s) or not at all (within 5 s);
-- server memory (RSS) before and after, and sampled every ``RSS_EVERY_S`` during the run.
+- stalls: releases answered later than ``STALL_S`` (2 s) or not at all (within 5 s), and when they came;
+- benchmark client errors (a pick the studio did not answer within 5 s, a client thread that died): these
+  are reported, and the tab carries on; they are not counted as stalls;
+- server memory (RSS) before and after, and sampled every ``RSS_EVERY_S`` during the run; the server's CPU;
+- the load average at start and end (figures taken on a loaded machine say so).
+
+``--dump-stalls FOLDER`` writes a ``py-spy dump`` of the server's threads whenever a release has waited 2 s
+(needs ``py-spy`` on PATH): what the server was doing during each stall.
 
 ``--cold`` gives the server a fresh, empty numba cache (``NUMBA_CACHE_DIR``), as on a fresh install: the
 simulator then compiles while the tabs work; ``--play`` presses Play as the tabs start.
