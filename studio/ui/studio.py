@@ -96,6 +96,7 @@ class Studio:
         self.user_presets_dir = user_presets_dir
         self.resumed_from = resumed_from
         self._lock = threading.RLock()
+        self._standoffs: dict[tuple[int, tuple[float, float, float]], tuple[HullSurface, float]] = {}
         self.tabs: dict[int, TabView] = {}
         self.scene = SceneView(server.scene)
         self.scene.on_thruster_click = self._on_thruster_click
@@ -327,15 +328,32 @@ class Studio:
 
     # ------------------------------------------------------------------ dragging
 
-    @staticmethod
-    def _slid(design: Design, surface: HullSurface, name: str, point_m: np.ndarray, owner):
+    def _standoff(self, surface: HullSurface, position_m: tuple[float, float, float]) -> float:
+        """The stand-off of a committed thruster position from ``surface``, measured once per (surface,
+        position): every event of a drag slides from the same committed pose, and measuring it again each
+        time was half of a preview's slide (the same call, so the same number)."""
+        key = (id(surface), position_m)
+        hit = self._standoffs.get(key)
+        if hit is None or hit[0] is not surface:
+            hit = (surface, surface.offset_of(np.array(position_m)))
+            if len(self._standoffs) >= 64:
+                self._standoffs.clear()
+            self._standoffs[key] = hit
+        return hit[1]
+
+    def _slid(self, design: Design, surface: HullSurface, name: str, point_m: np.ndarray, owner):
         """Where thruster ``name`` goes when dragged toward ``point_m``, as the dragging tab's direction mode
         and mirror setting say: (position, direction, mirror)."""
         t = design.thrusters[design.thruster_names.index(name)]
         mode = owner.thrusters.mode.value if owner is not None else "free"
         mirror = bool(owner.thrusters.mirror.value) if owner is not None else False
         position, direction = slide(
-            surface, np.array(t.position_m), np.array(t.direction), np.asarray(point_m, float), mode=mode
+            surface,
+            np.array(t.position_m),
+            np.array(t.direction),
+            np.asarray(point_m, float),
+            mode=mode,
+            offset_m=self._standoff(surface, t.position_m),
         )
         return position, direction, mirror
 
