@@ -14,7 +14,7 @@ studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTM
 - a click or an Enter right after typing waits until the last keystroke has reached the studio
   (``SETTLE_MS``): viser's page keeps only the latest of the GUI messages it throttles, so a quick Apply
   could otherwise apply the number as it stood one keystroke earlier;
-- a few style rules (``STYLE``): the panel's tabs are padded less, so all seven sit on one row in the
+- a few style rules (``STYLE``): the panel's tabs are padded less and wrap, so all nine titles show whole in the
   440 px panel; a modal that holds a ``.auv-wide`` element (Compare's wide view) takes most of the window
   instead of viser's fixed ~440 px.
 
@@ -46,8 +46,9 @@ SETTLE_MS = 130
 #: The class that widens the modal it is in.
 WIDE_CLASS = "auv-wide"
 STYLE = (
-    "[role=tablist] { flex-wrap: nowrap !important; }"
-    " [role=tablist] > [role=tab] { padding-left: 7px !important; padding-right: 7px !important; }"
+    "[role=tablist] { flex-wrap: wrap !important; }"
+    " [role=tablist] > [role=tab] { padding-left: 7px !important; padding-right: 7px !important;"
+    " flex: 0 0 auto !important; }"
     f" .mantine-Modal-content:has(.{WIDE_CLASS}) {{ flex: 0 0 min(94vw, 1500px) !important;"
     " max-width: 94vw !important; }"
     f" .mantine-Modal-content:has(.{WIDE_CLASS}) table {{ display: block; overflow-x: auto; }}"

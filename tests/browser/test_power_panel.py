@@ -30,13 +30,17 @@ def _choose(page, label: str, option: str) -> None:
     page.get_by_role("option", name=option, exact=True).click()
 
 
-def _compare_rows(page) -> dict[str, str]:
-    """Compare's table as shown: row label → the open design's cell."""
+def _compare_rows(page, unlike: str | None = None) -> dict[str, str]:
+    """Compare's table as shown: row label → the open design's cell (once its endurance cell is no longer
+    ``unlike``: the table of an earlier Compare stays on the page until the new one arrives)."""
     page.get_by_role("tab", name="Compare").click()
     page.get_by_role("checkbox", name="include simulated rows").uncheck()
     page.get_by_role("button", name="Compare").click()
     page.wait_for_function(
-        "() => [...document.querySelectorAll('td')].some(td => td.innerText.startsWith('endurance hovering'))",
+        "(unlike) => [...document.querySelectorAll('tr')].some(tr => { const td = [...tr.querySelectorAll('td')];"
+        " return td.length >= 2 && td[0].innerText.startsWith('endurance hovering')"
+        " && td[1].innerText.trim() !== unlike; })",
+        arg=unlike,
         timeout=60_000,
     )
     cells = page.evaluate(
@@ -67,7 +71,7 @@ def test_a_t100_and_a_14_8_v_battery_fill_compares_endurance_rows(page, fresh) -
     battery = design.electrical.battery
     assert battery is not None and battery.voltage_v == 14.8 and battery.energy_wh == 100.0
 
-    after = _compare_rows(page)
+    after = _compare_rows(page, unlike=before["endurance hovering (h)"])
     hover = fresh.session.analysis.performance.hover
     assert hover.endurance_h is not None
     for row in ENDURANCE_ROWS:

@@ -42,7 +42,7 @@ def test_the_verdict_collapses_to_one_line_and_expands_again(page, fresh) -> Non
         timeout=30_000,
     )
     ((text, height),) = page.evaluate(SHOWN)["summary"]
-    assert text.startswith("! paper-oval-hover: 4 fine, 2 to watch, 0 wrong") and "\n" not in text
+    assert text.startswith("! paper-oval-hover: 5 fine, 2 to watch, 0 wrong") and "\n" not in text
     assert height < 30  # one line of text
     assert not page.get_by_role("button", name="Undo").is_visible()
 

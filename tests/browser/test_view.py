@@ -244,12 +244,18 @@ def _overlap(a, b) -> bool:
 
 def test_the_small_things_at_1280_by_800(page, fresh) -> None:
     _ready(page, fresh, (1280, 800))
-    # The seven tabs of the panel on one row.
+    # The nine tabs of the panel on two rows at most, each title whole (not cut to "Thrus…").
     rows = page.evaluate(
         "() => [...document.querySelectorAll('[role=tab]')].filter(t => t.textContent.trim() !== 'Verdict')"
         ".map(t => Math.round(t.getBoundingClientRect().top))"
     )
-    assert len(rows) == 7 and len(set(rows)) == 1, rows
+    assert len(rows) == 9 and len(set(rows)) <= 2, rows
+    cut = page.evaluate(
+        "() => [...document.querySelectorAll('[role=tab]')].filter(t => t.textContent.trim() !== 'Verdict')"
+        ".flatMap(t => [t, ...t.querySelectorAll('*')]).filter(e => e.scrollWidth > e.clientWidth + 1)"
+        ".map(e => e.textContent.trim())"
+    )
+    assert cut == [], f"tab titles cut short: {cut}"
     # Files names the open design's preset.
     page.get_by_role("tab", name="Files").click()
     assert page.get_by_role("combobox", name="preset").input_value() == "paper-oval-hover"
