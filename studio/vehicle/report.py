@@ -150,7 +150,8 @@ def _trim_lines(a: Analysis) -> list[str]:
 
 
 def _power_lines(a: Analysis) -> list[str]:
-    """The power report (studio.vehicle.performance): watts per case, endurance with a battery."""
+    """The power report (studio.vehicle.performance): watts per case, which thrusters carry it and why the
+    others idle, endurance with a battery."""
     p = a.performance
     volts = sorted({v for v in p.voltages_v if v is not None})
     e = a.design.electrical
@@ -162,6 +163,8 @@ def _power_lines(a: Analysis) -> list[str]:
         held = "" if c.held else " (cannot hold: the figures are for the closest wrench)"
         endurance = f", endurance {_opt(c.endurance_h, '.2f', ' h')}" if c.endurance_h is not None else ""
         out.append(f"  {c.name:<26} {power}{endurance}{held}")
+        if c.load:
+            out.append(f"  {'':<26} {c.load}")  # which thrusters carry it, and why the others idle
     out.append(f"  endurance: {endurance_figure(a).text()}")
     out.append(
         "  steady top speed (thrust falling with inflow): "
