@@ -144,19 +144,21 @@ def test_the_simulator_hovers_on_the_power_the_report_finds(heavy) -> None:
 @pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
 def test_station_keeping_against_a_current_is_the_dense_minimum(preset) -> None:
     # Against 0.4 m/s each horizontal thruster needs a command just to hold its propeller against the
-    # inflow: the cheapest way is one pair alone, not all four as the least-norm split has it.
+    # inflow, so which of them run is a choice: on the oval one pair alone is cheapest; on the re-mounted
+    # heavy ROV all four, its front pair in reverse (0.8 W + 1.6 W a side on the curves' 0.8 W stairs, where
+    # the aft pair alone takes 2.76 W a side). The report runs the horizontals the dense minimum runs.
     a = analyze(load_preset(preset))
     lay = PowerLayout.of(a)
     nu = np.array([0.4, 0.0, 0.0, 0.0, 0.0, 0.0])
     tau = steady_wrench(a, nu)
-    watts, _ = _dense_minimum(lay, tau, nu)
+    watts, dense = _dense_minimum(lay, tau, nu)
     case = performance(a).station_keeping[0]
     assert case.held
     assert case.total_power_w == pytest.approx(watts, rel=0.02)
     least_norm = performance(a, "least-norm").station_keeping[0].total_power_w
     assert case.total_power_w is not None and least_norm is not None
     assert case.total_power_w < least_norm
-    assert int(np.sum(np.abs(case.thrust_n[:4]) > 0.0)) == 2
+    assert int(np.sum(np.abs(case.thrust_n[:4]) > 0.0)) == int(np.sum(np.abs(dense[:4]) > 0.0))
     # One call of the allocator, from cold, on the tables at the inflow, finds it too (the report's
     # several starts are not what finds it): the steps where a branch starts are searched on and off.
     f_min, f_max, va_f, va_r = lay.limits_at(nu)

@@ -42,8 +42,14 @@ its front pair alone holds the wrench on 6.4 W). After the reweighting, every su
 branches it leaves running (the ``_MAX_STEPPED`` smallest) is switched off in turn and the rest solved
 again; the cheapest on the tables that makes the wrench as closely wins: an exhaustive search of those
 on/off choices (the fixed-charge problem, Wolsey 1998, *Integer Programming*, §1.6), each choice a convex
-problem solved as above. A branch left off by the reweighting is not searched on: its convex part alone
-did not pay its way, and its step adds to that. From a warm start (the last control step's answer) a
+problem solved as above. A stepped branch the reweighting leaves off is not necessarily one that would not
+pay its way: near zero its weight carries its step, and on stair-stepped tables the slope falls to zero
+and back, so the reweighting drives it off and locks it out (the re-mounted heavy ROV against 0.4 m/s:
+its aft pair alone, 5.53 W, where all four, the front pair in reverse, take 4.80 W). When a stepped branch
+that would help the wrench is left off, the on-search reweights again from the same start with a floor
+under the weights (``_ON_FLOOR`` of the largest thrust, which keeps every thruster in play), sends its
+traces through the same off-search, and takes its answer on a clear saving (``_SWITCH_SHARE``) that makes
+the wrench as closely. From a warm start (the last control step's answer) a
 choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm start had off is charged
 its step once more: two choices in a near tie (the paper's oval against a current, its front pair or its
 aft pair) would otherwise swap from step to step, each swap spinning propellers up and down through their
@@ -112,17 +118,19 @@ _MAX_STEPPED = 4
 _MISS_SHARE = 1e-7
 #: The share of power a choice of branches to switch off must save over the reweighting's own answer.
 _SWITCH_SHARE = 0.01
+#: The floor under the weights (a share of the largest thrust) of the on-search's reweighting.
+_ON_FLOOR = 0.3
 
 
 def least_power_fwork_size(n_thrusters: int) -> int:
     """Return the float work length ``allocate_least_power`` needs for N thrusters."""
     m = 2 * n_thrusters
-    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 11 * m + fwork_size(m)
+    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 12 * m + fwork_size(m)
 
 
 def least_power_iwork_size(n_thrusters: int) -> int:
     """Return the integer work length ``allocate_least_power`` needs for N thrusters."""
-    return 4 * n_thrusters + iwork_size(2 * n_thrusters)
+    return 8 * n_thrusters + iwork_size(2 * n_thrusters)
 
 
 @njit(cache=True)
@@ -376,154 +384,43 @@ def _split_miss(B, wrench_weights, tau, split):
 
 
 @njit(cache=True)
-def allocate_least_power(
+def _off_search(
     B,
     wrench_weights,
-    regularization,
-    f_min,
-    f_max,
     tau,
+    A,
+    c0,
+    eps,
+    cmax,
+    lo,
+    hi,
     table_n,
     table_w,
     full_n,
-    f_out,
     split,
     split_state,
-    fwork,
-    iwork,
+    H,
+    c,
+    d,
+    prev,
+    last,
+    base,
+    best,
+    hi0,
+    was,
+    warm,
+    qp,
+    qi,
+    states,
     max_outer,
     tolerance,
     floor_share,
 ):
-    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
-
-    Parameters
-    ----------
-    B : (6, N) float
-        Allocation matrix.
-    wrench_weights : (6,) float
-        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
-    regularization : float
-        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
-        factorisation).
-    f_min, f_max : (N,) float
-        Limits (N), f_min ≤ 0 ≤ f_max.
-    tau : (6,) float
-        Wrench to make.
-    table_n, table_w, full_n :
-        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
-    f_out : (N,) float
-        Out: the thrusts.
-    split : (2N,) float
-        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
-    split_state : (2N,) int64
-        The box QP's active set, carried with ``split``.
-    fwork, iwork :
-        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
-    max_outer : int
-        Reweighting passes allowed.
-    tolerance : float
-        Stop when no thrust moves by more than this share of the largest.
-    floor_share : float
-        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
-        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
-        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
-        thruster in play, at the price of traces on those that should idle (the report tries both).
-
-    Returns
-    -------
-    int
-        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
-        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
-    """
-    n = B.shape[1]
+    """Switch off every subset of the stepped branches the reweighting left running in ``split`` and keep
+    the cheapest that makes the wrench as closely (``allocate_least_power``); return 0, or the box QP's
+    negative code."""
+    n = A.shape[0]
     m = 2 * n
-    o = 0
-    H = fwork[o : o + m * m].reshape((m, m))
-    o += m * m
-    A = fwork[o : o + n * n].reshape((n, n))
-    o += n * n
-    btw = fwork[o : o + 6 * n].reshape((n, 6))
-    o += 6 * n
-    c0 = fwork[o : o + m]
-    o += m
-    c = fwork[o : o + m]
-    o += m
-    d = fwork[o : o + m]
-    o += m
-    lo = fwork[o : o + m]
-    o += m
-    hi = fwork[o : o + m]
-    o += m
-    prev = fwork[o : o + m]
-    o += m
-    last = fwork[o : o + m]
-    o += m
-    base = fwork[o : o + m]
-    o += m
-    best = fwork[o : o + m]
-    o += m
-    hi0 = fwork[o : o + m]
-    o += m
-    was = fwork[o : o + m]
-    o += m
-    qp = fwork[o:]
-    states = iwork[: 2 * m]
-    qi = iwork[2 * m :]
-    for i in range(n):
-        for k in range(6):
-            btw[i, k] = B[k, i] * wrench_weights[k]
-    trace = 0.0
-    for i in range(n):
-        for j in range(i + 1):
-            s = 0.0
-            for k in range(6):
-                s += btw[i, k] * B[k, j]
-            A[i, j] = s
-            A[j, i] = s
-        trace += A[i, i]
-    eps = regularization * trace / n if trace > 0.0 else regularization
-    cmax = 0.0
-    for i in range(n):
-        s = 0.0
-        for k in range(6):
-            s += btw[i, k] * tau[k]
-        c0[i] = -s
-        c0[n + i] = s
-        cmax = max(cmax, abs(s))
-        lo[i] = 0.0
-        lo[n + i] = 0.0
-        hi[i] = max(f_max[i], 0.0)
-        hi[n + i] = max(-f_min[i], 0.0)
-    warm = False
-    for k in range(m):
-        was[k] = split[k]
-        warm = warm or split[k] != 0.0
-    passes = _reweight(
-        A,
-        c0,
-        eps,
-        cmax,
-        lo,
-        hi,
-        table_n,
-        table_w,
-        full_n,
-        split,
-        split_state,
-        H,
-        c,
-        d,
-        prev,
-        last,
-        qp,
-        qi,
-        max_outer,
-        tolerance,
-        floor_share,
-    )
-    if passes < 0:
-        return passes
     # The steps where a branch starts (an inflow meeting its jet) make the power a step function of which
     # branches run; the smooth reweighting cannot see them. Of the stepped branches it leaves running (at
     # most _MAX_STEPPED, the smallest first), every subset is switched off in turn and the rest solved
@@ -617,6 +514,287 @@ def allocate_least_power(
                 # The active set of the winner's bounds does not hold under the full ones: rebuilt by the
                 # box QP from the split on the next call.
                 split_state[k] = 0
+    return 0
+
+
+@njit(cache=True)
+def allocate_least_power(
+    B,
+    wrench_weights,
+    regularization,
+    f_min,
+    f_max,
+    tau,
+    table_n,
+    table_w,
+    full_n,
+    f_out,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    max_outer,
+    tolerance,
+    floor_share,
+):
+    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
+
+    Parameters
+    ----------
+    B : (6, N) float
+        Allocation matrix.
+    wrench_weights : (6,) float
+        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
+    regularization : float
+        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
+        factorisation).
+    f_min, f_max : (N,) float
+        Limits (N), f_min ≤ 0 ≤ f_max.
+    tau : (6,) float
+        Wrench to make.
+    table_n, table_w, full_n :
+        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
+    f_out : (N,) float
+        Out: the thrusts.
+    split : (2N,) float
+        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
+    split_state : (2N,) int64
+        The box QP's active set, carried with ``split``.
+    fwork, iwork :
+        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
+    max_outer : int
+        Reweighting passes allowed.
+    tolerance : float
+        Stop when no thrust moves by more than this share of the largest.
+    floor_share : float
+        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
+        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
+        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
+        thruster in play, at the price of traces on those that should idle (the report tries both).
+
+    Returns
+    -------
+    int
+        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
+        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
+    """
+    n = B.shape[1]
+    m = 2 * n
+    o = 0
+    H = fwork[o : o + m * m].reshape((m, m))
+    o += m * m
+    A = fwork[o : o + n * n].reshape((n, n))
+    o += n * n
+    btw = fwork[o : o + 6 * n].reshape((n, 6))
+    o += 6 * n
+    c0 = fwork[o : o + m]
+    o += m
+    c = fwork[o : o + m]
+    o += m
+    d = fwork[o : o + m]
+    o += m
+    lo = fwork[o : o + m]
+    o += m
+    hi = fwork[o : o + m]
+    o += m
+    prev = fwork[o : o + m]
+    o += m
+    last = fwork[o : o + m]
+    o += m
+    base = fwork[o : o + m]
+    o += m
+    best = fwork[o : o + m]
+    o += m
+    hi0 = fwork[o : o + m]
+    o += m
+    was = fwork[o : o + m]
+    o += m
+    keep = fwork[o : o + m]
+    o += m
+    qp = fwork[o:]
+    states = iwork[: 2 * m]
+    was_state = iwork[2 * m : 3 * m]
+    keep_state = iwork[3 * m : 4 * m]
+    qi = iwork[4 * m :]
+    for i in range(n):
+        for k in range(6):
+            btw[i, k] = B[k, i] * wrench_weights[k]
+    trace = 0.0
+    for i in range(n):
+        for j in range(i + 1):
+            s = 0.0
+            for k in range(6):
+                s += btw[i, k] * B[k, j]
+            A[i, j] = s
+            A[j, i] = s
+        trace += A[i, i]
+    eps = regularization * trace / n if trace > 0.0 else regularization
+    cmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(6):
+            s += btw[i, k] * tau[k]
+        c0[i] = -s
+        c0[n + i] = s
+        cmax = max(cmax, abs(s))
+        lo[i] = 0.0
+        lo[n + i] = 0.0
+        hi[i] = max(f_max[i], 0.0)
+        hi[n + i] = max(-f_min[i], 0.0)
+    warm = False
+    for k in range(m):
+        was[k] = split[k]
+        was_state[k] = split_state[k]
+        warm = warm or split[k] != 0.0
+    passes = _reweight(
+        A,
+        c0,
+        eps,
+        cmax,
+        lo,
+        hi,
+        table_n,
+        table_w,
+        full_n,
+        split,
+        split_state,
+        H,
+        c,
+        d,
+        prev,
+        last,
+        qp,
+        qi,
+        max_outer,
+        tolerance,
+        floor_share,
+    )
+    if passes < 0:
+        return passes
+    code = _off_search(
+        B,
+        wrench_weights,
+        tau,
+        A,
+        c0,
+        eps,
+        cmax,
+        lo,
+        hi,
+        table_n,
+        table_w,
+        full_n,
+        split,
+        split_state,
+        H,
+        c,
+        d,
+        prev,
+        last,
+        base,
+        best,
+        hi0,
+        was,
+        warm,
+        qp,
+        qi,
+        states,
+        max_outer,
+        tolerance,
+        floor_share,
+    )
+    if code < 0:
+        return code
+    # The on-search (module doc): a helpful stepped branch the reweighting left off may still pay its way
+    # once the others share the load; a second reweighting with a floor under the weights keeps every
+    # thruster in play, its traces go through the same off-search, and it wins on a clear saving only.
+    if floor_share < _ON_FLOOR:
+        locked = False
+        for k in range(m):
+            if split[k] == 0.0 and c0[k] < 0.0 and hi[k] > 0.0:
+                locked = locked or start_power(table_n, table_w, full_n, k % n, k // n) > 0.0
+        if locked:
+            watts = _split_power(table_n, table_w, split) + _switch_cost(
+                table_n, table_w, full_n, split, was, warm
+            )
+            allowed = _split_miss(B, wrench_weights, tau, split)
+            scale = 0.0
+            for k in range(6):
+                scale = max(scale, abs(tau[k]) * np.sqrt(wrench_weights[k]))
+            allowed += _MISS_SHARE * scale
+            for k in range(m):
+                keep[k] = split[k]
+                keep_state[k] = split_state[k]
+                split[k] = was[k]
+                split_state[k] = was_state[k]
+            it = _reweight(
+                A,
+                c0,
+                eps,
+                cmax,
+                lo,
+                hi,
+                table_n,
+                table_w,
+                full_n,
+                split,
+                split_state,
+                H,
+                c,
+                d,
+                prev,
+                last,
+                qp,
+                qi,
+                max_outer,
+                tolerance,
+                _ON_FLOOR,
+            )
+            if it < 0:
+                return it
+            code = _off_search(
+                B,
+                wrench_weights,
+                tau,
+                A,
+                c0,
+                eps,
+                cmax,
+                lo,
+                hi,
+                table_n,
+                table_w,
+                full_n,
+                split,
+                split_state,
+                H,
+                c,
+                d,
+                prev,
+                last,
+                base,
+                best,
+                hi0,
+                was,
+                warm,
+                qp,
+                qi,
+                states,
+                max_outer,
+                tolerance,
+                _ON_FLOOR,
+            )
+            if code < 0:
+                return code
+            on_w = _split_power(table_n, table_w, split) + _switch_cost(
+                table_n, table_w, full_n, split, was, warm
+            )
+            if not (
+                on_w < (1.0 - _SWITCH_SHARE) * watts and _split_miss(B, wrench_weights, tau, split) <= allowed
+            ):
+                for k in range(m):
+                    split[k] = keep[k]
+                    split_state[k] = keep_state[k]
     for i in range(n):
         f_out[i] = split[i] - split[n + i]
     return passes
