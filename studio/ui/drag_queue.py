@@ -13,6 +13,12 @@ A burst of releases (four tabs letting go at once) is committed back to back, an
 once the last of them is done — before any preview — so the studio refreshes its tabs once for the
 burst instead of once per release with each release waiting behind the refreshes of those before it
 (the cause of the soak's 2 s stalls: a refresh computes the whole analysis report).
+
+The worker runs only while there is work: it is started by the first event and ends after ``IDLE_S``
+without one (the next event starts another). Its thread holds the queue's callbacks — bound methods of
+the browser tab's view — so a worker started when the queue is made and ended only by :meth:`close` kept
+alive every view whose construction failed half-way (a tab that left while it was built: nobody closes a
+view that was never returned) — 93 views for 2 open tabs after a burst of reloads.
 """
 
 from __future__ import annotations
@@ -25,9 +31,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["DragQueue"]
+__all__ = ["IDLE_S", "DragQueue"]
 
 log = logging.getLogger(__name__)
+
+#: How long the worker waits for another event before it ends (s).
+IDLE_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -72,8 +81,7 @@ class DragQueue:
         self._releases: deque[_Event] = deque()
         self._busy = False
         self._closed = False
-        self._thread = threading.Thread(target=self._run, name="studio-drag", daemon=True)
-        self._thread.start()
+        self._thread: threading.Thread | None = None  # started by the first event (module doc)
 
     def submit(self, name: str, point_m: np.ndarray, *, release: bool, owner: object = None) -> int:
         """Queue a drag event of thruster ``name`` at ``point_m`` (body frame, m); return its sequence number."""
@@ -89,6 +97,9 @@ class DragQueue:
                 self._releases.append(event)
             else:
                 self._previews[key] = event
+            if self._thread is None and not self._closed:
+                self._thread = threading.Thread(target=self._run, name="studio-drag", daemon=True)
+                self._thread.start()
             self._cond.notify()
             return event.seq
 
@@ -105,18 +116,26 @@ class DragQueue:
             )
 
     def close(self) -> None:
-        """Stop the worker (queued events are dropped)."""
+        """Stop the worker once the event it is handling (if any) is done; queued events are dropped and
+        later ones ignored."""
         with self._cond:
             self._closed = True
+            self._releases.clear()
+            self._previews.clear()
+            thread = self._thread
             self._cond.notify_all()
-        self._thread.join(timeout=5.0)
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=5.0)
 
     def _next(self) -> _Event | None:
         with self._cond:
             self._busy = False
             self._cond.notify_all()
-            self._cond.wait_for(lambda: self._closed or self._releases or self._previews)
-            if self._closed:
+            more = self._cond.wait_for(lambda: self._closed or self._releases or self._previews, IDLE_S)
+            if self._closed or not more:
+                # Closed, or idle: the worker ends (and with it its hold on the callbacks' owner); the
+                # next event starts another. Decided under the lock, so no event is left without one.
+                self._thread = None
                 return None
             self._busy = True
             if self._releases:

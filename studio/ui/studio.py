@@ -21,6 +21,7 @@ import math
 import re
 import threading
 import time
+import traceback
 from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
@@ -197,7 +198,10 @@ class Studio:
                 return  # built already, or gone before its turn came: a burst costs nothing for those
         try:
             tab = TabView(self, client)  # outside the studio's lock: it reads the design, writes its own GUI
-        except Exception:
+        except Exception as err:
+            # The half-built view is nobody's to close: the traceback (kept by whoever logs it) must not
+            # keep it alive through its frames' locals.
+            traceback.clear_frames(err.__traceback__)
             if self._left(client):
                 # The tab closed while its view was being built: nothing to show it any more.
                 log.info("browser tab %s left while its view was built", client.client_id)
