@@ -524,3 +524,18 @@ def test_a_pick_waits_for_a_refresh_of_the_same_tab_to_finish(studio, tab) -> No
     assert picked.wait(30.0)
     worker.join(30.0)
     assert tab.selected == "h-front-starboard" and tab.gizmo.name == "/vehicle/drag/h-front-starboard"
+
+
+def test_a_pick_that_arrived_survives_a_refresh_before_its_callback(studio, tab) -> None:
+    # viser sets the pick list's value when the message arrives and runs its callback later; a refresh in
+    # between wrote the old selection back, the callback then read it, and the pick was lost (the
+    # two-tab drag test's "no gizmo came within 30 s"). Played here in that order, on the real handles.
+    tab.select("v-top-front")
+    tab.thrusters.pick.value = "h-front-starboard"  # as viser does on the message, before any callback
+    tab.refresh(studio.session.analysis, "another tab's edit")
+    assert tab.thrusters.pick.value == "h-front-starboard"  # not written back to v-top-front
+    tab.select(tab.thrusters.pick.value)  # what the callback does with it
+    assert tab.selected == "h-front-starboard" and tab.gizmo.name == "/vehicle/drag/h-front-starboard"
+    # Once shown, the studio writes the list again: a selection made elsewhere shows.
+    tab.select("v-top-aft")
+    assert tab.thrusters.pick.value == "v-top-aft"

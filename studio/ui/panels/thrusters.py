@@ -55,6 +55,7 @@ class ThrustersPanel:
             initial_value=tab.selected or names[0],
             hint="the thruster this tab edits; click one in the scene to pick it",
         )
+        self._pick_written = self.pick.value
         # Text boxes in a form: what is typed stays as typed; Apply (or Enter in a box) commits them.
         self.form = gui.add_form(None)
         with self.form:
@@ -113,13 +114,14 @@ class ThrustersPanel:
 
     def _wire(self) -> None:
         tab = self.tab
-        self.pick.on_update(
-            lambda e: (
-                tab.select(None if self.pick.value == NONE else self.pick.value)
-                if e.client is not None
-                else None
-            )
-        )
+
+        def picked(e) -> None:
+            if e.client is None:
+                return
+            tab.select(None if self.pick.value == NONE else self.pick.value)
+            self._pick_written = self.pick.value  # what shows now is the studio's to change again
+
+        self.pick.on_update(picked)
         self.apply.on_click(lambda _e: self.commit())
         self.form.on_submit(lambda _e: self.commit())
         self.snap.on_click(lambda _e: tab.snap_selected())
@@ -156,7 +158,7 @@ class ThrustersPanel:
         """No thruster selected (Esc): the boxes empty, the acting buttons off, and the panel says so."""
         names = self.tab.design.thruster_names
         set_if_changed(self.pick, "options", (NONE, *names))
-        set_if_changed(self.pick, "value", NONE)
+        self._show_pick(NONE)
         for box in (*self.position.boxes, *self.direction.boxes):
             box.blank()
         self._show_name("")
@@ -165,6 +167,16 @@ class ThrustersPanel:
         for handle in (self.off_hull, self.snap, self.mirror_note, self.make_mirror):
             set_if_changed(handle, "visible", False)
         self.say_note(NO_SELECTION, refusal=False)
+
+    def _show_pick(self, name: str) -> None:
+        """Show ``name`` in the pick list — unless the designer has just picked another there whose callback
+        has not run yet: viser sets the list's value when the message arrives and runs the callback later,
+        so a refresh in between wrote the old selection back and the callback then read it (the pick was
+        lost: the soak's picks that got no gizmo)."""
+        if self.pick.value not in (self._pick_written, name):
+            return  # a pick is on its way to tab.select, which shows it
+        self._pick_written = name
+        set_if_changed(self.pick, "value", name)
 
     def _show_name(self, name: str, *, force: bool = True) -> None:
         if self.name.value != self._name_written and not force:
@@ -178,7 +190,7 @@ class ThrustersPanel:
         tab = self.tab
         names = tab.design.thruster_names
         set_if_changed(self.pick, "options", names)
-        set_if_changed(self.pick, "value", t.name)
+        self._show_pick(t.name)
         self.position.show(t.position_m, force=force)
         self.direction.show(t.direction, force=force)
         self._show_name(t.name, force=force)
