@@ -22,7 +22,7 @@ import trimesh
 import viser
 
 from studio.errors import DesignError
-from studio.ui.drag_queue import DragQueue
+from studio.ui.drag_queue import DragQueue, submit_gizmo_drags
 from studio.ui.panels.balance import BalancePanel
 from studio.ui.panels.components import ComponentsPanel
 from studio.ui.text import md_text
@@ -173,16 +173,7 @@ class ComponentsView:
                 position=info.position_m,
             )
             self._gizmo_for = info.name
-            handle, name = self.gizmo, info.name
-
-            @handle.on_update
-            async def _(event) -> None:
-                if getattr(event, "client", None) is None or event.phase == "start":
-                    return
-                point = np.asarray(handle.position, dtype=float)
-                if point.shape != (3,) or not np.isfinite(point).all():
-                    return
-                self.drags.submit(name, point, release=event.phase == "end", owner=self)
+            submit_gizmo_drags(self.gizmo, info.name, self.drags, self)
         elif not np.allclose(self.gizmo.position, info.position_m):
             self.gizmo.position = info.position_m
 

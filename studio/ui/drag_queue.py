@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["IDLE_S", "DragQueue"]
+__all__ = ["IDLE_S", "DragQueue", "submit_gizmo_drags"]
 
 log = logging.getLogger(__name__)
 
@@ -162,3 +162,18 @@ class DragQueue:
                 except Exception:
                     log.exception("settling the drags failed")
             del event  # while the worker waits, the last event must not keep its tab's view alive
+
+
+def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> None:
+    """Send the drag of gizmo ``handle`` (moving ``name``) to ``queue``: each finite position a tab's
+    browser reports after the drag's start as a preview, the last (phase ``end``) as the release. Updates
+    the studio makes itself (no client) and non-finite positions are ignored."""
+
+    @handle.on_update
+    async def _(event) -> None:
+        if getattr(event, "client", None) is None or event.phase == "start":
+            return
+        point = np.asarray(handle.position, dtype=float)
+        if point.shape != (3,) or not np.isfinite(point).all():
+            return
+        queue.submit(name, point, release=event.phase == "end", owner=owner)

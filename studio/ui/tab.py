@@ -20,6 +20,7 @@ from viser._messages import LiteralColor
 
 from studio.errors import quantity_text
 from studio.ui.component_scene import ComponentsView
+from studio.ui.drag_queue import submit_gizmo_drags
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
 from studio.ui.panels.analysis import AnalysisPanel
@@ -239,16 +240,7 @@ class TabView:
                 depth_test=False,
                 position=t.position_m,
             )
-            handle, name = self.gizmo, t.name
-
-            @handle.on_update
-            async def _(event) -> None:
-                if getattr(event, "client", None) is None or event.phase == "start":
-                    return
-                point = np.asarray(handle.position, dtype=float)
-                if point.shape != (3,) or not np.isfinite(point).all():
-                    return
-                self.studio.drags.submit(name, point, release=event.phase == "end", owner=self)
+            submit_gizmo_drags(self.gizmo, t.name, self.studio.drags, self)
         elif not np.allclose(self.gizmo.position, t.position_m):
             self.gizmo.position = t.position_m
 
