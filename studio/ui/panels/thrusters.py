@@ -157,8 +157,7 @@ class ThrustersPanel:
     def clear(self) -> None:
         """No thruster selected (Esc): the boxes empty, the acting buttons off, and the panel says so."""
         names = self.tab.design.thruster_names
-        set_if_changed(self.pick, "options", (NONE, *names))
-        self._show_pick(NONE)
+        self._show_pick(NONE, (NONE, *names))
         for box in (*self.position.boxes, *self.direction.boxes):
             box.blank()
         self._show_name("")
@@ -168,12 +167,14 @@ class ThrustersPanel:
             set_if_changed(handle, "visible", False)
         self.say_note(NO_SELECTION, refusal=False)
 
-    def _show_pick(self, name: str) -> None:
+    def _show_pick(self, name: str, options: tuple[str, ...]) -> None:
         """Show ``name`` in the pick list — unless the designer has just picked another there whose callback
         has not run yet: viser sets the list's value when the message arrives and runs the callback later,
         so a refresh in between wrote the old selection back and the callback then read it (the pick was
         lost: the soak's picks that got no gizmo)."""
-        if self.pick.value not in (self._pick_written, name):
+        pending = self.pick.value not in (self._pick_written, name) and self.pick.value in options
+        set_if_changed(self.pick, "options", options)  # viser moves a value the options lost to the first
+        if pending:
             return  # a pick is on its way to tab.select, which shows it
         self._pick_written = name
         set_if_changed(self.pick, "value", name)
@@ -189,8 +190,7 @@ class ThrustersPanel:
         designer is typing in keeps its text unless ``force`` (a new selection, a commit, a drag)."""
         tab = self.tab
         names = tab.design.thruster_names
-        set_if_changed(self.pick, "options", names)
-        self._show_pick(t.name)
+        self._show_pick(t.name, names)
         self.position.show(t.position_m, force=force)
         self.direction.show(t.direction, force=force)
         self._show_name(t.name, force=force)
