@@ -471,7 +471,7 @@ def test_an_uploaded_step_hull_replaces_the_hull_as_its_stl_would(studio, tab) -
 
 
 def test_a_refused_release_puts_the_tab_back_on_the_design(studio, tab, monkeypatch) -> None:
-    import studio.ui.studio as module
+    import studio.ui.studio_drags as module
     from studio.errors import DesignError
 
     name = "v-top-front"

@@ -20,7 +20,6 @@ MAX_LINES = 500
 #: Files still over ``MAX_LINES``, with who is splitting them; the test fails once one is under (strike
 #: it from the list) so the list only shrinks.
 OVER_LIMIT: dict[str, str] = {
-    "studio.py": "helper soak owns it this round (issue 20 item 7: split the live-run plumbing out)",
     "session.py": "helper soak owns it this round",
 }
 
@@ -38,6 +37,11 @@ def _imported(path: Path) -> set[str]:
     return names
 
 
+#: The studio module and the modules of its parts (``studio_edits.py``, ``studio_drags.py`` …: mixins of
+#: ``Studio``, which import the tab).
+_STUDIO_PARTS = {"studio.ui.studio"} | {f"studio.ui.{p.stem}" for p in UI.glob("studio_*.py")}
+
+
 def _panel_files() -> list[Path]:
     return sorted(PANELS.glob("*.py"))
 
@@ -45,13 +49,13 @@ def _panel_files() -> list[Path]:
 @pytest.mark.parametrize("path", _panel_files(), ids=lambda p: p.name)
 def test_no_panel_imports_the_tab_or_the_studio(path: Path) -> None:
     imported = _imported(path)
-    banned = {"studio.ui.tab", "studio.ui.studio", "studio.ui.file_actions", "studio.ui.tab_camera"}
+    banned = {"studio.ui.tab", "studio.ui.file_actions", "studio.ui.tab_camera"} | _STUDIO_PARTS
     assert not imported & banned, f"{path.name} imports {sorted(imported & banned)}"
 
 
 def test_the_tab_does_not_import_the_studio() -> None:
     for name in ("tab.py", "tab_camera.py", "file_actions.py", "host.py"):
-        assert "studio.ui.studio" not in _imported(UI / name), name
+        assert not _imported(UI / name) & _STUDIO_PARTS, name
 
 
 def test_the_check_sees_an_import_under_type_checking(tmp_path: Path) -> None:
