@@ -17,11 +17,6 @@ ROOT = Path(__file__).resolve().parent.parent
 UI = ROOT / "studio" / "ui"
 PANELS = UI / "panels"
 MAX_LINES = 500
-#: Files still over ``MAX_LINES``, with who is splitting them; the test fails once one is under (strike
-#: it from the list) so the list only shrinks.
-OVER_LIMIT: dict[str, str] = {
-    "session.py": "helper soak owns it this round",
-}
 
 
 def _imported(path: Path) -> set[str]:
@@ -70,7 +65,4 @@ def test_the_check_sees_an_import_under_type_checking(tmp_path: Path) -> None:
 def test_no_ui_file_is_over_the_limit(path: Path) -> None:
     lines = len(path.read_text(encoding="utf-8").splitlines())
     name = str(path.relative_to(UI))
-    if name in OVER_LIMIT:
-        assert lines > MAX_LINES, f"{name} is {lines} lines now: strike it from OVER_LIMIT"
-    else:
-        assert lines <= MAX_LINES, f"{name} is {lines} lines, over {MAX_LINES}: split a concern out"
+    assert lines <= MAX_LINES, f"{name} is {lines} lines, over {MAX_LINES}: split a concern out"

@@ -12,30 +12,28 @@ listener reads the state as it is when it runs (the latest change), not necessar
 
 The working file is what makes a browser refresh or a server restart resume where the designer was:
 ``DesignSession.resume`` opens it again, or falls back (keeping a corrupt file aside for inspection).
+
+This module holds the session's state, its changes and their delivery to the listeners; the history
+(undo/redo, ``studio.ui.session_history``) and the files (autosave and backup, opening YAML, uploaded
+meshes, ``studio.ui.session_files``) are parts of the same class, each in its own module.
 """
 
 from __future__ import annotations
 
-import contextlib
-import hashlib
 import logging
-import os
-import shutil
 import threading
 from collections import deque
 from collections.abc import Callable
-from dataclasses import replace
 from pathlib import Path
 
-from studio.errors import DesignError, shown
-from studio.geometry.mesh_io import mesh_from_bytes
-from studio.io.design_yaml import header_comment, load_design, loads, save_design
+from studio.errors import DesignError
+from studio.io.design_yaml import header_comment, load_design
 from studio.io.file_lock import WorkingFileLock
-from studio.io.file_names import safe_file_stem
-from studio.io.yaml_text import MAX_YAML_BYTES
+from studio.ui.session_files import MESH_DIR_NAME, SessionFiles, _keep_corrupt
+from studio.ui.session_history import SessionHistory
 from studio.vehicle.analysis import Analysis, analyze, vehicle_hull
 from studio.vehicle.checks import check_design
-from studio.vehicle.design import Design, Hull
+from studio.vehicle.design import Design
 
 __all__ = ["MAX_UNDO_STEPS", "MESH_DIR_NAME", "DesignSession", "Listener"]
 
@@ -45,8 +43,6 @@ log = logging.getLogger(__name__)
 MAX_UNDO_STEPS = 200
 #: How often an edit is re-applied when other edits land while it is being validated.
 _EDIT_ATTEMPTS = 4
-#: Uploaded hull meshes are stored in this folder beside the working file.
-MESH_DIR_NAME = "meshes"
 #: How many of the latest current analyses are kept for Undo and Redo to reuse (``_analysis_of``).
 RECENT_ANALYSES = 8
 
@@ -58,7 +54,7 @@ def _check_label(label: str) -> None:
         raise ValueError(f"label must be a non-empty string, got {label!r}")
 
 
-class DesignSession:
+class DesignSession(SessionHistory, SessionFiles):
     """Hold the open design, its cached analysis and its undo/redo history, safely across threads.
 
     Parameters
@@ -147,40 +143,6 @@ class DesignSession:
         """The file the session autosaves to (absolute)."""
         return self._working_file
 
-    @property
-    def can_undo(self) -> bool:
-        """Whether there is a change to undo."""
-        with self._lock:
-            return bool(self._undo)
-
-    @property
-    def can_redo(self) -> bool:
-        """Whether there is an undone change to redo."""
-        with self._lock:
-            return bool(self._redo)
-
-    def undo_label(self) -> str | None:
-        """The label of the change Undo would undo (None when there is none)."""
-        with self._lock:
-            return self._undo[-1][1] if self._undo else None
-
-    def redo_label(self) -> str | None:
-        """The label of the change Redo would redo (None when there is none)."""
-        with self._lock:
-            return self._redo[-1][1] if self._redo else None
-
-    @property
-    def history_labels(self) -> tuple[str, ...]:
-        """Labels of the changes that can be undone, oldest first (the last is undone next)."""
-        with self._lock:
-            return tuple(label for _, label in self._undo)
-
-    @property
-    def redo_labels(self) -> tuple[str, ...]:
-        """Labels of the undone changes, the one redone next first."""
-        with self._lock:
-            return tuple(label for _, label in reversed(self._redo))
-
     # ---------------------------------------------------------------- changes
 
     def apply(self, new_design: Design, *, label: str) -> Design:
@@ -263,127 +225,6 @@ class DesignSession:
         self._deliver()
         return True
 
-    def undo(self) -> bool:
-        """Go back one step; return False when there is nothing to undo."""
-        with self._lock:
-            if not self._undo:
-                return False
-            previous, label = self._undo[-1]
-            analysis = self._analysis_of(previous)
-            self._save(previous)
-            self._undo.pop()
-            self._redo.append((self._design, label))
-            self._commit(previous, analysis, f"undo {label}")
-        self._deliver()
-        return True
-
-    def redo(self) -> bool:
-        """Redo the last undone step; return False when there is nothing to redo."""
-        with self._lock:
-            if not self._redo:
-                return False
-            following, label = self._redo[-1]
-            analysis = self._analysis_of(following)
-            self._save(following)
-            self._redo.pop()
-            self._undo.append((self._design, label))
-            self._commit(following, analysis, f"redo {label}")
-        self._deliver()
-        return True
-
-    def load_text(self, text: str | bytes, *, base_dir: Path, uploaded: bool = False) -> Design:
-        """Open a design from YAML text (or uploaded UTF-8 bytes) as one undoable step, "open NAME".
-
-        Mesh paths in the file resolve against ``base_dir``; an ``uploaded`` design may only name meshes
-        inside the studio's own ``meshes/`` folder beside the working file (a page must not make the
-        studio read, and show every tab, any mesh on the disk). A file that is not UTF-8, not valid
-        YAML or not a valid design raises ``DesignError`` and changes nothing.
-        """
-        if isinstance(text, (bytes, bytearray, memoryview)):
-            if len(text) > MAX_YAML_BYTES:
-                raise DesignError(
-                    "upload",
-                    f"is {len(text) / 2**20:.1f} MiB; a design file is at most "
-                    f"{MAX_YAML_BYTES / 2**20:.0f} MiB",
-                )
-            try:
-                text = bytes(text).decode("utf-8")
-            except UnicodeDecodeError as err:
-                raise DesignError(
-                    "upload", f"is not UTF-8 text (byte {err.start}: {err.reason}); upload a design YAML file"
-                ) from None
-        mesh_root = self._working_file.parent / MESH_DIR_NAME if uploaded else None
-        design = loads(text, base_dir=base_dir, check=True, mesh_root=mesh_root)
-        return self.apply(design, label=f"open {design.name}")
-
-    def replace_hull_mesh(
-        self, data: bytes, *, file_name: str, scale_m_per_unit: float, reseat: bool = False
-    ) -> Design:
-        """Make an uploaded mesh the hull (keeping its centre) as one undoable step.
-
-        With ``reseat``, thrusters the new hull would swallow or strand move onto its surface at the stand-off
-        they had (directions kept), in the same step.
-
-        The mesh is checked (``mesh_from_bytes``, errors name ``hull.file``) before anything is written,
-        then stored beside the working file as ``meshes/<stem>-<sha256 prefix><suffix>``. The content
-        hash in the name means a path always holds the same bytes, so earlier designs in the history
-        keep their own hull and the hull-model cache (keyed by path) never serves a stale mesh.
-        """
-        name = Path(str(file_name)).name  # Drop any folders a browser or a crafted request put in.
-        suffix = Path(name).suffix
-        if "\x00" in name or len(name) > 120 or not Path(name).stem or not suffix:
-            raise DesignError(
-                "hull.file",
-                f"uploaded file name {shown(file_name)} needs a name of at most 120 characters and an "
-                "extension such as .stl",
-            )
-        stem = safe_file_stem(Path(name).stem, fallback="hull", max_chars=60)
-        # Parsed and checked here, outside the session lock: a big mesh must not stall the other tabs.
-        mesh_from_bytes(data, file_type=suffix, scale_m_per_unit=scale_m_per_unit, field="hull.file")
-        digest = hashlib.sha256(bytes(data)).hexdigest()[:12]
-        target = self._working_file.parent / MESH_DIR_NAME / f"{stem}-{digest}{suffix.lower()}"
-        created = not target.exists()
-        if created:
-            try:
-                target.parent.mkdir(parents=True, exist_ok=True)
-                _write_atomically(target, bytes(data))
-            except OSError as err:
-                raise DesignError(
-                    "hull.file", f"cannot store the mesh as {shown(str(target))}: {err}"
-                ) from None
-
-        def with_mesh(design: Design) -> Design:
-            hull = Hull(
-                shape="mesh",
-                file=str(target),
-                scale_m_per_unit=float(scale_m_per_unit),
-                centre_m=design.hull.centre_m,
-            )
-            if not reseat:
-                return replace(design, hull=hull)
-            # Re-seat the thrusters on the new surface, stand-off and direction kept: one undo step.
-            from studio.geometry.surface import HullSurface
-            from studio.vehicle.analysis import vehicle_hull
-            from studio.vehicle.edits import reseat_thrusters
-
-            old = HullSurface(vehicle_hull(design).mesh)
-            new = HullSurface(vehicle_hull(replace(design, hull=hull)).mesh)
-            return reseat_thrusters(replace(design, hull=hull), old, new)[0]
-
-        try:
-            return self.edit(with_mesh, label=f"replace hull with {name}")
-        except DesignError:
-            # The mesh is fine but the design is not (a thruster now inside the hull): leave no trace.
-            if created and not self._mesh_in_use(target):
-                target.unlink(missing_ok=True)
-            raise
-
-    def _mesh_in_use(self, path: Path) -> bool:
-        """Whether the current design or any design in the history uses the mesh file ``path``."""
-        with self._lock:
-            designs = [self._design, *(d for d, _ in self._undo), *(d for d, _ in self._redo)]
-        return any(d.hull.file == str(path) for d in designs)
-
     # -------------------------------------------------------------- listeners
 
     def subscribe(self, callback: Listener) -> Callable[[], None]:
@@ -451,37 +292,6 @@ class DesignSession:
                 return a
         return analyze(design)
 
-    def _save(self, design: Design, *, strict: bool = False) -> None:
-        """Autosave ``design``; a write the disk refuses sets ``save_error`` and keeps the change in memory.
-
-        A designer's own file keeps its header comments, and before the studio first overwrites it the
-        file as it was is copied beside it (``<name>.backup.yaml``), through a temporary file and a rename
-        like the design itself, so a full disk never leaves half a backup. With ``strict`` (the first save
-        of a new session) an unwritable working file is a DesignError instead.
-        """
-        if not self._autosave:
-            return
-        try:
-            self._working_file.parent.mkdir(parents=True, exist_ok=True)
-            if self._designer_file and not self._backed_up and self._working_file.is_file():
-                backup = self._working_file.with_name(self._working_file.stem + ".backup.yaml")
-                _copy_atomically(self._working_file, backup)
-                self.backup_file = backup
-                self._backed_up = True
-            save_design(design, self._working_file, header=self._header)
-        except OSError as err:
-            with contextlib.suppress(OSError):  # a read-only folder refuses the clean-up too
-                self._working_file.with_name(self._working_file.name + ".tmp").unlink(missing_ok=True)
-            reason = err.strerror or str(err)
-            if strict:
-                raise DesignError(
-                    "working_file", f"cannot save to {str(self._working_file)!r}: {reason}"
-                ) from None
-            self.save_error = f"cannot save to {self._working_file}: {reason}"
-            log.warning("%s; the design is kept in memory", self.save_error)
-            return
-        self.save_error = None
-
     def _commit(self, design: Design, analysis: Analysis, label: str) -> None:
         """Make ``design`` current and queue the change for the listeners (caller holds the lock; the
         caller calls ``_deliver`` once it has released it)."""
@@ -525,38 +335,3 @@ class DesignSession:
             with self._lock:  # a change queued between the last check and the release: deliver it too
                 if not self._pending:
                     return
-
-
-def _write_atomically(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file, so a failed write never leaves half a file."""
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_bytes(data)
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
-
-
-def _copy_atomically(source: Path, target: Path) -> None:
-    """Copy ``source`` to ``target`` (contents and times) through a temporary file and a rename."""
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        shutil.copy2(source, tmp)
-        os.replace(tmp, target)
-    finally:
-        with contextlib.suppress(OSError):
-            tmp.unlink(missing_ok=True)
-
-
-def _keep_corrupt(path: Path) -> Path | None:
-    """Rename ``path`` to the first free ``<stem>.corrupt-<n>.yaml`` and return it (None if that fails)."""
-    n = 1
-    while (kept := path.with_name(f"{path.stem}.corrupt-{n}.yaml")).exists():
-        n += 1
-    try:
-        os.replace(path, kept)
-    except OSError as err:
-        log.warning("could not keep the corrupt working file %s aside: %s", path, err)
-        return None
-    return kept
