@@ -49,6 +49,7 @@ class SessionFiles:
     backup_file: Path | None
     save_error: str | None
 
+    # Methods of the other parts, named for the type checker only (at run time they are the session's own).
     if TYPE_CHECKING:
 
         def apply(self, new_design: Design, *, label: str) -> Design: ...

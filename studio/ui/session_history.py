@@ -24,6 +24,7 @@ class SessionHistory:
     _undo: deque[tuple[Design, str]]
     _redo: list[tuple[Design, str]]
 
+    # Methods of the other parts, named for the type checker only (at run time they are the session's own).
     if TYPE_CHECKING:
 
         def _analysis_of(self, design: Design) -> Analysis: ...

@@ -39,6 +39,7 @@ class StudioDrags:
     _scene_wanted: threading.Event
     _scene_pending: Analysis
 
+    # Methods of the other parts, named for the type checker only (at run time they are the studio's own).
     if TYPE_CHECKING:
 
         def edit(self, fn, label: str, *, deliver: bool = True) -> tuple[bool, str, str]: ...

@@ -45,6 +45,7 @@ class StudioEdits:
     _scene_pending: Analysis
     _save_error_shown: str | None
 
+    # Methods of the other parts, named for the type checker only (at run time they are the studio's own).
     if TYPE_CHECKING:
 
         def sim_reset(self) -> None: ...

@@ -62,6 +62,7 @@ class StudioSimulation:
     _flags: dict[str, bool]
     _notified: set[tuple[str, str | None]]
 
+    # Methods of the other parts, named for the type checker only (at run time they are the studio's own).
     if TYPE_CHECKING:
 
         def _draw_current(self) -> None: ...
