@@ -48,6 +48,7 @@ __all__ = [
     "mirror_component",
     "mirror_twin",
     "move_component",
+    "out_of_hull_m",
     "overlapping",
     "poking_out",
     "remove_component",
@@ -211,6 +212,12 @@ def _out_by_m(design: Design, info: ComponentInfo, position_m=None) -> float:
     placement finding would start."""
     points = cm.sample_points_m(_placed(design, info, position_m))
     return float(cm.outside_depth_m(design.hull, vehicle_hull(design).mesh, points).max())
+
+
+def out_of_hull_m(design: Design, name: str, position_m) -> float:
+    """How far component ``name`` placed at ``position_m`` would reach outside the design's hull (m; ≤ 0
+    when all inside), by the placement finding's own test (:func:`_out_by_m`)."""
+    return _out_by_m(design, component(design, name), position_m)
 
 
 def poking_out(design: Design) -> tuple[tuple[str, float], ...]:
