@@ -23,6 +23,7 @@ from studio.ui.component_scene import ComponentsView
 from studio.ui.drag_queue import submit_gizmo_drags
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
+from studio.ui.hull_handles import HullHandlesView
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
@@ -127,6 +128,7 @@ class TabView:
             self.thrusters = ThrustersPanel(gui, self)
         with self.tabs.add_tab("Hull"):
             self.hull = HullPanel(gui, self)
+            self.hull_handles = HullHandlesView(gui, self)
         with self.tabs.add_tab("Components"):
             self.components = ComponentsView(gui, self)
         with self.tabs.add_tab("Power"):
@@ -255,6 +257,7 @@ class TabView:
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
+        self.hull_handles.show(a)
         self.components.show(a)
         self.power.show(a.design)
         if report:
@@ -458,9 +461,10 @@ class TabView:
         self.camera.follow()
 
     def close(self) -> None:
-        """Stop this tab's optimiser run and its component drags."""
+        """Stop this tab's optimiser run and its component and hull-handle drags."""
         self.optimise.close()
         self.components.close()
+        self.hull_handles.close()
 
 
 def _followed(selected: str | None, before: Design | None, after: Design) -> str | None:
