@@ -218,3 +218,16 @@ def test_a_surface_of_another_hull_is_not_used() -> None:
     a, _ = he.resize_hull(design, "height", 0.07, surface=wrong)
     b, _ = he.resize_hull(design, "height", 0.07)
     assert a == b
+
+
+def test_a_new_hull_that_would_swallow_the_thrusters_has_them_re_seated_on_it() -> None:
+    design = load_preset()
+    bigger = dataclasses.replace(design.hull, width_m=0.4, height_m=0.3)  # h-* at y ±0.15 end up inside
+    new, resized = he.replace_hull(design, bigger)
+    old, surface = (HullSurface(vehicle_hull(d).mesh) for d in (design, new))
+    assert {n for n, _ in resized.thrusters} == set(design.thruster_names)
+    for before, after in zip(design.thrusters, new.thrusters, strict=True):
+        assert surface.offset_of(after.position_m) == pytest.approx(
+            old.offset_of(before.position_m), abs=1e-3
+        )
+    assert he.replace_hull(design, design.hull) == (design, he.Resized(design.hull, (), ()))

@@ -11,8 +11,8 @@ axis when a diameter is. A Myring hull's length handle lengthens its mid-body ``
 for ``b`` and its tail handle ``c`` for ``b``. Every parametric hull's volume centroid sits at
 ``Hull.centre_m``, so a one-sided change moves ``centre_m`` along x by as much as the centroid moves.
 
-:func:`resize_hull` is the edit: the new hull, with every external thruster re-seated on it at the
-stand-off it had on the old one (``edits.reseat_thrusters``: a thruster the hull would swallow or leave
+:func:`resize_hull` is the edit, :func:`replace_hull` its half that any new hull takes: the new hull, with
+every external thruster re-seated on it at the stand-off it had on the old one (``edits.reseat_thrusters``: a thruster the hull would swallow or leave
 hanging goes to its surface), and every internal component that was inside the old hull and would poke out
 of the new one moved in — toward the hull's axis at its own x first, toward the hull's centre if that is
 not enough. A size below ``MIN_SIZE_M`` (a Myring section below ``MIN_SECTION_M``), above ``MAX_SIZE_M``,
@@ -46,6 +46,7 @@ __all__ = [
     "Resized",
     "dragged_hull",
     "hull_handles",
+    "replace_hull",
     "resize_hull",
 ]
 
@@ -315,23 +316,31 @@ def _components_inside(before: Design, after: Design) -> tuple[Design, tuple[tup
     return design, tuple(moved)
 
 
-def resize_hull(
-    design: Design, kind: HandleKind, coordinate_m: float, *, surface: HullSurface | None = None
-) -> tuple[Design, Resized]:
-    """Return ``design`` with its hull's ``kind`` handle at ``coordinate_m`` (:func:`dragged_hull`), the
-    thrusters re-seated and the components kept inside (module doc), and what moved.
+def replace_hull(design: Design, hull: Hull, *, surface: HullSurface | None = None) -> tuple[Design, Resized]:
+    """Return ``design`` on ``hull`` with the thrusters re-seated and the components kept inside (module
+    doc), and what moved: what any change of hull requires, a handle's drag or the Hull panel's Apply.
 
     ``surface`` is the present hull's surface when the caller has it built (the studio does: building one
     is most of this edit's time); one of another hull is not used. Raises DesignError (naming the field)
-    and changes nothing when the size is refused.
+    and changes nothing when a component fits nowhere inside the new hull.
     """
-    hull = dragged_hull(design.hull, kind, coordinate_m)
-    new = dataclasses.replace(design, hull=hull)
     if hull == design.hull:
         return design, Resized(hull, (), ())
+    new = dataclasses.replace(design, hull=hull)
     mesh = vehicle_hull(design).mesh
     old_surface = surface if surface is not None and surface.mesh is mesh else HullSurface(mesh)
     new_surface = HullSurface(vehicle_hull(new).mesh)
     new, thrusters = reseat_thrusters(new, old_surface, new_surface)
     new, comps = _components_inside(design, new)
     return new, Resized(hull, thrusters, comps)
+
+
+def resize_hull(
+    design: Design, kind: HandleKind, coordinate_m: float, *, surface: HullSurface | None = None
+) -> tuple[Design, Resized]:
+    """Return ``design`` with its hull's ``kind`` handle at ``coordinate_m`` (:func:`dragged_hull`), the
+    thrusters re-seated and the components kept inside (:func:`replace_hull`), and what moved.
+
+    Raises DesignError (naming the field) and changes nothing when the size is refused.
+    """
+    return replace_hull(design, dragged_hull(design.hull, kind, coordinate_m), surface=surface)
