@@ -99,3 +99,21 @@ def test_a_mesh_hull_has_no_handles_and_says_why(studio, tab, tmp_path) -> None:
     assert ok, message
     assert view.gizmos == {}
     assert "A mesh hull has no size handles" in view.note.content and view.note.visible
+
+
+def test_apply_in_the_hull_panel_re_seats_the_thrusters_in_the_same_step(studio, tab) -> None:
+    design = studio.session.design
+    tab.apply_hull(
+        {
+            "shape": "oval",
+            "dimensions": {"length_m": 0.52, "width_m": 0.4, "height_m": 0.3},
+            "mass_kg": design.mass.mass_kg,
+            "cg_m": None,
+        }
+    )
+    new = studio.session.design
+    assert new.hull.width_m == 0.4, tab.verdict.status.content
+    assert new.thrusters == he.replace_hull(design, new.hull)[0].thrusters  # on the new surface
+    assert "re-seated" in tab.verdict.status.content
+    studio.session.undo()
+    assert studio.session.design == design and not studio.session.can_undo  # one step

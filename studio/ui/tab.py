@@ -38,6 +38,7 @@ from studio.ui.text import md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
+from studio.vehicle.hull_edits import Resized, replace_hull
 
 __all__ = ["DEFAULT_ASPECT", "DEFAULT_FOV_RAD", "TabView"]
 
@@ -426,18 +427,25 @@ class TabView:
 
     def apply_hull(self, fields: dict) -> None:
         shape, dims = fields["shape"], fields["dimensions"]
+        done: list[Resized] = []
 
         def change(design: Design) -> Design:
             hull = Hull(shape=shape, centre_m=design.hull.centre_m, **dims)
             mass = dataclasses.replace(
                 design.mass, mass_kg=fields["mass_kg"], centre_of_gravity_m=fields["cg_m"]
             )
-            return dataclasses.replace(design, hull=hull, mass=mass)
+            # The thrusters re-seated and the components kept inside, as the new hull requires: one step.
+            new, resized = replace_hull(
+                dataclasses.replace(design, mass=mass), hull, surface=self.studio.surface
+            )
+            done.append(resized)
+            return new
 
-        if self._edit(
-            change, f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}", panel=self.hull
-        ):
+        label = f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}"
+        if self._edit(change, label, panel=self.hull):
             self.hull.show(self.design, force=True)
+            if done and done[-1].said:
+                self.say(md_text(f"{label} ({done[-1].said})"))
 
     def make_neutral(self) -> None:
         a = self.analysis
