@@ -212,6 +212,7 @@ class HullHandlesView:
             self.tab.client.flush()
             self._draw_preview(a)
             self._place(hull_handles(preview.hull))
+            studio.scene.preview_layout(a)  # the thrusters where the re-seat puts them
             studio.scene.cg.position = tuple(a.mass.centre_of_gravity_m)
             studio.scene.cb.position = tuple(a.centre_of_buoyancy_m)
 
@@ -240,6 +241,7 @@ class HullHandlesView:
         # Refused: the verdict, the handles and the markers back on the design from the preview's.
         self.tab.refresh(a, "", report=False)
         with studio._lock:
+            studio.scene.preview_layout(a)
             studio.scene.cg.position = tuple(a.mass.centre_of_gravity_m)
             studio.scene.cb.position = tuple(a.centre_of_buoyancy_m)
         self.tab.say(message)
