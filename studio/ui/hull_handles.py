@@ -112,9 +112,9 @@ class HullHandlesView:
         on = bool(self.enabled.value)
         handles = hull_handles(hull) if on else ()
         if on and not handles:
-            self._say(MESH_NOTE)
+            self._tell(MESH_NOTE)
         elif not on or self.note.content == _note_html(MESH_NOTE):
-            self._say("")
+            self._tell("")
         kinds = tuple(h.kind for h in handles)
         scale = gizmo_scale_m(a)
         if kinds != tuple(self.gizmos) or abs(scale - self._scale) > 1e-3 * scale:
@@ -160,7 +160,8 @@ class HullHandlesView:
             node.remove()
         self.gizmos, self.labels = {}, {}
 
-    def _say(self, text: str) -> None:
+    def _tell(self, text: str) -> None:
+        """Say plain ``text`` under the handles box (escaped here; empty: hide the note)."""
         set_if_changed(self.note, "content", _note_html(text) if text else "")
         set_if_changed(self.note, "visible", bool(text))
 
@@ -199,13 +200,13 @@ class HullHandlesView:
             a = analyze(preview)
         except DesignError as err:
             if not self.drags.is_stale(seq):
-                self._say(f"Not this size: {studio.describe(err)}")
+                self._tell(f"Not this size: {studio.describe(err)}")
             return
         with studio._lock:  # as the thruster preview: never after a commit that overtook it
             if self.drags.is_stale(seq) or studio.session.revision != revision:
                 return
             self._dragging = kind
-            self._say("")
+            self._tell("")
             set_if_changed(self.sizes, "content", hull_size_html(a, dragging=True))
             self.tab.verdict.update(a)
             # The numbers first, on their own: a batch that also moves scene nodes waits for a 3-D frame.
@@ -234,7 +235,7 @@ class HullHandlesView:
         a = studio.session.analysis
         if ok and done:
             said = done[-1].said
-            self._say("")
+            self._tell("")
             self.show(a)  # the studio's refresh came while the handle was still held: it is placed now
             self.tab.say(md_text(label + (f" ({said})" if said else "")))
             return
@@ -245,7 +246,7 @@ class HullHandlesView:
             studio.scene.cg.position = tuple(a.mass.centre_of_gravity_m)
             studio.scene.cb.position = tuple(a.centre_of_buoyancy_m)
         self.tab.say(message)
-        self._say(f"Not applied: {plain} — nothing changed.")
+        self._tell(f"Not applied: {plain} — nothing changed.")
 
     def close(self) -> None:
         """Stop this tab's handle-drag worker."""
