@@ -23,6 +23,7 @@ from studio.ui.component_scene import ComponentsView
 from studio.ui.drag_queue import submit_gizmo_drags
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
+from studio.ui.hull_handles import HullHandlesView
 from studio.ui.panels.analysis import AnalysisPanel
 from studio.ui.panels.compare import build_compare_panel
 from studio.ui.panels.files import FilesPanel
@@ -37,6 +38,7 @@ from studio.ui.text import md_text
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
+from studio.vehicle.hull_edits import Resized, replace_hull
 
 __all__ = ["DEFAULT_ASPECT", "DEFAULT_FOV_RAD", "TabView"]
 
@@ -127,6 +129,7 @@ class TabView:
             self.thrusters = ThrustersPanel(gui, self)
         with self.tabs.add_tab("Hull"):
             self.hull = HullPanel(gui, self)
+            self.hull_handles = HullHandlesView(gui, self)
         with self.tabs.add_tab("Components"):
             self.components = ComponentsView(gui, self)
         with self.tabs.add_tab("Power"):
@@ -255,6 +258,7 @@ class TabView:
         self._shown_design = a.design
         self.verdict.update(a)
         self.hull.show(a.design)
+        self.hull_handles.show(a)
         self.components.show(a)
         self.power.show(a.design)
         if report:
@@ -423,18 +427,25 @@ class TabView:
 
     def apply_hull(self, fields: dict) -> None:
         shape, dims = fields["shape"], fields["dimensions"]
+        done: list[Resized] = []
 
         def change(design: Design) -> Design:
             hull = Hull(shape=shape, centre_m=design.hull.centre_m, **dims)
             mass = dataclasses.replace(
                 design.mass, mass_kg=fields["mass_kg"], centre_of_gravity_m=fields["cg_m"]
             )
-            return dataclasses.replace(design, hull=hull, mass=mass)
+            # The thrusters re-seated and the components kept inside, as the new hull requires: one step.
+            new, resized = replace_hull(
+                dataclasses.replace(design, mass=mass), hull, surface=self.studio.surface
+            )
+            done.append(resized)
+            return new
 
-        if self._edit(
-            change, f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}", panel=self.hull
-        ):
+        label = f"hull {shape}, mass {quantity_text(fields['mass_kg'], 'kg', 3)}"
+        if self._edit(change, label, panel=self.hull):
             self.hull.show(self.design, force=True)
+            if done and done[-1].said:
+                self.say(md_text(f"{label} ({done[-1].said})"))
 
     def make_neutral(self) -> None:
         a = self.analysis
@@ -458,9 +469,10 @@ class TabView:
         self.camera.follow()
 
     def close(self) -> None:
-        """Stop this tab's optimiser run and its component drags."""
+        """Stop this tab's optimiser run and its component and hull-handle drags."""
         self.optimise.close()
         self.components.close()
+        self.hull_handles.close()
 
 
 def _followed(selected: str | None, before: Design | None, after: Design) -> str | None:
