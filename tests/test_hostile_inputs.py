@@ -221,15 +221,18 @@ def test_huge_direction_components_are_normalised_not_misreported() -> None:
 
 
 def test_a_glb_instancing_one_mesh_thousands_of_times_is_refused_before_it_is_built() -> None:
-    box = trimesh.creation.box(extents=(0.01, 0.01, 0.01))
+    # One box, placed by 20 000 scene nodes that all name it. (Scene.add_geometry per copy would store
+    # 20 000 renamed copies of the box, in time quadratic in their number: 80 s to build the file.)
     scene = trimesh.Scene()
-    for i in range(20_000):
-        scene.add_geometry(
-            box,
-            geom_name="box",
-            node_name=f"n{i}",
-            transform=trimesh.transformations.translation_matrix([0.02 * i, 0.0, 0.0]),
+    scene.add_geometry(trimesh.creation.box(extents=(0.01, 0.01, 0.01)), geom_name="box", node_name="n0")
+    for i in range(1, 20_000):
+        scene.graph.update(
+            frame_to=f"n{i}",
+            frame_from=scene.graph.base_frame,
+            matrix=trimesh.transformations.translation_matrix([0.02 * i, 0.0, 0.0]),
+            geometry="box",
         )
+    assert len(scene.geometry) == 1 and len(scene.graph.nodes_geometry) == 20_000
     data = mesh_bytes(scene, "glb")
     assert len(data) < 6 * 2**20  # small on disk; 20 000 placed copies if built
     with pytest.raises(DesignError, match="20000 mesh instances"):
