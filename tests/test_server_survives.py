@@ -23,6 +23,11 @@ from .viser_client import ViserClient
 
 ROOT = Path(__file__).resolve().parent.parent
 
+#: Rounds of slide, cast and depth query per thread. With the lock in studio.geometry.mesh_queries taken
+#: out, 40 rounds crashed the child 5 runs of 5 ("double free or corruption", SIGSEGV) and 30 rounds 4 of 4,
+#: on the 2-core machine; 150 rounds (48 s of the suite) bought no more certainty than that.
+ROUNDS = 40
+
 STRESS = textwrap.dedent("""
     import threading, numpy as np
     from studio.vehicle.analysis import analyze
@@ -36,7 +41,7 @@ STRESS = textwrap.dedent("""
     def work(k):
         rng = np.random.default_rng(k)
         try:
-            for _ in range(150):
+            for _ in range(ROUNDS):
                 slide(surface, np.array(t.position_m), np.array(t.direction), rng.normal(size=3) * 0.2, mode="free")
                 surface.cast(rng.normal(size=3), rng.normal(size=3))
                 depth_inside_hull_m(a.hull.mesh, rng.normal(size=(4, 3)) * 0.2)
@@ -46,7 +51,7 @@ STRESS = textwrap.dedent("""
     [th.start() for th in threads]
     [th.join() for th in threads]
     print("errors", errors)
-""")
+""").replace("ROUNDS", str(ROUNDS))
 
 
 def test_sixteen_threads_sliding_on_one_hull_do_not_crash() -> None:
