@@ -393,26 +393,22 @@ def test_every_format_works_for_the_default_preset(paper) -> None:
     assert mesh.volume >= paper.hull.mesh.volume
 
 
-def test_cli_export_writes_each_format(tmp_path) -> None:
-    import subprocess
-    import sys
-
+def test_cli_export_writes_each_format(tmp_path, capsys) -> None:
+    # The command line's own entry point, in this process: `python -m studio` in a process of its own is
+    # run by many other tests (tests/test_packaging.py: every format from the installed package).
     from studio.cli import EXPORT_FORMATS as CLI_FORMATS
+    from studio.cli import main
     from studio.io.exports import EXPORT_FORMATS, EXPORT_SUFFIXES
 
     assert CLI_FORMATS == EXPORT_FORMATS
     for fmt in ("csv", "tam-yaml", "stl", "sdf", "px4"):
         out = tmp_path / f"v{EXPORT_SUFFIXES[fmt]}"
-        subprocess.run(
-            [sys.executable, "-m", "studio", "export", "--to", fmt, "-o", str(out)],
-            check=True,
-            capture_output=True,
-        )
+        assert main(["export", "--to", fmt, "-o", str(out)]) == 0
         assert out.stat().st_size > 100
-    bad = subprocess.run(
-        [sys.executable, "-m", "studio", "export", "--to", "dxf"], capture_output=True, text=True
-    )
-    assert bad.returncode == 2 and "invalid choice" in bad.stderr
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as bad:
+        main(["export", "--to", "dxf"])
+    assert bad.value.code == 2 and "invalid choice" in capsys.readouterr().err
 
 
 def test_downloaded_yaml_carries_the_derived_analysis_as_a_comment() -> None:
@@ -473,18 +469,12 @@ def test_meshes_carry_thruster_volumes_and_say_so(paper, four) -> None:
     assert b"NOT incl" in export_design(four, "stl")[:80]
 
 
-def test_cli_export_unpacks_a_several_file_format_into_a_folder(tmp_path) -> None:
-    import subprocess
-    import sys
+def test_cli_export_unpacks_a_several_file_format_into_a_folder(tmp_path, capsys) -> None:
+    from studio.cli import main
 
     out = tmp_path / "gz"
     out.mkdir()
-    done = subprocess.run(
-        [sys.executable, "-m", "studio", "export", "--preset", "torpedo-auv", "--to", "sdf", "-o", str(out)],
-        check=True,
-        capture_output=True,
-        text=True,
-    )
-    assert "wrote 3 file(s)" in done.stdout
+    assert main(["export", "--preset", "torpedo-auv", "--to", "sdf", "-o", str(out)]) == 0
+    assert "wrote 3 file(s)" in capsys.readouterr().out
     for name in ("model.sdf", "model.config", "meshes/hull.stl"):
         assert (out / "torpedo-auv" / name).stat().st_size > 100
