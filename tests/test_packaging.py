@@ -128,17 +128,31 @@ def test_the_installed_command_runs_from_an_unrelated_folder(installed) -> None:
     assert missing.returncode == 1 and "Traceback" not in missing.stderr
 
 
-@pytest.mark.parametrize("fmt", EXPORT_FORMATS)
-def test_every_export_runs_from_the_installed_package(installed, fmt) -> None:
-    _, script, work, _ = installed
-    out = work / f"export-{fmt}"
-    done = _run(
-        [str(script), "export", "--preset", "vectored-8-heavy-rov", "--to", fmt, "-o", str(out)],
-        cwd=work,
-        env=_env(work),
-    )
+#: Every export through the installed package's command line, one format after another in one process of
+#: the fresh environment: each format's own process would pay the ~3 s start-up (numpy, scipy, trimesh,
+#: numba) fourteen times over. ``auv-studio`` itself, the script, is run by the test above.
+EXPORT_ALL = """
+import sys, traceback
+from studio.cli import main
+out = sys.argv[1]
+for fmt in sys.argv[2:]:
+    try:
+        code = main(["export", "--preset", "vectored-8-heavy-rov", "--to", fmt, "-o", f"{out}/export-{fmt}"])
+    except BaseException:
+        traceback.print_exc()
+        code = "raised"
+    print("exit status", fmt, code)
+"""
+
+
+def test_every_export_runs_from_the_installed_package(installed) -> None:
+    python, _, work, _ = installed
+    done = _run([str(python), "-c", EXPORT_ALL, str(work), *EXPORT_FORMATS], cwd=work, env=_env(work))
     assert done.returncode == 0, done.stderr[-2000:]
-    assert out.stat().st_size > 0
+    codes = dict(line.split()[2:] for line in done.stdout.splitlines() if line.startswith("exit status "))
+    assert codes == dict.fromkeys(EXPORT_FORMATS, "0"), done.stderr[-3000:]
+    for fmt in EXPORT_FORMATS:
+        assert (work / f"export-{fmt}").stat().st_size > 0, fmt
 
 
 def test_the_installed_studio_serves_its_page(installed) -> None:
