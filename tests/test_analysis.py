@@ -5,8 +5,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -19,6 +17,7 @@ from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Design, Hull, MassSpec, Thruster
 
+from .cli_in_process import run_cli
 from .conftest import ROOT
 
 JSON_KEYS = {
@@ -180,30 +179,24 @@ def test_json_has_the_documented_keys(paper) -> None:
     json.dumps(d, allow_nan=False)
 
 
-def test_cli_analyze_json_and_text() -> None:
+def test_cli_analyze_json_and_text(capsys) -> None:
     preset = ROOT / "presets" / "paper-oval-hover.yaml"
-    out = subprocess.run(
-        [sys.executable, "-m", "studio", "analyze", str(preset), "--json"],
-        capture_output=True,
-        text=True,
-        check=True,
-    )
+    out = run_cli(capsys, "analyze", str(preset), "--json")
+    assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["rank"] == 6 and round(d["pressure_at_max_depth_pa"] / 1e3) == 591
-    text = subprocess.run(
-        [sys.executable, "-m", "studio", "analyze", str(preset)], capture_output=True, text=True, check=True
-    ).stdout
+    done = run_cli(capsys, "analyze", str(preset))
+    assert done.returncode == 0, done.stderr
+    text = done.stdout
     assert "rank 6" in text and "591" in text
 
 
-def test_cli_bad_design_exits_2_with_the_field(tmp_path) -> None:
+def test_cli_bad_design_exits_2_with_the_field(tmp_path, capsys) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(
         (ROOT / "presets" / "paper-oval-hover.yaml").read_text().replace("mass_kg: 15.09", "mass_kg: -1")
     )
-    out = subprocess.run(
-        [sys.executable, "-m", "studio", "analyze", str(bad)], capture_output=True, text=True
-    )
+    out = run_cli(capsys, "analyze", str(bad))
     assert out.returncode == 1  # bad data; 2 is for bad usage
     assert "mass.mass_kg" in out.stderr and "> 0" in out.stderr
     assert "Traceback" not in out.stderr

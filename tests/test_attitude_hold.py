@@ -12,8 +12,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -29,6 +27,8 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.sim.surge_1dof import SurgeModel
 from studio.vehicle.analysis import analyze
+
+from .cli_in_process import run_cli
 
 DISTURBANCE = STRAIGHT_RUN_DISTURBANCE_RAD_S
 SPEEDS_M_S = (0.5, 1.0, 1.5, 2.0)
@@ -266,30 +266,24 @@ def test_ideal_thrust_makes_the_commanded_wrench_even_beyond_the_limits() -> Non
     assert run.summary["max_thrust_fraction"] > 1.0
 
 
-def test_cli_ideal_thrust_and_the_quaternion_in_json(tmp_path) -> None:
+def test_cli_ideal_thrust_and_the_quaternion_in_json(tmp_path, capsys) -> None:
     path = tmp_path / "on-axis.yaml"
     path.write_text(dumps(_neutral_on_axis()), encoding="utf-8")
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "studio",
-            "simulate",
-            str(path),
-            "--duration",
-            "30",
-            "--wrench",
-            "1.5,0,0,0,0,0",
-            "--hold-attitude",
-            "--current",
-            "-0.4,0,0",
-            "--ideal-thrust",
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
+    out = run_cli(
+        capsys,
+        "simulate",
+        str(path),
+        "--duration",
+        "30",
+        "--wrench",
+        "1.5,0,0,0,0,0",
+        "--hold-attitude",
+        "--current",
+        "-0.4,0,0",
+        "--ideal-thrust",
+        "--json",
     )
+    assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert d["summary"]["ideal_thrust"] is True
     q = np.array(d["attitude_quaternion_wxyz"])

@@ -7,8 +7,6 @@ import dataclasses
 import io
 import json
 import re
-import subprocess
-import sys
 
 import pytest
 
@@ -18,6 +16,7 @@ from studio.io.presets import load_preset
 from studio.sim.compare import FORMATS, _mark, compare, render
 from studio.vehicle.analysis import analyze
 
+from .cli_in_process import run_cli
 from .conftest import ROOT
 
 
@@ -115,7 +114,7 @@ def test_duplicate_names_are_refused() -> None:
         compare([load_preset(), load_preset()], simulate_rows=False)
 
 
-def test_cli_compare_writes_a_report(tmp_path) -> None:
+def test_cli_compare_writes_a_report(tmp_path, capsys) -> None:
     out = tmp_path / "cmp.html"
     fewer = tmp_path / "fewer.yaml"
     text = (
@@ -124,24 +123,19 @@ def test_cli_compare_writes_a_report(tmp_path) -> None:
         .replace("name: paper-oval-hover", "name: other")
     )
     fewer.write_text(text)
-    subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "studio",
-            "compare",
-            str(fewer),
-            "--preset",
-            "paper-oval-hover",
-            "--format",
-            "html",
-            "-o",
-            str(out),
-            "--no-simulation",
-        ],
-        check=True,
-        capture_output=True,
+    done = run_cli(
+        capsys,
+        "compare",
+        str(fewer),
+        "--preset",
+        "paper-oval-hover",
+        "--format",
+        "html",
+        "-o",
+        str(out),
+        "--no-simulation",
     )
+    assert done.returncode == 0, done.stderr
     assert "<table" in out.read_text() and "other" in out.read_text()
 
 

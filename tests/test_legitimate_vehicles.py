@@ -11,8 +11,6 @@ neither damped nor restored is reported as neutral, not as a division by zero.
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -28,7 +26,7 @@ from studio.physics.open_loop import NEUTRAL_RATE_1_S
 from studio.sim.simulate import MAX_STEPS, simulate
 from studio.vehicle.analysis import analyze
 
-from .conftest import ROOT
+from .cli_in_process import run_cli
 
 OPPOSING = (-0.4, 0.0, 0.0)  # the vehicle heads north, the water flows south at 0.4 m/s
 #: The paper's Fig. 11 surge case: 1.5 N against 0.4 m/s gives 0.58 m/s through the water.
@@ -196,29 +194,19 @@ def test_the_quadratic_only_paper_vehicle_still_makes_fig_11(edited) -> None:
         ("a single thruster", ["--wrench", "1.5,0,0,0,0,0", "--hold-attitude"], "is not held"),
     ],
 )
-def test_the_cli_prints_words_never_a_traceback(edited, tmp_path, case, arguments, words) -> None:
+def test_the_cli_prints_words_never_a_traceback(edited, tmp_path, capsys, case, arguments, words) -> None:
     path = tmp_path / "vehicle.yaml"
     path.write_text(dumps(design_from_dict(edited(CASES[case]))))
-    out = subprocess.run(
-        [sys.executable, "-m", "studio", "simulate", str(path), "--duration", "2", *arguments],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+    out = run_cli(capsys, "simulate", str(path), "--duration", "2", *arguments)
     assert out.returncode == 0, out.stderr
     assert "Traceback" not in out.stderr + out.stdout
     assert words in out.stdout
 
 
-def test_the_sphere_without_rotational_damping_on_the_cli(tmp_path) -> None:
+def test_the_sphere_without_rotational_damping_on_the_cli(tmp_path, capsys) -> None:
     path = tmp_path / "sphere.yaml"
     path.write_text(dumps(design_from_dict(_sphere_without_rotational_damping())))
-    out = subprocess.run(
-        [sys.executable, "-m", "studio", "simulate", str(path), "--duration", "1"],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-    )
+    out = run_cli(capsys, "simulate", str(path), "--duration", "1")
     assert out.returncode == 0, out.stderr
     assert "Traceback" not in out.stderr + out.stdout
     assert "stability: neutral in yaw" in out.stdout

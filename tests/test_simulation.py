@@ -6,8 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -22,6 +20,7 @@ from studio.sim.surge_1dof import SurgeModel, steady_surge_speed
 from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Design, Hull, MassSpec, Thruster
 
+from .cli_in_process import run_cli
 from .conftest import ROOT
 
 OPPOSING = (-0.4, 0.0, 0.0)  # the vehicle heads north, the water flows south at 0.4 m/s
@@ -251,28 +250,22 @@ def test_state_derivative_does_not_mutate_its_inputs(paper) -> None:
         assert np.array_equal(a, b)
 
 
-def test_cli_simulate_json() -> None:
+def test_cli_simulate_json(capsys) -> None:
     preset = ROOT / "presets" / "paper-oval-hover.yaml"
-    out = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "studio",
-            "simulate",
-            str(preset),
-            "--duration",
-            "30",
-            "--wrench",
-            "1.5,0,0,0,0,0",
-            "--hold-attitude",
-            "--current",
-            "-0.4,0,0",
-            "--json",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
+    out = run_cli(
+        capsys,
+        "simulate",
+        str(preset),
+        "--duration",
+        "30",
+        "--wrench",
+        "1.5,0,0,0,0,0",
+        "--hold-attitude",
+        "--current",
+        "-0.4,0,0",
+        "--json",
     )
+    assert out.returncode == 0, out.stderr
     d = json.loads(out.stdout)
     assert {
         "t_s",
@@ -285,31 +278,14 @@ def test_cli_simulate_json() -> None:
     } <= set(d)
     assert d["summary"]["mean_velocity_last_1s"][0] == pytest.approx(0.18, abs=0.005)
     assert len(d["thrust_n"]) == 8 and len(d["t_s"]) == 3001
-    text = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "studio",
-            "simulate",
-            str(preset),
-            "--duration",
-            "20",
-            "--target",
-            "1,0,0,0,0,90",
-        ],
-        capture_output=True,
-        text=True,
-        check=True,
-    ).stdout
+    done = run_cli(capsys, "simulate", str(preset), "--duration", "20", "--target", "1,0,0,0,0,90")
+    assert done.returncode == 0, done.stderr
+    text = done.stdout
     assert "pose tracking" in text and "yaw" in text
 
 
-def test_cli_simulate_rejects_a_bad_vector() -> None:
-    out = subprocess.run(
-        [sys.executable, "-m", "studio", "simulate", "--duration", "1", "--wrench", "1,2"],
-        capture_output=True,
-        text=True,
-    )
+def test_cli_simulate_rejects_a_bad_vector(capsys) -> None:
+    out = run_cli(capsys, "simulate", "--duration", "1", "--wrench", "1,2")
     assert out.returncode == 2 and "--wrench" in out.stderr and "6 comma-separated" in out.stderr
 
 
