@@ -4,7 +4,11 @@ Usage: python benchmarks/analysis.py [--repeat 300]
 
 Every figure is printed beside its target (issue 24), with the machine's load average before and after:
 on the shared 2-core machine a load above 2 means other work took turns on the cores, and the figures
-are then upper bounds (the minimum is printed too, as the least disturbed run).
+are then upper bounds (the minimum is printed too, as the least disturbed run, and the median of the
+thread's CPU time, which does not count the turns other processes took).
+
+Run it from the worktree root with ``PYTHONPATH=.`` to time that tree's ``studio`` (the script's own
+directory comes first on ``sys.path``, so the installed, editable one is imported otherwise).
 
 - **full analysis**, N = 4, 6, 8, 12 thrusters on the paper's hull: every content-keyed memo emptied before
   each call (``clear_caches``), the hull model kept (it is built once per hull, as in the studio).
@@ -29,6 +33,7 @@ import dataclasses
 import math
 import os
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -78,20 +83,33 @@ def component_moved(design: Design, k: int) -> Design:
     return dataclasses.replace(design, mass=spec)
 
 
-def line(label: str, times: list[float], target: str) -> None:
+class Timing(float):
+    """Wall-clock seconds of one call, with the thread's CPU seconds beside them (``cpu``): under load the
+    wall clock counts the turns other processes took on the core, the thread's CPU time does not (caches
+    shared with them still slow it a little)."""
+
+    cpu: float
+
+
+def line(label: str, times: Sequence[float], target: str) -> None:
     ms = np.asarray(times) * 1e3
+    cpu = np.asarray([getattr(t, "cpu", math.nan) for t in times]) * 1e3
     print(
         f"  {label:<44s} {np.median(ms):7.3f} ms median, {np.percentile(ms, 90):7.3f} p90, "
-        f"{ms.min():7.3f} min   target {target}"
+        f"{ms.min():7.3f} min; CPU {np.median(cpu):7.3f} median   target {target}"
     )
 
 
-def timed(call, before=None) -> float:
+def timed(call, before=None) -> Timing:
+    """Return the wall-clock time of ``call()``, its thread CPU time in ``.cpu``."""
     if before is not None:
         before()
+    start_cpu = time.thread_time()
     start = time.perf_counter()
     call()
-    return time.perf_counter() - start
+    out = Timing(time.perf_counter() - start)
+    out.cpu = time.thread_time() - start_cpu
+    return out
 
 
 def main() -> None:

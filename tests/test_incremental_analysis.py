@@ -21,11 +21,15 @@ from studio.io.presets import load_preset, preset_names
 from studio.physics.memo import ContentMemo, array_key
 from studio.vehicle import analysis as analysis_module
 from studio.vehicle import edits
+from studio.vehicle import performance as performance_module
 from studio.vehicle.analysis import Analysis, analyze, clear_caches
+from studio.vehicle.performance import PowerLayout, power_case
 
 REL = 1e-12
 MODES: tuple[DirectionMode, ...] = ("free", "normal", "tangent")
 DRAGS_PER_PRESET = 6
+#: Drags per preset on which the power report is compared too (it takes a tenth of a second or more).
+REPORT_DRAGS = 2
 
 
 def _differences(a: object, b: object, path: str, out: list[str]) -> None:
@@ -112,17 +116,23 @@ def _drags(design, rng: np.random.Generator):
 
 @pytest.mark.parametrize("name", preset_names())
 def test_incremental_analysis_matches_full_on_random_drags(name: str) -> None:
+    """Every number of the analysis, and of the power report (``Analysis.performance``: its tables, QP
+    matrices and held cases are kept by content too) on the first REPORT_DRAGS drags, agrees with the
+    same layout computed with every memo emptied."""
     rng = np.random.default_rng(sum(map(ord, name)))
     design = load_preset(name)
     clear_caches()
-    analyze(design)  # the drag starts from an analysed layout, as in the studio
+    _ = analyze(design).performance  # the drag starts from an analysed layout, as in the studio
     checked = 0
-    for moved in _drags(design, rng):
+    for k, moved in enumerate(_drags(design, rng)):
         incremental = analyze(moved)  # memos warm from the previous layouts of the drag
         drawn = incremental.force_torque_hulls()
         again = analyze(moved)  # the release: the same layout, everything from the memos
         drawn_again = again.force_torque_hulls()
         assert drawn_again is drawn
+        report = k < REPORT_DRAGS
+        if report:
+            _ = incremental.performance, again.performance
         clear_caches()
         full = analyze(moved)
         assert analysis_differences(incremental, full) == []
@@ -130,8 +140,46 @@ def test_incremental_analysis_matches_full_on_random_drags(name: str) -> None:
         hull_differences: list[str] = []
         _differences(drawn, full.force_torque_hulls(), "force_torque_hulls()", hull_differences)
         assert hull_differences == []
+        if report:
+            power_differences: list[str] = []
+            _differences(incremental.performance, full.performance, "performance", power_differences)
+            _differences(again.performance, full.performance, "performance", power_differences)
+            assert power_differences == []
         checked += 1
     assert checked == DRAGS_PER_PRESET
+
+
+def test_a_moved_thruster_rebuilds_only_its_own_power_tables() -> None:
+    """The hover case after a thruster moved reuses the other thrusters' power-table branches (kept by
+    curve, jet share and inflow), and the tables are those built from nothing."""
+    clear_caches()
+    design = load_preset()
+    lay = PowerLayout.of(analyze(design))
+    zero = np.zeros(len(design.thrusters))
+    lay.power_tables(zero, zero)
+    t = design.thrusters[0]
+    nudged = dataclasses.replace(t, position_m=(t.position_m[0] + 1e-3, *t.position_m[1:]))
+    moved = PowerLayout.of(analyze(dataclasses.replace(design, thrusters=(nudged, *design.thrusters[1:]))))
+    misses = performance_module._BRANCH_MEMO.misses
+    warm = moved.power_tables(zero, zero)
+    changed = np.flatnonzero((moved.jet_forward != lay.jet_forward) | (moved.jet_reverse != lay.jet_reverse))
+    # At most the two branches of each thruster whose jets changed are built (equal thrusters share theirs).
+    assert performance_module._BRANCH_MEMO.misses - misses <= 2 * changed.size < 2 * len(design.thrusters)
+    clear_caches()
+    cold = moved.power_tables(zero, zero)
+    for a, b in zip(warm, cold):
+        assert np.array_equal(a, b)
+
+
+def test_a_repeated_hover_is_held_once() -> None:
+    """The verdict's hover case and the report's are one computation (kept by content)."""
+    clear_caches()
+    a = analyze(load_preset())
+    first = power_case(a, "hover", "hover", 0.0)
+    hits = performance_module._HELD_MEMO.hits
+    report = a.performance.hover
+    assert performance_module._HELD_MEMO.hits > hits
+    assert report.thrust_n is first.thrust_n
 
 
 def test_a_repeated_layout_reuses_the_thrust_block() -> None:

@@ -800,6 +800,13 @@ def allocate_least_power(
     return passes
 
 
+def _kernel_array(a: np.ndarray) -> np.ndarray:
+    """``a`` as a contiguous float64 array the kernel's compiled signature takes: a read-only one (tables kept
+    by content are shared read-only) is copied, as numba would otherwise compile a second, read-only version."""
+    out = np.ascontiguousarray(a, dtype=np.float64)
+    return out if out.flags.writeable else out.copy()
+
+
 def least_power(
     B: np.ndarray,
     f_min: np.ndarray,
@@ -837,9 +844,9 @@ def least_power(
         np.ascontiguousarray(f_min, dtype=np.float64),
         np.ascontiguousarray(f_max, dtype=np.float64),
         np.ascontiguousarray(tau, dtype=np.float64),
-        np.ascontiguousarray(table_n, dtype=np.float64),
-        np.ascontiguousarray(table_w, dtype=np.float64),
-        np.ascontiguousarray(full_n, dtype=np.float64),
+        _kernel_array(table_n),
+        _kernel_array(table_w),
+        _kernel_array(full_n),
         f,
         split,
         state,

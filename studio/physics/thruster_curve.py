@@ -19,8 +19,9 @@ small is a thruster switching between off and its smallest steady thrust.
 
 from __future__ import annotations
 
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -135,6 +136,16 @@ class VoltageCurve:
             reverse_speed_rps=_frozen(rs),
             reverse_command_us=_frozen(rc),
         )
+
+    @functools.cached_property
+    def content_key(self) -> tuple:
+        """Every number of the curve (each table's bytes, the voltage and neutral), for memos kept by content:
+        two curves with equal keys give equal bits in every computation made from them."""
+        key: list[object] = []
+        for field in fields(self):
+            value = getattr(self, field.name)
+            key.append(value.tobytes() if isinstance(value, np.ndarray) else float(value))
+        return tuple(key)
 
     @property
     def max_forward_n(self) -> float:

@@ -523,13 +523,16 @@ def _drawn_hulls(b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> tuple[P
 
 def clear_caches() -> None:
     """Forget every result the analysis keeps by content (the SVDs of B, the allocation report, envelope,
-    N−1 check, alignment and drawn force/torque hulls of each B, the jet casts of each thruster pose); the
-    hull models stay. The
+    N−1 check, alignment and drawn force/torque hulls of each B, the jet casts of each thruster pose, the
+    power report's tables, QP matrices and held cases); the hull models stay. The
     next :func:`analyze` then computes everything that depends on the thrusters afresh."""
+    from studio.vehicle import performance  # performance imports this module's Analysis for its types
+
     _THRUST_MEMO.clear()
     _HULLS_MEMO.clear()
     clear_svd_memo()
     clear_jet_cache()
+    performance.clear_caches()
 
 
 def analyze(design: Design) -> Analysis:

@@ -48,6 +48,7 @@ from numpy.typing import ArrayLike, NDArray
 from studio.findings import Finding
 from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
 from studio.physics.envelope import wrench_envelope
+from studio.physics.memo import ContentMemo, array_key
 from studio.physics.power_allocation import Allocation, least_power
 from studio.physics.propeller import advance_speeds, bollard_equivalent, delivered_thrust, thrust_left
 from studio.physics.thruster_curve import VoltageCurve
@@ -360,6 +361,72 @@ def thruster_curves(analysis: Analysis) -> tuple[tuple[VoltageCurve | None, ...]
     return tuple(curves), tuple(volts)
 
 
+def _power_branch(
+    c: VoltageCurve,
+    sign: float,
+    share: float,
+    va: float,
+    t_max: float,
+    n_max: float,
+    diameter_m: float,
+    j0: float,
+) -> tuple[FloatArray, FloatArray]:
+    """One branch (forward: sign 1, reverse: −1) of ``PowerLayout.power_tables``: delivered thrust and power
+    at advance speed ``va``, read-only (kept by content and shared)."""
+    table_n, table_w = (
+        (c.forward_thrust_n, c.forward_power_w) if sign > 0.0 else (c.reverse_thrust_n, c.reverse_power_w)
+    )
+    got = share * delivered_thrust(np.asarray(table_n), va, t_max, n_max, diameter_m, j0)
+    keep = np.concatenate([[True], got[1:] > np.maximum.accumulate(got)[:-1]])
+    t, w = got[keep], np.asarray(table_w)[keep]
+    t[0], w[0] = 0.0, 0.0
+    # Against an inflow the smallest thrust already takes the command that holds the propeller against it
+    # (bollard T_max·a², ``propeller.bollard_equivalent`` at zero): from just above zero it costs that
+    # command's power.
+    start = float(bollard_equivalent(0.0, va, t_max, n_max, diameter_m, j0))
+    if start > 0.0 and t.size > 1:
+        t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
+        # (On its own branch: the reverse one's start was read on the forward curve.)
+        w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(sign * start)))], w[1:]])
+    for arr in (t, w):
+        arr.setflags(write=False)
+    return t, w
+
+
+def _assemble_tables(
+    branches: list[tuple[FloatArray, FloatArray]],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Pad the branches (two per thruster) into the (N, 2, m) tables of ``studio.physics.power_allocation``."""
+    m = max(t.size for t, _ in branches) + 1
+    n = len(branches) // 2
+    tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+    for i, (t, w) in enumerate(branches):
+        j, k = divmod(i, 2)
+        tn[j, k, : t.size], tw[j, k, : t.size] = t, w
+        tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+        tw[j, k, t.size :] = w[-1]
+        full[j, k] = t[-1]
+    for arr in (tn, tw, full):
+        arr.setflags(write=False)
+    return tn, tw, full
+
+
+#: One branch of the power tables per curve, jet share and inflow (``PowerLayout.power_tables``).
+_BRANCH_MEMO: ContentMemo[tuple[FloatArray, FloatArray]] = ContentMemo(maxsize=512)
+#: The assembled tables per set of branches.
+_TABLES_MEMO: ContentMemo[tuple[FloatArray, FloatArray, FloatArray]] = ContentMemo(maxsize=64)
+#: The bounded least-squares QP's matrices per B and reference length (``_qp_matrices``).
+_QP_MEMO: ContentMemo[tuple[FloatArray, FloatArray, float]] = ContentMemo(maxsize=32)
+#: How a layout holds one steady state, per layout, wrench, inflow and allocation (``PowerLayout.hold``).
+_HELD_MEMO: ContentMemo[Held] = ContentMemo(maxsize=128)
+
+
+def clear_caches() -> None:
+    """Forget the power tables, QP matrices and held cases kept by content (``studio.vehicle.analysis.clear_caches``)."""
+    for memo in (_BRANCH_MEMO, _TABLES_MEMO, _QP_MEMO, _HELD_MEMO):
+        memo.clear()
+
+
 @dataclass(frozen=True, eq=False)
 class Held:
     """How a layout holds one steady state: thrusts, whether they make the wrench, bollard thrusts, power."""
@@ -453,8 +520,10 @@ class PowerLayout:
 
     @functools.cached_property
     def qp(self) -> tuple[FloatArray, FloatArray, float]:
-        """The bounded least-squares QP's matrices of this layout (``_qp_matrices``), built once."""
-        return _qp_matrices(self.B, self.reference_length_m)
+        """The bounded least-squares QP's matrices of this layout (``_qp_matrices``), built once per content
+        of B and L (the verdict's hover case and the report's share them)."""
+        B, L = self.B, float(self.reference_length_m)
+        return _QP_MEMO.get((array_key(np.asarray(B, dtype=float)), L), lambda: _qp_matrices(B, L))
 
     def limits_at(self, nu_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r."""
@@ -480,38 +549,36 @@ class PowerLayout:
         if not self.has_power:
             raise ValueError("power tables need a curve for every thruster")
         nf, nr, tf, tr = self.full_speeds()
+        keys: list[tuple] = []
         branches: list[tuple[FloatArray, FloatArray]] = []
         for j, c in enumerate(self.curves):
             assert c is not None
-            for sign, table_n, table_w, share, va, t_max, n_max in (
-                (1.0, c.forward_thrust_n, c.forward_power_w, self.jet_forward[j], va_f[j], tf[j], nf[j]),
-                (-1.0, c.reverse_thrust_n, c.reverse_power_w, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
+            for sign, share, va, t_max, n_max in (
+                (1.0, self.jet_forward[j], va_f[j], tf[j], nf[j]),
+                (-1.0, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
             ):
-                got = share * delivered_thrust(
-                    np.asarray(table_n), va, t_max, n_max, self.diameters[j], self.j0[j]
+                # Every input of the branch is in its key (the curve by its numbers): during a drag only the
+                # moved thruster's branches (and those whose jets it blocks) are built again.
+                key = (
+                    c.content_key,
+                    sign,
+                    float(share),
+                    float(va),
+                    float(t_max),
+                    float(n_max),
+                    float(self.diameters[j]),
+                    float(self.j0[j]),
                 )
-                keep = np.concatenate([[True], got[1:] > np.maximum.accumulate(got)[:-1]])
-                t, w = got[keep], np.asarray(table_w)[keep]
-                t[0], w[0] = 0.0, 0.0
-                # Against an inflow the smallest thrust already takes the command that holds the propeller
-                # against it (bollard T_max·a², ``propeller.bollard_equivalent`` at zero): from just above
-                # zero it costs that command's power.
-                start = float(bollard_equivalent(0.0, va, t_max, n_max, self.diameters[j], self.j0[j]))
-                if start > 0.0 and t.size > 1:
-                    t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
-                    # (On its own branch: the reverse one's start was read on the forward curve.)
-                    w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(sign * start)))], w[1:]])
-                branches.append((t, w))
-        m = max(t.size for t, _ in branches) + 1
-        n = len(self.curves)
-        tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
-        for i, (t, w) in enumerate(branches):
-            j, k = divmod(i, 2)
-            tn[j, k, : t.size], tw[j, k, : t.size] = t, w
-            tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
-            tw[j, k, t.size :] = w[-1]
-            full[j, k] = t[-1]
-        return tn, tw, full
+                keys.append(key)
+                branches.append(
+                    _BRANCH_MEMO.get(
+                        key,
+                        functools.partial(
+                            _power_branch, c, sign, share, va, t_max, n_max, self.diameters[j], self.j0[j]
+                        ),
+                    )
+                )
+        return _TABLES_MEMO.get(tuple(keys), functools.partial(_assemble_tables, branches))
 
     def price(self, f: FloatArray, va_f: FloatArray, va_r: FloatArray) -> FloatArray:
         """Return each thruster's power (W) at thrusts f (N) and advance speeds V_a: undo the jet share, then
@@ -611,8 +678,41 @@ class PowerLayout:
                 best, best_w = f, watts
         return best
 
+    @functools.cached_property
+    def content_key(self) -> tuple:
+        """Every number of the layout (arrays by their bytes, curves by theirs), for memos kept by content."""
+        arrays = (
+            self.B,
+            self.positions,
+            self.directions,
+            self.f_max,
+            self.f_min,
+            self.jet_forward,
+            self.jet_reverse,
+            self.diameters,
+            self.j0,
+        )
+        curves = tuple(None if c is None else c.content_key for c in self.curves)
+        return (
+            array_key(*(np.asarray(a, dtype=float) for a in arrays)),
+            curves,
+            float(self.reference_length_m),
+        )
+
     def hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation = "least-power") -> Held:
-        """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring)."""
+        """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring).
+
+        Kept by content (the layout's numbers, τ, ν_r and the allocation): the verdict's hover case and the
+        report's are one computation, and a layout analysed again (a release, an undo, a new tab) holds its
+        cases from the memo. The result's arrays are read-only, as they are shared.
+        """
+        tau = np.asarray(tau, dtype=float)
+        nu_r = np.asarray(nu_r, dtype=float)
+        key = (self.content_key, array_key(tau, nu_r), allocation)
+        return _HELD_MEMO.get(key, functools.partial(self._hold, tau, nu_r, allocation))
+
+    def _hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation) -> Held:
+        """``hold`` computed afresh."""
         f_min, f_max, va_f, va_r = self.limits_at(nu_r)
         f_ln, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m, _qp=self.qp)
         f = f_ln
@@ -649,6 +749,9 @@ class PowerLayout:
             power = self.price(f, va_f, va_r)
             total = float(power.sum())
             ln_power = self.price(f_ln, va_f, va_r)
+        for arr in (f, f_min, f_max, bollard, f_ln, power, ln_power):
+            if arr is not None:
+                arr.setflags(write=False)
         return Held(f, held, shortfall, f_min, f_max, bollard, power, total, used, f_ln, ln_power)
 
 
