@@ -23,7 +23,14 @@ from studio.vehicle import analysis as analysis_module
 from studio.vehicle import edits
 from studio.vehicle import performance as performance_module
 from studio.vehicle.analysis import Analysis, analyze, clear_caches
-from studio.vehicle.performance import PowerLayout, power_case
+from studio.vehicle.performance import (
+    TOP_SPEED_STEPS,
+    PowerLayout,
+    bounded_allocation,
+    makes_wrench,
+    power_case,
+    steady_wrench,
+)
 
 REL = 1e-12
 MODES: tuple[DirectionMode, ...] = ("free", "normal", "tangent")
@@ -241,3 +248,56 @@ def test_the_comparison_sees_a_difference() -> None:
     assert any(p.startswith("allocation_matrix") for p in found)
     assert any(p.startswith("envelope.normals") for p in found)
     assert any(p.startswith("n_minus_one") for p in found)
+
+
+def _reference_top_speed(a: Analysis, lay: PowerLayout, axis: int) -> float:
+    """The top-speed bisection with every step decided by the full bounded allocation (the report's
+    search before ``makes_wrench`` settled most steps from the first QP solve)."""
+
+    def holds(u: float) -> bool:
+        nu = np.zeros(6)
+        nu[axis] = u
+        f_min, f_max, _, _ = lay.limits_at(nu)
+        tau = steady_wrench(a, nu)
+        return bounded_allocation(lay.B, f_min, f_max, tau, lay.reference_length_m, _qp=lay.qp)[1]
+
+    if not holds(0.0):
+        return 0.0
+    hi = 0.5
+    while holds(hi):
+        hi *= 2.0
+        if hi > 64.0:
+            return math.inf
+    lo = 0.0
+    for _ in range(TOP_SPEED_STEPS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    return lo
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_top_speeds_and_their_edges_are_decided_as_the_full_allocation_decides(name: str) -> None:
+    """``makes_wrench`` answers as ``bounded_allocation`` does: the report's three top speeds equal, bit for
+    bit, the bisection decided by the full allocation at every step, and at wrenches scaled a little inside
+    and outside each top speed's (down to 1e-9 from the edge) both say the same."""
+    clear_caches()
+    a = analyze(load_preset(name))
+    lay = PowerLayout.of(a)
+    tops = a.performance.top_speeds_m_s
+    assert tops == tuple(_reference_top_speed(a, lay, k) for k in range(3))
+    decided = 0
+    for axis, top in enumerate(tops):
+        if not math.isfinite(top) or top == 0.0:
+            continue
+        nu = np.zeros(6)
+        nu[axis] = top
+        f_min, f_max, _, _ = lay.limits_at(nu)
+        tau = steady_wrench(a, nu)
+        for k in range(1, 10):
+            for factor in (1.0 - 10.0**-k, 1.0 + 10.0**-k, 1.0 + 10.0 ** (1 - k)):
+                scaled = tau * factor
+                full = bounded_allocation(lay.B, f_min, f_max, scaled, lay.reference_length_m, _qp=lay.qp)[1]
+                assert makes_wrench(lay.B, f_min, f_max, scaled, lay.reference_length_m, lay.qp) == full
+                decided += 1
+    # Every finite, non-zero top speed had its 27 edges checked (simple-3-rov has none: it cannot heave).
+    assert decided == 27 * sum(1 for top in tops if math.isfinite(top) and top > 0.0)

@@ -178,7 +178,15 @@ def advance_speeds(
     nu = np.asarray(relative_velocity_body, dtype=float)
     r = np.asarray(positions_m, dtype=float).reshape(-1, 3)
     d = np.asarray(directions, dtype=float).reshape(-1, 3)
-    v = nu[:3][None, :] + np.cross(nu[3:][None, :], r)
+    # ω × r written out (np.cross costs ~25 µs a call: the report asks at every step of its top-speed
+    # searches); the same products and differences as np.cross, so the same bits.
+    p, q, s = float(nu[3]), float(nu[4]), float(nu[5])
+    rx, ry, rz = r[:, 0], r[:, 1], r[:, 2]
+    v = np.empty_like(r)
+    v[:, 0] = q * rz - s * ry
+    v[:, 1] = s * rx - p * rz
+    v[:, 2] = p * ry - q * rx
+    v += nu[:3][None, :]
     along = np.einsum("ij,ij->i", v, d)
     return along, -along
 

@@ -65,6 +65,7 @@ __all__ = [
     "PowerLayout",
     "ThrustLeft",
     "bounded_allocation",
+    "makes_wrench",
     "performance",
     "power_case",
     "steady_wrench",
@@ -259,6 +260,50 @@ def bounded_allocation(
     if it < 0:
         raise RuntimeError(f"box QP failed with code {it}; H is positive definite by construction")
     return f, _holds(B, f, tau, reference_length_m)
+
+
+def makes_wrench(
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    tau: FloatArray,
+    reference_length_m: float,
+    qp: tuple[FloatArray, FloatArray, float],
+) -> bool:
+    """Return ``bounded_allocation(B, f_min, f_max, tau, L, _qp=qp)[1]``, settled by its first QP solve where
+    that alone decides it (the top-speed searches ask only this, about forty times per axis).
+
+    The first solve f₁ minimises ‖r(f)‖² + ε‖f‖² over the box (r = W^½(Bf − τ)), and each proximal pass
+    after it minimises ‖r‖² + ε‖f − f_prev‖², so ‖r‖ never grows from f₁ to the final f (Rockafellar 1976).
+    Every component of the final residual is then at most ‖r(f₁)‖: when that is below half the hold
+    tolerance of τ's own scale (the smallest the test's scale can be), the answer is yes. And optimality of
+    f₁ gives ‖r_final‖² ≥ ‖r(f₁)‖² − ε·Σ max(f_min², f_max²), some component of the final residual is at
+    least ‖r_final‖/√6: when that exceeds twice the tolerance of the largest scale any thrusts in the box
+    could give, the answer is no. Between the two (wrenches within about 1e-6 of the edge of what the
+    layout can make) the full computation decides, so the answer is always the one it gives.
+    """
+    btw, H, eps = qp
+    B = np.ascontiguousarray(B, dtype=float)
+    n = B.shape[1]
+    tau = np.asarray(tau, dtype=float)
+    lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
+    hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+    f = np.zeros(n)
+    state, fwork, iwork = new_workspace(n)
+    it = solve_box_qp(H, -btw @ tau, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    if it >= 0:
+        sw = _root_weights(reference_length_m)
+        weighted = (tau - B @ f) * sw
+        residual_sq = float(weighted @ weighted)
+        tau_scale = max(float(np.max(np.abs(tau) * sw)), 1e-12)
+        if math.sqrt(residual_sq) <= 0.5 * HOLD_REL_TOL * tau_scale:
+            return True
+        reach = np.maximum(-lo, hi)
+        box_scale = max(tau_scale, float(((np.abs(B) @ reach) * sw).max(initial=0.0)))
+        floor_sq = residual_sq - eps * float(reach @ reach)
+        if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
+            return False
+    return bounded_allocation(B, f_min, f_max, tau, reference_length_m, _qp=qp)[1]
 
 
 @functools.lru_cache(maxsize=64)
@@ -852,7 +897,7 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         nu[axis] = u
         f_min, f_max, _, _ = lay.limits_at(nu)
         tau = steady_wrench(analysis, nu)
-        return bounded_allocation(lay.B, f_min, f_max, tau, lay.reference_length_m, _qp=lay.qp)[1]
+        return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
     if not holds(0.0):
         return 0.0
