@@ -82,6 +82,8 @@ _REGULARIZATION = 1e-9
 #: A least-power thrust below this share of the largest is a trace the reweighting left; it is tried off.
 _IDLE_SHARE = 0.02
 _REFINEMENTS = 6
+#: The key of a cold start (no warm start) in ``PowerLayout._least_power``'s solve memo.
+_NO_START = np.zeros(0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -693,9 +695,18 @@ class PowerLayout:
         def ok(c: FloatArray) -> bool:
             return not held or _holds(self.B, c, tau, L)
 
+        # The starts and the switching-off below ask the same question (bounds and start, bit for bit) again
+        # and again: about 60 % of the solves of a preset's report are repeats. The kernel is deterministic,
+        # so each distinct one is solved and priced once.
+        solved: dict[tuple, tuple[FloatArray, float]] = {}
+
         def solve(lo: FloatArray, hi: FloatArray, start: FloatArray | None) -> tuple[FloatArray, float]:
-            c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
-            return c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+            key = array_key(lo, hi, _NO_START if start is None else np.asarray(start, dtype=float))
+            got = solved.get(key)
+            if got is None:
+                c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
+                got = solved[key] = c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+            return got
 
         best, best_w = f_ln, float(self.price(f_ln, va_f, va_r).sum())
         for g in starts:
