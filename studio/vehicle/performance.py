@@ -469,8 +469,8 @@ _HELD_MEMO: ContentMemo[Held] = ContentMemo(maxsize=128)
 
 
 def clear_caches() -> None:
-    """Forget the power tables, QP matrices and held cases kept by content (``studio.vehicle.analysis.clear_caches``)."""
-    for memo in (_BRANCH_MEMO, _TABLES_MEMO, _QP_MEMO, _HELD_MEMO):
+    """Forget the power tables, QP matrices, held cases, top speeds and surge capacities kept by content (``studio.vehicle.analysis.clear_caches``)."""
+    for memo in (_BRANCH_MEMO, _TABLES_MEMO, _QP_MEMO, _HELD_MEMO, _TOP_SPEED_MEMO, _SURGE_CAPACITY_MEMO):
         memo.clear()
 
 
@@ -900,8 +900,43 @@ def power_case(
     )
 
 
+def _steady_key(analysis: Analysis) -> tuple:
+    """Every number ``steady_wrench`` reads from ``analysis``, for memos kept by content."""
+    table = analysis.lift_drag
+    hs = analysis.hydrostatics
+    return (
+        array_key(
+            np.asarray(analysis.added_mass, dtype=float),
+            np.asarray(analysis.linear_damping, dtype=float),
+            np.asarray(analysis.quadratic_damping, dtype=float),
+            np.asarray(analysis.hull.drag_centres_m, dtype=float),
+            np.asarray(analysis.mass.centre_of_gravity_m, dtype=float),
+            np.asarray(analysis.centre_of_buoyancy_m, dtype=float),
+        ),
+        bool(analysis.lift_drag_given),
+        tuple(map(float, table.alpha_deg)),
+        tuple(map(float, table.lift_coefficient)),
+        None if table.reference_area_m2 is None else float(table.reference_area_m2),
+        float(analysis.hull.reference_area_m2),
+        float(analysis.design.water.density_kg_m3),
+        float(hs.weight_n),
+        float(hs.buoyancy_n),
+    )
+
+
+#: Top speeds per layout, steady-wrench inputs and axis (a layout analysed again: a release, an undo, a tab).
+_TOP_SPEED_MEMO: ContentMemo[float] = ContentMemo(maxsize=96)
+
+
 def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
-    """The largest steady speed along +e_axis at which the wrench to hold it level is still made (m/s)."""
+    """The largest steady speed along +e_axis at which the wrench to hold it level is still made (m/s), kept
+    by content (the layout's numbers, every input of ``steady_wrench`` and the axis)."""
+    key = (lay.content_key, _steady_key(analysis), axis)
+    return _TOP_SPEED_MEMO.get(key, functools.partial(_search_top_speed, analysis, lay, axis))
+
+
+def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
+    """``_top_speed`` computed afresh: bisection on whether the steady wrench is made."""
 
     def holds(u: float) -> bool:
         nu = np.zeros(6)
@@ -922,6 +957,16 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if holds(mid) else (lo, mid)
     return lo
+
+
+def _surge_capacity(B: FloatArray, f_min: FloatArray, f_max: FloatArray, reference_length_m: float) -> float:
+    """The largest pure surge force within the limits (N): the wrench envelope's (``wrench_envelope``)."""
+    env = wrench_envelope(B, f_min, f_max, reference_length_m=reference_length_m)
+    return float(env.max_wrench[0, 1])
+
+
+#: The surge capacity per B, limits at a speed and reference length (the report's thrust left).
+_SURGE_CAPACITY_MEMO: ContentMemo[float] = ContentMemo(maxsize=64)
 
 
 def performance(analysis: Analysis, allocation: Allocation = "least-power") -> Performance:
@@ -952,13 +997,16 @@ def performance(analysis: Analysis, allocation: Allocation = "least-power") -> P
     for u in settings.speeds_m_s:
         nu = np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0])
         f_min, f_max, _, _ = lay.limits_at(nu)
-        env = wrench_envelope(lay.B, f_min, f_max, reference_length_m=lay.reference_length_m)
+        surge_capacity = _SURGE_CAPACITY_MEMO.get(
+            (array_key(np.asarray(lay.B, dtype=float), f_min, f_max), float(lay.reference_length_m)),
+            functools.partial(_surge_capacity, lay.B, f_min, f_max, lay.reference_length_m),
+        )
         left.append(
             ThrustLeft(
                 float(u),
                 np.divide(f_max, lay.f_max, out=np.ones_like(f_max), where=lay.f_max != 0.0),
                 np.divide(f_min, lay.f_min, out=np.ones_like(f_min), where=lay.f_min != 0.0),
-                float(env.max_wrench[0, 1]),
+                surge_capacity,
                 float(bollard_env.max_wrench[0, 1]),
             )
         )
