@@ -23,7 +23,8 @@ directory comes first on ``sys.path``, so the installed, editable one is importe
   thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time as the studio
   does, and measured once at the drag's start as ``slide(offset_m=…)`` allows), the design edit, the
   analysis and the verdict's HTML.
-- **power report** of the paper preset (``Analysis.performance``, on first use, not part of a drag).
+- **power report** of the paper preset (``Analysis.performance``, on first use): with every memo emptied,
+  after a drag (thruster 0 moved, memos warm) and for a layout seen before (a release, an undo, a new tab).
 """
 
 from __future__ import annotations
@@ -181,7 +182,14 @@ def main() -> None:
         fresh = analyze(base)
         times.append(timed(lambda fresh=fresh: fresh.performance))
     print("power report (hover, 3 currents, 3 speeds, thrust left, top speeds)")
-    line(f"{base.name}", times, "<= 3 ms")
+    line(f"{base.name}, memos emptied", times, "<= 3 ms")
+    # After a drag: thruster 0 moved 0.1 mm further on each call, the memos warm from the previous layout
+    # (the unmoved thrusters' power-table branches are reused; B changed, so every case is held afresh).
+    dragged = [analyze(nudged(base, 100 * k + 100)) for k in range(len(times))]
+    line(f"{base.name}, after a drag", [timed(lambda a=a: a.performance) for a in dragged], "<= 3 ms")
+    seen = [analyze(base) for _ in range(len(times))]  # a release, an undo, a new tab: the layout seen before
+    _ = seen[0].performance
+    line(f"{base.name}, layout seen before", [timed(lambda a=a: a.performance) for a in seen[1:]], "-")
     load1 = os.getloadavg()
     print(f"load average (1, 5, 15 min) at end: {load1[0]:.2f}, {load1[1]:.2f}, {load1[2]:.2f}")
 
