@@ -33,6 +33,14 @@ power. A thruster without a curve has no power figure, and neither has any case 
 
 Endurance is the battery's usable energy over the thrusters' power plus the hotel load (and, for
 comparison, over the thrusters' power alone).
+
+What a case is computed from is kept by content (``studio.physics.memo``), never by identity: each thruster's
+power-table branch per curve, jet share and inflow, the QP matrices per B, each held case per layout, wrench
+and inflow, the top speeds per layout and steady-wrench inputs, and within a case each distinct least-power
+solve. A drag rebuilds only the moved thruster's branches; a layout seen before (a release, an undo, a new
+tab) has its whole report from the memos; the numbers are those computed afresh
+(``tests/test_incremental_analysis.py``). The top-speed searches settle most bisection steps from the first
+box-QP solve (``makes_wrench``), with the answer the full computation gives.
 """
 
 from __future__ import annotations
