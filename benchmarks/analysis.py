@@ -4,7 +4,11 @@ Usage: python benchmarks/analysis.py [--repeat 300]
 
 Every figure is printed beside its target (issue 24), with the machine's load average before and after:
 on the shared 2-core machine a load above 2 means other work took turns on the cores, and the figures
-are then upper bounds (the minimum is printed too, as the least disturbed run).
+are then upper bounds (the minimum is printed too, as the least disturbed run, and the median of the
+thread's CPU time, which does not count the turns other processes took).
+
+Run it from the worktree root with ``PYTHONPATH=.`` to time that tree's ``studio`` (the script's own
+directory comes first on ``sys.path``, so the installed, editable one is imported otherwise).
 
 - **full analysis**, N = 4, 6, 8, 12 thrusters on the paper's hull: every content-keyed memo emptied before
   each call (``clear_caches``), the hull model kept (it is built once per hull, as in the studio).
@@ -19,7 +23,8 @@ are then upper bounds (the minimum is printed too, as the least disturbed run).
   thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time as the studio
   does, and measured once at the drag's start as ``slide(offset_m=…)`` allows), the design edit, the
   analysis and the verdict's HTML.
-- **power report** of the paper preset (``Analysis.performance``, on first use, not part of a drag).
+- **power report** of the paper preset (``Analysis.performance``, on first use): with every memo emptied,
+  after a drag (thruster 0 moved, memos warm) and for a layout seen before (a release, an undo, a new tab).
 """
 
 from __future__ import annotations
@@ -29,6 +34,7 @@ import dataclasses
 import math
 import os
 import time
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -78,20 +84,33 @@ def component_moved(design: Design, k: int) -> Design:
     return dataclasses.replace(design, mass=spec)
 
 
-def line(label: str, times: list[float], target: str) -> None:
+class Timing(float):
+    """Wall-clock seconds of one call, with the thread's CPU seconds beside them (``cpu``): under load the
+    wall clock counts the turns other processes took on the core, the thread's CPU time does not (caches
+    shared with them still slow it a little)."""
+
+    cpu: float
+
+
+def line(label: str, times: Sequence[float], target: str) -> None:
     ms = np.asarray(times) * 1e3
+    cpu = np.asarray([getattr(t, "cpu", math.nan) for t in times]) * 1e3
     print(
         f"  {label:<44s} {np.median(ms):7.3f} ms median, {np.percentile(ms, 90):7.3f} p90, "
-        f"{ms.min():7.3f} min   target {target}"
+        f"{ms.min():7.3f} min; CPU {np.median(cpu):7.3f} median   target {target}"
     )
 
 
-def timed(call, before=None) -> float:
+def timed(call, before=None) -> Timing:
+    """Return the wall-clock time of ``call()``, its thread CPU time in ``.cpu``."""
     if before is not None:
         before()
+    start_cpu = time.thread_time()
     start = time.perf_counter()
     call()
-    return time.perf_counter() - start
+    out = Timing(time.perf_counter() - start)
+    out.cpu = time.thread_time() - start_cpu
+    return out
 
 
 def main() -> None:
@@ -163,7 +182,14 @@ def main() -> None:
         fresh = analyze(base)
         times.append(timed(lambda fresh=fresh: fresh.performance))
     print("power report (hover, 3 currents, 3 speeds, thrust left, top speeds)")
-    line(f"{base.name}", times, "<= 3 ms")
+    line(f"{base.name}, memos emptied", times, "<= 3 ms")
+    # After a drag: thruster 0 moved 0.1 mm further on each call, the memos warm from the previous layout
+    # (the unmoved thrusters' power-table branches are reused; B changed, so every case is held afresh).
+    dragged = [analyze(nudged(base, 100 * k + 100)) for k in range(len(times))]
+    line(f"{base.name}, after a drag", [timed(lambda a=a: a.performance) for a in dragged], "<= 3 ms")
+    seen = [analyze(base) for _ in range(len(times))]  # a release, an undo, a new tab: the layout seen before
+    _ = seen[0].performance
+    line(f"{base.name}, layout seen before", [timed(lambda a=a: a.performance) for a in seen[1:]], "-")
     load1 = os.getloadavg()
     print(f"load average (1, 5, 15 min) at end: {load1[0]:.2f}, {load1[1]:.2f}, {load1[2]:.2f}")
 

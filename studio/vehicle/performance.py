@@ -33,6 +33,14 @@ power. A thruster without a curve has no power figure, and neither has any case 
 
 Endurance is the battery's usable energy over the thrusters' power plus the hotel load (and, for
 comparison, over the thrusters' power alone).
+
+What a case is computed from is kept by content (``studio.physics.memo``), never by identity: each thruster's
+power-table branch per curve, jet share and inflow, the QP matrices per B, each held case per layout, wrench
+and inflow, the top speeds per layout and steady-wrench inputs, and within a case each distinct least-power
+solve. A drag rebuilds only the moved thruster's branches; a layout seen before (a release, an undo, a new
+tab) has its whole report from the memos; the numbers are those computed afresh
+(``tests/test_incremental_analysis.py``). The top-speed searches settle most bisection steps from the first
+box-QP solve (``makes_wrench``), with the answer the full computation gives.
 """
 
 from __future__ import annotations
@@ -48,6 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 from studio.findings import Finding
 from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
 from studio.physics.envelope import wrench_envelope
+from studio.physics.memo import ContentMemo, array_key
 from studio.physics.power_allocation import Allocation, least_power
 from studio.physics.propeller import advance_speeds, bollard_equivalent, delivered_thrust, thrust_left
 from studio.physics.thruster_curve import VoltageCurve
@@ -64,6 +73,7 @@ __all__ = [
     "PowerLayout",
     "ThrustLeft",
     "bounded_allocation",
+    "makes_wrench",
     "performance",
     "power_case",
     "steady_wrench",
@@ -80,6 +90,8 @@ _REGULARIZATION = 1e-9
 #: A least-power thrust below this share of the largest is a trace the reweighting left; it is tried off.
 _IDLE_SHARE = 0.02
 _REFINEMENTS = 6
+#: The key of a cold start (no warm start) in ``PowerLayout._least_power``'s solve memo.
+_NO_START = np.zeros(0)
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,6 +272,50 @@ def bounded_allocation(
     return f, _holds(B, f, tau, reference_length_m)
 
 
+def makes_wrench(
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    tau: FloatArray,
+    reference_length_m: float,
+    qp: tuple[FloatArray, FloatArray, float],
+) -> bool:
+    """Return ``bounded_allocation(B, f_min, f_max, tau, L, _qp=qp)[1]``, settled by its first QP solve where
+    that alone decides it (the top-speed searches ask only this, about forty times per axis).
+
+    The first solve f₁ minimises ‖r(f)‖² + ε‖f‖² over the box (r = W^½(Bf − τ)), and each proximal pass
+    after it minimises ‖r‖² + ε‖f − f_prev‖², so ‖r‖ never grows from f₁ to the final f (Rockafellar 1976).
+    Every component of the final residual is then at most ‖r(f₁)‖: when that is below half the hold
+    tolerance of τ's own scale (the smallest the test's scale can be), the answer is yes. And optimality of
+    f₁ gives ‖r_final‖² ≥ ‖r(f₁)‖² − ε·Σ max(f_min², f_max²), some component of the final residual is at
+    least ‖r_final‖/√6: when that exceeds twice the tolerance of the largest scale any thrusts in the box
+    could give, the answer is no. Between the two (wrenches within about 1e-6 of the edge of what the
+    layout can make) the full computation decides, so the answer is always the one it gives.
+    """
+    btw, H, eps = qp
+    B = np.ascontiguousarray(B, dtype=float)
+    n = B.shape[1]
+    tau = np.asarray(tau, dtype=float)
+    lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
+    hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+    f = np.zeros(n)
+    state, fwork, iwork = new_workspace(n)
+    it = solve_box_qp(H, -btw @ tau, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    if it >= 0:
+        sw = _root_weights(reference_length_m)
+        weighted = (tau - B @ f) * sw
+        residual_sq = float(weighted @ weighted)
+        tau_scale = max(float(np.max(np.abs(tau) * sw)), 1e-12)
+        if math.sqrt(residual_sq) <= 0.5 * HOLD_REL_TOL * tau_scale:
+            return True
+        reach = np.maximum(-lo, hi)
+        box_scale = max(tau_scale, float(((np.abs(B) @ reach) * sw).max(initial=0.0)))
+        floor_sq = residual_sq - eps * float(reach @ reach)
+        if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
+            return False
+    return bounded_allocation(B, f_min, f_max, tau, reference_length_m, _qp=qp)[1]
+
+
 @functools.lru_cache(maxsize=64)
 def _root_weights(reference_length_m: float) -> FloatArray:
     """W^½ = diag(1, 1, 1, 1/L, 1/L, 1/L) of the allocation's wrench weights, read-only."""
@@ -360,6 +416,72 @@ def thruster_curves(analysis: Analysis) -> tuple[tuple[VoltageCurve | None, ...]
     return tuple(curves), tuple(volts)
 
 
+def _power_branch(
+    c: VoltageCurve,
+    sign: float,
+    share: float,
+    va: float,
+    t_max: float,
+    n_max: float,
+    diameter_m: float,
+    j0: float,
+) -> tuple[FloatArray, FloatArray]:
+    """One branch (forward: sign 1, reverse: −1) of ``PowerLayout.power_tables``: delivered thrust and power
+    at advance speed ``va``, read-only (kept by content and shared)."""
+    table_n, table_w = (
+        (c.forward_thrust_n, c.forward_power_w) if sign > 0.0 else (c.reverse_thrust_n, c.reverse_power_w)
+    )
+    got = share * delivered_thrust(np.asarray(table_n), va, t_max, n_max, diameter_m, j0)
+    keep = np.concatenate([[True], got[1:] > np.maximum.accumulate(got)[:-1]])
+    t, w = got[keep], np.asarray(table_w)[keep]
+    t[0], w[0] = 0.0, 0.0
+    # Against an inflow the smallest thrust already takes the command that holds the propeller against it
+    # (bollard T_max·a², ``propeller.bollard_equivalent`` at zero): from just above zero it costs that
+    # command's power.
+    start = float(bollard_equivalent(0.0, va, t_max, n_max, diameter_m, j0))
+    if start > 0.0 and t.size > 1:
+        t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
+        # (On its own branch: the reverse one's start was read on the forward curve.)
+        w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(sign * start)))], w[1:]])
+    for arr in (t, w):
+        arr.setflags(write=False)
+    return t, w
+
+
+def _assemble_tables(
+    branches: list[tuple[FloatArray, FloatArray]],
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Pad the branches (two per thruster) into the (N, 2, m) tables of ``studio.physics.power_allocation``."""
+    m = max(t.size for t, _ in branches) + 1
+    n = len(branches) // 2
+    tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+    for i, (t, w) in enumerate(branches):
+        j, k = divmod(i, 2)
+        tn[j, k, : t.size], tw[j, k, : t.size] = t, w
+        tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+        tw[j, k, t.size :] = w[-1]
+        full[j, k] = t[-1]
+    for arr in (tn, tw, full):
+        arr.setflags(write=False)
+    return tn, tw, full
+
+
+#: One branch of the power tables per curve, jet share and inflow (``PowerLayout.power_tables``).
+_BRANCH_MEMO: ContentMemo[tuple[FloatArray, FloatArray]] = ContentMemo(maxsize=512)
+#: The assembled tables per set of branches.
+_TABLES_MEMO: ContentMemo[tuple[FloatArray, FloatArray, FloatArray]] = ContentMemo(maxsize=64)
+#: The bounded least-squares QP's matrices per B and reference length (``_qp_matrices``).
+_QP_MEMO: ContentMemo[tuple[FloatArray, FloatArray, float]] = ContentMemo(maxsize=32)
+#: How a layout holds one steady state, per layout, wrench, inflow and allocation (``PowerLayout.hold``).
+_HELD_MEMO: ContentMemo[Held] = ContentMemo(maxsize=128)
+
+
+def clear_caches() -> None:
+    """Forget the power tables, QP matrices, held cases, top speeds and surge capacities kept by content (``studio.vehicle.analysis.clear_caches``)."""
+    for memo in (_BRANCH_MEMO, _TABLES_MEMO, _QP_MEMO, _HELD_MEMO, _TOP_SPEED_MEMO, _SURGE_CAPACITY_MEMO):
+        memo.clear()
+
+
 @dataclass(frozen=True, eq=False)
 class Held:
     """How a layout holds one steady state: thrusts, whether they make the wrench, bollard thrusts, power."""
@@ -453,8 +575,10 @@ class PowerLayout:
 
     @functools.cached_property
     def qp(self) -> tuple[FloatArray, FloatArray, float]:
-        """The bounded least-squares QP's matrices of this layout (``_qp_matrices``), built once."""
-        return _qp_matrices(self.B, self.reference_length_m)
+        """The bounded least-squares QP's matrices of this layout (``_qp_matrices``), built once per content
+        of B and L (the verdict's hover case and the report's share them)."""
+        B, L = self.B, float(self.reference_length_m)
+        return _QP_MEMO.get((array_key(np.asarray(B, dtype=float)), L), lambda: _qp_matrices(B, L))
 
     def limits_at(self, nu_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r."""
@@ -480,38 +604,36 @@ class PowerLayout:
         if not self.has_power:
             raise ValueError("power tables need a curve for every thruster")
         nf, nr, tf, tr = self.full_speeds()
+        keys: list[tuple] = []
         branches: list[tuple[FloatArray, FloatArray]] = []
         for j, c in enumerate(self.curves):
             assert c is not None
-            for sign, table_n, table_w, share, va, t_max, n_max in (
-                (1.0, c.forward_thrust_n, c.forward_power_w, self.jet_forward[j], va_f[j], tf[j], nf[j]),
-                (-1.0, c.reverse_thrust_n, c.reverse_power_w, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
+            for sign, share, va, t_max, n_max in (
+                (1.0, self.jet_forward[j], va_f[j], tf[j], nf[j]),
+                (-1.0, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
             ):
-                got = share * delivered_thrust(
-                    np.asarray(table_n), va, t_max, n_max, self.diameters[j], self.j0[j]
+                # Every input of the branch is in its key (the curve by its numbers): during a drag only the
+                # moved thruster's branches (and those whose jets it blocks) are built again.
+                key = (
+                    c.content_key,
+                    sign,
+                    float(share),
+                    float(va),
+                    float(t_max),
+                    float(n_max),
+                    float(self.diameters[j]),
+                    float(self.j0[j]),
                 )
-                keep = np.concatenate([[True], got[1:] > np.maximum.accumulate(got)[:-1]])
-                t, w = got[keep], np.asarray(table_w)[keep]
-                t[0], w[0] = 0.0, 0.0
-                # Against an inflow the smallest thrust already takes the command that holds the propeller
-                # against it (bollard T_max·a², ``propeller.bollard_equivalent`` at zero): from just above
-                # zero it costs that command's power.
-                start = float(bollard_equivalent(0.0, va, t_max, n_max, self.diameters[j], self.j0[j]))
-                if start > 0.0 and t.size > 1:
-                    t = np.concatenate([[0.0, 1e-6 * t[1]], t[1:]])
-                    # (On its own branch: the reverse one's start was read on the forward curve.)
-                    w = np.concatenate([[0.0, float(c.power_for_thrust(np.array(sign * start)))], w[1:]])
-                branches.append((t, w))
-        m = max(t.size for t, _ in branches) + 1
-        n = len(self.curves)
-        tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
-        for i, (t, w) in enumerate(branches):
-            j, k = divmod(i, 2)
-            tn[j, k, : t.size], tw[j, k, : t.size] = t, w
-            tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
-            tw[j, k, t.size :] = w[-1]
-            full[j, k] = t[-1]
-        return tn, tw, full
+                keys.append(key)
+                branches.append(
+                    _BRANCH_MEMO.get(
+                        key,
+                        functools.partial(
+                            _power_branch, c, sign, share, va, t_max, n_max, self.diameters[j], self.j0[j]
+                        ),
+                    )
+                )
+        return _TABLES_MEMO.get(tuple(keys), functools.partial(_assemble_tables, branches))
 
     def price(self, f: FloatArray, va_f: FloatArray, va_r: FloatArray) -> FloatArray:
         """Return each thruster's power (W) at thrusts f (N) and advance speeds V_a: undo the jet share, then
@@ -581,9 +703,18 @@ class PowerLayout:
         def ok(c: FloatArray) -> bool:
             return not held or _holds(self.B, c, tau, L)
 
+        # The starts and the switching-off below ask the same question (bounds and start, bit for bit) again
+        # and again: about 60 % of the solves of a preset's report are repeats. The kernel is deterministic,
+        # so each distinct one is solved and priced once.
+        solved: dict[tuple, tuple[FloatArray, float]] = {}
+
         def solve(lo: FloatArray, hi: FloatArray, start: FloatArray | None) -> tuple[FloatArray, float]:
-            c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
-            return c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+            key = array_key(lo, hi, _NO_START if start is None else np.asarray(start, dtype=float))
+            got = solved.get(key)
+            if got is None:
+                c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
+                got = solved[key] = c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+            return got
 
         best, best_w = f_ln, float(self.price(f_ln, va_f, va_r).sum())
         for g in starts:
@@ -611,8 +742,41 @@ class PowerLayout:
                 best, best_w = f, watts
         return best
 
+    @functools.cached_property
+    def content_key(self) -> tuple:
+        """Every number of the layout (arrays by their bytes, curves by theirs), for memos kept by content."""
+        arrays = (
+            self.B,
+            self.positions,
+            self.directions,
+            self.f_max,
+            self.f_min,
+            self.jet_forward,
+            self.jet_reverse,
+            self.diameters,
+            self.j0,
+        )
+        curves = tuple(None if c is None else c.content_key for c in self.curves)
+        return (
+            array_key(*(np.asarray(a, dtype=float) for a in arrays)),
+            curves,
+            float(self.reference_length_m),
+        )
+
     def hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation = "least-power") -> Held:
-        """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring)."""
+        """Allocate the wrench ``tau`` at relative velocity ``nu_r`` and price it (the module docstring).
+
+        Kept by content (the layout's numbers, τ, ν_r and the allocation): the verdict's hover case and the
+        report's are one computation, and a layout analysed again (a release, an undo, a new tab) holds its
+        cases from the memo. The result's arrays are read-only, as they are shared.
+        """
+        tau = np.asarray(tau, dtype=float)
+        nu_r = np.asarray(nu_r, dtype=float)
+        key = (self.content_key, array_key(tau, nu_r), allocation)
+        return _HELD_MEMO.get(key, functools.partial(self._hold, tau, nu_r, allocation))
+
+    def _hold(self, tau: FloatArray, nu_r: FloatArray, allocation: Allocation) -> Held:
+        """``hold`` computed afresh."""
         f_min, f_max, va_f, va_r = self.limits_at(nu_r)
         f_ln, held = bounded_allocation(self.B, f_min, f_max, tau, self.reference_length_m, _qp=self.qp)
         f = f_ln
@@ -649,6 +813,9 @@ class PowerLayout:
             power = self.price(f, va_f, va_r)
             total = float(power.sum())
             ln_power = self.price(f_ln, va_f, va_r)
+        for arr in (f, f_min, f_max, bollard, f_ln, power, ln_power):
+            if arr is not None:
+                arr.setflags(write=False)
         return Held(f, held, shortfall, f_min, f_max, bollard, power, total, used, f_ln, ln_power)
 
 
@@ -741,15 +908,50 @@ def power_case(
     )
 
 
+def _steady_key(analysis: Analysis) -> tuple:
+    """Every number ``steady_wrench`` reads from ``analysis``, for memos kept by content."""
+    table = analysis.lift_drag
+    hs = analysis.hydrostatics
+    return (
+        array_key(
+            np.asarray(analysis.added_mass, dtype=float),
+            np.asarray(analysis.linear_damping, dtype=float),
+            np.asarray(analysis.quadratic_damping, dtype=float),
+            np.asarray(analysis.hull.drag_centres_m, dtype=float),
+            np.asarray(analysis.mass.centre_of_gravity_m, dtype=float),
+            np.asarray(analysis.centre_of_buoyancy_m, dtype=float),
+        ),
+        bool(analysis.lift_drag_given),
+        tuple(map(float, table.alpha_deg)),
+        tuple(map(float, table.lift_coefficient)),
+        None if table.reference_area_m2 is None else float(table.reference_area_m2),
+        float(analysis.hull.reference_area_m2),
+        float(analysis.design.water.density_kg_m3),
+        float(hs.weight_n),
+        float(hs.buoyancy_n),
+    )
+
+
+#: Top speeds per layout, steady-wrench inputs and axis (a layout analysed again: a release, an undo, a tab).
+_TOP_SPEED_MEMO: ContentMemo[float] = ContentMemo(maxsize=96)
+
+
 def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
-    """The largest steady speed along +e_axis at which the wrench to hold it level is still made (m/s)."""
+    """The largest steady speed along +e_axis at which the wrench to hold it level is still made (m/s), kept
+    by content (the layout's numbers, every input of ``steady_wrench`` and the axis)."""
+    key = (lay.content_key, _steady_key(analysis), axis)
+    return _TOP_SPEED_MEMO.get(key, functools.partial(_search_top_speed, analysis, lay, axis))
+
+
+def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
+    """``_top_speed`` computed afresh: bisection on whether the steady wrench is made."""
 
     def holds(u: float) -> bool:
         nu = np.zeros(6)
         nu[axis] = u
         f_min, f_max, _, _ = lay.limits_at(nu)
         tau = steady_wrench(analysis, nu)
-        return bounded_allocation(lay.B, f_min, f_max, tau, lay.reference_length_m, _qp=lay.qp)[1]
+        return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
     if not holds(0.0):
         return 0.0
@@ -763,6 +965,16 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if holds(mid) else (lo, mid)
     return lo
+
+
+def _surge_capacity(B: FloatArray, f_min: FloatArray, f_max: FloatArray, reference_length_m: float) -> float:
+    """The largest pure surge force within the limits (N): the wrench envelope's (``wrench_envelope``)."""
+    env = wrench_envelope(B, f_min, f_max, reference_length_m=reference_length_m)
+    return float(env.max_wrench[0, 1])
+
+
+#: The surge capacity per B, limits at a speed and reference length (the report's thrust left).
+_SURGE_CAPACITY_MEMO: ContentMemo[float] = ContentMemo(maxsize=64)
 
 
 def performance(analysis: Analysis, allocation: Allocation = "least-power") -> Performance:
@@ -793,13 +1005,16 @@ def performance(analysis: Analysis, allocation: Allocation = "least-power") -> P
     for u in settings.speeds_m_s:
         nu = np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0])
         f_min, f_max, _, _ = lay.limits_at(nu)
-        env = wrench_envelope(lay.B, f_min, f_max, reference_length_m=lay.reference_length_m)
+        surge_capacity = _SURGE_CAPACITY_MEMO.get(
+            (array_key(np.asarray(lay.B, dtype=float), f_min, f_max), float(lay.reference_length_m)),
+            functools.partial(_surge_capacity, lay.B, f_min, f_max, lay.reference_length_m),
+        )
         left.append(
             ThrustLeft(
                 float(u),
                 np.divide(f_max, lay.f_max, out=np.ones_like(f_max), where=lay.f_max != 0.0),
                 np.divide(f_min, lay.f_min, out=np.ones_like(f_min), where=lay.f_min != 0.0),
-                float(env.max_wrench[0, 1]),
+                surge_capacity,
                 float(bollard_env.max_wrench[0, 1]),
             )
         )
