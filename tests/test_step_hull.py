@@ -108,3 +108,17 @@ def test_without_the_cad_extra_a_step_file_says_how_to_get_it(monkeypatch) -> No
     )
     with pytest.raises(DesignError, match=r'pip install "auv-studio\[cad\]"'):
         mesh_from_bytes(b"ISO-10303-21;", file_type="step", scale_m_per_unit=1.0, field="hull.file")
+
+
+@needs_cascadio
+def test_a_hand_written_b_rep_cylinder_opens_with_its_closed_form_volume_and_centre() -> None:
+    """tests/data/cylinder-hull.step is a true B-rep (a cylindrical face and two planes, not facets), so
+    OpenCASCADE tessellates its curved side: volume π r² L and centre at the origin within that tessellation."""
+    data = (Path(__file__).resolve().parent / "data" / "cylinder-hull.step").read_bytes()
+    hull = mesh_from_bytes(data, file_type="step", scale_m_per_unit=1.0, field="hull.file")
+    radius_m, length_m = 0.1, 0.5
+    assert hull.is_watertight and hull.is_winding_consistent
+    assert hull.volume == pytest.approx(np.pi * radius_m**2 * length_m, rel=1e-3)
+    # Its axis is the body x axis (the file's x), the STEP placement applied, not a glTF y-up turn.
+    np.testing.assert_allclose(hull.bounds, [[-0.25, -0.1, -0.1], [0.25, 0.1, 0.1]], atol=1e-4)
+    np.testing.assert_allclose(hull.center_mass, 0.0, atol=1e-6)
