@@ -2,7 +2,8 @@
 
 Reading uses the bounded ``studio.io.yaml_text.read_yaml`` (no aliases, no duplicate keys), rejects
 unknown keys, checks every value's type and unit, and raises ``DesignError`` naming the field path (``thrusters[2].max_forward_n``). A thruster may name a
-catalog ``model`` whose data-sheet values fill the fields it leaves out. ``save`` → ``load`` is an
+catalog ``model`` whose data-sheet values fill the fields it leaves out, or one of the design's own
+``thruster_curves`` (a designer's table, kept inline so the file is whole). ``save`` → ``load`` is an
 exact round trip. The schema is documented field by field in ``docs/design-schema.md``.
 """
 
@@ -19,6 +20,7 @@ from studio.errors import DesignError, shown
 from studio.io.mapping import MISSING, MappingReader, as_number, as_vector
 from studio.io.yaml_text import read_yaml
 from studio.vehicle import catalog
+from studio.vehicle.curve_table import CURVE_COLUMNS, CurveTable
 from studio.vehicle.design import (
     COMPONENT_KINDS,
     COMPONENT_SHAPES,
@@ -193,26 +195,54 @@ _THRUSTER_KEYS = (
 )
 
 
-def _thruster(s: MappingReader, supply_voltage_v: float | None = None) -> Thruster:
+def _thruster_curves(s: MappingReader) -> tuple[CurveTable, ...]:
+    """The designer's own curves: each a name, its source and its rows under the named columns."""
+    curves = []
+    for c in s.sections("thruster_curves"):
+        columns = tuple(str(v) for v in c.items("columns", what="list of column names"))
+        if columns != CURVE_COLUMNS:
+            raise DesignError(
+                c.field("columns"), f"must be [{', '.join(CURVE_COLUMNS)}], got {list(columns)}"
+            )
+        rows = []
+        for k, row in enumerate(c.items("rows", what="list of rows")):
+            if not isinstance(row, list):
+                raise DesignError(f"{c.field('rows')}[{k}]", f"must be a row [{', '.join(CURVE_COLUMNS)}]")
+            rows.append(tuple(as_number(v, f"{c.field('rows')}[{k}][{j}]", None) for j, v in enumerate(row)))
+        curves.append(
+            _build(c.path, CurveTable, name=c.text("name"), rows=tuple(rows), source=c.text("source", ""))
+        )
+        c.finish(("name", "source", "columns", "rows"))
+    return tuple(curves)
+
+
+def _thruster(
+    s: MappingReader, supply_voltage_v: float | None = None, curves: tuple[CurveTable, ...] = ()
+) -> Thruster:
     model_name = s.text("model", None)
     fill: dict[str, float] = {}
     if model_name is not None:
-        try:
-            entry = catalog.lookup(model_name)
-        except KeyError as err:
-            raise DesignError(s.field("model"), str(err.args[0])) from None
-        fill = {
-            "max_forward_n": entry.max_forward_n,
-            "max_reverse_n": entry.max_reverse_n,
-            "time_constant_s": entry.time_constant_s,
-            "mass_kg": entry.mass_kg,
-            "volume_m3": entry.volume_m3,
-        }
+        entry = catalog.resolve(model_name, curves)
+        if entry is None:
+            known = ", ".join(
+                [*sorted(catalog.CATALOG), *(f"{c.name} (this design's curve)" for c in curves)]
+            )
+            raise DesignError(
+                s.field("model"), f"unknown thruster model {model_name!r}; known models: {known}"
+            )
+        fill = {"max_forward_n": entry.max_forward_n, "max_reverse_n": entry.max_reverse_n}
+        if not entry.user:
+            # A designer's curve gives thrust and power only: mass, volume and spin-up stay the thruster's.
+            fill |= {
+                "time_constant_s": entry.time_constant_s,
+                "mass_kg": entry.mass_kg,
+                "volume_m3": entry.volume_m3,
+            }
         volts = catalog.model_voltage(entry, supply_voltage_v)
-        if entry.curve is not None and volts != entry.voltage_v:
+        if volts is not None and volts != entry.voltage_v:
             # A model that follows the supply takes its limits from its curve at the design's voltage.
             try:
-                at = catalog.voltage_curve(entry.name, volts)
+                at = catalog.curve_at(entry, volts)
             except DesignError as err:
                 raise DesignError(s.field("model"), f"{model_name}: {err.problem}") from None
             fill["max_forward_n"] = at.max_forward_n
@@ -465,6 +495,7 @@ _TOP_KEYS = (
     "analysis",
     "electrical",
     "stability",
+    "thruster_curves",
 )
 
 
@@ -482,7 +513,10 @@ def design_from_dict(data: Any, *, base_dir: str | Path = ".", mesh_root: str | 
     hull = _hull(top.section("hull"), Path(base_dir), None if mesh_root is None else Path(mesh_root))
     mass = _mass(top.section("mass"))
     electrical = _electrical(top.section("electrical", None))
-    thrusters = tuple(_thruster(t, electrical.voltage_v) for t in top.sections("thrusters", required=True))
+    curves = _thruster_curves(top)
+    thrusters = tuple(
+        _thruster(t, electrical.voltage_v, curves) for t in top.sections("thrusters", required=True)
+    )
     design = Design(
         name=top.text("name"),
         description=top.text("description", ""),
@@ -495,6 +529,7 @@ def design_from_dict(data: Any, *, base_dir: str | Path = ".", mesh_root: str | 
         analysis=_analysis(top.section("analysis", None)),
         electrical=electrical,
         stability=_stability(top.section("stability", None)),
+        thruster_curves=curves,
     )
     top.finish(_TOP_KEYS)
     return design
@@ -632,6 +667,16 @@ def design_to_dict(design: Design, *, base_dir: str | Path | None = None) -> dic
     stability = _stability_to_dict(design.stability)
     if stability:
         out["stability"] = stability
+    if design.thruster_curves:
+        out["thruster_curves"] = [
+            {
+                "name": c.name,
+                "source": c.source,
+                "columns": list(CURVE_COLUMNS),
+                "rows": [list(r) for r in c.rows],
+            }
+            for c in design.thruster_curves
+        ]
     return out
 
 

@@ -34,7 +34,7 @@ from studio.optimize.placement import (
 from studio.optimize.problem import LayoutProblem, SearchSettings
 from studio.parallel import SERIAL, Evaluator
 from studio.physics.allocation import allocation_matrix
-from studio.vehicle.catalog import CATALOG, lookup, model_voltage, voltage_curve
+from studio.vehicle.catalog import CATALOG, curve_at, lookup, model_voltage, resolve
 from studio.vehicle.design import Design, Thruster
 from studio.vehicle.hull_model import HullModel
 from studio.vehicle.jets import DEFAULT_PROPELLER_DIAMETER_M, JetReport, jets_of_layout
@@ -355,14 +355,16 @@ def _power_setup(design: Design, problem: LayoutProblem, thrusters: list[Thruste
     """Bind the power objective to the design, checking that every thruster has a curve to price."""
     supply = design.electrical.voltage_v
     for t in thrusters:
-        entry = CATALOG.get(t.model) if t.model is not None else None
-        if entry is None or entry.curve is None:
+        entry = resolve(t.model, design.thruster_curves)
+        if entry is None or entry.table is None:
             raise DesignError(
                 "objective.kind",
                 f"'power' needs every thruster's curve; {t.name!r} has no catalog model with one "
                 f"(models with curves: {', '.join(sorted(m for m, e in CATALOG.items() if e.curve))})",
             )
-        voltage_curve(entry.name, model_voltage(entry, supply))  # in the table's range, or a DesignError now
+        volts = model_voltage(entry, supply)
+        if volts is not None:
+            curve_at(entry, volts)  # in the table's range, or a DesignError now
     return PowerSetup(
         relative_velocity=np.array([problem.objective.power_current_m_s, 0.0, 0.0, 0.0, 0.0, 0.0])
     )

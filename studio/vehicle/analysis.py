@@ -360,8 +360,8 @@ def _voltage_findings(design: Design) -> list[Finding]:
     out = []
     supply = design.electrical.voltage_v
     for t in design.thrusters:
-        entry = catalog.CATALOG.get(t.model) if t.model is not None else None
-        if entry is None or entry.curve is None:
+        entry = catalog.resolve(t.model, design.thruster_curves)
+        if entry is None or entry.table is None:
             continue
         volts = catalog.model_voltage(entry, supply)
         if entry.pinned_voltage and supply is not None and supply != entry.voltage_v:
@@ -380,7 +380,7 @@ def _voltage_findings(design: Design) -> list[Finding]:
         if volts is None:
             continue
         try:
-            curve = catalog.voltage_curve(entry.name, volts)
+            curve = catalog.curve_at(entry, volts)
         except ValueError:
             continue
         off = max(

@@ -31,8 +31,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from studio.physics.thruster_curve import KGF_N, ThrusterCurve, VoltageCurve
+from studio.vehicle.curve_table import CurveTable, curve_from_rows, parse_curve_csv
 
-__all__ = ["CATALOG", "KGF_N", "ThrusterModel", "curve", "lookup", "model_voltage", "voltage_curve"]
+__all__ = [
+    "CATALOG",
+    "KGF_N",
+    "ThrusterModel",
+    "curve",
+    "curve_at",
+    "lookup",
+    "model_voltage",
+    "resolve",
+    "user_model",
+    "voltage_curve",
+]
 
 #: Assumed zero-thrust advance ratio of the Blue Robotics propellers (see the module docstring).
 ASSUMED_J0 = 0.9
@@ -61,10 +73,15 @@ class ThrusterModel:
     nozzle_diameter_m: float = 0.100
     length_m: float = 0.113
     zero_thrust_advance_ratio: float = ASSUMED_J0
+    table: ThrusterCurve | None = None
+    """The curve itself: the data file's (``curve``) or, for a designer's curve, the design's table."""
+    user: bool = False
+    """A designer's curve (``Design.thruster_curves``): limits from it, mass and size the thruster's own."""
 
 
 def _read_table(stem: str) -> tuple[np.ndarray, str]:
-    """Return the rows (voltage, command, rpm, current, power, thrust_kgf) of data file ``stem`` and its header."""
+    """Return the rows (voltage, command, rpm, current, power, thrust_kgf) of data file ``stem`` and its header,
+    read by the same strict reader as a designer's curve file (``studio.vehicle.curve_table``)."""
     text = (
         importlib.resources.files("studio")
         .joinpath("data")
@@ -72,13 +89,9 @@ def _read_table(stem: str) -> tuple[np.ndarray, str]:
         .joinpath(f"{stem}.csv")
         .read_text(encoding="utf-8")
     )
-    lines = text.splitlines()
-    header = [line[1:].strip() for line in lines if line.startswith("#")]
-    body = [line for line in lines if line and not line.startswith("#")]
-    if body[0].split(",") != ["voltage_v", "command_us", "rpm", "current_a", "power_w", "thrust_kgf"]:
-        raise ValueError(f"thruster data file {stem}.csv has unexpected columns {body[0]!r}")
-    rows = np.array([[float(v) for v in line.split(",")] for line in body[1:]])
-    return rows, " ".join(header)
+    table = parse_curve_csv(text, name=stem.upper(), file_name=f"{stem}.csv")
+    header = [line[1:].strip() for line in text.splitlines() if line.startswith("#")]
+    return np.asarray(table.rows, dtype=float), " ".join(header)
 
 
 def curve(name: str) -> ThrusterCurve:
@@ -92,35 +105,62 @@ def curve(name: str) -> ThrusterCurve:
 @functools.cache
 def _curve_file(stem: str) -> ThrusterCurve:
     rows, source = _read_table(stem)
-    voltages = np.unique(rows[:, 0])
-    commands = np.unique(rows[:, 1])
-    grid = np.full((voltages.size, commands.size, 3), np.nan)
-    vi = np.searchsorted(voltages, rows[:, 0])
-    ci = np.searchsorted(commands, rows[:, 1])
-    # Power from the power column; thrust from kgf; shaft speed from rev/min (see the file's header).
-    grid[vi, ci] = np.column_stack([rows[:, 5] * KGF_N, rows[:, 4], rows[:, 2] / 60.0])
-    if np.isnan(grid).any():
-        raise ValueError(f"thruster data file {stem}.csv does not cover every command at every voltage")
-    return ThrusterCurve(
-        name=stem.upper(),
-        voltages_v=voltages,
-        command_us=commands,
-        thrust_n=grid[:, :, 0],
-        power_w=grid[:, :, 1],
-        shaft_speed_rps=grid[:, :, 2],
-        source=source,
-    )
+    return curve_from_rows(rows, name=stem.upper(), source=source)
 
 
 @functools.lru_cache(maxsize=256)
 def voltage_curve(name: str, voltage_v: float) -> VoltageCurve:
     """Return model ``name``'s curve at ``voltage_v`` (cached: the analysis asks on every call)."""
-    return curve(name).at_voltage(voltage_v)
+    return _table_at(curve(name), voltage_v)
+
+
+@functools.lru_cache(maxsize=256)
+def _table_at(table: ThrusterCurve, voltage_v: float) -> VoltageCurve:
+    return table.at_voltage(voltage_v)
+
+
+def curve_at(entry: ThrusterModel, voltage_v: float) -> VoltageCurve:
+    """Return the curve of model ``entry`` (catalog or designer's) at ``voltage_v``; the one door every figure
+    of a thruster's power, speed and limits goes through. KeyError when the model has no curve."""
+    if entry.table is None:
+        raise KeyError(f"thruster model {entry.name!r} has no curve")
+    return _table_at(entry.table, float(voltage_v))
+
+
+def user_model(table: CurveTable) -> ThrusterModel:
+    """Return the model of a designer's curve: it follows the supply voltage (its nominal: the table's highest);
+    its mass, displaced volume and time constant are the thruster's own (the table gives none)."""
+    nominal = table.nominal_voltage_v
+    at = _table_at(table.curve, nominal)
+    return ThrusterModel(
+        name=table.name,
+        max_forward_n=at.max_forward_n,
+        max_reverse_n=at.max_reverse_n,
+        time_constant_s=0.1,
+        mass_kg=0.0,
+        volume_m3=0.0,
+        source=f"the designer's curve {table.source or table.name}",
+        voltage_v=nominal,
+        pinned_voltage=False,
+        table=table.curve,
+        user=True,
+    )
+
+
+def resolve(name: str | None, curves: tuple[CurveTable, ...] = ()) -> ThrusterModel | None:
+    """Return the model a thruster names: the design's own curve of that name (``Design.thruster_curves``),
+    else the catalog's entry; None for no model or a name neither knows."""
+    if name is None:
+        return None
+    for table in curves:
+        if table.name == name:
+            return user_model(table)
+    return CATALOG.get(name)
 
 
 def model_voltage(model: ThrusterModel, supply_voltage_v: float | None) -> float | None:
     """Return the voltage model ``model`` runs at: its own if pinned, else the supply's, else its nominal."""
-    if model.curve is None:
+    if model.table is None:
         return None
     if model.pinned_voltage or supply_voltage_v is None:
         return model.voltage_v
@@ -142,7 +182,8 @@ def _entry(
     length: float,
     note: str,
 ) -> ThrusterModel:
-    c = _curve_file(stem).at_voltage(voltage)
+    table = _curve_file(stem)
+    c = table.at_voltage(voltage)
     where = f"at {voltage:g} V" if pinned else f"following the supply voltage (nominal {voltage:g} V)"
     return ThrusterModel(
         name=name,
@@ -157,6 +198,7 @@ def _entry(
         voltage_v=voltage,
         pinned_voltage=pinned,
         length_m=length,
+        table=table,
     )
 
 

@@ -20,6 +20,7 @@ from studio.errors import DesignError, shown
 from studio.geometry.myring import MyringShape
 from studio.physics.added_mass import ADDED_MASS_NAMES
 from studio.physics.damping import LINEAR_DAMPING_NAMES, QUADRATIC_DAMPING_NAMES
+from studio.vehicle.curve_table import CurveTable
 
 __all__ = [
     "COMPONENT_KINDS",
@@ -27,6 +28,7 @@ __all__ = [
     "DEFAULT_SPEEDS_M_S",
     "FRESH_WATER",
     "MAX_THRUSTERS",
+    "MAX_THRUSTER_CURVES",
     "SCHEMA_VERSION",
     "SEA_WATER",
     "SHAPE_FIELDS",
@@ -52,6 +54,8 @@ __all__ = [
 
 SCHEMA_VERSION = 1
 MAX_THRUSTERS = 64
+#: A design may carry this many of the designer's own thruster curves (inline: see curve_table's bounds).
+MAX_THRUSTER_CURVES = 4
 
 Vec3 = tuple[float, float, float]
 T = TypeVar("T")
@@ -931,9 +935,13 @@ class Design:
     body_origin: str = "centre of the hull"
     electrical: Electrical = field(default_factory=Electrical)
     stability: StabilityInputs = field(default_factory=StabilityInputs)
+    thruster_curves: tuple[CurveTable, ...] = ()
+    """The designer's own thruster curves (uploaded tables, kept in the design so its file is whole); a
+    thruster uses one by naming it as its ``model`` (``studio.vehicle.catalog.resolve``)."""
 
     def __post_init__(self) -> None:
         _name("name", self.name, max_chars=MAX_DESIGN_NAME_CHARS)
+        self._check_thruster_curves()
         for key in ("description", "body_origin"):
             text = getattr(self, key)
             if not isinstance(text, str):
@@ -979,6 +987,31 @@ class Design:
                 "electrical.battery, so remove the component or rename one of them",
             )
         self._check_stability_inputs()
+
+    def _check_thruster_curves(self) -> None:
+        """Refuse curves that are not tables, too many of them, or names given twice or taken by the catalog."""
+        from studio.vehicle.catalog import CATALOG
+
+        if not isinstance(self.thruster_curves, tuple):
+            object.__setattr__(self, "thruster_curves", tuple(self.thruster_curves))
+        if len(self.thruster_curves) > MAX_THRUSTER_CURVES:
+            raise DesignError(
+                "thruster_curves",
+                f"has {len(self.thruster_curves)} curves; a design may carry at most {MAX_THRUSTER_CURVES}",
+            )
+        seen: set[str] = set()
+        for i, c in enumerate(self.thruster_curves):
+            if not isinstance(c, CurveTable):
+                raise DesignError(f"thruster_curves[{i}]", f"must be a curve table, got {shown(c)}")
+            _name(f"thruster_curves[{i}].name", c.name)
+            if c.name in CATALOG:
+                raise DesignError(
+                    f"thruster_curves[{i}].name",
+                    f"{shown(c.name)} is a catalog model's name; give your curve a name of its own",
+                )
+            if c.name in seen:
+                raise DesignError(f"thruster_curves[{i}].name", f"duplicate name {shown(c.name)}")
+            seen.add(c.name)
 
     def _check_stability_inputs(self) -> None:
         """Refuse stability inputs that contradict the hydrodynamics they modify."""

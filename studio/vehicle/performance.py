@@ -353,9 +353,9 @@ def thruster_curves(analysis: Analysis) -> tuple[tuple[VoltageCurve | None, ...]
     curves: list[VoltageCurve | None] = []
     volts: list[float | None] = []
     for t in analysis.design.thrusters:
-        entry = catalog.CATALOG.get(t.model) if t.model is not None else None
+        entry = catalog.resolve(t.model, analysis.design.thruster_curves)
         v = catalog.model_voltage(entry, supply) if entry is not None else None
-        curves.append(None if entry is None or v is None else catalog.voltage_curve(entry.name, v))
+        curves.append(None if entry is None or v is None else catalog.curve_at(entry, v))
         volts.append(v)
     return tuple(curves), tuple(volts)
 

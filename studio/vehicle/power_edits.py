@@ -16,28 +16,40 @@ import dataclasses
 
 from studio.errors import DesignError, shown
 from studio.vehicle import catalog
+from studio.vehicle.curve_table import CurveTable
 from studio.vehicle.design import Battery, Design, Electrical, Thruster
 
-__all__ = ["NO_MODEL", "remove_battery", "set_battery", "set_supply", "set_thruster_model"]
+__all__ = [
+    "NO_MODEL",
+    "add_thruster_curve",
+    "remove_battery",
+    "set_battery",
+    "set_supply",
+    "set_thruster_model",
+]
 
 #: What a thruster without a catalog model is called in the studio (its limits are as typed in the file).
 NO_MODEL = "(none: limits as given)"
 
 
-def _model(name: str, field: str) -> catalog.ThrusterModel:
-    try:
-        return catalog.lookup(name)
-    except KeyError as err:
-        raise DesignError(field, str(err.args[0])) from None
+def _model(design: Design, name: str, field: str) -> catalog.ThrusterModel:
+    entry = catalog.resolve(name, design.thruster_curves)
+    if entry is None:
+        known = [
+            *sorted(catalog.CATALOG),
+            *(f"{c.name} (this design's curve)" for c in design.thruster_curves),
+        ]
+        raise DesignError(field, f"unknown thruster model {name!r}; known models: {', '.join(known)}")
+    return entry
 
 
 def _limits_at(entry: catalog.ThrusterModel, voltage_v: float | None, field: str) -> tuple[float, float]:
     """Model ``entry``'s full-throttle (forward, reverse) thrust (N) at supply ``voltage_v`` (None: nominal)."""
     volts = catalog.model_voltage(entry, voltage_v)
-    if entry.curve is None or volts is None or volts == entry.voltage_v:
+    if entry.table is None or volts is None or volts == entry.voltage_v:
         return entry.max_forward_n, entry.max_reverse_n
     try:
-        at = catalog.voltage_curve(entry.name, volts)
+        at = catalog.curve_at(entry, volts)
     except DesignError as err:
         raise DesignError(field, f"{entry.name} at {volts:g} V: {err.problem}") from None
     return at.max_forward_n, at.max_reverse_n
@@ -47,7 +59,7 @@ def _refilled(design: Design, electrical: Electrical, field: str) -> Design:
     """``design`` with ``electrical``, every supply-following catalog thruster's limits at its voltage."""
     thrusters = []
     for t in design.thrusters:
-        entry = catalog.CATALOG.get(t.model) if t.model is not None else None
+        entry = catalog.resolve(t.model, design.thruster_curves)
         if entry is not None and not entry.pinned_voltage:
             forward, reverse = _limits_at(entry, electrical.voltage_v, field)
             t = dataclasses.replace(t, max_forward_n=forward, max_reverse_n=reverse)
@@ -58,7 +70,9 @@ def _refilled(design: Design, electrical: Electrical, field: str) -> Design:
 def set_thruster_model(design: Design, name: str, model: str | None) -> Design:
     """Give thruster ``name`` catalog model ``model``: its limits (at the design's voltage), time constant,
     mass and displaced volume come from the catalog; None keeps the figures and drops the model (its power
-    and endurance then cannot be figured)."""
+    and endurance then cannot be figured). ``model`` may name one of the design's own curves: it sets the
+    limits only (the thruster keeps its mass, volume and spin-up). A designer's curve no thruster names any
+    more leaves the design."""
     try:
         i = design.thruster_names.index(name)
     except ValueError:
@@ -68,20 +82,44 @@ def set_thruster_model(design: Design, name: str, model: str | None) -> Design:
     if model is None:
         new: Thruster = dataclasses.replace(t, model=None)
     else:
-        entry = _model(model, field)
+        entry = _model(design, model, field)
         forward, reverse = _limits_at(entry, design.electrical.voltage_v, field)
-        new = dataclasses.replace(
-            t,
-            model=entry.name,
-            max_forward_n=forward,
-            max_reverse_n=reverse,
-            time_constant_s=entry.time_constant_s,
-            mass_kg=entry.mass_kg,
-            volume_m3=entry.volume_m3,
+        # A designer's curve gives thrust and power only: the thruster keeps its mass, volume and spin-up.
+        body = (
+            {}
+            if entry.user
+            else {
+                "time_constant_s": entry.time_constant_s,
+                "mass_kg": entry.mass_kg,
+                "volume_m3": entry.volume_m3,
+            }
         )
+        new = dataclasses.replace(t, model=entry.name, max_forward_n=forward, max_reverse_n=reverse, **body)
     thrusters = list(design.thrusters)
     thrusters[i] = new
-    return dataclasses.replace(design, thrusters=tuple(thrusters))
+    return _without_unused_curves(dataclasses.replace(design, thrusters=tuple(thrusters)))
+
+
+def add_thruster_curve(design: Design, table: CurveTable, names: tuple[str, ...]) -> Design:
+    """Keep the designer's curve ``table`` in the design (replacing a curve of the same name) and make it the
+    model of thrusters ``names``, their limits from it at the design's voltage (``set_thruster_model``).
+    A curve no thruster names any more is dropped, so the design carries only what it uses."""
+    kept = tuple(c for c in design.thruster_curves if c.name != table.name)
+    try:
+        d = dataclasses.replace(design, thruster_curves=(*kept, table))
+    except DesignError as err:
+        raise DesignError(
+            f"thruster_curves.{err.field}" if err.field else "thruster_curves", err.problem
+        ) from None
+    for name in names:
+        d = set_thruster_model(d, name, table.name)
+    return _without_unused_curves(d)
+
+
+def _without_unused_curves(design: Design) -> Design:
+    used = {t.model for t in design.thrusters}
+    kept = tuple(c for c in design.thruster_curves if c.name in used)
+    return design if kept == design.thruster_curves else dataclasses.replace(design, thruster_curves=kept)
 
 
 def set_supply(design: Design, *, supply_voltage_v: float | None, hotel_load_w: float) -> Design:
