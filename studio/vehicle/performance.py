@@ -56,6 +56,7 @@ from studio.vehicle.jets import propeller_diameters
 
 if TYPE_CHECKING:
     from studio.vehicle.analysis import Analysis
+    from studio.vehicle.design import Design, Thruster
 
 __all__ = [
     "Held",
@@ -67,6 +68,7 @@ __all__ = [
     "performance",
     "power_case",
     "steady_wrench",
+    "thruster_curve",
     "thruster_curves",
 ]
 
@@ -347,17 +349,18 @@ def steady_wrench(analysis: Analysis, relative_velocity_body: ArrayLike) -> Floa
     return -t
 
 
+def thruster_curve(design: Design, thruster: Thruster) -> tuple[VoltageCurve | None, float | None]:
+    """Return ``thruster``'s curve (catalog model or the design's own) at the voltage it runs at, and that
+    voltage; (None, None) without a model that has a curve."""
+    entry = catalog.resolve(thruster.model, design.thruster_curves)
+    v = catalog.model_voltage(entry, design.electrical.voltage_v) if entry is not None else None
+    return (None if entry is None or v is None else catalog.curve_at(entry, v)), v
+
+
 def thruster_curves(analysis: Analysis) -> tuple[tuple[VoltageCurve | None, ...], tuple[float | None, ...]]:
     """Return each thruster's curve at the voltage it runs at, and that voltage (None: no curve)."""
-    supply = analysis.design.electrical.voltage_v
-    curves: list[VoltageCurve | None] = []
-    volts: list[float | None] = []
-    for t in analysis.design.thrusters:
-        entry = catalog.resolve(t.model, analysis.design.thruster_curves)
-        v = catalog.model_voltage(entry, supply) if entry is not None else None
-        curves.append(None if entry is None or v is None else catalog.curve_at(entry, v))
-        volts.append(v)
-    return tuple(curves), tuple(volts)
+    pairs = [thruster_curve(analysis.design, t) for t in analysis.design.thrusters]
+    return tuple(c for c, _ in pairs), tuple(v for _, v in pairs)
 
 
 @dataclass(frozen=True, eq=False)

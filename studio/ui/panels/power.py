@@ -1,5 +1,6 @@
-"""The Power tab: each thruster's catalog model, the supply voltage and hotel load, and the battery (energy,
-voltage, mass, volume, position, mount — a component like the others, its mass carried in the total).
+"""The Power tab: each thruster's model (a catalog model, or a curve file the designer uploads), the supply
+voltage and hotel load, and the battery (energy, voltage, mass, volume, position, mount — a component like the
+others, its mass carried in the total).
 
 Holds handles, not physics: every button makes one undoable edit through ``studio.vehicle.power_edits``
 (the tab's ``edit`` callback), and a refusal is said in full under the buttons. Compare's power and
@@ -9,15 +10,26 @@ endurance rows are figured from what is set here (``studio.sim.compare``).
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import PurePath
 
 import viser
 
 from studio.errors import DesignError, quantity_text
+from studio.physics.thruster_curve import KGF_N
 from studio.ui.text import md_text
 from studio.ui.widgets import NumberBox, VectorBox, read_boxes, say_note, set_if_changed
 from studio.vehicle.catalog import CATALOG
+from studio.vehicle.curve_table import CURVE_COLUMNS, MAX_CURVE_BYTES, parse_curve_csv
 from studio.vehicle.design import Battery, Design
-from studio.vehicle.power_edits import NO_MODEL, remove_battery, set_battery, set_supply, set_thruster_model
+from studio.vehicle.performance import thruster_curve
+from studio.vehicle.power_edits import (
+    NO_MODEL,
+    add_thruster_curve,
+    remove_battery,
+    set_battery,
+    set_supply,
+    set_thruster_model,
+)
 
 __all__ = ["ALL_THRUSTERS", "PowerPanel"]
 
@@ -41,7 +53,9 @@ class PowerPanel:
         self._current = current
         self._edit = edit
         design = current()
-        gui.add_markdown("**Thruster models** (Blue Robotics catalog; limits, mass and curve)")
+        gui.add_markdown(
+            "**Thruster models** (Blue Robotics catalog or your curve file; limits, mass and curve)"
+        )
         self.thruster = gui.add_dropdown(
             "set the model of",
             (ALL_THRUSTERS, *design.thruster_names),
@@ -50,11 +64,20 @@ class PowerPanel:
         )
         self.model = gui.add_dropdown(
             "catalog model",
-            (NO_MODEL, *CATALOG),
+            self._model_options(design),
             initial_value=NO_MODEL,
-            hint="T200 and T100 follow the supply voltage; -12V/-16V models are pinned to theirs",
+            hint="T200 and T100 follow the supply voltage; -12V/-16V models are pinned to theirs; your uploaded "
+            "curves are listed after them",
         )
         self.set_model = gui.add_button("Set thruster model")
+        self.upload_curve = gui.add_upload_button(
+            "Upload thruster curve (CSV)",
+            mime_type="*/*",
+            hint=f"columns {','.join(CURVE_COLUMNS)} (V, µs, rev/min, A, W, kgf) as in the catalog's own files; "
+            f"at most {MAX_CURVE_BYTES // 2**10} KiB; it becomes the model of the thruster chosen above",
+        )
+        #: The chosen thruster's model and its figures at the voltage it runs at.
+        self.figures = gui.add_markdown("")
         gui.add_markdown("**Supply**")
         self.form = gui.add_form(None)
         with self.form:
@@ -130,6 +153,7 @@ class PowerPanel:
         #: Why the last button was refused, in full.
         self.note = gui.add_html("", visible=False)
         self.set_model.on_click(lambda _e: self.commit_model())
+        self.upload_curve.on_upload(lambda e: self.commit_curve(e.target.value.name, e.target.value.content))
         self.thruster.on_update(lambda e: self._show_model(self._current()) if e.client else None)
         self.apply_supply.on_click(lambda _e: self.commit_supply())
         self.form.on_submit(lambda _e: self.commit_supply())
@@ -162,6 +186,30 @@ class PowerPanel:
             return d
 
         self._apply(change, f"{'every thruster' if which == ALL_THRUSTERS else which} model {model}")
+
+    def commit_curve(self, file_name: str, content: bytes) -> None:
+        """Read an uploaded curve file and make it the chosen thruster's (or every thruster's) model, as one
+        undoable step; a file that fails its checks is refused in full and changes nothing."""
+        which = self.thruster.value
+        design = self._current()
+        names = design.thruster_names if which == ALL_THRUSTERS else (which,)
+        shown_name = PurePath(file_name).name
+        try:
+            text = bytes(content).decode("utf-8")
+        except UnicodeDecodeError:
+            self.say_note(f"nothing changed: {shown_name} is not UTF-8 text; save the curve as a CSV file")
+            return
+        stem = PurePath(shown_name).stem.strip()[:48] or "curve"
+        name = f"{stem} (yours)" if stem in CATALOG else stem
+        try:
+            table = parse_curve_csv(text, name=name, file_name=shown_name)
+        except DesignError as err:
+            self.say_note(f"nothing changed: {err}")
+            return
+        self._apply(
+            lambda d: add_thruster_curve(d, table, names),
+            f"{'every thruster' if which == ALL_THRUSTERS else which} curve {name}",
+        )
 
     def commit_supply(self) -> None:
         """Apply the supply voltage (an empty box: none named) and the hotel load as typed."""
@@ -209,14 +257,40 @@ class PowerPanel:
         """Remove the battery, as one undoable step."""
         self._apply(remove_battery, "remove the battery")
 
+    @staticmethod
+    def _model_options(design: Design) -> tuple[str, ...]:
+        return (NO_MODEL, *CATALOG, *(c.name for c in design.thruster_curves))
+
     def _show_model(self, design: Design) -> None:
         which = self.thruster.value
+        options = self._model_options(design)
+        set_if_changed(self.model, "options", options)
         models = {t.model for t in design.thrusters} if which == ALL_THRUSTERS else None
         if which != ALL_THRUSTERS and which in design.thruster_names:
             models = {design.thrusters[design.thruster_names.index(which)].model}
         if models is not None and len(models) == 1:
             (model,) = models
-            set_if_changed(self.model, "value", model if model in CATALOG else NO_MODEL)
+            set_if_changed(self.model, "value", model if model in options else NO_MODEL)
+        set_if_changed(self.figures, "content", self._figures_text(design, which))
+
+    @staticmethod
+    def _figures_text(design: Design, which: str) -> str:
+        """The chosen thruster's model and its figures at the voltage it runs at (the analysis's curve)."""
+        if which not in design.thruster_names:
+            return ""
+        t = design.thrusters[design.thruster_names.index(which)]
+        curve, volts = thruster_curve(design, t)
+        limits = (
+            f"full throttle {quantity_text(t.max_forward_n / KGF_N, 'kgf', 2)} forward, "
+            f"{quantity_text(t.max_reverse_n / KGF_N, 'kgf', 2)} reverse"
+        )
+        if curve is None or volts is None:
+            return f"{md_text(which)}: no model with a curve; {limits} as given, so no power figures."
+        mine = " (your curve)" if any(c.name == t.model for c in design.thruster_curves) else ""
+        return (
+            f"{md_text(which)}: **{md_text(t.model or '')}**{mine} at {quantity_text(volts, 'V', 1)}: {limits}, "
+            f"up to {quantity_text(curve.max_power_w, 'W', 0)}."
+        )
 
     def show(self, design: Design, *, force: bool = False) -> None:
         """Show the design's models, supply and battery; a box being typed in keeps its text unless
