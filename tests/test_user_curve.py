@@ -235,3 +235,21 @@ def test_a_design_file_with_a_bad_curve_says_where(at_14v: Design, tmp_path) -> 
     with pytest.raises(DesignError) as err:
         loads(text.replace("  source:", "  sauce:", 1), base_dir=tmp_path)
     assert err.value.field.startswith("thruster_curves[0]") and "sauce" in str(err.value), str(err.value)
+
+
+def test_a_designers_curve_follows_the_supply_and_refuses_one_outside_its_table(at_14v: Design) -> None:
+    from studio.vehicle.power_edits import set_supply
+
+    table = parse_curve_csv(_small_csv(), name="mine", file_name="m.csv")
+    d = add_thruster_curve(at_14v, table, ("h-front-starboard",))
+    d = dataclasses.replace(d, electrical=dataclasses.replace(d.electrical, battery=None))
+    assert d.electrical.voltage_v is None
+    # No voltage named: the table's highest (16 V), where its forward full throttle is 2 kgf × 16/12.
+    none_named = set_supply(d, supply_voltage_v=None, hotel_load_w=0.0)
+    # (The table's values are written to 6 significant digits, hence the tolerance.)
+    assert none_named.thrusters[0].max_forward_n == pytest.approx(2.0 * 16 / 12 * catalog.KGF_N, rel=1e-5)
+    at_13 = set_supply(d, supply_voltage_v=13.0, hotel_load_w=0.0)
+    assert at_13.thrusters[0].max_forward_n == pytest.approx(2.0 * 13 / 12 * catalog.KGF_N, rel=1e-5)
+    with pytest.raises(DesignError, match="outside the mine table") as err:
+        set_supply(d, supply_voltage_v=20.0, hotel_load_w=0.0)
+    assert err.value.field == "electrical.supply_voltage_v"
