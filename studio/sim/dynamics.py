@@ -383,9 +383,11 @@ def derivative_of(
     stores to scratch arrays would force reloads, since they might alias the inputs. (A named tuple's
     fields read inside a long function are reloaded the same way — 25 % slower per step, measured —
     hence the unpacked form.)
+    The arrays are read under their own names, never bound to a shorter alias: each alias is one more
+    array variable alive across the loops, which numba reference-counts (an atomic increment and
+    decrement per inlined call).
     """
-    m_rb, m_a, d_lin, d_quad, b = m_rb_si, m_a_si, d_lin_si, d_quad_si, b_si
-    n = b.shape[1]
+    n = b_si.shape[1]
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     u, v, w, p, qq, r = x[7], x[8], x[9], x[10], x[11], x[12]
     # R(q), body → NED (Fossen 2021, Eq. 2.72; the same as quaternion.rotation_matrix).
@@ -410,21 +412,28 @@ def derivative_of(
     # The thrusters' lag is written here too, in the same pass: ċ = (sat(c_cmd) − c)/T.
     for j in range(n):
         f = x[STATE_BASE + j]
-        va = b[0, j] * ur + b[1, j] * vr + b[2, j] * wr + b[3, j] * p + b[4, j] * qq + b[5, j] * r
+        va = (
+            b_si[0, j] * ur
+            + b_si[1, j] * vr
+            + b_si[2, j] * wr
+            + b_si[3, j] * p
+            + b_si[4, j] * qq
+            + b_si[5, j] * r
+        )
         if f >= 0.0:
             thrust = command_thrust_kernel(f, va, inflow_gain[j, 0])
         else:
             thrust = -command_thrust_kernel(f, -va, inflow_gain[j, 1])
-        t0 += b[0, j] * thrust
-        t1 += b[1, j] * thrust
-        t2 += b[2, j] * thrust
-        t3 += b[3, j] * thrust
-        t4 += b[4, j] * thrust
-        t5 += b[5, j] * thrust
+        t0 += b_si[0, j] * thrust
+        t1 += b_si[1, j] * thrust
+        t2 += b_si[2, j] * thrust
+        t3 += b_si[3, j] * thrust
+        t4 += b_si[4, j] * thrust
+        t5 += b_si[5, j] * thrust
         out[STATE_BASE + j] = (c_sat[j] - f) * inv_lag_1_s[j]
     # Rigid-body Coriolis, absolute velocity: with a = (M_RB ν)[0:3], c = (M_RB ν)[3:6],
     # C_RB(ν)ν = [ω × a; v × a + ω × c].
-    a0, a1, a2, c0, c1, c2 = _matvec6(m_rb, u, v, w, p, qq, r)
+    a0, a1, a2, c0, c1, c2 = _matvec6(m_rb_si, u, v, w, p, qq, r)
     t0 -= qq * a2 - r * a1
     t1 -= r * a0 - p * a2
     t2 -= p * a1 - qq * a0
@@ -432,7 +441,7 @@ def derivative_of(
     t4 -= (w * a0 - u * a2) + (r * c0 - p * c2)
     t5 -= (u * a1 - v * a0) + (p * c1 - qq * c0)
     # Added-mass Coriolis, relative velocity.
-    a0, a1, a2, c0, c1, c2 = _matvec6(m_a, ur, vr, wr, p, qq, r)
+    a0, a1, a2, c0, c1, c2 = _matvec6(m_a_si, ur, vr, wr, p, qq, r)
     t0 -= qq * a2 - r * a1
     t1 -= r * a0 - p * a2
     t2 -= p * a1 - qq * a0
@@ -440,16 +449,14 @@ def derivative_of(
     t4 -= (wr * a0 - ur * a2) + (r * c0 - p * c2)
     t5 -= (ur * a1 - vr * a0) + (p * c1 - qq * c0)
     # A measured Munk moment replaces M_A's: only the difference is added.
-    munk = munk_delta_kg
-    t4 += munk[0] * ur * wr
-    t5 += munk[1] * ur * vr
+    t4 += munk_delta_kg[0] * ur * wr
+    t5 += munk_delta_kg[1] * ur * vr
     # Damping, relative velocity, each translational part at its own drag centre c_k (the centroid of
     # the shadow for flow along e_k), so thrust that misses the drag line leaves the moment it should.
-    dc = drag_centres_m
-    cx1, cx2 = dc[0, 1], dc[0, 2]
-    cy0, cy2 = dc[1, 0], dc[1, 2]
-    cz0, cz1 = dc[2, 0], dc[2, 1]
-    dl0, dl1, dl5 = d_lin[0], d_lin[1], d_lin[5]
+    cx1, cx2 = drag_centres_m[0, 1], drag_centres_m[0, 2]
+    cy0, cy2 = drag_centres_m[1, 0], drag_centres_m[1, 2]
+    cz0, cz1 = drag_centres_m[2, 0], drag_centres_m[2, 1]
+    dl0, dl1, dl5 = d_lin_si[0], d_lin_si[1], d_lin_si[5]
     if d_fade_s_m > 0.0:
         fade = math.exp(-d_fade_s_m * math.sqrt(ur * ur + vr * vr + wr * wr))
         dl0 *= fade
@@ -458,9 +465,9 @@ def derivative_of(
     vx = ur + qq * cx2 - r * cx1  # (v_r + ω × c_x)·e_x
     vy = vr + r * cy0 - p * cy2  # (v_r + ω × c_y)·e_y
     vz = wr + p * cz1 - qq * cz0  # (v_r + ω × c_z)·e_z
-    fx = -(dl0 + d_quad[0] * abs(vx)) * vx
-    fy = -(dl1 + d_quad[1] * abs(vy)) * vy
-    fz = -(d_lin[2] + d_quad[2] * abs(vz)) * vz
+    fx = -(dl0 + d_quad_si[0] * abs(vx)) * vx
+    fy = -(dl1 + d_quad_si[1] * abs(vy)) * vy
+    fz = -(d_lin_si[2] + d_quad_si[2] * abs(vz)) * vz
     t0 += fx
     t1 += fy
     t2 += fz
@@ -468,21 +475,20 @@ def derivative_of(
     t3 += -cy2 * fy + cz1 * fz
     t4 += cx2 * fx - cz0 * fz
     t5 += -cx1 * fx + cy0 * fy
-    t3 -= (d_lin[3] + d_quad[3] * abs(p)) * p
-    t4 -= (d_lin[4] + d_quad[4] * abs(qq)) * qq
-    t5 -= (dl5 + d_quad[5] * abs(r)) * r
+    t3 -= (d_lin_si[3] + d_quad_si[3] * abs(p)) * p
+    t4 -= (d_lin_si[4] + d_quad_si[4] * abs(qq)) * qq
+    t5 -= (dl5 + d_quad_si[5] * abs(r)) * r
     # Restoring, −g(q) (as ``restoring``): gravity along the NED down axis seen in the body, Rᵀ·e_z.
     weight, buoyancy = weight_n, buoyancy_n
-    r_g, r_b = r_g_m, r_b_m
     net = weight - buoyancy
     t0 += net * r20
     t1 += net * r21
     t2 += net * r22
     gx, gy, gz = weight * r20, weight * r21, weight * r22
     bx, by, bz = -buoyancy * r20, -buoyancy * r21, -buoyancy * r22
-    t3 += (r_g[1] * gz - r_g[2] * gy) + (r_b[1] * bz - r_b[2] * by)
-    t4 += (r_g[2] * gx - r_g[0] * gz) + (r_b[2] * bx - r_b[0] * bz)
-    t5 += (r_g[0] * gy - r_g[1] * gx) + (r_b[0] * by - r_b[1] * bx)
+    t3 += (r_g_m[1] * gz - r_g_m[2] * gy) + (r_b_m[1] * bz - r_b_m[2] * by)
+    t4 += (r_g_m[2] * gx - r_g_m[0] * gz) + (r_b_m[2] * bx - r_b_m[0] * bz)
+    t5 += (r_g_m[0] * gy - r_g_m[1] * gx) + (r_b_m[0] * by - r_b_m[1] * bx)
     # Lift from the C_L table: D's force normal to the flow is taken out where D acts and the table's
     # lift put in at the centre of pressure, so the total lift is the table's and nothing is counted
     # twice (module doc).
@@ -522,16 +528,13 @@ def derivative_of(
                 t4 += cx2 * rx + cp2 * lx
                 t5 += -cx1 * rx + cy0 * ry + cp0 * ly - cp1 * lx
     # Fixed fins: F = −k·|v_x|·(v·n)·n at the fin, v the local water velocity v_r + ω × r.
-    fin_r = fin_position_m
-    fin_n = fin_normal
-    fin_k = fin_gain_kg_m
-    for j in range(fin_k.shape[0]):
-        px, py, pz = fin_r[j, 0], fin_r[j, 1], fin_r[j, 2]
-        nxf, nyf, nzf = fin_n[j, 0], fin_n[j, 1], fin_n[j, 2]
+    for j in range(fin_gain_kg_m.shape[0]):
+        px, py, pz = fin_position_m[j, 0], fin_position_m[j, 1], fin_position_m[j, 2]
+        nxf, nyf, nzf = fin_normal[j, 0], fin_normal[j, 1], fin_normal[j, 2]
         lu = ur + qq * pz - r * py
         lv = vr + r * px - p * pz
         lw = wr + p * py - qq * px
-        mag = -fin_k[j] * abs(lu) * (lu * nxf + lv * nyf + lw * nzf)
+        mag = -fin_gain_kg_m[j] * abs(lu) * (lu * nxf + lv * nyf + lw * nzf)
         fxf, fyf, fzf = mag * nxf, mag * nyf, mag * nzf
         t0 += fxf
         t1 += fyf
@@ -544,7 +547,7 @@ def derivative_of(
     e1 = -(r * vc0 - p * vc2)
     e2 = -(p * vc1 - qq * vc0)
     if e0 != 0.0 or e1 != 0.0 or e2 != 0.0:
-        a0, a1, a2, c0, c1, c2 = _matvec6(m_a, e0, e1, e2, 0.0, 0.0, 0.0)
+        a0, a1, a2, c0, c1, c2 = _matvec6(m_a_si, e0, e1, e2, 0.0, 0.0, 0.0)
         t0 += a0
         t1 += a1
         t2 += a2

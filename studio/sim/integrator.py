@@ -78,9 +78,11 @@ def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, .
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
+def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork, with_power=True):
     """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
-    thrusters' power at ``x`` (W) and the energy they use over the step (J).
+    thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) without
+    ``with_power``, for a caller that reads neither (``run_open_loop``; measured, the lookups cost less
+    than the run-to-run noise of a step, since the later stages mostly reuse the first's curve segment).
 
     The energy is one more state, Ė = P, integrated by the same four stages (P of each stage's state):
     RK4 on the augmented state [x, E]. E feeds nothing back, so it is returned rather than stored in x.
@@ -252,9 +254,11 @@ def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
         inflow,
         k4,
     )
-    p1, p2, p3, p4 = stage_powers(
-        x, k1, k2, k3, half, dt, work.power_point, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full
-    )
+    p1 = p2 = p3 = p4 = 0.0
+    if with_power:
+        p1, p2, p3, p4 = stage_powers(
+            x, k1, k2, k3, half, dt, work.power_point, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full
+        )
     sixth = dt / 6.0
     for i in range(n):
         out[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
@@ -301,7 +305,7 @@ def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states
     for k in range(n_steps):
         kf = k if f_cmd_steps.shape[0] > 1 else 0
         kt = k if tau_ext_steps.shape[0] > 1 else 0
-        rk4_step(states[k], f_cmd_steps[kf], tau_ext_steps[kt], dt, model, states[k + 1], work)
+        rk4_step(states[k], f_cmd_steps[kf], tau_ext_steps[kt], dt, model, states[k + 1], work, False)
         if not state_is_sane(states[k + 1]):
             return k
     return n_steps
