@@ -18,6 +18,7 @@ from studio.ui.host import StudioHost
 from studio.ui.scene import bounding_sphere, envelope_points_m, frame_camera, vehicle_points_m
 
 __all__ = [
+    "ASPECT_TOLERANCE",
     "COVER_MARGIN_PX",
     "DEFAULT_ASPECT",
     "DEFAULT_FOV_RAD",
@@ -43,6 +44,11 @@ VERDICT_COLLAPSED_PX = (400, 110)
 VERDICT_GAP_PX = 12
 #: The selected object counts as under the verdict window within this many px of it (a duct's size).
 COVER_MARGIN_PX = 30
+#: A canvas whose shape (width / height) differs from the one its view was framed for by more than this
+#: share is framed again. Its pixel size alone changes with the pixel ratio the page draws at (viser lowers it
+#: while frames are slow, a HiDPI screen raises it) and its shape then only by the rounding to whole pixels:
+#: under 1 % on a canvas 300 px across drawn at 0.75.
+ASPECT_TOLERANCE = 0.02
 #: The corners the verdict window tries, in order: bottom left first (x: +1 left, y: -1 bottom).
 CORNERS = ((1, -1), (-1, -1), (-1, 1), (1, 1))
 
@@ -86,7 +92,8 @@ class TabCamera:
         self._selected_point = selected_point
         self._following = following
         self._verdict_corner: tuple[int, int] | None = None
-        self._canvas_px: tuple[int, int] | None = None
+        #: The canvas shape (width / height) the view was last framed for on a camera report (None: none yet).
+        self._framed_aspect: float | None = None
         #: The verdict window's size (px): shrunk to one line when collapsed.
         self.verdict_size_px = VERDICT_SIZE_PX
         self.dock_verdict(CORNERS[0])
@@ -136,12 +143,15 @@ class TabCamera:
             cam.look_at = tuple(centre)
 
     def _camera_moved(self, camera: viser.CameraHandle) -> None:
-        size = (int(camera.image_width), int(camera.image_height))
-        if size != self._canvas_px:
+        width, height = int(camera.image_width), int(camera.image_height)
+        aspect = width / height if width > 0 and height > 0 else None
+        framed = self._framed_aspect
+        if aspect is not None and (framed is None or abs(aspect / framed - 1.0) > ASPECT_TOLERANCE):
             # A canvas of a new shape (the first report, a resized window, the panel docked after the first
             # report: the browser may report the full window first): frame for it (the initial camera
-            # assumed DEFAULT_ASPECT).
-            self._canvas_px = size
+            # assumed DEFAULT_ASPECT). Not a new pixel size of the same shape (a new pixel ratio): framing
+            # then took back whatever view the designer had made (the CI run whose zoom-out was framed).
+            self._framed_aspect = aspect
             self.view("Fit view")
         self.keep_selection_clear()
 

@@ -208,6 +208,60 @@ def test_a_slimmer_hull_offers_the_re_seat_and_new_things_are_framed(page, fresh
     assert is_framed(fitted), "after Fit: " + described(fitted)
 
 
+CANVAS_PX = "() => [window.__viserMutable.canvas.width, window.__viserMutable.canvas.height]"
+CAMERA_FAR = "() => window.__viserMutable.camera.position.length() > 20"
+
+
+def _set_pixel_ratio(page, label: str) -> None:
+    """Draw the canvas at device pixel ratio ``label`` through viser's own Configuration → Dev Settings (its
+    adaptive DPR, lowering the ratio while frames are slow, sets the same renderer's ratio)."""
+    page.locator("svg.tabler-icon-adjustments").first.click()
+    page.get_by_role("checkbox", name="Dev Settings").check()
+    page.get_by_label("Device Pixel Ratio").first.click()
+    page.get_by_role("option", name=label, exact=True).click()
+    page.locator("svg.tabler-icon-arrow-back").first.click()  # back to the studio's panel
+
+
+def test_a_new_pixel_ratio_keeps_the_designers_view_and_a_new_shape_is_framed(page, fresh) -> None:
+    """The canvas's pixel size changes without its shape when viser draws it at another pixel ratio: lower
+    while frames are slow (its adaptive DPR, on a loaded CI machine), higher on a HiDPI screen. The page
+    says so with its next camera report, and the studio took every new pixel size for a canvas of a new
+    shape and framed the vehicle again: the designer's zoomed-out view jumped back (CI failed the test above
+    so: the DPR had dropped, and its zoom-out was framed at once). A canvas of a new shape is framed.
+
+    It failed before the fix: the zoomed-out view was framed again."""
+    from tests.viser_client import wait_for
+
+    _ready(page, fresh)
+    assert is_framed(wait_framed(page))
+    tab = next(iter(fresh.tabs.values()))
+    gizmo = f"/vehicle/drag/{tab.selected}"
+    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
+    width, height = page.evaluate(CANVAS_PX)
+    _set_pixel_ratio(page, "1.5")
+    page.wait_for_function(f"() => ({CANVAS_PX})()[0] > {1.4 * width}", timeout=30_000)
+    sharper = page.evaluate(CANVAS_PX)
+    assert abs(sharper[0] / sharper[1] - width / height) < 0.01, (sharper, width, height)
+    # The designer's view, far out and off to one side (as the test above sets it): the page reports it at
+    # the canvas's new pixel size.
+    with tab.client.atomic():
+        tab.client.camera.position = (20.0, 30.0, -5.0)
+        tab.client.camera.look_at = (5.0, 5.0, 0.0)
+    page.wait_for_function(CAMERA_FAR, timeout=30_000)
+    assert wait_for(lambda: tab.client.camera.image_width == sharper[0], timeout_s=30.0), "no camera report"
+    # A click made after that report is answered after the studio's answer to it (viser starts callbacks
+    # in the order their messages came): once Deselect's effect is on the page, so is any re-framing.
+    page.get_by_role("button", name="Deselect").click()
+    page.wait_for_function(f"() => !({HAS_NODE})({gizmo!r})", timeout=30_000)
+    page.evaluate(FRAMES, 3)
+    kept = framing(page)
+    assert page.evaluate(CAMERA_FAR) and not is_framed(kept), "the view was framed again: " + described(kept)
+    # A canvas of another shape (a wider window) is framed for it.
+    page.set_viewport_size({"width": 1400, "height": 700})
+    reframed = wait_framed(page)
+    assert is_framed(reframed), "the wider canvas: " + described(reframed)
+
+
 #: The rectangle (CSS px) of the floating verdict window: the nearest ancestor of its tab as wide as it.
 VERDICT_RECT = """() => {
   const tab = [...document.querySelectorAll('[role=tab]')].find(t => t.textContent.trim() === 'Verdict');
