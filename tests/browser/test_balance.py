@@ -13,6 +13,7 @@ import math
 from studio.vehicle import component_edits as ce
 from studio.vehicle.analysis import NEUTRAL_TOLERANCE, analyze
 from studio.vehicle.design import Design
+from tests.viser_client import wait_for
 
 from .conftest import open_studio
 from .page_js import SHOWS
@@ -52,7 +53,11 @@ def test_make_neutral_and_level_is_one_proposed_undoable_edit(page, fresh) -> No
         "() => document.querySelector('.auv-balance-trim').innerText.includes('pitch 0.00°')", timeout=30_000
     )
     page.get_by_role("button", name="Undo").click()
+    # The studio first, then the page: a CI run timed out waiting for the page alone, which could not say
+    # whether the click never reached the studio or the page was not shown the undone design.
+    assert wait_for(lambda: fresh.session.design == before, timeout_s=30.0), (
+        f"the Undo click did not undo: the studio's next undo is {fresh.session.undo_label()!r}"
+    )
     page.wait_for_function(
         "() => document.querySelector('.auv-balance-trim').innerText.includes('pitch +')", timeout=30_000
     )
-    assert fresh.session.design == before
