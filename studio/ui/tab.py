@@ -34,6 +34,7 @@ from studio.ui.panels.thrusters import ThrustersPanel
 from studio.ui.panels.verdict import VerdictPanel
 from studio.ui.tab_camera import DEFAULT_ASPECT, DEFAULT_FOV_RAD, TabCamera
 from studio.ui.text import md_text
+from studio.ui.widgets import when_ready
 from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
@@ -58,6 +59,8 @@ def _serialised(method):
 
 
 SELECTED_RGB = (30, 120, 255)
+#: How long a click on the verdict strip waits for its tab's view to be built (s): a longer build failed.
+BUILD_WAIT_S = 300.0
 
 
 class TabView:
@@ -72,6 +75,7 @@ class TabView:
         self._shown_design: Design | None = None
         self._notes: dict[str, viser.NotificationHandle] = {}
         self._built = False  # the browser may send a pick before every panel exists
+        self._ready = threading.Event()  # every panel exists: the verdict strip's clicks wait for it
         self.gizmo: viser.TransformControlsHandle | None = None
         self.highlight = client.scene.add_icosphere(
             "/vehicle/selected",
@@ -93,6 +97,13 @@ class TabView:
         self.verdict_window = gui.add_panel()
         with self.verdict_window.add_tab("Verdict"):
             self.verdict = VerdictPanel(gui, self.analysis)
+        # Wired now: the page shows the strip at once, and a click before its callback existed was lost
+        # (the panels below take seconds when the first report waits for its performance: CI's lost Undo).
+        edit_actions = {"Undo": self.undo, "Redo": self.redo, "Deselect": lambda: self.select(None)}
+        after = functools.partial(when_ready, self._ready, wait_s=BUILD_WAIT_S)
+        self.verdict.edit.on_click(after(lambda which: edit_actions.get(which, lambda: self.view(which))()))
+        self.verdict.views.on_click(after(self.view))
+        self.verdict.collapse.on_click(after(lambda _v: self.collapse_verdict(not self.verdict.collapsed)))
         # Floating over a corner of the scene (the vehicle is framed in the middle): in view on every tab
         # and while dragging, and sized to its lines (a docked panel takes half the column). It starts at
         # the bottom left and moves to another corner when the selected thruster would be under it.
@@ -106,18 +117,10 @@ class TabView:
         self.file_ops = FileActions(studio, client, self.say)
         self._build_panels(gui)
         self.file_ops.attach(self.files)
-        edit_actions = {
-            "Undo": self.undo,
-            "Redo": self.redo,
-            "Fit view": lambda: self.view("Fit view"),
-            "Deselect": lambda: self.select(None),
-        }
-        self.verdict.edit.on_click(lambda e: edit_actions[e.target.value]())
-        self.verdict.views.on_click(lambda e: self.view(e.target.value))
-        self.verdict.collapse.on_click(lambda _e: self.collapse_verdict(not self.verdict.collapsed))
         self._built = True
         self.camera.start()
         self.refresh(self.analysis, "")
+        self._ready.set()
 
     def _build_panels(self, gui: viser.GuiApi) -> None:
         """Build the tabs of the control panel, one panel per concern, in the order they are shown."""

@@ -12,10 +12,12 @@ box the designer is typing in is left alone until it is committed, or the select
 
 from __future__ import annotations
 
+import logging
 import math
 import re
 import threading
 from collections.abc import Callable, Sequence
+from typing import Any
 
 import numpy as np
 import viser
@@ -23,7 +25,17 @@ import viser
 from studio.errors import number_text, shown
 from studio.ui.text import html_text
 
-__all__ = ["NumberBox", "VectorBox", "parse_number", "read_boxes", "say_note", "set_if_changed"]
+__all__ = [
+    "NumberBox",
+    "VectorBox",
+    "parse_number",
+    "read_boxes",
+    "say_note",
+    "set_if_changed",
+    "when_ready",
+]
+
+log = logging.getLogger(__name__)
 
 
 def set_if_changed(handle, attribute: str, value) -> None:
@@ -271,3 +283,18 @@ def _step(decimals: int, unit: str) -> str:
         return f"{number_text(10.0 ** (3 - decimals), max(decimals - 3, 0))} mm"
     step = number_text(10.0**-decimals, decimals)
     return f"{step} {unit}".strip()
+
+
+def when_ready(ready: threading.Event, callback: Callable[[Any], None], *, wait_s: float):
+    """A click handler for a button the page shows before its view is built: ``callback(the value clicked)``
+    once ``ready`` is set (the value read at the click: a later click may change the button's); a click
+    that waits ``wait_s`` in vain (the build failed, and says so) is logged and dropped."""
+
+    def run(event) -> None:
+        which = event.target.value
+        if ready.wait(wait_s):
+            callback(which)
+        else:
+            log.warning("a click on %r waited %.0f s for its view to be built; dropped", which, wait_s)
+
+    return run
