@@ -121,7 +121,7 @@ class TabView:
         self.file_ops.attach(self.files)
         self._built = True
         self.camera.start()
-        self.refresh(self.analysis, "")
+        self.refresh(self.analysis, "", report=False)  # the report thread shows it (requested once built)
         self._ready.set()
 
     def _build_panels(self, gui: viser.GuiApi) -> None:

@@ -12,7 +12,11 @@ from studio.ui.widgets import set_if_changed
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.report import text_report
 
-__all__ = ["LEGEND_HTML", "AnalysisPanel", "problems_html"]
+__all__ = ["LEGEND_HTML", "REPORT_FOLLOWS_HTML", "AnalysisPanel", "problems_html"]
+
+REPORT_FOLLOWS_HTML = (
+    '<div style="font-size:0.85em">The full report follows: its power part is being computed…</div>'
+)
 
 LEGEND_HTML = (
     '<div style="font-size:0.8em;line-height:1.35">'
@@ -61,7 +65,10 @@ class AnalysisPanel:
         self.legend = gui.add_html(LEGEND_HTML)
         self.problems = gui.add_html(problems_html(a))
         self.capacities = gui.add_markdown(capacities_markdown(a))
-        self.report = gui.add_html(_report_html(a))
+        # The report's performance part takes seconds on a cold cache (and another thread may hold its
+        # cached_property lock): a new tab shows it computed already, or says it follows — the studio's
+        # report thread fills it in. Computing it here blocked the tab's build (CI's lost Undo click).
+        self.report = gui.add_html(_report_html(a) if "performance" in vars(a) else REPORT_FOLLOWS_HTML)
 
     def show(self, a: Analysis) -> None:
         """Show the analysis ``a``."""
