@@ -6,6 +6,7 @@ from __future__ import annotations
 import threading
 
 import numpy as np
+import pytest
 
 from studio.ui.drag_queue import DragQueue
 
@@ -160,3 +161,101 @@ def test_a_failing_release_is_still_settled() -> None:
         assert settled.is_set()
     finally:
         q.close()
+
+
+def test_the_rest_after_a_preview_gives_previews_their_share_of_the_worker_at_most() -> None:
+    from studio.ui.drag_queue import MAX_REST_S, PREVIEW_SHARE, preview_rest_s
+
+    # cost / (cost + rest) == share: a 20 ms preview at half the worker rests 20 ms; capped; unpaced at 1.
+    assert preview_rest_s(0.02, 0.5) == pytest.approx(0.02)
+    assert preview_rest_s(0.01, 0.25) == pytest.approx(0.03)
+    cost = 0.04
+    rest = preview_rest_s(cost)
+    assert cost / (cost + rest) == pytest.approx(PREVIEW_SHARE)
+    assert preview_rest_s(10.0) == MAX_REST_S
+    assert preview_rest_s(0.02, 1.0) == 0.0
+    with pytest.raises(ValueError, match="share must be in"):
+        DragQueue(lambda *a: None, lambda *a: None, share=0.0)
+
+
+class _Clock:
+    """A clock the test moves by hand (s)."""
+
+    def __init__(self) -> None:
+        self.now_s = 0.0
+
+    def __call__(self) -> float:
+        return self.now_s
+
+
+def test_previews_rest_after_each_preview_and_a_release_does_not_wait() -> None:
+    clock = _Clock()
+    handled: list[str] = []
+    released = threading.Event()
+
+    def preview(name, point, seq, owner=None):
+        clock.now_s += 0.1  # this preview "took" 0.1 s: previews rest 0.1 s (half the worker) after it
+        handled.append(f"preview {name}")
+
+    def release(name, point, owner=None):
+        handled.append(f"release {name}")
+        released.set()
+
+    q = DragQueue(preview, release, clock=clock)
+    tab_a, tab_b = object(), object()
+    try:
+        q.submit("a", np.zeros(3), release=False, owner=tab_a)
+        assert wait_for_list(handled, 1)
+        # The clock stands still inside the rest: a preview queued now is not computed…
+        q.submit("b", np.zeros(3), release=False, owner=tab_b)
+        # …but a release is, at once (and drops the resting preview, which it made stale).
+        q.submit("a", np.ones(3), release=True, owner=tab_a)
+        assert released.wait(10.0)
+        q.submit("c", np.zeros(3), release=False, owner=tab_b)  # after the release: kept, still resting
+        assert handled == ["preview a", "release a"]
+        assert q.queued_previews() == 1
+        clock.now_s += 0.1  # the rest is over
+        q.submit("c", np.full(3, 2.0), release=False, owner=tab_b)  # (wakes the worker)
+        assert q.wait_idle()
+        assert handled == ["preview a", "release a", "preview c"]
+    finally:
+        q.close()
+
+
+def test_four_dragging_tabs_queue_one_preview_each_and_take_turns() -> None:
+    gate, busy = threading.Event(), threading.Event()
+    handled: list[tuple[object, float]] = []
+
+    def preview(name, point, seq, owner=None):
+        if not busy.is_set():
+            busy.set()
+            gate.wait(5.0)
+        handled.append((owner, float(point[0])))
+
+    q = DragQueue(preview, lambda *a: None, share=1.0)
+    try:
+        q.submit("t0", np.zeros(3), release=False, owner=0)
+        assert busy.wait(5.0)
+        for k in range(1, 21):  # 20 gizmo updates from each of four tabs while the worker is busy
+            for tab in (1, 2, 3, 0):
+                q.submit(f"t{tab}", np.array([float(k), 0, 0]), release=False, owner=tab)
+        assert q.queued_previews() == 4
+        gate.set()
+        assert q.wait_idle()
+        # Each tab's newest, oldest first: the tab whose last update came first goes first.
+        assert handled == [(0, 0.0), (1, 20.0), (2, 20.0), (3, 20.0), (0, 20.0)]
+    finally:
+        q.close()
+
+
+def wait_for_list(items: list, n: int, timeout_s: float = 10.0) -> bool:
+    """Wait until ``items`` holds ``n`` entries (state, not time: the bound only ends a broken run)."""
+    done = threading.Event()
+    deadline = threading.Timer(timeout_s, done.set)
+    deadline.start()
+    try:
+        while len(items) < n and not done.is_set():
+            done.wait(0.01)
+        return len(items) >= n
+    finally:
+        deadline.cancel()

@@ -14,6 +14,14 @@ once the last of them is done — before any preview — so the studio refreshes
 burst instead of once per release with each release waiting behind the refreshes of those before it
 (the cause of the soak's 2 s stalls: a refresh computes the whole analysis report).
 
+Previews are paced: together they take at most ``PREVIEW_SHARE`` of the worker's time. After a preview
+that took ``c`` seconds (wall time, so a busy machine makes them slower and so rarer), the next preview
+waits ``c·(1 − share)/share`` (at most ``MAX_REST_S``); a release never waits. Four tabs dragging at
+20 Hz ask for more previews than a core computes (10–30 ms each): unpaced, the worker held the GIL back to
+back and every other thread of the studio — the websocket loop sending the answers, the commits of
+undo/redo, the report — got a share of what was left (the soak's 2 s stalls). A drag's previews coalesce
+to its newest, and the tabs take turns (oldest first).
+
 The worker runs only while there is work: it is started by the first event and ends after ``IDLE_S``
 without one (the next event starts another). Its thread holds the queue's callbacks — bound methods of
 the browser tab's view — so a worker started when the queue is made and ended only by :meth:`close` kept
@@ -25,18 +33,33 @@ from __future__ import annotations
 
 import logging
 import threading
+import time
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["IDLE_S", "DragQueue", "submit_gizmo_drags"]
+__all__ = ["IDLE_S", "MAX_REST_S", "PREVIEW_SHARE", "DragQueue", "preview_rest_s", "submit_gizmo_drags"]
 
 log = logging.getLogger(__name__)
 
 #: How long the worker waits for another event before it ends (s).
 IDLE_S = 1.0
+#: The share of the worker's time previews may take together (module doc); the rest is left to the
+#: other threads of the studio, which share the GIL with the worker.
+PREVIEW_SHARE = 0.5
+#: The longest rest after one preview (s): a preview slowed by a stall elsewhere does not freeze the
+#: following ones for as long.
+MAX_REST_S = 0.25
+
+
+def preview_rest_s(cost_s: float, share: float = PREVIEW_SHARE) -> float:
+    """How long the worker rests after a preview that took ``cost_s`` seconds before the next preview, so
+    that previews take ``share`` of its time: ``cost·(1 − share)/share``, at most ``MAX_REST_S`` (s)."""
+    if not 0.0 < share <= 1.0:
+        raise ValueError(f"share must be in (0, 1], got {share!r}")
+    return min(MAX_REST_S, max(0.0, cost_s) * (1.0 - share) / share)
 
 
 @dataclass(frozen=True)
@@ -61,6 +84,11 @@ class DragQueue:
     settle : callable(), optional
         Called after a release when no other release is queued (a burst of them is committed first).
 
+    share : float
+        The share of the worker's time previews may take (``PREVIEW_SHARE``; 1: unpaced).
+    clock : callable() -> float
+        The clock previews are timed with (s; ``time.monotonic``).
+
     ``owner`` is whatever the caller submitted with the event (the browser tab that drags); previews are
     coalesced per (owner, thruster).
     """
@@ -70,13 +98,21 @@ class DragQueue:
         preview: Callable[[str, np.ndarray, int, object], object],
         release: Callable[[str, np.ndarray, object], object],
         settle: Callable[[], object] | None = None,
+        *,
+        share: float = PREVIEW_SHARE,
+        clock: Callable[[], float] = time.monotonic,
     ) -> None:
+        preview_rest_s(0.0, share)  # checks the share
         self._preview = preview
         self._release = release
         self._settle = settle
+        self._share = share
+        self._clock = clock
         self._cond = threading.Condition()
         self._seq = 0
         self._last_release_seq = 0
+        #: No preview starts before this time on ``clock`` (the rest after the last one).
+        self._previews_from_s = float("-inf")
         self._previews: dict[tuple[int, str], _Event] = {}
         self._releases: deque[_Event] = deque()
         self._busy = False
@@ -96,7 +132,7 @@ class DragQueue:
                 self._previews.clear()
                 self._releases.append(event)
             else:
-                self._previews[key] = event
+                self._previews[key] = event  # this drag's newest: an older one is dropped unseen
             if self._thread is None and not self._closed:
                 self._thread = threading.Thread(target=self._run, name="studio-drag", daemon=True)
                 self._thread.start()
@@ -127,21 +163,52 @@ class DragQueue:
         if thread is not None and thread is not threading.current_thread():
             thread.join(timeout=5.0)
 
+    def queued_previews(self) -> int:
+        """How many previews wait (at most one per tab and thruster)."""
+        with self._cond:
+            return len(self._previews)
+
+    def _take(self, now_s: float) -> tuple[_Event | None, float]:
+        """What the worker does at time ``now_s`` (call holding the lock): (the event to handle, 0), or
+        (None, how long to wait for one, s; ``IDLE_S`` with nothing queued). A release first, in order;
+        else the oldest tab's preview, unless previews rest (``preview_rest_s``)."""
+        if self._releases:
+            return self._releases.popleft(), 0.0
+        if not self._previews:
+            return None, IDLE_S
+        if now_s < self._previews_from_s:
+            return None, self._previews_from_s - now_s
+        key = min(self._previews, key=lambda k: self._previews[k].seq)
+        return self._previews.pop(key), 0.0
+
     def _next(self) -> _Event | None:
         with self._cond:
             self._busy = False
             self._cond.notify_all()
-            more = self._cond.wait_for(lambda: self._closed or self._releases or self._previews, IDLE_S)
-            if self._closed or not more:
+            idle_since_s = time.monotonic()  # real time: the worker's life is not the pacing clock's business
+            while True:
+                if self._closed:
+                    event = None
+                    break
+                event, wait_s = self._take(self._clock())
+                if event is not None:
+                    break
+                if not (self._releases or self._previews) and time.monotonic() - idle_since_s >= IDLE_S:
+                    break  # idle: the worker ends (below)
+                self._cond.wait(min(wait_s, IDLE_S))
+            if event is None:
                 # Closed, or idle: the worker ends (and with it its hold on the callbacks' owner); the
                 # next event starts another. Decided under the lock, so no event is left without one.
                 self._thread = None
                 return None
             self._busy = True
-            if self._releases:
-                return self._releases.popleft()
-            key = min(self._previews, key=lambda k: self._previews[k].seq)
-            return self._previews.pop(key)
+            return event
+
+    def _rest_after(self, started_s: float) -> None:
+        """After a preview that started at ``started_s``: no other preview before its rest is over."""
+        cost_s = self._clock() - started_s
+        with self._cond:
+            self._previews_from_s = self._clock() + preview_rest_s(cost_s, self._share)
 
     def _release_queued(self) -> bool:
         with self._cond:
@@ -153,7 +220,11 @@ class DragQueue:
                 if event.release:
                     self._release(event.name, event.point_m, event.owner)
                 else:
-                    self._preview(event.name, event.point_m, event.seq, event.owner)
+                    started_s = self._clock()
+                    try:
+                        self._preview(event.name, event.point_m, event.seq, event.owner)
+                    finally:
+                        self._rest_after(started_s)
             except Exception:
                 log.exception("drag event for %r failed", event.name)
             if event.release and self._settle is not None and not self._release_queued():
