@@ -182,6 +182,21 @@ def cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def children_cpu_s(pid: int) -> float:
+    """CPU time (s) of process ``pid``'s children: those still running (their /proc stat) and those it
+    has waited for (its cutime + cstime) — the warm-up's compile process."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    total = int(fields[13]) + int(fields[14])
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            child = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(child[1]) == pid:
+            total += int(child[11]) + int(child[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
 def load_average() -> str:
     """The machine's 1, 5 and 15 minute load averages and its core count, as ``uptime`` says them."""
     one, five, fifteen = os.getloadavg()
@@ -224,6 +239,7 @@ def main() -> None:
             wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
         rss0 = rss_mb(served.process.pid)
         cpu0 = cpu_s(served.process.pid)
+        own0 = time.process_time()
         stop = threading.Event()
         releases: list[Release] = []
         client_errors: list[str] = []
@@ -272,6 +288,8 @@ def main() -> None:
             w.join(timeout=30)
         elapsed = time.perf_counter() - t0
         cpu_run = cpu_s(served.process.pid) - cpu0
+        own_run = time.process_time() - own0
+        compile_cpu = children_cpu_s(served.process.pid)
 
         def consistent() -> bool:
             try:
@@ -300,6 +318,10 @@ def main() -> None:
             f"server CPU during the run: {cpu_run:.0f} s ({100 * cpu_run / elapsed:.0f} % of one core), "
             f"{1e3 * cpu_run / max(1, len(releases)):.0f} ms per release (previews, commits, refreshes, "
             "reports, the live run and the websocket together; the warm-up's compile process not counted)"
+        )
+        print(
+            f"benchmark clients' CPU: {own_run:.0f} s ({100 * own_run / elapsed:.0f} % of one core); "
+            f"the warm-up's compile process: {compile_cpu:.0f} s of CPU since the server started"
         )
         if args.play:
             print(

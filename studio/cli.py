@@ -683,6 +683,11 @@ def _history_line(history) -> str:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from studio.ui.warmup import prestart
+
+    # The simulator's compile process first of all, before the studio imports and analyses anything: on a
+    # cold cache it is the long pole (``studio.ui.warmup``).
+    prestart()
     from studio.ui.app import serve
 
     serve(

@@ -12,7 +12,16 @@ already warm for these sources (``studio._numba_cache.warm_stamp``) skips the ch
 (no writable cache), the in-process exercise compiles instead — slower, still off every lock.
 
 The child reports each part it finished on stdout (``part K of N``), which ``progress`` turns into the
-words the page shows.
+words the page shows, and at the end the CPU time it took, which the studio logs.
+
+The compile is big (131 s of CPU here, measured under load, for the closed loop, its allocator and the
+integrators, several type variants each) and, in a busy studio, gets only what the studio and its tabs
+leave of the CPU (a soak of four dragging tabs: not done within 10 min). So ``auv-studio serve`` starts
+it first of all (``prestart``, before the studio imports and analyses anything: the studio's own start-up
+compile of the analysis kernels runs beside it, on the other core), the studio's drag previews take at
+most half a core (``studio.ui.drag_queue.PREVIEW_SHARE``), and a child that hangs is killed after
+``CHILD_TIMEOUT_S`` (the in-process exercise then compiles, off every lock). Its error output goes to the
+studio's log when it fails.
 """
 
 from __future__ import annotations
@@ -21,16 +30,20 @@ import logging
 import os
 import subprocess
 import sys
+import tempfile
 import threading
 import time
 from collections.abc import Callable
+from typing import IO, TYPE_CHECKING
 
 import numpy as np
 
 from studio._numba_cache import is_warm, mark_warm
-from studio.vehicle.analysis import Analysis
 
-__all__ = ["PARTS", "SimulatorWarmup", "exercise"]
+if TYPE_CHECKING:  # imported lazily: ``prestart`` runs before the studio imports its physics
+    from studio.vehicle.analysis import Analysis
+
+__all__ = ["CHILD_COMMAND", "PARTS", "SimulatorWarmup", "exercise", "prestart"]
 
 log = logging.getLogger(__name__)
 
@@ -38,6 +51,57 @@ log = logging.getLogger(__name__)
 PARTS = ("hold attitude", "open loop", "pose target", "ideal thrust", "water current")
 #: How long the child may take before the studio gives up on it and compiles in-process (s).
 CHILD_TIMEOUT_S = 600.0
+#: The compile process: this module run as a script (``main``).
+CHILD_COMMAND = (sys.executable, "-m", "studio.ui.warmup")
+#: The last lines of a failed child's error output that go to the studio's log.
+ERROR_LINES = 20
+
+
+class _Child:
+    """A running compile process and the file its error output goes to."""
+
+    def __init__(self, command: tuple[str, ...]) -> None:
+        self.started_s = time.monotonic()
+        # Closed by the warm-up once the child has ended (its tail is logged first, on a failure).
+        self.errors: IO[bytes] = tempfile.TemporaryFile()  # noqa: SIM115
+        self.process = subprocess.Popen(
+            list(command),
+            stdout=subprocess.PIPE,
+            stderr=self.errors,
+            stdin=subprocess.DEVNULL,
+            text=True,
+            env=dict(os.environ, PYTHONUNBUFFERED="1"),
+        )
+
+    def error_tail(self) -> str:
+        """The last ``ERROR_LINES`` lines the child wrote to its error output."""
+        self.errors.seek(0)
+        lines = self.errors.read().decode(errors="replace").splitlines()
+        return "\n".join(lines[-ERROR_LINES:])
+
+
+_prestarted: _Child | None = None
+_prestart_lock = threading.Lock()
+
+
+def prestart() -> bool:
+    """Start the compile process now, if the cache is not warm for these sources, for the next
+    ``SimulatorWarmup`` to adopt; return whether one was started. ``auv-studio serve`` calls it first of all
+    (module doc)."""
+    global _prestarted
+    with _prestart_lock:
+        if _prestarted is not None or is_warm():
+            return False
+        _prestarted = _Child(CHILD_COMMAND)
+        return True
+
+
+def _adopt_prestarted() -> _Child | None:
+    """The compile process ``prestart`` started, handed to one warm-up only."""
+    global _prestarted
+    with _prestart_lock:
+        child, _prestarted = _prestarted, None
+        return child
 
 
 def exercise(analysis: Analysis, on_part: Callable[[int], None] | None = None) -> None:
@@ -84,7 +148,10 @@ class SimulatorWarmup:
         self.started_s = time.monotonic()
         self._on_progress = on_progress
         self._on_ready = on_ready
-        self._child: subprocess.Popen[str] | None = None
+        self._child: _Child | None = None
+        #: How the last compile process went: None (none ran), else its exit code and CPU time (s).
+        self.child_exit: int | None = None
+        self.child_cpu_s: float | None = None
         self._closing = threading.Event()
         self._thread = threading.Thread(target=self._run, name="simulator-warmup", daemon=True)
 
@@ -110,9 +177,9 @@ class SimulatorWarmup:
     def close(self) -> None:
         """Stop the child process, if one still runs (the studio is shutting down)."""
         self._closing.set()
-        child = self._child
-        if child is not None and child.poll() is None:
-            child.kill()
+        child = self._child or _adopt_prestarted()
+        if child is not None and child.process.poll() is None:
+            child.process.kill()
 
     # -------------------------------------------------------------------------------------------
 
@@ -125,11 +192,18 @@ class SimulatorWarmup:
 
     def _run(self) -> None:
         try:
-            if not is_warm():
-                self._compile_in_child()
+            prestarted = _adopt_prestarted()
+            if prestarted is not None or not is_warm():
+                self._compile_in_child(prestarted)
             if self._closing.is_set():
                 return
+            loading_s = time.monotonic()
             exercise(self.analysis)  # loads what the child cached (or compiles, if it could not)
+            log.info(
+                "the simulator is ready, %.0f s after start (%.1f s loading its kernels in the studio)",
+                time.monotonic() - self.started_s,
+                time.monotonic() - loading_s,
+            )
             mark_warm()
         except Exception:
             log.exception("preparing the simulator failed; the first Play compiles it")
@@ -141,38 +215,52 @@ class SimulatorWarmup:
             except Exception:
                 log.exception("the simulator-ready callback failed")
 
-    def _compile_in_child(self) -> None:
+    def _compile_in_child(self, child: _Child | None = None) -> None:
+        """Run the compile process (``child``, when ``prestart`` started it) to its end, showing its parts."""
         self._say()
-        child = subprocess.Popen(
-            [sys.executable, "-m", "studio.ui.warmup"],
-            stdout=subprocess.PIPE,
-            stderr=subprocess.DEVNULL,
-            text=True,
-            env=dict(os.environ, PYTHONUNBUFFERED="1"),
-        )
+        child = child or _Child(CHILD_COMMAND)
         self._child = child
         ticker = threading.Thread(target=self._tick, args=(child,), daemon=True)
         ticker.start()
-        assert child.stdout is not None
-        for line in child.stdout:
+        process = child.process
+        assert process.stdout is not None
+        for line in process.stdout:
             words = line.split()
             if len(words) == 4 and words[0] == "part" and words[1].isdigit():
                 self.parts_done = int(words[1])
                 self._say()
-        try:
-            code = child.wait(timeout=CHILD_TIMEOUT_S)
-        except subprocess.TimeoutExpired:
-            child.kill()
-            code = child.wait()
-        child.stdout.close()
-        if code != 0 and not self._closing.is_set():
+            elif len(words) == 3 and words[0] == "cpu":
+                self.child_cpu_s = float(words[1])
+        code = process.wait()
+        process.stdout.close()
+        self.child_exit = code
+        if self._closing.is_set():
+            return
+        if code != 0:
             log.warning(
-                "the simulator's compile process exited with %s; compiling in the studio instead", code
+                "the simulator's compile process exited with %s after %.0f s; compiling in the studio "
+                "instead. Its last words:\n%s",
+                code,
+                time.monotonic() - child.started_s,
+                child.error_tail(),
             )
+        else:
+            log.info(
+                "the simulator's kernels compiled in %.0f s (%s s of CPU in the compile process)",
+                time.monotonic() - child.started_s,
+                "?" if self.child_cpu_s is None else f"{self.child_cpu_s:.0f}",
+            )
+        child.errors.close()
 
-    def _tick(self, child: subprocess.Popen[str]) -> None:
-        """Refresh the elapsed time on the page every two seconds while the child compiles."""
-        while child.poll() is None and not self._closing.wait(2.0):
+    def _tick(self, child: _Child) -> None:
+        """Refresh the elapsed time on the page every two seconds while the child compiles; kill a child
+        still compiling after ``CHILD_TIMEOUT_S`` (its output then ends, and the in-process exercise
+        compiles)."""
+        while child.process.poll() is None and not self._closing.wait(2.0):
+            if time.monotonic() - child.started_s > CHILD_TIMEOUT_S:
+                log.warning("the simulator's compile process took over %.0f s: stopped", CHILD_TIMEOUT_S)
+                child.process.kill()
+                return
             self._say()
 
 
@@ -190,6 +278,7 @@ def main() -> None:
 
     threading.Thread(target=orphaned, daemon=True).start()
     exercise(analyze(load_preset()), lambda k: print(f"part {k} of {len(PARTS)}", flush=True))
+    print(f"cpu {time.process_time():.1f} s", flush=True)
 
 
 if __name__ == "__main__":
