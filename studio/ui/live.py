@@ -47,10 +47,22 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import departure_watch, hold_findings, stable_speeds
 from studio.vehicle.analysis import Analysis
 
-__all__ = ["LiveFrame", "LiveRunner", "LiveSimulation"]
+__all__ = ["FRAME_SHARE", "LiveFrame", "LiveRunner", "LiveSimulation", "frame_wait_s"]
 
 log = logging.getLogger(__name__)
 TRAIL_LENGTH = 600
+#: The share of the time the live run's frames (advance and drawing) may take: the rest is left to the
+#: studio's other threads, which share the GIL with it (a run falling behind used to go back to back).
+FRAME_SHARE = 0.5
+
+
+def frame_wait_s(due_s: float, now_s: float, cost_s: float, share: float = FRAME_SHARE) -> float:
+    """How long the live run waits before its next frame (s): until the frame is due (``due_s``), and at
+    least ``cost_s·(1 − share)/share`` after a frame that took ``cost_s``, so frames take at most ``share``
+    of the time — on a machine too busy for the frame rate the run slows down instead of hogging the GIL."""
+    if not 0.0 < share <= 1.0:
+        raise ValueError(f"share must be in (0, 1], got {share!r}")
+    return max(due_s - now_s, max(0.0, cost_s) * (1.0 - share) / share, 0.0)
 
 
 @dataclass(frozen=True)
@@ -387,6 +399,7 @@ class LiveRunner:
                 self._stop.wait(0.05)  # the kernels are still being compiled elsewhere
                 next_time = time.perf_counter()
                 continue
+            started = time.perf_counter()
             frame = self.sim.advance(period * self.speed)
             try:
                 self.on_frame(frame)
@@ -394,8 +407,9 @@ class LiveRunner:
                 log.exception("live frame callback failed")
             self.frames += 1
             next_time += period
-            delay = next_time - time.perf_counter()
+            now = time.perf_counter()
+            delay = frame_wait_s(next_time, now, now - started)
             if delay > 0:
                 self._stop.wait(delay)
-            else:
-                next_time = time.perf_counter()  # fell behind (slow machine): do not try to catch up
+            if next_time < now + delay:
+                next_time = now + delay  # fell behind (slow machine): do not try to catch up
