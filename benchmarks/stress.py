@@ -76,6 +76,8 @@ class Release:
     at_s: float
     tab: int
     latency_s: float | None
+    refused: bool = False
+    """The studio answered with a refusal in the status line (the gizmo stays where it was)."""
 
 
 class StallDumper:
@@ -155,15 +157,29 @@ def tab_loop(
         seen = threading.Event()
         before = (tab.latest.get(("SetPositionMessage", gizmo)) or {}).get("position")
 
-        def hook(m, gizmo=gizmo, before=before, seen=seen):
+        said: list[str] = []
+
+        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said):
             # The studio answers a release by putting the gizmo where the committed design has the
-            # thruster (the page's own drag is not echoed back to it).
+            # thruster (the page's own drag is not echoed back to it). A release it refused (the thruster
+            # would overlap another, say), or one that slid back where it was, leaves the gizmo where the
+            # tab last had it: no new position comes, and the status line's "Not applied: …" / "dragged …"
+            # is the answer (counted apart).
             if (
                 m.get("type") == "SetPositionMessage"
                 and m.get("name") == gizmo
                 and m.get("position") != before
             ):
                 seen.set()
+            elif m.get("type") == "GuiUpdateMessage":
+                updates = m.get("updates") or {}
+                for key in ("content", "_markdown", "_html"):
+                    text = updates.get(key)
+                    if isinstance(text, str) and (
+                        text.startswith("**Not applied:**") or (text.startswith("dragged") and name in text)
+                    ):
+                        said.append(text)
+                        seen.set()
 
         tab.on_message = hook
         sent = time.perf_counter()
@@ -172,7 +188,14 @@ def tab_loop(
         if not answered:
             dumper.stalled(f"tab {index}: release of {name} waiting {STALL_S:g} s")
             answered = seen.wait(ANSWER_S - STALL_S)
-        releases.append(Release(sent - t0, index, time.perf_counter() - sent if answered else None))
+        releases.append(
+            Release(
+                sent - t0,
+                index,
+                time.perf_counter() - sent if answered else None,
+                refused=bool(said) and said[0].startswith("**Not applied:**"),
+            )
+        )
         tab.on_message = None
 
 
@@ -400,6 +423,8 @@ def report(args, elapsed, releases, client_errors, samples, alive, answered, ok,
         )
     if dumper.count:
         print(f"  {dumper.count} py-spy dumps of the server's threads in {dumper.folder}")
+    refused = sum(r.refused for r in releases)
+    print(f"releases the studio refused (answered by the status line; counted as answered): {refused}")
     print(f"benchmark client errors (not counted as stalls): {len(client_errors)}")
     for text in client_errors[:10]:
         print(f"  {text}")
