@@ -19,8 +19,8 @@ that took ``c`` seconds (wall time, so a busy machine makes them slower and so r
 waits ``c·(1 − share)/share`` (at most ``MAX_REST_S``); a release never waits. Four tabs dragging at
 20 Hz ask for more previews than a core computes (10–30 ms each): unpaced, the worker held the GIL back to
 back and every other thread of the studio — the websocket loop sending the answers, the commits of
-undo/redo, the report — got a share of what was left (the soak's 2 s stalls). A drag's previews coalesce
-to its newest, and the tabs take turns (oldest first).
+undo/redo, the report, and on a cold cache the simulator's compile process — got what was left. A drag's
+previews coalesce to its newest, and the tabs take turns (oldest first).
 
 The worker runs only while there is work: it is started by the first event and ends after ``IDLE_S``
 without one (the next event starts another). Its thread holds the queue's callbacks — bound methods of
