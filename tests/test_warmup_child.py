@@ -1,7 +1,7 @@
 """The simulator's compile process (``studio.ui.warmup``): ``prestart`` starts one before the studio is
 built and the warm-up adopts it (no second compile); a process that fails has its last words logged; one
-that hangs is stopped after ``CHILD_TIMEOUT_S``; in every case the warm-up ends ready. The compile process
-is replaced by a small script here (the real one is ``tests/test_cold_start.py``'s)."""
+that hangs (uses no CPU for ``CHILD_HANG_S``) is stopped; in every case the warm-up ends ready. The
+compile process is replaced by a small script here (the real one is ``tests/test_cold_start.py``'s)."""
 
 from __future__ import annotations
 
@@ -65,9 +65,10 @@ def test_a_failed_compile_process_is_logged_with_its_last_words(cold, monkeypatc
     assert "exited with 3" in said and "numba says no" in said
 
 
-def test_a_hung_compile_process_is_stopped_after_the_timeout(cold, monkeypatch) -> None:
+def test_a_hung_compile_process_is_stopped(cold, monkeypatch) -> None:
+    # Asleep, it uses no CPU: hung (a slow compile on a busy machine uses some, and is left to finish).
     _script(monkeypatch, "import time; print('part 1 of 5', flush=True); time.sleep(600)")
-    monkeypatch.setattr(warmup, "CHILD_TIMEOUT_S", 0.0)
+    monkeypatch.setattr(warmup, "CHILD_HANG_S", 0.0)
     w = warmup.SimulatorWarmup(analyze(load_preset()))
     w.start()
     assert w.wait(600.0)

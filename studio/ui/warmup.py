@@ -20,7 +20,7 @@ leave of the CPU (a soak of four dragging tabs: not done within 10 min). So ``au
 it first of all (``prestart``, before the studio imports and analyses anything: the studio's own start-up
 compile of the analysis kernels runs beside it, on the other core), the studio's drag previews take at
 most half a core (``studio.ui.drag_queue.PREVIEW_SHARE``), and a child that hangs is killed after
-``CHILD_TIMEOUT_S`` (the in-process exercise then compiles, off every lock). Its error output goes to the
+``CHILD_HANG_S`` without using any CPU (the in-process exercise then compiles, off every lock). Its error output goes to the
 studio's log when it fails.
 """
 
@@ -49,8 +49,9 @@ log = logging.getLogger(__name__)
 
 #: What the exercise runs, in order (each a drive the studio can ask for).
 PARTS = ("hold attitude", "open loop", "pose target", "ideal thrust", "water current")
-#: How long the child may take before the studio gives up on it and compiles in-process (s).
-CHILD_TIMEOUT_S = 600.0
+#: A compile process that used no CPU for this long is hung: the studio stops it and compiles in-process
+#: (s). Not a bound on its time: on a busy machine a compile that gets 5 % of a core takes half an hour.
+CHILD_HANG_S = 120.0
 #: The compile process: this module run as a script (``main``).
 CHILD_COMMAND = (sys.executable, "-m", "studio.ui.warmup")
 #: The last lines of a failed child's error output that go to the studio's log.
@@ -254,14 +255,28 @@ class SimulatorWarmup:
 
     def _tick(self, child: _Child) -> None:
         """Refresh the elapsed time on the page every two seconds while the child compiles; kill a child
-        still compiling after ``CHILD_TIMEOUT_S`` (its output then ends, and the in-process exercise
-        compiles)."""
+        that used no CPU for ``CHILD_HANG_S`` (its output then ends, and the in-process exercise
+        compiles). Where its CPU time cannot be read (no /proc), it is never killed."""
+        last_cpu_s, moved_s = None, time.monotonic()
         while child.process.poll() is None and not self._closing.wait(2.0):
-            if time.monotonic() - child.started_s > CHILD_TIMEOUT_S:
-                log.warning("the simulator's compile process took over %.0f s: stopped", CHILD_TIMEOUT_S)
+            cpu_s = _cpu_s(child.process.pid)
+            if cpu_s is not None and cpu_s != last_cpu_s:
+                last_cpu_s, moved_s = cpu_s, time.monotonic()
+            elif cpu_s is not None and time.monotonic() - moved_s > CHILD_HANG_S:
+                log.warning("the simulator's compile process used no CPU for %.0f s: stopped", CHILD_HANG_S)
                 child.process.kill()
                 return
             self._say()
+
+
+def _cpu_s(pid: int) -> float | None:
+    """The CPU time process ``pid`` used so far (s; user + system, from /proc), or None where unknown."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def main() -> None:
