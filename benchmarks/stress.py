@@ -76,6 +76,8 @@ class Release:
     at_s: float
     tab: int
     latency_s: float | None
+    refused: bool = False
+    """The studio answered with a refusal in the status line (the gizmo stays where it was)."""
 
 
 class StallDumper:
@@ -155,15 +157,29 @@ def tab_loop(
         seen = threading.Event()
         before = (tab.latest.get(("SetPositionMessage", gizmo)) or {}).get("position")
 
-        def hook(m, gizmo=gizmo, before=before, seen=seen):
+        said: list[str] = []
+
+        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said):
             # The studio answers a release by putting the gizmo where the committed design has the
-            # thruster (the page's own drag is not echoed back to it).
+            # thruster (the page's own drag is not echoed back to it). A release it refused (the thruster
+            # would overlap another, say), or one that slid back where it was, leaves the gizmo where the
+            # tab last had it: no new position comes, and the status line's "Not applied: …" / "dragged …"
+            # is the answer (counted apart).
             if (
                 m.get("type") == "SetPositionMessage"
                 and m.get("name") == gizmo
                 and m.get("position") != before
             ):
                 seen.set()
+            elif m.get("type") == "GuiUpdateMessage":
+                updates = m.get("updates") or {}
+                for key in ("content", "_markdown", "_html"):
+                    text = updates.get(key)
+                    if isinstance(text, str) and (
+                        text.startswith("**Not applied:**") or (text.startswith("dragged") and name in text)
+                    ):
+                        said.append(text)
+                        seen.set()
 
         tab.on_message = hook
         sent = time.perf_counter()
@@ -172,7 +188,14 @@ def tab_loop(
         if not answered:
             dumper.stalled(f"tab {index}: release of {name} waiting {STALL_S:g} s")
             answered = seen.wait(ANSWER_S - STALL_S)
-        releases.append(Release(sent - t0, index, time.perf_counter() - sent if answered else None))
+        releases.append(
+            Release(
+                sent - t0,
+                index,
+                time.perf_counter() - sent if answered else None,
+                refused=bool(said) and said[0].startswith("**Not applied:**"),
+            )
+        )
         tab.on_message = None
 
 
@@ -180,6 +203,21 @@ def cpu_s(pid: int) -> float:
     """CPU time (user + system, s) process ``pid`` has used so far (/proc/PID/stat)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def children_cpu_s(pid: int) -> float:
+    """CPU time (s) of process ``pid``'s children: those still running (their /proc stat) and those it
+    has waited for (its cutime + cstime) — the warm-up's compile process."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    total = int(fields[13]) + int(fields[14])
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            child = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(child[1]) == pid:
+            total += int(child[11]) + int(child[12])
+    return total / os.sysconf("SC_CLK_TCK")
 
 
 def load_average() -> str:
@@ -224,6 +262,7 @@ def main() -> None:
             wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
         rss0 = rss_mb(served.process.pid)
         cpu0 = cpu_s(served.process.pid)
+        own0 = time.process_time()
         stop = threading.Event()
         releases: list[Release] = []
         client_errors: list[str] = []
@@ -272,6 +311,8 @@ def main() -> None:
             w.join(timeout=30)
         elapsed = time.perf_counter() - t0
         cpu_run = cpu_s(served.process.pid) - cpu0
+        own_run = time.process_time() - own0
+        compile_cpu = children_cpu_s(served.process.pid)
 
         def consistent() -> bool:
             try:
@@ -300,6 +341,10 @@ def main() -> None:
             f"server CPU during the run: {cpu_run:.0f} s ({100 * cpu_run / elapsed:.0f} % of one core), "
             f"{1e3 * cpu_run / max(1, len(releases)):.0f} ms per release (previews, commits, refreshes, "
             "reports, the live run and the websocket together; the warm-up's compile process not counted)"
+        )
+        print(
+            f"benchmark clients' CPU: {own_run:.0f} s ({100 * own_run / elapsed:.0f} % of one core); "
+            f"the warm-up's compile process: {compile_cpu:.0f} s of CPU since the server started"
         )
         if args.play:
             print(
@@ -378,6 +423,8 @@ def report(args, elapsed, releases, client_errors, samples, alive, answered, ok,
         )
     if dumper.count:
         print(f"  {dumper.count} py-spy dumps of the server's threads in {dumper.folder}")
+    refused = sum(r.refused for r in releases)
+    print(f"releases the studio refused (answered by the status line; counted as answered): {refused}")
     print(f"benchmark client errors (not counted as stalls): {len(client_errors)}")
     for text in client_errors[:10]:
         print(f"  {text}")
