@@ -219,6 +219,8 @@ def test_the_animation_moves_the_vehicle_node(studio, tab) -> None:
             moved.set()
 
     studio.runner.on_frame = both
+    # On a fresh clone the simulator's kernels compile first (~130 s of CPU, warmup.py): wait on that state.
+    assert studio.sim_ready.wait(timeout=900.0)
     studio.sim_play()
     assert moved.wait(timeout=60.0)
     assert wait_for(lambda: "Wh used" in tab.simulate.status.content)  # the run's power and energy, in view

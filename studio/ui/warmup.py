@@ -223,35 +223,37 @@ class SimulatorWarmup:
         self._child = child
         ticker = threading.Thread(target=self._tick, args=(child,), daemon=True)
         ticker.start()
-        process = child.process
-        assert process.stdout is not None
-        for line in process.stdout:
-            words = line.split()
-            if len(words) == 4 and words[0] == "part" and words[1].isdigit():
-                self.parts_done = int(words[1])
-                self._say()
-            elif len(words) == 3 and words[0] == "cpu":
-                self.child_cpu_s = float(words[1])
-        code = process.wait()
-        process.stdout.close()
-        self.child_exit = code
-        if self._closing.is_set():
-            return
-        if code != 0:
-            log.warning(
-                "the simulator's compile process exited with %s after %.0f s; compiling in the studio "
-                "instead. Its last words:\n%s",
-                code,
-                time.monotonic() - child.started_s,
-                child.error_tail(),
-            )
-        else:
-            log.info(
-                "the simulator's kernels compiled in %.0f s (%s s of CPU in the compile process)",
-                time.monotonic() - child.started_s,
-                "?" if self.child_cpu_s is None else f"{self.child_cpu_s:.0f}",
-            )
-        child.errors.close()
+        try:
+            process = child.process
+            assert process.stdout is not None
+            for line in process.stdout:
+                words = line.split()
+                if len(words) == 4 and words[0] == "part" and words[1].isdigit():
+                    self.parts_done = int(words[1])
+                    self._say()
+                elif len(words) == 3 and words[0] == "cpu":
+                    self.child_cpu_s = float(words[1])
+            code = process.wait()
+            process.stdout.close()
+            self.child_exit = code
+            if self._closing.is_set():
+                return
+            if code != 0:
+                log.warning(
+                    "the simulator's compile process exited with %s after %.0f s; compiling in the studio "
+                    "instead. Its last words:\n%s",
+                    code,
+                    time.monotonic() - child.started_s,
+                    child.error_tail(),
+                )
+            else:
+                log.info(
+                    "the simulator's kernels compiled in %.0f s (%s s of CPU in the compile process)",
+                    time.monotonic() - child.started_s,
+                    "?" if self.child_cpu_s is None else f"{self.child_cpu_s:.0f}",
+                )
+        finally:
+            child.errors.close()  # also when the studio closes mid-compile (it leaked then)
 
     def _tick(self, child: _Child) -> None:
         """Refresh the elapsed time on the page every two seconds while the child compiles; kill a child
