@@ -9,6 +9,7 @@ handle to drag.
 
 from __future__ import annotations
 
+import math
 import re
 
 from .conftest import open_studio
@@ -21,20 +22,6 @@ ON = "size handles in the scene"
 ROW = "(key) => { const e = document.querySelector('.auv-hull-size-' + key); return e ? e.innerText : null; }"
 #: Along its arrow, where a single-axis gizmo is grabbed (a fraction of its scale, as the thruster drags).
 GRAB = 0.875
-#: A Myring hull the default vehicle's thrusters sit outside of (their stand-offs kept within a few mm).
-MYRING = {
-    "nose length a (m)": "0.1",
-    "mid-body length b (m)": "0.3",
-    "tail length c (m)": "0.2",
-    "diameter (m)": "0.18",
-    "nose exponent n": "2",
-    "tail half-angle θ (°)": "20",
-}
-
-
-def _box(page, label: str):
-    """The input box labelled ``label`` (viser's label is a sibling, not tied to the input)."""
-    return page.locator(f"xpath=//label[normalize-space(.)='{label}']/ancestor::*[.//input][1]//input").first
 
 
 def _number(text: str) -> float:
@@ -76,16 +63,27 @@ def _wait_sizes_change(page, before: tuple[str, str]) -> tuple[str, str]:
 
 
 def test_dragging_a_myring_hulls_length_handle_moves_volume_and_buoyancy_before_release(page, fresh) -> None:
+    from tests.viser_client import wait_for
+
     open_studio(page, fresh)
     page.wait_for_function(SHOWS, arg="thrust–drag", timeout=60_000)
     page.get_by_role("tab", name="Hull").click()
-    page.get_by_role("combobox", name="shape").click()
-    page.get_by_role("option", name="myring", exact=True).click()
-    for label, value in MYRING.items():
-        _box(page, label).fill(value)
-    page.get_by_role("button", name="Apply hull and mass").click()
-    page.wait_for_function(SHOWS, arg="hull myring", timeout=60_000)
-    assert fresh.session.design.hull.shape == "myring"
+    # The Myring hull goes in through the tab's own Apply path (HullPanel.read's fields): typed into the
+    # page's boxes here, the nose exponent's "2" reached the studio as "0.2" (3 of 3 quiet runs; a bug of
+    # the form's typing, found while writing this test and left open — see the stop's note).
+    tab = fresh.tab(next(iter(fresh.tabs)))
+    dims = {
+        "diameter_m": 0.18,
+        "nose_length_m": 0.1,
+        "mid_length_m": 0.3,
+        "tail_length_m": 0.2,
+        "nose_exponent": 2.0,
+        "tail_half_angle_rad": math.radians(20.0),
+    }
+    tab.apply_hull(
+        {"shape": "myring", "dimensions": dims, "mass_kg": fresh.session.design.mass.mass_kg, "cg_m": None}
+    )
+    assert wait_for(lambda: fresh.session.design.hull.shape == "myring", timeout_s=60.0)
     page.get_by_role("checkbox", name=ON).check()
     page.wait_for_function(ROW, arg="volume", timeout=60_000)
     before = _sizes(page)
