@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
 from .conftest import open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast
@@ -217,8 +218,17 @@ def _set_pixel_ratio(page, label: str) -> None:
     adaptive DPR, lowering the ratio while frames are slow, sets the same renderer's ratio)."""
     page.locator("svg.tabler-icon-adjustments").first.click()
     page.get_by_role("checkbox", name="Dev Settings").check()
-    page.get_by_label("Device Pixel Ratio").first.click()
-    page.get_by_role("option", name=label, exact=True).click()
+    option = page.get_by_role("option", name=label, exact=True)
+    for _ in range(
+        3
+    ):  # a click on the list while the page re-renders it can close it again: open it till it shows
+        page.get_by_label("Device Pixel Ratio").first.click()
+        try:
+            option.wait_for(state="visible", timeout=10_000)
+            break
+        except PlaywrightTimeoutError:
+            continue
+    option.click()
     page.locator("svg.tabler-icon-arrow-back").first.click()  # back to the studio's panel
 
 
