@@ -24,8 +24,8 @@ from studio.vehicle import edits
 from studio.vehicle import performance as performance_module
 from studio.vehicle.analysis import Analysis, analyze, clear_caches
 from studio.vehicle.performance import (
-    TOP_SPEED_STEPS,
     PowerLayout,
+    bisect_top_speed,
     bounded_allocation,
     makes_wrench,
     power_case,
@@ -261,18 +261,7 @@ def _reference_top_speed(a: Analysis, lay: PowerLayout, axis: int) -> float:
         tau = steady_wrench(a, nu)
         return bounded_allocation(lay.B, f_min, f_max, tau, lay.reference_length_m, _qp=lay.qp)[1]
 
-    if not holds(0.0):
-        return 0.0
-    hi = 0.5
-    while holds(hi):
-        hi *= 2.0
-        if hi > 64.0:
-            return math.inf
-    lo = 0.0
-    for _ in range(TOP_SPEED_STEPS):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
-    return lo
+    return bisect_top_speed(holds)  # the report's search; only the decision at each step is the test's
 
 
 @pytest.mark.parametrize("name", preset_names())

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -956,6 +957,12 @@ def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         tau = steady_wrench(analysis, nu)
         return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
+    return bisect_top_speed(holds)
+
+
+def bisect_top_speed(holds: Callable[[float], bool]) -> float:
+    """The largest speed ``u`` (m/s) at which ``holds(u)``: doubled from 0.5 m/s until it fails (inf past
+    64 m/s), then ``TOP_SPEED_STEPS`` bisection steps; 0 where it fails at rest."""
     if not holds(0.0):
         return 0.0
     hi = 0.5
