@@ -10,7 +10,7 @@ import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from studio.geometry import cylinder_mesh
+from studio.geometry import cylinder_mesh, mesh_queries
 from studio.geometry.surface import (
     HullSurface,
     SurfacePoint,
@@ -336,3 +336,24 @@ def test_mirror_y_pairs_the_preset_thrusters(preset, oval: Shape) -> None:
     # The hull is symmetric, so the twin keeps the stand-off.
     original = oval.surface.offset_of(by_name["h-front-starboard"].position_m)
     assert oval.surface.offset_of(twin_p) == pytest.approx(original, abs=1e-9)
+
+
+def test_closest_point_is_trimeshs_bit_for_bit(oval: Shape, sphere: Shape) -> None:
+    """mesh_queries.closest_point keeps the vertex KD-tree between calls; every point, distance and face
+    (the tie between faces sharing a vertex or an edge included) is trimesh's own proximity.closest_point."""
+    rng = np.random.default_rng(24)
+    cylinder = cylinder_mesh(0.5, 0.2, ends="flat", sections=48)
+    for mesh in (oval.mesh, sphere.mesh, cylinder):
+        scale = mesh.extents / 2.0
+        queries = [
+            rng.normal(size=(3, 3)) * scale,  # inside, outside, far
+            mesh.vertices[rng.integers(len(mesh.vertices), size=4)] * 1.02,  # over vertices: ties
+            mesh.triangles[rng.integers(len(mesh.faces), size=4)][:, :2].mean(axis=1) * 1.05,  # over edges
+            mesh.vertices[:1].copy(),  # on a vertex: a tie at distance 0
+        ]
+        for points in queries:
+            mine = mesh_queries.closest_point(mesh, points)
+            theirs = trimesh.proximity.closest_point(mesh, points)
+            for got, expected in zip(mine, theirs):
+                np.testing.assert_array_equal(got, expected)
+        assert mesh_queries.closest_point(mesh, np.zeros((0, 3)))[0].shape == (0, 3)

@@ -9,6 +9,12 @@ serialises them behind one lock. A query costs ~1 ms on a 5k-face hull, so seria
 single-user studio nothing it could notice; the lock also covers the lazy building of the index itself.
 
 Nothing else in ``studio`` may call ``trimesh.proximity`` or ``mesh.ray`` directly (a test checks it).
+
+:func:`closest_point` is trimesh's ``proximity.closest_point`` step for step (the same candidate faces,
+the same closest points, the same choice between two faces that share the closest point), except that
+the KD-tree of the vertices that bounds the search is built once per mesh and kept in the mesh's own
+cache (trimesh drops it when the vertices change): trimesh builds it afresh on every call, two thirds of
+a drag event's slide (0.7 of 1.1 ms on the 5 120-face oval). ``tests/test_surface.py`` compares the two.
 """
 
 from __future__ import annotations
@@ -18,6 +24,10 @@ import threading
 import numpy as np
 import trimesh
 from numpy.typing import NDArray
+from scipy.spatial import KDTree
+from trimesh.constants import tol
+from trimesh.triangles import closest_point as closest_on_triangles
+from trimesh.util import diagonal_dot
 
 __all__ = ["QUERY_LOCK", "closest_point", "overlapping_face_pairs", "ray_hits", "signed_distance", "warm"]
 
@@ -25,11 +35,64 @@ __all__ = ["QUERY_LOCK", "closest_point", "overlapping_face_pairs", "ray_hits", 
 QUERY_LOCK = threading.RLock()
 
 
+#: The key of the vertex KD-tree in a mesh's trimesh cache (cleared by trimesh when the mesh changes).
+_KDTREE_KEY = "studio_vertex_kdtree"
+
+
+def _vertex_kdtree(mesh: trimesh.Trimesh) -> KDTree:
+    """Return the KD-tree of the mesh's referenced vertices, built once per mesh content (call under the lock)."""
+    cache = mesh._cache  # pyright: ignore[reportPrivateUsage]  # trimesh's own, content-verified cache
+    tree = cache[_KDTREE_KEY]
+    if tree is None:
+        tree = KDTree(mesh.vertices[mesh.referenced_vertices])
+        cache[_KDTREE_KEY] = tree
+    return tree
+
+
 def closest_point(mesh: trimesh.Trimesh, points_m: NDArray[np.float64]) -> tuple[NDArray, NDArray, NDArray]:
-    """Return the closest surface points (n, 3), their unsigned distances (n,) and faces (n,) of ``points_m``."""
+    """Return the closest surface points (n, 3), their unsigned distances (n,) and faces (n,) of ``points_m``.
+
+    trimesh's ``proximity.closest_point`` (and ``nearby_faces``) with the vertex KD-tree kept (module doc):
+    the nearest vertex bounds the distance to the surface, the R-tree gives the faces whose boxes reach
+    that far, and of the two nearest candidates that are equally near (squared distances within
+    ``tol.merge``, a shared edge or vertex) the face whose normal points most towards the query wins.
+    """
+    points = np.asarray(points_m, dtype=np.float64)
+    if points.ndim != 2 or points.shape[1] != 3:
+        raise ValueError(f"points_m must have shape (n, 3), got shape {points.shape}")
+    if len(points) == 0:
+        return np.zeros((0, 3)), np.zeros(0), np.zeros(0, dtype=np.int64)
     with QUERY_LOCK:
-        closest, distance, face = trimesh.proximity.closest_point(mesh, points_m)
-    return np.asarray(closest, dtype=np.float64), np.asarray(distance, dtype=np.float64), np.asarray(face)
+        reach = _vertex_kdtree(mesh).query(points)[0].reshape((-1, 1)) + tol.merge
+        ids, counts = mesh.triangles_tree.intersection_v(points - reach, points + reach)
+    candidates = np.asarray(ids, dtype=np.int64)
+    counts = np.asarray(counts, dtype=np.int64)
+    starts = np.cumsum(counts)[:-1]
+    query_point = np.repeat(points, counts, axis=0)
+    query_close = closest_on_triangles(mesh.triangles[candidates], query_point)
+    query_vector = query_point - query_close
+    query_distance = diagonal_dot(query_vector, query_vector)  # trimesh's own sum, for the same bits
+    # The two nearest candidates of each query, as trimesh picks them (``argsort()[:2]`` per query).
+    idxs = np.array(
+        [qd.argsort()[:2] if len(qd) > 1 else [0, 0] for qd in np.array_split(query_distance, starts)],
+        dtype=np.int32,
+    )
+    idxs[1:] += starts.reshape(-1, 1)
+    two_points = query_close[idxs]
+    two_dists = query_distance[idxs]
+    two_candidates = candidates[idxs]
+    result_close = query_close[idxs[:, 0]]
+    result_face = two_candidates[:, 0]
+    result_distance = two_dists[:, 0]
+    tie = (np.ptp(two_dists, axis=1) < tol.merge) & np.all(np.abs(two_dists) > tol.merge, axis=1)
+    if tie.any():
+        normals = mesh.face_normals[two_candidates[tie]]
+        vectors = query_vector[idxs[tie]] / two_dists[tie].reshape(-1, 2, 1) ** 0.5
+        pick = (normals * vectors).sum(axis=2).argmax(axis=1)
+        result_face[tie] = two_candidates[tie, pick]
+        result_distance[tie] = two_dists[tie, pick]
+        result_close[tie] = two_points[tie, pick]
+    return result_close, result_distance**0.5, result_face
 
 
 def signed_distance(mesh: trimesh.Trimesh, points_m: NDArray[np.float64]) -> NDArray[np.float64]:
