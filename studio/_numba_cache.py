@@ -34,6 +34,7 @@ _COMPILED = (
     "sim/integrator.py",
     "physics/quaternion.py",
     "physics/box_qp.py",
+    "physics/capacity_kernels.py",
     "physics/power_allocation.py",
     "physics/interaction.py",
     "physics/propeller.py",

@@ -457,3 +457,40 @@ def test_core_imports_only_numpy_and_scipy():
                     assert name in ("studio.errors", "studio.findings") or name.startswith(
                         "studio.physics."
                     ), name
+
+
+def _array_axis_capacities(normals_t, offsets, axis_in_span, zero_below):
+    """The pure-axis capacities as whole-array numpy (the code the compiled kernel replaced): the reference
+    the kernel must match bit for bit."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        ratio = offsets / np.abs(normals_t)
+    tol = envelope.NORMAL_COMPONENT_TOL
+    caps = np.zeros((6, 2))
+    caps[:, 0] = -np.where(normals_t < -tol, ratio, np.inf).min(axis=1)
+    caps[:, 1] = np.where(normals_t > tol, ratio, np.inf).min(axis=1)
+    return envelope.finish_capacities(caps, axis_in_span, zero_below)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_axis_capacities_are_the_array_formula(seed):
+    """The kernel's capacities are min h/|n_k| over the facets with n_k of each sign, bit for bit, with
+    facets through the origin (h = 0), normals with exactly zero components, axes off the span and no
+    facet at all on one side; no capacity comes out as -0.0."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(4, 13))
+    B = rng.normal(size=(6, n))
+    if seed % 2:
+        B[4] = 0.0  # no pitch: an axis off the span, normals with zero components
+    lo, hi = -rng.uniform(0.0, 30.0, n), rng.uniform(0.0, 40.0, n)
+    lo[0] = 0.0  # a one-directional thruster: facets through the origin
+    env = wrench_envelope(B, lo, hi, reference_length_m=0.3)
+    normals_t = np.ascontiguousarray(env.normals.T)
+    zero_below = envelope.capacity_zero_scale(B, lo, hi)
+    for normals, span in ((normals_t, env.axis_in_span), (np.abs(normals_t), np.ones(6, dtype=bool))):
+        got = envelope.axis_capacities(normals, env.offsets, span, zero_below)
+        expected = _array_axis_capacities(normals, env.offsets, span, zero_below)
+        assert got.tobytes() == expected.tobytes()
+        assert not np.signbit(got[got == 0.0]).any()
+    np.testing.assert_array_equal(
+        env.max_wrench, _array_axis_capacities(normals_t, env.offsets, env.axis_in_span, zero_below)
+    )

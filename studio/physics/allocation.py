@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 from studio.findings import Finding
+from studio.physics.capacity_kernels import capacity_ratios_kernel
 from studio.physics.envelope import (
     AXIS_TOL,
     WrenchEnvelope,
@@ -369,11 +370,10 @@ def n_minus_one(
             keep = np.arange(n) != i
             reduced[i] = envelope_unchecked(B[:, keep], lo[keep], hi[keep], tol, length_m).max_wrench
 
-    full = np.abs(envelope.max_wrench)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        ratios = np.where(full > 0.0, np.abs(reduced) / full, np.nan)
-    finite = np.isfinite(ratios)
-    worst = np.where(finite.any(axis=(1, 2)), np.where(finite, ratios, np.inf).min(axis=(1, 2)), np.nan)
+    # |reduced| / |full| where the full layout has capacity, and per thruster the least finite ratio.
+    ratios, worst = capacity_ratios_kernel(
+        np.ascontiguousarray(reduced), np.ascontiguousarray(envelope.max_wrench)
+    )
     reduced.setflags(write=False)
     ratios.setflags(write=False)
 

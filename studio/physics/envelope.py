@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
+from studio.physics.capacity_kernels import axis_capacities_kernel
 from studio.physics.memo import ContentMemo, array_key
 
 __all__ = [
@@ -414,7 +415,8 @@ def axis_capacities(
     """Return the signed pure-axis capacities from a facet description.
 
     The largest t with t e_k in {tau : n . tau <= h(n)} is min over n with n_k > 0 of h(n) / n_k, and
-    the most negative is -min over n with n_k < 0 of h(n) / |n_k|.
+    the most negative is -min over n with n_k < 0 of h(n) / |n_k| (the loop is compiled:
+    ``studio.physics.capacity_kernels``).
 
     Parameters
     ----------
@@ -430,20 +432,21 @@ def axis_capacities(
     Returns
     -------
     (6, 2) float
-        Column 0 the most negative, column 1 the most positive t with t e_k attainable.
+        Column 0 the most negative, column 1 the most positive t with t e_k attainable; cleaned as
+        :func:`finish_capacities` says.
     """
-    caps = np.zeros((6, 2))
-    if normals_t.shape[1] == 0:
-        return caps
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        ratio = offsets / np.abs(normals_t)  # (6, K); 0/0 only where the mask below discards it
-    caps[:, 0] = -np.where(normals_t < -NORMAL_COMPONENT_TOL, ratio, np.inf).min(axis=1)
-    caps[:, 1] = np.where(normals_t > NORMAL_COMPONENT_TOL, ratio, np.inf).min(axis=1)
-    return finish_capacities(caps, axis_in_span, zero_below)
+    return axis_capacities_kernel(
+        np.ascontiguousarray(normals_t, dtype=np.float64),
+        np.ascontiguousarray(offsets, dtype=np.float64),
+        np.ascontiguousarray(axis_in_span, dtype=np.bool_),
+        float(zero_below),
+        NORMAL_COMPONENT_TOL,
+    )
 
 
 def finish_capacities(caps: FloatArray, axis_in_span: BoolArray, zero_below: float) -> FloatArray:
-    """Clean (..., 6, 2) capacities in place: no capacity off the span, signs enforced, noise zeroed.
+    """Clean (..., 6, 2) capacities in place: no capacity off the span, signs enforced, noise zeroed
+    (the compiled kernels of ``studio.physics.capacity_kernels`` clean each value the same way).
 
     Support values of facets through the origin can come out as -1e-17, and an axis that no facet
     bounds (impossible for a bounded zonotope, guarded anyway) would come out infinite.
