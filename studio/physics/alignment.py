@@ -26,6 +26,9 @@ import numpy as np
 
 __all__ = ["AxisAlignment", "thrust_drag_alignment"]
 
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
+
 
 @dataclass(frozen=True)
 class AxisAlignment:
@@ -81,39 +84,45 @@ def thrust_drag_alignment(
     c_d = np.asarray(drag_centres_m, dtype=float)
     free = _right_inverse(b[:3], rel_tol)  # (N, 3): column k is the least-effort thrust for e_k
     achieved = b[:3] @ free  # (3, 3), the identity where attainable
-    attainable = np.abs(achieved - np.eye(3)).max(axis=0) < 1e-7
+    attainable = (np.abs(achieved - _EYE3).max(axis=0) < 1e-7).tolist()
     moments = b[3:] @ free  # column k: moment of the thrust for e_k
-    # M = p × e for the line through p, so e × M = p(e·e) − e(e·p) = p for p ⟂ e; column k is p_k.
-    points = np.array(
+    # M = p × e for the line through p, so e × M = p(e·e) − e(e·p) = p for p ⟂ e; column k is p_k. The
+    # small matrices are built from Python floats (one ``tolist`` each): indexing numpy scalars one by one
+    # cost more than the arithmetic.
+    m = moments.tolist()
+    c = c_d.tolist()
+    points = [
+        [0.0, -m[2][0], m[1][0]],
+        [m[2][1], 0.0, -m[0][1]],
+        [-m[1][2], m[0][2], 0.0],
+    ]  # row k is p_k
+    # c_D × e_k for k = x, y, z, as columns; the balance wrench [e_k; c_D × e_k] is column k of ``balance``.
+    balance = np.array(
         [
-            [0.0, moments[2, 1], -moments[1, 2]],
-            [-moments[2, 0], 0.0, moments[0, 2]],
-            [moments[1, 0], -moments[0, 1], 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, -c[1][2], c[2][1]],
+            [c[0][2], 0.0, -c[2][0]],
+            [-c[0][1], c[1][0], 0.0],
         ]
     )
-    # c_D × e_k for k = x, y, z, as columns.
-    drag_moments = np.array(
-        [
-            [0.0, -c_d[1, 2], c_d[2, 1]],
-            [c_d[0, 2], 0.0, -c_d[2, 0]],
-            [-c_d[0, 1], c_d[1, 0], 0.0],
-        ]
-    )
-    balance = np.vstack([np.eye(3), drag_moments])  # (6, 3): thrust acting exactly along each drag line
-    f_bal = _right_inverse(b, rel_tol) @ balance
-    balanced = np.abs(b @ f_bal - balance).max(axis=0) < 1e-7
-    norm_free = np.sqrt(np.einsum("ik,ik->k", free, free))
-    norm_bal = np.sqrt(np.einsum("ik,ik->k", f_bal, f_bal))
+    drag_moments = balance[3:]
+    f_bal = _right_inverse(b, rel_tol) @ balance  # thrust acting exactly along each drag line
+    balanced = (np.abs(b @ f_bal - balance).max(axis=0) < 1e-7).tolist()
+    norm_free = np.sqrt(np.einsum("ik,ik->k", free, free)).tolist()
+    norm_bal = np.sqrt(np.einsum("ik,ik->k", f_bal, f_bal)).tolist()
+    parasitic = (moments - drag_moments).T  # row k: the moment left per newton of drag along e_k
     out = []
     for k in range(3):
         if not attainable[k]:
             out.append(AxisAlignment(k, False, None, c_d[k], None, None, None, None, None))
             continue
-        point = points[:, k].copy()
+        point = np.array(points[k])
         offset = point - c_d[k]
         offset[k] = 0.0
-        point[k] = c_d[k, k]
-        extra = max(float(norm_bal[k] - norm_free[k]), 0.0) if balanced[k] else None
+        point[k] = c[k][k]
+        extra = max(norm_bal[k] - norm_free[k], 0.0) if balanced[k] else None
         out.append(
             AxisAlignment(
                 k,
@@ -122,8 +131,8 @@ def thrust_drag_alignment(
                 c_d[k],
                 offset,
                 math.sqrt(float(offset @ offset)),
-                moments[:, k] - drag_moments[:, k],
-                float(norm_free[k]),
+                parasitic[k].copy(),
+                norm_free[k],
                 extra,
             )
         )
