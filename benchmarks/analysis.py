@@ -20,9 +20,9 @@ directory comes first on ``sys.path``, so the installed, editable one is importe
 - **drag of a component**: one of the preset's components moves (mass, CG, inertia and trim change; B and
   the thrust limits do not, so the thrust block comes from the memo).
 - **drag preview** (paper preset, 8 thrusters): what the server computes per gizmo event — slide the
-  thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time as the studio
-  does, and measured once at the drag's start as ``slide(offset_m=…)`` allows), the design edit, the
-  analysis and the verdict's HTML.
+  thruster onto the hull (``studio.geometry.surface.slide``, the stand-off measured each time, and measured
+  once at the drag's start as ``slide(offset_m=…)`` allows and the studio does: ``studio.ui.studio_drags``),
+  the design edit, the analysis and the verdict's HTML; then the slide alone, both ways.
 - **power report** of the paper preset (``Analysis.performance``, on first use): with every memo emptied,
   after a drag (thruster 0 moved, memos warm) and for a layout seen before (a release, an undo, a new tab).
 """
@@ -160,18 +160,26 @@ def main() -> None:
         preview(p, None)
     print(f"drag preview of {base.name} ({len(base.thrusters)} thrusters: slide + edit + analysis + verdict)")
     line(
-        "stand-off measured per event (as the studio)",
+        "stand-off measured per event",
         [timed(lambda p=p: preview(p, None)) for p in targets_m],
         "<= 3 ms",
     )
     line(
-        "stand-off measured at the drag's start",
+        "stand-off measured at the drag's start (studio)",
         [timed(lambda p=p: preview(p, offset)) for p in targets_m],
         "<= 3 ms",
     )
     line(
         "of which the slide alone (per event)",
         [timed(lambda p=p: slide(surface, start_p, start_d, p, mode="free")) for p in targets_m],
+        "-",
+    )
+    line(
+        "of which the slide alone (stand-off given)",
+        [
+            timed(lambda p=p: slide(surface, start_p, start_d, p, mode="free", offset_m=offset))
+            for p in targets_m
+        ],
         "-",
     )
 
