@@ -409,7 +409,8 @@ def _scaled_svd(Bs: FloatArray, rel_tol: float) -> tuple[FloatArray, FloatArray,
 def _batched_rank(sv: FloatArray, rel_tol: float) -> NDArray[np.intp]:
     """Return the numerical rank of each row of singular values (descending)."""
     top = sv[:, :1]
-    return np.count_nonzero((sv > rel_tol * top) & (top > 0.0), axis=1)
+    # A sum of booleans: count_nonzero along an axis converts and sums in Python, twice the time here.
+    return ((sv > rel_tol * top) & (top > 0.0)).sum(axis=1)
 
 
 def _axes_in_span(U: FloatArray, rank: int) -> NDArray[np.bool_]:
