@@ -13,6 +13,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from studio.physics import envelope as envelope_module
 from studio.physics.allocation import (
     DOF_NAMES,
     allocation_matrix,
@@ -353,3 +354,60 @@ def test_report_is_self_consistent(layout):
     # Every uncontrollable DoF is named in the description.
     text = " ".join(report.describe())
     assert all(name in text for name in report.uncontrollable_dofs)
+
+
+def _array_capacities_without_each(env, drops, axis_in_span, zero_below):
+    """The capacities without each thruster as whole-array numpy (the code the compiled kernel of
+    ``studio.physics.capacity_kernels`` replaced): the reference it must match bit for bit."""
+    normals_t = env.normals.T
+    n_facets, n_thrusters = env.support_terms.shape
+    if n_facets == 0:
+        return np.zeros((n_thrusters, 6, 2))
+    reduced_support = env.offsets - env.support_terms.T
+    np.putmask(reduced_support, env.generator_mask.T ^ drops[:, None], np.inf)
+    lower = reduced_support.min(axis=0)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inv = 1.0 / np.abs(normals_t)
+        lower_ratio = lower * inv
+    full = env.max_wrench
+    slack = 1e-9 * np.abs(full) + zero_below
+    span = env.axis_in_span[:, None]
+    tol = envelope_module.NORMAL_COMPONENT_TOL
+    best = np.full((n_thrusters, 6, 2), np.inf)
+    for side, sign_ok, bound in (
+        (0, normals_t < -tol, (slack[:, 0] - full[:, 0])[:, None]),
+        (1, normals_t > tol, (slack[:, 1] + full[:, 1])[:, None]),
+    ):
+        candidates = sign_ok & (lower_ratio <= bound) & span
+        for a in range(6):
+            cols = np.flatnonzero(candidates[a])
+            if cols.size:
+                best[:, a, side] = (reduced_support[:, cols] * inv[a, cols]).min(axis=1)
+    best[:, :, 0] *= -1.0
+    return envelope_module.finish_capacities(best, axis_in_span, zero_below)
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_compiled_n_minus_one_capacities_are_the_array_code(seed):
+    """The compiled N−1 capacities and ratios are the whole-array computation's, bit for bit: random
+    layouts, planar ones (rank drops), one-directional thrusters (facets through the origin)."""
+    rng = np.random.default_rng(100 + seed)
+    n = int(rng.integers(2, 13))
+    B, lo, hi = random_layout(rng, n, seed % 4)
+    env = wrench_envelope(B, lo, hi, reference_length_m=L_REF_M)
+    losses = n_minus_one(B, lo, hi, reference_length_m=L_REF_M, envelope=env)
+    drops = np.array([loss.rank < env.rank for loss in losses])
+    still = np.array(
+        [[env.axis_in_span[k] and DOF_NAMES[k] not in loss.lost_dofs for k in range(6)] for loss in losses]
+    )
+    zero_below = envelope_module.capacity_zero_scale(B, lo, hi)
+    expected = _array_capacities_without_each(env, drops, still, zero_below)
+    got = np.array([loss.max_wrench for loss in losses])
+    assert got.tobytes() == expected.tobytes()
+    full = np.abs(env.max_wrench)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratios = np.where(full > 0.0, np.abs(expected) / full, np.nan)
+    np.testing.assert_array_equal(np.array([loss.capacity_ratio for loss in losses]), ratios)
+    finite = np.isfinite(ratios)
+    worst = np.where(finite.any(axis=(1, 2)), np.where(finite, ratios, np.inf).min(axis=(1, 2)), np.nan)
+    np.testing.assert_array_equal(np.array([loss.worst_capacity_ratio for loss in losses]), worst)
