@@ -5,8 +5,9 @@ i.e. libspatialindex), cached on the mesh object. That index is not thread-safe:
 mesh corrupt its heap ("double free or corruption", segfaults — 16 threads sliding a thruster crashed 5
 runs of 5). The studio shares one cached mesh per hull between viser's callback thread pool, the scene
 thread and an in-process optimiser, so every spatial query in the package goes through this module, which
-serialises them behind one lock. A query costs ~1 ms on a 5k-face hull, so serialising them costs a
-single-user studio nothing it could notice; the lock also covers the lazy building of the index itself.
+serialises them behind one lock. A closest-point query costs ~0.4 ms on a 5k-face hull, so serialising
+them costs a single-user studio nothing it could notice; the lock also covers the lazy building of the
+index itself.
 
 Nothing else in ``studio`` may call ``trimesh.proximity`` or ``mesh.ray`` directly (a test checks it).
 
