@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from studio.errors import DesignError
 from studio.findings import Finding
+from studio.physics.capacity_kernels import capacity_ratios_kernel
 from studio.physics.envelope import (
     AXIS_TOL,
     WrenchEnvelope,
@@ -369,11 +370,10 @@ def n_minus_one(
             keep = np.arange(n) != i
             reduced[i] = envelope_unchecked(B[:, keep], lo[keep], hi[keep], tol, length_m).max_wrench
 
-    full = np.abs(envelope.max_wrench)
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        ratios = np.where(full > 0.0, np.abs(reduced) / full, np.nan)
-    finite = np.isfinite(ratios)
-    worst = np.where(finite.any(axis=(1, 2)), np.where(finite, ratios, np.inf).min(axis=(1, 2)), np.nan)
+    # |reduced| / |full| where the full layout has capacity, and per thruster the least finite ratio.
+    ratios, worst = capacity_ratios_kernel(
+        np.ascontiguousarray(reduced), np.ascontiguousarray(envelope.max_wrench)
+    )
     reduced.setflags(write=False)
     ratios.setflags(write=False)
 
@@ -409,7 +409,8 @@ def _scaled_svd(Bs: FloatArray, rel_tol: float) -> tuple[FloatArray, FloatArray,
 def _batched_rank(sv: FloatArray, rel_tol: float) -> NDArray[np.intp]:
     """Return the numerical rank of each row of singular values (descending)."""
     top = sv[:, :1]
-    return np.count_nonzero((sv > rel_tol * top) & (top > 0.0), axis=1)
+    # A sum of booleans: count_nonzero along an axis converts and sums in Python, twice the time here.
+    return ((sv > rel_tol * top) & (top > 0.0)).sum(axis=1)
 
 
 def _axes_in_span(U: FloatArray, rank: int) -> NDArray[np.bool_]:
