@@ -357,6 +357,11 @@ def main() -> None:
                 + " (before that the simulator was being prepared)"
             )
         log_text = served.log()
+        for line in log_text.splitlines():  # what the warm-up said: when the compile ended, when it was ready
+            if "simulator" in line and any(
+                w in line for w in ("compiled", "ready", "compile process", "failed")
+            ):
+                print(f"  server log: {line.strip()[:300]}")
         print(f"refusals and errors in the server log: {log_text.count('Traceback')} tracebacks")
         if "Traceback" in log_text:
             lines = log_text[log_text.index("Traceback") :].splitlines()
@@ -377,9 +382,12 @@ def main() -> None:
 def _running(tab: ViserClient) -> bool:
     """Whether the tab's Simulate status shows a moving run ("t 1.2 s · position …")."""
     for m in tab.find("GuiUpdateMessage"):
-        content = (m.get("updates") or {}).get("content")
-        if isinstance(content, str) and content.startswith("t ") and " s · position" in content:
-            return True
+        updates = m.get("updates") or {}
+        # viser 1.1.1 sends a markdown's new text as ``_markdown`` (``content`` is the Python-side name).
+        for key in ("_markdown", "content"):
+            text = updates.get(key)
+            if isinstance(text, str) and text.startswith("t ") and " s · position" in text:
+                return True
     return False
 
 
