@@ -15,7 +15,15 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
 - the animation update rate: how often the vehicle node's pose changes in the page while the live
   simulation runs and a thruster is edited 4 times a second (target ≥ 20 Hz);
 - server memory (RSS) before and after ``--minutes`` of animation with two tabs open (target: within
-  50 MB of the start).
+  50 MB of the start);
+- the server's share and the page's of a drag's latency, separately (issue 24 item 2): per move, on one
+  clock (the page's ``performance.timeOrigin + now`` and the server's ``time.time``, one machine), the page
+  and the wire up to the gizmo update's arrival at the studio (viser's page sends gizmo moves through a
+  50 ms throttle), the studio from arrival to the verdict sent (waiting for the drag worker, then
+  slide + analysis + verdict), and from the verdict sent to the page's text changing;
+- a fresh browser tab until its verdict shows (target ≤ 1 s quiet; issue 24 item 3), over ``--tabs``
+  fresh pages, with the studio's share: the tab's build (verdict window, panels, first refresh) timed in
+  the studio.
 """
 
 from __future__ import annotations
@@ -62,10 +70,12 @@ def rss_mb() -> float:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--moves", type=int, default=40)
     parser.add_argument("--minutes", type=float, default=10.0)
+    parser.add_argument("--tabs", type=int, default=5, help="fresh tabs timed until their verdict shows")
     args = parser.parse_args()
+    print(f"machine: {load_average()}")
     work = Path(tempfile.mkdtemp())
     server = guarded_server("127.0.0.1", 0)
     studio = Studio(
@@ -73,6 +83,7 @@ def main() -> None:
     )
     url = f"http://127.0.0.1:{server.get_port()}"
     name = "v-top-front"
+    shown = _time_the_studio(studio)
     with sync_playwright() as pw:
         browser = pw.chromium.launch(
             executable_path=shutil.which("chromium") or "/usr/bin/chromium", args=ARGS
@@ -115,13 +126,18 @@ def main() -> None:
             fps = page.evaluate("() => window.__frames") / (time.perf_counter() - t_begin)
             page.mouse.up()
             # In the page: from each pointer event the page received to the next change of the verdict.
-            moves, changes = page.evaluate("() => [window.__moves, window.__changes]")
+            moves, changes, origin = page.evaluate(
+                "() => [window.__moves, window.__changes, performance.timeOrigin]"
+            )
             in_page = []
             for t in moves[-args.moves :]:
                 later = [c for c in changes if c > t]
                 if later:
                     in_page.append(later[0] - t)
+            shares.append(_shares(moves[-args.moves :], changes, origin, shown.previews))
             return sorted(latencies), sorted(in_page), fps, unchanged
+
+        shares: list[tuple[list[float], list[float], list[float], list[float]]] = []
 
         for label, pause in (("at a designer's pace (0.3 s apart)", 0.3), ("back to back", 0.0)):
             studio.drags.wait_idle()
@@ -140,6 +156,14 @@ def main() -> None:
                 )
             else:
                 print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
+            to_server, waiting, computing, to_text = shares[-1]
+            if to_text:
+                print(
+                    f"  where it went, {label} (median over {len(to_text)} moves): the page and the wire to the "
+                    f"studio {_median(to_server):.0f} ms, the studio {_median(waiting) + _median(computing):.0f} ms "
+                    f"(waiting for the drag worker {_median(waiting):.0f} ms, slide + analysis + verdict "
+                    f"{_median(computing):.0f} ms), the verdict sent → the page's text {_median(to_text):.0f} ms"
+                )
 
         studio.sim_set(wrench=[5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         studio.sim_play()
@@ -170,6 +194,8 @@ def main() -> None:
             f"(server frames {studio.runner.fps:g} Hz)"
         )
 
+        fresh_tab(browser, url, shown, args.tabs)
+
         second = browser.new_page(viewport={"width": 1280, "height": 800})
         second.goto(url)
         second.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
@@ -189,6 +215,125 @@ def main() -> None:
         browser.close()
     studio.close()
     server.stop()
+
+
+class _Timings:
+    """What the studio did when, on ``time.time`` (s since the epoch, the page's clock too): each preview
+    shown (arrival of its gizmo update, start of its computation, verdict sent) and each tab's build."""
+
+    def __init__(self) -> None:
+        self.arrived: dict[int, float] = {}
+        self.previews: list[tuple[float, float, float]] = []
+        self.builds: list[tuple[float, float, float, float]] = []  # start, verdict window, panels, refreshed
+        self.local = threading.local()
+
+
+def _time_the_studio(studio: Studio) -> _Timings:
+    """Wrap the studio's drag queue and its tab class so that they record ``_Timings`` (measurement only:
+    every wrapped call does what it did)."""
+    import studio.ui.tab as tab_module
+
+    timings = _Timings()
+    queue = studio.drags
+    submit, preview = queue.submit, queue._preview
+
+    def timed_submit(name, point_m, *, release, owner=None):
+        seq = submit(name, point_m, release=release, owner=owner)
+        timings.arrived[seq] = time.time()  # just after: the seq is known only then (µs later)
+        return seq
+
+    def timed_preview(name, point_m, seq, owner):
+        timings.local.preview = (seq, time.time())
+        try:
+            return preview(name, point_m, seq, owner)
+        finally:
+            timings.local.preview = None
+
+    queue.submit, queue._preview = timed_submit, timed_preview
+    view = tab_module.TabView
+    show_preview, build_panels, init = view.show_preview, view._build_panels, view.__init__
+
+    def timed_show_preview(self, a, name):
+        show_preview(self, a, name)
+        started = getattr(timings.local, "preview", None)
+        if started is not None and started[0] in timings.arrived:
+            timings.previews.append((timings.arrived[started[0]], started[1], time.time()))
+
+    def timed_build_panels(self, gui):
+        timings.local.window_s = time.time()
+        build_panels(self, gui)
+        timings.local.panels_s = time.time()
+
+    def timed_init(self, *a, **k):
+        t0 = time.time()
+        init(self, *a, **k)
+        timings.builds.append((t0, timings.local.window_s, timings.local.panels_s, time.time()))
+
+    view.show_preview, view._build_panels, view.__init__ = timed_show_preview, timed_build_panels, timed_init  # type: ignore[method-assign]
+    return timings
+
+
+def _shares(moves: list[float], changes: list[float], origin_ms: float, previews):
+    """Per pointer move that changed the verdict: (page → studio, waiting in the studio, computing in the
+    studio, verdict sent → text changed), in ms, from the preview whose verdict the change showed."""
+    to_server, waiting, computing, to_text = [], [], [], []
+    for t in moves:
+        later = [c for c in changes if c > t]
+        if not later:
+            continue
+        move_s, change_s = (origin_ms + t) / 1e3, (origin_ms + later[0]) / 1e3
+        sent = [p for p in previews if move_s < p[0] and p[2] <= change_s]
+        if not sent:
+            continue
+        arrived_s, started_s, sent_s = sent[-1]
+        to_server.append(1e3 * (arrived_s - move_s))
+        waiting.append(1e3 * (started_s - arrived_s))
+        computing.append(1e3 * (sent_s - started_s))
+        to_text.append(1e3 * (change_s - sent_s))
+    return to_server, waiting, computing, to_text
+
+
+def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
+    """Open ``tabs`` fresh pages one after another and print how long each took until its verdict showed,
+    with the studio's build of the tab (verdict window, panels, first refresh)."""
+    totals, builds, windows, panels, refreshes = [], [], [], [], []
+    for _ in range(tabs):
+        fresh = browser.new_page(viewport={"width": 1280, "height": 800})
+        before = len(timings.builds)
+        t0 = time.time()
+        fresh.goto(url)
+        fresh.wait_for_function(
+            "() => [...document.querySelectorAll('.auv-verdict')].some((e) => e.textContent.trim())",
+            polling=10,
+            timeout=120_000,
+        )
+        totals.append(1e3 * (time.time() - t0))
+        if len(timings.builds) > before:
+            start, window, panel, done = timings.builds[before]
+            builds.append(1e3 * (done - start))
+            windows.append(1e3 * (window - start))
+            panels.append(1e3 * (panel - window))
+            refreshes.append(1e3 * (done - panel))
+        fresh.close()
+    print(
+        f"a fresh tab until its verdict shows (target ≤ 1 s quiet): median {_median(totals):.0f} ms, "
+        f"max {max(totals):.0f} ms over {tabs} tabs; the studio's build of a tab median "
+        f"{_median(builds):.0f} ms (verdict window {_median(windows):.0f} ms, panels {_median(panels):.0f} ms, "
+        f"camera and first refresh {_median(refreshes):.0f} ms); the rest is the page loading, connecting "
+        "and drawing"
+    )
+
+
+def _median(values: list[float]) -> float:
+    return statistics.median(values) if values else float("nan")
+
+
+def load_average() -> str:
+    """The machine's load averages and core count (figures taken on a loaded machine say so)."""
+    import os
+
+    one, five, fifteen = os.getloadavg()
+    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 if __name__ == "__main__":
