@@ -173,6 +173,9 @@ class HullPanel:
             lambda e: tab.set_scene_options(envelopes=self.envelopes.value) if e.client else None
         )
         self.opaque.on_update(lambda e: tab.set_scene_options(opaque=self.opaque.value) if e.client else None)
+        #: What of the design's hull and mass the choices above last showed (shape, ends, CG given), so
+        #: that a refresh overwrites a choice the designer made only when the design's own changed.
+        self._shown_choices: tuple[str, str | None, bool] | None = None
         self.show(design)
 
     def commit(self) -> None:
@@ -231,16 +234,23 @@ class HullPanel:
 
     def show(self, design: Design, *, force: bool = False) -> None:
         """Show the design's hull and mass (after any edit, undo, open or another tab's change); a box the
-        designer is typing in keeps its text unless ``force`` (after a commit here)."""
+        designer is typing in keeps its text, and a shape, ends or "CG given" the designer chose keeps the
+        choice (and the shape's boxes), unless ``force`` (after a commit or undo here) or the design's own
+        shape, ends or CG changed since they were last shown."""
         hull = design.hull
-        set_if_changed(self.shape, "value", _shape(design))
+        given = design.mass.centre_of_gravity_m
+        choices = (hull.shape, hull.ends, given is not None)
+        shown = self._shown_choices
+        self._shown_choices = choices
+        if force or shown is None or choices[0] != shown[0]:
+            set_if_changed(self.shape, "value", _shape(design))
+            self._visibility(hull.shape if hull.shape != "mesh" else "")
         for k, box in self.dims.items():
             value = getattr(hull, k)
             if value is not None:
                 box.show(float(value) / DIMENSIONS[k][6], force=force)
-        if hull.ends is not None:
+        if hull.ends is not None and (force or shown is None or choices[1] != shown[1]):
             set_if_changed(self.ends, "value", hull.ends)
-        self._visibility(hull.shape if hull.shape != "mesh" else "")
         is_mesh = hull.shape == "mesh"
         set_if_changed(self.mesh_note, "visible", is_mesh)
         set_if_changed(
@@ -251,8 +261,8 @@ class HullPanel:
             else "",
         )
         self.mass.show(float(design.mass.mass_kg), force=force)
-        given = design.mass.centre_of_gravity_m
-        set_if_changed(self.cg_given, "value", given is not None)
+        if force or shown is None or choices[2] != shown[2]:
+            set_if_changed(self.cg_given, "value", given is not None)
         self.cg.show(tuple(given or self.tab.analysis.mass.centre_of_gravity_m), force=force)
 
 
