@@ -12,8 +12,9 @@ The house rule is that a number is kept as typed, keystroke by keystroke. Two th
   on the old page script by luck of timing.
 - every refresh (an edit in another tab, the report) wrote the design's shape back into the Hull tab's
   shape dropdown and hid the chosen shape's boxes: a designer who chose "myring" and typed its boxes
-  applied the design's old shape instead (likewise the cylinder's ends and "CG given"). The last two tests
-  failed so on the unmodified Hull panel.
+  applied the design's old shape instead (likewise the cylinder's ends and "CG given", and in the Power
+  tab the battery's mount and a thruster's catalog model, and in the Files tab a preset chosen in the
+  list before Open preset). The last five tests failed so on the unmodified Hull, Power and Files panels.
 """
 
 from __future__ import annotations
@@ -145,8 +146,10 @@ def _rename_in_another_tab(fresh, tab_a, old: str, new: str) -> None:
         assert wait_for(lambda: tab_b.thrusters.name.value == new)
         other.send(messages.GuiUpdateMessage(uuid=rename, updates={"value": True}))
         assert wait_for(lambda: new in fresh.session.design.thruster_names, timeout_s=30.0)
-        # Tab A has been refreshed to the renamed design (the design it last showed).
-        assert wait_for(lambda: new in tab_a._shown_design.thruster_names, timeout_s=30.0)
+        # Both tabs have been refreshed to the renamed design (the design each last showed): closed
+        # sooner, the other tab's refresh wrote to a closed connection (logged by the studio).
+        for tab in (tab_a, tab_b):
+            assert wait_for(lambda t=tab: new in t._shown_design.thruster_names, timeout_s=30.0)
     finally:
         other.close()
 
@@ -203,3 +206,59 @@ def test_chosen_ends_and_cg_given_survive_another_tabs_edit(page, fresh) -> None
     assert (design.hull.length_m, design.hull.diameter_m, design.hull.ends) == (0.5, 0.19, "flat")
     cg = design.mass.centre_of_gravity_m
     assert cg is not None and cg[2] == 0.01
+
+
+def test_a_chosen_battery_mount_survives_another_tabs_edit(page, fresh) -> None:
+    from tests.viser_client import wait_for
+
+    open_studio(page, fresh)
+    tab = newest_tab(fresh)
+    page.get_by_role("tab", name="Power").click()
+    _choose(page, "battery mount", "external")
+    assert wait_for(lambda: tab.power.mount.value == "external", timeout_s=30.0)
+    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
+    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    assert tab.power.mount.value == "external"
+    assert page.get_by_role("combobox", name="battery mount").input_value() == "external"
+    page.get_by_role("button", name="Apply battery").click()
+    _wait_done(tab, tab.power, lambda: fresh.session.design.electrical.battery is not None)
+    battery = fresh.session.design.electrical.battery
+    assert battery is not None and battery.mount == "external"
+
+
+def test_a_chosen_thruster_model_survives_another_tabs_edit(page, fresh) -> None:
+    from tests.viser_client import wait_for
+
+    open_studio(page, fresh)
+    tab = newest_tab(fresh)
+    page.get_by_role("tab", name="Power").click()
+    _choose(page, "set the model of", "h-front-port")
+    _choose(page, "catalog model", "T100")
+    assert wait_for(lambda: tab.power.model.value == "T100", timeout_s=30.0)
+    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
+    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    assert tab.power.model.value == "T100"
+    assert page.get_by_role("combobox", name="catalog model").input_value() == "T100"
+    design = fresh.session.design
+    page.get_by_role("button", name="Set thruster model").click()
+    _wait_done(tab, tab.power, lambda: fresh.session.design is not design)
+    changed = fresh.session.design
+    assert changed.thrusters[changed.thruster_names.index("h-front-port")].model == "T100"
+
+
+def test_a_preset_chosen_in_the_list_survives_another_tabs_edit(page, fresh) -> None:
+    from tests.viser_client import wait_for
+
+    open_studio(page, fresh)
+    tab = newest_tab(fresh)
+    page.get_by_role("tab", name="Files").click()
+    _choose(page, "preset", "paper-cylinder-hover")
+    assert wait_for(lambda: tab.files.preset.value == "paper-cylinder-hover", timeout_s=30.0)
+    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
+    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    assert tab.files.preset.value == "paper-cylinder-hover"
+    assert page.get_by_role("combobox", name="preset").input_value() == "paper-cylinder-hover"
+    page.get_by_role("button", name="Open preset").click()
+    assert wait_for(lambda: fresh.session.design.name == "paper-cylinder-hover", timeout_s=60.0), (
+        tab.verdict.status.content
+    )

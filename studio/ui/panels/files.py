@@ -51,6 +51,9 @@ class FilesPanel:
             initial_value=self._label_of(tab.analysis.design.name, labels) or labels[0],
             hint="shipped presets, and yours as user/NAME",
         )
+        #: The open design's name as the list last followed it: a preset chosen in the list and not yet
+        #: opened stays chosen through a refresh (another tab's edit, the report) unless the name changed.
+        self._shown_open = tab.analysis.design.name
         self.open = gui.add_button("Open preset")
         self.default = gui.add_button("Open the default vehicle", hint="the paper's oval hovering AUV")
         self.upload_design = gui.add_upload_button(
@@ -89,7 +92,11 @@ class FilesPanel:
         return next((label for label in (design_name, f"user/{design_name}") if label in labels), None)
 
     def show_open(self, design_name: str) -> None:
-        """Select the open design's preset in the list, when it is one (the list never names another)."""
+        """Select the open design's preset in the list, when it is one, once the open design's name changed
+        (a preset the designer chose and has not opened yet stays chosen until then)."""
+        if design_name == self._shown_open:
+            return
+        self._shown_open = design_name
         label = self._label_of(design_name, tuple(self.preset.options))
         if label is not None:
             set_if_changed(self.preset, "value", label)

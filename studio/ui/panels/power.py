@@ -154,12 +154,17 @@ class PowerPanel:
         self.note = gui.add_html("", visible=False)
         self.set_model.on_click(lambda _e: self.commit_model())
         self.upload_curve.on_upload(lambda e: self.commit_curve(e.target.value.name, e.target.value.content))
-        self.thruster.on_update(lambda e: self._show_model(self._current()) if e.client else None)
+        # A thruster chosen in "set the model of" shows its own model (over a model chosen before).
+        self.thruster.on_update(lambda e: self._show_model(self._current(), force=True) if e.client else None)
         self.apply_supply.on_click(lambda _e: self.commit_supply())
         self.form.on_submit(lambda _e: self.commit_supply())
         self.apply_battery.on_click(lambda _e: self.commit_battery())
         self.battery_form.on_submit(lambda _e: self.commit_battery())
         self.remove.on_click(lambda _e: self.commit_remove())
+        #: The design's model(s) of the chosen thruster and its battery's mount as last shown: a refresh
+        #: overwrites a model or mount the designer chose (not yet set or applied) only when these changed.
+        self._shown_model: tuple[str, frozenset[str | None] | None] | None = None
+        self._shown_mount: str | None = None
         self.show(design, force=True)
 
     def say_note(self, text: str, *, refusal: bool = True) -> None:
@@ -261,14 +266,19 @@ class PowerPanel:
     def _model_options(design: Design) -> tuple[str, ...]:
         return (NO_MODEL, *CATALOG, *(c.name for c in design.thruster_curves))
 
-    def _show_model(self, design: Design) -> None:
+    def _show_model(self, design: Design, *, force: bool = False) -> None:
+        """Show the chosen thruster's model and figures; a model the designer chose keeps its choice unless
+        ``force`` or the chosen thruster's model in the design changed since it was last shown."""
         which = self.thruster.value
         options = self._model_options(design)
         set_if_changed(self.model, "options", options)
         models = {t.model for t in design.thrusters} if which == ALL_THRUSTERS else None
         if which != ALL_THRUSTERS and which in design.thruster_names:
             models = {design.thrusters[design.thruster_names.index(which)].model}
-        if models is not None and len(models) == 1:
+        shown = (which, frozenset(models) if models is not None else None)
+        changed = force or shown != self._shown_model or self.model.value not in options
+        self._shown_model = shown
+        if changed and models is not None and len(models) == 1:
             (model,) = models
             set_if_changed(self.model, "value", model if model in options else NO_MODEL)
         set_if_changed(self.figures, "content", self._figures_text(design, which))
@@ -298,7 +308,7 @@ class PowerPanel:
         set_if_changed(self.thruster, "options", (ALL_THRUSTERS, *design.thruster_names))
         if self.thruster.value not in self.thruster.options:
             set_if_changed(self.thruster, "value", ALL_THRUSTERS)
-        self._show_model(design)
+        self._show_model(design, force=force)
         e = design.electrical
         if e.supply_voltage_v is not None:
             self.supply.show(e.supply_voltage_v, force=force)
@@ -318,7 +328,10 @@ class PowerPanel:
         self.position.show(
             b.position_m if b else lumped.position_m if lumped else (0.0, 0.0, 0.0), force=force
         )
-        set_if_changed(self.mount, "value", b.mount if b else "internal")
+        mount = b.mount if b else "internal"
+        if force or mount != self._shown_mount:
+            set_if_changed(self.mount, "value", mount)
+        self._shown_mount = mount
         set_if_changed(self.remove, "disabled", b is None)
         if b is not None:
             text = (
