@@ -101,6 +101,8 @@ class StudioEdits:
             try:
                 tab.refresh(a, label, report=False)  # the report follows from its own thread
             except Exception:
+                if self.tabs.get(tab.client.client_id) is not tab:
+                    continue  # the tab left while it was refreshed: its GUI is gone, nothing was lost
                 log.exception("refreshing tab %s failed", tab.client.client_id)
         self._report_wanted.set()
         with self._lock:
