@@ -541,3 +541,37 @@ def test_a_pick_that_arrived_survives_a_refresh_before_its_callback(studio, tab)
     # Once shown, the studio writes the list again: a selection made elsewhere shows.
     tab.select("v-top-aft")
     assert tab.thrusters.pick.value == "v-top-aft"
+
+
+def test_a_tab_that_leaves_while_it_is_refreshed_is_not_an_error(studio, tab, monkeypatch, caplog) -> None:
+    """The tab's websocket closes while the studio refreshes it (its GUI is gone, viser raises): the other
+    tabs are refreshed and nothing is logged as a failure; a tab still there that fails is logged."""
+    import logging
+
+    from tests.viser_client import ViserClient, wait_for
+
+    other = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}")
+    assert wait_for(lambda: len(studio.tabs) >= 2, timeout_s=60.0)
+    refreshed = []
+
+    def leaves(*_a, **_k) -> None:
+        tab.ws.close()
+        assert wait_for(lambda: tab.client.client_id not in studio.tabs, timeout_s=30.0)
+        raise RuntimeError("the tab's GUI is gone")
+
+    monkeypatch.setattr(tab, "refresh", leaves)
+    view = next(v for v in studio.tabs.values() if v is not tab)
+    monkeypatch.setattr(view, "refresh", lambda *a, **k: refreshed.append(a[1]))
+    with caplog.at_level(logging.ERROR, logger="studio"):
+        studio._on_change("moved")
+    assert refreshed == ["moved"]
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
+
+    def fails(*_a, **_k) -> None:
+        raise RuntimeError("a real failure")
+
+    monkeypatch.setattr(view, "refresh", fails)
+    with caplog.at_level(logging.ERROR, logger="studio"):
+        studio._on_change("moved again")
+    assert any("refreshing tab" in r.getMessage() for r in caplog.records)
+    other.close()
