@@ -20,6 +20,8 @@ __all__ = [
     "F1_IN",
     "F2",
     "F2_IN",
+    "F3",
+    "F3_IN",
     "I1",
     "default_max_iterations",
     "fwork_size",
@@ -49,9 +51,11 @@ _MULTIPLIER_TOL = 1e-11
 
 F1 = types.Array(types.float64, 1, "C")
 F2 = types.Array(types.float64, 2, "C")
+F3 = types.Array(types.float64, 3, "C")
 I1 = types.Array(types.int64, 1, "C")
 F1_IN = types.Array(types.float64, 1, "C", readonly=True)
 F2_IN = types.Array(types.float64, 2, "C", readonly=True)
+F3_IN = types.Array(types.float64, 3, "C", readonly=True)
 
 
 def fwork_size(n_thrusters: int) -> int:

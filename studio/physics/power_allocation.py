@@ -70,10 +70,27 @@ from __future__ import annotations
 from typing import Literal
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
-from studio.physics.box_qp import fwork_size, iwork_size, solve_box_qp
+from studio.physics.box_qp import (
+    F1,
+    F1_IN,
+    F2,
+    F2_IN,
+    F3,
+    F3_IN,
+    I1,
+    fwork_size,
+    iwork_size,
+    solve_box_qp,
+)
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
+
+#: numba's scalar types in the kernels' signatures (the arrays' are ``studio.physics.box_qp``'s).
+F8, I8, B1, NONE = types.float64, types.int64, types.boolean, types.none
+#: The power tables as every kernel reads them: ``table_n`` (N, 2, m), ``table_w`` (N, 2, m), ``full_n``
+#: (N, 2), read-only (a writable table converts to it; module comment above ``branch_power``).
+TABLES = (F3_IN, F3_IN, F2_IN)
 
 __all__ = [
     "ALLOCATIONS",
@@ -133,7 +150,16 @@ def least_power_iwork_size(n_thrusters: int) -> int:
     return 8 * n_thrusters + iwork_size(2 * n_thrusters)
 
 
-@njit(cache=True)
+# Every kernel here is compiled eagerly for one signature, as ``studio.physics.box_qp``'s: inputs as
+# read-only C-contiguous arrays, outputs and work as writable ones, integers as int64. numba converts a
+# writable array to a read-only one implicitly and a constant to its plain type, so every caller meets the
+# one compiled version: the report passes its memoised (read-only) tables from Python, the simulator its
+# model's (read-only) tables and its own scratch (writable), and calls pass constants (branch 0 or 1,
+# ``DEFAULT_MAX_OUTER``). Compiled lazily, each combination was a compile of its own, of the kernel and all
+# it calls: 2-5 variants of each kernel here, most of the warm-up's 97 s of CPU on a cold cache (issue 23).
+
+
+@njit(F8(F3_IN, F3_IN, I8, I8, F8), cache=True)
 def branch_power(table_n, table_w, j, b, a):
     """Return the power (W) of thruster j's branch b at thrust magnitude a (N): linear between the points,
     full throttle's beyond the last."""
@@ -154,7 +180,7 @@ def branch_power(table_n, table_w, j, b, a):
     return w[lo] + (w[hi] - w[lo]) * (a - t[lo]) / (t[hi] - t[lo])
 
 
-@njit(cache=True)
+@njit(F8(F3_IN, F3_IN, F1_IN), cache=True)
 def table_power(table_n, table_w, f):
     """Return the summed power (W) of signed thrusts f (N,) on the tables."""
     total = 0.0
@@ -166,7 +192,7 @@ def table_power(table_n, table_w, f):
     return total
 
 
-@njit(cache=True)
+@njit(F8(*TABLES, I8, I8, F8, F8), cache=True)
 def _weight(table_n, table_w, full_n, j, b, a, least):
     """Return the majoriser's weight D = P'(a)/(2a) of branch b of thruster j at magnitude a (module doc),
     a taken at least at ``least`` and at the branch's smallest steady thrust."""
@@ -189,7 +215,7 @@ def _weight(table_n, table_w, full_n, j, b, a, least):
     return slope / (2.0 * a)
 
 
-@njit(cache=True)
+@njit(F8(*TABLES, I8, I8), cache=True)
 def start_power(table_n, table_w, full_n, j, b):
     """Return the power (W) branch b of thruster j takes to make any thrust at all: the step from 0 W that
     an inflow puts at the branch's start (``inflow_tables``; ``PowerLayout.power_tables``), 0 W without
@@ -202,7 +228,7 @@ def start_power(table_n, table_w, full_n, j, b):
     return 0.0
 
 
-@njit(cache=True)
+@njit(NONE(*TABLES, F2_IN, F1_IN, F3, F3, F2), cache=True)
 def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_full):
     """Write the power tables at the thrusters' inflow from those at rest (the simulator's, delivered thrust
     = command at rest): each point of command c makes c − g√c·V_a⁺ (``propeller.command_thrust_kernel``,
@@ -250,7 +276,10 @@ def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_fu
                 out_w[j, b, q] = out_w[j, b, last]
 
 
-@njit(cache=True)
+@njit(
+    I8(F2_IN, F1_IN, F8, F8, F1_IN, F1_IN, *TABLES, F1, I1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F8),
+    cache=True,
+)
 def _reweight(
     A,
     c0,
@@ -343,7 +372,7 @@ def _reweight(
     return passes
 
 
-@njit(cache=True)
+@njit(F8(F3_IN, F3_IN, F1_IN), cache=True)
 def _split_power(table_n, table_w, split):
     """The summed table power (W) of a split [x⁺; x⁻], each part on its own branch."""
     n = split.shape[0] // 2
@@ -356,7 +385,7 @@ def _split_power(table_n, table_w, split):
     return total
 
 
-@njit(cache=True)
+@njit(F8(*TABLES, F1_IN, F1_IN, B1), cache=True)
 def _switch_cost(table_n, table_w, full_n, split, was, warm):
     """The steps (W) of the stepped branches running in ``split`` that the warm start ``was`` had off (0 W
     from a cold start)."""
@@ -370,7 +399,7 @@ def _switch_cost(table_n, table_w, full_n, split, was, warm):
     return total
 
 
-@njit(cache=True)
+@njit(F8(F2_IN, F1_IN, F1_IN, F1_IN), cache=True)
 def _split_miss(B, wrench_weights, tau, split):
     """‖W^½(B f − τ)‖ of a split's net thrusts."""
     n = split.shape[0] // 2
@@ -383,7 +412,39 @@ def _split_miss(B, wrench_weights, tau, split):
     return np.sqrt(s2)
 
 
-@njit(cache=True)
+@njit(
+    I8(
+        F2_IN,
+        F1_IN,
+        F1_IN,
+        F2_IN,
+        F1_IN,
+        F8,
+        F8,
+        F1_IN,
+        F1,
+        *TABLES,
+        F1,
+        I1,
+        F2,
+        F1,
+        F1,
+        F1,
+        F1,
+        F1,
+        F1,
+        F1,
+        F1_IN,
+        B1,
+        F1,
+        I1,
+        I1,
+        I8,
+        F8,
+        F8,
+    ),
+    cache=True,
+)
 def _off_search(
     B,
     wrench_weights,
@@ -517,7 +578,7 @@ def _off_search(
     return 0
 
 
-@njit(cache=True)
+@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8), cache=True)
 def allocate_least_power(
     B,
     wrench_weights,
@@ -800,13 +861,6 @@ def allocate_least_power(
     return passes
 
 
-def _kernel_array(a: np.ndarray) -> np.ndarray:
-    """``a`` as a contiguous float64 array the kernel's compiled signature takes: a read-only one (tables kept
-    by content are shared read-only) is copied, as numba would otherwise compile a second, read-only version."""
-    out = np.ascontiguousarray(a, dtype=np.float64)
-    return out if out.flags.writeable else out.copy()
-
-
 def least_power(
     B: np.ndarray,
     f_min: np.ndarray,
@@ -844,9 +898,9 @@ def least_power(
         np.ascontiguousarray(f_min, dtype=np.float64),
         np.ascontiguousarray(f_max, dtype=np.float64),
         np.ascontiguousarray(tau, dtype=np.float64),
-        _kernel_array(table_n),
-        _kernel_array(table_w),
-        _kernel_array(full_n),
+        np.ascontiguousarray(table_n, dtype=np.float64),
+        np.ascontiguousarray(table_w, dtype=np.float64),
+        np.ascontiguousarray(full_n, dtype=np.float64),
         f,
         split,
         state,
