@@ -156,7 +156,8 @@ def least_power_iwork_size(n_thrusters: int) -> int:
 # one compiled version: the report passes its memoised (read-only) tables from Python, the simulator its
 # model's (read-only) tables and its own scratch (writable), and calls pass constants (branch 0 or 1,
 # ``DEFAULT_MAX_OUTER``). Compiled lazily, each combination was a compile of its own, of the kernel and all
-# it calls: 2-5 variants of each kernel here, most of the warm-up's 97 s of CPU on a cold cache (issue 23).
+# it calls: 2-6 variants of most kernels here, about 15 s of the simulator warm-up's CPU on a cold cache
+# (issue 23; ``benchmarks/compile.py``). ``tests/test_kernel_variants.py`` keeps every kernel at one.
 
 
 @njit(F8(F3_IN, F3_IN, I8, I8, F8), cache=True)
