@@ -67,10 +67,10 @@ def _child_start() -> None:
 
 def _child_variants() -> None:
     """Run what the studio runs, then print every kernel's signatures as JSON (name → list of str)."""
-    from studio._numba_cache import compiled_dispatchers
     from studio.io.presets import load_preset, preset_names
     from studio.ui.warmup import exercise
     from studio.vehicle.analysis import analyze
+    from tests.kernel_variants import compiled_dispatchers
 
     exercise(analyze(load_preset()))
     for name in preset_names():

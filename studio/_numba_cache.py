@@ -16,9 +16,8 @@ import hashlib
 import os
 import platform
 from pathlib import Path
-from typing import Any
 
-__all__ = ["compiled_dispatchers", "drop_stale_numba_cache", "is_warm", "mark_warm", "warm_stamp"]
+__all__ = ["drop_stale_numba_cache", "is_warm", "mark_warm", "warm_stamp"]
 
 #: The package folder as Python imported it (``os.path.abspath``, symbolic links kept), which is how numba
 #: names a kernel's source folder.
@@ -41,26 +40,6 @@ _COMPILED = (
     "physics/propeller.py",
     "geometry/rays.py",
 )
-
-
-def compiled_dispatchers() -> dict[str, Any]:
-    """Return every numba kernel the package defines, qualified name → its dispatcher.
-
-    The kernels are the module attributes of the ``_COMPILED`` modules that are numba dispatchers defined in
-    that module (one re-exported by another module is counted once, where it is defined). Imports those
-    modules, and numba; not called at package import."""
-    import importlib
-
-    from numba.core.dispatcher import Dispatcher
-
-    found: dict[str, Any] = {}
-    for pattern in _COMPILED:
-        name = "studio." + pattern.removesuffix(".py").replace("/", ".")
-        module = importlib.import_module(name)
-        for attribute, value in vars(module).items():
-            if isinstance(value, Dispatcher) and value.py_func.__module__ == name:
-                found[f"{name}.{attribute}"] = value
-    return found
 
 
 def _cache_dir() -> str | None:

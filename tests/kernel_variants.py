@@ -4,7 +4,7 @@ Usage: python -m tests.kernel_variants   (from the repository root; prints one l
 
 Runs the warm-up's ``exercise`` on the default preset (the closed loop through every drive, its
 allocators) and ``analyze`` with the power report of every preset, then lists the signatures of every
-kernel the ``_COMPILED`` modules define (``studio._numba_cache.compiled_dispatchers``).
+kernel the ``_COMPILED`` modules define (``compiled_dispatchers``).
 
 On a warm numba cache a kernel is loaded, not compiled, and loading it does not show the variants of the
 kernels it calls (they are linked into its machine code): ``run_closed_loop`` loaded from the cache leaves
@@ -24,7 +24,7 @@ from numba.core import compiler
 from numba.core.compiler_machinery import FunctionPass, register_pass
 from numba.core.typed_passes import NopythonTypeInference
 
-from studio._numba_cache import compiled_dispatchers
+from studio._numba_cache import _COMPILED
 
 
 @register_pass(mutates_CFG=False, analysis_only=True)
@@ -67,6 +67,26 @@ def _type_again(dispatcher: Any, args: tuple[Any, ...]) -> None:
         locals=own.locals,
         pipeline_class=_TypeOnly,
     )
+
+
+def compiled_dispatchers() -> dict[str, Any]:
+    """Return every numba kernel the package defines, qualified name → its dispatcher.
+
+    The kernels are the module attributes of ``studio._numba_cache._COMPILED``'s modules that are numba dispatchers defined in
+    that module (one re-exported by another module is counted once, where it is defined). Imports those
+    modules, and numba; not called at package import."""
+    import importlib
+
+    from numba.core.dispatcher import Dispatcher
+
+    found: dict[str, Any] = {}
+    for pattern in _COMPILED:  # the package's own list of its kernel modules
+        name = "studio." + pattern.removesuffix(".py").replace("/", ".")
+        module = importlib.import_module(name)
+        for attribute, value in vars(module).items():
+            if isinstance(value, Dispatcher) and value.py_func.__module__ == name:
+                found[f"{name}.{attribute}"] = value
+    return found
 
 
 def signatures_reached() -> dict[str, list[str]]:
