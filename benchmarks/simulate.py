@@ -10,8 +10,8 @@ Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time,
   (``LoopRunner.run``) beside it, so the result assembly's share shows;
 - the live studio's own chunked loop (``LiveSimulation.advance`` in 1/30 s frames), for comparison;
 - an open-loop preview: a constant wrench allocated once, then integrated (target ≥ 20000×);
-and the wall time of a batch of 1000 layouts × 10 s open loop (target ≤ 0.5 s, ≥ 20000×), all on one
-core. Each figure is the median of ``--repeat`` runs; the
+and the wall time of a batch of 1000 layouts × 10 s open loop, motion only and with the thrusters' energy
+(target ≤ 0.5 s, ≥ 20000×), all on one core. Each figure is the median of ``--repeat`` runs; the
 machine's other load moves them, so the load average is printed before and after, and the CPU time of
 the process beside the wall time. Compilation is excluded (numba caches it on disk; the first call of a
 fresh checkout pays it once).
@@ -148,18 +148,20 @@ def main() -> None:
             for t in base.thrusters
         )
         models.append(SimModel.from_analysis(analyze(dataclasses.replace(base, thrusters=thrusters))))
-    preview_batch(models[:2], np.array([1.5, 0, 0, 0, 0, 0]), duration_s=0.1)  # compile
-    batches = []
-    for _ in range(3):
-        t0, c0 = time.perf_counter(), time.process_time()
-        result = preview_batch(models, np.array([1.5, 0, 0, 0, 0, 0]), duration_s=10.0)
-        batches.append((time.perf_counter() - t0, time.process_time() - c0))
-    batch, batch_cpu = min(batches)
-    print(
-        f"batch of {args.layouts} layouts × 10 s open loop: {batch:6.3f} s wall, {batch_cpu:6.3f} s CPU "
-        f"({args.layouts * 10.0 / batch:6.0f}× real time; {int((result.steps_done == 1000).sum())} completed; "
-        "target ≤ 0.5 s, ≥ 20000×)"
-    )
+    for energy in (False, True):
+        preview_batch(models[:2], np.array([1.5, 0, 0, 0, 0, 0]), duration_s=0.1, energy=energy)  # compile
+        batches = []
+        for _ in range(3):
+            t0, c0 = time.perf_counter(), time.process_time()
+            result = preview_batch(models, np.array([1.5, 0, 0, 0, 0, 0]), duration_s=10.0, energy=energy)
+            batches.append((time.perf_counter() - t0, time.process_time() - c0))
+        batch, batch_cpu = min(batches)
+        what = "with the thrusters' energy" if energy else "motion only (energy=False)"
+        print(
+            f"batch of {args.layouts} layouts × 10 s open loop, {what}: {batch:6.3f} s wall, {batch_cpu:6.3f} s "
+            f"CPU ({args.layouts * 10.0 / batch:6.0f}× real time, CPU {args.layouts * 10.0 / batch_cpu:6.0f}×; "
+            f"{int((result.steps_done == 1000).sum())} completed; target ≤ 0.5 s, ≥ 20000×)"
+        )
     print(f"after:  {_load()}")
 
 

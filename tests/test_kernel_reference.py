@@ -100,3 +100,15 @@ def test_batch_preview_matches_the_reference(presets):
         },
         SMOOTH_TOLERANCE,
     )
+
+
+def test_a_motion_only_batch_moves_exactly_as_one_with_energy(presets):
+    """The energy feeds nothing back, so leaving its lookups out changes no state, bit for bit."""
+    from studio.sim.batch import preview_batch
+
+    models = [presets[name][1] for name in preset_names()]
+    with_energy = preview_batch(models, ref.PREVIEW_WRENCH, duration_s=ref.STEPS * ref.DT, dt=ref.DT)
+    motion = preview_batch(models, ref.PREVIEW_WRENCH, duration_s=ref.STEPS * ref.DT, dt=ref.DT, energy=False)
+    assert np.array_equal(motion.final_states, with_energy.final_states)
+    assert np.array_equal(motion.steps_done, with_energy.steps_done)
+    assert np.isnan(motion.energy_wh).all() and (with_energy.energy_wh > 0.0).all()

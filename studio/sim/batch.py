@@ -27,7 +27,8 @@ class BatchResult:
     """Per layout: the final state (13 + N_max,), the steps completed, the thrust commands used (each as
     the thrust it makes at rest: the wrench is allocated once, at rest, and the commands held, so thrust
     falls with the inflow as the vehicle speeds up), and the thrusters' energy over the steps done (Wh;
-    meaningful where every thruster has a curve, ``SimModel.has_power``)."""
+    meaningful where every thruster has a curve, ``SimModel.has_power``; NaN when the batch was run without
+    it)."""
 
     final_states: np.ndarray
     steps_done: np.ndarray
@@ -42,8 +43,9 @@ class BatchResult:
 
 
 @njit(cache=True)
-def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy):
-    """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis)."""
+def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, with_energy):
+    """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis);
+    without ``with_energy`` the power lookups are left out (``rk4_step``) and ``energy`` stays 0."""
     n_layouts = x0s.shape[0]
     width = x0s.shape[1]
     work = StepWork(
@@ -53,7 +55,7 @@ def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy):
         np.empty(width),
         np.empty(width),
         np.empty(width),
-        np.zeros(width, dtype=np.int64),
+        np.zeros(width if with_energy else 0, dtype=np.int64),
     )
     zero = np.zeros(6)
     x = np.empty(width)
@@ -94,10 +96,11 @@ def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy):
             stack.power_full_n[i],
         )
         x[:] = x0s[i]
+        f_cmd = f_cmds[i]
         k = 0
         used = 0.0
         while k < n_steps:
-            de = rk4_step(x, f_cmds[i], zero, dt, model, y, work)[1]
+            de = rk4_step(x, f_cmd, zero, dt, model, y, work)[1]
             if not state_is_sane(y):
                 break
             used += de
@@ -233,9 +236,11 @@ def _allocate_all(b, f_min, f_max, n_thrusters, inv_length2, wrench, max_iter, m
 
 
 def preview_batch(
-    models: list[SimModel], wrench: np.ndarray, *, duration_s: float, dt: float = 0.01
+    models: list[SimModel], wrench: np.ndarray, *, duration_s: float, dt: float = 0.01, energy: bool = True
 ) -> BatchResult:
-    """Run every model open loop for ``duration_s`` under the same body ``wrench`` (6,)."""
+    """Run every model open loop for ``duration_s`` under the same body ``wrench`` (6,); with ``energy``
+    False the thrusters' energy is not integrated (``BatchResult.energy_wh`` is NaN), for a caller that
+    reads only the motion."""
     n_max = max(m.n_thrusters for m in models)
     count = len(models)
     stack = _stack(models)
@@ -258,7 +263,7 @@ def preview_batch(
         raise RuntimeError(f"box QP failed for layout {failed}; H is SPD by construction, so this is a bug")
     final = np.empty_like(x0s)
     done = np.zeros(count, dtype=np.int64)
-    energy = np.zeros(count)
+    used = np.zeros(count)
     n_steps = int(round(duration_s / dt))
-    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy)
-    return BatchResult(final, done, f_cmds, n_steps, energy / 3600.0)
+    _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, used, bool(energy))
+    return BatchResult(final, done, f_cmds, n_steps, used / 3600.0 if energy else np.full(count, np.nan))

@@ -262,8 +262,9 @@ def run_closed_loop(
     the outputs past the returned count are not meaningful. With ideal thrust the thrust state of the
     sample a step starts from is set to that step's thrusts.
     """
-    # Every named tuple is unpacked once, here: a tuple's fields read inside the loop are reloaded on
-    # every access (see ``dynamics.derivative_of``).
+    # The command, trace, allocator and workspace are unpacked once, here, into the names the loop uses;
+    # the model goes on whole to ``rk4_step`` and ``thruster_power``, which read each field where they
+    # use it (``dynamics.derivative_of`` says why).
     mode, wrench, target_pos, target_q = command
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     (
@@ -311,14 +312,7 @@ def run_closed_loop(
     capacity = ctrl.capacity_si
     b = model.b_si
     gain = model.inflow_gain
-    pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full = (
-        model.power_command_n,
-        model.power_w,
-        model.power_slope_w_n,
-        model.power_cell_index,
-        model.power_cells_per_n,
-        model.power_full_n,
-    )
+    pw_n, pw_w, pw_full = model.power_command_n, model.power_w, model.power_full_n
     current = model.current_ned_m_s
     cn0, cn1, cn2 = current[0], current[1], current[2]
     weight, buoyancy, r_g, r_b = model.weight_n, model.buoyancy_n, model.r_g_m, model.r_b_m
@@ -494,7 +488,7 @@ def run_closed_loop(
                         if alloc_state[j] != 0:
                             free = False
             if it < 0:  # either allocator failed: the run stops at this step
-                power_out[k] = thruster_power(x, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+                power_out[k] = thruster_power(x, model)
                 for j in range(n):
                     thrust_out[k, j] = made[j]
                 energy_carried[0] = energy
@@ -533,7 +527,7 @@ def run_closed_loop(
         if not state_is_sane(states[k + 1]):
             energy_carried[0] = energy - used
             return k, STATUS_DIVERGED
-    power_out[n_steps] = thruster_power(states[n_steps], pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full)
+    power_out[n_steps] = thruster_power(states[n_steps], model)
     _thrust_at(states[n_steps], cn0, cn1, cn2, b, gain, advance, made)
     for j in range(n):
         thrust_out[n_steps, j] = made[j]

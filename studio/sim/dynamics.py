@@ -248,60 +248,37 @@ def lift_force(
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def _point_power(
-    f, j, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
-):
+def _point_power(f, j, model: ModelArrays):
     """Return (power (W), the curve point below, the command) of thruster j at signed command ``f``: its
     branch's curve, linear between the points, full throttle's beyond them. The point is found from the
     cell the command falls in (``ModelArrays.power_cell_index``) and a step or two up; the walk stops at
     full throttle at the latest (the command is clamped there, and every table has a point beyond it)."""
     c = 1 if f < 0.0 else 0
-    command = min(abs(f), power_full_n[j, c])
-    cells = power_cell_index.shape[2]
-    k = power_cell_index[j, c, min(int(command * power_cells_per_n[j, c]), cells - 1)]
-    while power_command_n[j, c, k + 1] <= command:
+    command = min(abs(f), model.power_full_n[j, c])
+    cells = model.power_cell_index.shape[2]
+    k = model.power_cell_index[j, c, min(int(command * model.power_cells_per_n[j, c]), cells - 1)]
+    while model.power_command_n[j, c, k + 1] <= command:
         k += 1
-    return power_w[j, c, k] + (command - power_command_n[j, c, k]) * power_slope_w_n[j, c, k], k, command
+    return (
+        model.power_w[j, c, k] + (command - model.power_command_n[j, c, k]) * model.power_slope_w_n[j, c, k],
+        k,
+        command,
+    )
 
 
 @njit(cache=True, inline="always")
-def thruster_power(
-    x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
-):
+def thruster_power(x, model: ModelArrays):
     """Return the thrusters' summed electrical power P (W) in state ``x``: each thruster's curve at the
     bollard thrust of its command (module doc). It depends on the state alone, so the integrator evaluates
     it at each stage for Ė = P (``stage_powers``: the same for the four stages of a step at once)."""
     total = 0.0
-    for j in range(power_w.shape[0]):
-        total += _point_power(
-            x[STATE_BASE + j],
-            j,
-            power_command_n,
-            power_w,
-            power_slope_w_n,
-            power_cell_index,
-            power_cells_per_n,
-            power_full_n,
-        )[0]
+    for j in range(model.power_w.shape[0]):
+        total += _point_power(x[STATE_BASE + j], j, model)[0]
     return total
 
 
 @njit(cache=True, inline="always")
-def stage_powers(
-    x,
-    k1,
-    k2,
-    k3,
-    half,
-    dt,
-    hint,
-    power_command_n,
-    power_w,
-    power_slope_w_n,
-    power_cell_index,
-    power_cells_per_n,
-    power_full_n,
-):
+def stage_powers(x, k1, k2, k3, half, dt, hint, model: ModelArrays):
     """Return ``thruster_power`` at the four RK4 stage states of a step from ``x`` — the commands c,
     c + h/2·k₁, c + h/2·k₂ and c + h·k₃ — in one pass. A step moves a command little, so the later stages
     mostly stay between the first stage's two curve points, where the curve is linear and the power is the
@@ -310,10 +287,8 @@ def stage_powers(
     each thruster's curve point of the last call and is updated: the first stage starts there when its
     command is still between the same two points (a hint only: any values give the same powers)."""
     p1 = p2 = p3 = p4 = 0.0
-    tn, tw, ts = power_command_n, power_w, power_slope_w_n
-    ti, tc, tf = power_cell_index, power_cells_per_n, power_full_n
-    last = tn.shape[2] - 1
-    for j in range(power_w.shape[0]):
+    last = model.power_command_n.shape[2] - 1
+    for j in range(model.power_w.shape[0]):
         i = STATE_BASE + j
         f1 = x[i]
         f2 = f1 + half * k1[i]
@@ -321,73 +296,45 @@ def stage_powers(
         f4 = f1 + dt * k3[i]
         c = 1 if f1 < 0.0 else 0
         sign = -1.0 if c == 1 else 1.0
-        command = min(sign * f1, tf[j, c])
+        command = min(sign * f1, model.power_full_n[j, c])
         k = hint[j]
-        if 0 <= k < last and tn[j, c, k] <= command < tn[j, c, k + 1]:
-            w1 = tw[j, c, k] + (command - tn[j, c, k]) * ts[j, c, k]
+        if 0 <= k < last and model.power_command_n[j, c, k] <= command < model.power_command_n[j, c, k + 1]:
+            w1 = (
+                model.power_w[j, c, k]
+                + (command - model.power_command_n[j, c, k]) * model.power_slope_w_n[j, c, k]
+            )
         else:
-            w1, k, command = _point_power(f1, j, tn, tw, ts, ti, tc, tf)
+            w1, k, command = _point_power(f1, j, model)
             hint[j] = k
         p1 += w1
-        lo, hi, slope = tn[j, c, k], tn[j, c, k + 1], ts[j, c, k]
+        lo, hi = model.power_command_n[j, c, k], model.power_command_n[j, c, k + 1]
+        slope = model.power_slope_w_n[j, c, k]
         g2, g3, g4 = sign * f2, sign * f3, sign * f4
         if lo <= g2 < hi and lo <= g3 < hi and lo <= g4 < hi:
             p2 += w1 + (g2 - command) * slope
             p3 += w1 + (g3 - command) * slope
             p4 += w1 + (g4 - command) * slope
         else:
-            p2 += _point_power(f2, j, tn, tw, ts, ti, tc, tf)[0]
-            p3 += _point_power(f3, j, tn, tw, ts, ti, tc, tf)[0]
-            p4 += _point_power(f4, j, tn, tw, ts, ti, tc, tf)[0]
+            p2 += _point_power(f2, j, model)[0]
+            p3 += _point_power(f3, j, model)[0]
+            p4 += _point_power(f4, j, model)[0]
     return p1, p2, p3, p4
 
 
 @njit(cache=True, error_model="numpy", fastmath=True, inline="always")
-def derivative_of(
-    x,
-    c_sat,
-    tau_ext,
-    m_rb_si,
-    m_a_si,
-    m_inv_si,
-    d_lin_si,
-    d_quad_si,
-    d_fade_s_m,
-    weight_n,
-    buoyancy_n,
-    r_g_m,
-    r_b_m,
-    drag_centres_m,
-    current_ned_m_s,
-    half_rho_area_kg_m,
-    lift_both_planes,
-    lift_alpha_rad,
-    lift_cl,
-    lift_centre_m,
-    munk_delta_kg,
-    fin_position_m,
-    fin_normal,
-    fin_gain_kg_m,
-    b_si,
-    inv_lag_1_s,
-    inflow_gain,
-    out,
-):
-    """Write ẋ into ``out``: ``state_derivative`` with the model's fields as arguments, for kernels that
-    unpack the model once (``rk4_step``) and inline this four times.
+def derivative_of(x, c_sat, tau_ext, model: ModelArrays, out):
+    """Write ẋ into ``out``: ``state_derivative`` for kernels that inline it (``rk4_step``, four times).
     ``c_sat`` is the command already saturated at ``f_min_n``/``f_max_n`` (it is held over a step, so the
-    caller clamps it once); the power is ``thruster_power``'s. At most 30 arguments: Python compiles a
-    call with more as ``f(*args)``, which numba cannot inline.
+    caller clamps it once); the power is ``thruster_power``'s.
 
     Every intermediate stays in a local, not an array, so that the compiler keeps it in registers:
-    stores to scratch arrays would force reloads, since they might alias the inputs. (A named tuple's
-    fields read inside a long function are reloaded the same way — 25 % slower per step, measured —
-    hence the unpacked form.)
-    The arrays are read under their own names, never bound to a shorter alias: each alias is one more
-    array variable alive across the loops, which numba reference-counts (an atomic increment and
-    decrement per inlined call).
+    stores to scratch arrays would force reloads, since they might alias the inputs. The model's arrays
+    are read where they are used, ``model.b_si[0, j]``, never bound to a name: a named array is one more
+    variable alive across the loops, which numba reference-counts (an atomic increment and decrement per
+    inlined call that its pruning cannot pair up), while a field read inside one expression is counted
+    and released in the same block, where the pruning removes both.
     """
-    n = b_si.shape[1]
+    n = model.b_si.shape[1]
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     u, v, w, p, qq, r = x[7], x[8], x[9], x[10], x[11], x[12]
     # R(q), body → NED (Fossen 2021, Eq. 2.72; the same as quaternion.rotation_matrix).
@@ -401,7 +348,7 @@ def derivative_of(
     r21 = 2.0 * (q2 * q3 + q1 * q0)
     r22 = 1.0 - 2.0 * (q1 * q1 + q2 * q2)
     # Current in the body frame: v_c^b = Rᵀ v_c^n.
-    cn0, cn1, cn2 = current_ned_m_s[0], current_ned_m_s[1], current_ned_m_s[2]
+    cn0, cn1, cn2 = model.current_ned_m_s[0], model.current_ned_m_s[1], model.current_ned_m_s[2]
     vc0 = r00 * cn0 + r10 * cn1 + r20 * cn2
     vc1 = r01 * cn0 + r11 * cn1 + r21 * cn2
     vc2 = r02 * cn0 + r12 * cn1 + r22 * cn2
@@ -413,27 +360,27 @@ def derivative_of(
     for j in range(n):
         f = x[STATE_BASE + j]
         va = (
-            b_si[0, j] * ur
-            + b_si[1, j] * vr
-            + b_si[2, j] * wr
-            + b_si[3, j] * p
-            + b_si[4, j] * qq
-            + b_si[5, j] * r
+            model.b_si[0, j] * ur
+            + model.b_si[1, j] * vr
+            + model.b_si[2, j] * wr
+            + model.b_si[3, j] * p
+            + model.b_si[4, j] * qq
+            + model.b_si[5, j] * r
         )
         if f >= 0.0:
-            thrust = command_thrust_kernel(f, va, inflow_gain[j, 0])
+            thrust = command_thrust_kernel(f, va, model.inflow_gain[j, 0])
         else:
-            thrust = -command_thrust_kernel(f, -va, inflow_gain[j, 1])
-        t0 += b_si[0, j] * thrust
-        t1 += b_si[1, j] * thrust
-        t2 += b_si[2, j] * thrust
-        t3 += b_si[3, j] * thrust
-        t4 += b_si[4, j] * thrust
-        t5 += b_si[5, j] * thrust
-        out[STATE_BASE + j] = (c_sat[j] - f) * inv_lag_1_s[j]
+            thrust = -command_thrust_kernel(f, -va, model.inflow_gain[j, 1])
+        t0 += model.b_si[0, j] * thrust
+        t1 += model.b_si[1, j] * thrust
+        t2 += model.b_si[2, j] * thrust
+        t3 += model.b_si[3, j] * thrust
+        t4 += model.b_si[4, j] * thrust
+        t5 += model.b_si[5, j] * thrust
+        out[STATE_BASE + j] = (c_sat[j] - f) * model.inv_lag_1_s[j]
     # Rigid-body Coriolis, absolute velocity: with a = (M_RB ν)[0:3], c = (M_RB ν)[3:6],
     # C_RB(ν)ν = [ω × a; v × a + ω × c].
-    a0, a1, a2, c0, c1, c2 = _matvec6(m_rb_si, u, v, w, p, qq, r)
+    a0, a1, a2, c0, c1, c2 = _matvec6(model.m_rb_si, u, v, w, p, qq, r)
     t0 -= qq * a2 - r * a1
     t1 -= r * a0 - p * a2
     t2 -= p * a1 - qq * a0
@@ -441,7 +388,7 @@ def derivative_of(
     t4 -= (w * a0 - u * a2) + (r * c0 - p * c2)
     t5 -= (u * a1 - v * a0) + (p * c1 - qq * c0)
     # Added-mass Coriolis, relative velocity.
-    a0, a1, a2, c0, c1, c2 = _matvec6(m_a_si, ur, vr, wr, p, qq, r)
+    a0, a1, a2, c0, c1, c2 = _matvec6(model.m_a_si, ur, vr, wr, p, qq, r)
     t0 -= qq * a2 - r * a1
     t1 -= r * a0 - p * a2
     t2 -= p * a1 - qq * a0
@@ -449,25 +396,25 @@ def derivative_of(
     t4 -= (wr * a0 - ur * a2) + (r * c0 - p * c2)
     t5 -= (ur * a1 - vr * a0) + (p * c1 - qq * c0)
     # A measured Munk moment replaces M_A's: only the difference is added.
-    t4 += munk_delta_kg[0] * ur * wr
-    t5 += munk_delta_kg[1] * ur * vr
+    t4 += model.munk_delta_kg[0] * ur * wr
+    t5 += model.munk_delta_kg[1] * ur * vr
     # Damping, relative velocity, each translational part at its own drag centre c_k (the centroid of
     # the shadow for flow along e_k), so thrust that misses the drag line leaves the moment it should.
-    cx1, cx2 = drag_centres_m[0, 1], drag_centres_m[0, 2]
-    cy0, cy2 = drag_centres_m[1, 0], drag_centres_m[1, 2]
-    cz0, cz1 = drag_centres_m[2, 0], drag_centres_m[2, 1]
-    dl0, dl1, dl5 = d_lin_si[0], d_lin_si[1], d_lin_si[5]
-    if d_fade_s_m > 0.0:
-        fade = math.exp(-d_fade_s_m * math.sqrt(ur * ur + vr * vr + wr * wr))
+    cx1, cx2 = model.drag_centres_m[0, 1], model.drag_centres_m[0, 2]
+    cy0, cy2 = model.drag_centres_m[1, 0], model.drag_centres_m[1, 2]
+    cz0, cz1 = model.drag_centres_m[2, 0], model.drag_centres_m[2, 1]
+    dl0, dl1, dl5 = model.d_lin_si[0], model.d_lin_si[1], model.d_lin_si[5]
+    if model.d_fade_s_m > 0.0:
+        fade = math.exp(-model.d_fade_s_m * math.sqrt(ur * ur + vr * vr + wr * wr))
         dl0 *= fade
         dl1 *= fade
         dl5 *= fade
     vx = ur + qq * cx2 - r * cx1  # (v_r + ω × c_x)·e_x
     vy = vr + r * cy0 - p * cy2  # (v_r + ω × c_y)·e_y
     vz = wr + p * cz1 - qq * cz0  # (v_r + ω × c_z)·e_z
-    fx = -(dl0 + d_quad_si[0] * abs(vx)) * vx
-    fy = -(dl1 + d_quad_si[1] * abs(vy)) * vy
-    fz = -(d_lin_si[2] + d_quad_si[2] * abs(vz)) * vz
+    fx = -(dl0 + model.d_quad_si[0] * abs(vx)) * vx
+    fy = -(dl1 + model.d_quad_si[1] * abs(vy)) * vy
+    fz = -(model.d_lin_si[2] + model.d_quad_si[2] * abs(vz)) * vz
     t0 += fx
     t1 += fy
     t2 += fz
@@ -475,26 +422,26 @@ def derivative_of(
     t3 += -cy2 * fy + cz1 * fz
     t4 += cx2 * fx - cz0 * fz
     t5 += -cx1 * fx + cy0 * fy
-    t3 -= (d_lin_si[3] + d_quad_si[3] * abs(p)) * p
-    t4 -= (d_lin_si[4] + d_quad_si[4] * abs(qq)) * qq
-    t5 -= (dl5 + d_quad_si[5] * abs(r)) * r
+    t3 -= (model.d_lin_si[3] + model.d_quad_si[3] * abs(p)) * p
+    t4 -= (model.d_lin_si[4] + model.d_quad_si[4] * abs(qq)) * qq
+    t5 -= (dl5 + model.d_quad_si[5] * abs(r)) * r
     # Restoring, −g(q) (as ``restoring``): gravity along the NED down axis seen in the body, Rᵀ·e_z.
-    weight, buoyancy = weight_n, buoyancy_n
+    weight, buoyancy = model.weight_n, model.buoyancy_n
     net = weight - buoyancy
     t0 += net * r20
     t1 += net * r21
     t2 += net * r22
     gx, gy, gz = weight * r20, weight * r21, weight * r22
     bx, by, bz = -buoyancy * r20, -buoyancy * r21, -buoyancy * r22
-    t3 += (r_g_m[1] * gz - r_g_m[2] * gy) + (r_b_m[1] * bz - r_b_m[2] * by)
-    t4 += (r_g_m[2] * gx - r_g_m[0] * gz) + (r_b_m[2] * bx - r_b_m[0] * bz)
-    t5 += (r_g_m[0] * gy - r_g_m[1] * gx) + (r_b_m[0] * by - r_b_m[1] * bx)
+    t3 += (model.r_g_m[1] * gz - model.r_g_m[2] * gy) + (model.r_b_m[1] * bz - model.r_b_m[2] * by)
+    t4 += (model.r_g_m[2] * gx - model.r_g_m[0] * gz) + (model.r_b_m[2] * bx - model.r_b_m[0] * bz)
+    t5 += (model.r_g_m[0] * gy - model.r_g_m[1] * gx) + (model.r_b_m[0] * by - model.r_b_m[1] * bx)
     # Lift from the C_L table: D's force normal to the flow is taken out where D acts and the table's
     # lift put in at the centre of pressure, so the total lift is the table's and nothing is counted
     # twice (module doc).
-    hra = half_rho_area_kg_m
+    hra = model.half_rho_area_kg_m
     if hra > 0.0:
-        cp0, cp1, cp2 = lift_centre_m[0], lift_centre_m[1], lift_centre_m[2]
+        cp0, cp1, cp2 = model.lift_centre_m[0], model.lift_centre_m[1], model.lift_centre_m[2]
         s_u = 1.0 if ur >= 0.0 else -1.0
         au = abs(ur)
         u2 = ur * ur + wr * wr
@@ -502,7 +449,7 @@ def derivative_of(
             # With n = (s·w_r, −|u_r|)/U the unit normal along which positive lift acts, D's normal part
             # along·n = (F_D·(s·w_r, −|u_r|))/U² · (s·w_r, −|u_r|) needs no square root; the lift
             # ½ρA·U·C_L·(s·w_r, −|u_r|) needs U once.
-            cl = _lift_coefficient(math.atan2(wr, au), lift_alpha_rad, lift_cl)
+            cl = _lift_coefficient(math.atan2(wr, au), model.lift_alpha_rad, model.lift_cl)
             lift = hra * math.sqrt(u2) * cl
             sw = s_u * wr
             along = (fx * sw - fz * au) / u2
@@ -513,10 +460,10 @@ def derivative_of(
             t3 += cz1 * rz + cp1 * lz
             t4 += cx2 * rx - cz0 * rz + cp2 * lx - cp0 * lz
             t5 += -cx1 * rx - cp1 * lx
-        if lift_both_planes:
+        if model.lift_both_planes:
             u2 = ur * ur + vr * vr
             if u2 > 1e-18:
-                cl = _lift_coefficient(math.atan2(vr, au), lift_alpha_rad, lift_cl)
+                cl = _lift_coefficient(math.atan2(vr, au), model.lift_alpha_rad, model.lift_cl)
                 lift = hra * math.sqrt(u2) * cl
                 sv = s_u * vr
                 along = (fx * sv - fy * au) / u2
@@ -528,13 +475,13 @@ def derivative_of(
                 t4 += cx2 * rx + cp2 * lx
                 t5 += -cx1 * rx + cy0 * ry + cp0 * ly - cp1 * lx
     # Fixed fins: F = −k·|v_x|·(v·n)·n at the fin, v the local water velocity v_r + ω × r.
-    for j in range(fin_gain_kg_m.shape[0]):
-        px, py, pz = fin_position_m[j, 0], fin_position_m[j, 1], fin_position_m[j, 2]
-        nxf, nyf, nzf = fin_normal[j, 0], fin_normal[j, 1], fin_normal[j, 2]
+    for j in range(model.fin_gain_kg_m.shape[0]):
+        px, py, pz = model.fin_position_m[j, 0], model.fin_position_m[j, 1], model.fin_position_m[j, 2]
+        nxf, nyf, nzf = model.fin_normal[j, 0], model.fin_normal[j, 1], model.fin_normal[j, 2]
         lu = ur + qq * pz - r * py
         lv = vr + r * px - p * pz
         lw = wr + p * py - qq * px
-        mag = -fin_gain_kg_m[j] * abs(lu) * (lu * nxf + lv * nyf + lw * nzf)
+        mag = -model.fin_gain_kg_m[j] * abs(lu) * (lu * nxf + lv * nyf + lw * nzf)
         fxf, fyf, fzf = mag * nxf, mag * nyf, mag * nzf
         t0 += fxf
         t1 += fyf
@@ -547,7 +494,7 @@ def derivative_of(
     e1 = -(r * vc0 - p * vc2)
     e2 = -(p * vc1 - qq * vc0)
     if e0 != 0.0 or e1 != 0.0 or e2 != 0.0:
-        a0, a1, a2, c0, c1, c2 = _matvec6(m_a_si, e0, e1, e2, 0.0, 0.0, 0.0)
+        a0, a1, a2, c0, c1, c2 = _matvec6(model.m_a_si, e0, e1, e2, 0.0, 0.0, 0.0)
         t0 += a0
         t1 += a1
         t2 += a2
@@ -562,7 +509,7 @@ def derivative_of(
     out[4] = 0.5 * (q0 * p + q2 * r - q3 * qq)
     out[5] = 0.5 * (q0 * qq + q3 * p - q1 * r)
     out[6] = 0.5 * (q0 * r + q1 * qq - q2 * p)
-    a0, a1, a2, c0, c1, c2 = _matvec6(m_inv_si, t0, t1, t2, t3, t4, t5)
+    a0, a1, a2, c0, c1, c2 = _matvec6(model.m_inv_si, t0, t1, t2, t3, t4, t5)
     out[7] = a0
     out[8] = a1
     out[9] = a2
@@ -583,73 +530,8 @@ def state_derivative(
     Coriolis and restoring terms are written out (the same formulas as ``coriolis_times_velocity`` and
     ``restoring``; a test checks they agree).
     """
-    (
-        m_rb_si,
-        m_a_si,
-        m_inv_si,
-        d_lin_si,
-        d_quad_si,
-        d_fade_s_m,
-        weight_n,
-        buoyancy_n,
-        r_g_m,
-        r_b_m,
-        drag_centres_m,
-        current_ned_m_s,
-        half_rho_area_kg_m,
-        lift_both_planes,
-        lift_alpha_rad,
-        lift_cl,
-        lift_centre_m,
-        munk_delta_kg,
-        fin_position_m,
-        fin_normal,
-        fin_gain_kg_m,
-        b_si,
-        f_min_n,
-        f_max_n,
-        inv_lag_1_s,
-        inflow_gain,
-        power_command_n,
-        power_w,
-        power_slope_w_n,
-        power_cell_index,
-        power_cells_per_n,
-        power_full_n,
-    ) = model
     c_sat = np.empty(f_cmd.shape[0])
     for j in range(f_cmd.shape[0]):
-        c_sat[j] = min(max(f_cmd[j], f_min_n[j]), f_max_n[j])
-    derivative_of(
-        x,
-        c_sat,
-        tau_ext,
-        m_rb_si,
-        m_a_si,
-        m_inv_si,
-        d_lin_si,
-        d_quad_si,
-        d_fade_s_m,
-        weight_n,
-        buoyancy_n,
-        r_g_m,
-        r_b_m,
-        drag_centres_m,
-        current_ned_m_s,
-        half_rho_area_kg_m,
-        lift_both_planes,
-        lift_alpha_rad,
-        lift_cl,
-        lift_centre_m,
-        munk_delta_kg,
-        fin_position_m,
-        fin_normal,
-        fin_gain_kg_m,
-        b_si,
-        inv_lag_1_s,
-        inflow_gain,
-        out,
-    )
-    return thruster_power(
-        x, power_command_n, power_w, power_slope_w_n, power_cell_index, power_cells_per_n, power_full_n
-    )
+        c_sat[j] = min(max(f_cmd[j], model.f_min_n[j]), model.f_max_n[j])
+    derivative_of(x, c_sat, tau_ext, model, out)
+    return thruster_power(x, model)

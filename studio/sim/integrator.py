@@ -45,7 +45,8 @@ RK4_LAG_LIMIT = 2.5
 class StepWork(NamedTuple):
     """Caller-owned memory for ``rk4_step``: four stage derivatives and the stage state, (13 + N,) each, the
     saturated command held over the step (≥ N,), and where each thruster's power was last found on its
-    curve (≥ N,) int64, a hint that only speeds the next lookup (``dynamics.stage_powers``)."""
+    curve (≥ N,) int64, a hint that only speeds the next lookup (``dynamics.stage_powers``) — empty for a
+    step that looks up no power (``rk4_step``)."""
 
     k1: np.ndarray
     k2: np.ndarray
@@ -78,190 +79,38 @@ def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, .
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork, with_power=True):
+def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
     """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
-    thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) without
-    ``with_power``, for a caller that reads neither (``run_open_loop``; measured, the lookups cost less
-    than the run-to-run noise of a step, since the later stages mostly reuse the first's curve segment).
+    thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) when
+    ``work.power_point`` is empty, for a caller that reads neither (``run_open_loop``, a motion-only batch):
+    the lookups are about a fifth of a step. The choice rides in the work's shape rather than in a flag
+    argument so that every caller compiles the same single variant (a constant flag from compiled code is
+    typed as a literal, one more compilation of this kernel per value).
 
     The energy is one more state, Ė = P, integrated by the same four stages (P of each stage's state):
     RK4 on the augmented state [x, E]. E feeds nothing back, so it is returned rather than stored in x.
     """
-    # The model is unpacked once here and its fields passed on (see ``derivative_of`` on why).
-    (
-        m_rb,
-        m_a,
-        m_inv,
-        d_lin,
-        d_quad,
-        fade,
-        weight,
-        buoyancy,
-        r_g,
-        r_b,
-        dc,
-        cur,
-        hra,
-        both,
-        l_alpha,
-        l_cl,
-        l_cp,
-        munk,
-        fin_r,
-        fin_n,
-        fin_k,
-        b,
-        f_min,
-        f_max,
-        inv_lag,
-        inflow,
-        pw_n,
-        pw_w,
-        pw_slope,
-        pw_index,
-        pw_cells,
-        pw_full,
-    ) = model
     n = x.shape[0]
-    k1, k2, k3, k4, tmp, held = work.k1, work.k2, work.k3, work.k4, work.stage, work.held
     half = 0.5 * dt
     # The command is held over the step, so it is saturated once, here, for all four stages.
     for j in range(f_cmd.shape[0]):
-        held[j] = min(max(f_cmd[j], f_min[j]), f_max[j])
-    derivative_of(
-        x,
-        held,
-        tau_ext,
-        m_rb,
-        m_a,
-        m_inv,
-        d_lin,
-        d_quad,
-        fade,
-        weight,
-        buoyancy,
-        r_g,
-        r_b,
-        dc,
-        cur,
-        hra,
-        both,
-        l_alpha,
-        l_cl,
-        l_cp,
-        munk,
-        fin_r,
-        fin_n,
-        fin_k,
-        b,
-        inv_lag,
-        inflow,
-        k1,
-    )
+        work.held[j] = min(max(f_cmd[j], model.f_min_n[j]), model.f_max_n[j])
+    derivative_of(x, work.held, tau_ext, model, work.k1)
     for i in range(n):
-        tmp[i] = x[i] + half * k1[i]
-    derivative_of(
-        tmp,
-        held,
-        tau_ext,
-        m_rb,
-        m_a,
-        m_inv,
-        d_lin,
-        d_quad,
-        fade,
-        weight,
-        buoyancy,
-        r_g,
-        r_b,
-        dc,
-        cur,
-        hra,
-        both,
-        l_alpha,
-        l_cl,
-        l_cp,
-        munk,
-        fin_r,
-        fin_n,
-        fin_k,
-        b,
-        inv_lag,
-        inflow,
-        k2,
-    )
+        work.stage[i] = x[i] + half * work.k1[i]
+    derivative_of(work.stage, work.held, tau_ext, model, work.k2)
     for i in range(n):
-        tmp[i] = x[i] + half * k2[i]
-    derivative_of(
-        tmp,
-        held,
-        tau_ext,
-        m_rb,
-        m_a,
-        m_inv,
-        d_lin,
-        d_quad,
-        fade,
-        weight,
-        buoyancy,
-        r_g,
-        r_b,
-        dc,
-        cur,
-        hra,
-        both,
-        l_alpha,
-        l_cl,
-        l_cp,
-        munk,
-        fin_r,
-        fin_n,
-        fin_k,
-        b,
-        inv_lag,
-        inflow,
-        k3,
-    )
+        work.stage[i] = x[i] + half * work.k2[i]
+    derivative_of(work.stage, work.held, tau_ext, model, work.k3)
     for i in range(n):
-        tmp[i] = x[i] + dt * k3[i]
-    derivative_of(
-        tmp,
-        held,
-        tau_ext,
-        m_rb,
-        m_a,
-        m_inv,
-        d_lin,
-        d_quad,
-        fade,
-        weight,
-        buoyancy,
-        r_g,
-        r_b,
-        dc,
-        cur,
-        hra,
-        both,
-        l_alpha,
-        l_cl,
-        l_cp,
-        munk,
-        fin_r,
-        fin_n,
-        fin_k,
-        b,
-        inv_lag,
-        inflow,
-        k4,
-    )
+        work.stage[i] = x[i] + dt * work.k3[i]
+    derivative_of(work.stage, work.held, tau_ext, model, work.k4)
     p1 = p2 = p3 = p4 = 0.0
-    if with_power:
-        p1, p2, p3, p4 = stage_powers(
-            x, k1, k2, k3, half, dt, work.power_point, pw_n, pw_w, pw_slope, pw_index, pw_cells, pw_full
-        )
+    if work.power_point.shape[0] > 0:
+        p1, p2, p3, p4 = stage_powers(x, work.k1, work.k2, work.k3, half, dt, work.power_point, model)
     sixth = dt / 6.0
     for i in range(n):
-        out[i] = x[i] + sixth * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
+        out[i] = x[i] + sixth * (work.k1[i] + 2.0 * (work.k2[i] + work.k3[i]) + work.k4[i])
     inv = 1.0 / math.sqrt(out[3] * out[3] + out[4] * out[4] + out[5] * out[5] + out[6] * out[6])
     out[3] *= inv
     out[4] *= inv
@@ -300,12 +149,12 @@ def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states
         np.empty(m),
         np.empty(m),
         np.empty(m),
-        np.zeros(m, dtype=np.int64),
+        np.zeros(0, dtype=np.int64),  # no power lookups: nothing here reads them
     )
     for k in range(n_steps):
         kf = k if f_cmd_steps.shape[0] > 1 else 0
         kt = k if tau_ext_steps.shape[0] > 1 else 0
-        rk4_step(states[k], f_cmd_steps[kf], tau_ext_steps[kt], dt, model, states[k + 1], work, False)
+        rk4_step(states[k], f_cmd_steps[kf], tau_ext_steps[kt], dt, model, states[k + 1], work)
         if not state_is_sane(states[k + 1]):
             return k
     return n_steps
