@@ -17,7 +17,13 @@ import trimesh
 import yaml
 
 from studio.errors import DesignError, shown
-from studio.geometry.mesh_io import MAX_MESH_BYTES, mesh_from_bytes, winding_numbers
+from studio.geometry.mesh_io import (
+    MAX_MESH_BYTES,
+    MAX_MESH_FACES,
+    MAX_MESH_INSTANCES,
+    mesh_from_bytes,
+    winding_numbers,
+)
 from studio.io.design_yaml import design_from_dict, dumps, loads
 from studio.io.presets import load_preset, preset_path
 from studio.io.yaml_text import read_yaml
@@ -220,22 +226,30 @@ def test_huge_direction_components_are_normalised_not_misreported() -> None:
 # ---- meshes -------------------------------------------------------------------------------------------
 
 
+#: Scene nodes placing one box in the instancing test: far more than the MAX_MESH_INSTANCES (256) a hull may
+#: place, and 24 000 faces if built, under MAX_MESH_FACES, so only the instance count can refuse it. (20 000
+#: showed the same and took ten times as long to write and read back.)
+INSTANCES = 2_000
+
+
 def test_a_glb_instancing_one_mesh_thousands_of_times_is_refused_before_it_is_built() -> None:
-    # One box, placed by 20 000 scene nodes that all name it. (Scene.add_geometry per copy would store
-    # 20 000 renamed copies of the box, in time quadratic in their number: 80 s to build the file.)
+    assert INSTANCES > 4 * MAX_MESH_INSTANCES
+    # One box, placed by INSTANCES scene nodes that all name it. (Scene.add_geometry per copy would store
+    # renamed copies of the box, in time quadratic in their number: 80 s to build the file at 20 000.)
     scene = trimesh.Scene()
     scene.add_geometry(trimesh.creation.box(extents=(0.01, 0.01, 0.01)), geom_name="box", node_name="n0")
-    for i in range(1, 20_000):
+    for i in range(1, INSTANCES):
         scene.graph.update(
             frame_to=f"n{i}",
             frame_from=scene.graph.base_frame,
             matrix=trimesh.transformations.translation_matrix([0.02 * i, 0.0, 0.0]),
             geometry="box",
         )
-    assert len(scene.geometry) == 1 and len(scene.graph.nodes_geometry) == 20_000
+    assert len(scene.geometry) == 1 and len(scene.graph.nodes_geometry) == INSTANCES
+    assert INSTANCES * len(scene.geometry["box"].faces) < MAX_MESH_FACES
     data = mesh_bytes(scene, "glb")
-    assert len(data) < 6 * 2**20  # small on disk; 20 000 placed copies if built
-    with pytest.raises(DesignError, match="20000 mesh instances"):
+    assert len(data) < 6 * 2**20  # small on disk; INSTANCES placed copies if built
+    with pytest.raises(DesignError, match=f"{INSTANCES} mesh instances"):
         mesh_from_bytes(data, file_type="glb", scale_m_per_unit=1.0, field="hull.file")
 
 
