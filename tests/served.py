@@ -5,13 +5,17 @@ from __future__ import annotations
 
 import os
 import re
+import shutil
 import subprocess
 import sys
 import threading
 import time
 from pathlib import Path
+from unittest import mock
 
-__all__ = ["ServedStudio"]
+import studio._numba_cache as numba_cache
+
+__all__ = ["ServedStudio", "analysis_cached"]
 
 _URL = re.compile(r"at http://([^:\s]+):(\d+)")
 
@@ -89,3 +93,41 @@ class ServedStudio:
                 return False
             time.sleep(0.05)
         return bool(predicate())
+
+
+#: The compiled modules only the live simulator runs: every ``studio/sim`` module but the allocator, which
+#: the analysis uses too (its allocated wrench) and the studio compiles at start.
+SIMULATOR_MODULES = tuple(
+    Path(p).stem for p in numba_cache._COMPILED if p.startswith("sim/") and p != "sim/allocator.py"
+)
+
+
+def analysis_cached(cache_dir: Path) -> Path:
+    """Fill ``cache_dir`` as a ``NUMBA_CACHE_DIR`` holding the analysis kernels but none of the simulator's
+    (``SIMULATOR_MODULES``): the cache of a designer who ran ``auv-studio analyze`` before their first ``serve``.
+
+    The kernels are this test process's own (its numba cache, ``studio._numba_cache._cache_folders``),
+    after an analysis of the default preset has compiled or loaded them; numba checks each one against its
+    source file's stamp, which a copy keeps. The stale-kernel guard's stamp is written for the present
+    sources, so the studio keeps them; the simulator's warm stamp is not, so it compiles the simulator in
+    its child process from scratch, as on a fresh install. Return ``cache_dir``.
+    """
+    from studio.io.presets import load_preset
+    from studio.vehicle.analysis import analyze
+
+    analyze(load_preset())
+    here = numba_cache._cache_folders()
+    with mock.patch.dict(os.environ, {"NUMBA_CACHE_DIR": str(cache_dir)}):
+        there = numba_cache._cache_folders()
+        assert numba_cache.drop_stale_numba_cache()  # a fresh folder: only the stamp is written
+        assert not numba_cache.is_warm()
+    # ``_cache_folders`` lists one folder per source folder, in the order of ``_COMPILED``.
+    for src, dst in zip(here, there, strict=True):
+        if not src.is_dir():
+            continue
+        dst.mkdir(parents=True, exist_ok=True)
+        for kernel in list(src.glob("*.nbi")) + list(src.glob("*.nbc")):
+            # numba names a kernel's files after its module first (``closed_loop.run-12.py311.nbi``).
+            if kernel.name.split(".", 1)[0] not in SIMULATOR_MODULES:
+                shutil.copy2(kernel, dst / kernel.name)
+    return cache_dir

@@ -1,6 +1,9 @@
 """A cold numba cache (a fresh install, an edited kernel) no longer freezes the studio: the simulator is
 compiled in the background at start, edits made right after Play reach the verdict at once, and SIGTERM
-stops the server while it compiles. ``auv-studio serve`` in its own process with a fresh NUMBA_CACHE_DIR."""
+stops the server while it compiles. ``auv-studio serve`` in its own process with its own NUMBA_CACHE_DIR,
+which holds the analysis kernels but none of the simulator's (``served.analysis_cached``): the simulator's
+compile process then compiles from scratch, as on a fresh install, while the server does not first spend a
+minute compiling its analysis (which delays nothing this test looks at: the run button waits for it)."""
 
 from __future__ import annotations
 
@@ -15,7 +18,7 @@ import numpy as np
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
 
-from .served import ServedStudio
+from .served import ServedStudio, analysis_cached
 from .viser_client import ViserClient, wait_for
 
 #: A freeze, not a speed: an edit's verdict later than this after Play means it waited on the compile.
@@ -43,7 +46,7 @@ def _contents(tab: ViserClient) -> list[str]:
 def test_edits_right_after_play_on_a_cold_cache_reach_the_verdict_and_sigterm_stops_it(tmp_path) -> None:
     design = tmp_path / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design)
-    cache = tmp_path / "numba-cache"
+    cache = analysis_cached(tmp_path / "numba-cache")
     served = ServedStudio(design, tmp_path / "home", timeout_s=600.0, env={"NUMBA_CACHE_DIR": str(cache)})
     try:
         tab = ViserClient(served.ws_url, decode=True)
@@ -72,16 +75,18 @@ def test_edits_right_after_play_on_a_cold_cache_reach_the_verdict_and_sigterm_st
             delays.append(time.monotonic() - t0)
             assert said, served.log()[-2000:]
         assert max(delays) < EDIT_BOUND_S, f"edits after Play took {[round(d, 2) for d in delays]} s"
-        # Still compiling (a cold cache takes tens of seconds): SIGTERM ends the server and its compiler.
+        # Still compiling (the simulator's kernels take tens of seconds): SIGTERM ends the server and its
+        # compile process, which is the server's own child and still running now.
         compiling = subprocess.run(
-            ["pgrep", "-f", "studio.ui.warmup"], capture_output=True, text=True
+            ["pgrep", "-P", str(served.process.pid), "-f", "studio.ui.warmup"], capture_output=True, text=True
         ).stdout.split()
+        assert compiling, "the simulator's compile process had already ended: nothing left to stop"
         t0 = time.monotonic()
         served.process.send_signal(signal.SIGTERM)
         served.process.wait(timeout=60)
         stopped_s = time.monotonic() - t0
         assert stopped_s < STOP_BOUND_S, f"SIGTERM took {stopped_s:.1f} s"
-        for pid in compiling:  # the compile process of this server (and any other) does not outlive it
+        for pid in compiling:  # the compile process does not outlive its server
             assert wait_for(lambda pid=pid: not _alive(int(pid)) or _parent(int(pid)) != 1, timeout_s=10)
         tab.close()
     finally:

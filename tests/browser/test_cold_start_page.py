@@ -1,13 +1,15 @@
 """First Play on a fresh install (issue 22 item 9): on a cold numba cache the page says the simulator is being
 prepared, with its progress, before anyone presses Play; a Play pressed meanwhile says it starts once ready,
-and the run then moves. ``auv-studio serve`` in its own process with a fresh NUMBA_CACHE_DIR, in chromium."""
+and the run then moves. ``auv-studio serve`` in its own process, in chromium, with its own NUMBA_CACHE_DIR
+holding the analysis kernels but none of the simulator's (``tests.served.analysis_cached``): the simulator is
+compiled from scratch, as on a fresh install, without the studio's own analysis compile beside it."""
 
 from __future__ import annotations
 
 import shutil
 
 from studio.io.presets import preset_path
-from tests.served import ServedStudio
+from tests.served import ServedStudio, analysis_cached
 
 from .page_js import SHOWS, close_toast
 
@@ -21,9 +23,8 @@ RUN_PAST = r"""(t) => {
 def test_the_page_says_the_simulator_is_being_prepared_and_play_works_once_ready(page, tmp_path) -> None:
     design = tmp_path / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design)
-    served = ServedStudio(
-        design, tmp_path / "home", timeout_s=600.0, env={"NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")}
-    )
+    cache = analysis_cached(tmp_path / "numba-cache")
+    served = ServedStudio(design, tmp_path / "home", timeout_s=600.0, env={"NUMBA_CACHE_DIR": str(cache)})
     try:
         page.goto(served.url)
         page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=120_000)
