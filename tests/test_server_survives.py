@@ -55,14 +55,29 @@ STRESS = textwrap.dedent("""
 
 
 def test_sixteen_threads_sliding_on_one_hull_do_not_crash() -> None:
-    # In a child process: before the fix this segfaulted or aborted ("double free or corruption"), which
-    # would take pytest down with it.
-    for _ in range(2):
-        run = subprocess.run(
-            [sys.executable, "-c", STRESS], capture_output=True, text=True, timeout=300, cwd=ROOT
+    # In child processes: before the fix this segfaulted or aborted ("double free or corruption"), which
+    # would take pytest down with it. Two runs, side by side: each is one process whose threads share one
+    # GIL, so the two together use the machine's two cores in the time of one.
+    runs = [
+        subprocess.Popen(
+            [sys.executable, "-c", STRESS],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            cwd=ROOT,
         )
-        assert run.returncode == 0, f"exit {run.returncode}: {run.stderr[-2000:]}"
-        assert "errors []" in run.stdout, run.stdout
+        for _ in range(2)
+    ]
+    try:
+        for run in runs:
+            out, err = run.communicate(timeout=300)
+            assert run.returncode == 0, f"exit {run.returncode}: {err[-2000:]}"
+            assert "errors []" in out, out
+    finally:
+        for run in runs:
+            if run.poll() is None:
+                run.kill()
+                run.communicate()
 
 
 def test_only_mesh_queries_touches_trimeshs_spatial_index() -> None:
