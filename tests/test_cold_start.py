@@ -77,16 +77,19 @@ def test_edits_right_after_play_on_a_cold_cache_reach_the_verdict_and_sigterm_st
         assert max(delays) < EDIT_BOUND_S, f"edits after Play took {[round(d, 2) for d in delays]} s"
         # Still compiling (the simulator's kernels take tens of seconds): SIGTERM ends the server and its
         # compile process, which is the server's own child and still running now.
-        compiling = subprocess.run(
+        own = subprocess.run(
             ["pgrep", "-P", str(served.process.pid), "-f", "studio.ui.warmup"], capture_output=True, text=True
         ).stdout.split()
-        assert compiling, "the simulator's compile process had already ended: nothing left to stop"
+        assert own, "the simulator's compile process had already ended: nothing left to stop"
+        compiling = subprocess.run(
+            ["pgrep", "-f", "studio.ui.warmup"], capture_output=True, text=True
+        ).stdout.split()
         t0 = time.monotonic()
         served.process.send_signal(signal.SIGTERM)
         served.process.wait(timeout=60)
         stopped_s = time.monotonic() - t0
         assert stopped_s < STOP_BOUND_S, f"SIGTERM took {stopped_s:.1f} s"
-        for pid in compiling:  # the compile process does not outlive its server
+        for pid in compiling:  # the compile process of this server (and any other) does not outlive it
             assert wait_for(lambda pid=pid: not _alive(int(pid)) or _parent(int(pid)) != 1, timeout_s=10)
         tab.close()
     finally:
