@@ -1,9 +1,8 @@
 """A cold numba cache (a fresh install, an edited kernel) no longer freezes the studio: the simulator is
 compiled in the background at start, edits made right after Play reach the verdict at once, and SIGTERM
-stops the server while it compiles. ``auv-studio serve`` in its own process with its own NUMBA_CACHE_DIR,
-which holds the analysis kernels but none of the simulator's (``served.analysis_cached``): the simulator's
-compile process then compiles from scratch, as on a fresh install, while the server does not first spend a
-minute compiling its analysis (which delays nothing this test looks at: the run button waits for it)."""
+stops the server while it compiles. ``auv-studio serve`` in its own process with a fresh, empty
+NUMBA_CACHE_DIR, as issue 23 asks (the browser test of the same start, tests/browser/test_cold_start_page.py,
+starts on a cache holding the analysis kernels only, to spend the suite's time once)."""
 
 from __future__ import annotations
 
@@ -18,7 +17,7 @@ import numpy as np
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
 
-from .served import ServedStudio, analysis_cached
+from .served import ServedStudio
 from .viser_client import ViserClient, wait_for
 
 #: A freeze, not a speed: an edit's verdict later than this after Play means it waited on the compile.
@@ -46,7 +45,7 @@ def _contents(tab: ViserClient) -> list[str]:
 def test_edits_right_after_play_on_a_cold_cache_reach_the_verdict_and_sigterm_stops_it(tmp_path) -> None:
     design = tmp_path / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design)
-    cache = analysis_cached(tmp_path / "numba-cache")
+    cache = tmp_path / "numba-cache"
     served = ServedStudio(design, tmp_path / "home", timeout_s=600.0, env={"NUMBA_CACHE_DIR": str(cache)})
     try:
         tab = ViserClient(served.ws_url, decode=True)
