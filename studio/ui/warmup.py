@@ -14,9 +14,9 @@ already warm for these sources (``studio._numba_cache.warm_stamp``) skips the ch
 The child reports each part it finished on stdout (``part K of N``), which ``progress`` turns into the
 words the page shows, and at the end the CPU time it took, which the studio logs.
 
-The compile is big (131 s of CPU here, measured under load, for the closed loop, its allocator and the
-integrators, several type variants each) and, in a busy studio, gets only what the studio and its tabs
-leave of the CPU (a soak of four dragging tabs: not done within 10 min). So ``auv-studio serve`` starts
+The compile is big (97 s of CPU on this machine, quiet, for the closed loop, its allocators and the
+integrators; ~86 s under load since every kernel compiles in one type variant, ``benchmarks/compile.py``)
+and, in a busy studio, gets only what the studio and its tabs leave of the CPU. So ``auv-studio serve`` starts
 it first of all (``prestart``, before the studio imports and analyses anything: the studio's own start-up
 compile of the analysis kernels runs beside it, on the other core), the studio's drag previews take at
 most half a core (``studio.ui.drag_queue.PREVIEW_SHARE``), and a child that hangs is killed after
