@@ -14,10 +14,6 @@ studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTM
 - a click or an Enter right after typing waits until the last keystroke has reached the studio
   (``SETTLE_MS``): viser's page keeps only the latest of the GUI messages it throttles, so a quick Apply
   could otherwise apply the number as it stood one keystroke earlier;
-- for the same reason a keystroke in one box that comes right after a keystroke in another box (or a
-  click) is held until viser's page has sent that one (``HOLD_MS``), then reaches the page as typed: filled
-  box after box at machine speed, a box's number was otherwise replaced in flight by the next box's and
-  never reached the studio (the nose exponent's "2" stayed the box's initial 0.2);
 - a few style rules (``STYLE``): the panel's tabs are padded less and wrap, so all nine titles show whole in the
   440 px panel; a modal that holds a ``.auv-wide`` element (Compare's wide view) takes most of the window
   instead of viser's fixed ~440 px.
@@ -30,16 +26,7 @@ from __future__ import annotations
 
 import html
 
-__all__ = [
-    "HOLD_MS",
-    "PAGE_TITLE",
-    "SETTLE_MS",
-    "SHORTCUTS",
-    "STYLE",
-    "THROTTLE_MS",
-    "WIDE_CLASS",
-    "page_script_html",
-]
+__all__ = ["PAGE_TITLE", "SETTLE_MS", "SHORTCUTS", "STYLE", "WIDE_CLASS", "page_script_html"]
 
 PAGE_TITLE = "AUV Studio"
 #: Key → the label of the button it presses.
@@ -52,18 +39,9 @@ SHORTCUTS = {
     "escape": "Deselect",
 }
 
-#: viser 1.1.1's page sends a panel's GUI messages through one sender throttled to this (ms) that keeps only
-#: the latest message of each window (``makeThrottledMessageSender`` in its client's WebsocketUtils.ts).
-THROTTLE_MS = 50
-#: How long after the last keystroke a click or an Enter waits (ms): the last keystroke goes out within
-#: one throttle window.
+#: How long after the last keystroke a click or an Enter waits (ms): viser's page sends GUI messages through
+#: one sender throttled to 50 ms that keeps only the latest, so the last keystroke goes out within 50 ms.
 SETTLE_MS = 130
-#: How long after the last GUI message a keystroke in another box is held (ms): the message before it may
-#: wait one window and go out at its end, which starts a second window (and a box's first keystroke in a
-#: form sends a second message, the form's "dirty" mark, that would replace a number held back in that
-#: window); after two windows the sender is idle and the keystroke goes out at once. Chrome runs timers in
-#: the order they fall due, so the hold's timer, due after the throttle's, runs after it.
-HOLD_MS = 2 * THROTTLE_MS + 10
 
 #: The class that widens the modal it is in.
 WIDE_CLASS = "auv-wide"
@@ -105,74 +83,20 @@ _SCRIPT = """
   // at once could send the submit in place of the last keystroke, and the server then read "-0" as 0
   // (or "1e" for "1e-3"). A click or an Enter this soon after typing waits until the last keystroke has
   // gone out (SETTLE_MS), then happens as it would have.
-  //
-  // The same sender carries every box's text: a keystroke in box B right after one in box A (or right
-  // after a click) replaced A's in flight, and A's number never reached the studio although the page
-  // showed it. Such a keystroke is held here, before the page's own handlers see it (its text stays in
-  // the box), until the sender has surely sent what came before (HOLD_MS after it); then it is handed
-  // on as an 'input' event with the box's text as typed. Keystrokes in a held box coalesce into one
-  // (its latest text), held boxes go out one after another in the order they were typed in, and a
-  // click or an Enter waits until every held box has gone out.
   const SETTLE_MS = %(settle_ms)d;
-  const HOLD_MS = %(hold_ms)d;
   let lastInput = -1e9;
   let replaying = false;
-  let lastSource = null;  // the box of the last keystroke handed on, or null after a click or a submit
-  let lastSentAt = -1e9;  // when the last GUI message (keystroke, click, submit) was handed on
-  const held = new Map();  // held box -> its text as typed, in the order the boxes were typed in
-  let holdTimer = null;
-  let releasing = false;
-  const typedBox = (t) => !!t && !t.readOnly && !t.hasAttribute('aria-haspopup') && (t.tagName === 'TEXTAREA'
-    || (t.tagName === 'INPUT' && !['checkbox', 'radio', 'button', 'submit', 'reset', 'file', 'range', 'color', 'hidden'].includes(t.type)));
-  const sent = (source) => { lastSource = source; lastSentAt = performance.now(); };
-  const release = () => {
-    holdTimer = null;
-    const wait = HOLD_MS - (performance.now() - lastSentAt);
-    if (wait > 0) { holdTimer = setTimeout(release, wait + 1); return; }
-    const [box, text] = held.entries().next().value;
-    held.delete(box);
-    if (box.isConnected) {
-      // The page may have redrawn the box with its old text meanwhile: put the typed text back with the
-      // element's own setter, which React's change tracking does not see, so React takes it as typed.
-      if (box.value !== text) Object.getOwnPropertyDescriptor(Object.getPrototypeOf(box), 'value').set.call(box, text);
-      releasing = true;
-      try { box.dispatchEvent(new Event('input', {bubbles: true})); } finally { releasing = false; }
-    }
-    if (held.size && holdTimer === null) holdTimer = setTimeout(release, HOLD_MS + 1);
-  };
-  document.addEventListener('input', (e) => {
-    const t = e.target;
-    if (!typedBox(t)) { lastInput = performance.now(); sent(null); return; }
-    if (!releasing && (held.has(t) || held.size || (t !== lastSource && performance.now() - lastSentAt < HOLD_MS))) {
-      e.stopImmediatePropagation();
-      held.set(t, t.value);  // a box held already keeps its place in the queue
-      if (holdTimer === null) holdTimer = setTimeout(release, HOLD_MS - (performance.now() - lastSentAt) + 1);
-      return;
-    }
-    lastInput = performance.now();
-    sent(t);
-  }, true);
-  // Leaving a held box fires 'change', which React would take as the keystroke: the held one goes out instead.
-  document.addEventListener('change', (e) => { if (held.has(e.target)) e.stopImmediatePropagation(); }, true);
+  document.addEventListener('input', () => { lastInput = performance.now(); }, true);
   const afterTyping = (e, replay) => {
-    if (replaying) return false;
     const wait = SETTLE_MS - (performance.now() - lastInput);
-    if (wait <= 0 && !held.size) return false;
+    if (replaying || wait <= 0) return;
     e.preventDefault();
     e.stopImmediatePropagation();
-    const attempt = () => {
-      const left = SETTLE_MS - (performance.now() - lastInput);
-      if (left > 0 || held.size) { setTimeout(attempt, Math.max(left, 10)); return; }
-      replaying = true;
-      try { replay(); } finally { replaying = false; }
-    };
-    setTimeout(attempt, Math.max(wait, 10));
-    return true;
+    setTimeout(() => { replaying = true; try { replay(); } finally { replaying = false; } }, wait);
   };
   document.addEventListener('click', (e) => {
     const b = e.target && e.target.closest ? e.target.closest('button') : null;
-    if (b && afterTyping(e, () => b.click())) return;
-    sent(null);  // a click may send a GUI message (a button, a dropdown's option, a checkbox)
+    if (b) afterTyping(e, () => b.click());
   }, true);
   document.addEventListener('keydown', (e) => {
     const t = e.target;
@@ -180,7 +104,6 @@ _SCRIPT = """
     const form = t.form || t.closest('form');
     if (form) afterTyping(e, () => form.requestSubmit());
   }, true);
-  document.addEventListener('submit', () => sent(null), true);
   const hideFalseToasts = () => {
     for (const el of document.querySelectorAll('.mantine-Notification-root, [class*="Notification-root"]')) {
       if (el.textContent.includes('File uploaded successfully.')) el.style.display = 'none';
@@ -200,7 +123,6 @@ def page_script_html() -> str:
         "keys": json.dumps(SHORTCUTS),
         "style": json.dumps(STYLE),
         "settle_ms": SETTLE_MS,
-        "hold_ms": HOLD_MS,
     }
     # An image that cannot load runs its onerror handler: the one place raw HTML here may run script.
     return f'<img alt="" style="display:none" src="data:image/gif;base64,AA==" onerror="{html.escape(code, quote=True)}">'
