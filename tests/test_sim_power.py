@@ -211,6 +211,30 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     )
 
 
+@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
+def test_station_keeping_power_is_steady_whatever_the_rounding(preset) -> None:
+    # The steady state may not hang on the last bit: a current off by 1e-9 m/s, a start 1e-12 m deep, all
+    # settle on the report's allocation, flat. (Before the on-search kept its own answer, the heavy ROV ran
+    # a 4.80-6.40 W sawtooth for most of these: the reweighting crept from the on-search's answer, the
+    # front pair in reverse, a little per step, until one step's creep passed its tolerance and the choice
+    # flipped to the aft pair alone and back; the unperturbed run did so or not by how the kernels compiled.)
+    a = analyze(load_preset(preset))
+    case = a.performance.station_keeping[0]
+    assert case.total_power_w is not None
+    for dv, dz in [(0.0, 1e-12), (0.0, -1e-12), (1e-9, 0.0), (-1e-9, -1e-12), (3e-9, 0.0)]:
+        run = simulate(
+            a,
+            duration_s=60.0,
+            target=(0, 0, 0, 0, 0, 0),
+            current_ned_m_s=(OPPOSING[0] + dv, 0.0, 0.0),
+            initial_position_m=(0.0, 0.0, dz),
+        )
+        assert run.power_w is not None
+        steady = run.power_w[run.t_s > 50.0]
+        assert np.ptp(steady) < 0.01 * case.total_power_w, (dv, dz, float(np.ptp(steady)))
+        assert float(np.mean(steady)) == pytest.approx(case.total_power_w, rel=0.02), (dv, dz)
+
+
 def test_ideal_thrust_stays_the_papers_model_in_a_current(paper) -> None:
     # Fig. 11: 1.5 N against 0.4 m/s from ahead gives +0.18 m/s over ground; ideal thrust loses nothing to
     # the 0.58 m/s inflow, so the thrust made is the thrust asked, exactly.

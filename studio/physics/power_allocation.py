@@ -53,7 +53,11 @@ the wrench as closely. From a warm start (the last control step's answer) a
 choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm start had off is charged
 its step once more: two choices in a near tie (the paper's oval against a current, its front pair or its
 aft pair) would otherwise swap from step to step, each swap spinning propellers up and down through their
-lags, and the run would draw 10-30 % more than either. A cold start (the report's first) is not biased.
+lags, and the run would draw 10-30 % more than either. The on-search's answer, carried to the next call
+(a flag in iwork, ``on_search_slot``), is searched again from itself and kept unless the plain reweighting
+saves ``_SWITCH_SHARE``: it is no fixed point of that reweighting, which would creep from it towards the
+lock-out a little per call and flip where rounding put the crossing (a 4.80-6.40 W sawtooth on the heavy
+ROV). A cold start (the report's first) is not biased.
 
 Accuracy: the fixed point is the minimum of the smoothed curve; tests check it against a dense search of the
 null space of B on the tables themselves (``tests/test_power_allocation.py``), within 2 %, at rest and
@@ -104,6 +108,7 @@ __all__ = [
     "least_power",
     "least_power_fwork_size",
     "least_power_iwork_size",
+    "on_search_slot",
     "start_power",
     "table_power",
 ]
@@ -146,8 +151,15 @@ def least_power_fwork_size(n_thrusters: int) -> int:
 
 
 def least_power_iwork_size(n_thrusters: int) -> int:
-    """Return the integer work length ``allocate_least_power`` needs for N thrusters."""
-    return 8 * n_thrusters + iwork_size(2 * n_thrusters)
+    """Return the integer work length ``allocate_least_power`` needs for N thrusters (its slot
+    ``on_search_slot(N)`` is carried between calls, as the split is)."""
+    return 8 * n_thrusters + 1 + iwork_size(2 * n_thrusters)
+
+
+def on_search_slot(n_thrusters: int) -> int:
+    """Return the index in ``allocate_least_power``'s iwork of the flag it carries between calls: 1 when its
+    answer is the on-search's (module doc), anything else when not (a fresh iwork is cold)."""
+    return 8 * n_thrusters
 
 
 # Every kernel here is compiled eagerly for one signature, as ``studio.physics.box_qp``'s: inputs as
@@ -677,7 +689,7 @@ def allocate_least_power(
     states = iwork[: 2 * m]
     was_state = iwork[2 * m : 3 * m]
     keep_state = iwork[3 * m : 4 * m]
-    qi = iwork[4 * m :]
+    qi = iwork[4 * m + 1 :]
     for i in range(n):
         for k in range(6):
             btw[i, k] = B[k, i] * wrench_weights[k]
@@ -708,6 +720,10 @@ def allocate_least_power(
         was[k] = split[k]
         was_state[k] = split_state[k]
         warm = warm or split[k] != 0.0
+    # Whether the warm start is the on-search's answer (carried in iwork, as the split is; 0 below unless
+    # the on-search wins again).
+    incumbent = warm and iwork[4 * m] == 1
+    iwork[4 * m] = 0
     passes = _reweight(
         A,
         c0,
@@ -775,7 +791,13 @@ def allocate_least_power(
         for k in range(m):
             if split[k] == 0.0 and c0[k] < 0.0 and hi[k] > 0.0:
                 locked = locked or start_power(table_n, table_w, full_n, k % n, k // n) > 0.0
-        if locked:
+        # Hysteresis: a warm start that is the on-search's answer is not a fixed point of the reweighting
+        # without the floor, which creeps from it, a little per call, towards idling the branch the floor
+        # kept running (the lock-out above), until a call's creep passes the tolerance and the choice
+        # flips; where it flips hung on rounding (a 4.80-6.40 W sawtooth on the heavy ROV against 0.4 m/s).
+        # So the on-search runs again from its own answer, and keeps it unless the plain reweighting saves
+        # ``_SWITCH_SHARE`` of the power.
+        if locked or incumbent:
             watts = _split_power(table_n, table_w, split) + _switch_cost(
                 table_n, table_w, full_n, split, was, warm
             )
@@ -851,9 +873,10 @@ def allocate_least_power(
             on_w = _split_power(table_n, table_w, split) + _switch_cost(
                 table_n, table_w, full_n, split, was, warm
             )
-            if not (
-                on_w < (1.0 - _SWITCH_SHARE) * watts and _split_miss(B, wrench_weights, tau, split) <= allowed
-            ):
+            share = _SWITCH_SHARE if incumbent else -_SWITCH_SHARE
+            if on_w < (1.0 + share) * watts and _split_miss(B, wrench_weights, tau, split) <= allowed:
+                iwork[4 * m] = 1
+            else:
                 for k in range(m):
                     split[k] = keep[k]
                     split_state[k] = keep_state[k]

@@ -614,6 +614,10 @@ def _cut_traces(
     for k in range(2 * n):
         split2[k] = split[k]
         state2[k] = split_state[k]
+    # The flag the allocator carries between calls (whether its answer is the on-search's) goes with the
+    # answer kept (``power_allocation.on_search_slot``: 8N).
+    slot = 8 * n
+    flag = iwork[slot]
     it = allocate_least_power(
         b,
         weights,
@@ -655,6 +659,8 @@ def _cut_traces(
         for k in range(2 * n):
             split[k] = split2[k]
             split_state[k] = state2[k]
+    else:
+        iwork[slot] = flag
     return 0
 
 
