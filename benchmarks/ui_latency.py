@@ -43,6 +43,7 @@ from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.stress import load_average
 from studio.io.presets import load_preset
 from studio.ui.origin_guard import guarded_server
 from studio.ui.session import DesignSession
@@ -326,14 +327,6 @@ def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
 
 def _median(values: list[float]) -> float:
     return statistics.median(values) if values else float("nan")
-
-
-def load_average() -> str:
-    """The machine's load averages and core count (figures taken on a loaded machine say so)."""
-    import os
-
-    one, five, fifteen = os.getloadavg()
-    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 if __name__ == "__main__":

@@ -60,9 +60,10 @@ def _hull_as_typed(hull) -> None:
         assert getattr(hull, field) == pytest.approx(value, rel=1e-12), (label, text, getattr(hull, field))
 
 
-def _rename_in_another_tab(fresh, tab_a, old: str, new: str) -> None:
+def _rename_in_another_tab(page, fresh, tab_a, old: str, new: str) -> None:
     """Rename thruster ``old`` to ``new`` from a second tab speaking viser's protocol (two software-rendered
-    pages in one browser starve each other on this machine); return once tab A has been refreshed."""
+    pages in one browser starve each other on this machine); return once tab A has been refreshed and its
+    page shows it (its status line says the other tab's edit)."""
     from viser import _messages as messages
 
     from tests.viser_client import ViserClient, wait_for
@@ -85,6 +86,7 @@ def _rename_in_another_tab(fresh, tab_a, old: str, new: str) -> None:
             assert wait_for(lambda t=tab: new in t._shown_design.thruster_names, timeout_s=30.0)
     finally:
         other.close()
+    page.wait_for_function(SHOWS, arg=f"rename {old} → {new}", timeout=30_000)
 
 
 def _fill_and_wait(page, tab, boxes: dict[str, str]) -> None:
@@ -112,9 +114,7 @@ def test_a_chosen_shape_and_its_typed_boxes_survive_another_tabs_edit(page, fres
     _choose(page, "shape", "myring")
     _box(page, "nose exponent n").wait_for(state="visible", timeout=30_000)
     _fill_and_wait(page, tab, {label: text for label, (text, _f, _v) in MYRING.items()})
-    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
-    # The refresh has reached the page too (the status line says the other tab's edit).
-    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    _rename_in_another_tab(page, fresh, tab, "v-top-aft", "v-top-rear")
     assert tab.hull.shape.value == "myring"
     assert page.get_by_role("combobox", name="shape").input_value() == "myring"
     assert _box(page, "nose exponent n").is_visible()
@@ -136,8 +136,7 @@ def test_chosen_ends_and_cg_given_survive_another_tabs_edit(page, fresh) -> None
 
     assert wait_for(lambda: tab.hull.ends.value == "flat" and tab.hull.cg_given.value, timeout_s=30.0)
     _fill_and_wait(page, tab, {"length (m)": "0.5", "diameter (m)": "0.19", "CG z (m)": "0.01"})
-    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
-    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    _rename_in_another_tab(page, fresh, tab, "v-top-aft", "v-top-rear")
     assert (tab.hull.shape.value, tab.hull.ends.value, tab.hull.cg_given.value) == ("cylinder", "flat", True)
     assert page.get_by_role("combobox", name="cylinder ends").input_value() == "flat"
     assert page.get_by_role("checkbox", name="CG given (else computed)").is_checked()
@@ -157,8 +156,7 @@ def test_a_chosen_battery_mount_survives_another_tabs_edit(page, fresh) -> None:
     page.get_by_role("tab", name="Power").click()
     _choose(page, "battery mount", "external")
     assert wait_for(lambda: tab.power.mount.value == "external", timeout_s=30.0)
-    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
-    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    _rename_in_another_tab(page, fresh, tab, "v-top-aft", "v-top-rear")
     assert tab.power.mount.value == "external"
     assert page.get_by_role("combobox", name="battery mount").input_value() == "external"
     page.get_by_role("button", name="Apply battery").click()
@@ -176,8 +174,7 @@ def test_a_chosen_thruster_model_survives_another_tabs_edit(page, fresh) -> None
     _choose(page, "set the model of", "h-front-port")
     _choose(page, "catalog model", "T100")
     assert wait_for(lambda: tab.power.model.value == "T100", timeout_s=30.0)
-    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
-    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    _rename_in_another_tab(page, fresh, tab, "v-top-aft", "v-top-rear")
     assert tab.power.model.value == "T100"
     assert page.get_by_role("combobox", name="catalog model").input_value() == "T100"
     design = fresh.session.design
@@ -195,8 +192,7 @@ def test_a_preset_chosen_in_the_list_survives_another_tabs_edit(page, fresh) -> 
     page.get_by_role("tab", name="Files").click()
     _choose(page, "preset", "paper-cylinder-hover")
     assert wait_for(lambda: tab.files.preset.value == "paper-cylinder-hover", timeout_s=30.0)
-    _rename_in_another_tab(fresh, tab, "v-top-aft", "v-top-rear")
-    page.wait_for_function(SHOWS, arg="rename v-top-aft → v-top-rear", timeout=30_000)
+    _rename_in_another_tab(page, fresh, tab, "v-top-aft", "v-top-rear")
     assert tab.files.preset.value == "paper-cylinder-hover"
     assert page.get_by_role("combobox", name="preset").input_value() == "paper-cylinder-hover"
     page.get_by_role("button", name="Open preset").click()
