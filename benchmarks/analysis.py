@@ -7,6 +7,13 @@ on the shared 2-core machine a load above 2 means other work took turns on the c
 are then upper bounds (the minimum is printed too, as the least disturbed run, and the median of the
 thread's CPU time, which does not count the turns other processes took).
 
+The same code's figures move by up to 2x from one run to the next on this virtual machine, quiet or
+loaded, in thread CPU time as much as in wall time (the host's other guests share its cores and caches):
+the N = 8 drag measured 1.47-3.11 ms CPU median across runs of one tree within ten minutes. So each run
+also times a fixed reference work (pure Python and small numpy calls, thread CPU, best of 5) at start
+and end, printed beside the fastest this machine has shown for it: a figure is comparable with another
+run's only when their reference works agree, and old/new comparisons alternate runs.
+
 Run it from the worktree root with ``PYTHONPATH=.`` to time that tree's ``studio`` (the script's own
 directory comes first on ``sys.path``, so the installed, editable one is imported otherwise).
 
@@ -51,6 +58,46 @@ from studio.vehicle.design import Design, Thruster
 
 # The same script measures the studio before its content memos (issue 24), where every call is a full one.
 clear_caches = getattr(analysis_module, "clear_caches", lambda: None)
+
+
+#: The fastest thread-CPU times of ``reference_work`` seen on this machine (ms: Python, numpy), 2026-12-24.
+FASTEST_REFERENCE_MS = (10.8, 41.6)
+
+
+def reference_work() -> tuple[float, float]:
+    """Return the best of 5 thread-CPU times (ms) of a fixed pure-Python loop and a fixed loop of small
+    numpy calls (the mix the analysis is made of): the machine's speed at the time of the run."""
+
+    def python_loop() -> int:
+        total = 0
+        for i in range(200_000):
+            total += i * i
+        return total
+
+    def numpy_loop() -> None:
+        a, b = np.ones(6), np.ones((6, 8))
+        for _ in range(20_000):
+            np.maximum(b.T @ a, 0.0)
+
+    best = [math.inf, math.inf]
+    for _ in range(5):
+        for k, work in enumerate((python_loop, numpy_loop)):
+            start = time.thread_time()
+            work()
+            best[k] = min(best[k], time.thread_time() - start)
+    return best[0] * 1e3, best[1] * 1e3
+
+
+def machine_line(when: str) -> str:
+    """The load average and the reference work's times at ``when`` (start, end), beside the fastest seen."""
+    load = os.getloadavg()
+    py_ms, np_ms = reference_work()
+    fast_py, fast_np = FASTEST_REFERENCE_MS
+    return (
+        f"load average (1, 5, 15 min) at {when}: {load[0]:.2f}, {load[1]:.2f}, {load[2]:.2f}; {os.cpu_count()} cores; "
+        f"reference work {py_ms:.1f} ms Python, {np_ms:.1f} ms numpy (fastest seen {fast_py:g} / {fast_np:g}: "
+        f"x{py_ms / fast_py:.2f} / x{np_ms / fast_np:.2f})"
+    )
 
 
 def ring_layout(n: int) -> tuple[Thruster, ...]:
@@ -118,10 +165,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=300)
     args = parser.parse_args()
     repeat = args.repeat
-    load0 = os.getloadavg()
-    print(
-        f"load average (1, 5, 15 min) at start: {load0[0]:.2f}, {load0[1]:.2f}, {load0[2]:.2f}; {os.cpu_count()} cores"
-    )
+    print(machine_line("start"))
     if not hasattr(analysis_module, "clear_caches"):
         print("this studio keeps no analysis by content: 'full', 'drag' and 'release' are all full analyses")
     base = load_preset()
@@ -198,8 +242,7 @@ def main() -> None:
     seen = [analyze(base) for _ in range(len(times))]  # a release, an undo, a new tab: the layout seen before
     _ = seen[0].performance
     line(f"{base.name}, layout seen before", [timed(lambda a=a: a.performance) for a in seen[1:]], "-")
-    load1 = os.getloadavg()
-    print(f"load average (1, 5, 15 min) at end: {load1[0]:.2f}, {load1[1]:.2f}, {load1[2]:.2f}")
+    print(machine_line("end"))
 
 
 if __name__ == "__main__":

@@ -290,3 +290,25 @@ def test_top_speeds_and_their_edges_are_decided_as_the_full_allocation_decides(n
                 decided += 1
     # Every finite, non-zero top speed had its 27 edges checked (simple-3-rov has none: it cannot heave).
     assert decided == 27 * sum(1 for top in tops if math.isfinite(top) and top > 0.0)
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_axis_limits_are_limits_at_bit_for_bit(name: str) -> None:
+    """The top-speed searches' thrust limits at a pure translation (``PowerLayout.axis_limits``) are the
+    general ``limits_at``'s, bit for bit (signed zeros included), on all three axes at rest, at the
+    speeds a search steps through and far beyond full throttle's advance speed (thrust clipped to 0)."""
+    clear_caches()
+    lay = PowerLayout.of(analyze(load_preset(name)))
+    rng = np.random.default_rng(sum(map(ord, name)))
+    speeds = [0.0, 1e-12, 0.5, 1.0, 2.0, 64.0, 1e3, *rng.uniform(0.0, 8.0, 40)]
+    checked = 0
+    for axis in range(3):
+        for u in speeds:
+            nu = np.zeros(6)
+            nu[axis] = u
+            f_min, f_max, _, _ = lay.limits_at(nu)
+            got_min, got_max = lay.axis_limits(axis, float(u))
+            for want, got in ((f_min, got_min), (f_max, got_max)):
+                assert want.tobytes() == got.tobytes(), (axis, u, want, got)
+            checked += 1
+    assert checked == 3 * len(speeds)

@@ -592,6 +592,36 @@ class PowerLayout:
         keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
         return self.f_min * keep_r, self.f_max * keep_f, va_f, va_r
 
+    @functools.cached_property
+    def _axis_loading(self) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray]:
+        # (directions transposed, no curve forward, no curve reverse, n_max·D·J₀ forward and reverse
+        # stacked): what ``axis_limits`` needs of the layout, once per layout.
+        no_f, no_r, nf, nr = self._curve_speeds
+        out = (
+            np.ascontiguousarray(np.asarray(self.directions, dtype=float).reshape(-1, 3).T),
+            no_f,
+            no_r,
+            np.stack([nf * self.diameters * self.j0, nr * self.diameters * self.j0]),
+        )
+        for arr in out:
+            arr.setflags(write=False)
+        return out
+
+    def axis_limits(self, axis: int, speed_m_s: float) -> tuple[FloatArray, FloatArray]:
+        """Return (f_min, f_max) of ``limits_at`` at ν_r = speed·e_axis (axis 0, 1 or 2: pure translation),
+        bit for bit, for the top-speed searches that ask it at every step.
+
+        With ω = 0 the velocity at each thruster is v_r itself, and its advance speed u·d_axis is the only
+        nonzero product of ``advance_speeds``'s dot product (the others are exact zeros; a zero advance
+        speed gives full thrust whatever its sign), so the loading ``propeller.thrust_left`` takes
+        (max(V_a, 0)/(n_max·D·J₀), the product in its order) and its clip to [0, 1] are the same numbers.
+        """
+        d_t, no_f, no_r, loading = self._axis_loading
+        along = speed_m_s * d_t[axis]
+        keep_f = np.where(no_f, 1.0, np.clip(1.0 - np.maximum(along, 0.0) / loading[0], 0.0, 1.0))
+        keep_r = np.where(no_r, 1.0, np.clip(1.0 - np.maximum(-along, 0.0) / loading[1], 0.0, 1.0))
+        return self.f_min * keep_r, self.f_max * keep_f
+
     @property
     def has_power(self) -> bool:
         """Whether every thruster has a curve (so that power can be minimised and reported)."""
@@ -953,7 +983,7 @@ def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
     def holds(u: float) -> bool:
         nu = np.zeros(6)
         nu[axis] = u
-        f_min, f_max, _, _ = lay.limits_at(nu)
+        f_min, f_max = lay.axis_limits(axis, u)
         tau = steady_wrench(analysis, nu)
         return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
