@@ -312,3 +312,66 @@ def test_axis_limits_are_limits_at_bit_for_bit(name: str) -> None:
                 assert want.tobytes() == got.tobytes(), (axis, u, want, got)
             checked += 1
     assert checked == 3 * len(speeds)
+
+
+def _all_passes_allocation(
+    lay: PowerLayout, f_min: np.ndarray, f_max: np.ndarray, tau: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """The bounded least-squares thrusts with every one of the six proximal passes run (the report's
+    ``bounded_allocation`` before it stopped at a pass that changes nothing), and the last return code."""
+    from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
+
+    btw, H, eps = lay.qp
+    n = lay.B.shape[1]
+    c0 = -btw @ tau
+    lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
+    hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+    f = np.zeros(n)
+    state, fwork, iwork = new_workspace(n)
+    it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    for _ in range(6):
+        if it < 0:
+            break
+        it = solve_box_qp(
+            H,
+            np.ascontiguousarray(c0 - eps * f),
+            lo,
+            hi,
+            f,
+            state,
+            fwork,
+            iwork,
+            default_max_iterations(n),
+            True,
+        )
+    return f, it
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_bounded_allocation_stopping_at_a_fixed_pass_is_all_six_passes(name: str) -> None:
+    """``bounded_allocation`` stops its proximal passes at the first that changes nothing byte for byte; its
+    thrusts are those of all six passes, byte for byte, for the report's wrenches (hover, each current and
+    speed, each with one thruster off, and scaled through the edge of what the layout makes)."""
+    clear_caches()
+    a = analyze(load_preset(name))
+    lay = PowerLayout.of(a)
+    n = lay.B.shape[1]
+    checked = 0
+    speeds = (0.0, *a.design.analysis.currents_m_s, *a.design.analysis.speeds_m_s)
+    for u in speeds:
+        nu = np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0])
+        f_min, f_max, _, _ = lay.limits_at(nu)
+        tau = steady_wrench(a, nu)
+        bounds = [(f_min, f_max)]
+        for j in range(n):
+            lo, hi = f_min.copy(), f_max.copy()
+            lo[j] = hi[j] = 0.0
+            bounds.append((lo, hi))
+        for lo, hi in bounds:
+            for scale in (1.0, 0.5, 2.0, 10.0):
+                want, code = _all_passes_allocation(lay, lo, hi, tau * scale)
+                assert code >= 0
+                got, _ = bounded_allocation(lay.B, lo, hi, tau * scale, lay.reference_length_m, _qp=lay.qp)
+                assert got.tobytes() == want.tobytes(), (u, scale, got, want)
+                checked += 1
+    assert checked == len(speeds) * (n + 1) * 4

@@ -244,7 +244,8 @@ def bounded_allocation(
     A regulariser of 1e-9 of the mean curvature keeps the QP strictly convex; proximal passes remove its
     bias (Rockafellar 1976), so the result is the exact bounded least-squares solution, least-norm among
     equals. ``_qp`` is ``_qp_matrices(B, reference_length_m)`` when the caller keeps it (a layout's many
-    cases share it).
+    cases share it). The passes stop at the first that changes nothing, byte for byte (the rest would
+    repeat it), so the result is that of all ``_REFINEMENTS`` passes.
     """
     B = np.ascontiguousarray(B, dtype=float)
     n = B.shape[1]
@@ -258,6 +259,7 @@ def bounded_allocation(
     for _ in range(_REFINEMENTS):
         if it < 0:
             break
+        before = _snapshot(f, state, fwork, iwork)
         it = solve_box_qp(
             H,
             np.ascontiguousarray(c0 - eps * f),
@@ -270,9 +272,19 @@ def bounded_allocation(
             default_max_iterations(n),
             True,
         )
+        if it >= 0 and _snapshot(f, state, fwork, iwork) == before:
+            # A fixed point, byte for byte: the next pass would take exactly these inputs (the thrusts, the
+            # linear term made from them, the work arrays) into the deterministic kernel and give exactly
+            # this again, so every remaining pass is this one (most solves get there after one or two).
+            break
     if it < 0:
         raise RuntimeError(f"box QP failed with code {it}; H is positive definite by construction")
     return f, _holds(B, f, tau, reference_length_m)
+
+
+def _snapshot(*arrays: np.ndarray) -> tuple[bytes, ...]:
+    """Every byte of the kernel's inputs and work arrays (signed zeros and NaN payloads included)."""
+    return tuple(a.tobytes() for a in arrays)
 
 
 def makes_wrench(
