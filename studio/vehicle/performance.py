@@ -256,6 +256,25 @@ def bounded_allocation(
     f = np.zeros(n)
     state, fwork, iwork = new_workspace(n)
     it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+    return f, _holds(B, f, tau, reference_length_m)
+
+
+def _proximal_passes(
+    H: FloatArray,
+    c0: FloatArray,
+    eps: float,
+    lo: FloatArray,
+    hi: FloatArray,
+    f: FloatArray,
+    state: NDArray[np.int64],
+    fwork: FloatArray,
+    iwork: NDArray[np.int64],
+    it: int,
+) -> None:
+    """Run ``bounded_allocation``'s proximal passes on f in place, after the first solve returned ``it``
+    into these work arrays; raise when a solve failed."""
+    n = f.size
     for _ in range(_REFINEMENTS):
         if it < 0:
             break
@@ -279,7 +298,6 @@ def bounded_allocation(
             break
     if it < 0:
         raise RuntimeError(f"box QP failed with code {it}; H is positive definite by construction")
-    return f, _holds(B, f, tau, reference_length_m)
 
 
 def _snapshot(*arrays: np.ndarray) -> tuple[bytes, ...]:
@@ -315,7 +333,8 @@ def makes_wrench(
     hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
     f = np.zeros(n)
     state, fwork, iwork = new_workspace(n)
-    it = solve_box_qp(H, -btw @ tau, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    c0 = -btw @ tau
+    it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
     if it >= 0:
         sw = _root_weights(reference_length_m)
         weighted = (tau - B @ f) * sw
@@ -328,7 +347,10 @@ def makes_wrench(
         floor_sq = residual_sq - eps * float(reach @ reach)
         if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
             return False
-    return bounded_allocation(B, f_min, f_max, tau, reference_length_m, _qp=qp)[1]
+    # Undecided: the rest of ``bounded_allocation``, from the very first solve it would make (same inputs,
+    # same fresh work arrays, so the same bits).
+    _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+    return _holds(B, f, tau, reference_length_m)
 
 
 @functools.lru_cache(maxsize=64)
