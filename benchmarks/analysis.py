@@ -239,6 +239,32 @@ def main() -> None:
     # (the unmoved thrusters' power-table branches are reused; B changed, so every case is held afresh).
     dragged = [analyze(nudged(base, 100 * k + 100)) for k in range(len(times))]
     line(f"{base.name}, after a drag", [timed(lambda a=a: a.performance) for a in dragged], "<= 3 ms")
+    # What the least-power allocator (``studio.physics.power_allocation.least_power``) costs of that: its
+    # calls counted and timed (thread CPU) through the name the report calls, on further dragged layouts.
+    from studio.vehicle import performance as performance_module
+
+    solves: list[float] = []
+    least_power = performance_module.least_power
+
+    def counted(*args, **kwargs):
+        start = time.thread_time()
+        out = least_power(*args, **kwargs)
+        solves.append(time.thread_time() - start)
+        return out
+
+    performance_module.least_power = counted
+    try:
+        more = [analyze(nudged(base, 100 * k + 50)) for k in range(len(times))]
+        reports = [timed(lambda a=a: a.performance) for a in more]
+    finally:
+        performance_module.least_power = least_power
+    if solves:
+        per_report = len(solves) / len(reports)
+        print(
+            f"  of which least_power: {per_report:.0f} calls per report, {np.median(solves) * 1e6:.0f} us median "
+            f"per call, {sum(solves) / len(reports) * 1e3:.1f} ms of the {np.median(reports) * 1e3:.1f} ms median "
+            "report (the allocator's own floor: studio.physics.power_allocation)"
+        )
     seen = [analyze(base) for _ in range(len(times))]  # a release, an undo, a new tab: the layout seen before
     _ = seen[0].performance
     line(f"{base.name}, layout seen before", [timed(lambda a=a: a.performance) for a in seen[1:]], "-")
