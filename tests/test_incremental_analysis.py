@@ -375,3 +375,28 @@ def test_bounded_allocation_stopping_at_a_fixed_pass_is_all_six_passes(name: str
                 assert got.tobytes() == want.tobytes(), (u, scale, got, want)
                 checked += 1
     assert checked == len(speeds) * (n + 1) * 4
+
+
+def test_the_default_lift_drag_table_is_kept_by_its_numbers_bytes() -> None:
+    """A drag asks each hull's default lift/drag table again with the same numbers: it is the very table
+    computed afresh (``_default_lift_drag``), and a zero of the other sign is another key, so its signed
+    zeros are its own."""
+    from studio.vehicle.hull_model import _default_lift_drag
+
+    clear_caches()
+    a = analyze(load_preset("vectored-8-heavy-rov"))  # no table given: its damping model's is used
+    assert not a.lift_drag_given
+    hull = a.hull
+    d_u, d_w = float(-a.quadratic_damping[0]), float(-a.quadratic_damping[2])
+    first = hull.default_lift_drag(d_u, d_w)
+    assert hull.default_lift_drag(d_u, d_w) is first
+    assert first == _default_lift_drag(float(hull.rho_kg_m3), float(hull.reference_area_m2), d_u, d_w)
+    assert a.lift_drag == first
+    plus, minus = hull.default_lift_drag(0.0, d_w), hull.default_lift_drag(-0.0, d_w)
+    assert minus is not plus
+    assert [math.copysign(1.0, x) for x in minus.drag_coefficient] == [
+        math.copysign(1.0, x)
+        for x in _default_lift_drag(
+            float(hull.rho_kg_m3), float(hull.reference_area_m2), -0.0, d_w
+        ).drag_coefficient
+    ]

@@ -7,7 +7,8 @@ centre-of-drag alignment. It runs on every drag in the browser, so it stays with
 two (see ``benchmarks/analysis.py``).
 
 What a drag does not change is not computed again, and reuse is by content, never by identity: the hull
-model per hull and water, the jet casts per thruster pose (``studio.vehicle.jets``), the SVD of the scaled
+model per hull and water, the default lift/drag table per hull and damping (``HullModel.default_lift_drag``),
+the jet casts per thruster pose (``studio.vehicle.jets``), the SVD of the scaled
 B (``studio.physics.envelope.scaled_svd``, shared by the allocation report, the envelope and N−1) and,
 per B and thrust limits, the allocation report, envelope, N−1 check, alignment and drawn hulls. A drag's
 release, an undo, a redo, a new tab or a moved component (B unchanged) therefore costs a fraction of a
@@ -44,7 +45,14 @@ from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matr
 from studio.physics.zonotope3 import Polytope3, force_torque_hulls
 from studio.vehicle import catalog, components
 from studio.vehicle.design import Design, LiftDragTable, helmbold_lift_slope
-from studio.vehicle.hull_model import GIVEN, AddedMassSource, HullModel, hull_model, transform_to_origin
+from studio.vehicle.hull_model import (
+    GIVEN,
+    AddedMassSource,
+    HullModel,
+    clear_lift_drag_memo,
+    hull_model,
+    transform_to_origin,
+)
 from studio.vehicle.jets import JetReport, jet_report
 from studio.vehicle.jets import clear_cache as clear_jet_cache
 
@@ -524,12 +532,13 @@ def _drawn_hulls(b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> tuple[P
 def clear_caches() -> None:
     """Forget every result the analysis keeps by content (the SVDs of B, the allocation report, envelope,
     N−1 check, alignment and drawn force/torque hulls of each B, the jet casts of each thruster pose, the
-    power report's tables, QP matrices and held cases); the hull models stay. The
+    default lift/drag tables, the power report's tables, QP matrices and held cases); the hull models stay. The
     next :func:`analyze` then computes everything that depends on the thrusters afresh."""
     from studio.vehicle import performance  # performance imports this module's Analysis for its types
 
     _THRUST_MEMO.clear()
     _HULLS_MEMO.clear()
+    clear_lift_drag_memo()
     clear_svd_memo()
     clear_jet_cache()
     performance.clear_caches()

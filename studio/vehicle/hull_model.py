@@ -34,6 +34,7 @@ from studio.physics.added_mass import (
     ellipsoid_added_mass,
 )
 from studio.physics.bem import INSTALL_HINT, BemAddedMass, bem_available
+from studio.physics.memo import ContentMemo, array_key
 from studio.physics.rigid_body import skew
 from studio.vehicle.design import Hull, LiftDragTable
 from studio.vehicle.mesh_added_mass import cached_added_mass
@@ -138,13 +139,36 @@ class HullModel:
         speed. This is what the simulator does without a table; it has no separation, hence no stall.
         ``d_quad_*`` are the positive quadratic coefficients −X_u|u| and −Z_w|w|.
         """
-        alpha = np.radians(np.array(DEFAULT_ALPHA_DEG))
-        c, s = np.cos(alpha), np.sin(alpha)
-        fx, fz = -d_quad_surge * c * c, -d_quad_heave * s * s
-        q_area = 0.5 * self.rho_kg_m3 * self.reference_area_m2
-        drag = -(fx * c + fz * s) / q_area
-        lift = (fx * s - fz * c) / q_area
-        return LiftDragTable(DEFAULT_ALPHA_DEG, tuple(lift.tolist()), tuple(drag.tolist()), None)
+        rho, area = float(self.rho_kg_m3), float(self.reference_area_m2)
+        d_u, d_w = float(d_quad_surge), float(d_quad_heave)
+        # Every drag of a thruster or a component asks it again with the same four numbers (the hull's and
+        # its damping's), and building the table costs ~0.1 ms: kept by their bytes (a signed zero is
+        # its own key), the table being frozen.
+        return _LIFT_DRAG_MEMO.get(
+            array_key(np.array([rho, area, d_u, d_w])), lambda: _default_lift_drag(rho, area, d_u, d_w)
+        )
+
+
+#: ``HullModel.default_lift_drag`` per density, reference area and the two quadratic coefficients.
+_LIFT_DRAG_MEMO: ContentMemo[LiftDragTable] = ContentMemo(maxsize=64)
+
+
+def clear_lift_drag_memo() -> None:
+    """Forget the default lift/drag tables kept by content (``studio.vehicle.analysis.clear_caches``)."""
+    _LIFT_DRAG_MEMO.clear()
+
+
+def _default_lift_drag(
+    rho_kg_m3: float, area_m2: float, d_quad_surge: float, d_quad_heave: float
+) -> LiftDragTable:
+    """``HullModel.default_lift_drag`` computed afresh."""
+    alpha = np.radians(np.array(DEFAULT_ALPHA_DEG))
+    c, s = np.cos(alpha), np.sin(alpha)
+    fx, fz = -d_quad_surge * c * c, -d_quad_heave * s * s
+    q_area = 0.5 * rho_kg_m3 * area_m2
+    drag = -(fx * c + fz * s) / q_area
+    lift = (fx * s - fz * c) / q_area
+    return LiftDragTable(DEFAULT_ALPHA_DEG, tuple(lift.tolist()), tuple(drag.tolist()), None)
 
 
 def transform_to_origin(matrix_at_point: np.ndarray, point_m: np.ndarray) -> np.ndarray:
