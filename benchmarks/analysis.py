@@ -9,10 +9,12 @@ thread's CPU time, which does not count the turns other processes took).
 
 The same code's figures move by up to 2x from one run to the next on this virtual machine, quiet or
 loaded, in thread CPU time as much as in wall time (the host's other guests share its cores and caches):
-the N = 8 drag measured 1.47-3.11 ms CPU median across runs of one tree within ten minutes. So each run
-also times a fixed reference work (pure Python and small numpy calls, thread CPU, best of 5) at start
-and end, printed beside the fastest this machine has shown for it: a figure is comparable with another
-run's only when their reference works agree, and old/new comparisons alternate runs.
+the N = 8 drag measured 1.47-3.11 ms CPU median across runs of one tree within ten minutes, and the per-call
+minimum moved far less (1.35-1.50 ms). So each run also times a fixed reference work (pure Python and
+small numpy calls, thread CPU, best of 5) at start and end, printed beside the fastest this machine has
+shown for it: a reference work well above that says the run was slowed; one near it does not prove the
+run between was not (the slow spells come and go within a run). Compare old and new by alternating runs,
+and by their minima as well as their medians.
 
 Run it from the worktree root with ``PYTHONPATH=.`` to time that tree's ``studio`` (the script's own
 directory comes first on ``sys.path``, so the installed, editable one is imported otherwise).
