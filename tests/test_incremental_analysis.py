@@ -290,3 +290,113 @@ def test_top_speeds_and_their_edges_are_decided_as_the_full_allocation_decides(n
                 decided += 1
     # Every finite, non-zero top speed had its 27 edges checked (simple-3-rov has none: it cannot heave).
     assert decided == 27 * sum(1 for top in tops if math.isfinite(top) and top > 0.0)
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_axis_limits_are_limits_at_bit_for_bit(name: str) -> None:
+    """The top-speed searches' thrust limits at a pure translation (``PowerLayout.axis_limits``) are the
+    general ``limits_at``'s, bit for bit (signed zeros included), on all three axes at rest, at the
+    speeds a search steps through and far beyond full throttle's advance speed (thrust clipped to 0)."""
+    clear_caches()
+    lay = PowerLayout.of(analyze(load_preset(name)))
+    rng = np.random.default_rng(sum(map(ord, name)))
+    speeds = [0.0, 1e-12, 0.5, 1.0, 2.0, 64.0, 1e3, *rng.uniform(0.0, 8.0, 40)]
+    checked = 0
+    for axis in range(3):
+        for u in speeds:
+            nu = np.zeros(6)
+            nu[axis] = u
+            f_min, f_max, _, _ = lay.limits_at(nu)
+            got_min, got_max = lay.axis_limits(axis, float(u))
+            for want, got in ((f_min, got_min), (f_max, got_max)):
+                assert want.tobytes() == got.tobytes(), (axis, u, want, got)
+            checked += 1
+    assert checked == 3 * len(speeds)
+
+
+def _all_passes_allocation(
+    lay: PowerLayout, f_min: np.ndarray, f_max: np.ndarray, tau: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """The bounded least-squares thrusts with every one of the six proximal passes run (the report's
+    ``bounded_allocation`` before it stopped at a pass that changes nothing), and the last return code."""
+    from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
+
+    btw, H, eps = lay.qp
+    n = lay.B.shape[1]
+    c0 = -btw @ tau
+    lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
+    hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+    f = np.zeros(n)
+    state, fwork, iwork = new_workspace(n)
+    it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    for _ in range(6):
+        if it < 0:
+            break
+        it = solve_box_qp(
+            H,
+            np.ascontiguousarray(c0 - eps * f),
+            lo,
+            hi,
+            f,
+            state,
+            fwork,
+            iwork,
+            default_max_iterations(n),
+            True,
+        )
+    return f, it
+
+
+@pytest.mark.parametrize("name", preset_names())
+def test_bounded_allocation_stopping_at_a_fixed_pass_is_all_six_passes(name: str) -> None:
+    """``bounded_allocation`` stops its proximal passes at the first that changes nothing byte for byte; its
+    thrusts are those of all six passes, byte for byte, for the report's wrenches (hover, each current and
+    speed, each with one thruster off, and scaled through the edge of what the layout makes)."""
+    clear_caches()
+    a = analyze(load_preset(name))
+    lay = PowerLayout.of(a)
+    n = lay.B.shape[1]
+    checked = 0
+    speeds = (0.0, *a.design.analysis.currents_m_s, *a.design.analysis.speeds_m_s)
+    for u in speeds:
+        nu = np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0])
+        f_min, f_max, _, _ = lay.limits_at(nu)
+        tau = steady_wrench(a, nu)
+        bounds = [(f_min, f_max)]
+        for j in range(n):
+            lo, hi = f_min.copy(), f_max.copy()
+            lo[j] = hi[j] = 0.0
+            bounds.append((lo, hi))
+        for lo, hi in bounds:
+            for scale in (1.0, 0.5, 2.0, 10.0):
+                want, code = _all_passes_allocation(lay, lo, hi, tau * scale)
+                assert code >= 0
+                got, _ = bounded_allocation(lay.B, lo, hi, tau * scale, lay.reference_length_m, _qp=lay.qp)
+                assert got.tobytes() == want.tobytes(), (u, scale, got, want)
+                checked += 1
+    assert checked == len(speeds) * (n + 1) * 4
+
+
+def test_the_default_lift_drag_table_is_kept_by_its_numbers_bytes() -> None:
+    """A drag asks each hull's default lift/drag table again with the same numbers: it is the very table
+    computed afresh (``_default_lift_drag``), and a zero of the other sign is another key, so its signed
+    zeros are its own."""
+    from studio.vehicle.hull_model import _default_lift_drag
+
+    clear_caches()
+    a = analyze(load_preset("vectored-8-heavy-rov"))  # no table given: its damping model's is used
+    assert not a.lift_drag_given
+    hull = a.hull
+    d_u, d_w = float(-a.quadratic_damping[0]), float(-a.quadratic_damping[2])
+    first = hull.default_lift_drag(d_u, d_w)
+    assert hull.default_lift_drag(d_u, d_w) is first
+    assert first == _default_lift_drag(float(hull.rho_kg_m3), float(hull.reference_area_m2), d_u, d_w)
+    assert a.lift_drag == first
+    plus, minus = hull.default_lift_drag(0.0, d_w), hull.default_lift_drag(-0.0, d_w)
+    assert minus is not plus
+    assert [math.copysign(1.0, x) for x in minus.drag_coefficient] == [
+        math.copysign(1.0, x)
+        for x in _default_lift_drag(
+            float(hull.rho_kg_m3), float(hull.reference_area_m2), -0.0, d_w
+        ).drag_coefficient
+    ]

@@ -244,7 +244,8 @@ def bounded_allocation(
     A regulariser of 1e-9 of the mean curvature keeps the QP strictly convex; proximal passes remove its
     bias (Rockafellar 1976), so the result is the exact bounded least-squares solution, least-norm among
     equals. ``_qp`` is ``_qp_matrices(B, reference_length_m)`` when the caller keeps it (a layout's many
-    cases share it).
+    cases share it). The passes stop at the first that changes nothing, byte for byte (the rest would
+    repeat it), so the result is that of all ``_REFINEMENTS`` passes.
     """
     B = np.ascontiguousarray(B, dtype=float)
     n = B.shape[1]
@@ -255,9 +256,29 @@ def bounded_allocation(
     f = np.zeros(n)
     state, fwork, iwork = new_workspace(n)
     it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+    return f, _holds(B, f, tau, reference_length_m)
+
+
+def _proximal_passes(
+    H: FloatArray,
+    c0: FloatArray,
+    eps: float,
+    lo: FloatArray,
+    hi: FloatArray,
+    f: FloatArray,
+    state: NDArray[np.int64],
+    fwork: FloatArray,
+    iwork: NDArray[np.int64],
+    it: int,
+) -> None:
+    """Run ``bounded_allocation``'s proximal passes on f in place, after the first solve returned ``it``
+    into these work arrays; raise when a solve failed."""
+    n = f.size
     for _ in range(_REFINEMENTS):
         if it < 0:
             break
+        before = _snapshot(f, state, fwork, iwork)
         it = solve_box_qp(
             H,
             np.ascontiguousarray(c0 - eps * f),
@@ -270,9 +291,18 @@ def bounded_allocation(
             default_max_iterations(n),
             True,
         )
+        if it >= 0 and _snapshot(f, state, fwork, iwork) == before:
+            # A fixed point, byte for byte: the next pass would take exactly these inputs (the thrusts, the
+            # linear term made from them, the work arrays) into the deterministic kernel and give exactly
+            # this again, so every remaining pass is this one (most solves get there after one or two).
+            break
     if it < 0:
         raise RuntimeError(f"box QP failed with code {it}; H is positive definite by construction")
-    return f, _holds(B, f, tau, reference_length_m)
+
+
+def _snapshot(*arrays: np.ndarray) -> tuple[bytes, ...]:
+    """Every byte of the kernel's inputs and work arrays (signed zeros and NaN payloads included)."""
+    return tuple(a.tobytes() for a in arrays)
 
 
 def makes_wrench(
@@ -303,7 +333,8 @@ def makes_wrench(
     hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
     f = np.zeros(n)
     state, fwork, iwork = new_workspace(n)
-    it = solve_box_qp(H, -btw @ tau, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
+    c0 = -btw @ tau
+    it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
     if it >= 0:
         sw = _root_weights(reference_length_m)
         weighted = (tau - B @ f) * sw
@@ -316,7 +347,10 @@ def makes_wrench(
         floor_sq = residual_sq - eps * float(reach @ reach)
         if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
             return False
-    return bounded_allocation(B, f_min, f_max, tau, reference_length_m, _qp=qp)[1]
+    # Undecided: the rest of ``bounded_allocation``, from the very first solve it would make (same inputs,
+    # same fresh work arrays, so the same bits).
+    _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+    return _holds(B, f, tau, reference_length_m)
 
 
 @functools.lru_cache(maxsize=64)
@@ -591,6 +625,36 @@ class PowerLayout:
         keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
         keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
         return self.f_min * keep_r, self.f_max * keep_f, va_f, va_r
+
+    @functools.cached_property
+    def _axis_loading(self) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray]:
+        # (directions transposed, no curve forward, no curve reverse, n_max·D·J₀ forward and reverse
+        # stacked): what ``axis_limits`` needs of the layout, once per layout.
+        no_f, no_r, nf, nr = self._curve_speeds
+        out = (
+            np.ascontiguousarray(np.asarray(self.directions, dtype=float).reshape(-1, 3).T),
+            no_f,
+            no_r,
+            np.stack([nf * self.diameters * self.j0, nr * self.diameters * self.j0]),
+        )
+        for arr in out:
+            arr.setflags(write=False)
+        return out
+
+    def axis_limits(self, axis: int, speed_m_s: float) -> tuple[FloatArray, FloatArray]:
+        """Return (f_min, f_max) of ``limits_at`` at ν_r = speed·e_axis (axis 0, 1 or 2: pure translation),
+        bit for bit, for the top-speed searches that ask it at every step.
+
+        With ω = 0 the velocity at each thruster is v_r itself, and its advance speed u·d_axis is the only
+        nonzero product of ``advance_speeds``'s dot product (the others are exact zeros; a zero advance
+        speed gives full thrust whatever its sign), so the loading ``propeller.thrust_left`` takes
+        (max(V_a, 0)/(n_max·D·J₀), the product in its order) and its clip to [0, 1] are the same numbers.
+        """
+        d_t, no_f, no_r, loading = self._axis_loading
+        along = speed_m_s * d_t[axis]
+        keep_f = np.where(no_f, 1.0, np.clip(1.0 - np.maximum(along, 0.0) / loading[0], 0.0, 1.0))
+        keep_r = np.where(no_r, 1.0, np.clip(1.0 - np.maximum(-along, 0.0) / loading[1], 0.0, 1.0))
+        return self.f_min * keep_r, self.f_max * keep_f
 
     @property
     def has_power(self) -> bool:
@@ -953,7 +1017,7 @@ def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
     def holds(u: float) -> bool:
         nu = np.zeros(6)
         nu[axis] = u
-        f_min, f_max, _, _ = lay.limits_at(nu)
+        f_min, f_max = lay.axis_limits(axis, u)
         tau = steady_wrench(analysis, nu)
         return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
