@@ -9,11 +9,12 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
   pace (0.3 s between moves) and back to back (the next move as soon as the text changed), measured in
   the page (from the pointer event the page received to the text's change, both on the page's clock) and
   end to end (from Playwright sending the input to seeing the text, which adds the driver's round trip
-  and the wait for the page to take the input between software-rendered frames). Targets on this 2-core
-  software-GL machine: ≤ 60 ms median at a designer's pace, ≤ 100 ms back to back;
-- frames per second the page draws while dragging (target ≥ 20 FPS with the default vehicle);
+  and the wait for the page to take the input between software-rendered frames). Issue 24's target, on
+  this 2-core software-GL machine: ≤ 40 ms median in the page at a designer's pace (68 median, 86 p90
+  when it was filed); back to back has no target of its own;
+- frames per second the page draws while dragging (issue 24: ≥ 30 FPS; 27 FPS at filing);
 - the animation update rate: how often the vehicle node's pose changes in the page while the live
-  simulation runs and a thruster is edited 4 times a second (target ≥ 20 Hz);
+  simulation runs and a thruster is edited 4 times a second (issue 24: ≥ 25 Hz; 13 Hz at filing);
 - server memory (RSS) before and after ``--minutes`` of animation with two tabs open (target: within
   50 MB of the start);
 - the server's share and the page's of a drag's latency, separately (issue 24 item 2): per move, on one
@@ -21,7 +22,7 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
   and the wire up to the gizmo update's arrival at the studio (viser's page sends gizmo moves through a
   50 ms throttle), the studio from arrival to the verdict sent (waiting for the drag worker, then
   slide + analysis + verdict), and from the verdict sent to the page's text changing;
-- a fresh browser tab until its verdict shows (target ≤ 1 s quiet; issue 24 item 3), over ``--tabs``
+- a fresh browser tab until its verdict shows (issue 24: ≤ 1 s quiet; 1.9–2.4 s at filing), over ``--tabs``
   fresh pages, with the studio's share: the tab's build (verdict window, panels, first refresh) timed in
   the studio.
 """
@@ -39,6 +40,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -49,7 +51,13 @@ from studio.ui.origin_guard import guarded_server
 from studio.ui.session import DesignSession
 from studio.ui.studio import Studio
 from tests.browser.conftest import CHROMIUM_ARGS as ARGS
-from tests.browser.page_js import FRAMES, PROJECT, close_toast, pick_thruster
+from tests.browser.page_js import FRAMES, PROJECT, pick_thruster
+
+# Issue 24's targets (its table), printed beside each figure.
+TARGET_IN_PAGE_MEDIAN_MS = 40.0
+TARGET_FPS = 30.0
+TARGET_POSE_HZ = 25.0
+TARGET_FRESH_TAB_MS = 1000.0
 
 VERDICT = "() => [...document.querySelectorAll('.auv-verdict')].map((e) => e.textContent).join('\\n')"
 # Timestamps (page clock) of every pointer move and of every change inside the floating verdict.
@@ -59,6 +67,18 @@ WATCH = """() => { window.__moves = []; window.__changes = [];
   new MutationObserver(() => window.__changes.push(performance.now())).observe(
     box, {subtree: true, childList: true, characterData: true}); }"""
 COUNT_FRAMES = "() => { window.__frames = 0; const f = () => { window.__frames += 1; requestAnimationFrame(f); }; requestAnimationFrame(f); }"
+
+
+def _close_toast_if_shown(page) -> None:
+    """Close viser's "Software WebGL rendering detected" toast if it is still shown: it closes itself after
+    a while, and under load the close button's click waited for a toast that had gone (the run timed out).
+    A toast absent or already closed is fine: it only covers a corner of the scene."""
+    button = page.locator("#webgl-software-rendering button")
+    try:
+        if button.count():
+            button.first.click(timeout=2_000)
+    except PlaywrightError:
+        pass  # gone between the count and the click
 
 
 def rss_mb() -> float:
@@ -92,7 +112,7 @@ def main() -> None:
         page = browser.new_page(viewport={"width": 1280, "height": 800})
         page.goto(url)
         page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
-        close_toast(page)
+        _close_toast_if_shown(page)
         gizmo = pick_thruster(page, name, wait_for_gizmo=True)
 
         def drag(pause_s: float) -> tuple[list[float], list[float], float, int]:
@@ -148,12 +168,21 @@ def main() -> None:
                 def p90(values: list[float]) -> float:
                     return values[max(int(0.9 * len(values)) - 1, 0)]
 
+                paced = pause > 0.0
+                beside = (
+                    f" (issue 24: ≤ {TARGET_IN_PAGE_MEDIAN_MS:.0f} ms median; {_met(statistics.median(in_page) <= TARGET_IN_PAGE_MEDIAN_MS)})"
+                    if paced
+                    else " (issue 24 sets no target back to back)"
+                )
+                fps_beside = (
+                    f" (issue 24: ≥ {TARGET_FPS:.0f} FPS; {_met(fps >= TARGET_FPS)})" if paced else ""
+                )
                 print(
                     f"mouse move → verdict text, {label}: in the page (pointer event → text) median "
-                    f"{statistics.median(in_page):.0f} ms, p90 {p90(in_page):.0f} ms; end to end (input sent by "
-                    f"the driver → text seen) median {statistics.median(lat):.0f} ms, p90 {p90(lat):.0f} ms; "
+                    f"{statistics.median(in_page):.0f} ms, p90 {p90(in_page):.0f} ms{beside}; end to end (input "
+                    f"sent by the driver → text seen) median {statistics.median(lat):.0f} ms, p90 {p90(lat):.0f} ms; "
                     f"over {len(lat)} moves ({unchanged} changed no figure); the page drew {fps:.1f} FPS while "
-                    "dragging"
+                    f"dragging{fps_beside}"
                 )
             else:
                 print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
@@ -166,6 +195,12 @@ def main() -> None:
                     f"{_median(computing):.0f} ms), the verdict sent → the page's text {_median(to_text):.0f} ms"
                 )
 
+        # The run starts once the simulator's kernels are compiled (a fresh cache: a minute or more): the
+        # rate is measured from then, not while the page waits for a run that has not begun.
+        t_ready = time.perf_counter()
+        if not studio.sim_ready.wait(timeout=900.0):
+            print("vehicle pose updates: THE SIMULATOR WAS NOT READY within 15 min")
+        ready_s = time.perf_counter() - t_ready
         studio.sim_set(wrench=[5.0, 0.0, 0.0, 0.0, 0.0, 0.0])
         studio.sim_play()
         editing = threading.Event()
@@ -180,6 +215,9 @@ def main() -> None:
         editor = threading.Thread(target=keep_editing, daemon=True)
         editor.start()
         page.wait_for_function("() => !!window.__viserMutable.nodeRefFromName['/vehicle']", timeout=30_000)
+        page.wait_for_function(
+            "() => window.__viserMutable.nodeRefFromName['/vehicle'].position.x !== 0", timeout=120_000
+        )  # the run has begun moving the vehicle in the page
         changes = page.evaluate("""async () => {
             const obj = window.__viserMutable.nodeRefFromName['/vehicle'];
             let last = obj.position.x, n = 0; const t0 = performance.now();
@@ -192,7 +230,8 @@ def main() -> None:
         editor.join()
         print(
             f"vehicle pose updates in the page while animating and editing (4 edits/s): {changes:.1f} Hz "
-            f"(server frames {studio.runner.fps:g} Hz)"
+            f"(issue 24: ≥ {TARGET_POSE_HZ:.0f} Hz; {_met(changes >= TARGET_POSE_HZ)}; server frames "
+            f"{studio.runner.fps:g} Hz; waited {ready_s:.0f} s for the simulator to be ready)"
         )
 
         fresh_tab(browser, url, shown, args.tabs)
@@ -294,35 +333,95 @@ def _shares(moves: list[float], changes: list[float], origin_ms: float, previews
     return to_server, waiting, computing, to_text
 
 
+# In a fresh page, before its own scripts: when the websocket was made, opened and first heard from, every
+# window it received (page clock, bytes), and when the verdict first showed.
+FRESH_TAB_PROBE = """(() => {
+  const t = (window.__tab = {windows: [], verdict: null, created: null, open: null});
+  const Native = window.WebSocket;
+  window.WebSocket = function (...args) {
+    const ws = new Native(...args);
+    t.created = performance.now();
+    ws.addEventListener('open', () => { t.open = performance.now(); });
+    ws.addEventListener('message', (e) => {
+      t.windows.push([performance.now(), e.data.byteLength ?? e.data.size ?? e.data.length ?? 0]); });
+    return ws;
+  };
+  window.WebSocket.prototype = Native.prototype;
+  Object.assign(window.WebSocket, {CONNECTING: 0, OPEN: 1, CLOSING: 2, CLOSED: 3});
+  new MutationObserver((_, obs) => {
+    if ([...document.querySelectorAll('.auv-verdict')].some((e) => e.textContent.trim())) {
+      t.verdict = performance.now(); obs.disconnect(); }
+  }).observe(document, {subtree: true, childList: true, characterData: true});
+})()"""
+FRESH_TAB_READ = """() => { const n = performance.getEntriesByType('navigation')[0];
+  return {t: window.__tab, html: n.responseEnd, dom: n.domContentLoadedEventEnd, origin: performance.timeOrigin}; }"""
+
+
 def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
     """Open ``tabs`` fresh pages one after another and print how long each took until its verdict showed,
-    with the studio's build of the tab (verdict window, panels, first refresh)."""
+    and where the time went, on the page's clock from the navigation's start: the page's HTML fetched,
+    its scripts loaded and run (DOMContentLoaded), the websocket made and opened, the studio's build of
+    the tab (verdict window, panels, first refresh; on ``time.time``, the same clock), the first window
+    of messages, and how many windows and bytes had come when the verdict showed."""
     totals, builds, windows, panels, refreshes = [], [], [], [], []
+    stages: dict[str, list[float]] = {
+        k: [] for k in ("html", "dom", "ws made", "ws open", "build start", "build end", "first", "verdict")
+    }
+    before_verdict, bytes_before, all_windows, all_bytes = [], [], [], []
     for _ in range(tabs):
-        fresh = browser.new_page(viewport={"width": 1280, "height": 800})
+        context = browser.new_context(viewport={"width": 1280, "height": 800})
+        context.add_init_script(FRESH_TAB_PROBE)
+        fresh = context.new_page()
         before = len(timings.builds)
         t0 = time.time()
         fresh.goto(url)
         fresh.wait_for_function(
-            "() => [...document.querySelectorAll('.auv-verdict')].some((e) => e.textContent.trim())",
-            polling=10,
-            timeout=120_000,
+            "() => window.__tab && window.__tab.verdict !== null", polling=10, timeout=120_000
         )
         totals.append(1e3 * (time.time() - t0))
+        fresh.wait_for_timeout(
+            1500
+        )  # the rest of the first burst of messages, to count it (not a wait for state)
+        seen = fresh.evaluate(FRESH_TAB_READ)
+        tab = seen["t"]
+        stages["html"].append(seen["html"])
+        stages["dom"].append(seen["dom"])
+        stages["ws made"].append(tab["created"])
+        stages["ws open"].append(tab["open"])
+        stages["first"].append(tab["windows"][0][0] if tab["windows"] else float("nan"))
+        stages["verdict"].append(tab["verdict"])
+        early = [w for w in tab["windows"] if w[0] <= tab["verdict"]]
+        before_verdict.append(len(early))
+        bytes_before.append(sum(w[1] for w in early))
+        all_windows.append(len(tab["windows"]))
+        all_bytes.append(sum(w[1] for w in tab["windows"]))
         if len(timings.builds) > before:
             start, window, panel, done = timings.builds[before]
             builds.append(1e3 * (done - start))
             windows.append(1e3 * (window - start))
             panels.append(1e3 * (panel - window))
             refreshes.append(1e3 * (done - panel))
-        fresh.close()
+            stages["build start"].append(1e3 * start - seen["origin"])
+            stages["build end"].append(1e3 * done - seen["origin"])
+        context.close()
     print(
-        f"a fresh tab until its verdict shows (target ≤ 1 s quiet): median {_median(totals):.0f} ms, "
-        f"max {max(totals):.0f} ms over {tabs} tabs; the studio's build of a tab median "
+        f"a fresh tab until its verdict shows: median {_median(totals):.0f} ms, max {max(totals):.0f} ms "
+        f"over {tabs} tabs (issue 24: ≤ {TARGET_FRESH_TAB_MS:.0f} ms quiet; {_met(_median(totals) <= TARGET_FRESH_TAB_MS)}"
+        f" at {load_average()}); the studio's build of a tab median "
         f"{_median(builds):.0f} ms (verdict window {_median(windows):.0f} ms, panels {_median(panels):.0f} ms, "
-        f"camera and first refresh {_median(refreshes):.0f} ms); the rest is the page loading, connecting "
-        "and drawing"
+        f"camera and first refresh {_median(refreshes):.0f} ms)"
     )
+    print(
+        "  where it went (median ms from the navigation's start, page clock): "
+        + ", ".join(f"{k} {_median(v):.0f}" for k, v in stages.items())
+        + f"; before the verdict showed the page had {_median(before_verdict):.0f} websocket windows "
+        f"({_median(bytes_before) / 1e3:.0f} kB) of {_median(all_windows):.0f} ({_median(all_bytes) / 1e3:.0f} kB) "
+        "in its first 1.5 s after it"
+    )
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
 def _median(values: list[float]) -> float:
