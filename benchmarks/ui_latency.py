@@ -333,21 +333,9 @@ def _shares(moves: list[float], changes: list[float], origin_ms: float, previews
     return to_server, waiting, computing, to_text
 
 
-# In a fresh page, before its own scripts: when the websocket was made, opened and first heard from, every
-# window it received (page clock, bytes), and when the verdict first showed.
+# In a fresh page, before its own scripts: when the verdict first showed (page clock).
 FRESH_TAB_PROBE = """(() => {
-  const t = (window.__tab = {windows: [], verdict: null, created: null, open: null});
-  const Native = window.WebSocket;
-  window.WebSocket = function (...args) {
-    const ws = new Native(...args);
-    t.created = performance.now();
-    ws.addEventListener('open', () => { t.open = performance.now(); });
-    ws.addEventListener('message', (e) => {
-      t.windows.push([performance.now(), e.data.byteLength ?? e.data.size ?? e.data.length ?? 0]); });
-    return ws;
-  };
-  window.WebSocket.prototype = Native.prototype;
-  Object.assign(window.WebSocket, {CONNECTING: 0, OPEN: 1, CLOSING: 2, CLOSED: 3});
+  const t = (window.__tab = {verdict: null});
   new MutationObserver((_, obs) => {
     if ([...document.querySelectorAll('.auv-verdict')].some((e) => e.textContent.trim())) {
       t.verdict = performance.now(); obs.disconnect(); }
@@ -360,18 +348,25 @@ FRESH_TAB_READ = """() => { const n = performance.getEntriesByType('navigation')
 def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
     """Open ``tabs`` fresh pages one after another and print how long each took until its verdict showed,
     and where the time went, on the page's clock from the navigation's start: the page's HTML fetched,
-    its scripts loaded and run (DOMContentLoaded), the websocket made and opened, the studio's build of
+    its scripts loaded and run (DOMContentLoaded), the websocket made (seen by the driver), the studio's build of
     the tab (verdict window, panels, first refresh; on ``time.time``, the same clock), the first window
     of messages, and how many windows and bytes had come when the verdict showed."""
     totals, builds, windows, panels, refreshes = [], [], [], [], []
     stages: dict[str, list[float]] = {
-        k: [] for k in ("html", "dom", "ws made", "ws open", "build start", "build end", "first", "verdict")
+        k: [] for k in ("html", "dom", "ws made", "build start", "build end", "first", "verdict")
     }
     before_verdict, bytes_before, all_windows, all_bytes = [], [], [], []
     for _ in range(tabs):
         context = browser.new_context(viewport={"width": 1280, "height": 800})
         context.add_init_script(FRESH_TAB_PROBE)
         fresh = context.new_page()
+        heard: dict[str, object] = {"windows": []}
+
+        def on_websocket(ws, heard=heard) -> None:
+            heard["made"] = time.time()
+            ws.on("framereceived", lambda payload: heard["windows"].append((time.time(), len(payload))))  # type: ignore[union-attr]
+
+        fresh.on("websocket", on_websocket)
         before = len(timings.builds)
         t0 = time.time()
         fresh.goto(url)
@@ -386,15 +381,16 @@ def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
         tab = seen["t"]
         stages["html"].append(seen["html"])
         stages["dom"].append(seen["dom"])
-        stages["ws made"].append(tab["created"])
-        stages["ws open"].append(tab["open"])
-        stages["first"].append(tab["windows"][0][0] if tab["windows"] else float("nan"))
+        origin_s = seen["origin"] / 1e3
+        got: list[tuple[float, int]] = [(1e3 * (w - origin_s), n) for w, n in heard["windows"]]  # type: ignore[union-attr]
+        stages["ws made"].append(1e3 * (float(heard.get("made", float("nan"))) - origin_s))  # type: ignore[arg-type]
+        stages["first"].append(got[0][0] if got else float("nan"))
         stages["verdict"].append(tab["verdict"])
-        early = [w for w in tab["windows"] if w[0] <= tab["verdict"]]
+        early = [w for w in got if w[0] <= tab["verdict"]]
         before_verdict.append(len(early))
         bytes_before.append(sum(w[1] for w in early))
-        all_windows.append(len(tab["windows"]))
-        all_bytes.append(sum(w[1] for w in tab["windows"]))
+        all_windows.append(len(got))
+        all_bytes.append(sum(w[1] for w in got))
         if len(timings.builds) > before:
             start, window, panel, done = timings.builds[before]
             builds.append(1e3 * (done - start))
@@ -425,7 +421,9 @@ def _met(ok: bool) -> str:
 
 
 def _median(values: list[float]) -> float:
-    return statistics.median(values) if values else float("nan")
+    """The median of the values that were measured (nan when none was)."""
+    known = [v for v in values if v is not None and v == v]
+    return statistics.median(known) if known else float("nan")
 
 
 if __name__ == "__main__":
