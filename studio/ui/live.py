@@ -58,8 +58,8 @@ FRAME_SHARE = 0.5
 
 def frame_wait_s(due_s: float, now_s: float, cost_s: float, share: float = FRAME_SHARE) -> float:
     """How long the live run waits before its next frame (s): until the frame is due (``due_s``), and at
-    least ``cost_s·(1 − share)/share`` after a frame that took ``cost_s``, so frames take at most ``share``
-    of the time — on a machine too busy for the frame rate the run slows down instead of hogging the GIL."""
+    least ``cost_s·(1 − share)/share`` after a frame that took ``cost_s`` of CPU, so frames take at most
+    ``share`` of the time — on a machine too busy for the frame rate the run slows down instead of hogging the GIL."""
     if not 0.0 < share <= 1.0:
         raise ValueError(f"share must be in (0, 1], got {share!r}")
     return max(due_s - now_s, max(0.0, cost_s) * (1.0 - share) / share, 0.0)
@@ -399,7 +399,10 @@ class LiveRunner:
                 self._stop.wait(0.05)  # the kernels are still being compiled elsewhere
                 next_time = time.perf_counter()
                 continue
-            started = time.perf_counter()
+            # The frame's cost is this thread's CPU time, not the wall time: on a loaded machine a frame
+            # of 11 ms of CPU took 55 ms of wall time waiting for a core, and resting as long again held
+            # the run at 9 frames a second (the page's pose rate with it) while it held the GIL for 11 ms.
+            started = time.thread_time()
             frame = self.sim.advance(period * self.speed)
             try:
                 self.on_frame(frame)
@@ -408,7 +411,7 @@ class LiveRunner:
             self.frames += 1
             next_time += period
             now = time.perf_counter()
-            delay = frame_wait_s(next_time, now, now - started)
+            delay = frame_wait_s(next_time, now, time.thread_time() - started)
             if delay > 0:
                 self._stop.wait(delay)
             if next_time < now + delay:
