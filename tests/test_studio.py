@@ -263,7 +263,11 @@ def test_drag_preview_shows_the_verdict_without_an_undo_step(studio, tab) -> Non
     assert studio.session.revision == revision and not studio.session.can_undo
     moved = a.design.thrusters[a.design.thruster_names.index("v-top-front")].position_m
     assert tab.thrusters.position.value == pytest.approx(moved)  # the boxes follow the drag
-    assert tab.label.position == pytest.approx(np.add(moved, (0.0, 0.0, -0.06)))
+    # The name rides on the highlight (its child), just above it.
+    assert tab.highlight.position == pytest.approx(moved)
+    assert np.add(tab.highlight.position, tab.label.position) == pytest.approx(
+        np.add(moved, (0.0, 0.0, -0.06))
+    )
 
 
 def test_add_thruster_puts_it_on_top_of_the_hull(studio, tab) -> None:

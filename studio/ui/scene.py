@@ -338,13 +338,14 @@ class SceneView:
 
     def preview_layout(self, a: Analysis) -> None:
         """While a thruster is dragged: move the ducts and the (resting) thrust arrows to the layout under
-        the pointer — positions only, so each pointer move sends two small messages, not a redraw."""
+        the pointer — positions (and turns, when a duct turned) only: small messages, not a redraw. Call
+        inside ``server.atomic()``, so the page gets them in one window."""
         d = a.design
         if self.ducts is None or d.thruster_names != self._names:
             return
         starts, dirs = _mounts(d)
         self.ducts.batched_positions = starts
-        self.ducts.batched_wxyzs = np.array([duct_rotation(v) for v in dirs])
+        self.ducts.batched_wxyzs = np.array([duct_rotation(v) for v in dirs])  # sent only if one turned
         self.thrust_arrows.points = _arrow_points(starts, dirs, np.zeros(len(starts)))
 
     def update_thrust(self, a: Analysis, thrust_n: np.ndarray, saturated: np.ndarray) -> None:

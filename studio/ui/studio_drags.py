@@ -10,6 +10,7 @@ import threading
 from typing import TYPE_CHECKING
 
 import numpy as np
+import viser
 
 from studio.errors import DesignError
 from studio.geometry.surface import HullSurface, slide
@@ -28,6 +29,7 @@ __all__ = ["StudioDrags"]
 class StudioDrags:
     """Thruster drags from any tab: previewed in the dragging tab, committed as one undo step each."""
 
+    server: viser.ViserServer
     session: DesignSession
     surface: HullSurface | None
     tabs: dict[int, TabView]
@@ -97,7 +99,8 @@ class StudioDrags:
                 return None
             if owner is not None:
                 owner.show_preview(a, name)
-            self.scene.preview_layout(a)
+            with self.server.atomic():  # the shared scene's part in one window (SceneView.preview_layout)
+                self.scene.preview_layout(a)
         return a
 
     def drag_release(self, name: str, point_m: np.ndarray, owner=None) -> bool:

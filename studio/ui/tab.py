@@ -61,6 +61,8 @@ def _serialised(method):
 
 
 SELECTED_RGB = (30, 120, 255)
+#: Where the selection's name sits, from its highlight (m, body frame: −z is up).
+LABEL_ABOVE_M = (0.0, 0.0, -0.06)
 #: How long a click on the verdict strip waits for its tab's view to be built (s): a longer build failed.
 BUILD_WAIT_S = 300.0
 
@@ -87,8 +89,10 @@ class TabView:
             cast_shadow=False,
             visible=False,
         )
+        # The name rides on the highlight (a child just above it): one pose message per move of the
+        # selection, not one for the marker and one for its name.
         self.label = client.scene.add_label(
-            "/vehicle/selected-label", "", position=(0.0, 0.0, 0.0), font_screen_scale=0.8, visible=False
+            "/vehicle/selected/label", "", position=LABEL_ABOVE_M, font_screen_scale=0.8, visible=False
         )
 
         gui = client.gui
@@ -230,9 +234,8 @@ class TabView:
         self.camera.keep_selection_clear()
 
     def _mark(self, position_m) -> None:
-        """Put the selection's highlight at ``position_m`` and its name just above it."""
+        """Put the selection's highlight at ``position_m`` (its name, a child, goes with it)."""
         self.highlight.position = position_m
-        self.label.position = tuple(np.array(position_m) + [0.0, 0.0, -0.06])
 
     def _place_gizmo(self, t) -> None:
         if self.gizmo is None or self.gizmo.name != f"/vehicle/drag/{t.name}":

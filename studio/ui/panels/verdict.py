@@ -83,10 +83,13 @@ class VerdictPanel:
         self.collapse.label = EXPAND if collapsed else COLLAPSE
 
     def update(self, a: Analysis) -> None:
-        """Show the verdict of ``a`` (only when it changed: every message re-renders the panel)."""
+        """Show the verdict of ``a`` (only when it changed: every message re-renders the panel). The one
+        line is written only while it is shown (``set_collapsed`` writes it when it comes into view): each
+        drag preview sent it to a page that did not show it, and computed the verdict a second time."""
         self._analysis = a
         content = verdict_html(a)
         if content != self._shown:
             self.text.content = content
-            self.line.content = verdict_line_html(a)
+            if self.collapsed:
+                self.line.content = verdict_line_html(a)
             self._shown = content
