@@ -121,11 +121,16 @@ class TabView:
             following=lambda: bool(self.simulate.follow.value),
         )
         self.file_ops = FileActions(studio, client, self.say)
-        self._build_panels(gui)
-        self.file_ops.attach(self.files)
-        self._built = True
-        self.camera.start()
-        self.refresh(self.analysis, "", report=False)  # the report thread shows it (requested once built)
+        # The verdict goes out on its own, then the ~400 messages of the panels as one batch: streamed one
+        # window at a time, the page re-rendered its panel for each while they came and showed the verdict
+        # only after the last (a fresh tab: the verdict 2.6 s after the build, benchmarks/ui_latency.py).
+        client.flush()
+        with client.atomic():
+            self._build_panels(gui)
+            self.file_ops.attach(self.files)
+            self._built = True
+            self.camera.start()
+            self.refresh(self.analysis, "", report=False)  # the report thread shows it (requested once built)
         self._ready.set()
 
     def _build_panels(self, gui: viser.GuiApi) -> None:
