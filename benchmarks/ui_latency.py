@@ -182,7 +182,7 @@ def main() -> None:
                     f"{statistics.median(in_page):.0f} ms, p90 {p90(in_page):.0f} ms{beside}; end to end (input "
                     f"sent by the driver → text seen) median {statistics.median(lat):.0f} ms, p90 {p90(lat):.0f} ms; "
                     f"over {len(lat)} moves ({unchanged} changed no figure); the page drew {fps:.1f} FPS while "
-                    f"dragging{fps_beside}"
+                    f"dragging{fps_beside}; {load_average()}"
                 )
             else:
                 print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
@@ -218,20 +218,25 @@ def main() -> None:
         page.wait_for_function(
             "() => window.__viserMutable.nodeRefFromName['/vehicle'].position.x !== 0", timeout=120_000
         )  # the run has begun moving the vehicle in the page
-        changes = page.evaluate("""async () => {
+        frames_before, t_frames = studio.runner.frames, time.perf_counter()
+        changes, drawn = page.evaluate("""async () => {
             const obj = window.__viserMutable.nodeRefFromName['/vehicle'];
-            let last = obj.position.x, n = 0; const t0 = performance.now();
+            let last = obj.position.x, n = 0, frames = 0; const t0 = performance.now();
             while (performance.now() - t0 < 5000) {
                 await new Promise(r => requestAnimationFrame(r));
+                frames += 1;
                 if (obj.position.x !== last) { n += 1; last = obj.position.x; }
             }
-            return n / 5.0; }""")
+            const s = (performance.now() - t0) / 1000; return [n / s, frames / s]; }""")
+        served = (studio.runner.frames - frames_before) / (time.perf_counter() - t_frames)
         editing.set()
         editor.join()
+        # The page sees at most one pose per frame it draws, and at most one per frame the run makes.
         print(
             f"vehicle pose updates in the page while animating and editing (4 edits/s): {changes:.1f} Hz "
-            f"(issue 24: ≥ {TARGET_POSE_HZ:.0f} Hz; {_met(changes >= TARGET_POSE_HZ)}; server frames "
-            f"{studio.runner.fps:g} Hz; waited {ready_s:.0f} s for the simulator to be ready)"
+            f"(issue 24: ≥ {TARGET_POSE_HZ:.0f} Hz; {_met(changes >= TARGET_POSE_HZ)}); the run made {served:.1f} "
+            f"frames a second (of {studio.runner.fps:g}) and the page drew {drawn:.1f}; waited {ready_s:.0f} s for "
+            f"the simulator to be ready; {load_average()}"
         )
 
         fresh_tab(browser, url, shown, args.tabs)
