@@ -22,9 +22,10 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
   and the wire up to the gizmo update's arrival at the studio (viser's page sends gizmo moves through a
   50 ms throttle), the studio from arrival to the verdict sent (waiting for the drag worker, then
   slide + analysis + verdict), and from the verdict sent to the page's text changing;
-- a fresh browser tab until its verdict shows (issue 24: ≤ 1 s quiet; 1.9–2.4 s at filing), over ``--tabs``
-  fresh pages, with the studio's share: the tab's build (verdict window, panels, first refresh) timed in
-  the studio.
+- a fresh browser tab until its verdict shows, with the live run paused (issue 24: ≤ 1 s quiet; 1.9–2.4 s
+  at filing), over ``--tabs`` fresh pages, and where the time went: the page's HTML and scripts, its
+  websocket, the studio's build of the tab (verdict window, panels, first refresh), the windows of
+  messages that came before the verdict showed.
 """
 
 from __future__ import annotations
@@ -239,7 +240,12 @@ def main() -> None:
             f"the simulator to be ready; {load_average()}"
         )
 
+        # A fresh tab is timed with the run paused, as at the issue's filing: a running vehicle sends every
+        # tab its pose, trail and thrusts each frame, and a loaded page's first seconds went to those (8 MB
+        # in 690 windows before the verdict showed).
+        studio.sim_pause()
         fresh_tab(browser, url, shown, args.tabs)
+        studio.sim_play()
 
         second = browser.new_page(viewport={"width": 1280, "height": 800})
         second.goto(url)
