@@ -121,9 +121,10 @@ class TabView:
             following=lambda: bool(self.simulate.follow.value),
         )
         self.file_ops = FileActions(studio, client, self.say)
-        # The verdict goes out on its own, then the ~400 messages of the panels as one batch: streamed one
-        # window at a time, the page re-rendered its panel for each while they came and showed the verdict
-        # only after the last (a fresh tab: the verdict 2.6 s after the build, benchmarks/ui_latency.py).
+        # The verdict goes out on its own, then the ~400 messages of the panels as one batch, not one
+        # websocket window at a time: the build took 156-185 ms instead of 250 (load 9-12) and the page got
+        # 6 windows, not 17. The page still shows the verdict ~2 s after the last window, its own work
+        # (benchmarks/ui_latency.py splits a fresh tab's time).
         client.flush()
         with client.atomic():
             self._build_panels(gui)
