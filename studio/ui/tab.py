@@ -61,6 +61,8 @@ def _serialised(method):
 
 
 SELECTED_RGB = (30, 120, 255)
+#: Where the selection's name sits, from its highlight (m, body frame: −z is up).
+LABEL_ABOVE_M = (0.0, 0.0, -0.06)
 #: How long a click on the verdict strip waits for its tab's view to be built (s): a longer build failed.
 BUILD_WAIT_S = 300.0
 
@@ -87,8 +89,10 @@ class TabView:
             cast_shadow=False,
             visible=False,
         )
+        # The name rides on the highlight (a child just above it): one pose message per move of the
+        # selection, not one for the marker and one for its name.
         self.label = client.scene.add_label(
-            "/vehicle/selected-label", "", position=(0.0, 0.0, 0.0), font_screen_scale=0.8, visible=False
+            "/vehicle/selected/label", "", position=LABEL_ABOVE_M, font_screen_scale=0.8, visible=False
         )
 
         gui = client.gui
@@ -117,11 +121,17 @@ class TabView:
             following=lambda: bool(self.simulate.follow.value),
         )
         self.file_ops = FileActions(studio, client, self.say)
-        self._build_panels(gui)
-        self.file_ops.attach(self.files)
-        self._built = True
-        self.camera.start()
-        self.refresh(self.analysis, "", report=False)  # the report thread shows it (requested once built)
+        # The verdict goes out on its own, then the ~400 messages of the panels as one batch, not one
+        # websocket window at a time: the build took 156-185 ms instead of 250 (load 9-12) and the page got
+        # 6 windows, not 17. The page still shows the verdict ~2 s after the last window, its own work
+        # (benchmarks/ui_latency.py splits a fresh tab's time).
+        client.flush()
+        with client.atomic():
+            self._build_panels(gui)
+            self.file_ops.attach(self.files)
+            self._built = True
+            self.camera.start()
+            self.refresh(self.analysis, "", report=False)  # the report thread shows it (requested once built)
         self._ready.set()
 
     def _build_panels(self, gui: viser.GuiApi) -> None:
@@ -230,9 +240,8 @@ class TabView:
         self.camera.keep_selection_clear()
 
     def _mark(self, position_m) -> None:
-        """Put the selection's highlight at ``position_m`` and its name just above it."""
+        """Put the selection's highlight at ``position_m`` (its name, a child, goes with it)."""
         self.highlight.position = position_m
-        self.label.position = tuple(np.array(position_m) + [0.0, 0.0, -0.06])
 
     def _place_gizmo(self, t) -> None:
         if self.gizmo is None or self.gizmo.name != f"/vehicle/drag/{t.name}":
