@@ -60,7 +60,8 @@ def test_a_frame_is_charged_its_cpu_not_the_time_it_waited_for_a_core(monkeypatc
     runner = LiveRunner(live, on_frame, fps=30.0)
     runner.start()
     runner.play()
-    assert done.wait(timeout=60.0)
+    # The bound is for a hang only: on a cold numba cache the first frame compiles the simulator.
+    assert done.wait(timeout=600.0)
     runner.stop()
     later = charged[1:]  # the first frame prepares the run (its CPU is real, and long)
     assert later and all(cost < asleep_s for cost in later), charged
