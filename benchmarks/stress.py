@@ -1,7 +1,7 @@
 """Stress the studio: N websocket tabs dragging thrusters and pressing Undo/Redo for a fixed time.
 
 Usage: python benchmarks/stress.py [--clients 10] [--seconds 30] [--pace-hz 20] [--cold] [--play]
-                                  [--dump-stalls FOLDER]
+                                  [--in-process] [--dump-stalls FOLDER]
        python benchmarks/stress.py --clients 4 --cold --play --seconds 600   (the 10-minute soak, cold cache)
 
 Starts ``auv-studio serve`` in its own process on a copy of the default vehicle (its own home folder),
@@ -21,6 +21,15 @@ or Redo. Then it waits for quiet and prints:
 ``--dump-stalls FOLDER`` writes a ``py-spy dump`` of the server's threads whenever a release has waited 2 s
 (needs ``py-spy`` on PATH): what the server was doing during each stall.
 
+Each tab runs in its own process (a raw client decodes every message the studio sends it, the live
+run's plots included; with all tabs in one process, as ``--in-process`` still does, a tab whose decoding
+fell behind counted its own backlog as the studio's latency). Each release's latency is split into whose
+time it was (printed as medians, and for each stall): to the studio (sent → the studio's event loop read
+it, from the studio's opt-in release trace, ``studio.ui.release_trace``), in the studio (→ the answer
+handed to the websocket: viser's stamp on the window carrying it), and back to the tab: on the wire (→
+this client's socket reader had it), queued in the client (→ its drain thread got it) and decoding (→
+handled). All are ``time.perf_counter()``, one clock for every process on Linux.
+
 ``--cold`` gives the server a fresh, empty numba cache (``NUMBA_CACHE_DIR``), as on a fresh install: the
 simulator then compiles while the tabs work; ``--play`` presses Play as the tabs start.
 """
@@ -28,7 +37,10 @@ simulator then compiles while the tabs work; ``--play`` presses Play as the tabs
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import multiprocessing as mp
 import os
+import queue
 import random
 import shutil
 import statistics
@@ -37,6 +49,7 @@ import sys
 import tempfile
 import threading
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -48,6 +61,7 @@ from viser import _messages as messages
 
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
+from studio.ui.release_trace import TRACE_ENV, read_trace
 from tests.served import ServedStudio
 from tests.viser_client import ViserClient, wait_for
 
@@ -78,6 +92,77 @@ class Release:
     latency_s: float | None
     refused: bool = False
     """The studio answered with a refusal in the status line (the gizmo stays where it was)."""
+    gizmo: str = ""
+    owner: str = ""
+    sent_s: float = 0.0
+    """``time.perf_counter()`` as the release was sent (one clock for every process on Linux)."""
+    answer: AnswerTimes | None = None
+    """When the answer went out and came in (None: unanswered)."""
+
+
+@dataclass(frozen=True)
+class AnswerTimes:
+    """The way back of one release's answer, in ``time.perf_counter()`` s: the server's stamp on the window
+    carrying it (as viser handed it to the websocket), when websockets' reader thread in this client took
+    the window off the socket, when the tab's drain thread got it, and when the tab had decoded it and
+    its hook saw the answer."""
+
+    server_s: float | None
+    socket_s: float | None
+    got_s: float
+    handled_s: float
+
+
+@dataclass(frozen=True)
+class Shares:
+    """A release's latency split (s): to the studio (sent → its event loop read it), in the studio (→ the
+    answer handed to the websocket), on the wire (→ this client's socket reader had it), queued in this
+    client (→ its drain thread got it) and decoding (→ handled). None where a time is missing."""
+
+    to_studio_s: float | None
+    studio_s: float | None
+    wire_s: float | None
+    queued_s: float | None
+    decode_s: float | None
+
+    @property
+    def back_s(self) -> float | None:
+        """Answer handed to the websocket → handled by the tab (wire + queued + decoding)."""
+        parts = (self.wire_s, self.queued_s, self.decode_s)
+        return None if any(p is None for p in parts) else sum(p for p in parts if p is not None)
+
+
+def shares(release: Release, arrived_s: float | None) -> Shares:
+    """Split ``release``'s latency at the studio's arrival time (``arrived_s``, from the release trace)
+    and its answer's times."""
+    a = release.answer
+    to_studio = None if arrived_s is None else arrived_s - release.sent_s
+    if a is None:
+        return Shares(to_studio, None, None, None, None)
+    studio = None if arrived_s is None or a.server_s is None else a.server_s - arrived_s
+    wire = None if a.server_s is None or a.socket_s is None else a.socket_s - a.server_s
+    queued = None if a.socket_s is None else a.got_s - a.socket_s
+    return Shares(to_studio, studio, wire, queued, a.handled_s - a.got_s)
+
+
+def arrivals(releases: list[Release], trace: list[tuple[float, int, str, str]]) -> list[float | None]:
+    """For each release, when the studio's event loop read it (the first trace line for its gizmo and
+    owner at or after it was sent, each line used once); None when the trace has no such line."""
+    lines: dict[tuple[str, str], list[float]] = {}
+    for at_s, _client, owner, name in trace:
+        lines.setdefault((owner, name), []).append(at_s)
+    used: dict[tuple[str, str], int] = {}
+    found: dict[int, float | None] = {}
+    for k in sorted(range(len(releases)), key=lambda k: releases[k].sent_s):
+        r = releases[k]
+        key = (r.owner.replace(" ", "_"), r.gizmo)
+        times = lines.get(key, [])
+        i = used.get(key, 0)
+        while i < len(times) and times[i] < r.sent_s:
+            i += 1
+        found[k] = times[i] if i < len(times) else None
+        used[key] = i + 1 if i < len(times) else i
+    return [found[k] for k in range(len(releases))]
 
 
 class StallDumper:
@@ -107,9 +192,61 @@ class StallDumper:
         out.write_text(f"{label}\n{dump.stdout}{dump.stderr}")
 
 
+class _StampedFrames:
+    """Stands in for the queue of received frames in websockets' sync client (``Assembler.frames``),
+    noting when its socket reader thread put each frame; ``last_put_s`` is the stamp of the frame got
+    last (only the client's drain thread gets frames)."""
+
+    def __init__(self, pending: list) -> None:
+        self._queue: queue.SimpleQueue = queue.SimpleQueue()
+        for frame in pending:  # frames already read before the stamps began
+            self._queue.put((None, frame))
+        self.last_put_s: float | None = None
+
+    def put(self, frame) -> None:
+        self._queue.put((time.perf_counter(), frame))
+
+    def get(self, block: bool = True, timeout: float | None = None):
+        at_s, frame = self._queue.get(block, timeout)
+        self.last_put_s = at_s
+        return frame
+
+    def qsize(self) -> int:
+        return self._queue.qsize()
+
+
+class TimedClient(ViserClient):
+    """A decoding ``ViserClient`` that also knows when each window left the socket (``_StampedFrames``)."""
+
+    frames: _StampedFrames | None = None
+
+    def _run(self) -> None:
+        # In the drain thread, before its first get: the frames queue is swapped while nothing waits on it.
+        assembler = self.connection.recv_messages
+        with assembler.mutex:
+            pending = []
+            try:
+                while True:
+                    pending.append(assembler.frames.get(block=False))
+            except queue.Empty:
+                pass
+            self.frames = _StampedFrames(pending)
+            assembler.frames = self.frames  # pyright: ignore[reportAttributeAccessIssue]
+        super()._run()
+
+    def answer_times(self) -> AnswerTimes:
+        """The times of the window being handled now (call from ``on_message``)."""
+        return AnswerTimes(
+            self.window_server_s,
+            self.frames.last_put_s if self.frames is not None else None,
+            self.window_got_s,
+            time.perf_counter(),
+        )
+
+
 def tab_loop(
     index: int,
-    tab: ViserClient,
+    tab: TimedClient,
     names: list[str],
     start: dict,
     stop: threading.Event,
@@ -155,11 +292,12 @@ def tab_loop(
             if pace_s:
                 time.sleep(pace_s)
         seen = threading.Event()
+        times: list[AnswerTimes] = []
         before = (tab.latest.get(("SetPositionMessage", gizmo)) or {}).get("position")
 
         said: list[str] = []
 
-        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said):
+        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said, times=times):
             # The studio answers a release by putting the gizmo where the committed design has the
             # thruster (the page's own drag is not echoed back to it). A release it refused (the thruster
             # would overlap another, say), or one that slid back where it was, leaves the gizmo where the
@@ -170,6 +308,8 @@ def tab_loop(
                 and m.get("name") == gizmo
                 and m.get("position") != before
             ):
+                if not seen.is_set():
+                    times.append(tab.answer_times())
                 seen.set()
             elif m.get("type") == "GuiUpdateMessage":
                 updates = m.get("updates") or {}
@@ -179,6 +319,8 @@ def tab_loop(
                         text.startswith("**Not applied:**") or (text.startswith("dragged") and name in text)
                     ):
                         said.append(text)
+                        if not seen.is_set():
+                            times.append(tab.answer_times())
                         seen.set()
 
         tab.on_message = hook
@@ -194,6 +336,10 @@ def tab_loop(
                 index,
                 time.perf_counter() - sent if answered else None,
                 refused=bool(said) and said[0].startswith("**Not applied:**"),
+                gizmo=gizmo,
+                owner=owner,
+                sent_s=sent,
+                answer=times[0] if answered and times else None,
             )
         )
         tab.on_message = None
@@ -226,6 +372,218 @@ def load_average() -> str:
     return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
+def tabs_consistent(tabs: Sequence[ViserClient], design_file: Path) -> bool:
+    """Whether each tab's gizmo (on its selected thruster) sits where the saved design has the thruster."""
+    try:
+        saved = {t.name: np.array(t.position_m) for t in load_design(design_file).thrusters}
+    except Exception:  # noqa: BLE001 - being replaced
+        return False
+    for tab in tabs:
+        gizmos = [m for m in tab.find("TransformControlsMessage") if m["name"].startswith("/vehicle/drag/")]
+        for g in gizmos:
+            name = g["name"].rsplit("/", 1)[-1]
+            m = tab.latest.get(("SetPositionMessage", g["name"]))
+            where = (m or {}).get("position") or (g.get("props") or {}).get("position")
+            if name in saved and (where is None or not np.allclose(where, saved[name], atol=1e-5)):
+                return False
+    return True
+
+
+class _DumpRequests:
+    """A client process's stand-in for the ``StallDumper``: asks the benchmark's process to dump."""
+
+    def __init__(self, requests) -> None:
+        self.requests = requests
+
+    def stalled(self, label: str) -> None:
+        self.requests.put(label)
+
+
+@dataclass(frozen=True)
+class ClientJob:
+    """What one client process needs: its tab's index, the studio, the drag, and the shared signals."""
+
+    index: int
+    ws_url: str
+    design_file: Path
+    names: list[str]
+    start: dict
+    pace_s: float
+    play: bool
+
+
+def client_process(job: ClientJob, ready, go, stop, t0, live_from, dumps, results) -> None:
+    """One tab in its own process (``--processes``): connect, report ready, wait for ``go``, drag until
+    ``stop``, then put (index, releases, errors, consistent, CPU s) on ``results``. Its decoding, its
+    waits and its GIL are its own, so a tab that falls behind delays only itself."""
+    errors: list[str] = []
+    releases: list[Release] = []
+    tab = TimedClient(job.ws_url, decode=True)
+    try:
+        if not wait_for(lambda: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300):
+            errors.append(f"tab {job.index}: no GUI within 300 s")
+        ready.put(job.index)
+        go.wait()
+        own0 = time.process_time()
+        if job.index == 0 and job.play:
+            run = tab.gui_uuid("GuiButtonGroupMessage", "run")
+            if run is not None:
+                tab.send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
+
+            def watch() -> None:
+                while not stop.is_set():
+                    if _running(tab):
+                        live_from.value = time.perf_counter() - t0.value
+                        return
+                    stop.wait(0.5)
+
+            threading.Thread(target=watch, daemon=True).start()
+        _reported(
+            errors,
+            job.index,
+            tab_loop,
+            job.index,
+            tab,
+            job.names,
+            job.start,
+            stop,
+            job.pace_s,
+            t0.value,
+            releases,
+            errors,
+            _DumpRequests(dumps),
+        )
+        own = time.process_time() - own0
+        ok = wait_for(lambda: tabs_consistent([tab], job.design_file), timeout_s=30)
+        results.put((job.index, [dataclasses.asdict(r) for r in releases], errors, ok, own))
+    finally:
+        tab.close()
+
+
+def _release_from(d: dict) -> Release:
+    answer = d.pop("answer")
+    return Release(**d, answer=AnswerTimes(**answer) if answer is not None else None)
+
+
+def run_in_processes(args, served: ServedStudio, design_file: Path, names, start, pace, dumper):
+    """The tabs, one process each; returns (t0, releases, errors, consistent, clients' CPU s, live_from_s,
+    samples of the server's memory)."""
+    ctx = mp.get_context("spawn")
+    ready, dumps, results = ctx.Queue(), ctx.Queue(), ctx.Queue()
+    go, stop = ctx.Event(), ctx.Event()
+    t0 = ctx.Value("d", 0.0)
+    live_from = ctx.Value("d", -1.0)
+    procs = [
+        ctx.Process(
+            target=client_process,
+            args=(
+                ClientJob(i, served.ws_url, design_file, names, start, pace, args.play),
+                ready,
+                go,
+                stop,
+                t0,
+                live_from,
+                dumps,
+                results,
+            ),
+            daemon=True,
+        )
+        for i in range(args.clients)
+    ]
+    for proc in procs:
+        proc.start()
+    for _ in procs:
+        ready.get(timeout=600)
+
+    def serve_dumps() -> None:
+        while True:
+            label = dumps.get()
+            if label is None:
+                return
+            threading.Thread(target=dumper.stalled, args=(label,), daemon=True).start()
+
+    threading.Thread(target=serve_dumps, daemon=True).start()
+    t0.value = time.perf_counter()
+    go.set()
+    samples = sample_memory(served.process.pid, t0.value, args.seconds)
+    stop.set()
+    got = [results.get(timeout=120) for _ in procs]
+    dumps.put(None)
+    for proc in procs:
+        proc.join(timeout=30)
+    releases = [_release_from(d) for _, rs, _, _, _ in sorted(got, key=lambda g: g[0]) for d in rs]
+    errors = [e for _, _, es, _, _ in got for e in es]
+    ok = all(g[3] for g in got)
+    own = sum(g[4] for g in got)
+    return t0.value, releases, errors, ok, own, (live_from.value if live_from.value >= 0 else None), samples
+
+
+def sample_memory(pid: int, t0: float, seconds: float, tab: ViserClient | None = None, live=None):
+    """Sample the server's RSS every ``RSS_EVERY_S`` until ``seconds`` after ``t0``; with ``tab``, note in
+    ``live`` (a one-element list) when its Simulate status first shows a moving run."""
+    samples: list[tuple[float, float]] = []
+    next_sample_s = 0.0
+    while (elapsed_s := time.perf_counter() - t0) < seconds:
+        if elapsed_s >= next_sample_s:
+            samples.append((elapsed_s, rss_mb(pid)))
+            next_sample_s += RSS_EVERY_S
+        if tab is not None and live is not None and live[0] is None and _running(tab):
+            live[0] = elapsed_s
+        time.sleep(min(0.5, max(0.0, seconds - elapsed_s)))
+    return samples
+
+
+def run_in_process(args, served: ServedStudio, design_file: Path, names, start, pace, dumper):
+    """The tabs as threads of this one process (``--in-process``: how the benchmark measured before;
+    every tab's decoding shares this process's GIL); returns what ``run_in_processes`` does."""
+    tabs = [TimedClient(served.ws_url, decode=True) for _ in range(args.clients)]
+    for tab in tabs:
+        wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
+    own0 = time.process_time()
+    stop = threading.Event()
+    releases: list[Release] = []
+    client_errors: list[str] = []
+    if args.play:
+        run = tabs[0].gui_uuid("GuiButtonGroupMessage", "run")
+        if run is not None:
+            tabs[0].send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
+    t0 = time.perf_counter()
+    workers = [
+        threading.Thread(
+            target=_reported,
+            args=(
+                client_errors,
+                i,
+                tab_loop,
+                i,
+                tab,
+                names,
+                start,
+                stop,
+                pace,
+                t0,
+                releases,
+                client_errors,
+                dumper,
+            ),
+            daemon=True,
+        )
+        for i, tab in enumerate(tabs)
+    ]
+    for w in workers:
+        w.start()
+    live: list[float | None] = [None]
+    samples = sample_memory(served.process.pid, t0, args.seconds, tabs[0] if args.play else None, live)
+    stop.set()
+    for w in workers:
+        w.join(timeout=30)
+    own = time.process_time() - own0
+    ok = wait_for(lambda: tabs_consistent(tabs, design_file), timeout_s=30)
+    for tab in tabs:
+        tab.close()
+    return t0, releases, client_errors, ok, own, live[0], samples
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--clients", type=int, default=10)
@@ -235,6 +593,12 @@ def main() -> None:
     )
     parser.add_argument("--cold", action="store_true", help="start the server on a fresh, empty numba cache")
     parser.add_argument("--play", action="store_true", help="press Play as the tabs start")
+    parser.add_argument(
+        "--in-process",
+        action="store_true",
+        help="run every tab as a thread of this one process (as before; a tab's backlog then counts as "
+        "the studio's latency) instead of one process per tab",
+    )
     parser.add_argument(
         "--dump-stalls",
         type=Path,
@@ -248,7 +612,10 @@ def main() -> None:
     root = Path(tempfile.mkdtemp(prefix="auv-stress-"))
     design_file = root / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design_file)
-    env = {"NUMBA_CACHE_DIR": str(root / "numba-cache")} if args.cold else None
+    trace_file = root / "releases.trace"
+    env = {TRACE_ENV: str(trace_file)}
+    if args.cold:
+        env["NUMBA_CACHE_DIR"] = str(root / "numba-cache")
     served = ServedStudio(design_file, root / "home", timeout_s=600.0, env=env)
     try:
         if args.dump_stalls is not None:
@@ -257,94 +624,31 @@ def main() -> None:
         base = load_design(design_file)
         names = list(base.thruster_names)
         start = {t.name: t.position_m for t in base.thrusters}
-        tabs = [ViserClient(served.ws_url, decode=True) for _ in range(args.clients)]
-        for tab in tabs:
-            wait_for(lambda tab=tab: tab.gui_uuid("GuiButtonGroupMessage", "edit") is not None, timeout_s=300)
+        pace = 1.0 / args.pace_hz if args.pace_hz > 0 else 0.0
         rss0 = rss_mb(served.process.pid)
         cpu0 = cpu_s(served.process.pid)
-        own0 = time.process_time()
-        stop = threading.Event()
-        releases: list[Release] = []
-        client_errors: list[str] = []
-        pace = 1.0 / args.pace_hz if args.pace_hz > 0 else 0.0
-        if args.play:
-            run = tabs[0].gui_uuid("GuiButtonGroupMessage", "run")
-            if run is not None:
-                tabs[0].send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
-        t0 = time.perf_counter()
-        workers = [
-            threading.Thread(
-                target=_reported,
-                args=(
-                    client_errors,
-                    i,
-                    tab_loop,
-                    i,
-                    tab,
-                    names,
-                    start,
-                    stop,
-                    pace,
-                    t0,
-                    releases,
-                    client_errors,
-                    dumper,
-                ),
-                daemon=True,
-            )
-            for i, tab in enumerate(tabs)
-        ]
-        for w in workers:
-            w.start()
-        samples: list[tuple[float, float]] = []
-        live_from_s: float | None = None
-        next_sample_s = 0.0
-        while (elapsed_s := time.perf_counter() - t0) < args.seconds:
-            if elapsed_s >= next_sample_s:
-                samples.append((elapsed_s, rss_mb(served.process.pid)))
-                next_sample_s += RSS_EVERY_S
-            if live_from_s is None and args.play and _running(tabs[0]):
-                live_from_s = elapsed_s
-            time.sleep(min(0.5, max(0.0, args.seconds - elapsed_s)))
-        stop.set()
-        for w in workers:
-            w.join(timeout=30)
+        run = run_in_process if args.in_process else run_in_processes
+        t0, releases, client_errors, ok, own_run, live_from_s, samples = run(
+            args, served, design_file, names, start, pace, dumper
+        )
         elapsed = time.perf_counter() - t0
         cpu_run = cpu_s(served.process.pid) - cpu0
-        own_run = time.process_time() - own0
         compile_cpu = children_cpu_s(served.process.pid)
-
-        def consistent() -> bool:
-            try:
-                saved = {t.name: np.array(t.position_m) for t in load_design(design_file).thrusters}
-            except Exception:  # noqa: BLE001 - being replaced
-                return False
-            for tab in tabs:  # each tab's gizmo sits on its selected thruster, where the saved design has it
-                gizmos = [
-                    m for m in tab.find("TransformControlsMessage") if m["name"].startswith("/vehicle/drag/")
-                ]
-                for g in gizmos:
-                    name = g["name"].rsplit("/", 1)[-1]
-                    m = tab.latest.get(("SetPositionMessage", g["name"]))
-                    where = (m or {}).get("position") or (g.get("props") or {}).get("position")
-                    if name in saved and (where is None or not np.allclose(where, saved[name], atol=1e-5)):
-                        return False
-            return True
-
-        ok = wait_for(consistent, timeout_s=30)
         alive = served.alive()
         fresh = ViserClient(served.ws_url) if alive else None
         answered = fresh is not None and wait_for(lambda: fresh.received_bytes > 20_000, timeout_s=30)
         rss1 = rss_mb(served.process.pid) if alive else float("nan")
         report(args, elapsed, releases, client_errors, samples, alive, answered, ok, rss0, rss1, dumper)
+        report_shares(releases, read_trace(trace_file))
         print(
             f"server CPU during the run: {cpu_run:.0f} s ({100 * cpu_run / elapsed:.0f} % of one core), "
             f"{1e3 * cpu_run / max(1, len(releases)):.0f} ms per release (previews, commits, refreshes, "
             "reports, the live run and the websocket together; the warm-up's compile process not counted)"
         )
         print(
-            f"benchmark clients' CPU: {own_run:.0f} s ({100 * own_run / elapsed:.0f} % of one core); "
-            f"the warm-up's compile process: {compile_cpu:.0f} s of CPU since the server started"
+            f"benchmark clients' CPU: {own_run:.0f} s ({100 * own_run / elapsed:.0f} % of one core; "
+            + ("all tabs in this one process" if args.in_process else "one process per tab")
+            + f"); the warm-up's compile process: {compile_cpu:.0f} s of CPU since the server started"
         )
         if args.play:
             print(
@@ -369,8 +673,6 @@ def main() -> None:
                 (k for k, line in enumerate(lines) if k and not line.startswith((" ", "Traceback"))), 0
             )
             print("  the first: " + " | ".join(line.strip() for line in lines[: end + 1][-12:]))
-        for tab in tabs:
-            tab.close()
         if fresh is not None:
             fresh.close()
     finally:
@@ -397,6 +699,49 @@ def _reported(errors: list[str], index: int, target, *args) -> None:
         target(*args)
     except Exception as err:  # noqa: BLE001 - a client fault is reported with the figures
         errors.append(f"tab {index}: its client thread died: {type(err).__name__}: {err}")
+
+
+def _ms(value: float | None) -> str:
+    return "?" if value is None else f"{1e3 * value:.0f}"
+
+
+def report_shares(releases: list[Release], trace: list[tuple[float, int, str, str]]) -> None:
+    """Print whose time each release's latency was: the medians over all releases, and each stall's own
+    split (to the studio, in the studio, back to the tab: wire, queued in the client, decoding)."""
+    arrived = arrivals(releases, trace)
+    split = [shares(r, a) for r, a in zip(releases, arrived)]
+    print(
+        f"release trace: {len(trace)} releases read by the studio, {sum(a is not None for a in arrived)} of "
+        f"{len(releases)} sent matched"
+    )
+
+    def median(values: list[float | None]) -> str:
+        got = [v for v in values if v is not None]
+        return _ms(statistics.median(got)) if got else "?"
+
+    print(
+        "  median shares (ms): to the studio "
+        + median([s.to_studio_s for s in split])
+        + ", in the studio "
+        + median([s.studio_s for s in split])
+        + ", back to the tab "
+        + median([s.back_s for s in split])
+        + " (wire "
+        + median([s.wire_s for s in split])
+        + ", queued in the client "
+        + median([s.queued_s for s in split])
+        + ", decoding "
+        + median([s.decode_s for s in split])
+        + ")"
+    )
+    stalled = [(r, s) for r, s in zip(releases, split) if r.latency_s is None or r.latency_s > STALL_S]
+    for r, s in sorted(stalled, key=lambda rs: rs[0].at_s)[:20]:
+        total = "unanswered" if r.latency_s is None else f"{_ms(r.latency_s)} ms"
+        print(
+            f"  stall at {r.at_s:.0f} s, tab {r.tab}: {total} = to the studio {_ms(s.to_studio_s)} + in the "
+            f"studio {_ms(s.studio_s)} + back to the tab {_ms(s.back_s)} (wire {_ms(s.wire_s)}, queued in "
+            f"the client {_ms(s.queued_s)}, decoding {_ms(s.decode_s)}) ms"
+        )
 
 
 def report(args, elapsed, releases, client_errors, samples, alive, answered, ok, rss0, rss1, dumper) -> None:

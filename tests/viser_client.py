@@ -62,6 +62,11 @@ class ViserClient:
         #: called with every decoded message (type dict) as it arrives.
         self.latest: dict[tuple[str, str], dict] = {}
         self.on_message: Callable[[dict], None] | None = None
+        #: With ``decode``, while ``on_message`` runs: when this client's reader got the window carrying the
+        #: message (``time.perf_counter()``, s) and the server's stamp on it (viser's ``timestampSec``: its
+        #: ``perf_counter()`` as it handed the window to the websocket; one clock for the machine on Linux).
+        self.window_got_s = 0.0
+        self.window_server_s: float | None = None
         self._decode = decode
         self._lock = threading.Lock()
         self._closed = threading.Event()
@@ -88,6 +93,7 @@ class ViserClient:
     def _run(self) -> None:
         try:
             for frame in self.connection:
+                self.window_got_s = time.perf_counter()
                 self.received += 1
                 self.received_bytes += len(frame)
                 if self._decode and isinstance(frame, bytes):
@@ -102,6 +108,8 @@ class ViserClient:
         inner = msgspec.msgpack.decode(
             zstandard.ZstdDecompressor().decompress(frame[16 : 16 + zsize], max_output_size=size)
         )
+        stamp = inner.get("timestampSec")
+        self.window_server_s = float(stamp) if isinstance(stamp, (int, float)) else None
         for message in inner.get("messages", ()):
             key = (message.get("type", ""), str(message.get("name", message.get("uuid", ""))))
             with self._lock:

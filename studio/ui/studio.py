@@ -38,6 +38,7 @@ from studio.ui.added_mass_watch import AddedMassWatch
 from studio.ui.drag_queue import DragQueue
 from studio.ui.live import LiveRunner, LiveSimulation
 from studio.ui.panels.simulate import DRIVES
+from studio.ui.release_trace import install_from_env
 from studio.ui.scene import SceneView
 from studio.ui.session import DesignSession
 from studio.ui.studio_drags import StudioDrags
@@ -152,6 +153,8 @@ class Studio(StudioEdits, StudioUploads, StudioDrags, StudioRedraw, StudioSimula
         session.subscribe(lambda _s, label: self._on_change(label))
         server.on_client_connect(self._connect)
         server.on_client_disconnect(self._disconnect)
+        #: With ``AUV_STUDIO_RELEASE_TRACE`` set: when each gizmo release arrived (for benchmarks/stress.py).
+        self.release_trace = install_from_env(server)
         self.runner.start()
         self.simulator.start()
 
