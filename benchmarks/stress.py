@@ -98,6 +98,10 @@ class Release:
     """``time.perf_counter()`` as the release was sent (one clock for every process on Linux)."""
     answer: AnswerTimes | None = None
     """When the answer went out and came in (None: unanswered)."""
+    echo_s: float | None = None
+    """Release → the first position the studio sent for the gizmo, moved or not (s; None: none came)."""
+    echo_unmoved: bool = False
+    """That first position was the one the tab already had (so it could not tell an answer)."""
 
 
 @dataclass(frozen=True)
@@ -297,20 +301,21 @@ def tab_loop(
 
         said: list[str] = []
 
-        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said, times=times):
+        echoes: list[tuple[float, bool]] = []
+
+        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said, times=times, echoes=echoes):
             # The studio answers a release by putting the gizmo where the committed design has the
             # thruster (the page's own drag is not echoed back to it). A release it refused (the thruster
             # would overlap another, say), or one that slid back where it was, leaves the gizmo where the
             # tab last had it: no new position comes, and the status line's "Not applied: …" / "dragged …"
             # is the answer (counted apart).
-            if (
-                m.get("type") == "SetPositionMessage"
-                and m.get("name") == gizmo
-                and m.get("position") != before
-            ):
-                if not seen.is_set():
-                    times.append(tab.answer_times())
-                seen.set()
+            if m.get("type") == "SetPositionMessage" and m.get("name") == gizmo:
+                if not echoes:  # the first position for this gizmo, whether or not it moved it
+                    echoes.append((time.perf_counter(), m.get("position") == before))
+                if m.get("position") != before:
+                    if not seen.is_set():
+                        times.append(tab.answer_times())
+                    seen.set()
             elif m.get("type") == "GuiUpdateMessage":
                 updates = m.get("updates") or {}
                 for key in ("content", "_markdown", "_html"):
@@ -340,6 +345,8 @@ def tab_loop(
                 owner=owner,
                 sent_s=sent,
                 answer=times[0] if answered and times else None,
+                echo_s=echoes[0][0] - sent if echoes else None,
+                echo_unmoved=bool(echoes) and echoes[0][1],
             )
         )
         tab.on_message = None
@@ -426,9 +433,7 @@ def client_process(job: ClientJob, ready, go, stop, t0, live_from, dumps, result
         go.wait()
         own0 = time.process_time()
         if job.index == 0 and job.play:
-            run = tab.gui_uuid("GuiButtonGroupMessage", "run")
-            if run is not None:
-                tab.send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
+            press_play(tab)
 
             def watch() -> None:
                 while not stop.is_set():
@@ -544,9 +549,7 @@ def run_in_process(args, served: ServedStudio, design_file: Path, names, start, 
     releases: list[Release] = []
     client_errors: list[str] = []
     if args.play:
-        run = tabs[0].gui_uuid("GuiButtonGroupMessage", "run")
-        if run is not None:
-            tabs[0].send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
+        press_play(tabs[0])
     t0 = time.perf_counter()
     workers = [
         threading.Thread(
@@ -681,6 +684,16 @@ def main() -> None:
         print(f"end: {load_average()}")
 
 
+def press_play(tab: ViserClient) -> None:
+    """Press Play in ``tab`` once its Simulate panel is there (the tab's panels come after its Undo button:
+    pressed at once, Play could find no button and the run never started)."""
+    if not wait_for(lambda: tab.gui_uuid("GuiButtonGroupMessage", "run") is not None, timeout_s=300):
+        raise TimeoutError("no Play button within 300 s")
+    run = tab.gui_uuid("GuiButtonGroupMessage", "run")
+    assert run is not None
+    tab.send(messages.GuiUpdateMessage(uuid=run, updates={"value": "Play"}))
+
+
 def _running(tab: ViserClient) -> bool:
     """Whether the tab's Simulate status shows a moving run ("t 1.2 s · position …")."""
     for m in tab.find("GuiUpdateMessage"):
@@ -740,7 +753,13 @@ def report_shares(releases: list[Release], trace: list[tuple[float, int, str, st
         print(
             f"  stall at {r.at_s:.0f} s, tab {r.tab}: {total} = to the studio {_ms(s.to_studio_s)} + in the "
             f"studio {_ms(s.studio_s)} + back to the tab {_ms(s.back_s)} (wire {_ms(s.wire_s)}, queued in "
-            f"the client {_ms(s.queued_s)}, decoding {_ms(s.decode_s)}) ms"
+            f"the client {_ms(s.queued_s)}, decoding {_ms(s.decode_s)}) ms; the first position for its gizmo "
+            + (
+                "never came"
+                if r.echo_s is None
+                else f"came after {_ms(r.echo_s)} ms"
+                + (" (where the gizmo already was)" if r.echo_unmoved else "")
+            )
         )
 
 

@@ -180,3 +180,31 @@ def test_a_plane_no_thruster_turns_is_said_in_the_live_run_as_simulate_says_it()
     assert any(w.code == "plane-not-held" and w.subject == "roll" for w in run.warnings)
     live.drive_wrench(np.array([5.0, 0, 0, 0, 0, 0]), hold_attitude=False)
     assert "plane-not-held" not in {f.code for f in live.advance(0.1).findings}
+
+
+def test_the_trail_takes_a_point_only_once_the_vehicle_moved_a_trail_step(paper) -> None:
+    """Points at least ``TRAIL_STEP_M`` apart, the last within a step of the vehicle; frames that move less
+    leave the trail (and its revision, which the view redraws on) as it was."""
+    from studio.ui.live import TRAIL_STEP_M
+
+    live = LiveSimulation(paper)
+    live.drive_wrench(np.array([0.0, 0, 0, 0, 0, 0]))
+    unchanged = 0
+    for _ in range(60):  # hovering: at most a slow settle
+        revision, points = live.trail_revision, len(live.trail)
+        live.advance(1.0 / 30.0)
+        if live.trail_revision == revision:
+            unchanged += 1
+            assert len(live.trail) == points
+    assert unchanged > 0, "a hovering vehicle still changed the trail every frame"
+    live.drive_wrench(np.array([30.0, 0, 0, 0, 0, 0]))
+    for _ in range(90):
+        frame = live.advance(1.0 / 30.0)
+        trail = np.array(live.trail)
+        steps = np.linalg.norm(np.diff(trail, axis=0), axis=1)
+        assert (steps >= TRAIL_STEP_M).all()
+        assert np.linalg.norm(frame.position_m - trail[-1]) < TRAIL_STEP_M
+    assert np.linalg.norm(live.trail[-1]) > 0.1  # it did follow the surge
+    before = live.trail_revision
+    live.reset()
+    assert len(live.trail) == 1 and live.trail_revision != before

@@ -47,10 +47,15 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import departure_watch, hold_findings, stable_speeds
 from studio.vehicle.analysis import Analysis
 
-__all__ = ["FRAME_SHARE", "LiveFrame", "LiveRunner", "LiveSimulation", "frame_wait_s"]
+__all__ = ["FRAME_SHARE", "TRAIL_STEP_M", "LiveFrame", "LiveRunner", "LiveSimulation", "frame_wait_s"]
 
 log = logging.getLogger(__name__)
 TRAIL_LENGTH = 600
+#: The trail takes a new point once the vehicle is this far from the trail's last point (m): a vehicle at
+#: rest or creeping leaves the trail as it is, so the view has nothing to resend (it resent all 600
+#: points every frame, ~230 kB/s to each tab for a vehicle hovering in place); 5 mm is a hundredth of a
+#: small vehicle's length, and the vehicle's own body covers the trail's end.
+TRAIL_STEP_M = 0.005
 #: The share of the time the live run's frames (advance and drawing) may take: the rest is left to the
 #: studio's other threads, which share the GIL with it (a run falling behind used to go back to back).
 FRAME_SHARE = 0.5
@@ -135,6 +140,8 @@ class LiveSimulation:
         else:
             runner.set_state(initial_state(n), t_s=0.0)
             self.trail: list[np.ndarray] = [np.zeros(3)]
+            #: Counts the changes of ``trail`` (a new point, a reset): the view redraws it when this moved.
+            self.trail_revision = getattr(self, "trail_revision", 0) + 1
             self._findings: dict[str, Finding] = {}
             self._peak_speed = 0.0
         self.model = model
@@ -263,9 +270,18 @@ class LiveSimulation:
                     )
                     log.warning("live simulation stopped at t = %.2f s (status %d)", self.t, chunk.status)
                 self._observe(chunk)
-                self.trail.append(self.x[0:3].copy())
-                del self.trail[:-TRAIL_LENGTH]
+                self._extend_trail()
             return self.frame()
+
+    def _extend_trail(self) -> None:
+        """Add the vehicle's position to the trail once it is ``TRAIL_STEP_M`` from the trail's last point
+        (the oldest points beyond ``TRAIL_LENGTH`` dropped); nearer, the trail stays as it is."""
+        position = self.x[0:3]
+        if float(np.linalg.norm(position - self.trail[-1])) < TRAIL_STEP_M:
+            return
+        self.trail.append(position.copy())
+        del self.trail[:-TRAIL_LENGTH]
+        self.trail_revision += 1
 
     def _observe(self, chunk) -> None:
         """Update the departure watch and the stability findings from a chunk."""

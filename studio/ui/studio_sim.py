@@ -59,6 +59,8 @@ class StudioSimulation:
     _history: deque
     _thrust_history: deque
     _frames: int
+    #: The ``LiveSimulation.trail_revision`` the trail node shows.
+    _trail_drawn: int = -1
     _flags: dict[str, bool]
     _notified: set[tuple[str, str | None]]
 
@@ -222,9 +224,11 @@ class StudioSimulation:
             self.scene.vehicle.wxyz = tuple(frame.quaternion)
             if frame.thrust_n.size == len(a.design.thrusters):
                 self.scene.update_thrust(a, frame.thrust_n, frame.saturated)
-            trail = np.array(self.live.trail)
-            if len(trail) >= 2:
-                self.trail.points = np.stack([trail[:-1], trail[1:]], axis=1)
+            if self.live.trail_revision != self._trail_drawn:  # only when the trail changed
+                self._trail_drawn = self.live.trail_revision
+                trail = np.array(self.live.trail)
+                if len(trail) >= 2:
+                    self.trail.points = np.stack([trail[:-1], trail[1:]], axis=1)
             if self._frames % FOLLOW_EVERY_FRAMES == 0:
                 self._draw_current()
         self._report_findings(frame)
