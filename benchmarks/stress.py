@@ -61,7 +61,7 @@ from viser import _messages as messages
 
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
-from studio.ui.release_trace import TRACE_ENV, read_trace
+from studio.ui.release_trace import TRACE_ENV, read_answers, read_trace
 from tests.served import ServedStudio
 from tests.viser_client import ViserClient, wait_for
 
@@ -149,23 +149,54 @@ def shares(release: Release, arrived_s: float | None) -> Shares:
     return Shares(to_studio, studio, wire, queued, a.handled_s - a.got_s)
 
 
-def arrivals(releases: list[Release], trace: list[tuple[float, int, str, str]]) -> list[float | None]:
-    """For each release, when the studio's event loop read it (the first trace line for its gizmo and
-    owner at or after it was sent, each line used once); None when the trace has no such line."""
-    lines: dict[tuple[str, str], list[float]] = {}
-    for at_s, _client, owner, name in trace:
-        lines.setdefault((owner, name), []).append(at_s)
+def arrivals(
+    releases: list[Release], trace: list[tuple[float, int, str, str]]
+) -> list[tuple[float, int] | None]:
+    """For each release, when the studio's event loop read it and from which of its clients (the first
+    trace line for its gizmo and owner at or after it was sent, each line used once); None when the
+    trace has no such line."""
+    lines: dict[tuple[str, str], list[tuple[float, int]]] = {}
+    for at_s, client, owner, name in trace:
+        lines.setdefault((owner, name), []).append((at_s, client))
     used: dict[tuple[str, str], int] = {}
-    found: dict[int, float | None] = {}
+    found: dict[int, tuple[float, int] | None] = {}
     for k in sorted(range(len(releases)), key=lambda k: releases[k].sent_s):
         r = releases[k]
         key = (r.owner.replace(" ", "_"), r.gizmo)
-        times = lines.get(key, [])
+        rows = lines.get(key, [])
         i = used.get(key, 0)
-        while i < len(times) and times[i] < r.sent_s:
+        while i < len(rows) and rows[i][0] < r.sent_s:
             i += 1
-        found[k] = times[i] if i < len(times) else None
-        used[key] = i + 1 if i < len(times) else i
+        found[k] = rows[i] if i < len(rows) else None
+        used[key] = i + 1 if i < len(rows) else i
+    return [found[k] for k in range(len(releases))]
+
+
+def studio_answers(
+    releases: list[Release],
+    arrived: list[tuple[float, int] | None],
+    answers: list[tuple[float, int, bool]],
+) -> list[tuple[float, bool] | None]:
+    """For each release, when the studio answered it (the first answer to its client at or after the
+    release arrived, each used once; s after it was sent) and whether that changed the design; None when
+    the trace has none."""
+    by_client: dict[int, list[tuple[float, bool]]] = {}
+    for at_s, client, changed in answers:
+        by_client.setdefault(client, []).append((at_s, changed))
+    used: dict[int, int] = {}
+    found: dict[int, tuple[float, bool] | None] = {}
+    for k in sorted(range(len(releases)), key=lambda k: releases[k].sent_s):
+        row = arrived[k]
+        if row is None:
+            found[k] = None
+            continue
+        at_s, client = row
+        rows = by_client.get(client, [])
+        i = used.get(client, 0)
+        while i < len(rows) and rows[i][0] < at_s:
+            i += 1
+        found[k] = (rows[i][0] - releases[k].sent_s, rows[i][1]) if i < len(rows) else None
+        used[client] = i + 1 if i < len(rows) else i
     return [found[k] for k in range(len(releases))]
 
 
@@ -642,7 +673,7 @@ def main() -> None:
         answered = fresh is not None and wait_for(lambda: fresh.received_bytes > 20_000, timeout_s=30)
         rss1 = rss_mb(served.process.pid) if alive else float("nan")
         report(args, elapsed, releases, client_errors, samples, alive, answered, ok, rss0, rss1, dumper)
-        report_shares(releases, read_trace(trace_file))
+        report_shares(releases, read_trace(trace_file), read_answers(trace_file))
         print(
             f"server CPU during the run: {cpu_run:.0f} s ({100 * cpu_run / elapsed:.0f} % of one core), "
             f"{1e3 * cpu_run / max(1, len(releases)):.0f} ms per release (previews, commits, refreshes, "
@@ -718,14 +749,33 @@ def _ms(value: float | None) -> str:
     return "?" if value is None else f"{1e3 * value:.0f}"
 
 
-def report_shares(releases: list[Release], trace: list[tuple[float, int, str, str]]) -> None:
+def report_shares(
+    releases: list[Release], trace: list[tuple[float, int, str, str]], answers: list[tuple[float, int, bool]]
+) -> None:
     """Print whose time each release's latency was: the medians over all releases, and each stall's own
-    split (to the studio, in the studio, back to the tab: wire, queued in the client, decoding)."""
+    split (to the studio, in the studio, back to the tab: wire, queued in the client, decoding), and the
+    stalls by the studio's own account (its answer later than ``STALL_S``)."""
     arrived = arrivals(releases, trace)
-    split = [shares(r, a) for r, a in zip(releases, arrived)]
+    split = [shares(r, a[0] if a is not None else None) for r, a in zip(releases, arrived)]
+    answered = studio_answers(releases, arrived, answers)
     print(
         f"release trace: {len(trace)} releases read by the studio, {sum(a is not None for a in arrived)} of "
-        f"{len(releases)} sent matched"
+        f"{len(releases)} sent matched; {sum(a is not None for a in answered)} answers matched"
+    )
+    stalled_at = [r for r, a in zip(releases, answered) if a is None or a[0] > STALL_S]
+    unseen = [
+        r
+        for r, a in zip(releases, answered)
+        if a is not None and a[0] <= STALL_S and (r.latency_s is None or r.latency_s > STALL_S)
+    ]
+    print(
+        f"  stalls by the studio's own trace (its answer later than {STALL_S:g} s after the release was sent, "
+        f"or none): {len(stalled_at)}"
+        + (f"  (at {', '.join(f'{r.at_s:.0f} s' for r in stalled_at[:20])})" if stalled_at else "")
+    )
+    print(
+        f"  releases the studio answered within {STALL_S:g} s that the tab could not tell for {STALL_S:g} s "
+        f"(nothing it sees changed: the gizmo back where it was, the same status text): {len(unseen)}"
     )
 
     def median(values: list[float | None]) -> str:
@@ -748,8 +798,15 @@ def report_shares(releases: list[Release], trace: list[tuple[float, int, str, st
         + ")"
     )
     stalled = [(r, s) for r, s in zip(releases, split) if r.latency_s is None or r.latency_s > STALL_S]
+    answer_of = {id(r): a for r, a in zip(releases, answered)}
     for r, s in sorted(stalled, key=lambda rs: rs[0].at_s)[:20]:
         total = "unanswered" if r.latency_s is None else f"{_ms(r.latency_s)} ms"
+        a = answer_of[id(r)]
+        studio = (
+            "the studio's answer not in its trace"
+            if a is None
+            else f"the studio answered after {_ms(a[0])} ms" + ("" if a[1] else ", changing nothing")
+        )
         print(
             f"  stall at {r.at_s:.0f} s, tab {r.tab}: {total} = to the studio {_ms(s.to_studio_s)} + in the "
             f"studio {_ms(s.studio_s)} + back to the tab {_ms(s.back_s)} (wire {_ms(s.wire_s)}, queued in "
@@ -760,6 +817,7 @@ def report_shares(releases: list[Release], trace: list[tuple[float, int, str, st
                 else f"came after {_ms(r.echo_s)} ms"
                 + (" (where the gizmo already was)" if r.echo_unmoved else "")
             )
+            + f"; {studio}"
         )
 
 

@@ -7,12 +7,13 @@ from __future__ import annotations
 
 import threading
 
+import numpy as np
 import pytest
 from viser import _messages as messages
 
-from benchmarks.stress import AnswerTimes, Release, TimedClient, arrivals, shares
+from benchmarks.stress import AnswerTimes, Release, TimedClient, arrivals, shares, studio_answers
 from studio.ui.origin_guard import guarded_server
-from studio.ui.release_trace import TRACE_ENV, install_from_env, read_trace
+from studio.ui.release_trace import TRACE_ENV, install_from_env, read_answers, read_trace
 
 from .viser_client import ViserClient, wait_for
 
@@ -103,7 +104,7 @@ def test_each_release_takes_the_first_unused_arrival_of_its_gizmo_and_owner_afte
         _release(10.1, "/g", "b", None),
         _release(12.0, "/g", "a", None),  # never reached the studio
     ]
-    assert arrivals(releases, trace) == [11.4, 10.2, 10.3, None]
+    assert arrivals(releases, trace) == [(11.4, 1), (10.2, 1), (10.3, 2), None]
 
 
 def test_shares_add_up_to_the_latency_and_say_where_a_time_is_missing() -> None:
@@ -123,3 +124,58 @@ def test_shares_add_up_to_the_latency_and_say_where_a_time_is_missing() -> None:
     no_stamp = shares(_release(10.0, "/g", "a", AnswerTimes(None, None, 12.6, 12.7)), 10.1)
     assert (no_stamp.studio_s, no_stamp.wire_s, no_stamp.queued_s) == (None, None, None)
     assert no_stamp.decode_s == pytest.approx(0.1)
+
+
+def test_each_release_takes_the_first_unused_answer_to_its_client_after_it_arrived() -> None:
+    releases = [
+        _release(10.0, "/g", "a", None),
+        _release(10.1, "/h", "", None),
+        _release(12.0, "/g", "a", None),
+    ]
+    arrived = [(10.05, 1), (10.15, 2), None]
+    answers = [(9.0, 1, True), (10.5, 2, False), (11.0, 1, True), (11.5, 1, False)]
+    got = studio_answers(releases, arrived, answers)
+    assert got[0] == (pytest.approx(1.0), True)
+    assert got[1] == (pytest.approx(0.4), False)
+    assert got[2] is None
+
+
+@pytest.fixture
+def traced_studio(tmp_path, monkeypatch):
+    """A Studio (as tests/conftest.py's) started with the release trace on."""
+    from studio.io.presets import PRESETS_DIR, load_preset
+    from studio.ui.session import DesignSession
+    from studio.ui.studio import Studio
+
+    monkeypatch.setenv(TRACE_ENV, str(tmp_path / "releases.trace"))
+    server = guarded_server("127.0.0.1", 0)
+    session = DesignSession(load_preset(), working_file=tmp_path / "work.yaml")
+    st = Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=tmp_path / "user", fps=50.0)
+    yield st, tmp_path / "releases.trace"
+    st.close()
+    server.stop()
+
+
+def test_the_studio_traces_each_answer_to_a_release_with_whether_it_changed_the_design(traced_studio) -> None:
+    studio, path = traced_studio
+    tab = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}", decode=True)
+    changed: list[bool] = []
+    try:
+        assert wait_for(lambda: len(studio.tabs) == 1, timeout_s=60.0)
+        (client_id,) = studio.tabs
+        name = studio.session.design.thrusters[0].name
+        owner = tab.select_thruster(name)
+        start = np.array(studio.session.design.thrusters[0].position_m)
+        for end in (start + [0.02, 0.0, 0.0], start + [0.02, 0.0, 0.0]):
+            before = studio.session.design
+            tab.drag(f"/vehicle/drag/{name}", [end], owner=owner)
+            count = len(changed) + 1
+            assert wait_for(lambda count=count: len(read_answers(path)) == count, timeout_s=60.0)
+            changed.append(studio.session.design != before)
+    finally:
+        tab.close()
+    arrived = read_trace(path)
+    answers = read_answers(path)
+    assert [(c, n) for _, c, _, n in arrived] == [(client_id, f"/vehicle/drag/{name}")] * 2
+    assert [(c, flag) for _, c, flag in answers] == [(client_id, flag) for flag in changed]
+    assert arrived[0][0] <= answers[0][0] <= arrived[1][0] <= answers[1][0]

@@ -10,7 +10,13 @@ studio's event loop reads is appended to it as one line,
 
     ``<perf_counter s> <client id> <owner> <gizmo name>``
 
-written before any handler of the release runs. ``time.perf_counter()`` is ``CLOCK_MONOTONIC`` on
+written before any handler of the release runs, and each answer the studio gives a dragging tab (its status
+line set once the release is committed and every tab refreshed) as
+
+    ``answered <perf_counter s> <client id> <1 if the release changed the design, else 0>``
+
+— an answer that changed nothing the tab can see (the gizmo back where it was, the same status text,
+which viser does not resend) is then still on record. ``time.perf_counter()`` is ``CLOCK_MONOTONIC`` on
 Linux, one clock for every process on the machine, so the benchmark compares it with its own.
 Without the variable nothing is installed (no cost).
 """
@@ -26,7 +32,7 @@ from typing import Any, TextIO
 import viser
 from viser import _messages as messages
 
-__all__ = ["TRACE_ENV", "ReleaseTrace", "install_from_env", "read_trace"]
+__all__ = ["TRACE_ENV", "ReleaseTrace", "install_from_env", "read_answers", "read_trace"]
 
 #: The environment variable naming the trace file.
 TRACE_ENV = "AUV_STUDIO_RELEASE_TRACE"
@@ -54,6 +60,13 @@ class ReleaseTrace:
             self._file.flush()
             self.count += 1
 
+    def answered(self, client_id: int, changed: bool) -> None:
+        """The studio has answered a release of tab ``client_id`` (``changed``: the design changed)."""
+        line = f"answered {time.perf_counter():.6f} {int(client_id)} {int(bool(changed))}\n"
+        with self._lock:
+            self._file.write(line)
+            self._file.flush()
+
     def close(self) -> None:
         with self._lock:
             self._file.close()
@@ -69,9 +82,9 @@ def read_trace(path: Path) -> list[tuple[float, int, str, str]]:
     """The trace's lines as (perf_counter s, client id, owner, gizmo name), in the order written; a line
     cut short by a running writer is skipped."""
     rows: list[tuple[float, int, str, str]] = []
-    if not path.exists():
-        return rows
-    for line in path.read_text(encoding="utf-8").split("\n")[:-1]:  # the last has no newline yet
+    for line in _lines(path):
+        if line.startswith("answered "):
+            continue
         parts = line.split(" ", 3)
         if len(parts) != 4:
             continue
@@ -80,3 +93,24 @@ def read_trace(path: Path) -> list[tuple[float, int, str, str]]:
         except ValueError:
             continue
     return rows
+
+
+def read_answers(path: Path) -> list[tuple[float, int, bool]]:
+    """The trace's answers as (perf_counter s, client id, changed), in the order written."""
+    rows: list[tuple[float, int, bool]] = []
+    for line in _lines(path):
+        parts = line.split(" ")
+        if len(parts) != 4 or parts[0] != "answered":
+            continue
+        try:
+            rows.append((float(parts[1]), int(parts[2]), parts[3] == "1"))
+        except ValueError:
+            continue
+    return rows
+
+
+def _lines(path: Path) -> list[str]:
+    """The trace's complete lines (the last one, not yet ended by a newline, left out)."""
+    if not path.exists():
+        return []
+    return path.read_text(encoding="utf-8").split("\n")[:-1]

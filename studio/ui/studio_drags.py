@@ -14,6 +14,7 @@ import numpy as np
 from studio.errors import DesignError
 from studio.geometry.surface import HullSurface, slide
 from studio.ui.drag_queue import DragQueue
+from studio.ui.release_trace import ReleaseTrace
 from studio.ui.scene import SceneView
 from studio.ui.session import DesignSession
 from studio.ui.tab import TabView
@@ -38,6 +39,7 @@ class StudioDrags:
     _released: list[tuple[TabView | None, str, bool]]
     _scene_wanted: threading.Event
     _scene_pending: Analysis
+    release_trace: ReleaseTrace | None
 
     # Methods of the other parts, named for the type checker only (at run time they are the studio's own).
     if TYPE_CHECKING:
@@ -149,6 +151,8 @@ class StudioDrags:
                 owner.refresh(self.session.analysis, "", report=False)
                 unchanged = True
             owner.say(said)
+            if self.release_trace is not None:  # benchmarks/stress.py: when each release was answered
+                self.release_trace.answered(owner.client.client_id, changed)
         if unchanged:
             self._scene_pending = self.session.analysis
             self._scene_wanted.set()
