@@ -238,13 +238,26 @@ class DragQueue:
 def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> None:
     """Send the drag of gizmo ``handle`` (moving ``name``) to ``queue``: each finite position a tab's
     browser reports after the drag's start as a preview, the last (phase ``end``) as the release. Updates
-    the studio makes itself (no client) and non-finite positions are ignored."""
+    the studio makes itself (no client) and non-finite positions are ignored.
+
+    The release is where the browser last reported the gizmo: the release message carries no position,
+    and the handle's own position may meanwhile have been put back on the committed design by a refresh
+    (another tab's commit refreshes this tab mid-drag), which committed the drag where it started."""
+    reported: list[np.ndarray] = []  # this drag's last position from the browser
 
     @handle.on_update
     async def _(event) -> None:
-        if getattr(event, "client", None) is None or event.phase == "start":
+        if getattr(event, "client", None) is None:
             return
-        point = np.asarray(handle.position, dtype=float)
+        if event.phase == "start":
+            reported.clear()
+            return
+        release = event.phase == "end"
+        point = reported[-1] if release and reported else np.array(handle.position, dtype=float)
+        if release:
+            reported.clear()
         if point.shape != (3,) or not np.isfinite(point).all():
             return
-        queue.submit(name, point, release=event.phase == "end", owner=owner)
+        if not release:
+            reported[:] = [point]
+        queue.submit(name, point, release=release, owner=owner)
