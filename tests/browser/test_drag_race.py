@@ -1,0 +1,50 @@
+"""A mouse drag in the page lands where the pointer let go, also when another tab commits an edit while the
+mouse is held: that commit refreshes every tab and put this page's gizmo back on the design, and the
+release (which carries no position) then committed the thruster where it was — the drag was lost."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tests.viser_client import ViserClient, wait_for
+
+from .conftest import open_studio
+from .page_js import FRAMES, HAS_NODE, PROJECT, pick_thruster
+
+
+def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page, fresh) -> None:
+    open_studio(page, fresh)
+    name = "v-top-front"
+    pick_thruster(page, name)
+    gizmo = f"/vehicle/drag/{name}"
+    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
+    page.evaluate(FRAMES, 3)  # drawn at least once, so the pointer can find its arrows
+    design = fresh.session.design
+    old = design.thrusters[design.thruster_names.index(name)]
+    other = next(t for t in design.thrusters if t.name != name)
+    start = page.evaluate(PROJECT, [gizmo, [0.07, 0.0, 0.0]])
+    end = page.evaluate(PROJECT, [gizmo, [-0.04, 0.0, 0.0]])
+    page.mouse.move(*start)
+    page.evaluate(FRAMES, 2)  # the hover picked the arrow
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
+    page.evaluate(FRAMES, 2)
+    assert fresh.drags.wait_idle(60.0)
+    # Another tab drags and releases another thruster while this page's mouse is still down.
+    tab = ViserClient(f"ws://127.0.0.1:{fresh.server.get_port()}", decode=True)
+    try:
+        owner = tab.select_thruster(other.name)
+        revision = fresh.session.revision
+        tab.drag(f"/vehicle/drag/{other.name}", [np.array(other.position_m) + [0.0, 0.0, 0.02]], owner=owner)
+        assert wait_for(lambda: fresh.session.revision > revision, timeout_s=60.0)
+        assert fresh.drags.wait_idle(60.0)
+        page.evaluate(FRAMES, 3)  # the refresh reached the page
+        revision = fresh.session.revision
+        page.mouse.up()
+        assert wait_for(lambda: fresh.session.revision > revision, timeout_s=60.0)
+        assert fresh.drags.wait_idle(60.0)
+    finally:
+        tab.close()
+    moved = fresh.session.design.thrusters[fresh.session.design.thruster_names.index(name)]
+    assert moved.position_m[0] < old.position_m[0] - 0.02, "the drag was lost: the thruster is where it was"
