@@ -762,15 +762,18 @@ def report_shares(
         f"release trace: {len(trace)} releases read by the studio, {sum(a is not None for a in arrived)} of "
         f"{len(releases)} sent matched; {sum(a is not None for a in answered)} answers matched"
     )
-    stalled_at = [r for r, a in zip(releases, answered) if a is None or a[0] > STALL_S]
+    stalled_at = sorted(
+        (r for r, a in zip(releases, answered) if a is None or a[0] > STALL_S), key=lambda r: r.at_s
+    )
     unseen = [
         r
         for r, a in zip(releases, answered)
         if a is not None and a[0] <= STALL_S and (r.latency_s is None or r.latency_s > STALL_S)
     ]
     print(
-        f"  stalls by the studio's own trace (its answer later than {STALL_S:g} s after the release was sent, "
-        f"or none): {len(stalled_at)}"
+        f"  releases whose status line the studio set later than {STALL_S:g} s after they were sent, or never "
+        f"(its own trace; the status line is the last of its answer, after every tab is refreshed, so the "
+        f"gizmo's new position may have come before): {len(stalled_at)}"
         + (f"  (at {', '.join(f'{r.at_s:.0f} s' for r in stalled_at[:20])})" if stalled_at else "")
     )
     print(
@@ -805,7 +808,8 @@ def report_shares(
         studio = (
             "the studio's answer not in its trace"
             if a is None
-            else f"the studio answered after {_ms(a[0])} ms" + ("" if a[1] else ", changing nothing")
+            else f"the studio set its status line after {_ms(a[0])} ms"
+            + ("" if a[1] else ", changing nothing")
         )
         print(
             f"  stall at {r.at_s:.0f} s, tab {r.tab}: {total} = to the studio {_ms(s.to_studio_s)} + in the "
