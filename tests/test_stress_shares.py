@@ -56,6 +56,7 @@ def test_a_release_is_traced_before_the_studio_handles_it(server, monkeypatch, t
         assert wait_for(done.is_set)
     finally:
         tab.close()
+        trace.close()
     rows = read_trace(path)
     assert [(owner, name) for _, _, owner, name in rows] == [("", "/vehicle/drag/port fwd")]
     assert seen_in_trace == [rows], "the release was not in the trace when the studio's handler ran"

@@ -252,6 +252,8 @@ class Studio(StudioEdits, StudioUploads, StudioDrags, StudioRedraw, StudioSimula
         self._scene_thread.join(timeout=5.0)
         self._report_thread.join(timeout=5.0)
         self.runner.stop()
+        if self.release_trace is not None:
+            self.release_trace.close()
 
 
 def _log_failure(future: Future) -> None:
