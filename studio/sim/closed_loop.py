@@ -1045,7 +1045,31 @@ def _design(model: SimModel, max_wrench: np.ndarray, ideal_thrust: bool, dt: flo
     )
 
 
+#: Allocator layouts by content (B, limits, reference length, drive): a run set up again for the same
+#: layout (``simulate`` per call, a live reset) does not factor B again (a pseudo-inverse, a rank and the
+#: box QP's matrices, 0.4 ms of a 10 s least-norm run's 4.6 ms). Every array in them is read-only.
+_ALLOCATORS: dict[tuple, AllocatorArrays] = {}
+
+
 def _allocator(model: SimModel, ideal_thrust: bool, least_power: bool) -> AllocatorArrays:
+    key = (
+        np.asarray(model.b, dtype=float).tobytes(),
+        np.asarray(model.f_min, dtype=float).tobytes(),
+        np.asarray(model.f_max, dtype=float).tobytes(),
+        float(model.reference_length_m),
+        bool(ideal_thrust),
+        bool(least_power),
+    )
+    found = _ALLOCATORS.get(key)
+    if found is None:
+        found = _build_allocator(model, ideal_thrust, least_power)
+        if len(_ALLOCATORS) >= _CACHE_SIZE:
+            _ALLOCATORS.pop(next(iter(_ALLOCATORS)))
+        _ALLOCATORS[key] = found
+    return found
+
+
+def _build_allocator(model: SimModel, ideal_thrust: bool, least_power: bool) -> AllocatorArrays:
     alloc = BoundedAllocator.from_layout(
         model.b, model.f_min, model.f_max, reference_length_m=model.reference_length_m
     )

@@ -12,6 +12,7 @@ quaternions; Euler angles are for plots only and come unwrapped.
 
 from __future__ import annotations
 
+import copy
 import itertools
 import math
 from collections.abc import Sequence
@@ -298,9 +299,26 @@ def stable_speeds(model: SimModel) -> dict[str, float]:
     return found
 
 
+#: Stability summaries by the model's still-water physics and the peak speed (the planes do not depend on
+#: the current): a run repeated (the comparison, a live reset, the benchmark) does not solve the planes'
+#: eigenvalues again (0.8 ms of a 10 s least-norm run's 4.6 ms).
+_STABILITY: dict[tuple[str, float], dict[str, Any]] = {}
+
+
 def stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
     """Return open-loop stability at the run's peak speed through the water, per plane with the speed
-    up to which it is stable (``studio.physics.open_loop``), JSON-ready."""
+    up to which it is stable (``studio.physics.open_loop``), JSON-ready (a fresh copy per call)."""
+    key = (model.still_water_key, float(peak_speed_m_s))
+    found = _STABILITY.get(key)
+    if found is None:
+        found = _stability_summary(model, peak_speed_m_s)
+        if len(_STABILITY) >= 64:
+            _STABILITY.pop(next(iter(_STABILITY)))
+        _STABILITY[key] = found
+    return copy.deepcopy(found)
+
+
+def _stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
     planes = model.linear_planes()
     out: dict[str, Any] = {"speed_m_s": peak_speed_m_s}
     described = []
