@@ -40,7 +40,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["IDLE_S", "MAX_REST_S", "PREVIEW_SHARE", "DragQueue", "preview_rest_s", "submit_gizmo_drags"]
+__all__ = [
+    "IDLE_S",
+    "MAX_REST_S",
+    "PREVIEW_SHARE",
+    "DragQueue",
+    "GizmoHold",
+    "preview_rest_s",
+    "submit_gizmo_drags",
+]
 
 log = logging.getLogger(__name__)
 
@@ -235,29 +243,57 @@ class DragQueue:
             del event  # while the worker waits, the last event must not keep its tab's view alive
 
 
-def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> None:
+class GizmoHold:
+    """Whether a tab's browser holds a gizmo now — between its drag's start and end — and where it last
+    reported it. Written by the websocket loop (``submit_gizmo_drags``), read by a refresh on another
+    thread: a refresh leaves a held gizmo under the pointer (another tab's commit refreshed every tab and
+    put it back on the committed design while the mouse was down: it jumped under the pointer)."""
+
+    def __init__(self) -> None:
+        self._held = False
+        self._reported: np.ndarray | None = None  # this drag's last position from the browser
+
+    @property
+    def held(self) -> bool:
+        """True while the browser holds the gizmo (its drag started and has not ended)."""
+        return self._held
+
+    @property
+    def reported_m(self) -> np.ndarray | None:
+        """The held drag's last position from the browser (body frame, m); None when not held or none
+        reported yet."""
+        return self._reported if self._held else None
+
+
+def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> GizmoHold:
     """Send the drag of gizmo ``handle`` (moving ``name``) to ``queue``: each finite position a tab's
     browser reports after the drag's start as a preview, the last (phase ``end``) as the release. Updates
-    the studio makes itself (no client) and non-finite positions are ignored.
+    the studio makes itself (no client) and non-finite positions are ignored. Returns the drag's
+    :class:`GizmoHold` (whether the browser holds the gizmo now, and where).
 
     The release is where the browser last reported the gizmo: the release message carries no position,
     and the handle's own position may meanwhile have been put back on the committed design by a refresh
     (another tab's commit refreshes this tab mid-drag), which committed the drag where it started."""
-    reported: list[np.ndarray] = []  # this drag's last position from the browser
+    hold = GizmoHold()
 
     @handle.on_update
     async def _(event) -> None:
         if getattr(event, "client", None) is None:
             return
         if event.phase == "start":
-            reported.clear()
+            hold._reported = None
+            hold._held = True
             return
         release = event.phase == "end"
-        point = reported[-1] if release and reported else np.array(handle.position, dtype=float)
+        reported = hold._reported
+        point = reported if release and reported is not None else np.array(handle.position, dtype=float)
         if release:
-            reported.clear()
+            hold._held = False
+            hold._reported = None
         if point.shape != (3,) or not np.isfinite(point).all():
             return
         if not release:
-            reported[:] = [point]
+            hold._reported = point
         queue.submit(name, point, release=release, owner=owner)
+
+    return hold

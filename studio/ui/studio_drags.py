@@ -100,7 +100,7 @@ class StudioDrags:
             if self.drags.is_stale(seq) or self.session.revision != revision:
                 return None
             if owner is not None:
-                owner.show_preview(a, name)
+                owner.show_preview(a, name, revision)
             with self.server.atomic():  # the shared scene's part in one window (SceneView.preview_layout)
                 self.scene.preview_layout(a)
         return a

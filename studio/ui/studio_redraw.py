@@ -123,6 +123,15 @@ class StudioRedraw:
         self.scene.draw(
             a, envelopes=self.scene_options["envelopes"], opaque_hull=self.scene_options["opaque"]
         )
+        # A thruster a tab holds by its gizmo stays drawn where that drag put it (its preview on this
+        # design): drawn back on the design, it jumped under the pointer while another tab's commit was
+        # redrawn (the shared scene shows every held drag, each preview over the design in turn).
+        if a is self.session.analysis:
+            revision = self.session.revision
+            for tab in list(self.tabs.values()):
+                held = tab.held_preview(revision)
+                if held is not None:
+                    self.scene.preview_layout(held)
         self._draw_current()
 
     def _draw_current(self) -> None:

@@ -20,7 +20,7 @@ from viser._messages import LiteralColor
 
 from studio.errors import quantity_text
 from studio.ui.component_scene import ComponentsView
-from studio.ui.drag_queue import submit_gizmo_drags
+from studio.ui.drag_queue import GizmoHold, submit_gizmo_drags
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
 from studio.ui.hull_handles import HullHandlesView
@@ -81,6 +81,10 @@ class TabView:
         self._built = False  # the browser may send a pick before every panel exists
         self._ready = threading.Event()  # every panel exists: the verdict strip's clicks wait for it
         self.gizmo: viser.TransformControlsHandle | None = None
+        #: Whether this tab's browser holds ``gizmo`` now, and where (``submit_gizmo_drags``).
+        self._gizmo_hold: GizmoHold | None = None
+        #: The last preview shown while the gizmo is held: (the session revision it was computed on, it).
+        self._held_preview: tuple[int, Analysis] | None = None
         self.highlight = client.scene.add_icosphere(
             "/vehicle/selected",
             radius=0.03,
@@ -231,13 +235,32 @@ class TabView:
                 self.gizmo = None
             return
         t = design.thrusters[design.thruster_names.index(self.selected)]
-        self.thrusters.show(t, force=force)
-        self._mark(t.position_m)
+        held = self.holding(t.name)
+        if not held:  # a held drag's numbers and marker are its preview's (``refresh``)
+            self.thrusters.show(t, force=force)
+            self._mark(t.position_m)
         self.highlight.visible = True
         self.label.text = t.name
         self.label.visible = True
         self._place_gizmo(t)
         self.camera.keep_selection_clear()
+
+    def holding(self, name: str) -> bool:
+        """True while this tab's browser holds the gizmo of thruster ``name`` (mouse down on it)."""
+        return (
+            self.gizmo is not None
+            and self.gizmo.name == f"/vehicle/drag/{name}"
+            and self._gizmo_hold is not None
+            and self._gizmo_hold.held
+        )
+
+    def held_preview(self, revision: int) -> Analysis | None:
+        """The preview this tab shows of its held drag, if the gizmo is held now and the preview was
+        computed on the design of ``revision`` (the current one: an older preview is gone with its design)."""
+        shown = self._held_preview
+        if shown is None or shown[0] != revision or self.selected is None or not self.holding(self.selected):
+            return None
+        return shown[1]
 
     def _mark(self, position_m) -> None:
         """Put the selection's highlight at ``position_m`` (its name, a child, goes with it)."""
@@ -255,7 +278,10 @@ class TabView:
                 depth_test=False,
                 position=t.position_m,
             )
-            submit_gizmo_drags(self.gizmo, t.name, self.studio.drags, self)
+            self._gizmo_hold = submit_gizmo_drags(self.gizmo, t.name, self.studio.drags, self)
+            self._held_preview = None
+        elif self.holding(t.name):
+            pass  # under the pointer: a refresh moving it made it jump there (``refresh``)
         elif not np.allclose(self.gizmo.position, t.position_m):
             self.gizmo.position = t.position_m
 
@@ -279,12 +305,29 @@ class TabView:
         self.simulate.show_thrusters(names)
         self.files.show_open(a.design.name)
         self._show_selection()
+        self._preview_held()
         if label:
             self.say(md_text(_said(label)))
 
+    def _preview_held(self) -> None:
+        """While this tab's browser holds a thruster's gizmo: leave the gizmo, the marker and the numbers
+        where the drag put them (``_show_selection``; sent back to the design they jumped under the
+        pointer) and preview the held position again on the refreshed design — another tab's edit with
+        this drag on top, as the release will commit it."""
+        hold = self._gizmo_hold
+        name = self.selected
+        if name is None or hold is None or not self.holding(name):
+            return
+        point_m = hold.reported_m
+        if point_m is not None:
+            self.studio.drags.submit(name, point_m, release=False, owner=self)
+
     @_serialised
-    def show_preview(self, a: Analysis, name: str) -> None:
-        """While a thruster is dragged: the verdict and the thruster's numbers of the layout under the pointer."""
+    def show_preview(self, a: Analysis, name: str, revision: int | None = None) -> None:
+        """While a thruster is dragged: the verdict and the thruster's numbers of the layout under the pointer
+        (``revision``: the session revision it was computed on, kept for ``held_preview``)."""
+        if revision is not None and self.holding(name):
+            self._held_preview = (revision, a)
         self.verdict.update(a)
         t = a.design.thrusters[a.design.thruster_names.index(name)]
         if name == self.selected:

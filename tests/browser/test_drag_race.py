@@ -11,6 +11,14 @@ from tests.viser_client import ViserClient, wait_for
 from .conftest import open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, pick_thruster
 
+# Where scene node `name` is in the page, in the frame of node `parent` (the vehicle's body frame).
+LOCAL_POSITION = """([name, parent]) => {
+  const m = window.__viserMutable.nodeRefFromName;
+  const v = m[name].getWorldPosition(new m[name].position.constructor());
+  const p = m[parent].worldToLocal(v);
+  return [p.x, p.y, p.z];
+}"""
+
 
 def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page, fresh) -> None:
     open_studio(page, fresh)
@@ -31,6 +39,8 @@ def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page,
         page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
     page.evaluate(FRAMES, 2)
     assert fresh.drags.wait_idle(60.0)
+    held = page.evaluate(LOCAL_POSITION, [gizmo, "/vehicle"])
+    assert held[0] < old.position_m[0] - 0.02, "the pointer did not move the gizmo"
     # Another tab drags and releases another thruster while this page's mouse is still down.
     tab = ViserClient(f"ws://127.0.0.1:{fresh.server.get_port()}", decode=True)
     try:
@@ -40,6 +50,10 @@ def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page,
         assert wait_for(lambda: fresh.session.revision > revision, timeout_s=60.0)
         assert fresh.drags.wait_idle(60.0)
         page.evaluate(FRAMES, 3)  # the refresh reached the page
+        fresh.flush_scene()
+        page.evaluate(FRAMES, 3)
+        # The page's gizmo stays under the held pointer (the refresh put it back on the design: it jumped).
+        np.testing.assert_allclose(page.evaluate(LOCAL_POSITION, [gizmo, "/vehicle"]), held, atol=1e-3)
         revision = fresh.session.revision
         page.mouse.up()
         assert wait_for(lambda: fresh.session.revision > revision, timeout_s=60.0)
