@@ -176,6 +176,14 @@ def _big_spec(tmp_path) -> Path:
     return spec
 
 
+@pytest.fixture(scope="module")
+def big_sweep_rows(tmp_path_factory) -> dict[str, dict[str, str]]:
+    """The complete sweep of ``_big_spec``, CSV row by variant: computed once for both places Ctrl-C is
+    pressed (the sweep is deterministic and read only; it is 400 variants, ~10 CPU-s)."""
+    full = run_sweep(load_sweep_spec(_big_spec(tmp_path_factory.mktemp("big"))))
+    return {str(r["variant"]): r for r in csv.DictReader(full.to_csv().splitlines())}
+
+
 class _CtrlC:
     """Press Ctrl-C (a real SIGINT to this process) once, from another thread, when ``armed`` is set."""
 
@@ -195,7 +203,7 @@ class _CtrlC:
 
 @pytest.mark.parametrize("where", ["--serial", "--workers=2"])
 def test_ctrl_c_during_a_sweep_writes_the_rows_done_marked_partial(
-    tmp_path, capsys, where, monkeypatch
+    tmp_path, capsys, where, monkeypatch, big_sweep_rows
 ) -> None:
     from studio.sweep import run as sweep_run
 
@@ -230,9 +238,7 @@ def test_ctrl_c_during_a_sweep_writes_the_rows_done_marked_partial(
     assert not (tmp_path / "out.html").exists()
     # The rows kept are the rows a complete sweep gives for those variants.
     rows = list(csv.DictReader(lines[1:]))
-    full = run_sweep(load_sweep_spec(spec))
-    expected = {str(r["variant"]): r for r in csv.DictReader(full.to_csv().splitlines())}
-    assert all(expected[r["variant"]] == r for r in rows)
+    assert all(big_sweep_rows[r["variant"]] == r for r in rows)
     assert [int(r["variant"]) for r in rows] == sorted(int(r["variant"]) for r in rows)
 
 
