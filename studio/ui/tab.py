@@ -19,6 +19,7 @@ import viser
 from viser._messages import LiteralColor
 
 from studio.errors import quantity_text
+from studio.ui import tab_thruster_edits as thruster_edits
 from studio.ui.component_scene import ComponentsView
 from studio.ui.drag_queue import GizmoHold, submit_gizmo_drags
 from studio.ui.file_actions import FileActions
@@ -36,7 +37,6 @@ from studio.ui.panels.verdict import VerdictPanel
 from studio.ui.tab_camera import DEFAULT_ASPECT, DEFAULT_FOV_RAD, TabCamera
 from studio.ui.text import md_text
 from studio.ui.widgets import when_ready
-from studio.vehicle import edits
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design, Hull
 from studio.vehicle.hull_edits import Resized, replace_hull
@@ -394,91 +394,25 @@ class TabView:
             self.say("nothing to redo")
 
     def apply_numbers(self, position, direction) -> None:
-        name = self.selected
-        if name is None:
-            return
-        mirror = self.thrusters.mirror.value
-        moved: list[tuple[str, ...]] = []
-
-        def change(design: Design) -> Design:
-            new, names = edits.move_thruster(design, name, position, direction, mirror=mirror)
-            moved[:] = [names]
-            return new
-
-        if self._edit(change, f"set {name} by numbers"):
-            self._show_selection(force=True)
-            self.say(md_text(f"moved {' and '.join(moved[0])} by numbers" if moved else f"set {name}"))
+        thruster_edits.apply_numbers(self, position, direction)
 
     def snap_selected(self) -> None:
-        name = self.selected
-        surface = self.studio.surface
-        if name is None or surface is None:
-            return
-        self._edit(lambda d: edits.snap_to_hull(d, name, surface), f"snap {name} onto the hull")
+        thruster_edits.snap_selected(self)
 
     def make_twin_mirror(self) -> None:
-        name = self.selected
-        if name is None:
-            return
-        twin: list[str] = []
-
-        def change(design: Design) -> Design:
-            new, other = edits.make_mirror_image(design, name)
-            twin.append(other)
-            return new
-
-        if self._edit(change, f"mirror {name}"):
-            self.say(md_text(f"{twin[0]} is now {name}'s mirror image"))
+        thruster_edits.make_twin_mirror(self)
 
     def rename(self, new: str) -> None:
-        old = self.selected
-        if old is None:
-            return
-        new = new.strip()
-        if self._edit(lambda d: edits.rename_thruster(d, old, new), f"rename {old} → {new}"):
-            self.select(new)
+        thruster_edits.rename(self, new)
 
     def add_thruster(self) -> None:
-        surface = self.studio.surface
-        like = self.selected or self.design.thruster_names[0]
-        a = self.analysis
-        top = surface.cast(a.hull.centroid_m + [0.0, 0.0, -10.0], (0.0, 0.0, 1.0)) if surface else None
-        point = (np.array(top.point_m) if top is not None else a.hull.centroid_m) + [0.0, 0.0, -0.01]
-        made: list[str] = []
-
-        def change(design: Design) -> Design:
-            new, name = edits.add_thruster(design, like, point, (0.0, 0.0, 1.0))
-            made.append(name)
-            return new
-
-        if self._edit(change, "add a thruster on top"):
-            self.select(made[-1])
-            self.say(md_text(f"added {made[-1]} on top of the hull"))
+        thruster_edits.add_thruster(self)
 
     def duplicate(self) -> None:
-        name = self.selected
-        surface = self.studio.surface
-        if name is None or surface is None:
-            return
-        made: list[edits.Duplicate] = []
-
-        def change(design: Design) -> Design:
-            new, copy = edits.duplicate_thruster(design, name, surface)
-            made.append(copy)
-            return new
-
-        if self._edit(change, f"duplicate {name}"):
-            copy = made[-1]
-            self.select(copy.name)
-            self.say(md_text(copy.said))
-            self.thrusters.say_note(copy.said, refusal=False)
+        thruster_edits.duplicate(self)
 
     def delete(self) -> None:
-        name = self.selected
-        if name is None:
-            return
-        if self._edit(lambda d: edits.delete_thruster(d, name), f"delete {name}"):
-            self.say(md_text(f"deleted {name}"))
+        thruster_edits.delete(self)
 
     def apply_hull(self, fields: dict) -> None:
         shape, dims = fields["shape"], fields["dimensions"]
