@@ -11,7 +11,8 @@ or Redo. Then it waits for quiet and prints:
 
 - crashes: whether the server process is still alive and a fresh tab still gets the scene (must be 0);
 - consistency: whether every tab's gizmo (on its own selected thruster) sits where the saved design has it;
-- edit latency: release sent → the tab receives the committed gizmo position (p50, p99, max);
+- edit latency: release sent → the tab sees its answer: the gizmo put elsewhere than where it let go, or
+  the status line's answer (``release_answer``; p50, p99, max);
 - stalls: releases answered later than ``STALL_S`` (2 s) or not at all (within 5 s), and when they came;
 - benchmark client errors (a pick the studio did not answer within 5 s, a client thread that died): these
   are reported, and the tab carries on; they are not counted as stalls;
@@ -62,6 +63,7 @@ from viser import _messages as messages
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
 from studio.ui.release_trace import TRACE_ENV, read_answers, read_trace
+from studio.ui.text import md_text
 from tests.served import ServedStudio
 from tests.viser_client import ViserClient, wait_for
 
@@ -84,8 +86,8 @@ def rss_mb(pid: int) -> float:
 
 @dataclass(frozen=True)
 class Release:
-    """One drag release: when it was sent (s into the run), which tab, and how long until the tab saw the
-    committed gizmo pose (s; None: not within ``ANSWER_S``)."""
+    """One drag release: when it was sent (s into the run), which tab, and how long until the tab saw its
+    answer (``release_answer``; s; None: not within ``ANSWER_S``)."""
 
     at_s: float
     tab: int
@@ -101,7 +103,7 @@ class Release:
     echo_s: float | None = None
     """Release → the first position the studio sent for the gizmo, moved or not (s; None: none came)."""
     echo_unmoved: bool = False
-    """That first position was the one the tab already had (so it could not tell an answer)."""
+    """That first position was where the tab let the gizmo go (so it could not tell an answer by it)."""
 
 
 @dataclass(frozen=True)
@@ -328,36 +330,22 @@ def tab_loop(
                 time.sleep(pace_s)
         seen = threading.Event()
         times: list[AnswerTimes] = []
-        before = (tab.latest.get(("SetPositionMessage", gizmo)) or {}).get("position")
-
+        let_go = tuple(float(v) for v in end)  # where the tab's gizmo stands once it lets go
         said: list[str] = []
-
         echoes: list[tuple[float, bool]] = []
 
-        def hook(m, gizmo=gizmo, before=before, seen=seen, name=name, said=said, times=times, echoes=echoes):
-            # The studio answers a release by putting the gizmo where the committed design has the
-            # thruster (the page's own drag is not echoed back to it). A release it refused (the thruster
-            # would overlap another, say), or one that slid back where it was, leaves the gizmo where the
-            # tab last had it: no new position comes, and the status line's "Not applied: …" / "dragged …"
-            # is the answer (counted apart).
-            if m.get("type") == "SetPositionMessage" and m.get("name") == gizmo:
-                if not echoes:  # the first position for this gizmo, whether or not it moved it
-                    echoes.append((time.perf_counter(), m.get("position") == before))
-                if m.get("position") != before:
-                    if not seen.is_set():
-                        times.append(tab.answer_times())
-                    seen.set()
-            elif m.get("type") == "GuiUpdateMessage":
-                updates = m.get("updates") or {}
-                for key in ("content", "_markdown", "_html"):
-                    text = updates.get(key)
-                    if isinstance(text, str) and (
-                        text.startswith("**Not applied:**") or (text.startswith("dragged") and name in text)
-                    ):
-                        said.append(text)
-                        if not seen.is_set():
-                            times.append(tab.answer_times())
-                        seen.set()
+        def hook(m, gizmo=gizmo, let_go=let_go, seen=seen, name=name, said=said, times=times, echoes=echoes):
+            if m.get("type") == "SetPositionMessage" and m.get("name") == gizmo and not echoes:
+                # The first position for this gizmo, whether or not it moved it from where the tab let go.
+                echoes.append((time.perf_counter(), _near(m.get("position"), let_go)))
+            answer = release_answer(m, gizmo, name, let_go)
+            if answer is None:
+                return
+            if answer != "gizmo":
+                said.append(answer)
+            if not seen.is_set():
+                times.append(tab.answer_times())
+            seen.set()
 
         tab.on_message = hook
         sent = time.perf_counter()
@@ -381,6 +369,37 @@ def tab_loop(
             )
         )
         tab.on_message = None
+
+
+def _near(position, point, atol_m: float = 1e-6) -> bool:
+    """Whether ``position`` (a decoded message's) is ``point`` (m), to ``atol_m``."""
+    return position is not None and len(position) == 3 and np.allclose(position, point, atol=atol_m)
+
+
+def release_answer(message: dict, gizmo: str, name: str, let_go_m) -> str | None:
+    """What in ``message`` (decoded) answers the release of thruster ``name``'s ``gizmo``, as the tab sees
+    it: ``"gizmo"`` when it puts the gizmo elsewhere than where the tab let it go (``let_go_m``), the status
+    text when it sets the status line to a release's answer — ``dragged NAME to …``, ``dragged NAME:
+    nothing changed …`` or ``**Not applied:** …`` — and None otherwise.
+
+    The status line is a Markdown element, whose text viser 1.1.1 sends as ``_markdown`` and only when it
+    changed: the answer must be a text the line did not show. Before the answer said where the drag landed
+    (``studio.ui.drag_said``) two releases of one thruster in a row both said ``dragged NAME``: the second
+    sent nothing, and with the gizmo already where the tab let go it counted as a stall the studio had
+    answered in 107 ms."""
+    if message.get("type") == "SetPositionMessage":
+        if message.get("name") == gizmo and not _near(message.get("position"), let_go_m):
+            return "gizmo"
+        return None
+    if message.get("type") != "GuiUpdateMessage":
+        return None
+    text = (message.get("updates") or {}).get("_markdown")
+    if not isinstance(text, str):
+        return None
+    named = f"dragged {md_text(name)}"
+    if text.startswith(("**Not applied:**", f"{named} to ", f"{named}: ")):
+        return text
+    return None
 
 
 def cpu_s(pid: int) -> float:
@@ -865,7 +884,7 @@ def report(args, elapsed, releases, client_errors, samples, alive, answered, ok,
     if lat:
         p99 = lat[min(len(lat) - 1, int(0.99 * len(lat)))]
         print(
-            f"edit latency (release → committed pose at the tab): p50 {statistics.median(lat):.0f} ms, "
+            f"edit latency (release → its answer at the tab): p50 {statistics.median(lat):.0f} ms, "
             f"p99 {p99:.0f} ms, max {lat[-1]:.0f} ms"
         )
     if samples:

@@ -55,7 +55,7 @@ def test_a_length_drag_previews_then_commits_one_undo_step(studio, tab) -> None:
     assert view._preview_mesh is None
     assert view.sizes.content == hull_size_html(studio.session.analysis)
     assert tuple(view.gizmos["length"].position) == pytest.approx((0.36, 0.0, 0.0))
-    assert "drag the hull's length" in tab.verdict.status.content
+    assert tab.verdict.status.content.startswith("dragged the hull's length to 0.620 m")
     tab.undo()
     assert studio.session.design == design and not studio.session.can_undo
     assert tuple(view.gizmos["length"].position) == pytest.approx((0.26, 0.0, 0.0))

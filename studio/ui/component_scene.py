@@ -23,6 +23,7 @@ import viser
 
 from studio.errors import DesignError
 from studio.ui.drag_queue import DragQueue, submit_gizmo_drags
+from studio.ui.drag_said import landed_text, place_text
 from studio.ui.panels.balance import BalancePanel
 from studio.ui.panels.components import ComponentsPanel
 from studio.ui.text import md_text
@@ -207,20 +208,23 @@ class ComponentsView:
 
     def _release(self, name: str, point_m: np.ndarray, _owner: object) -> None:
         """Commit the drag of ``name`` ending at ``point_m`` as one undo step."""
-        done: list[ce.Moved] = []
+        done: list[tuple[ce.Moved, Design, bool]] = []  # the last attempt's: what the session committed
 
         def change(design: Design) -> Design:
             new, moved = ce.move_component(design, name, point_m, clamp=True, mirror=self._mirror())
-            done.append(moved)
+            done.append((moved, new, new != design))
             return new
 
         ok, message, _ = self.tab.studio.edit(change, f"drag {name}")
         if ok and done:
-            moved = done[-1]
-            stop = " (stopped at the hull: it is internal)" if moved.clamped else ""
-            self.tab.say(md_text(f"dragged {' and '.join(moved.names)}{stop}"))
+            moved, landed, changed = done[-1]
+            notes = [" and ".join(moved.names[1:]) + " mirrored"] if changed and len(moved.names) > 1 else []
+            if changed and moved.clamped:
+                notes.append("stopped at the hull: it is internal")
+            where = place_text(ce.component(landed, name).position_m)
+            self.tab.answer(landed_text(name, where, changed=changed, note="; ".join(notes)))
         else:
-            self.tab.say(message)
+            self.tab.answer(message)
         # The gizmo goes where the component is (a drag stopped at the hull leaves the pointer beyond it).
         self.show(self.tab.analysis)
         if self.gizmo is not None and self.selected is not None:

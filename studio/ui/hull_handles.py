@@ -22,17 +22,23 @@ import viser
 
 from studio.errors import DesignError, quantity_text
 from studio.ui.drag_queue import DragQueue, submit_gizmo_drags
+from studio.ui.drag_said import landed_text
 from studio.ui.panels.components import balance_lines
-from studio.ui.text import html_text, md_text
+from studio.ui.text import html_text
 from studio.ui.widgets import set_if_changed
 from studio.vehicle.analysis import Analysis, analyze
-from studio.vehicle.design import Design
-from studio.vehicle.hull_edits import HullHandle, Resized, hull_handles, resize_hull
+from studio.vehicle.design import Design, Hull
+from studio.vehicle.hull_edits import (
+    HullHandle,
+    Resized,
+    hull_handles,
+    resize_hull,
+)
 
 if TYPE_CHECKING:
     from studio.ui.tab import TabView
 
-__all__ = ["HANDLE_ROOT", "PREVIEW", "HullHandlesView", "gizmo_scale_m", "hull_size_html"]
+__all__ = ["HANDLE_ROOT", "PREVIEW", "HullHandlesView", "gizmo_scale_m", "hull_size_html", "hull_size_m"]
 
 log = logging.getLogger(__name__)
 
@@ -220,24 +226,25 @@ class HullHandlesView:
     def _release(self, kind: str, point_m: np.ndarray, _owner: object) -> None:
         """Commit the drag of the ``kind`` handle ending at ``point_m`` as one undo step."""
         studio = self.tab.studio
-        done: list[Resized] = []
+        done: list[tuple[Resized, Design, bool]] = []  # the last attempt's: what the session committed
         h = self._handles.get(kind)
-        label = f"drag the hull's {h.label if h is not None else kind}"
+        what = f"the hull's {h.label if h is not None else kind}"
 
         def change(design: Design) -> Design:
             new, resized = self._resized(design, kind, point_m)
-            done.append(resized)
+            done.append((resized, new, new != design))
             return new
 
-        ok, message, plain = studio.edit(change, label)
+        ok, message, plain = studio.edit(change, f"drag {what}")
         self._dragging = None
         self._clear_preview()
         a = studio.session.analysis
-        if ok and done:
-            said = done[-1].said
+        if ok and done and h is not None:  # (no handle: ``_resized`` refused)
+            resized, landed, changed = done[-1]
             self._tell("")
             self.show(a)  # the studio's refresh came while the handle was still held: it is placed now
-            self.tab.say(md_text(label + (f" ({said})" if said else "")))
+            size = quantity_text(hull_size_m(landed.hull, h), "m", 3)
+            self.tab.answer(landed_text(what, size, changed=changed, note=resized.said if changed else ""))
             return
         # Refused: the verdict, the handles and the markers back on the design from the preview's.
         self.tab.refresh(a, "", report=False)
@@ -245,12 +252,20 @@ class HullHandlesView:
             studio.scene.preview_layout(a)
             studio.scene.cg.position = tuple(a.mass.centre_of_gravity_m)
             studio.scene.cb.position = tuple(a.centre_of_buoyancy_m)
-        self.tab.say(message)
+        self.tab.answer(message)
         self._tell(f"Not applied: {plain} — nothing changed.")
 
     def close(self) -> None:
         """Stop this tab's handle-drag worker."""
         self.drags.close()
+
+
+def hull_size_m(hull: Hull, handle: HullHandle) -> float:
+    """The size ``handle`` sets on ``hull``, as the designer reads it (m): a Myring hull's length handle
+    stretches the mid-body, and says the overall length."""
+    if hull.shape == "myring" and handle.kind == "length":
+        return float(hull.myring.length_m)
+    return float(getattr(hull, handle.field))
 
 
 def _note_html(text: str) -> str:

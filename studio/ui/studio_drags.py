@@ -15,6 +15,7 @@ import viser
 from studio.errors import DesignError
 from studio.geometry.surface import HullSurface, slide
 from studio.ui.drag_queue import DragQueue
+from studio.ui.drag_said import landed_text, place_text
 from studio.ui.release_trace import ReleaseTrace
 from studio.ui.scene import SceneView
 from studio.ui.session import DesignSession
@@ -126,16 +127,27 @@ class StudioDrags:
         position, direction, mirror = self._slid(design, surface, name, point_m, owner)
         moved: list[tuple[str, ...]] = []
         changed: list[bool] = []
+        landed: list[Design] = []  # what the session committed (the last design ``change`` made)
 
         def change(current: Design) -> Design:
             new, names = edits.move_thruster(current, name, position, direction, mirror=mirror)
             moved[:] = [names]
             changed[:] = [new != current]
+            landed[:] = [new]
             return new
 
         label = f"drag {name}"
         ok, message, _ = self.edit(change, label, deliver=False)
-        said = md_text(f"dragged {' and '.join(moved[0])}") if ok and moved else message
+        if ok and moved:
+            now = landed[0]
+            said = landed_text(
+                name,
+                place_text(now.thrusters[now.thruster_names.index(name)].position_m),
+                changed=changed[0],
+                note=" and ".join(moved[0][1:]) + " mirrored" if changed[0] and len(moved[0]) > 1 else "",
+            )
+        else:
+            said = message
         self._released.append((owner, said, ok and bool(changed) and changed[0]))
         return ok
 
@@ -153,7 +165,7 @@ class StudioDrags:
             if not changed and owner.client.client_id in self.tabs:
                 owner.refresh(self.session.analysis, "", report=False)
                 unchanged = True
-            owner.say(said)
+            owner.answer(said)
             if self.release_trace is not None:  # benchmarks/stress.py: when each release was answered
                 self.release_trace.answered(owner.client.client_id, changed)
         if unchanged:

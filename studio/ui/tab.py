@@ -22,6 +22,7 @@ from studio.errors import quantity_text
 from studio.ui import tab_thruster_edits as thruster_edits
 from studio.ui.component_scene import ComponentsView
 from studio.ui.drag_queue import GizmoHold, submit_gizmo_drags
+from studio.ui.drag_said import fresh_answer
 from studio.ui.file_actions import FileActions
 from studio.ui.host import StudioHost
 from studio.ui.hull_handles import HullHandlesView
@@ -208,6 +209,12 @@ class TabView:
         """Show what the studio did (or refused) in this tab's status line: ``text`` is Markdown, any name
         in it escaped (``studio.ui.text.md_text``)."""
         self.verdict.status.content = text
+
+    def answer(self, text: str) -> None:
+        """Say ``text`` as the answer to this tab's own action, numbered when the status line already says
+        it (``drag_said.fresh_answer``: viser sends no unchanged text, and the page could not tell)."""
+        with self._lock:
+            self.say(fresh_answer(text, self.verdict.status.content))
 
     # ------------------------------------------------------------------ selection
 

@@ -98,7 +98,7 @@ def test_dragging_a_myring_hulls_length_handle_moves_volume_and_buoyancy_before_
     assert _number(during[1]) > _number(before[1])  # … so more net buoyancy (the mass is the same)
     assert "not applied yet" in page.evaluate("() => document.querySelector('.auv-hull-size').innerText")
     page.mouse.up()
-    page.wait_for_function(SHOWS, arg="drag the hull's length", timeout=60_000)
+    page.wait_for_function(SHOWS, arg="dragged the hull's length to", timeout=60_000)
     hull = fresh.session.design.hull
     assert hull.mid_length_m is not None and hull.mid_length_m > 0.33  # the mid-body took the stretch
     assert (hull.nose_length_m, hull.tail_length_m) == (0.1, 0.2)
@@ -141,7 +141,7 @@ def test_dragging_a_cylinders_diameter_handle_sideways(page, fresh) -> None:
     assert fresh.session.design == design and fresh.session.undo_label() == last
     assert _number(during[0]) > _number(before[0])
     page.mouse.up()
-    page.wait_for_function(SHOWS, arg="drag the hull's diameter", timeout=60_000)
+    page.wait_for_function(SHOWS, arg="dragged the hull's diameter to", timeout=60_000)
     new = fresh.session.design.hull.diameter_m
     assert new is not None and new > diameter + 0.01
     assert fresh.session.analysis.displaced_volume_m3 * 1e3 > _number(before[0])
