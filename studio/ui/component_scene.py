@@ -13,6 +13,7 @@ studio's session, so undo and redo are the session's.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -22,7 +23,7 @@ import trimesh
 import viser
 
 from studio.errors import DesignError
-from studio.ui.drag_queue import DragQueue, submit_gizmo_drags
+from studio.ui.drag_queue import DragQueue, GizmoHold, submit_gizmo_drags
 from studio.ui.drag_said import landed_text, place_text
 from studio.ui.panels.balance import BalancePanel
 from studio.ui.panels.components import ComponentsPanel
@@ -75,10 +76,16 @@ class ComponentScene:
         self._key: object = None
         self.label = scene.add_label(f"{ROOT}-label", "", font_screen_scale=0.8, visible=False)
 
-    def draw(self, design: Design, selected: str | None) -> None:
+    def draw(
+        self, design: Design, selected: str | None, held: dict[str, tuple[float, float, float]] | None = None
+    ) -> None:
         """Draw every component of ``design`` (redrawn only when a shape, kind or flag changed; moved
-        otherwise) and name the selected one."""
-        infos = ce.components(design)
+        otherwise) and name the selected one; those in ``held`` (a held drag's preview) where it has them."""
+        held = held or {}
+        infos = [
+            i if i.name not in held else dataclasses.replace(i, position_m=held[i.name])
+            for i in ce.components(design)
+        ]
         flagged = {n for n, _ in ce.poking_out(design)} | {n for pair in ce.overlapping(design) for n in pair}
         key = tuple((i.name, i.kind, i.shape, i.size_m, i.name in flagged) for i in infos)
         if key != self._key:
@@ -107,7 +114,7 @@ class ComponentScene:
             self._key = key
         else:
             self.move({i.name: i.position_m for i in infos})
-        self._name(design, selected)
+        self._name(infos, selected)
 
     def move(self, positions: dict[str, tuple[float, float, float]]) -> None:
         """Put the named components at ``positions`` (a drag's preview: positions only)."""
@@ -118,8 +125,8 @@ class ComponentScene:
         if self.label.text in positions:
             self.label.position = tuple(np.asarray(positions[self.label.text]) + [0.0, 0.0, -0.04])
 
-    def _name(self, design: Design, selected: str | None) -> None:
-        infos = {i.name: i for i in ce.components(design)}
+    def _name(self, shown: list[ce.ComponentInfo], selected: str | None) -> None:
+        infos = {i.name: i for i in shown}
         if selected is None or selected not in infos:
             self.label.visible = False
             return
@@ -139,6 +146,8 @@ class ComponentsView:
         self.scene = ComponentScene(tab.client.scene, self.pick)
         self.gizmo: viser.TransformControlsHandle | None = None
         self._gizmo_for: str | None = None
+        #: Whether this tab's browser holds ``gizmo`` now, where, and the preview it was last shown.
+        self._hold: GizmoHold | None = None
         self.drags = DragQueue(self._preview, self._release)
         self.show(tab.analysis, force=True)
 
@@ -150,12 +159,39 @@ class ComponentsView:
         names = {i.name for i in ce.components(design)}
         if self.selected is not None and self.selected not in names:
             self.selected = None  # removed (here, in another tab, or by an undo)
+        if self.holding():
+            self._show_held(a)
+            return
         self.panel.show_balance(a)
         self.balance.show(design)
         selected = None if self.selected is None else ce.component(design, self.selected)
         self.panel.show(ce.components(design), selected, force=force)
         self.scene.draw(design, self.selected)
         self._place_gizmo(selected)
+
+    def holding(self) -> bool:
+        """True while this tab's browser holds the selected component's gizmo (mouse down on it)."""
+        hold = self._hold
+        return self.gizmo is not None and self._gizmo_for == self.selected and hold is not None and hold.held
+
+    def held_preview(self, revision: int) -> Analysis | None:
+        """The preview this tab shows of its held drag, if computed on the design of ``revision``."""
+        kept = self._hold.kept(revision) if self._hold is not None else None
+        return kept[0] if isinstance(kept, tuple) else None
+
+    def _show_held(self, a: Analysis) -> None:
+        """A refresh while the browser holds the gizmo (another tab's commit refreshed every tab): the
+        gizmo, the dragged components drawn and the balance stay the drag's (sent back to the design they
+        jumped under the pointer), and the held position is previewed again on the refreshed design — the
+        other tab's edit with this drag on top, as the release will commit it."""
+        hold = self._hold
+        assert hold is not None and self.selected is not None
+        self.balance.show(a.design)
+        kept = hold.kept()  # the last preview, whatever design it was computed on
+        self.scene.draw(a.design, self.selected, held=kept[1] if isinstance(kept, tuple) else None)
+        point_m = hold.reported_m
+        if point_m is not None:
+            self.drags.submit(self.selected, point_m, release=False, owner=self)
 
     def _place_gizmo(self, info: ce.ComponentInfo | None) -> None:
         if info is None:
@@ -174,7 +210,7 @@ class ComponentsView:
                 position=info.position_m,
             )
             self._gizmo_for = info.name
-            submit_gizmo_drags(self.gizmo, info.name, self.drags, self)
+            self._hold = submit_gizmo_drags(self.gizmo, info.name, self.drags, self)
         elif not np.allclose(self.gizmo.position, info.position_m):
             self.gizmo.position = info.position_m
 
@@ -202,7 +238,10 @@ class ComponentsView:
             self.tab.verdict.update(a)
             # The numbers first, on their own: a batch that also moves scene nodes waits for a 3-D frame.
             self.tab.client.flush()
-            self.scene.move({n: ce.component(preview, n).position_m for n in moved.names})
+            positions = {n: ce.component(preview, n).position_m for n in moved.names}
+            if self._hold is not None:
+                self._hold.keep(revision, (a, positions))  # what a refresh mid-drag leaves (``show``)
+            self.scene.move(positions)
             studio.scene.cg.position = tuple(a.mass.centre_of_gravity_m)
             studio.scene.cb.position = tuple(a.centre_of_buoyancy_m)
 

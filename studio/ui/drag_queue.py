@@ -244,14 +244,16 @@ class DragQueue:
 
 
 class GizmoHold:
-    """Whether a tab's browser holds a gizmo now — between its drag's start and end — and where it last
-    reported it. Written by the websocket loop (``submit_gizmo_drags``), read by a refresh on another
-    thread: a refresh leaves a held gizmo under the pointer (another tab's commit refreshed every tab and
+    """Whether a tab's browser holds a gizmo now — between its drag's start and end — where it last
+    reported it, and the preview the tab last showed of it (``keep``). Written by the websocket loop
+    (``submit_gizmo_drags``) and the drag's preview, read by a refresh on another thread: a refresh leaves a
+    held gizmo under the pointer, with what its preview drew (another tab's commit refreshed every tab and
     put it back on the committed design while the mouse was down: it jumped under the pointer)."""
 
     def __init__(self) -> None:
         self._held = False
         self._reported: np.ndarray | None = None  # this drag's last position from the browser
+        self._kept: tuple[int, object] | None = None  # (session revision, the preview shown on it)
 
     @property
     def held(self) -> bool:
@@ -263,6 +265,19 @@ class GizmoHold:
         """The held drag's last position from the browser (body frame, m); None when not held or none
         reported yet."""
         return self._reported if self._held else None
+
+    def keep(self, revision: int, preview: object) -> None:
+        """Remember ``preview``, shown of the drag held now, computed on the design of session ``revision``
+        (ignored when no drag is held)."""
+        self._kept = (revision, preview) if self._held else None
+
+    def kept(self, revision: int | None = None) -> object | None:
+        """The preview last kept of the drag held now — if ``revision`` is given, only if it was computed on
+        that revision's design (an older one went with its design); None otherwise."""
+        kept = self._kept
+        if not self._held or kept is None or (revision is not None and kept[0] != revision):
+            return None
+        return kept[1]
 
 
 def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> GizmoHold:
@@ -281,7 +296,7 @@ def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> Gi
         if getattr(event, "client", None) is None:
             return
         if event.phase == "start":
-            hold._reported = None
+            hold._reported, hold._kept = None, None
             hold._held = True
             return
         release = event.phase == "end"
@@ -289,7 +304,7 @@ def submit_gizmo_drags(handle, name: str, queue: DragQueue, owner: object) -> Gi
         point = reported if release and reported is not None else np.array(handle.position, dtype=float)
         if release:
             hold._held = False
-            hold._reported = None
+            hold._reported, hold._kept = None, None
         if point.shape != (3,) or not np.isfinite(point).all():
             return
         if not release:

@@ -21,7 +21,7 @@ import numpy as np
 import viser
 
 from studio.errors import DesignError, quantity_text
-from studio.ui.drag_queue import DragQueue, submit_gizmo_drags
+from studio.ui.drag_queue import DragQueue, GizmoHold, submit_gizmo_drags
 from studio.ui.drag_said import landed_text
 from studio.ui.panels.components import balance_lines
 from studio.ui.text import html_text
@@ -101,6 +101,8 @@ class HullHandlesView:
         #: Why a handle cannot be used, or why the last drag was refused (empty otherwise).
         self.note = gui.add_html("", visible=False)
         self.gizmos: dict[str, viser.TransformControlsHandle] = {}
+        #: Whether this tab's browser holds each gizmo now, where, and the preview it was last shown.
+        self._holds: dict[str, GizmoHold] = {}
         self.labels: dict[str, viser.LabelHandle] = {}
         self._handles: dict[str, HullHandle] = {}
         self._dragging: str | None = None
@@ -122,8 +124,14 @@ class HullHandlesView:
         elif not on or self.note.content == _note_html(MESH_NOTE):
             self._tell("")
         kinds = tuple(h.kind for h in handles)
+        held = self.held_kind() if kinds == tuple(self.gizmos) else None  # other kinds: a new hull's
+        point_m = self._holds[held].reported_m if held is not None else None
+        if held is not None and point_m is not None:
+            self._show_held(held, point_m)
+            return
         scale = gizmo_scale_m(a)
-        if kinds != tuple(self.gizmos) or abs(scale - self._scale) > 1e-3 * scale:
+        resized = held is None and abs(scale - self._scale) > 1e-3 * scale  # a held gizmo is kept
+        if kinds != tuple(self.gizmos) or resized:
             self._remove()
             self._scale = scale
             for h in handles:
@@ -137,7 +145,7 @@ class HullHandlesView:
                     depth_test=False,
                     position=h.position_m,
                 )
-                submit_gizmo_drags(gizmo, h.kind, self.drags, self)
+                self._holds[h.kind] = submit_gizmo_drags(gizmo, h.kind, self.drags, self)
                 self.gizmos[h.kind] = gizmo
                 self.labels[h.kind] = self.tab.client.scene.add_label(
                     f"{HANDLE_ROOT}-label/{h.kind}", h.label, font_screen_scale=0.7, position=h.position_m
@@ -147,11 +155,30 @@ class HullHandlesView:
         if on:
             set_if_changed(self.sizes, "content", hull_size_html(a))
 
+    def held_kind(self) -> str | None:
+        """The handle whose gizmo this tab's browser holds now (mouse down on it), if any."""
+        return next((kind for kind, hold in self._holds.items() if hold.held and kind in self.gizmos), None)
+
+    def held_preview(self, revision: int) -> Analysis | None:
+        """The preview this tab shows of its held drag, if computed on the design of ``revision``."""
+        kind = self.held_kind()
+        kept = self._holds[kind].kept(revision) if kind is not None else None
+        return kept if isinstance(kept, Analysis) else None
+
+    def _show_held(self, kind: str, point_m: np.ndarray) -> None:
+        """A refresh while the browser holds the ``kind`` handle at ``point_m`` (another tab's commit
+        refreshed every tab): the handles, their labels, the hull drawn and the sizes stay the drag's (sent
+        back to the design, the held one jumped under the pointer), and the held position is previewed
+        again on the refreshed design — the other tab's edit with this drag on top, as the release will
+        commit it."""
+        self.drags.submit(kind, point_m, release=False, owner=self)
+
     def _place(self, handles: tuple[HullHandle, ...]) -> None:
         """Put every handle but the one being dragged (the browser moves that one) at its place."""
         self._handles = {h.kind: h for h in handles}
+        held = self.held_kind()
         for h in handles:
-            if h.kind == self._dragging:
+            if h.kind in (self._dragging, held):
                 continue
             gizmo = self.gizmos.get(h.kind)
             if gizmo is not None and not np.allclose(gizmo.position, h.position_m):
@@ -164,7 +191,7 @@ class HullHandlesView:
     def _remove(self) -> None:
         for node in (*self.gizmos.values(), *self.labels.values()):
             node.remove()
-        self.gizmos, self.labels = {}, {}
+        self.gizmos, self.labels, self._holds = {}, {}, {}
 
     def _tell(self, text: str) -> None:
         """Say plain ``text`` under the handles box (escaped here; empty: hide the note)."""
@@ -212,6 +239,9 @@ class HullHandlesView:
             if self.drags.is_stale(seq) or studio.session.revision != revision:
                 return
             self._dragging = kind
+            hold = self._holds.get(kind)
+            if hold is not None:
+                hold.keep(revision, a)  # what a refresh mid-drag leaves (``show``)
             self._tell("")
             set_if_changed(self.sizes, "content", hull_size_html(a, dragging=True))
             self.tab.verdict.update(a)

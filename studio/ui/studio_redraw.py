@@ -126,12 +126,20 @@ class StudioRedraw:
         # A thruster a tab holds by its gizmo stays drawn where that drag put it (its preview on this
         # design): drawn back on the design, it jumped under the pointer while another tab's commit was
         # redrawn (the shared scene shows every held drag, each preview over the design in turn).
+        # So do the thrusters a held hull handle re-seats and the CG and CB of a held component's or hull
+        # handle's drag (their previews move them; drawn back on the design, they jumped the same way).
         if a is self.session.analysis:
             revision = self.session.revision
             for tab in list(self.tabs.values()):
                 held = tab.held_preview(revision)
                 if held is not None:
                     self.scene.preview_layout(held)
+                for view in (tab.components, tab.hull_handles):
+                    held = view.held_preview(revision)
+                    if held is not None:
+                        self.scene.preview_layout(held)
+                        self.scene.cg.position = tuple(held.mass.centre_of_gravity_m)
+                        self.scene.cb.position = tuple(held.centre_of_buoyancy_m)
         self._draw_current()
 
     def _draw_current(self) -> None:
