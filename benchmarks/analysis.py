@@ -1,6 +1,6 @@
 """Time the analysis of a layout as the studio runs it: in full, per drag event, a drag's preview, the power report.
 
-Usage: python benchmarks/analysis.py [--repeat 300]
+Usage: python benchmarks/analysis.py [--repeat 300] [--only report] [--reports 15]
 
 Every figure is printed beside its target (issue 24), with the machine's load average before and after:
 on the shared 2-core machine a load above 2 means other work took turns on the cores, and the figures
@@ -55,7 +55,7 @@ from studio.io.presets import load_preset
 from studio.ui.panels.verdict import verdict_html
 from studio.vehicle import analysis as analysis_module
 from studio.vehicle import edits
-from studio.vehicle.analysis import analyze
+from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design, Thruster
 
 # The same script measures the studio before its content memos (issue 24), where every call is a full one.
@@ -165,9 +165,17 @@ def timed(call, before=None) -> Timing:
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--repeat", type=int, default=300)
+    parser.add_argument(
+        "--only", choices=("report",), help="time the power report alone (old and new alternated quickly)"
+    )
+    parser.add_argument("--reports", type=int, help="power reports per figure (default: repeat / 20, >= 5)")
     args = parser.parse_args()
     repeat = args.repeat
     print(machine_line("start"))
+    if args.only == "report":
+        power_report(load_preset(), args.reports or max(repeat // 20, 5))
+        print(machine_line("end"))
+        return
     if not hasattr(analysis_module, "clear_caches"):
         print("this studio keeps no analysis by content: 'full', 'drag' and 'release' are all full analyses")
     base = load_preset()
@@ -229,9 +237,15 @@ def main() -> None:
         "-",
     )
 
-    _ = a0.performance  # compile and warm
+    power_report(base, args.reports or max(repeat // 20, 5))
+    print(machine_line("end"))
+
+
+def power_report(base: Design, reports: int) -> None:
+    """Time the power report of ``base``: memos emptied, after a drag, the layout seen before."""
+    _ = analyze(base).performance  # compile and warm
     times = []
-    for _ in range(max(repeat // 20, 5)):
+    for _ in range(reports):
         clear_caches()
         fresh = analyze(base)
         times.append(timed(lambda fresh=fresh: fresh.performance))
@@ -267,10 +281,78 @@ def main() -> None:
             f"per call, {sum(solves) / len(reports) * 1e3:.1f} ms of the {np.median(reports) * 1e3:.1f} ms median "
             "report (the allocator's own floor: studio.physics.power_allocation)"
         )
+    print("  per part after a drag (CPU median; the currents' and speeds' equal flows are held once):")
+    parts, tests = report_parts(base, len(times))
+    for label, cpu in parts.items():
+        print(f"    {label:<42s} {np.median(cpu) * 1e3:7.3f} ms CPU median, {min(cpu) * 1e3:7.3f} min")
+    print(f"    (each top-speed search tests {tests:.1f} speeds)")
     seen = [analyze(base) for _ in range(len(times))]  # a release, an undo, a new tab: the layout seen before
     _ = seen[0].performance
     line(f"{base.name}, layout seen before", [timed(lambda a=a: a.performance) for a in seen[1:]], "-")
-    print(machine_line("end"))
+
+
+def report_parts(base: Design, reports: int) -> tuple[dict[str, list[float]], float]:
+    """Thread-CPU seconds of each part of the report after a drag, in the report's order: hover, the
+    currents, the speeds, the thrust left, the top speeds; and how many speeds each top-speed search tests."""
+    from studio.vehicle import performance as pm
+
+    parts: dict[str, list[float]] = {}
+    tests: list[float] = []
+
+    def part(label: str, call, *args) -> None:
+        start = time.thread_time()
+        call(*args)
+        parts.setdefault(label, []).append(time.thread_time() - start)
+
+    wrenches = 0
+    steady = pm.steady_wrench
+
+    def counted(*args):
+        nonlocal wrenches
+        wrenches += 1
+        return steady(*args)
+
+    def cases(
+        a: Analysis, lay: pm.PowerLayout, memo: dict, kind: pm.CaseKind, speeds: Sequence[float]
+    ) -> None:
+        for u in speeds:
+            pm.power_case(a, kind, kind, u, _layout=lay, _memo=memo)
+
+    def thrust_left(lay: pm.PowerLayout, speeds: Sequence[float]) -> None:
+        for u in speeds:
+            f_min, f_max, _, _ = lay.limits_at(np.array([u, 0.0, 0.0, 0.0, 0.0, 0.0]))
+            pm._surge_capacity(lay.B, f_min, f_max, lay.reference_length_m)
+
+    def top_speeds(a: Analysis, lay: pm.PowerLayout) -> None:
+        for axis in range(3):
+            pm._search_top_speed(a, lay, axis)
+
+    for k in range(reports):
+        a = analyze(nudged(base, 100 * k + 70))
+        lay = pm.PowerLayout.of(a)
+        memo: dict = {}
+        s = a.design.analysis
+        part("hover", cases, a, lay, memo, "hover", (0.0,))
+        for u in s.currents_m_s:
+            part(f"current {u:g} m/s", cases, a, lay, memo, "station-keeping", (u,))
+        part(
+            f"speeds {', '.join(f'{u:g}' for u in s.speeds_m_s)} m/s",
+            cases,
+            a,
+            lay,
+            memo,
+            "transit",
+            s.speeds_m_s,
+        )
+        part("thrust left", thrust_left, lay, s.speeds_m_s)
+        pm.steady_wrench = counted
+        try:
+            before = wrenches
+            part("top speeds (3 searches)", top_speeds, a, lay)
+        finally:
+            pm.steady_wrench = steady
+        tests.append((wrenches - before) / 3)
+    return parts, float(np.mean(tests))
 
 
 if __name__ == "__main__":

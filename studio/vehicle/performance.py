@@ -89,6 +89,8 @@ CaseKind = Literal["hover", "station-keeping", "transit"]
 HOLD_REL_TOL = 1e-6
 #: Bisection steps for a steady top speed (relative accuracy ≈ 2⁻⁴⁰).
 TOP_SPEED_STEPS = 40
+#: Secant steps ``edge_top_speed`` takes at most before it bisects what is left.
+_SECANT_STEPS = 16
 _REGULARIZATION = 1e-9
 #: A least-power thrust below this share of the largest is a trace the reweighting left; it is tried off.
 _IDLE_SHARE = 0.02
@@ -325,6 +327,24 @@ def makes_wrench(
     could give, the answer is no. Between the two (wrenches within about 1e-6 of the edge of what the
     layout can make) the full computation decides, so the answer is always the one it gives.
     """
+    return _wrench_miss(B, f_min, f_max, tau, reference_length_m, qp)[0]
+
+
+def _wrench_miss(
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    tau: FloatArray,
+    reference_length_m: float,
+    qp: tuple[FloatArray, FloatArray, float],
+) -> tuple[bool, float]:
+    """Return (``makes_wrench``'s answer, by how much the thrusts it decided on miss the hold test).
+
+    The miss is max_k |τ − Bf|_k·√W_k − HOLD_REL_TOL·scale with ``_holds``'s scale, at the thrusts the answer
+    was decided from (the first QP solve's, or the full allocation's near the edge): positive where the
+    wrench is not made, growing with the distance past the edge. Only the top-speed search reads it, to
+    place its next step; the answer is always the first element.
+    """
     btw, H, eps = qp
     B = np.ascontiguousarray(B, dtype=float)
     n = B.shape[1]
@@ -341,16 +361,16 @@ def makes_wrench(
         residual_sq = float(weighted @ weighted)
         tau_scale = max(float(np.max(np.abs(tau) * sw)), 1e-12)
         if math.sqrt(residual_sq) <= 0.5 * HOLD_REL_TOL * tau_scale:
-            return True
+            return True, -math.inf
         reach = np.maximum(-lo, hi)
         box_scale = max(tau_scale, float(((np.abs(B) @ reach) * sw).max(initial=0.0)))
         floor_sq = residual_sq - eps * float(reach @ reach)
         if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
-            return False
+            return False, _miss(B, f, tau, reference_length_m)
     # Undecided: the rest of ``bounded_allocation``, from the very first solve it would make (same inputs,
     # same fresh work arrays, so the same bits).
     _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
-    return _holds(B, f, tau, reference_length_m)
+    return _holds(B, f, tau, reference_length_m), _miss(B, f, tau, reference_length_m)
 
 
 @functools.lru_cache(maxsize=64)
@@ -359,6 +379,15 @@ def _root_weights(reference_length_m: float) -> FloatArray:
     sw = np.sqrt(np.array([1.0, 1.0, 1.0, *(3 * [1.0 / reference_length_m**2])]))
     sw.setflags(write=False)
     return sw
+
+
+def _miss(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> float:
+    """``_holds``'s test as a number: max_k |τ − Bf|_k·√W_k − HOLD_REL_TOL·scale (positive: not made)."""
+    sw = _root_weights(reference_length_m)
+    scale = max(
+        float(np.max(np.abs(tau) * sw)), float((np.abs(B * f[None, :]).sum(axis=1) * sw).max(initial=0.0))
+    )
+    return float(np.max(np.abs(tau - B @ f) * sw)) - HOLD_REL_TOL * max(scale, 1e-12)
 
 
 def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> bool:
@@ -1012,21 +1041,23 @@ def _top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
 
 
 def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
-    """``_top_speed`` computed afresh: bisection on whether the steady wrench is made."""
+    """``_top_speed`` computed afresh: ``edge_top_speed`` on whether (and by how much) the steady wrench is
+    missed."""
 
-    def holds(u: float) -> bool:
+    def test(u: float) -> tuple[bool, float]:
         nu = np.zeros(6)
         nu[axis] = u
         f_min, f_max = lay.axis_limits(axis, u)
         tau = steady_wrench(analysis, nu)
-        return makes_wrench(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
+        return _wrench_miss(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
 
-    return bisect_top_speed(holds)
+    return edge_top_speed(test)
 
 
 def bisect_top_speed(holds: Callable[[float], bool]) -> float:
     """The largest speed ``u`` (m/s) at which ``holds(u)``: doubled from 0.5 m/s until it fails (inf past
-    64 m/s), then ``TOP_SPEED_STEPS`` bisection steps; 0 where it fails at rest."""
+    64 m/s), then ``TOP_SPEED_STEPS`` bisection steps; 0 where it fails at rest. ``edge_top_speed`` finds
+    the same speed in fewer tests."""
     if not holds(0.0):
         return 0.0
     hi = 0.5
@@ -1039,6 +1070,66 @@ def bisect_top_speed(holds: Callable[[float], bool]) -> float:
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if holds(mid) else (lo, mid)
     return lo
+
+
+def edge_top_speed(test: Callable[[float], tuple[bool, float]]) -> float:
+    """Return ``bisect_top_speed``'s speed for ``holds(u) = test(u)[0]``, placing the steps on the miss
+    ``test(u)[1]`` (positive past the edge, growing with the distance; ``_wrench_miss``).
+
+    The bisection's points are the grid k·δ, δ = hi·2⁻⁴⁰ (hi, the first power of two times 0.5 that fails,
+    so every k·δ is exact), and it returns the held grid point just below a failing one. Any search that
+    keeps a held grid point below a failing one and stops when they are neighbours ends on the same pair
+    wherever the held speeds are an interval on the grid (the wrench grows and the thrust falls with the
+    speed), so on the same bits: the steps here are secants through the two failing points nearest the
+    edge (the miss grows about linearly past it, so they close in from above in a handful of steps, and a
+    step that would not move tries the grid point just below), bisection when there is no secant or it
+    falls outside. About 10 tests per axis where the bisection takes 45.
+    """
+    if not test(0.0)[0]:
+        return 0.0
+    # The bisection's bracket, the first of 0.5, 1, 2, … 64 m/s that fails, looked for from 2 m/s (most
+    # vehicles' top speeds lie between 1 and 4 m/s): on an interval of held speeds the same one. Every
+    # failing speed tested is kept for the secants, the bracket's held end too.
+    hi = 2.0
+    held, miss = test(hi)
+    fails: list[tuple[float, float]] = []  # failing speeds tested and their misses, nearest the edge first
+    lo = 0.0
+    if held:
+        while held:
+            lo, hi = hi, 2.0 * hi
+            if hi > 64.0:
+                return math.inf
+            held, miss = test(hi)
+        fails.append((hi, miss))
+    else:
+        fails.append((hi, miss))
+        while hi > 0.5:
+            below, below_miss = test(0.5 * hi)
+            if below:
+                lo = 0.5 * hi
+                break
+            hi = 0.5 * hi
+            fails.insert(0, (hi, below_miss))
+    n = 1 << TOP_SPEED_STEPS
+    delta = hi / n  # a power of two: k·δ is exact for every k ≤ n
+    k_lo, k_hi = round(lo / delta), n
+    secants = 0
+    while k_hi - k_lo > 1:
+        k = (k_lo + k_hi) // 2
+        if len(fails) >= 2 and secants < _SECANT_STEPS:
+            (u1, m1), (u2, m2) = fails[0], fails[1]
+            if m2 > m1 > 0.0:
+                z = (u1 - m1 * (u2 - u1) / (m2 - m1)) / delta
+                if math.isfinite(z) and math.ceil(z) > k_lo:
+                    k = min(math.ceil(z), k_hi - 1)
+                    secants += 1
+        held, miss = test(k * delta)
+        if held:
+            k_lo = k
+        else:
+            k_hi = k
+            fails.insert(0, (k * delta, miss))
+    return k_lo * delta
 
 
 def _surge_capacity(B: FloatArray, f_min: FloatArray, f_max: FloatArray, reference_length_m: float) -> float:
