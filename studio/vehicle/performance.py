@@ -39,8 +39,9 @@ power-table branch per curve, jet share and inflow, the QP matrices per B, each 
 and inflow, the top speeds per layout and steady-wrench inputs, and within a case each distinct least-power
 solve. A drag rebuilds only the moved thruster's branches; a layout seen before (a release, an undo, a new
 tab) has its whole report from the memos; the numbers are those computed afresh
-(``tests/test_incremental_analysis.py``). The top-speed searches settle most bisection steps from the first
-box-QP solve (``makes_wrench``), with the answer the full computation gives.
+(``tests/test_incremental_analysis.py``). The top-speed searches step by secants on how far the wrench is
+missed and end on the 40-step bisection's speed (``edge_top_speed``), each step settled from the first
+box-QP solve where that decides it (``makes_wrench``), with the answer the full computation gives.
 """
 
 from __future__ import annotations
@@ -176,7 +177,9 @@ class Performance:
     transit: tuple[PowerCase, ...]
     thrust_left: tuple[ThrustLeft, ...]
     top_speeds_m_s: tuple[float, float, float]
-    """Steady top speed ahead, to starboard and down, attitude held, thrust falling with advance speed."""
+    """Steady top speed ahead, to starboard and down, attitude held, thrust falling with advance speed: the
+    fastest held speed on the grid hi·2⁻⁴⁰ (hi the first of 0.5, 1, 2, … 64 m/s that is not held), so
+    within 6e-11 m/s below the edge; inf when 64 m/s is held, 0 when rest is not."""
     battery_energy_wh: float | None
     hotel_load_w: float
     findings: tuple[Finding, ...]
@@ -747,15 +750,27 @@ class PowerLayout:
             self.j0,
         )
         out = np.zeros(f.size)
-        for j, c in enumerate(self.curves):
-            if f[j] != 0.0 and c is not None:
-                branch = (
-                    (c.forward_thrust_n, c.forward_power_w)
-                    if forward[j]
-                    else (c.reverse_thrust_n, c.reverse_power_w)
-                )
-                out[j] = np.interp(bollard[j], *branch)
+        running = f != 0.0
+        # One interpolation per curve and direction (a layout's thrusters mostly share one model): np.interp
+        # reads each point on its own, so the bits are those of one call per thruster.
+        for c, members in self._curve_members:
+            for way, table_n, table_w in (
+                (forward, c.forward_thrust_n, c.forward_power_w),
+                (~forward, c.reverse_thrust_n, c.reverse_power_w),
+            ):
+                at = members[running[members] & way[members]]
+                if at.size:
+                    out[at] = np.interp(bollard[at], table_n, table_w)
         return out
+
+    @functools.cached_property
+    def _curve_members(self) -> tuple[tuple[VoltageCurve, NDArray[np.intp]], ...]:
+        # The thrusters of each curve (the same object: one catalog model at one voltage), for ``price``.
+        groups: dict[int, tuple[VoltageCurve, list[int]]] = {}
+        for j, c in enumerate(self.curves):
+            if c is not None:
+                groups.setdefault(id(c), (c, []))[1].append(j)
+        return tuple((c, np.array(js, dtype=np.intp)) for c, js in groups.values())
 
     def _least_power(
         self,
@@ -814,8 +829,16 @@ class PowerLayout:
             return got
 
         best, best_w = f_ln, float(self.price(f_ln, va_f, va_r).sum())
+        # Half of the starts lead to thrusts another start led to, bit for bit, and the switching-off below
+        # is a deterministic function of them (each of its solves is one of ``solved``): its answer was
+        # weighed when it was first walked, so it is walked once per distinct first answer.
+        walked: set[bytes] = set()
         for g in starts:
             f, watts = solve(f_min, f_max, g)
+            first = f.tobytes()
+            if first in walked:
+                continue
+            walked.add(first)
             # Reweighting leaves an idle thruster a trace of thrust, and against an inflow even a trace
             # costs the step to start: the traces are switched off one by one (smallest first) while that
             # holds the wrench for less, the rest solved again each time.
