@@ -33,7 +33,10 @@ directory comes first on ``sys.path``, so the installed, editable one is importe
   once at the drag's start as ``slide(offset_m=…)`` allows and the studio does: ``studio.ui.studio_drags``),
   the design edit, the analysis and the verdict's HTML; then the slide alone, both ways.
 - **power report** of the paper preset (``Analysis.performance``, on first use): with every memo emptied,
-  after a drag (thruster 0 moved, memos warm) and for a layout seen before (a release, an undo, a new tab).
+  after a drag (thruster 0 moved, memos warm) and for a layout seen before (a release, an undo, a new tab);
+  the least-power solves it makes, and its parts after a drag (hover, each current, the speeds, the thrust
+  left, the three top-speed searches and how many speeds each tests). ``--only report`` times it alone, to
+  alternate an old and a new tree quickly (``PYTHONPATH=<tree> python benchmarks/analysis.py --only report``).
 """
 
 from __future__ import annotations
