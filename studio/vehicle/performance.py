@@ -1112,7 +1112,7 @@ def edge_top_speed(test: Callable[[float], tuple[bool, float]]) -> float:
         return 0.0
     # The bisection's bracket, the first of 0.5, 1, 2, … 64 m/s that fails, looked for from 2 m/s (most
     # vehicles' top speeds lie between 1 and 4 m/s): on an interval of held speeds the same one. Every
-    # failing speed tested is kept for the secants, the bracket's held end too.
+    # failing speed tested is kept for the secants; the last held one (or rest) is the grid's lower end.
     hi = 2.0
     held, miss = test(hi)
     fails: list[tuple[float, float]] = []  # failing speeds tested and their misses, nearest the edge first
