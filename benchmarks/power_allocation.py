@@ -98,6 +98,7 @@ def _time(a, nu: np.ndarray, repeat: int, warm: bool) -> tuple[float, int]:
             DEFAULT_MAX_OUTER,
             DEFAULT_TOLERANCE,
             0.0,
+            True,
         )
         if k:
             times.append(time.perf_counter() - t0)

@@ -17,6 +17,7 @@ import pytest
 from studio.cli import main
 from studio.io.design_yaml import save_design
 from studio.io.presets import load_preset
+from studio.physics.power_allocation import inflow_tables, least_power, table_power
 from studio.physics.propeller import (
     command_for_thrust,
     command_for_thrust_kernel,
@@ -26,7 +27,9 @@ from studio.physics.propeller import (
     inflow_gain,
 )
 from studio.sim.batch import preview_batch
+from studio.sim.closed_loop import LoopRunner, command
 from studio.sim.compare import max_surge_speed
+from studio.sim.control import MODE_OPEN_LOOP
 from studio.sim.dynamics import STATE_BASE, state_derivative
 from studio.sim.integrator import initial_state
 from studio.sim.model import SimModel
@@ -264,6 +267,53 @@ def test_ideal_thrust_stays_the_papers_model_in_a_current(paper) -> None:
     assert np.all(real.thruster_state_n[-1, :4][working] > 1.8 * real.thrust_n[-1, :4][working])
     assert real.energy_wh is not None and run.energy_wh is not None
     assert real.energy_wh > 1.5 * run.energy_wh  # about twice: the inflow costs the real thrusters power
+
+
+def test_the_choice_of_running_thrusters_follows_the_inflow_under_a_steady_wrench(paper) -> None:
+    # 1.5 N of surge held exactly (open loop) while the water meets the oval from ahead ever faster, 0.4 to
+    # 0.58 m/s (Fig. 11's current, and the speed through the water the vehicle reaches in it): at 0.4 m/s
+    # least power runs all four horizontals, the front pair the more; at 0.58 m/s, where holding a
+    # propeller against the water costs more, the front pair alone. The wrench does not move, so a loop that
+    # searched again which thrusters run only when the wrench moved (9b1a9cc, reverted) kept all four, at
+    # 6.44 W where least power draws 4.80 W.
+    model = SimModel.from_analysis(paper)
+    n = model.n_thrusters
+    runner = LoopRunner(model, paper.max_wrench, dt=0.01)
+    wrench = np.array([1.5, 0.0, 0.0, 0.0, 0.0, 0.0])
+    surge = command(MODE_OPEN_LOOP, wrench, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
+    runner.set_state(initial_state(n, velocity=(0.4, 0.0, 0.0, 0.0, 0.0, 0.0)))
+    start = runner.run(30, surge).thrust_asked_n[-1]
+    assert np.all(start[:4] > 0.2)  # all four horizontals at 0.4 m/s
+    x = runner.x
+    for k in range(61):  # 3 mm/s a step, the rest of the motion stopped
+        x = runner.x.copy()
+        x[7], x[8:13] = 0.4 + 0.18 * k / 60, 0.0
+        runner.set_state(x)
+        f = runner.run(1, surge).thrust_asked_n[-1]
+    # The reference: the least-power allocation from a cold start on the tables at the last step's inflow.
+    arrays = model.arrays
+    advance = np.asarray(paper.allocation_matrix).T @ x[7:13]
+    points = arrays.power_command_n.shape[2] + 1
+    t_n, t_w, t_full = np.empty((n, 2, points)), np.empty((n, 2, points)), np.empty((n, 2))
+    gain = arrays.inflow_gain
+    inflow_tables(
+        arrays.power_command_n, arrays.power_w, arrays.power_full_n, gain, advance, t_n, t_w, t_full
+    )
+    ws = runner.workspace
+    want = least_power(
+        paper.allocation_matrix,
+        ws.lower_n,
+        ws.upper_n,
+        wrench,
+        t_n,
+        t_w,
+        t_full,
+        reference_length_m=model.reference_length_m,
+    )
+    assert np.count_nonzero(want[:4]) == 2
+    assert np.count_nonzero(f[:4]) == 2
+    assert table_power(t_n, t_w, f) == pytest.approx(table_power(t_n, t_w, want), rel=1e-3)
+    np.testing.assert_allclose(paper.allocation_matrix @ f, wrench, atol=1e-6)
 
 
 def test_without_a_curve_there_is_no_power_figure(paper) -> None:

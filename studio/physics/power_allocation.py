@@ -47,7 +47,7 @@ pay its way: near zero its weight carries its step, and on stair-stepped tables 
 and back, so the reweighting drives it off and locks it out (the re-mounted heavy ROV against 0.4 m/s:
 its aft pair alone, 5.53 W, where all four, the front pair in reverse, take 4.80 W). When a stepped branch
 that would help the wrench is left off, the on-search reweights again from the same start with a floor
-under the weights (``_ON_FLOOR`` of the largest thrust, which keeps every thruster in play), sends its
+under the weights (``ON_FLOOR`` of the largest thrust, which keeps every thruster in play), sends its
 traces through the same off-search, and takes its answer on a clear saving (``_SWITCH_SHARE``) that makes
 the wrench as closely. From a warm start (the last control step's answer) a
 choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm start had off is charged
@@ -101,6 +101,7 @@ __all__ = [
     "DEFAULT_MAX_OUTER",
     "DEFAULT_REGULARIZATION",
     "DEFAULT_TOLERANCE",
+    "ON_FLOOR",
     "Allocation",
     "allocate_least_power",
     "branch_power",
@@ -141,7 +142,7 @@ _MISS_SHARE = 1e-7
 #: The share of power a choice of branches to switch off must save over the reweighting's own answer.
 _SWITCH_SHARE = 0.01
 #: The floor under the weights (a share of the largest thrust) of the on-search's reweighting.
-_ON_FLOOR = 0.3
+ON_FLOOR = 0.3
 
 
 def least_power_fwork_size(n_thrusters: int) -> int:
@@ -591,7 +592,7 @@ def _off_search(
     return 0
 
 
-@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8), cache=True)
+@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
 def allocate_least_power(
     B,
     wrench_weights,
@@ -610,6 +611,7 @@ def allocate_least_power(
     max_outer,
     tolerance,
     floor_share,
+    search,
 ):
     """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
 
@@ -645,6 +647,12 @@ def allocate_least_power(
         ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
         weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
         thruster in play, at the price of traces on those that should idle (the report tries both).
+    search : bool
+        Search the on/off choices of the stepped branches (the off- and on-searches, module doc). False
+        runs the reweighting alone from the warm start, keeping its choice: a caller that holds the last
+        search's answer while the demand barely moves (``studio.sim.closed_loop``) clamps the branches that
+        answer had off and passes the floor it was found with (``ON_FLOOR`` where the flag at
+        ``on_search_slot`` says the on-search found it; the flag is left as it was).
 
     Returns
     -------
@@ -723,7 +731,8 @@ def allocate_least_power(
     # Whether the warm start is the on-search's answer (carried in iwork, as the split is; 0 below unless
     # the on-search wins again).
     incumbent = warm and iwork[4 * m] == 1
-    iwork[4 * m] = 0
+    if search:
+        iwork[4 * m] = 0
     passes = _reweight(
         A,
         c0,
@@ -748,6 +757,10 @@ def allocate_least_power(
         floor_share,
     )
     if passes < 0:
+        return passes
+    if not search:
+        for i in range(n):
+            f_out[i] = split[i] - split[n + i]
         return passes
     code = _off_search(
         B,
@@ -786,7 +799,7 @@ def allocate_least_power(
     # The on-search (module doc): a helpful stepped branch the reweighting left off may still pay its way
     # once the others share the load; a second reweighting with a floor under the weights keeps every
     # thruster in play, its traces go through the same off-search, and it wins on a clear saving only.
-    if floor_share < _ON_FLOOR:
+    if floor_share < ON_FLOOR:
         locked = False
         for k in range(m):
             if split[k] == 0.0 and c0[k] < 0.0 and hi[k] > 0.0:
@@ -832,7 +845,7 @@ def allocate_least_power(
                 qi,
                 max_outer,
                 tolerance,
-                _ON_FLOOR,
+                ON_FLOOR,
             )
             if it < 0:
                 return it
@@ -866,7 +879,7 @@ def allocate_least_power(
                 states,
                 max_outer,
                 tolerance,
-                _ON_FLOOR,
+                ON_FLOOR,
             )
             if code < 0:
                 return code
@@ -933,6 +946,7 @@ def least_power(
         DEFAULT_MAX_OUTER,
         DEFAULT_TOLERANCE,
         float(floor_share),
+        True,
     )
     if code < 0:
         raise RuntimeError(f"box QP failed with code {code}; every weighted problem is strictly convex")

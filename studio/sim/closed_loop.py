@@ -11,7 +11,10 @@ Per step k (control held over the step, as on a real vehicle's control cycle):
    step — of the thrusts that make τ_k (or its closest wrench), the ones that draw least electrical power
    on the thrusters' power tables at this step's inflow (``power_allocation.inflow_tables``; the power
    report's function on the report's tables), or with ``allocation="least-norm"`` (and for a thruster
-   without a curve) the least-norm ones — and leaves the unachieved part τ_k − B·f_k; each thrust is turned into the command that makes it
+   without a curve) the least-norm ones — and leaves the unachieved part τ_k − B·f_k (the least-power
+   search of which branches run is held while τ_k stays within 1 % of the wrench it searched for and each
+   advance speed within 5 mm/s of its speed then, for 0.2 s at most, ``_hold_bounds``, and only the
+   reweighting runs); each thrust is turned into the command that makes it
    at its inflow (``command_for_thrust_kernel``). With ideal thrust the wrench acts as commanded instead
    (least-norm thrusts written straight into the state, no lag, no bounds, no inflow loss);
 4. the error integrals advance unless the allocator could not deliver (anti-windup);
@@ -38,12 +41,14 @@ from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
     DEFAULT_TOLERANCE,
+    ON_FLOOR,
     Allocation,
     allocate_least_power,
     branch_power,
     inflow_tables,
     least_power_fwork_size,
     least_power_iwork_size,
+    start_power,
 )
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 from studio.sim.allocator import BoundedAllocator, allocate_prepared, fwork_size, iwork_size
@@ -154,6 +159,10 @@ class Workspace(NamedTuple):
     power_iwork: np.ndarray
     asked_for: np.ndarray
     """(6 + 2N,) the wrench and bounds the least-power allocator last solved for (NaN: none), carried."""
+    searched_for: np.ndarray
+    """(7 + 3N,) what the least-power allocator last searched its on/off choices for: the wrench (6), which
+    of its branches started with a step then (2N; 1.0 or 0.0), each thruster's advance speed then (N; m/s)
+    and the steps held since (1); NaN: none, carried (``_hold_bounds``)."""
 
 
 class Command(NamedTuple):
@@ -211,6 +220,7 @@ def new_workspace(n_thrusters: int) -> Workspace:
         power_fwork=np.zeros(least_power_fwork_size(n)),
         power_iwork=np.full(least_power_iwork_size(n), -1, dtype=np.int64),
         asked_for=np.full(6 + 2 * n, np.nan),
+        searched_for=np.full(7 + 3 * n, np.nan),
     )
 
 
@@ -308,6 +318,7 @@ def run_closed_loop(
         power_fwork,
         power_iwork,
         asked_for,
+        searched_for,
     ) = ws
     capacity = ctrl.capacity_si
     b = model.b_si
@@ -330,6 +341,10 @@ def run_closed_loop(
     )
     cut_lower, cut_upper, cut_f = np.empty(n), np.empty(n), np.empty(n)
     cut_split, cut_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
+    hold_lower, hold_upper, hold_f = np.empty(n), np.empty(n), np.empty(n)
+    hold_split, hold_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
+    # The steps a search's choice is held at most (``_HOLD_S``).
+    max_held = max(1, int(_HOLD_S / dt))
     root_max, root_min = np.empty(n), np.empty(n)
     for j in range(n):
         root_max[j] = math.sqrt(max(alloc_max[j], 0.0))
@@ -423,27 +438,61 @@ def run_closed_loop(
                 pass
             elif least_power:
                 inflow_tables(pw_n, pw_w, pw_full, gain, advance, in_n, in_w, in_full)
-                it = allocate_least_power(
-                    b,
-                    wrench_weights,
-                    DEFAULT_REGULARIZATION,
-                    lower,
-                    upper,
+                # The last search's choice of branches held while the wrench stays within _HOLD_SHARE of
+                # the one it searched for (``_hold_bounds``): the reweighting alone, from the last answer,
+                # with the branches that answer had off clamped and the floor it was found with.
+                held = _hold_bounds(
+                    searched_for,
                     tau,
+                    wrench_weights,
+                    advance,
+                    max_held,
                     in_n,
                     in_w,
                     in_full,
-                    f_cmd,
                     split,
-                    split_state,
-                    power_fwork,
-                    power_iwork,
-                    DEFAULT_MAX_OUTER,
-                    DEFAULT_TOLERANCE,
-                    0.0,
+                    lower,
+                    upper,
+                    hold_lower,
+                    hold_upper,
                 )
-                if it >= 0:
-                    it = _cut_traces(
+                if held:
+                    for k2 in range(2 * n):
+                        hold_split[k2] = split[k2]
+                        hold_state[k2] = split_state[k2]
+                    for j in range(n):
+                        hold_f[j] = f_cmd[j]
+                    it = allocate_least_power(
+                        b,
+                        wrench_weights,
+                        DEFAULT_REGULARIZATION,
+                        hold_lower,
+                        hold_upper,
+                        tau,
+                        in_n,
+                        in_w,
+                        in_full,
+                        f_cmd,
+                        split,
+                        split_state,
+                        power_fwork,
+                        power_iwork,
+                        DEFAULT_MAX_OUTER,
+                        DEFAULT_TOLERANCE,
+                        ON_FLOOR if power_iwork[8 * n] == 1 else 0.0,
+                        False,
+                    )
+                    held = it >= 0 and _still_holds(b, wrench_weights, tau, f_cmd)
+                    if held:
+                        searched_for[6 + 3 * n] += 1.0
+                    else:
+                        for k2 in range(2 * n):
+                            split[k2] = hold_split[k2]
+                            split_state[k2] = hold_state[k2]
+                        for j in range(n):
+                            f_cmd[j] = hold_f[j]
+                if not held:
+                    it = _search_least_power(
                         b,
                         wrench_weights,
                         lower,
@@ -454,6 +503,9 @@ def run_closed_loop(
                         pw_full,
                         gain,
                         advance,
+                        in_n,
+                        in_w,
+                        in_full,
                         f_cmd,
                         split,
                         split_state,
@@ -464,6 +516,7 @@ def run_closed_loop(
                         cut_f,
                         cut_split,
                         cut_state,
+                        searched_for,
                     )
             else:
                 it = allocate_prepared(
@@ -557,6 +610,192 @@ def _same_problem(asked_for, tau, lower, upper):
 _TRACE_SHARE = 0.02
 #: The share of power switching the traces off must save.
 _CUT_MARGIN = 0.02
+#: The last search's choice of running branches is held while each component of the wrench, weighted
+#: (W^½τ), stays within this share of the largest of the wrench searched for (``_hold_bounds``).
+_HOLD_SHARE = 0.01
+#: ... and while each thruster's advance speed stays within this much (m/s) of its speed then: the inflow
+#: moves every choice's power (a stepped branch's start, the command that holds its propeller against the
+#: water, draws about as V_a³), so a choice searched for at one speed is not the least-power one at another
+#: (the paper's oval at 1.5 N against 0.4 m/s ran all four horizontals from its first search as it sped up,
+#: where one pair is cheapest; ``tests/test_sim_power.py``).
+_HOLD_INFLOW = 0.005
+#: ... and for no longer than this (s): a search then runs from the held answer whatever moved, so where
+#: the run settles is a search's answer, as it is without the hold.
+_HOLD_S = 0.2
+#: A held choice must make the wrench to this share of its size (weighted, as ``_HOLD_SHARE``): where the
+#: wrench cannot be made, every step searches.
+_HOLD_MISS = 1e-7
+
+
+@njit(cache=True)
+def _hold_bounds(
+    searched_for,
+    tau,
+    weights,
+    advance,
+    max_held,
+    in_n,
+    in_w,
+    in_full,
+    split,
+    lower,
+    upper,
+    hold_lower,
+    hold_upper,
+):
+    """Whether the last search's choice may be held for τ; if so, write the bounds that hold it.
+
+    The on/off choices of the branches that start with a step (``start_power``) are what the least-power
+    allocation searches, 16-64 reweightings a call (``allocate_least_power``'s off- and on-searches);
+    the rest is the reweighting, which follows the wrench and the inflow smoothly. The choice is held
+    while the wrench stays within ``_HOLD_SHARE`` of the one last searched for, every advance speed within
+    ``_HOLD_INFLOW`` of its speed then, the same branches start with a step, and for ``max_held`` steps
+    at most: the stepped branches the last answer has off are clamped off (their bound set to 0) and the
+    others stay free, so each step still finds the least-power thrusts of that choice. A search keeps
+    its warm start's choice unless another saves ``_SWITCH_SHARE`` (1 %) of the power, and a choice's
+    power moves with the wrench by about the same share as the wrench, so holding it over 1 % of the
+    wrench costs at most a percent or two of the power a search would have saved, and only until the
+    wrench, the inflow or the clock moves on."""
+    n = lower.shape[0]
+    if math.isnan(searched_for[0]) or searched_for[6 + 3 * n] >= max_held:
+        return False
+    scale = 0.0
+    for i in range(6):
+        scale = max(scale, abs(searched_for[i]) * math.sqrt(weights[i]))
+    for i in range(6):
+        if abs(tau[i] - searched_for[i]) * math.sqrt(weights[i]) > _HOLD_SHARE * scale:
+            return False
+    for j in range(n):
+        if abs(advance[j] - searched_for[6 + 2 * n + j]) > _HOLD_INFLOW:
+            return False
+    for j in range(n):
+        hold_lower[j] = lower[j]
+        hold_upper[j] = upper[j]
+    for k in range(2 * n):
+        stepped = start_power(in_n, in_w, in_full, k % n, k // n) > 0.0
+        if stepped != (searched_for[6 + k] == 1.0):
+            return False
+        if stepped and split[k] == 0.0:
+            if k < n:
+                hold_upper[k] = 0.0
+            else:
+                hold_lower[k - n] = 0.0
+    return True
+
+
+@njit(cache=True)
+def _still_holds(b, weights, tau, f):
+    """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``): a clamped branch may be needed, and the
+    step searches. (Traces of thrust the search kept are held with its choice: ``_cut_traces`` found
+    switching them off did not pay.)"""
+    n = f.shape[0]
+    miss, scale = 0.0, 0.0
+    for i in range(6):
+        s = tau[i]
+        for j in range(n):
+            s -= b[i, j] * f[j]
+        w = math.sqrt(weights[i])
+        miss = max(miss, abs(s) * w)
+        scale = max(scale, abs(tau[i]) * w)
+    return miss <= _HOLD_MISS * scale
+
+
+@njit(cache=True, inline="always")
+def _is_trace(f, j, top, advance, gain):
+    """Whether thruster j's thrust is a trace reweighting left: not 0, below ``_TRACE_SHARE`` of the largest
+    ``top``, against an inflow that meets its jet (its start costs a command that holds the propeller)."""
+    va = advance[j] if f[j] > 0.0 else -advance[j]
+    g = gain[j, 0] if f[j] > 0.0 else gain[j, 1]
+    return f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va * g > 0.0
+
+
+@njit(cache=True)
+def _search_least_power(
+    b,
+    weights,
+    lower,
+    upper,
+    tau,
+    pw_n,
+    pw_w,
+    pw_full,
+    gain,
+    advance,
+    in_n,
+    in_w,
+    in_full,
+    f,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    lo2,
+    hi2,
+    f2,
+    split2,
+    state2,
+    searched_for,
+):
+    """The least-power allocation with its searches on the step's inflow tables, then its traces cut
+    (``_cut_traces``); record the wrench and the stepped branches it searched for (``_hold_bounds``).
+    Returns the allocator's passes (≥ 0) or its negative code."""
+    n = f.shape[0]
+    it = allocate_least_power(
+        b,
+        weights,
+        DEFAULT_REGULARIZATION,
+        lower,
+        upper,
+        tau,
+        in_n,
+        in_w,
+        in_full,
+        f,
+        split,
+        split_state,
+        fwork,
+        iwork,
+        DEFAULT_MAX_OUTER,
+        DEFAULT_TOLERANCE,
+        0.0,
+        True,
+    )
+    if it < 0:
+        searched_for[0] = np.nan
+        return it
+    code = _cut_traces(
+        b,
+        weights,
+        lower,
+        upper,
+        tau,
+        pw_n,
+        pw_w,
+        pw_full,
+        gain,
+        advance,
+        f,
+        split,
+        split_state,
+        fwork,
+        iwork,
+        lo2,
+        hi2,
+        f2,
+        split2,
+        state2,
+    )
+    if code < 0:
+        searched_for[0] = np.nan
+        return code
+    for i in range(6):
+        searched_for[i] = tau[i]
+    for k in range(2 * n):
+        searched_for[6 + k] = 1.0 if start_power(in_n, in_w, in_full, k % n, k // n) > 0.0 else 0.0
+    for j in range(n):
+        searched_for[6 + 2 * n + j] = advance[j]
+    searched_for[6 + 3 * n] = 0.0
+    return it
 
 
 @njit(cache=True)
@@ -603,9 +842,7 @@ def _cut_traces(
         top = max(top, abs(f[j]))
     cut = False
     for j in range(n):
-        va = advance[j] if f[j] > 0.0 else -advance[j]
-        g = gain[j, 0] if f[j] > 0.0 else gain[j, 1]
-        trace = f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va * g > 0.0
+        trace = _is_trace(f, j, top, advance, gain)
         lo2[j] = 0.0 if trace else lower[j]
         hi2[j] = 0.0 if trace else upper[j]
         cut = cut or trace
@@ -636,6 +873,7 @@ def _cut_traces(
         DEFAULT_MAX_OUTER,
         DEFAULT_TOLERANCE,
         0.0,
+        True,
     )
     if it < 0:
         return it
