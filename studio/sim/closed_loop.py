@@ -13,7 +13,7 @@ Per step k (control held over the step, as on a real vehicle's control cycle):
    report's function on the report's tables), or with ``allocation="least-norm"`` (and for a thruster
    without a curve) the least-norm ones — and leaves the unachieved part τ_k − B·f_k (the least-power
    search of which branches run is held while τ_k stays within 1 % of the wrench it searched for and each
-   advance speed within 5 mm/s of its speed then, for 0.2 s at most, ``_hold_bounds``, and only the
+   advance speed within 5 mm/s of its speed then, for 0.05 s at most, ``_hold_bounds``, and only the
    reweighting runs); each thrust is turned into the command that makes it
    at its inflow (``command_for_thrust_kernel``). With ideal thrust the wrench acts as commanded instead
    (least-norm thrusts written straight into the state, no lag, no bounds, no inflow loss);
@@ -160,9 +160,9 @@ class Workspace(NamedTuple):
     asked_for: np.ndarray
     """(6 + 2N,) the wrench and bounds the least-power allocator last solved for (NaN: none), carried."""
     searched_for: np.ndarray
-    """(7 + 3N,) what the least-power allocator last searched its on/off choices for: the wrench (6), which
-    of its branches started with a step then (2N; 1.0 or 0.0), each thruster's advance speed then (N; m/s)
-    and the steps held since (1); NaN: none, carried (``_hold_bounds``)."""
+    """(7 + 4N,) what the least-power allocator last searched its on/off choices for: the wrench (6), which
+    of its branches started with a step then (2N; 1.0 or 0.0), each thruster's advance speed then (N; m/s),
+    the thrusts it found (N; N) and the steps held since (1); NaN: none, carried (``_hold_bounds``)."""
 
 
 class Command(NamedTuple):
@@ -220,7 +220,7 @@ def new_workspace(n_thrusters: int) -> Workspace:
         power_fwork=np.zeros(least_power_fwork_size(n)),
         power_iwork=np.full(least_power_iwork_size(n), -1, dtype=np.int64),
         asked_for=np.full(6 + 2 * n, np.nan),
-        searched_for=np.full(7 + 3 * n, np.nan),
+        searched_for=np.full(7 + 4 * n, np.nan),
     )
 
 
@@ -482,9 +482,11 @@ def run_closed_loop(
                         ON_FLOOR if power_iwork[8 * n] == 1 else 0.0,
                         False,
                     )
-                    held = it >= 0 and _still_holds(b, wrench_weights, tau, f_cmd)
+                    held = it >= 0 and _still_holds(
+                        b, wrench_weights, tau, f_cmd, searched_for, hold_split, split
+                    )
                     if held:
-                        searched_for[6 + 3 * n] += 1.0
+                        searched_for[6 + 4 * n] += 1.0
                     else:
                         for k2 in range(2 * n):
                             split[k2] = hold_split[k2]
@@ -620,8 +622,20 @@ _HOLD_SHARE = 0.01
 #: where one pair is cheapest; ``tests/test_sim_power.py``).
 _HOLD_INFLOW = 0.005
 #: ... and for no longer than this (s): a search then runs from the held answer whatever moved, so where
-#: the run settles is a search's answer, as it is without the hold.
-_HOLD_S = 0.2
+#: the run settles is a search's answer, as it is without the hold. A search keeps a choice it would not
+#: pick afresh unless the other saves the steps of the branches it starts (``allocate_least_power``): the
+#: paper's oval at 1.5 N against 0.4 m/s may take the aft pair alone where the front pair alone costs up to
+#: 20 % less, and leaves it on a step whose wrench and inflow happen to tip the search (about 10 s later
+#: without the hold, in 5 of 20 runs perturbed by 1e-9 to 2e-3 m/s of current or 1e-12 m of depth). Searched
+#: every 0.2 s, such a run waited up to 40 s; every 0.05 s, 2 of the 20 took the aft pair, for about 10 s.
+_HOLD_S = 0.05
+#: ... and while no thrust of the held choice's moves more than this share of the largest the search found:
+#: on stair-stepped tables the reweighting alone may jump from one local minimum of the power to another
+#: that the search would not have kept (the paper's oval at 1.5 N against 0.4 m/s, all four horizontals
+#: in a near tie of front- and aft-heavy splits, jumped to the aft-heavy one and on to the aft pair alone,
+#: 20 % dearer than the front pair, which the step charged for starting it kept, for up to 27 s searched
+#: every 0.2 s).
+_HOLD_MOVE = 0.02
 #: A held choice must make the wrench to this share of its size (weighted, as ``_HOLD_SHARE``): where the
 #: wrench cannot be made, every step searches.
 _HOLD_MISS = 1e-7
@@ -657,7 +671,7 @@ def _hold_bounds(
     wrench costs at most a percent or two of the power a search would have saved, and only until the
     wrench, the inflow or the clock moves on."""
     n = lower.shape[0]
-    if math.isnan(searched_for[0]) or searched_for[6 + 3 * n] >= max_held:
+    if math.isnan(searched_for[0]) or searched_for[6 + 4 * n] >= max_held:
         return False
     scale = 0.0
     for i in range(6):
@@ -684,11 +698,23 @@ def _hold_bounds(
 
 
 @njit(cache=True)
-def _still_holds(b, weights, tau, f):
-    """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``): a clamped branch may be needed, and the
-    step searches. (Traces of thrust the search kept are held with its choice: ``_cut_traces`` found
-    switching them off did not pay.)"""
+def _still_holds(b, weights, tau, f, searched_for, was, split):
+    """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``) with the same stepped branches running
+    as before (``was``, the last step's split; ``split`` now): a clamped branch may be needed, or the
+    reweighting may have run a stepped branch down to 0, which is a new choice (at 0 the hold would clamp
+    it off from the next step on, where the search may start it again), and the step searches. (Traces of
+    thrust the search kept are held with its choice: ``_cut_traces`` found switching them off did not
+    pay.)"""
     n = f.shape[0]
+    for k in range(2 * n):
+        if searched_for[6 + k] == 1.0 and was[k] > 0.0 and split[k] == 0.0:
+            return False
+    top = 0.0
+    for j in range(n):
+        top = max(top, abs(searched_for[6 + 3 * n + j]))
+    for j in range(n):
+        if abs(f[j] - searched_for[6 + 3 * n + j]) > _HOLD_MOVE * top:
+            return False
     miss, scale = 0.0, 0.0
     for i in range(6):
         s = tau[i]
@@ -794,7 +820,8 @@ def _search_least_power(
         searched_for[6 + k] = 1.0 if start_power(in_n, in_w, in_full, k % n, k // n) > 0.0 else 0.0
     for j in range(n):
         searched_for[6 + 2 * n + j] = advance[j]
-    searched_for[6 + 3 * n] = 0.0
+        searched_for[6 + 3 * n + j] = f[j]
+    searched_for[6 + 4 * n] = 0.0
     return it
 
 
