@@ -33,8 +33,33 @@ def edited(paper_data: dict[str, Any]) -> Callable[..., dict[str, Any]]:
     return make
 
 
+@pytest.fixture(scope="session")
+def simulator_compiled() -> None:
+    """The live simulator's kernels compiled into the numba cache once for the session, before a studio
+    starts (requested by every fixture that builds one).
+
+    A studio on a cache not yet warm for these sources (``studio._numba_cache.is_warm``) starts a compile
+    process at once (``studio.ui.warmup``), and kills it when it closes. On a cold cache (a fresh clone, CI)
+    every test's studio did that, each child killed after 2-13 s of CPU spent beside the test, until a test
+    waited for a whole warm-up (the run-plots browser test, 52 s): 30 such children, ~150 CPU-s, in the
+    browser tests of one cold run. Here the compile runs once, in this process, as the warm-up itself does
+    when its child fails (``exercise``, then ``mark_warm``), and every later studio finds the cache warm.
+    The cold start is the subject of tests/test_cold_start.py, tests/browser/test_cold_start_page.py and
+    tests/test_warmup_child.py, each on a NUMBA_CACHE_DIR of its own."""
+    from studio._numba_cache import is_warm, mark_warm
+
+    if is_warm():
+        return
+    from studio.io.presets import load_preset
+    from studio.ui.warmup import exercise
+    from studio.vehicle.analysis import analyze
+
+    exercise(analyze(load_preset()))
+    mark_warm()
+
+
 @pytest.fixture
-def studio(tmp_path):
+def studio(tmp_path, simulator_compiled):
     """A Studio on the default preset with a real viser server on a free loopback port (no browser)."""
     from studio.io.presets import PRESETS_DIR, load_preset
     from studio.ui.origin_guard import guarded_server

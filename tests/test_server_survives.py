@@ -94,7 +94,7 @@ def test_only_mesh_queries_touches_trimeshs_spatial_index() -> None:
 
 
 @pytest.fixture(scope="module")
-def served(tmp_path_factory):
+def served(tmp_path_factory, simulator_compiled):
     root = tmp_path_factory.mktemp("served")
     design = root / "design.yaml"
     shutil.copy(preset_path("paper-oval-hover"), design)

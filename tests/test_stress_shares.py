@@ -142,7 +142,7 @@ def test_each_release_takes_the_first_unused_answer_to_its_client_after_it_arriv
 
 
 @pytest.fixture
-def traced_studio(tmp_path, monkeypatch):
+def traced_studio(tmp_path, monkeypatch, simulator_compiled):
     """A Studio (as tests/conftest.py's) started with the release trace on."""
     from studio.io.presets import PRESETS_DIR, load_preset
     from studio.ui.session import DesignSession

@@ -88,13 +88,13 @@ def _own_studio(root: Path):
 
 
 @pytest.fixture(scope="module")
-def studio(tmp_path_factory):
+def studio(tmp_path_factory, simulator_compiled):
     """A studio on the default preset shared by a test module (its own presets and working file)."""
     yield from _own_studio(tmp_path_factory.mktemp("studio"))
 
 
 @pytest.fixture
-def fresh(tmp_path):
+def fresh(tmp_path, simulator_compiled):
     """A studio of its own for one test, which may run, reset and reshape it."""
     yield from _own_studio(tmp_path)
 

@@ -58,7 +58,7 @@ def _design(name: str):
 
 
 @pytest.fixture(scope="module")
-def hostile_studio(tmp_path_factory):
+def hostile_studio(tmp_path_factory, simulator_compiled):
     """A studio whose open design and one saved preset carry hostile names."""
     from studio.ui.origin_guard import guarded_server
     from studio.ui.session import DesignSession
