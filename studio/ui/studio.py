@@ -26,6 +26,7 @@ import logging
 import threading
 import traceback
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from pathlib import Path
 
@@ -200,6 +201,10 @@ class Studio(StudioEdits, StudioUploads, StudioDrags, StudioRedraw, StudioSimula
             tab.close()
             return
         self._report_wanted.set()  # a change may have landed while the view was built: its report follows
+        self._show_in(tab, "the new tab's greeting", self._greet)
+
+    def _greet(self, tab: TabView) -> None:
+        """Show a newly built tab what changed while it was built, and what the studio resumed."""
         tab.hull.show_added_mass(self.added_mass.status)
         if not self.sim_ready.is_set():
             tab.simulate.status.content = self.simulator.progress
@@ -210,12 +215,38 @@ class Studio(StudioEdits, StudioUploads, StudioDrags, StudioRedraw, StudioSimula
                 f"Resumed your working design **{md_text(self.session.design.name)}** from {md_code(self.resumed_from)} "
                 "(the undo history starts now). Files → Open the default vehicle to start afresh."
             )
-            client.add_notification(
+            tab.client.add_notification(
                 "Resumed your working design",
                 f"{self.session.design.name}, from {self.resumed_from}",
                 color="blue",
                 auto_close_seconds=8.0,
             )
+
+    def _show_in(self, tab: TabView, what: str, show: Callable[[TabView], object]) -> bool:
+        """Call ``show(tab)`` to show ``what`` in one browser tab, unless it has left; True if it was shown.
+
+        A tab may leave at any moment, its socket closing before viser says so; a write to it then raises
+        (viser's closed-connection warning, an error under the test suite's warnings-as-errors). That tab is
+        let go quietly. Any other failure is logged as text, and the other tabs are still shown: a logged
+        traceback keeps its frames' locals, and the frame of a fan-out to every tab holds every tab's view —
+        a departed tab's view, with the list of them all, lived as long as the log record (the report
+        thread's write to a tab that had just left: "3 views for 2 open tabs" after a burst of reloads)."""
+        client_id = tab.client.client_id
+        if self.tabs.get(client_id) is not tab:
+            return False  # it left since the caller listed the tabs
+        try:
+            show(tab)
+        except Exception as err:  # noqa: BLE001 - one tab's failure must not stop the others' (logged)
+            if not (self._left(tab.client) or self.tabs.get(client_id) is not tab):
+                text = "".join(traceback.format_exception(err))
+                log.error("refreshing tab %s (%s) failed:\n%s", client_id, what, text)
+            return False
+        return True
+
+    def _each_tab(self, what: str, show: Callable[[TabView], object]) -> None:
+        """Call ``show(tab)`` to show ``what`` in every open browser tab (``_show_in``)."""
+        for tab in list(self.tabs.values()):
+            self._show_in(tab, what, show)
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import logging
 import re
 import threading
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -52,6 +53,8 @@ class StudioEdits:
 
         def frame_initial_camera(self, a: Analysis) -> None: ...
 
+        def _each_tab(self, what: str, show: Callable[[TabView], object]) -> None: ...
+
     # ------------------------------------------------------------------ edits
 
     def describe(self, err: Exception) -> str:
@@ -90,20 +93,14 @@ class StudioEdits:
 
     def preset_saved(self, _path: Path) -> None:
         """A preset was saved: every tab's Files list shows it at once."""
-        for tab in list(self.tabs.values()):
-            tab.files.refresh_presets()
+        self._each_tab("the saved preset", lambda tab: tab.files.refresh_presets())
 
     def _on_change(self, label: str) -> None:
         a = self.session.analysis
         new_hull = (a.design.hull, a.design.water.density_kg_m3) != self._surface_key
         self._ensure_surface(a)
-        for tab in list(self.tabs.values()):
-            try:
-                tab.refresh(a, label, report=False)  # the report follows from its own thread
-            except Exception:
-                if self.tabs.get(tab.client.client_id) is not tab:
-                    continue  # the tab left while it was refreshed: its GUI is gone, nothing was lost
-                log.exception("refreshing tab %s failed", tab.client.client_id)
+        # The report follows from its own thread.
+        self._each_tab("the changed design", lambda tab: tab.refresh(a, label, report=False))
         self._report_wanted.set()
         with self._lock:
             if self.sim_ready.is_set():  # until then the warm-up installs the latest design itself
@@ -111,14 +108,12 @@ class StudioEdits:
         self._scene_pending = a
         self._scene_wanted.set()
         self.added_mass.check(a)
-        for tab in list(self.tabs.values()):
-            tab.hull.show_added_mass(self.added_mass.status)
+        self._each_tab("the added mass", lambda tab: tab.hull.show_added_mass(self.added_mass.status))
         if new_hull:
             # A new hull (an upload, a preset, an undo) may be of another size: frame it, every tab keeping
             # its direction of view.
             self.frame_initial_camera(a)
-            for tab in list(self.tabs.values()):
-                tab.view("Fit view")
+            self._each_tab("the new hull's framing", lambda tab: tab.view("Fit view"))
         self._show_save_error()
 
     def _save_note(self) -> str:
@@ -134,7 +129,8 @@ class StudioEdits:
         if error == self._save_error_shown:
             return
         self._save_error_shown = error
-        for tab in list(self.tabs.values()):
+
+        def show(tab: TabView) -> None:
             if error is not None:
                 tab.say(self._save_note())
                 tab.notify("save", "Not saved", f"{error}; the design is kept in memory", "red")
@@ -143,11 +139,16 @@ class StudioEdits:
                     "save", "Saved again", f"the design is saved to {self.session.working_file}", "green"
                 )
 
+        self._each_tab("the save's state", show)
+
     def _show_added_mass(self, text: str) -> None:
         """The boundary-element solve's progress, in every tab's Hull panel and status line."""
-        for tab in list(self.tabs.values()):
+
+        def show(tab: TabView) -> None:
             tab.hull.show_added_mass(text)
             tab.say(text)
+
+        self._each_tab("the added mass's progress", show)
 
     def _ensure_surface(self, a: Analysis) -> None:
         key = (a.design.hull, a.design.water.density_kg_m3)

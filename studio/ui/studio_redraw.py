@@ -9,6 +9,8 @@ from __future__ import annotations
 import logging
 import threading
 import time
+from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 import viser
@@ -48,14 +50,24 @@ class StudioRedraw:
     _report_wanted: threading.Event
     _reported: Analysis | None
 
+    # Methods of the other parts, named for the type checker only (at run time they are the studio's own).
+    if TYPE_CHECKING:
+
+        def _show_in(self, tab: TabView, what: str, show: Callable[[TabView], object]) -> bool: ...
+
+        def _each_tab(self, what: str, show: Callable[[TabView], object]) -> None: ...
+
     def set_scene_options(self, **options: bool) -> None:
         """Show or hide the envelopes, or make the hull opaque, for everyone; every tab's boxes follow."""
         framing = options.get("envelopes", self.scene_options["envelopes"]) != self.scene_options["envelopes"]
         self.scene_options.update(options)
-        for tab in list(self.tabs.values()):
+
+        def show(tab: TabView) -> None:
             tab.hull.show_scene_options(self.scene_options)
             if framing:  # the envelopes come or go: frame what is drawn
                 tab.view("Fit view")
+
+        self._each_tab("the scene options", show)
         self._scene_wanted.set()
 
     def flush_scene(self) -> None:
@@ -102,12 +114,13 @@ class StudioRedraw:
                 log.exception("showing the analysis report failed")
 
     def _show_report(self, a: Analysis) -> None:
-        """Show ``a``'s report in every tab (its own frame: a departed tab is not kept alive by the loop)."""
+        """Show ``a``'s report in every tab (its own frame: a departed tab is not kept alive by the loop; a tab
+        that leaves while it is shown neither stops the others' reports nor is kept by a logged traceback)."""
         a.performance  # noqa: B018 - computed once here (the analysis caches it), off every lock
         for tab in list(self.tabs.values()):
             if a is not self.session.analysis:
                 return  # a newer change has set _report_wanted: that one is shown next
-            tab.analysis_panel.show(a)
+            self._show_in(tab, "the analysis report", lambda t: t.analysis_panel.show(a))
         self._reported = a
 
     def report_shown(self, timeout_s: float = 60.0) -> bool:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import deque
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -69,6 +70,8 @@ class StudioSimulation:
 
         def _draw_current(self) -> None: ...
 
+        def _each_tab(self, what: str, show: Callable[[TabView], object]) -> None: ...
+
     # ------------------------------------------------------------------ simulation
 
     def sim_set(self, **changes) -> None:
@@ -85,8 +88,7 @@ class StudioSimulation:
                 self._drive()
         if "current" in changes:
             self._scene_wanted.set()
-        for tab in list(self.tabs.values()):
-            tab.simulate.show_settings(self.sim_settings)
+        self._each_tab("the run's settings", lambda tab: tab.simulate.show_settings(self.sim_settings))
 
     def _drive(self) -> None:
         s = self.sim_settings
@@ -109,9 +111,15 @@ class StudioSimulation:
                 self._drive()
             self.runner.play()
         if not ready:
-            text = self.simulator.progress + " The run starts as soon as it is ready."
-            for tab in list(self.tabs.values()):
-                tab.simulate.status.content = text
+            self._say_status(self.simulator.progress + " The run starts as soon as it is ready.")
+
+    def _say_status(self, text: str) -> None:
+        """Show ``text`` in every tab's Simulate status."""
+
+        def show(tab: TabView) -> None:
+            tab.simulate.status.content = text
+
+        self._each_tab("the run's status", show)
 
     def _show_preparing(self, text: str) -> None:
         """The warm-up's progress, in every tab's Simulate status (from the warm-up thread)."""
@@ -119,8 +127,7 @@ class StudioSimulation:
             return
         if self.runner.playing.is_set():
             text += " The run starts as soon as it is ready."
-        for tab in list(self.tabs.values()):
-            tab.simulate.status.content = text
+        self._say_status(text)
 
     def _simulator_ready(self) -> None:
         """The kernels are compiled: give the run the latest design and settings, then let it run."""
@@ -133,13 +140,11 @@ class StudioSimulation:
             self.sim_ready.set()
             playing = self.runner.playing.is_set()
         if not playing:
-            for tab in list(self.tabs.values()):
-                tab.simulate.status.content = "the simulator is ready: press Play"
+            self._say_status("the simulator is ready: press Play")
 
     def sim_pause(self) -> None:
         self.runner.pause()
-        for tab in self.tabs.values():
-            tab.simulate.status.content = "paused"
+        self._say_status("paused")
 
     def sim_reset(self) -> None:
         """Back to the design pose with the plots and trail cleared, also when paused."""
@@ -153,12 +158,14 @@ class StudioSimulation:
         with self.server.atomic():
             self.trail.points = np.zeros((1, 2, 3), dtype=np.float32)
         names = self.session.design.thruster_names
-        for tab in list(self.tabs.values()):
+        said = "reset to the design pose" + (" (running)" if self.runner.playing.is_set() else "")
+
+        def show(tab: TabView) -> None:
             tab.simulate.show_history(np.zeros((0, 7)), np.zeros((0, len(names))), names)
             tab.simulate.findings.content = ""
-            tab.simulate.status.content = "reset to the design pose" + (
-                " (running)" if self.runner.playing.is_set() else ""
-            )
+            tab.simulate.status.content = said
+
+        self._each_tab("the run's reset", show)
 
     def sim_step(self, dof: str) -> None:
         """One-click manoeuvre: track a target one standard step away in ``dof`` from the present pose."""
@@ -186,8 +193,7 @@ class StudioSimulation:
 
     def _notify(self, kind: str, title: str, body: str, color: LiteralColor) -> None:
         """Tell every tab, once per kind: a repeat updates the tab's note of that kind instead of adding one."""
-        for tab in list(self.tabs.values()):
-            tab.notify(kind, title, body, color)
+        self._each_tab(f"the {kind} note", lambda tab: tab.notify(kind, title, body, color))
 
     def _warn_on_changes(self, frame: LiveFrame) -> None:
         m = self.live.model
@@ -248,17 +254,22 @@ class StudioSimulation:
             )
             + (f" · **saturated: {md_text(', '.join(saturated))}**" if saturated else "")
         )
-        plot = self._frames % PLOT_EVERY_FRAMES == 0 and len(self._history) >= 2
-        if plot:
+        plots: tuple[np.ndarray, np.ndarray] | None = None
+        if self._frames % PLOT_EVERY_FRAMES == 0 and len(self._history) >= 2:
             history = np.array(self._history)
             thrust = np.array([f for f in self._thrust_history if len(f) == len(a.design.thrusters)])
-        for tab in list(self.tabs.values()):
+            if len(thrust) == len(history):
+                plots = (history, thrust)
+
+        def show(tab: TabView) -> None:
             tab.simulate.status.content = status
-            if plot and len(thrust) == len(history):
-                tab.simulate.show_history(history, thrust, a.design.thruster_names)
+            if plots is not None:
+                tab.simulate.show_history(*plots, a.design.thruster_names)
             # Every frame, as the vehicle moves (every third lagged 15 cm behind a 15 N surge, far enough
             # to carry a framed vehicle off the canvas's edge); a camera that moved less than 1 cm is not sent.
             tab.follow()
+
+        self._each_tab("the live run's frame", show)
 
     def _report_findings(self, frame: LiveFrame) -> None:
         """Show what the run found (a departure and its cause, open-loop instability) in every tab's Simulate
@@ -269,9 +280,12 @@ class StudioSimulation:
         from studio.ui.panels.analysis import findings_html
 
         html_text = findings_html(findings)
-        for tab in list(self.tabs.values()):
+
+        def show(tab: TabView) -> None:
             if tab.simulate.findings.content != html_text:
                 tab.simulate.findings.content = html_text
+
+        self._each_tab("the run's findings", show)
         for f in findings:
             key = (f.code, f.subject)
             if key in self._notified:
