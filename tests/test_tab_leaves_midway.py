@@ -14,6 +14,8 @@ import logging
 import threading
 import weakref
 
+from viser.infra._async_message_buffer import AsyncMessageBuffer
+
 from studio.ui.panels.hull import HullPanel
 
 from .viser_client import ViserClient, wait_for
@@ -24,7 +26,7 @@ def _released(ref: weakref.ref) -> bool:
     return ref() is None
 
 
-def _closed(view) -> object:
+def _buffer(view) -> AsyncMessageBuffer:
     """The message buffer of ``view``'s connection (its ``done`` is set once viser sees the socket closed)."""
     return view.client._websock_connection._state.message_buffer
 
@@ -39,7 +41,7 @@ def test_a_tab_that_leaves_while_reports_are_shown_stops_no_other_tab_and_is_rel
         assert wait_for(lambda k=k: len(studio.tabs) == k + 1, timeout_s=60.0)
     first, leaving, last = studio.tabs.values()
     assert studio.report_shown(timeout_s=60.0)
-    buffer = _closed(leaving)
+    buffer = _buffer(leaving)
     leaving_ref = weakref.ref(leaving)
     del leaving
     closed = threading.Event()
@@ -83,7 +85,7 @@ def test_a_tab_that_leaves_as_its_view_is_registered_is_released(studio, monkeyp
         if threading.current_thread().name.startswith("studio-tab") and "ref" not in holder:
             assert wait_for(lambda: "ws" in holder, timeout_s=30.0)
             (view,) = studio.tabs.values()
-            buffer = _closed(view)
+            buffer = _buffer(view)
             holder["ref"] = weakref.ref(view)
             del view
             holder["ws"].close()  # type: ignore[union-attr]
