@@ -10,8 +10,9 @@ for ~150 ms, and the numbers should not wait behind it).
 
 The live run's kernels are compiled at start, in the background (``studio.ui.warmup``), with every tab's
 Simulate status saying so; until they are ready the run's settings are only recorded, and the run's
-thread waits, so neither an edit nor another tab ever waits on a compile. Tabs are built concurrently,
-each on its own thread of viser's pool; a tab that leaves while its view is built is let go at once.
+thread waits, so neither an edit nor another tab ever waits on a compile. Tabs are built concurrently
+by the studio's own few builders; a tab that leaves while its view is built is let go at once, and one that
+leaves while the studio writes to it stops no other tab's update and is not kept alive (``_show_in``).
 
 This module holds the studio's life: what it is made of, its tabs coming and going, and its close. Its
 other concerns are parts of the same class, each in its own module naming what it uses of the rest:
