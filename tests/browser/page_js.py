@@ -7,7 +7,7 @@ toast, pick a thruster, wait until its gizmo has been drawn.
 
 from __future__ import annotations
 
-__all__ = ["FRAMES", "HAS_NODE", "PROJECT", "SHOWS", "close_toast", "pick_thruster"]
+__all__ = ["FRAMES", "HAS_NODE", "PROJECT", "SHOWS", "close_toast", "pick_thruster", "press_and_move"]
 
 # Screen position (CSS px) of a point given in the frame of scene node `name`.
 PROJECT = """([name, local]) => {
@@ -44,3 +44,18 @@ def pick_thruster(page, name: str, *, wait_for_gizmo: bool = False) -> str:
         page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
         page.evaluate(FRAMES, 3)
     return gizmo
+
+
+def press_and_move(page, gizmo: str, grab_m, to_m) -> None:
+    """Press the mouse on scene node ``gizmo`` at ``grab_m`` (its frame) and move the pointer to ``to_m`` in
+    ten steps, the button held: a designer's drag, not yet let go."""
+    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
+    page.evaluate(FRAMES, 3)  # drawn where it is now, so the pointer can find its arrow
+    start = page.evaluate(PROJECT, [gizmo, grab_m])
+    end = page.evaluate(PROJECT, [gizmo, to_m])
+    page.mouse.move(*start)
+    page.evaluate(FRAMES, 2)  # the hover picked the arrow
+    page.mouse.down()
+    for k in range(1, 11):
+        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
+    page.evaluate(FRAMES, 2)

@@ -15,7 +15,7 @@ from studio.vehicle import hull_edits as he
 from tests.viser_client import ViserClient, wait_for
 
 from .conftest import open_studio
-from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS
+from .page_js import FRAMES, SHOWS, press_and_move
 
 # Where scene node `name` is in the page, in the frame of node `parent` (the vehicle's body frame).
 LOCAL_POSITION = """([name, parent]) => {
@@ -25,20 +25,6 @@ LOCAL_POSITION = """([name, parent]) => {
   return [p.x, p.y, p.z];
 }"""
 SIZES = "() => { const e = document.querySelector('.auv-hull-size'); return e ? e.innerText : null; }"
-
-
-def _press_and_move(page, gizmo: str, grab_m, to_m) -> None:
-    """Press on ``gizmo`` at ``grab_m`` (its frame) and move the pointer to ``to_m`` in ten steps (held)."""
-    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
-    page.evaluate(FRAMES, 3)  # drawn at least once, so the pointer can find its arrow
-    start = page.evaluate(PROJECT, [gizmo, grab_m])
-    end = page.evaluate(PROJECT, [gizmo, to_m])
-    page.mouse.move(*start)
-    page.evaluate(FRAMES, 2)  # the hover picked the arrow
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
-    page.evaluate(FRAMES, 2)
 
 
 def _another_tab_commits(fresh) -> None:
@@ -77,7 +63,7 @@ def test_a_held_component_gizmo_stays_under_the_pointer_through_another_tabs_com
     view = next(iter(fresh.tabs.values())).components
     node = f"/vehicle/components/{[i.name for i in ce.components(fresh.session.design)].index('battery')}"
     start = np.array(ce.component(fresh.session.design, "battery").position_m)
-    _press_and_move(page, gizmo, [0.07, 0.0, 0.0], [0.03, 0.0, 0.0])  # 40 mm aft along the x arrow
+    press_and_move(page, gizmo, [0.07, 0.0, 0.0], [0.03, 0.0, 0.0])  # 40 mm aft along the x arrow
     _settled(page, fresh, view)
     held = page.evaluate(LOCAL_POSITION, [gizmo, "/vehicle"])
     assert held[0] < start[0] - 0.02, "the pointer did not move the gizmo"
@@ -110,7 +96,7 @@ def test_a_held_hull_handle_stays_under_the_pointer_through_another_tabs_hull_ed
     assert length is not None
     nose = view.gizmos["length"].position[0]
     grab = 0.875 * view._scale
-    _press_and_move(page, gizmo, [grab, 0.0, 0.0], [grab + 0.05, 0.0, 0.0])  # 50 mm forward
+    press_and_move(page, gizmo, [grab, 0.0, 0.0], [grab + 0.05, 0.0, 0.0])  # 50 mm forward
     _settled(page, fresh, view)
     held = page.evaluate(LOCAL_POSITION, [gizmo, "/vehicle"])
     assert held[0] > nose + 0.03, "the pointer did not move the handle"

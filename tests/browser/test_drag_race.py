@@ -9,7 +9,7 @@ import numpy as np
 from tests.viser_client import ViserClient, wait_for
 
 from .conftest import open_studio
-from .page_js import FRAMES, HAS_NODE, PROJECT, pick_thruster
+from .page_js import FRAMES, HAS_NODE, pick_thruster, press_and_move
 
 # Where scene node `name` is in the page, in the frame of node `parent` (the vehicle's body frame).
 LOCAL_POSITION = """([name, parent]) => {
@@ -30,14 +30,7 @@ def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page,
     design = fresh.session.design
     old = design.thrusters[design.thruster_names.index(name)]
     other = next(t for t in design.thrusters if t.name != name)
-    start = page.evaluate(PROJECT, [gizmo, [0.07, 0.0, 0.0]])
-    end = page.evaluate(PROJECT, [gizmo, [-0.04, 0.0, 0.0]])
-    page.mouse.move(*start)
-    page.evaluate(FRAMES, 2)  # the hover picked the arrow
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
-    page.evaluate(FRAMES, 2)
+    press_and_move(page, gizmo, [0.07, 0.0, 0.0], [-0.04, 0.0, 0.0])
     assert fresh.drags.wait_idle(60.0)
     held = page.evaluate(LOCAL_POSITION, [gizmo, "/vehicle"])
     assert held[0] < old.position_m[0] - 0.02, "the pointer did not move the gizmo"

@@ -8,20 +8,12 @@ from __future__ import annotations
 from studio.ui.drag_said import landed_text, place_text
 
 from .conftest import open_studio
-from .page_js import FRAMES, PROJECT, SHOWS, pick_thruster
+from .page_js import SHOWS, pick_thruster, press_and_move
 
 
 def _mouse_drag(page, gizmo: str, grab_m, to_m) -> None:
     """Press on the gizmo at ``grab_m`` (its frame), move the pointer to ``to_m`` in ten steps, let go."""
-    page.evaluate(FRAMES, 3)  # drawn where it is now, so the pointer can find its arrow
-    start = page.evaluate(PROJECT, [gizmo, grab_m])
-    end = page.evaluate(PROJECT, [gizmo, to_m])
-    page.mouse.move(*start)
-    page.evaluate(FRAMES, 2)  # the hover picked the arrow
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
-    page.evaluate(FRAMES, 2)
+    press_and_move(page, gizmo, grab_m, to_m)
     page.mouse.up()
 
 
