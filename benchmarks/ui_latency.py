@@ -304,15 +304,15 @@ def _time_the_studio(studio: Studio) -> _Timings:
     view = tab_module.TabView
     show_preview, build_panels, init = view.show_preview, view._build_panels, view.__init__
 
-    def timed_show_preview(self, a, name):
-        show_preview(self, a, name)
+    def timed_show_preview(self, a, name, *rest, **named):
+        show_preview(self, a, name, *rest, **named)  # (the revision the preview was made on, since 5864239)
         started = getattr(timings.local, "preview", None)
         if started is not None and started[0] in timings.arrived:
             timings.previews.append((timings.arrived[started[0]], started[1], time.time()))
 
-    def timed_build_panels(self, gui):
+    def timed_build_panels(self, gui, *rest, **named):
         timings.local.window_s = time.time()
-        build_panels(self, gui)
+        build_panels(self, gui, *rest, **named)
         timings.local.panels_s = time.time()
 
     def timed_init(self, *a, **k):
