@@ -14,6 +14,7 @@ import logging
 import threading
 import weakref
 
+import numpy as np
 from viser.infra._async_message_buffer import AsyncMessageBuffer
 
 from studio.ui.panels.hull import HullPanel
@@ -107,3 +108,40 @@ def test_a_tab_that_leaves_as_its_view_is_registered_is_released(studio, monkeyp
     (view,) = studio.tabs.values()
     assert view.hull.added_mass_note.content == studio.added_mass.status
     fresh.close()
+
+
+def test_a_tab_that_leaves_before_its_drag_is_answered_stops_no_other_tabs_answer(
+    studio, monkeypatch, caplog
+) -> None:
+    # Two tabs let go of a drag in one burst; the first to be answered leaves as the drags are delivered,
+    # before its answer: the other still gets its own, and the departed tab's view is let go.
+    url = f"ws://127.0.0.1:{studio.server.get_port()}"
+    clients = []
+    for k in range(2):
+        clients.append(ViserClient(url))
+        assert wait_for(lambda k=k: len(studio.tabs) == k + 1, timeout_s=60.0)
+    leaving, staying = studio.tabs.values()
+    design = studio.session.design
+    first, second = design.thrusters[0], design.thrusters[-1]
+    buffer = _buffer(leaving)
+    studio._commit_release(first.name, np.array(first.position_m) + [0.0, 0.0, 0.02], leaving)
+    studio._commit_release(second.name, np.array(second.position_m) + [0.01, 0.0, 0.0], staying)
+    leaving_ref = weakref.ref(leaving)
+    del leaving
+    deliver = studio.session.deliver
+
+    def deliver_then_the_first_tab_leaves() -> None:
+        deliver()
+        clients[0].close()
+        assert wait_for(lambda: buffer.done, timeout_s=30.0)
+
+    monkeypatch.setattr(studio.session, "deliver", deliver_then_the_first_tab_leaves)
+    with caplog.at_level(logging.INFO, logger="studio"):
+        studio._drags_settled()
+        moved = studio.session.design.thrusters[-1]
+        assert staying.verdict.status.content.startswith(f"dragged {second.name} to ")
+        assert f"{moved.position_m[0]:.3f}" in staying.verdict.status.content
+        assert wait_for(lambda: len(studio.tabs) == 1, timeout_s=30.0)
+        assert wait_for(lambda: _released(leaving_ref), timeout_s=30.0), "the departed tab's view is alive"
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
+    clients[1].close()

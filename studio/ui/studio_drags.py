@@ -7,6 +7,7 @@ drag queue (``studio.ui.drag_queue``) calls ``preview_drag``, ``_commit_release`
 from __future__ import annotations
 
 import threading
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,6 +49,8 @@ class StudioDrags:
     if TYPE_CHECKING:
 
         def edit(self, fn, label: str, *, deliver: bool = True) -> tuple[bool, str, str]: ...
+
+        def _show_in(self, tab: TabView, what: str, show: Callable[[TabView], object]) -> bool: ...
 
     # ------------------------------------------------------------------ dragging
 
@@ -101,7 +104,7 @@ class StudioDrags:
             if self.drags.is_stale(seq) or self.session.revision != revision:
                 return None
             if owner is not None:
-                owner.show_preview(a, name, revision)
+                self._show_in(owner, "the drag's preview", lambda tab: tab.show_preview(a, name, revision))
             with self.server.atomic():  # the shared scene's part in one window (SceneView.preview_layout)
                 self.scene.preview_layout(a)
         return a
@@ -162,11 +165,14 @@ class StudioDrags:
         for owner, said, changed in released:
             if owner is None:
                 continue
-            if not changed and owner.client.client_id in self.tabs:
-                owner.refresh(self.session.analysis, "", report=False)
+            if not changed and self._show_in(
+                owner, "the drag put back", lambda tab: tab.refresh(self.session.analysis, "", report=False)
+            ):
                 unchanged = True
-            owner.answer(said)
-            if self.release_trace is not None:  # benchmarks/stress.py: when each release was answered
+            # A tab that left since its release is let go; the other dragging tabs still get their answers
+            # (``Studio._show_in``: before, its failed write stopped this loop and the log kept its view).
+            answered = self._show_in(owner, "the drag's answer", lambda tab, said=said: tab.answer(said))
+            if answered and self.release_trace is not None:  # benchmarks/stress.py: when each was answered
                 self.release_trace.answered(owner.client.client_id, changed)
         if unchanged:
             self._scene_pending = self.session.analysis
