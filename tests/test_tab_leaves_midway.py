@@ -32,14 +32,20 @@ def _buffer(view) -> AsyncMessageBuffer:
     return view.client._websock_connection._state.message_buffer
 
 
+def _open_tabs(studio, count: int) -> list[ViserClient]:
+    """Open ``count`` tabs one after another, each once the one before has its view (so in that order)."""
+    url = f"ws://127.0.0.1:{studio.server.get_port()}"
+    clients = []
+    for k in range(count):
+        clients.append(ViserClient(url))
+        assert wait_for(lambda k=k: len(studio.tabs) == k + 1, timeout_s=60.0)
+    return clients
+
+
 def test_a_tab_that_leaves_while_reports_are_shown_stops_no_other_tab_and_is_released(
     studio, monkeypatch, caplog
 ) -> None:
-    url = f"ws://127.0.0.1:{studio.server.get_port()}"
-    clients = []
-    for k in range(3):
-        clients.append(ViserClient(url))
-        assert wait_for(lambda k=k: len(studio.tabs) == k + 1, timeout_s=60.0)
+    clients = _open_tabs(studio, 3)
     first, leaving, last = studio.tabs.values()
     assert studio.report_shown(timeout_s=60.0)
     buffer = _buffer(leaving)
@@ -115,11 +121,7 @@ def test_a_tab_that_leaves_before_its_drag_is_answered_stops_no_other_tabs_answe
 ) -> None:
     # Two tabs let go of a drag in one burst; the first to be answered leaves as the drags are delivered,
     # before its answer: the other still gets its own, and the departed tab's view is let go.
-    url = f"ws://127.0.0.1:{studio.server.get_port()}"
-    clients = []
-    for k in range(2):
-        clients.append(ViserClient(url))
-        assert wait_for(lambda k=k: len(studio.tabs) == k + 1, timeout_s=60.0)
+    clients = _open_tabs(studio, 2)
     leaving, staying = studio.tabs.values()
     design = studio.session.design
     first, second = design.thrusters[0], design.thrusters[-1]

@@ -9,7 +9,7 @@ import numpy as np
 from tests.viser_client import ViserClient, wait_for
 
 from .conftest import open_studio
-from .page_js import FRAMES, HAS_NODE, pick_thruster, press_and_move
+from .page_js import FRAMES, pick_thruster, press_and_move
 
 # Where scene node `name` is in the page, in the frame of node `parent` (the vehicle's body frame).
 LOCAL_POSITION = """([name, parent]) => {
@@ -23,10 +23,7 @@ LOCAL_POSITION = """([name, parent]) => {
 def test_a_mouse_drag_survives_another_tabs_commit_while_the_mouse_is_held(page, fresh) -> None:
     open_studio(page, fresh)
     name = "v-top-front"
-    pick_thruster(page, name)
-    gizmo = f"/vehicle/drag/{name}"
-    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
-    page.evaluate(FRAMES, 3)  # drawn at least once, so the pointer can find its arrows
+    gizmo = pick_thruster(page, name)  # (press_and_move waits until it is drawn)
     design = fresh.session.design
     old = design.thrusters[design.thruster_names.index(name)]
     other = next(t for t in design.thrusters if t.name != name)

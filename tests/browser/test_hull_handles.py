@@ -13,7 +13,7 @@ import math
 import re
 
 from .conftest import open_studio
-from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS
+from .page_js import SHOWS, press_and_move
 
 #: The handles' scene nodes and the Hull tab's box that shows them (spelled out: the test ran before they existed).
 HANDLE_ROOT = "/vehicle/hull-handle"
@@ -36,20 +36,11 @@ def _sizes(page) -> tuple[str, str]:
 
 def _drag_handle(page, kind: str, axis: int, scale_m: float, by_m: float) -> None:
     """Press on handle ``kind``'s arrow and move the pointer ``by_m`` along it in ten steps (not released)."""
-    gizmo = f"{HANDLE_ROOT}/{kind}"
-    page.wait_for_function(HAS_NODE, arg=gizmo, timeout=60_000)
-    page.evaluate(FRAMES, 3)  # drawn at least once, so the pointer can find its arrow
     grab = [0.0, 0.0, 0.0]
     grab[axis] = GRAB * scale_m
     target = list(grab)
     target[axis] += by_m
-    start = page.evaluate(PROJECT, [gizmo, grab])
-    end = page.evaluate(PROJECT, [gizmo, target])
-    page.mouse.move(*start)
-    page.evaluate(FRAMES, 2)  # the hover picked the arrow
-    page.mouse.down()
-    for k in range(1, 11):
-        page.mouse.move(start[0] + (end[0] - start[0]) * k / 10, start[1] + (end[1] - start[1]) * k / 10)
+    press_and_move(page, f"{HANDLE_ROOT}/{kind}", grab, target)
 
 
 def _wait_sizes_change(page, before: tuple[str, str]) -> tuple[str, str]:

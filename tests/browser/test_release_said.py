@@ -22,7 +22,7 @@ def test_two_releases_of_one_thruster_in_a_row_show_two_status_lines(page, fresh
 
     open_studio(page, fresh)
     name = "v-top-front"
-    gizmo = pick_thruster(page, name, wait_for_gizmo=True)
+    gizmo = pick_thruster(page, name)  # (press_and_move waits until it is drawn)
     said = []
     for by_m in (-0.03, -0.03):  # aft along the x arrow, then aft again from where it landed
         revision = fresh.session.revision
