@@ -28,6 +28,7 @@ __all__ = [
     "iwork_size",
     "new_workspace",
     "solve_box_qp",
+    "solve_box_qp_scaled",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -133,10 +134,10 @@ def _cholesky_solve(L: np.ndarray, z: np.ndarray, m: int) -> None:
 
 
 @njit(
-    types.int64(F2_IN, F1_IN, F1_IN, F1_IN, F1, I1, F1, I1, types.int64, types.boolean),
+    types.int64(F2_IN, F1_IN, F1_IN, F1_IN, F1, I1, F1, I1, types.int64, types.boolean, types.float64),
     cache=True,
 )
-def solve_box_qp(
+def solve_box_qp_scaled(
     H: np.ndarray,
     c: np.ndarray,
     lo: np.ndarray,
@@ -147,51 +148,12 @@ def solve_box_qp(
     iwork: np.ndarray,
     max_iter: int,
     reuse_factor: bool,
+    hmax: float,
 ) -> int:
-    """Solve min ½ xᵀHx + cᵀx subject to lo ≤ x ≤ hi exactly, warm-started from x, in place.
-
-    Primal active-set method for simple bounds in the Lawson–Hanson / Stark–Parker form (Lawson &
-    Hanson 1974, ch. 23, Alg. NNLS; Stark & Parker 1995; Nocedal & Wright 2006, Alg. 16.3). The
-    variables are split into fixed (at a bound) and free. The inner loop solves for the minimiser over
-    the free variables with the fixed ones held (a Cholesky solve of H_FF); if that point leaves the
-    box it steps towards it as far as the box allows and fixes every variable that reached a bound.
-    Free variables are therefore always strictly inside their bounds when the inner loop ends. The
-    outer loop then checks the multipliers of the fixed variables (g = Hx + c must be ≥ 0 at a lower
-    bound and ≤ 0 at an upper one) and frees the most violated one. With H positive definite the freed
-    variable moves strictly inwards ((H_FF⁻¹)_jj > 0), the first step is not zero, the objective falls
-    strictly between outer iterations, no active set repeats, and the method ends at the KKT point in
-    finitely many steps.
-
-    Parameters
-    ----------
-    H : (n, n) float
-        Symmetric positive definite; only read.
-    c : (n,) float
-        Linear term.
-    lo, hi : (n,) float
-        Bounds with lo ≤ hi; lo_i = hi_i fixes variable i.
-    x : (n,) float
-        In: the warm start (any values; projected onto the box first, NaN goes to lo). Out: the solution.
-    state : (n,) int64
-        Out: −1 at the lower bound, +1 at the upper bound, 0 free (strictly inside).
-    fwork : (≥ n² + n,) float
-        Scratch; its first n² entries keep the last Cholesky factor between calls.
-    iwork : (≥ 2n + 1,) int64
-        Scratch; entries n … 2n record which free set that factor belongs to.
-    max_iter : int
-        Bound on the number of subspace solves.
-    reuse_factor : bool
-        True promises that H is unchanged since the previous call with this fwork and iwork, so a
-        factor kept there for the same free set is used again without refactoring (with a warm start and
-        an unchanged active set, a call then does no factorisation at all). Pass False whenever H, the
-        work arrays or their owner changed.
-
-    Returns
-    -------
-    int
-        The number of subspace solves (≥ 1), −1 if ``max_iter`` was exceeded, −2 if a Cholesky pivot
-        was not positive (H not positive definite).
-    """
+    """``solve_box_qp`` with H's largest magnitude max|H_ij| given (``hmax``, taken over the rows in
+    order, as ``solve_box_qp`` takes it): a caller that solves many problems with one H (the proximal
+    passes of ``studio.physics.power_allocation``) finds it once instead of once per solve. The same
+    number gives the same bits. Parameters and result as ``solve_box_qp``'s (below)."""
     n = x.shape[0]
     L = fwork[: n * n].reshape((n, n))
     z = fwork[n * n : n * n + n]
@@ -200,11 +162,6 @@ def solve_box_qp(
     if not reuse_factor:
         iwork[2 * n] = -1
 
-    hmax = 0.0
-    for i in range(n):
-        for j in range(n):
-            a = abs(H[i, j])
-            hmax = max(hmax, a)
     cmax = 0.0
     for i in range(n):
         a = abs(c[i])
@@ -342,3 +299,72 @@ def solve_box_qp(
             return it
         state[jbest] = 0
         released = jbest
+
+
+@njit(
+    types.int64(F2_IN, F1_IN, F1_IN, F1_IN, F1, I1, F1, I1, types.int64, types.boolean),
+    cache=True,
+)
+def solve_box_qp(
+    H: np.ndarray,
+    c: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    x: np.ndarray,
+    state: np.ndarray,
+    fwork: np.ndarray,
+    iwork: np.ndarray,
+    max_iter: int,
+    reuse_factor: bool,
+) -> int:
+    """Solve min ½ xᵀHx + cᵀx subject to lo ≤ x ≤ hi exactly, warm-started from x, in place.
+
+    Primal active-set method for simple bounds in the Lawson–Hanson / Stark–Parker form (Lawson &
+    Hanson 1974, ch. 23, Alg. NNLS; Stark & Parker 1995; Nocedal & Wright 2006, Alg. 16.3). The
+    variables are split into fixed (at a bound) and free. The inner loop solves for the minimiser over
+    the free variables with the fixed ones held (a Cholesky solve of H_FF); if that point leaves the
+    box it steps towards it as far as the box allows and fixes every variable that reached a bound.
+    Free variables are therefore always strictly inside their bounds when the inner loop ends. The
+    outer loop then checks the multipliers of the fixed variables (g = Hx + c must be ≥ 0 at a lower
+    bound and ≤ 0 at an upper one) and frees the most violated one. With H positive definite the freed
+    variable moves strictly inwards ((H_FF⁻¹)_jj > 0), the first step is not zero, the objective falls
+    strictly between outer iterations, no active set repeats, and the method ends at the KKT point in
+    finitely many steps.
+
+    Parameters
+    ----------
+    H : (n, n) float
+        Symmetric positive definite; only read.
+    c : (n,) float
+        Linear term.
+    lo, hi : (n,) float
+        Bounds with lo ≤ hi; lo_i = hi_i fixes variable i.
+    x : (n,) float
+        In: the warm start (any values; projected onto the box first, NaN goes to lo). Out: the solution.
+    state : (n,) int64
+        Out: −1 at the lower bound, +1 at the upper bound, 0 free (strictly inside).
+    fwork : (≥ n² + n,) float
+        Scratch; its first n² entries keep the last Cholesky factor between calls.
+    iwork : (≥ 2n + 1,) int64
+        Scratch; entries n … 2n record which free set that factor belongs to.
+    max_iter : int
+        Bound on the number of subspace solves.
+    reuse_factor : bool
+        True promises that H is unchanged since the previous call with this fwork and iwork, so a
+        factor kept there for the same free set is used again without refactoring (with a warm start and
+        an unchanged active set, a call then does no factorisation at all). Pass False whenever H, the
+        work arrays or their owner changed.
+
+    Returns
+    -------
+    int
+        The number of subspace solves (≥ 1), −1 if ``max_iter`` was exceeded, −2 if a Cholesky pivot
+        was not positive (H not positive definite).
+    """
+    n = x.shape[0]
+    hmax = 0.0
+    for i in range(n):
+        for j in range(n):
+            a = abs(H[i, j])
+            hmax = max(hmax, a)
+    return solve_box_qp_scaled(H, c, lo, hi, x, state, fwork, iwork, max_iter, reuse_factor, hmax)

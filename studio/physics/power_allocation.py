@@ -86,7 +86,7 @@ from studio.physics.box_qp import (
     I1,
     fwork_size,
     iwork_size,
-    solve_box_qp,
+    solve_box_qp_scaled,
 )
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 
@@ -206,15 +206,18 @@ def table_power(table_n, table_w, f):
     return total
 
 
-@njit(F8(*TABLES, I8, I8, F8, F8), cache=True)
-def _weight(table_n, table_w, full_n, j, b, a, least):
-    """Return the majoriser's weight D = P'(a)/(2a) of branch b of thruster j at magnitude a (module doc),
-    a taken at least at ``least`` and at the branch's smallest steady thrust."""
-    full = full_n[j, b]
-    if not full > 0.0:
-        return 1.0
+@njit(F8(F8, F8, F8), cache=True)
+def _weight_thrust(full, a, least):
+    """Return the thrust (N) a branch's weight is taken at (``_weight_at``): its thrust a, at least ``least``
+    and the branch's smallest steady thrust, at most its full thrust ``full`` (> 0)."""
     floor = max(_ZERO_SHARE * full, least)
-    a = min(max(a, floor), full)
+    return min(max(a, floor), full)
+
+
+@njit(F8(F3_IN, F3_IN, I8, I8, F8, F8), cache=True)
+def _weight_at(table_n, table_w, j, b, a, full):
+    """Return the majoriser's weight D = P'(a)/(2a) of branch b of thruster j (module doc) at the thrust a
+    that ``_weight_thrust`` gave (a > 0; ``full`` the branch's full thrust, > 0): all it reads of the split."""
     lo = a * (1.0 - _SLOPE_WINDOW)
     hi = min(a * (1.0 + _SLOPE_WINDOW), full)
     slope = 0.0
@@ -326,6 +329,25 @@ def _reweight(
         net = split[i] - split[n + i]
         split[i] = min(max(net, 0.0), hi[i])
         split[n + i] = min(max(-net, 0.0), hi[n + i])
+    # Each branch's weight is a function of the thrust it is taken at alone (``_weight_at``): a branch
+    # held at the same thrust as in the last pass (idle at its floor, saturated, or settled) keeps its
+    # weight, the same number as computing it again, without its three table look-ups.
+    at = np.full(m, np.nan)
+    weight = np.empty(m)
+    # H = B̃ᵀWB̃ + ε diag(D): ±A off the diagonal whatever the weights, so it is set once per call, with
+    # its largest magnitude there (max|H| of a pass is that or a diagonal entry's: the box QP's scale,
+    # found once per pass for the first solve and every proximal one; H is finite, so the order of the
+    # maxima does not matter).
+    off_max = 0.0
+    for a in range(m):
+        ia = a if a < n else a - n
+        sa = 1.0 if a < n else -1.0
+        for b in range(m):
+            ib = b if b < n else b - n
+            sb = 1.0 if b < n else -1.0
+            H[a, b] = sa * sb * A[ia, ib]
+            if a != b:
+                off_max = max(off_max, abs(H[a, b]))
     passes = 0
     for outer in range(max_outer):
         passes = outer + 1
@@ -334,31 +356,34 @@ def _reweight(
         for k in range(m):
             least = max(least, split[k])
         least *= floor_share
-        for i in range(n):
-            d[i] = _weight(table_n, table_w, full_n, i, 0, split[i], least)
-            d[n + i] = _weight(table_n, table_w, full_n, i, 1, split[n + i], least)
+        for k in range(m):
+            i = k if k < n else k - n
+            b = 0 if k < n else 1
+            full = full_n[i, b]
+            if not full > 0.0:
+                d[k] = 1.0
+                continue
+            a = _weight_thrust(full, split[k], least)
+            if a != at[k]:
+                at[k] = a
+                weight[k] = _weight_at(table_n, table_w, i, b, a, full)
+            d[k] = weight[k]
         for k in range(m):
             mean += d[k]
         mean /= m
         for k in range(m):
             d[k] /= mean
+        # Only H's diagonal moves with the weights (the rest was set above).
+        hmax = off_max
         for a in range(m):
             ia = a if a < n else a - n
-            sa = 1.0 if a < n else -1.0
-            for b in range(m):
-                ib = b if b < n else b - n
-                sb = 1.0 if b < n else -1.0
-                H[a, b] = sa * sb * A[ia, ib]
-            H[a, a] += eps * d[a]
+            H[a, a] = A[ia, ia] + eps * d[a]
+            hmax = max(hmax, abs(H[a, a]))
         for k in range(m):
             prev[k] = split[k]
-        it = solve_box_qp(H, c0, lo, hi, split, split_state, qp, iwork, 10 * m + 50, False)
+        it = solve_box_qp_scaled(H, c0, lo, hi, split, split_state, qp, iwork, 10 * m + 50, False, hmax)
         if it < 0:
             return it
-        hmax = 0.0
-        for a in range(m):
-            for b in range(m):
-                hmax = max(hmax, abs(H[a, b]))
         for _ in range(_MAX_REFINE):
             for k in range(m):
                 c[k] = c0[k] - eps * d[k] * split[k]
@@ -367,7 +392,7 @@ def _reweight(
                 before = max(before, abs(split[k]))
             for k in range(m):
                 last[k] = split[k]
-            it = solve_box_qp(H, c, lo, hi, split, split_state, qp, iwork, 10 * m + 50, True)
+            it = solve_box_qp_scaled(H, c, lo, hi, split, split_state, qp, iwork, 10 * m + 50, True, hmax)
             if it < 0:
                 return it
             dmax = 0.0
