@@ -71,7 +71,7 @@ thrust at rest; the power report builds them at each case's inflow (``studio.veh
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 from numba import njit, types
@@ -103,12 +103,14 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "ON_FLOOR",
     "Allocation",
+    "ReweightMemo",
     "allocate_least_power",
     "branch_power",
     "inflow_tables",
     "least_power",
     "least_power_fwork_size",
     "least_power_iwork_size",
+    "new_reweight_memo",
     "on_search_slot",
     "start_power",
     "table_power",
@@ -293,8 +295,81 @@ def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_fu
                 out_w[j, b, q] = out_w[j, b, last]
 
 
+#: numba's types of a reweighting memo's arrays (``ReweightMemo``).
+I2 = types.Array(types.int64, 2, "C")
+MEMO = (I2, F2, I2, I1)
+#: A memo is not filled beyond this share of its slots (its probes then always reach an empty one).
+_MEMO_FILL = 0.75
+
+
+class ReweightMemo(NamedTuple):
+    """What the reweightings of one problem gave, kept across ``least_power`` calls on that problem.
+
+    The power report asks one problem (one wrench, one set of tables, one reference length) from a dozen
+    starts and then switches traces off one by one, and each call's off- and on-searches reweight from
+    their own starts: about a fifth of those reweightings, by their passes, start from a split and under
+    bounds another call already reweighted from, bit for bit (the paper's report after a drag). A
+    reweighting is a deterministic function of its start, its bounds and its floor (``_reweight``: every
+    scratch array it reads it has written first), so one seen before gives its answer from here.
+
+    ``keys`` (C, 2·2N + 1) hold the bits of each start split, upper bounds and floor; ``splits`` and
+    ``states`` (C, 2N) the answers and active sets; ``used`` (C + 1,) the passes of each slot (0: empty),
+    its last entry the slots filled. C is a power of two. Only calls on one problem may share a memo.
+    """
+
+    keys: np.ndarray
+    splits: np.ndarray
+    states: np.ndarray
+    used: np.ndarray
+
+
+def new_reweight_memo(n_thrusters: int, slots: int = 512) -> ReweightMemo:
+    """Return an empty ``ReweightMemo`` for N thrusters with ``slots`` slots (a power of two; 0: no memo)."""
+    if slots & (slots - 1):
+        raise ValueError(f"slots must be a power of two or 0, got {slots}")
+    m = 2 * n_thrusters
+    return ReweightMemo(
+        keys=np.zeros((slots, 2 * m + 1), dtype=np.int64),
+        splits=np.zeros((slots, m)),
+        states=np.zeros((slots, m), dtype=np.int64),
+        used=np.zeros(slots + 1, dtype=np.int64),
+    )
+
+
+@njit(I8(F1, F1_IN, F8, I2, I1), cache=True)
+def _memo_find(split, hi, floor_share, keys, used):
+    """Return the slot of the memo (``ReweightMemo``) that holds this start, bounds and floor (≥ 0), or
+    −1 − the empty slot it would take (−1 − C when the memo is full or has no slots)."""
+    slots = used.shape[0] - 1
+    if slots == 0:
+        return -1 - slots
+    m = split.shape[0]
+    bits_split = split.view(np.int64)
+    bits_hi = hi.view(np.int64)
+    bits_floor = np.array([floor_share]).view(np.int64)[0]
+    h = np.int64(-3750763034362895579)  # FNV-1a's offset basis
+    for k in range(m):
+        h = (h ^ bits_split[k]) * np.int64(1099511628211)
+    for k in range(m):
+        h = (h ^ bits_hi[k]) * np.int64(1099511628211)
+    h = (h ^ bits_floor) * np.int64(1099511628211)
+    slot = h & (slots - 1)
+    while used[slot] != 0:
+        same = keys[slot, 2 * m] == bits_floor
+        k = 0
+        while same and k < m:
+            same = keys[slot, k] == bits_split[k] and keys[slot, m + k] == bits_hi[k]
+            k += 1
+        if same:
+            return slot
+        slot = (slot + 1) & (slots - 1)
+    if used[slots] >= _MEMO_FILL * slots:
+        return -1 - slots
+    return -1 - slot
+
+
 @njit(
-    I8(F2_IN, F1_IN, F8, F8, F1_IN, F1_IN, *TABLES, F1, I1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F8),
+    I8(F2_IN, F1_IN, F8, F8, F1_IN, F1_IN, *TABLES, F1, I1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F8, *MEMO),
     cache=True,
 )
 def _reweight(
@@ -319,11 +394,31 @@ def _reweight(
     max_outer,
     tolerance,
     floor_share,
+    memo_keys,
+    memo_splits,
+    memo_states,
+    memo_used,
 ):
     """The reweighting passes (module doc) on the split problem set up by ``allocate_least_power``; return
-    the passes done, or the box QP's negative code."""
+    the passes done, or the box QP's negative code. A start, bounds and floor the memo holds
+    (``ReweightMemo``) give its answer without a pass; one it has room for is added."""
     n = A.shape[0]
     m = 2 * n
+    slot = _memo_find(split, hi, floor_share, memo_keys, memo_used)
+    if slot >= 0:
+        for k in range(m):
+            split[k] = memo_splits[slot, k]
+            split_state[k] = memo_states[slot, k]
+        return memo_used[slot]
+    slot = -1 - slot
+    slots = memo_used.shape[0] - 1
+    if slot < slots:
+        bits = split.view(np.int64)
+        bits_hi = hi.view(np.int64)
+        for k in range(m):
+            memo_keys[slot, k] = bits[k]
+            memo_keys[slot, m + k] = bits_hi[k]
+        memo_keys[slot, 2 * m] = np.array([floor_share]).view(np.int64)[0]
     # A thrust split both ways is brought to its net value (the cheaper state of the same wrench).
     for i in range(n):
         net = split[i] - split[n + i]
@@ -408,6 +503,12 @@ def _reweight(
             size = max(size, abs(f_new))
         if moved <= tolerance * size or size == 0.0:
             break
+    if slot < slots:
+        for k in range(m):
+            memo_splits[slot, k] = split[k]
+            memo_states[slot, k] = split_state[k]
+        memo_used[slot] = passes
+        memo_used[slots] += 1
     return passes
 
 
@@ -481,6 +582,7 @@ def _split_miss(B, wrench_weights, tau, split):
         I8,
         F8,
         F8,
+        *MEMO,
     ),
     cache=True,
 )
@@ -515,6 +617,10 @@ def _off_search(
     max_outer,
     tolerance,
     floor_share,
+    memo_keys,
+    memo_splits,
+    memo_states,
+    memo_used,
 ):
     """Switch off every subset of the stepped branches the reweighting left running in ``split`` and keep
     the cheapest that makes the wrench as closely (``allocate_least_power``); return 0, or the box QP's
@@ -592,6 +698,10 @@ def _off_search(
                 max_outer,
                 tolerance,
                 floor_share,
+                memo_keys,
+                memo_splits,
+                memo_states,
+                memo_used,
             )
             if it < 0:
                 return it
@@ -617,8 +727,11 @@ def _off_search(
     return 0
 
 
-@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
-def allocate_least_power(
+@njit(
+    I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, *MEMO),
+    cache=True,
+)
+def _allocate_least_power(
     B,
     wrench_weights,
     regularization,
@@ -637,54 +750,13 @@ def allocate_least_power(
     tolerance,
     floor_share,
     search,
+    memo_keys,
+    memo_splits,
+    memo_states,
+    memo_used,
 ):
-    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
-
-    Parameters
-    ----------
-    B : (6, N) float
-        Allocation matrix.
-    wrench_weights : (6,) float
-        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
-    regularization : float
-        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
-        factorisation).
-    f_min, f_max : (N,) float
-        Limits (N), f_min ≤ 0 ≤ f_max.
-    tau : (6,) float
-        Wrench to make.
-    table_n, table_w, full_n :
-        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
-    f_out : (N,) float
-        Out: the thrusts.
-    split : (2N,) float
-        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
-    split_state : (2N,) int64
-        The box QP's active set, carried with ``split``.
-    fwork, iwork :
-        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
-    max_outer : int
-        Reweighting passes allowed.
-    tolerance : float
-        Stop when no thrust moves by more than this share of the largest.
-    floor_share : float
-        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
-        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
-        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
-        thruster in play, at the price of traces on those that should idle (the report tries both).
-    search : bool
-        Search the on/off choices of the stepped branches (the off- and on-searches, module doc). False
-        runs the reweighting alone from the warm start, keeping its choice: a caller that holds the last
-        search's answer while the demand barely moves (``studio.sim.closed_loop``) clamps the branches that
-        answer had off and passes the floor it was found with (``ON_FLOOR`` where the flag at
-        ``on_search_slot`` says the on-search found it; the flag is left as it was).
-
-    Returns
-    -------
-    int
-        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
-        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
-    """
+    """``allocate_least_power`` with a memo of the reweightings of its problem (``ReweightMemo``), which it
+    reads and fills: the same answer, bit for bit, as without one."""
     n = B.shape[1]
     m = 2 * n
     o = 0
@@ -780,6 +852,10 @@ def allocate_least_power(
         max_outer,
         tolerance,
         floor_share,
+        memo_keys,
+        memo_splits,
+        memo_states,
+        memo_used,
     )
     if passes < 0:
         return passes
@@ -818,6 +894,10 @@ def allocate_least_power(
         max_outer,
         tolerance,
         floor_share,
+        memo_keys,
+        memo_splits,
+        memo_states,
+        memo_used,
     )
     if code < 0:
         return code
@@ -871,6 +951,10 @@ def allocate_least_power(
                 max_outer,
                 tolerance,
                 ON_FLOOR,
+                memo_keys,
+                memo_splits,
+                memo_states,
+                memo_used,
             )
             if it < 0:
                 return it
@@ -905,6 +989,10 @@ def allocate_least_power(
                 max_outer,
                 tolerance,
                 ON_FLOOR,
+                memo_keys,
+                memo_splits,
+                memo_states,
+                memo_used,
             )
             if code < 0:
                 return code
@@ -923,6 +1011,107 @@ def allocate_least_power(
     return passes
 
 
+@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
+def allocate_least_power(
+    B,
+    wrench_weights,
+    regularization,
+    f_min,
+    f_max,
+    tau,
+    table_n,
+    table_w,
+    full_n,
+    f_out,
+    split,
+    split_state,
+    fwork,
+    iwork,
+    max_outer,
+    tolerance,
+    floor_share,
+    search,
+):
+    """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
+
+    Parameters
+    ----------
+    B : (6, N) float
+        Allocation matrix.
+    wrench_weights : (6,) float
+        Diagonal of W, [1, 1, 1, 1/L², 1/L², 1/L²].
+    regularization : float
+        ε relative to trace(BᵀWB)/N (1e-6 is a good value: small against the wrench, large enough for the
+        factorisation).
+    f_min, f_max : (N,) float
+        Limits (N), f_min ≤ 0 ≤ f_max.
+    tau : (6,) float
+        Wrench to make.
+    table_n, table_w, full_n :
+        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
+    f_out : (N,) float
+        Out: the thrusts.
+    split : (2N,) float
+        In: the warm start [x⁺; x⁻] (zeros for a cold start); out: the solution, to warm the next call.
+    split_state : (2N,) int64
+        The box QP's active set, carried with ``split``.
+    fwork, iwork :
+        Scratch of ``least_power_fwork_size(N)`` and ``least_power_iwork_size(N)``.
+    max_outer : int
+        Reweighting passes allowed.
+    tolerance : float
+        Stop when no thrust moves by more than this share of the largest.
+    floor_share : float
+        Each weight is taken at no less than this share of the largest thrust (0: at the branch's
+        ``_ZERO_SHARE`` of full thrust only). Reweighting drives an idle thruster towards zero and then
+        weighs it ever heavier, which may lock out one that would pay its way; a floor of 0.1 keeps every
+        thruster in play, at the price of traces on those that should idle (the report tries both).
+    search : bool
+        Search the on/off choices of the stepped branches (the off- and on-searches, module doc). False
+        runs the reweighting alone from the warm start, keeping its choice: a caller that holds the last
+        search's answer while the demand barely moves (``studio.sim.closed_loop``) clamps the branches that
+        answer had off and passes the floor it was found with (``ON_FLOOR`` where the flag at
+        ``on_search_slot`` says the on-search found it; the flag is left as it was).
+
+    Returns
+    -------
+    int
+        The reweighting passes done (≥ 1; ``max_outer`` when it did not settle, the thrusts then being
+        the last pass's, which hold the wrench as well as any), or the box QP's negative code on failure.
+    """
+    n = B.shape[1]
+    m = 2 * n
+    # No memo (no slots): the simulator's steps each ask a problem of their own.
+    return _allocate_least_power(
+        B,
+        wrench_weights,
+        regularization,
+        f_min,
+        f_max,
+        tau,
+        table_n,
+        table_w,
+        full_n,
+        f_out,
+        split,
+        split_state,
+        fwork,
+        iwork,
+        max_outer,
+        tolerance,
+        floor_share,
+        search,
+        np.zeros((0, 2 * m + 1), dtype=np.int64),
+        np.zeros((0, m)),
+        np.zeros((0, m), dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+    )
+
+
+#: An empty memo per thruster count (no slots: nothing kept), for calls without one.
+_NO_MEMO: dict[int, ReweightMemo] = {}
+
+
 def least_power(
     B: np.ndarray,
     f_min: np.ndarray,
@@ -935,9 +1124,13 @@ def least_power(
     reference_length_m: float,
     warm_start: np.ndarray | None = None,
     floor_share: float = 0.0,
+    memo: ReweightMemo | None = None,
 ) -> np.ndarray:
     """Return the least-power thrusts (N,) for τ from ``warm_start`` (zeros: cold), the Python face of
     ``allocate_least_power``.
+
+    ``memo`` (``new_reweight_memo``) keeps the reweightings of this problem for later calls on the same one
+    (B, τ, tables and reference length; bounds, start and floor may differ): the same answer, bit for bit.
 
     Raises RuntimeError if the box QP fails, which would be a bug: every weighted problem is strictly convex.
     """
@@ -953,7 +1146,9 @@ def least_power(
     state = np.zeros(2 * n, dtype=np.int64)
     fwork = np.zeros(least_power_fwork_size(n))
     iwork = np.full(least_power_iwork_size(n), -1, dtype=np.int64)
-    code = allocate_least_power(
+    if memo is None:
+        memo = _NO_MEMO[n] if n in _NO_MEMO else _NO_MEMO.setdefault(n, new_reweight_memo(n, 0))
+    code = _allocate_least_power(
         Bm,
         weights,
         DEFAULT_REGULARIZATION,
@@ -972,6 +1167,7 @@ def least_power(
         DEFAULT_TOLERANCE,
         float(floor_share),
         True,
+        *memo,
     )
     if code < 0:
         raise RuntimeError(f"box QP failed with code {code}; every weighted problem is strictly convex")

@@ -59,7 +59,7 @@ from studio.findings import Finding
 from studio.physics.box_qp import default_max_iterations, new_workspace, solve_box_qp
 from studio.physics.envelope import wrench_envelope
 from studio.physics.memo import ContentMemo, array_key
-from studio.physics.power_allocation import Allocation, least_power
+from studio.physics.power_allocation import Allocation, least_power, new_reweight_memo
 from studio.physics.propeller import advance_speeds, bollard_equivalent, delivered_thrust, thrust_left
 from studio.physics.thruster_curve import VoltageCurve
 from studio.vehicle import catalog
@@ -793,6 +793,9 @@ class PowerLayout:
         the cheapest on the curves (``price``) wins, the least-norm split itself included.
         """
         L = self.reference_length_m
+        # Every solve below but the one at rest asks this problem (τ, these tables), from other starts and
+        # under other bounds; their reweightings that start where one already did are answered from here.
+        memo = new_reweight_memo(f_ln.size)
         starts: list[FloatArray | None] = [None, f_ln]
         if np.any(va_f > 0.0) or np.any(va_r > 0.0):
             # The simulator weighs by the curves at rest (``studio.sim.closed_loop``): its answer is a start.
@@ -803,7 +806,9 @@ class PowerLayout:
             # Reweighting can lock out a thruster that would pay its way; with a floor under the weights
             # none is (``allocate_least_power``), and the traces it leaves are switched off below.
             starts.append(
-                least_power(self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1)
+                least_power(
+                    self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1, memo=memo
+                )
             )
             for j in range(f_ln.size):
                 lo, hi = f_min.copy(), f_max.copy()
@@ -824,7 +829,9 @@ class PowerLayout:
             key = array_key(lo, hi, _NO_START if start is None else np.asarray(start, dtype=float))
             got = solved.get(key)
             if got is None:
-                c = least_power(self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start)
+                c = least_power(
+                    self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start, memo=memo
+                )
                 got = solved[key] = c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
             return got
 
