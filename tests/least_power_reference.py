@@ -168,7 +168,7 @@ def save(calls: list[dict]) -> None:
                 values = [c[name] for c in group]
             arrays[f"t{t}_{name}"] = np.stack(values)
     arrays["tables"] = np.array(len(groups))
-    np.savez_compressed(PATH, **arrays)
+    np.savez_compressed(PATH, **arrays)  # pyright: ignore[reportArgumentType]
 
 
 def load() -> list[dict]:

@@ -95,7 +95,7 @@ def test_a_memo_shared_by_the_calls_on_one_problem_gives_the_same_bits(calls) ->
                 args = [np.array(call[name], copy=True) for name in reference.ARGS]
                 for k in (2, 14, 15, 16, 17):
                     args[k] = args[k].item()
-                code = _allocate_least_power(*args, *memo)
+                code = _allocate_least_power(*args, *memo)  # pyright: ignore[reportCallIssue]
                 assert code == int(call["code"])
                 assert args[9].tobytes() == call["out_f_out"].tobytes()
                 assert args[10].tobytes() == call["out_split"].tobytes()
