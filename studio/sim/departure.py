@@ -22,8 +22,8 @@ is diagnosed at the sample where it happens, from the same model the run used:
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -35,13 +35,17 @@ __all__ = [
     "DEPARTURE_THRESHOLD_RAD",
     "DIAGNOSIS_WINDOW_S",
     "ROTATION_PLANES",
+    "CommandFlags",
     "Departure",
     "DepartureWatch",
+    "Track",
     "attitude_error",
+    "command_flags",
     "commanded_rotation",
     "continuous_rpy",
     "geodesic_angle",
     "rotation_vector",
+    "track",
 ]
 
 #: The stated threshold: an attitude more than this (rad, 3°) from the commanded one has departed.
@@ -140,6 +144,222 @@ def continuous_rpy(quat: np.ndarray) -> np.ndarray:
                 best, bp, bt, by = d, cp, ct, cy
         out[k, 0], out[k, 1], out[k, 2] = bp, bt, by
     return out
+
+
+class Track(NamedTuple):
+    """What a run's samples say, sample by sample (``track``): (K, …) rows like the states'."""
+
+    error_vector_rad: np.ndarray
+    """(K, 3) ``attitude_error``'s rotation vector from the commanded attitude."""
+    error_rad: np.ndarray
+    """(K,) ``attitude_error``'s geodesic angle."""
+    angle_of_attack_rad: np.ndarray
+    """(K,) α = atan2(w_r, |u_r|) through the water (``simulate.angle_of_attack``)."""
+    speed_xz_m_s: np.ndarray
+    """(K,) the speed through the water in the body's x–z plane, hypot(u_r, w_r)."""
+    peak_speed_m_s: float
+    """The largest speed through the water, ‖v_r‖ (``relative_velocity``)."""
+    max_thrust_fraction: float
+    """The largest |thrust| of any thruster as a fraction of its limit that way (0 if none)."""
+    rpy_rad: np.ndarray
+    """(K, 3) ``continuous_rpy`` of the attitudes, or (0, 3) when not asked for."""
+
+
+@njit(cache=True)
+def _track_kernel(states, target_q, current_ned, f_min, f_max, with_rpy):
+    """One pass over states (K, 13 + N): q_e = q_d* ⊗ q with its scalar made non-negative (``vec``: its
+    vector part; ``cols``: ‖vector‖, the scalar, |u_r| and w_r), whether any scalar was −0.0, the peak
+    ‖v_r‖, the largest thrust fraction and, if asked, the continuous zyx angles. Each value is the same
+    arithmetic, in the same order, as the numpy helpers' (``_conj_mul``, ``rotation_vector``,
+    ``_body_current``, and ``np.linalg.norm``'s sum of squares, which numpy adds from the first
+    component on); what goes through ``arctan2`` and ``hypot`` is left to numpy (``track``): its SIMD
+    arctan2 differs from libm's in the last bit."""
+    k_count = states.shape[0]
+    n = states.shape[1] - 13
+    w0, x0, y0, z0 = target_q[0], -target_q[1], -target_q[2], -target_q[3]
+    c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
+    vec = np.empty((k_count, 3))
+    cols = np.empty((4, k_count))
+    negative_zero = False
+    peak = -math.inf
+    frac = 0.0
+    for k in range(k_count):
+        w1, x1, y1, z1 = states[k, 3], states[k, 4], states[k, 5], states[k, 6]
+        ew = w0 * w1 - x0 * x1 - y0 * y1 - z0 * z1
+        ex = w0 * x1 + x0 * w1 + y0 * z1 - z0 * y1
+        ey = w0 * y1 - x0 * z1 + y0 * w1 + z0 * x1
+        ez = w0 * z1 + x0 * y1 - y0 * x1 + z0 * w1
+        sign = -1.0 if ew < 0.0 else 1.0
+        qx, qy, qz = ex * sign, ey * sign, ez * sign
+        vec[k, 0], vec[k, 1], vec[k, 2] = qx, qy, qz
+        cols[0, k] = math.sqrt(qx * qx + qy * qy + qz * qz)
+        cols[1, k] = ew * sign  # |ew| but for −0.0, which stays −0.0 here and is +0.0 in |ew|
+        if ew == 0.0 and math.copysign(1.0, ew) < 0.0:
+            negative_zero = True
+        # v_r = v − Rᵀ(q)·v_c, as ``_body_current`` writes it.
+        w, x, y, z = w1, x1, y1, z1
+        bx = (1 - 2 * (y * y + z * z)) * c0 + 2 * (x * y + z * w) * c1 + 2 * (x * z - y * w) * c2
+        by = 2 * (x * y - z * w) * c0 + (1 - 2 * (x * x + z * z)) * c1 + 2 * (y * z + x * w) * c2
+        bz = 2 * (x * z + y * w) * c0 + 2 * (y * z - x * w) * c1 + (1 - 2 * (x * x + y * y)) * c2
+        ur, vr, wr = states[k, 7] - bx, states[k, 8] - by, states[k, 9] - bz
+        cols[2, k] = abs(ur)
+        cols[3, k] = wr
+        speed = math.sqrt(ur * ur + vr * vr + wr * wr)
+        if speed > peak or speed != speed:  # numpy's max: a NaN wins
+            peak = speed
+        for j in range(n):
+            t = states[k, 13 + j]
+            limit = f_max[j] if t >= 0.0 else -f_min[j]
+            if not (limit >= 1e-12 or limit != limit):  # np.maximum(limit, 1e-12)
+                limit = 1e-12
+            share = abs(t) / limit
+            if share > frac or share != share:
+                frac = share
+    rpy = continuous_rpy(states[:, 3:7]) if with_rpy else np.empty((0, 3))
+    return vec, cols, negative_zero, peak, frac, rpy
+
+
+@njit(cache=True)
+def _scale_rotation_vectors(vec, s, angle):
+    """Make q_e's vector parts ``vec`` (K, 3) rotation vectors in place, as ``rotation_vector`` scales
+    them: by θ/‖vector‖, or by 2 (the limit θ → 0) where ‖vector‖ ≤ 1e-12."""
+    for k in range(vec.shape[0]):
+        norm = s[k]
+        # ``rotation_vector`` divides by max(‖vector‖, 1e-300), which is ‖vector‖ wherever it divides.
+        scale = angle[k] / norm if norm > 1e-12 else 2.0
+        vec[k, 0] *= scale
+        vec[k, 1] *= scale
+        vec[k, 2] *= scale
+
+
+def track(
+    states: np.ndarray,
+    target_q: np.ndarray,
+    current_ned: np.ndarray,
+    f_min_n: np.ndarray,
+    f_max_n: np.ndarray,
+    *,
+    with_rpy: bool,
+) -> Track:
+    """Return what the states (K, 13 + N) say sample by sample against the commanded attitude
+    ``target_q`` (4,) in the water current ``current_ned`` (3,), with the thrust limits (N,) ``f_min_n``
+    and ``f_max_n``: the same numbers as ``attitude_error``, ``relative_velocity`` and ``continuous_rpy``
+    give, bit for bit, from two compiled passes and four numpy calls instead of some fifty.
+
+    The geodesic angle is the rotation vector's angle: both are 2·atan2(‖vector‖, |scalar|) but for a
+    scalar of −0.0, which the rotation vector keeps signed (its angle is then atan2(s, −0.0), the same
+    as atan2(s, +0.0) for s > 0, but not for s = 0, which no unit quaternion has); so the second arctan2
+    is taken only for a track with such a sample."""
+    vec, cols, negative_zero, peak, frac, rpy = _track_kernel(
+        _writable(states),
+        _writable(target_q),
+        _writable(current_ned),
+        _writable(f_min_n),
+        _writable(f_max_n),
+        bool(with_rpy),
+    )
+    s = cols[0]
+    angle = 2.0 * np.arctan2(s, cols[1])
+    geodesic = 2.0 * np.arctan2(s, np.abs(cols[1])) if negative_zero else angle
+    _scale_rotation_vectors(vec, s, angle)
+    return Track(
+        vec,
+        geodesic,
+        np.arctan2(cols[3], cols[2]),
+        np.hypot(cols[2], cols[3]),
+        float(peak),
+        float(frac),
+        rpy,
+    )
+
+
+class CommandFlags(NamedTuple):
+    """Which steps' thrust commands stood at a limit and which steps' wrench fell short (``command_flags``)."""
+
+    saturated: np.ndarray
+    """(K, N) bool: the command was at its upper or lower limit, and not zero."""
+    short: np.ndarray
+    """(K,) bool: some component of the residual exceeded 1e-6 of the commanded one (at least 1e-6)."""
+    saturated_by_thruster: np.ndarray
+    """(N,) bool: the thruster was saturated at some step."""
+    short_by_dof: np.ndarray
+    """(6,) bool: that component fell short at some step."""
+    saturated_steps: int
+    short_steps: int
+    worst_residual: float
+    """The largest |residual| of any step and component (−inf for no steps)."""
+
+
+@njit(cache=True)
+def _command_flags_kernel(f_cmd, lo, lo_tol, hi, hi_tol, residual, tau_cmd):
+    """``command_flags`` in one pass, as ``|f − hi| < hi_tol or |f − lo| < lo_tol, and |f| > 0`` and
+    ``|r| > 1e-6·max(1, |τ|)`` element by element (numpy's comparisons: a NaN is at no limit and short
+    of nothing; it wins the worst residual, as numpy's max)."""
+    k_count, n = f_cmd.shape
+    saturated = np.zeros((k_count, n), dtype=np.bool_)
+    short = np.zeros(k_count, dtype=np.bool_)
+    by_thruster = np.zeros(n, dtype=np.bool_)
+    by_dof = np.zeros(6, dtype=np.bool_)
+    saturated_steps = 0
+    short_steps = 0
+    worst = -math.inf
+    for k in range(k_count):
+        any_saturated = False
+        for j in range(n):
+            f = f_cmd[k, j]
+            if (abs(f - hi[j]) < hi_tol[j] or abs(f - lo[j]) < lo_tol[j]) and abs(f) > 0.0:
+                saturated[k, j] = True
+                by_thruster[j] = True
+                any_saturated = True
+        if any_saturated:
+            saturated_steps += 1
+        for i in range(6):
+            r = abs(residual[k, i])
+            scale = abs(tau_cmd[k, i])
+            if not (scale > 1.0 or scale != scale):  # np.maximum(1.0, scale)
+                scale = 1.0
+            if r > 1e-6 * scale:
+                short[k] = True
+                by_dof[i] = True
+            if r > worst or r != r:
+                worst = r
+        if short[k]:
+            short_steps += 1
+    return saturated, short, by_thruster, by_dof, saturated_steps, short_steps, worst
+
+
+def command_flags(
+    f_cmd: np.ndarray,
+    lower_n: np.ndarray,
+    lower_tol_n: np.ndarray,
+    upper_n: np.ndarray,
+    upper_tol_n: np.ndarray,
+    residual: np.ndarray,
+    tau_cmd: np.ndarray,
+) -> CommandFlags:
+    """Return which of K steps' thrust commands ``f_cmd`` (K, N) stood within ``upper_tol_n`` of
+    ``upper_n`` or ``lower_tol_n`` of ``lower_n`` (N,) (and were not zero), and which steps' ``residual``
+    (K, 6) was short of ``tau_cmd`` (K, 6): one compiled pass for the run's findings and the departure
+    watch's diagnosis (each passes its own tolerances)."""
+    saturated, short, by_thruster, by_dof, saturated_steps, short_steps, worst = _command_flags_kernel(
+        _writable(f_cmd),
+        _writable(lower_n),
+        _writable(lower_tol_n),
+        _writable(upper_n),
+        _writable(upper_tol_n),
+        _writable(residual),
+        _writable(tau_cmd),
+    )
+    return CommandFlags(
+        saturated, short, by_thruster, by_dof, int(saturated_steps), int(short_steps), float(worst)
+    )
+
+
+def _writable(a: np.ndarray) -> np.ndarray:
+    """``a`` as a writable C-contiguous float array (a copy only if it is not one), so that every caller
+    of ``_track_kernel`` meets the one compiled type variant (a read-only array is another type)."""
+    a = np.ascontiguousarray(a, dtype=float)
+    return a if a.flags.writeable else a.copy()
 
 
 def _body_current(q: np.ndarray, current_ned: np.ndarray) -> np.ndarray:
@@ -254,6 +474,28 @@ class Departure:
         )
 
 
+@njit(cache=True)
+def _first_departure(angle, start, smallest, threshold, allowance):
+    """Return (the first sample k ≥ ``start`` whose ``angle`` exceeds the smallest before it — ``smallest``
+    and ``angle[start:k]`` — plus ``threshold`` plus ``allowance``, or −1; the smallest angle up to it, or
+    to the end, and ``smallest``). numpy's order and NaN rules: the running smallest is
+    ``np.minimum.accumulate``'s (a NaN stays), the bound (smallest + threshold) + allowance, and the new
+    smallest Python's ``min(smallest, angle[start:k].min(initial=inf))`` (a NaN there loses)."""
+    running = smallest
+    seen = math.inf
+    hit = -1
+    for k in range(start, angle.shape[0]):
+        a = angle[k]
+        if a > (running + threshold) + allowance:
+            hit = k
+            break
+        if a < running or a != a:
+            running = a
+        if a < seen or a != a:
+            seen = a
+    return hit, (seen if seen < smallest else smallest)
+
+
 @dataclass
 class DepartureWatch:
     """Watch a run for the first departure, chunk by chunk (``simulate`` gives it the whole run).
@@ -279,7 +521,11 @@ class DepartureWatch:
     """Per roll, pitch, yaw: the controller acts on that plane (a plane no thruster turns runs open loop)."""
     smallest_error_rad: float = math.inf
     fired: Departure | None = None
-    _recent: deque = field(default_factory=deque)
+    # The last DIAGNOSIS_WINDOW_S of steps: per step and thruster whether it was at a limit, per step
+    # whether the wrench fell short, and its residual (6,).
+    _recent_saturated: np.ndarray = field(default_factory=lambda: np.zeros((0, 0), dtype=bool))
+    _recent_short: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    _recent_residual: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
 
     @property
     def _window_steps(self) -> int:
@@ -300,31 +546,43 @@ class DepartureWatch:
         Return the departure if it happened in this chunk (only the first one)."""
         if self.fired is not None or states.shape[0] == 0:
             return None
-        rotvec, angle = attitude_error(states[:, 3:7], target_q) if error is None else error
+        if error is None:
+            seen = track(states, target_q, self.current_ned, self.f_min_n, self.f_max_n, with_rpy=False)
+            rotvec, angle = seen.error_vector_rad, seen.error_rad
+        else:
+            rotvec, angle = error
         steps = f_cmd.shape[0]
         start = 0 if math.isinf(self.smallest_error_rad) else 1  # row 0 repeats the last chunk's end
-        prior = np.minimum.accumulate(np.concatenate([[self.smallest_error_rad], angle[start:]]))[:-1]
-        beyond = angle[start:] > prior + DEPARTURE_THRESHOLD_RAD + self.allowance_rad
-        hit = int(np.argmax(beyond)) + start if beyond.any() else -1
+        hit, smallest = _first_departure(
+            _writable(angle),
+            start,
+            float(self.smallest_error_rad),
+            DEPARTURE_THRESHOLD_RAD,
+            float(self.allowance_rad),
+        )
+        hit = int(hit)
         upto = steps if hit < 0 else hit
         # Keep the last DIAGNOSIS_WINDOW_S of per-step saturation and shortfall for the diagnosis.
         keep = min(upto, self._window_steps)
         if keep:
-            f, res, tau = f_cmd[upto - keep : upto], residual[upto - keep : upto], tau_cmd[upto - keep : upto]
-            at_bound = (np.abs(f - self.f_max_n) < 1e-9 * (1 + np.abs(self.f_max_n))) | (
-                np.abs(f - self.f_min_n) < 1e-9 * (1 + np.abs(self.f_min_n))
+            res = residual[upto - keep : upto]
+            flags = command_flags(
+                f_cmd[upto - keep : upto],
+                self.f_min_n,
+                1e-9 * (1 + np.abs(self.f_min_n)),
+                self.f_max_n,
+                1e-9 * (1 + np.abs(self.f_max_n)),
+                res,
+                tau_cmd[upto - keep : upto],
             )
-            sat = at_bound & (np.abs(f) > 0)
-            short = np.any(np.abs(res) > 1e-6 * np.maximum(1.0, np.abs(tau)), axis=1).tolist()
-            self._recent.extend(zip(list(sat), short, list(res)))
-            while len(self._recent) > self._window_steps:
-                self._recent.popleft()
-        self.smallest_error_rad = float(
-            min(
-                self.smallest_error_rad,
-                angle[start : (hit if hit >= 0 else len(angle))].min(initial=math.inf),
-            )
-        )
+            sat, short = flags.saturated, flags.short
+            window = self._window_steps
+            if self._recent_short.size:
+                sat = np.concatenate([self._recent_saturated, sat])[-window:]
+                short = np.concatenate([self._recent_short, short])[-window:]
+                res = np.concatenate([self._recent_residual, res])[-window:]
+            self._recent_saturated, self._recent_short, self._recent_residual = sat, short, res
+        self.smallest_error_rad = float(smallest)
         if hit < 0:
             return None
         self.fired = self._diagnose(t0_s + hit * self.dt_s, states[hit], rotvec[hit], float(angle[hit]))
@@ -340,13 +598,11 @@ class DepartureWatch:
         sat_names: tuple[str, ...] = ()
         short_moment = 0.0
         short_any = False
-        if self._recent:
-            sat = np.array([r[0] for r in self._recent])
-            short = np.array([r[1] for r in self._recent])
-            res = np.array([r[2] for r in self._recent])
-            short_any = bool(short.any())
-            sat_names = tuple(n for j, n in enumerate(self.thruster_names) if sat[:, j].any())
-            short_moment = float(np.abs(res[:, 3 + axis]).max())
+        if self._recent_short.size:
+            short_any = bool(self._recent_short.any())
+            by_thruster = np.asarray(self._recent_saturated.any(axis=0))
+            sat_names = tuple(n for j, n in enumerate(self.thruster_names) if by_thruster[j])
+            short_moment = float(np.abs(self._recent_residual[:, 3 + axis]).max())
         closed = self.closed_loop and self.held[axis]
         if closed and short_any:
             cause = "authority"

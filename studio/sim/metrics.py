@@ -4,11 +4,12 @@ Engineering*, §5.3 definitions: 10–90 % rise, peak overshoot, 2 % settling ba
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
 
-__all__ = ["SETTLING_BAND", "StepMetrics", "step_metrics"]
+__all__ = ["SETTLING_BAND", "StepMetrics", "step_metrics", "step_metrics_of"]
 
 SETTLING_BAND = 0.02
 #: The steady state is the mean over this last part of the run (s).
@@ -34,7 +35,10 @@ class StepMetrics:
 
     def to_dict(self) -> dict[str, float | None]:
         """JSON-ready."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {name: getattr(self, name) for name in _FIELD_NAMES}
+
+
+_FIELD_NAMES = tuple(f.name for f in fields(StepMetrics))
 
 
 def step_metrics(
@@ -69,3 +73,70 @@ def step_metrics(
     if not math.isfinite(overshoot):
         overshoot = None
     return StepMetrics(start, target, rise, overshoot, settling, steady, steady - target, max_dev)
+
+
+def step_metrics_of(
+    t: np.ndarray,
+    y: np.ndarray,
+    *,
+    starts: Sequence[float],
+    targets: Sequence[float],
+    band: float = SETTLING_BAND,
+) -> list[StepMetrics]:
+    """Return ``step_metrics`` of each column of ``y`` (K, m), from ``starts[i]`` to ``targets[i]``: the
+    same numbers, bit for bit, from a dozen numpy calls on the whole array instead of a dozen per column.
+
+    The columns are made the rows of a contiguous (m, K) array first: numpy reduces a contiguous row in
+    one inner loop, summing it pairwise as it sums one column alone (a mean over axis 0 of (K, m) adds
+    the rows one after another instead, which rounds otherwise), and the rows' reductions are faster."""
+    t = np.asarray(t, dtype=float)
+    rows = np.ascontiguousarray(np.asarray(y, dtype=float).T)
+    k_count = rows.shape[1]
+    start = np.asarray(starts, dtype=float)
+    target = np.asarray(targets, dtype=float)
+    dt = float(t[1] - t[0]) if t.size > 1 else 1.0
+    window = max(1, int(round(STEADY_WINDOW_S / dt)))
+    steady = rows[:, -window:].mean(axis=1).tolist()
+    step = target - start
+    moving = ~(np.abs(step) < 1e-12)
+    deviation = np.abs(rows - np.where(moving, start, target)[:, None]).max(axis=1).tolist()
+    out = [
+        StepMetrics(s0, s1, None, None, None, ss, ss - s1, dev)
+        for s0, s1, ss, dev in zip(start.tolist(), target.tolist(), steady, deviation)
+    ]
+    which = np.flatnonzero(moving)
+    if not which.size:
+        return out
+    # The stepped DoFs only: their progress, 0 at the start and 1 at the target.
+    progress = (rows[which] - start[which, None]) / step[which, None]
+    above10, above90 = progress >= 0.1, progress >= 0.9
+    first10, first90 = above10.argmax(axis=1).tolist(), above90.argmax(axis=1).tolist()
+    peak = progress.max(axis=1).tolist()
+    outside = np.abs(progress - 1.0) > band
+    last_out = (k_count - 1 - outside[:, ::-1].argmax(axis=1)).tolist()
+    for m, i in enumerate(which.tolist()):
+        # argmax finds the first True, or 0 when there is none: look whether that one is True.
+        rise = None
+        if above10[m, first10[m]] and above90[m, first90[m]]:
+            rise = float(t[first90[m]] - t[first10[m]])
+        overshoot: float | None = float(max(peak[m] - 1.0, 0.0) * 100.0)
+        if not outside[m, last_out[m]]:
+            settling: float | None = 0.0
+        elif last_out[m] == k_count - 1:
+            settling = None  # never settled within the run
+        else:
+            settling = float(t[last_out[m] + 1] - t[0])
+        if overshoot is not None and not math.isfinite(overshoot):
+            overshoot = None
+        held = out[i]
+        out[i] = StepMetrics(
+            held.start,
+            held.target,
+            rise,
+            overshoot,
+            settling,
+            held.steady_state,
+            held.steady_state_error,
+            held.max_deviation,
+        )
+    return out

@@ -12,7 +12,6 @@ quaternions; Euler angles are for plots only and come unwrapped.
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 from collections.abc import Sequence
@@ -35,13 +34,14 @@ from studio.sim.departure import (
     ROTATION_PLANES,
     Departure,
     DepartureWatch,
-    attitude_error,
+    command_flags,
     commanded_rotation,
     continuous_rpy,
     relative_velocity,
+    track,
 )
 from studio.sim.integrator import initial_state
-from studio.sim.metrics import step_metrics
+from studio.sim.metrics import step_metrics_of
 from studio.sim.model import SimModel
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
@@ -145,6 +145,20 @@ def _vector(name: str, value: Any, n: int) -> np.ndarray:
     if arr.shape != (n,) or not np.isfinite(arr).all():
         raise DesignError(name, f"must be {n} finite numbers, got {value!r}")
     return arr
+
+
+def _error_of(q: np.ndarray, q_target: np.ndarray) -> tuple[np.ndarray, float]:
+    """Return ``attitude_error(q, q_target)`` for one attitude (4,) — (rotation vector (3,), geodesic angle)
+    — the same numbers, from the run's compiled pass (``departure.track``) on a state of that attitude
+    (half the time of numpy's fifty calls on four numbers)."""
+    row = np.zeros((1, 13))
+    row[0, 3:7] = q
+    seen = track(row, q_target, _STILL, _NO_THRUSTERS, _NO_THRUSTERS, with_rpy=False)
+    return seen.error_vector_rad[0], float(seen.error_rad[0])
+
+
+_STILL = np.zeros(3)
+_NO_THRUSTERS = np.zeros(0)
 
 
 def _wrench_steps(wrench: Any, n_steps: int, dt: float) -> np.ndarray:
@@ -315,7 +329,17 @@ def stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
         if len(_STABILITY) >= 64:
             _STABILITY.pop(next(iter(_STABILITY)))
         _STABILITY[key] = found
-    return copy.deepcopy(found)
+    return _fresh(found)
+
+
+def _fresh(value: Any) -> Any:
+    """A copy of a JSON-like value (dicts and lists copied, numbers, strings and None shared as they are
+    immutable): ``copy.deepcopy``'s result without its memo, for the stability summary of every run."""
+    if isinstance(value, dict):
+        return {k: _fresh(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_fresh(v) for v in value]
+    return value
 
 
 def _stability_summary(model: SimModel, peak_speed_m_s: float) -> dict[str, Any]:
@@ -429,7 +453,7 @@ def simulate(
         tgt = _vector("target", target, 6)
         mode, mode_name = MODE_POSE, "pose tracking"
         target_pos, target_q = tgt[:3], quat_from_euler(*tgt[3:])
-        allowance = OVERSHOOT_ALLOWANCE * float(attitude_error(x0[3:7], target_q)[1])
+        allowance = OVERSHOOT_ALLOWANCE * _error_of(x0[3:7], target_q)[1]
     else:
         mode, mode_name = (
             (MODE_HOLD_ATTITUDE, "attitude hold") if hold_attitude else (MODE_OPEN_LOOP, "open loop")
@@ -445,8 +469,12 @@ def simulate(
     t = np.arange(k) * dt
     quat = states[:, 3:7]
     nu = states[:, 7:13]
-    alpha, speed = angle_of_attack(quat, nu, model.current_ned)
-    err_vec, err = attitude_error(quat, target_q)
+    # Every per-sample figure below (errors, angle of attack, Euler angles, peak speed, thrust fraction)
+    # in one compiled pass: the numbers of angle_of_attack, attitude_error, unwrapped_rpy and
+    # relative_velocity, bit for bit (``departure.track``).
+    seen = track(states, target_q, model.current_ned, model.f_min, model.f_max, with_rpy=True)
+    alpha, speed = seen.angle_of_attack_rad, seen.speed_xz_m_s
+    err_vec, err = seen.error_vector_rad, seen.error_rad
 
     warnings: list[Finding] = []
     if status == STATUS_DIVERGED:
@@ -496,40 +524,36 @@ def simulate(
         )
     n = model.n_thrusters
     lim_max, lim_min = runner.model.f_max, runner.model.f_min
-    at_bound = (np.abs(f_cmd - lim_max) < 1e-9 * (1 + lim_max)) | (
-        np.abs(f_cmd - lim_min) < 1e-9 * (1 - lim_min)
+    flags = command_flags(
+        f_cmd, lim_min, 1e-9 * (1 - lim_min), lim_max, 1e-9 * (1 + lim_max), residual, tau_cmd
     )
-    saturated = at_bound & (np.abs(f_cmd) > 0) if done else np.zeros((0, n), bool)
-    if saturated.any():
-        which = [model.thruster_names[j] for j in range(n) if saturated[:, j].any()]
+    if flags.saturated_steps:
+        which = [model.thruster_names[j] for j in range(n) if flags.saturated_by_thruster[j]]
+        saturated_s = float(flags.saturated_steps) * dt
         warnings.append(
             Finding(
                 "saturated",
                 "warning",
-                f"thrusters saturated for {_runs_of(saturated.any(axis=1), dt):.2f} s of {done * dt:.2f} s "
-                f"({', '.join(which)})",
-                {"duration_s": _runs_of(saturated.any(axis=1), dt), "run_s": done * dt},
+                f"thrusters saturated for {saturated_s:.2f} s of {done * dt:.2f} s ({', '.join(which)})",
+                {"duration_s": saturated_s, "run_s": done * dt},
                 subject=", ".join(which),
             )
         )
-    shortfall = np.abs(residual) > 1e-6 * np.maximum(1.0, np.abs(tau_cmd))
-    if shortfall.any():
-        dofs = [DOF_NAMES[i] for i in range(6) if shortfall[:, i].any()]
+    if flags.short_steps:
+        dofs = [DOF_NAMES[i] for i in range(6) if flags.short_by_dof[i]]
+        short_s = float(flags.short_steps) * dt
+        worst = flags.worst_residual
         warnings.append(
             Finding(
                 "wrench-short",
                 "warning",
-                f"commanded wrench not achieved for {_runs_of(shortfall.any(axis=1), dt):.2f} s "
-                f"(short in {', '.join(dofs)}; worst {np.abs(residual).max():.3g})",
-                {
-                    "duration_s": _runs_of(shortfall.any(axis=1), dt),
-                    "worst_residual": float(np.abs(residual).max()),
-                },
+                f"commanded wrench not achieved for {short_s:.2f} s (short in {', '.join(dofs)}; worst {worst:.3g})",
+                {"duration_s": short_s, "worst_residual": worst},
                 subject=", ".join(dofs),
             )
         )
 
-    rpy = unwrapped_rpy(quat)
+    rpy = seen.rpy_rad
     thrust = states[:, 13:]
     made = chunk.thrust_n
     power = chunk.power_w if model.has_power else None
@@ -559,12 +583,7 @@ def simulate(
         "max_attitude_error_rad": float(err.max()),
         "final_velocity_body": nu[-1].tolist(),
         "mean_velocity_last_1s": nu[max(0, k - int(round(1.0 / dt))) :].mean(axis=0).tolist(),
-        "max_thrust_fraction": float(
-            np.max(
-                np.abs(thrust) / np.maximum(np.where(thrust >= 0.0, model.f_max, -model.f_min), 1e-12),
-                initial=0.0,
-            )
-        ),
+        "max_thrust_fraction": seen.max_thrust_fraction,
         "current_ned_m_s": model.current_ned.tolist(),
         # Per plane, whether the controller acts on it in this mode (a plane no thruster turns never).
         "planes_held": {plane: mode != MODE_OPEN_LOOP and h for plane, h in zip(ROTATION_PLANES, held)},
@@ -580,7 +599,7 @@ def simulate(
         },
     }
     # Open-loop stability at the run's peak speed through the water (the final one can be a crawl).
-    peak = float(np.linalg.norm(relative_velocity(states, model.current_ned), axis=1).max())
+    peak = seen.peak_speed_m_s
     summary["stability"] = stability_summary(model, peak)
     for plane in ("pitch", "yaw"):
         # Nothing holds a plane in an open-loop run, nor one the controller cannot hold (``held``).
@@ -602,19 +621,15 @@ def simulate(
             )
         )
     if mode == MODE_POSE:
-        track = np.concatenate(
-            [states[:, 0:3], commanded_rotation(x0[3:7], target_q)[None, :] + err_vec], axis=1
+        delta = _error_of(target_q, x0[3:7])[0]  # commanded_rotation(x0[3:7], target_q)
+        made_good = np.concatenate([states[:, 0:3], delta[None, :] + err_vec], axis=1)
+        steps_of = step_metrics_of(
+            t,
+            made_good,
+            starts=[*x0[0:3].tolist(), 0.0, 0.0, 0.0],
+            targets=[*tgt[0:3].tolist(), *delta.tolist()],
         )
-        delta = commanded_rotation(x0[3:7], target_q)
-        metrics = {}
-        for i, name in enumerate(DOF_NAMES):
-            if i < 3:
-                metrics[name] = step_metrics(
-                    t, track[:, i], start=float(x0[i]), target=float(tgt[i])
-                ).to_dict()
-            else:
-                metrics[name] = step_metrics(t, track[:, i], start=0.0, target=float(delta[i - 3])).to_dict()
-        summary["manoeuvre"] = metrics
+        summary["manoeuvre"] = {name: m.to_dict() for name, m in zip(DOF_NAMES, steps_of)}
         pos_err = states[-1, 0:3] - tgt[:3]
         summary["final_pose_error"] = [*pos_err.tolist(), *err_vec[-1].tolist()]
         if status == 0 and (np.linalg.norm(pos_err) > POSITION_TOLERANCE_M or err[-1] > ANGLE_TOLERANCE_RAD):
