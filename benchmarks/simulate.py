@@ -1,13 +1,13 @@
 """Time the 6-DoF simulator: the live loop, open-loop previews, and a batch of layouts.
 
-Usage: python benchmarks/simulate.py [--repeat 20]
+Usage: python benchmarks/simulate.py [--repeat 20] [--allocation least-norm] [--closed-loop-only]
 
 Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time, each beside its target
 (issue 24), for
 - the closed loop: pose tracking with the gain-scheduled controller and the bounded allocator every step,
   through ``simulate()`` with its result assembly, departure watch and stability summary (target ≥ 5000×),
   with each allocation (least power, the default, and least norm), and the compiled loop alone
-  (``LoopRunner.run``) beside it, so the result assembly's share shows;
+  (``LoopRunner.run``) beside it, and their difference, the result assembly's share;
 - the live studio's own chunked loop (``LiveSimulation.advance`` in 1/30 s frames), for comparison;
 - an open-loop preview: a constant wrench allocated once, then integrated (target ≥ 20000×);
 and the wall time of a batch of 1000 layouts × 10 s open loop, motion only and with the thrusters' energy
@@ -64,6 +64,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--repeat", type=int, default=20)
     parser.add_argument("--layouts", type=int, default=1000)
+    parser.add_argument(
+        "--allocation",
+        choices=("both", "least-power", "least-norm"),
+        default="both",
+        help="time the closed loop with this allocation only (default both)",
+    )
+    parser.add_argument(
+        "--closed-loop-only",
+        action="store_true",
+        help="skip the live loop, the open-loop preview and the batch",
+    )
     args = parser.parse_args()
     analysis = analyze(load_preset())
     model = SimModel.from_analysis(analysis)
@@ -71,6 +82,8 @@ def main() -> None:
 
     print(f"before: {_load()}")
     allocations: tuple[Allocation, ...] = ("least-power", "least-norm")
+    if args.allocation != "both":
+        allocations = (args.allocation,)
     for allocation in allocations:
         live, live_cpu = _best(
             functools.partial(
@@ -104,6 +117,12 @@ def main() -> None:
             f"  of which the compiled loop (LoopRunner.run):                  {kernel * 1e3:7.2f} ms per 10 s "
             f"= {10.0 / kernel:6.0f}× real time (CPU {10.0 / kernel_cpu:6.0f}×)"
         )
+        print(
+            f"  and the result assembly (simulate() less the loop, medians):   {(live - kernel) * 1e3:7.2f} ms per 10 s"
+        )
+    if args.closed_loop_only:
+        print(f"after:  {_load()}")
+        return
 
     from studio.ui.live import LiveSimulation
 
