@@ -116,6 +116,37 @@ class AllocatorArrays(NamedTuple):
     """(6,) the diagonal of W."""
 
 
+class PowerWork(NamedTuple):
+    """The least-power allocation's memory within one step (``_search_least_power``, ``_cut_traces``,
+    ``_hold_bounds``, ``_reweight_held``); nothing in it is carried from one step to the next."""
+
+    inflow_command_n: np.ndarray
+    """(N, 2, M + 1) the power tables' commands at this step's inflow (``power_allocation.inflow_tables``;
+    M: the points of ``ModelArrays.power_command_n``)."""
+    inflow_power_w: np.ndarray
+    """(N, 2, M + 1) their power (W)."""
+    inflow_full_n: np.ndarray
+    """(N, 2) their full-throttle commands (N)."""
+    cut_lower_n: np.ndarray
+    """(N,) the step's bounds with the traces of thrust clamped off (``_cut_traces``)."""
+    cut_upper_n: np.ndarray
+    cut_f_n: np.ndarray
+    """(N,) the thrusts found with the traces off (N)."""
+    cut_split_n: np.ndarray
+    """(2N,) their forward and reverse parts."""
+    cut_state: np.ndarray
+    """(2N,) int64 their active set."""
+    hold_lower_n: np.ndarray
+    """(N,) the step's bounds with the held choice's idle stepped branches clamped off (``_hold_bounds``)."""
+    hold_upper_n: np.ndarray
+    hold_f_n: np.ndarray
+    """(N,) the step's warm start (N), kept to start the search from when the held choice fails."""
+    hold_split_n: np.ndarray
+    """(2N,) its forward and reverse parts."""
+    hold_state: np.ndarray
+    """(2N,) int64 its active set."""
+
+
 class Workspace(NamedTuple):
     """Caller-owned memory of the loop, and the state it carries from one call to the next (integrals,
     the last thrust command — the allocator's warm start — and its active set), so a live run in
@@ -163,6 +194,8 @@ class Workspace(NamedTuple):
     """(7 + 4N,) what the least-power allocator last searched its on/off choices for: the wrench (6), which
     of its branches started with a step then (2N; 1.0 or 0.0), each thruster's advance speed then (N; m/s),
     the thrusts it found (N; N) and the steps held since (1); NaN: none, carried (``_hold_bounds``)."""
+    power: PowerWork
+    """The least-power allocation's scratch within a step."""
 
 
 class Command(NamedTuple):
@@ -190,8 +223,9 @@ class Trace(NamedTuple):
     energy_j: np.ndarray
 
 
-def new_workspace(n_thrusters: int) -> Workspace:
-    """Return a fresh workspace (zero integrals, zero warm start) for N thrusters."""
+def new_workspace(n_thrusters: int, power_points: int) -> Workspace:
+    """Return a fresh workspace (zero integrals, zero warm start) for N thrusters whose power tables have
+    ``power_points`` points (M, ``ModelArrays.power_command_n``'s last axis)."""
     n = n_thrusters
     return Workspace(
         fwork=np.zeros(fwork_size(n)),
@@ -221,6 +255,21 @@ def new_workspace(n_thrusters: int) -> Workspace:
         power_iwork=np.full(least_power_iwork_size(n), -1, dtype=np.int64),
         asked_for=np.full(6 + 2 * n, np.nan),
         searched_for=np.full(7 + 4 * n, np.nan),
+        power=PowerWork(
+            inflow_command_n=np.empty((n, 2, power_points + 1)),
+            inflow_power_w=np.empty((n, 2, power_points + 1)),
+            inflow_full_n=np.empty((n, 2)),
+            cut_lower_n=np.empty(n),
+            cut_upper_n=np.empty(n),
+            cut_f_n=np.empty(n),
+            cut_split_n=np.empty(2 * n),
+            cut_state=np.empty(2 * n, dtype=np.int64),
+            hold_lower_n=np.empty(n),
+            hold_upper_n=np.empty(n),
+            hold_f_n=np.empty(n),
+            hold_split_n=np.empty(2 * n),
+            hold_state=np.empty(2 * n, dtype=np.int64),
+        ),
     )
 
 
@@ -272,54 +321,33 @@ def run_closed_loop(
     the outputs past the returned count are not meaningful. With ideal thrust the thrust state of the
     sample a step starts from is set to that step's thrusts.
     """
-    # The command, trace, allocator and workspace are unpacked once, here, into the names the loop uses;
-    # the model goes on whole to ``rk4_step`` and ``thruster_power``, which read each field where they
-    # use it (``dynamics.derivative_of`` says why).
+    # The command, trace and allocator are unpacked once, here, into the names the loop uses, and so are
+    # the workspace's fields the loop itself reads; the model goes on whole to ``rk4_step`` and
+    # ``thruster_power``, which read each field where they use it (``dynamics.derivative_of`` says why),
+    # and the model, allocator and workspace to the least-power stages (``_hold_bounds``,
+    # ``_reweight_held``, ``_search_least_power``), which do the same.
     mode, wrench, target_pos, target_q = command
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
-    (
-        h,
-        btw,
-        eps,
-        alloc_min,
-        alloc_max,
-        max_iter,
-        max_refine,
-        ideal,
-        least_norm,
-        full_rank,
-        least_power,
-        wrench_weights,
-    ) = alloc
-    (
-        fwork,
-        iwork,
-        alloc_state,
-        f_cmd,
-        integral,
-        energy_carried,
-        cmd,
-        advance,
-        made,
-        lower,
-        upper,
-        tau,
-        tau_ext,
-        kp,
-        kd,
-        kv,
-        kt,
-        ki,
-        feedback,
-        scratch,
-        step,
-        split,
-        split_state,
-        power_fwork,
-        power_iwork,
-        asked_for,
-        searched_for,
-    ) = ws
+    h, btw, eps, alloc_min, alloc_max = (
+        alloc.hessian,
+        alloc.gradient_map,
+        alloc.epsilon,
+        alloc.f_min_n,
+        alloc.f_max_n,
+    )
+    max_iter, max_refine, ideal = alloc.max_iterations, alloc.max_refinements, alloc.ideal
+    least_norm, full_rank, least_power = alloc.least_norm_si, alloc.full_rank, alloc.least_power
+    fwork, iwork, alloc_state, f_cmd = ws.fwork, ws.iwork, ws.alloc_state, ws.f_cmd_n
+    integral, energy_carried, cmd, advance, made = (
+        ws.integral,
+        ws.energy_j,
+        ws.command_n,
+        ws.advance_m_s,
+        ws.thrust_n,
+    )
+    lower, upper, tau, tau_ext = ws.lower_n, ws.upper_n, ws.tau_si, ws.tau_ext_si
+    kp, kd, kv, kt, ki = ws.kp_si, ws.kd_si, ws.kv_si, ws.kt_si, ws.ki_si
+    feedback, scratch, step, asked_for = ws.feedback, ws.ctrl_scratch, ws.step, ws.asked_for
     capacity = ctrl.capacity_si
     b = model.b_si
     gain = model.inflow_gain
@@ -333,16 +361,6 @@ def run_closed_loop(
     energy = energy_carried[0]
     energy_out[0] = energy
     trial = np.empty(n)
-    # The power tables at each step's inflow, as the report prices a steady case (one truth).
-    in_n, in_w, in_full = (
-        np.empty((n, 2, pw_n.shape[2] + 1)),
-        np.empty((n, 2, pw_n.shape[2] + 1)),
-        np.empty((n, 2)),
-    )
-    cut_lower, cut_upper, cut_f = np.empty(n), np.empty(n), np.empty(n)
-    cut_split, cut_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
-    hold_lower, hold_upper, hold_f = np.empty(n), np.empty(n), np.empty(n)
-    hold_split, hold_state = np.empty(2 * n), np.empty(2 * n, dtype=np.int64)
     # The steps a search's choice is held at most (``_HOLD_S``).
     max_held = max(1, int(_HOLD_S / dt))
     root_max, root_min = np.empty(n), np.empty(n)
@@ -437,89 +455,25 @@ def run_closed_loop(
                 # from its own answer would creep on, slowly, towards idling a thruster.)
                 pass
             elif least_power:
-                inflow_tables(pw_n, pw_w, pw_full, gain, advance, in_n, in_w, in_full)
+                # The power tables at the step's inflow, as the report prices a steady case (one truth).
+                inflow_tables(
+                    pw_n,
+                    pw_w,
+                    pw_full,
+                    gain,
+                    advance,
+                    ws.power.inflow_command_n,
+                    ws.power.inflow_power_w,
+                    ws.power.inflow_full_n,
+                )
                 # The last search's choice of branches held while the wrench stays within _HOLD_SHARE of
                 # the one it searched for (``_hold_bounds``): the reweighting alone, from the last answer,
                 # with the branches that answer had off clamped and the floor it was found with.
-                held = _hold_bounds(
-                    searched_for,
-                    tau,
-                    wrench_weights,
-                    advance,
-                    max_held,
-                    in_n,
-                    in_w,
-                    in_full,
-                    split,
-                    lower,
-                    upper,
-                    hold_lower,
-                    hold_upper,
-                )
+                held = _hold_bounds(alloc, ws, max_held)
                 if held:
-                    for k2 in range(2 * n):
-                        hold_split[k2] = split[k2]
-                        hold_state[k2] = split_state[k2]
-                    for j in range(n):
-                        hold_f[j] = f_cmd[j]
-                    it = allocate_least_power(
-                        b,
-                        wrench_weights,
-                        DEFAULT_REGULARIZATION,
-                        hold_lower,
-                        hold_upper,
-                        tau,
-                        in_n,
-                        in_w,
-                        in_full,
-                        f_cmd,
-                        split,
-                        split_state,
-                        power_fwork,
-                        power_iwork,
-                        DEFAULT_MAX_OUTER,
-                        DEFAULT_TOLERANCE,
-                        ON_FLOOR if power_iwork[8 * n] == 1 else 0.0,
-                        False,
-                    )
-                    held = it >= 0 and _still_holds(
-                        b, wrench_weights, tau, f_cmd, searched_for, hold_split, split
-                    )
-                    if held:
-                        searched_for[6 + 4 * n] += 1.0
-                    else:
-                        for k2 in range(2 * n):
-                            split[k2] = hold_split[k2]
-                            split_state[k2] = hold_state[k2]
-                        for j in range(n):
-                            f_cmd[j] = hold_f[j]
+                    it, held = _reweight_held(model, alloc, ws)
                 if not held:
-                    it = _search_least_power(
-                        b,
-                        wrench_weights,
-                        lower,
-                        upper,
-                        tau,
-                        pw_n,
-                        pw_w,
-                        pw_full,
-                        gain,
-                        advance,
-                        in_n,
-                        in_w,
-                        in_full,
-                        f_cmd,
-                        split,
-                        split_state,
-                        power_fwork,
-                        power_iwork,
-                        cut_lower,
-                        cut_upper,
-                        cut_f,
-                        cut_split,
-                        cut_state,
-                        searched_for,
-                    )
+                    it = _search_least_power(model, alloc, ws)
             else:
                 it = allocate_prepared(
                     h,
@@ -642,22 +596,9 @@ _HOLD_MISS = 1e-7
 
 
 @njit(cache=True)
-def _hold_bounds(
-    searched_for,
-    tau,
-    weights,
-    advance,
-    max_held,
-    in_n,
-    in_w,
-    in_full,
-    split,
-    lower,
-    upper,
-    hold_lower,
-    hold_upper,
-):
-    """Whether the last search's choice may be held for τ; if so, write the bounds that hold it.
+def _hold_bounds(alloc: AllocatorArrays, ws: Workspace, max_held):
+    """Whether the last search's choice may be held for the step's τ; if so, write the bounds that hold it
+    (``PowerWork.hold_lower_n``, ``hold_upper_n``).
 
     The on/off choices of the branches that start with a step (``start_power``) are what the least-power
     allocation searches, 16-64 reweightings a call (``allocate_least_power``'s off- and on-searches);
@@ -670,7 +611,8 @@ def _hold_bounds(
     power moves with the wrench by about the same share as the wrench, so holding it over 1 % of the
     wrench costs at most a percent or two of the power a search would have saved, and only until the
     wrench, the inflow or the clock moves on."""
-    n = lower.shape[0]
+    searched_for, tau, weights, power = ws.searched_for, ws.tau_si, alloc.wrench_weights, ws.power
+    n = ws.lower_n.shape[0]
     if math.isnan(searched_for[0]) or searched_for[6 + 4 * n] >= max_held:
         return False
     scale = 0.0
@@ -680,16 +622,20 @@ def _hold_bounds(
         if abs(tau[i] - searched_for[i]) * math.sqrt(weights[i]) > _HOLD_SHARE * scale:
             return False
     for j in range(n):
-        if abs(advance[j] - searched_for[6 + 2 * n + j]) > _HOLD_INFLOW:
+        if abs(ws.advance_m_s[j] - searched_for[6 + 2 * n + j]) > _HOLD_INFLOW:
             return False
+    hold_lower, hold_upper = power.hold_lower_n, power.hold_upper_n
     for j in range(n):
-        hold_lower[j] = lower[j]
-        hold_upper[j] = upper[j]
+        hold_lower[j] = ws.lower_n[j]
+        hold_upper[j] = ws.upper_n[j]
     for k in range(2 * n):
-        stepped = start_power(in_n, in_w, in_full, k % n, k // n) > 0.0
+        stepped = (
+            start_power(power.inflow_command_n, power.inflow_power_w, power.inflow_full_n, k % n, k // n)
+            > 0.0
+        )
         if stepped != (searched_for[6 + k] == 1.0):
             return False
-        if stepped and split[k] == 0.0:
+        if stepped and ws.split_n[k] == 0.0:
             if k < n:
                 hold_upper[k] = 0.0
             else:
@@ -698,13 +644,66 @@ def _hold_bounds(
 
 
 @njit(cache=True)
-def _still_holds(b, weights, tau, f, searched_for, was, split):
+def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
+    """The reweighting alone from the last answer, within the bounds that hold the last search's choice
+    (``_hold_bounds``) and with the floor it was found with; kept if the choice still holds
+    (``_still_holds``), else the step's warm start is put back for the search. Returns (the allocator's
+    passes or its negative code, whether the choice held)."""
+    power = ws.power
+    n = ws.f_cmd_n.shape[0]
+    for k in range(2 * n):
+        power.hold_split_n[k] = ws.split_n[k]
+        power.hold_state[k] = ws.split_state[k]
+    for j in range(n):
+        power.hold_f_n[j] = ws.f_cmd_n[j]
+    it = allocate_least_power(
+        model.b_si,
+        alloc.wrench_weights,
+        DEFAULT_REGULARIZATION,
+        power.hold_lower_n,
+        power.hold_upper_n,
+        ws.tau_si,
+        power.inflow_command_n,
+        power.inflow_power_w,
+        power.inflow_full_n,
+        ws.f_cmd_n,
+        ws.split_n,
+        ws.split_state,
+        ws.power_fwork,
+        ws.power_iwork,
+        DEFAULT_MAX_OUTER,
+        DEFAULT_TOLERANCE,
+        ON_FLOOR if ws.power_iwork[8 * n] == 1 else 0.0,
+        False,
+    )
+    held = it >= 0 and _still_holds(model, alloc, ws)
+    if held:
+        ws.searched_for[6 + 4 * n] += 1.0
+    else:
+        for k in range(2 * n):
+            ws.split_n[k] = power.hold_split_n[k]
+            ws.split_state[k] = power.hold_state[k]
+        for j in range(n):
+            ws.f_cmd_n[j] = power.hold_f_n[j]
+    return it, held
+
+
+@njit(cache=True)
+def _still_holds(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``) with the same stepped branches running
-    as before (``was``, the last step's split; ``split`` now): a clamped branch may be needed, or the
-    reweighting may have run a stepped branch down to 0, which is a new choice (at 0 the hold would clamp
-    it off from the next step on, where the search may start it again), and the step searches. (Traces of
-    thrust the search kept are held with its choice: ``_cut_traces`` found switching them off did not
-    pay.)"""
+    as before (``PowerWork.hold_split_n``, the last step's split; ``Workspace.split_n`` now): a clamped
+    branch may be needed, or the reweighting may have run a stepped branch down to 0, which is a new choice
+    (at 0 the hold would clamp it off from the next step on, where the search may start it again), and the
+    step searches. (Traces of thrust the search kept are held with its choice: ``_cut_traces`` found
+    switching them off did not pay.)"""
+    b, weights, tau, f, searched_for = (
+        model.b_si,
+        alloc.wrench_weights,
+        ws.tau_si,
+        ws.f_cmd_n,
+        ws.searched_for,
+    )
+    was, split = ws.power.hold_split_n, ws.split_n
     n = f.shape[0]
     for k in range(2 * n):
         if searched_for[6 + k] == 1.0 and was[k] > 0.0 and split[k] == 0.0:
@@ -736,51 +735,29 @@ def _is_trace(f, j, top, advance, gain):
 
 
 @njit(cache=True)
-def _search_least_power(
-    b,
-    weights,
-    lower,
-    upper,
-    tau,
-    pw_n,
-    pw_w,
-    pw_full,
-    gain,
-    advance,
-    in_n,
-    in_w,
-    in_full,
-    f,
-    split,
-    split_state,
-    fwork,
-    iwork,
-    lo2,
-    hi2,
-    f2,
-    split2,
-    state2,
-    searched_for,
-):
-    """The least-power allocation with its searches on the step's inflow tables, then its traces cut
-    (``_cut_traces``); record the wrench and the stepped branches it searched for (``_hold_bounds``).
-    Returns the allocator's passes (≥ 0) or its negative code."""
+def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
+    """The least-power allocation of the step's τ within its bounds, with its searches on the step's inflow
+    tables (``PowerWork``), warm-started from and written into the workspace's thrusts and split; then its
+    traces cut (``_cut_traces``); record the wrench and the stepped branches it searched for
+    (``_hold_bounds``). Returns the allocator's passes (≥ 0) or its negative code."""
+    power, searched_for = ws.power, ws.searched_for
+    f = ws.f_cmd_n
     n = f.shape[0]
     it = allocate_least_power(
-        b,
-        weights,
+        model.b_si,
+        alloc.wrench_weights,
         DEFAULT_REGULARIZATION,
-        lower,
-        upper,
-        tau,
-        in_n,
-        in_w,
-        in_full,
+        ws.lower_n,
+        ws.upper_n,
+        ws.tau_si,
+        power.inflow_command_n,
+        power.inflow_power_w,
+        power.inflow_full_n,
         f,
-        split,
-        split_state,
-        fwork,
-        iwork,
+        ws.split_n,
+        ws.split_state,
+        ws.power_fwork,
+        ws.power_iwork,
         DEFAULT_MAX_OUTER,
         DEFAULT_TOLERANCE,
         0.0,
@@ -789,45 +766,30 @@ def _search_least_power(
     if it < 0:
         searched_for[0] = np.nan
         return it
-    code = _cut_traces(
-        b,
-        weights,
-        lower,
-        upper,
-        tau,
-        pw_n,
-        pw_w,
-        pw_full,
-        gain,
-        advance,
-        f,
-        split,
-        split_state,
-        fwork,
-        iwork,
-        lo2,
-        hi2,
-        f2,
-        split2,
-        state2,
-    )
+    code = _cut_traces(model, alloc, ws)
     if code < 0:
         searched_for[0] = np.nan
         return code
     for i in range(6):
-        searched_for[i] = tau[i]
+        searched_for[i] = ws.tau_si[i]
     for k in range(2 * n):
-        searched_for[6 + k] = 1.0 if start_power(in_n, in_w, in_full, k % n, k // n) > 0.0 else 0.0
+        searched_for[6 + k] = (
+            1.0
+            if start_power(power.inflow_command_n, power.inflow_power_w, power.inflow_full_n, k % n, k // n)
+            > 0.0
+            else 0.0
+        )
     for j in range(n):
-        searched_for[6 + 2 * n + j] = advance[j]
+        searched_for[6 + 2 * n + j] = ws.advance_m_s[j]
         searched_for[6 + 3 * n + j] = f[j]
     searched_for[6 + 4 * n] = 0.0
     return it
 
 
 @njit(cache=True)
-def _inflow_power(f, pw_n, pw_w, gain, advance):
+def _inflow_power(model: ModelArrays, f, advance):
     """The thrusters' power (W) at thrusts f against their inflow: each command at its inflow, 0 W when off."""
+    pw_n, pw_w, gain = model.power_command_n, model.power_w, model.inflow_gain
     total = 0.0
     for j in range(f.shape[0]):
         if f[j] > 0.0:
@@ -838,31 +800,26 @@ def _inflow_power(f, pw_n, pw_w, gain, advance):
 
 
 @njit(cache=True)
-def _cut_traces(
-    b,
-    weights,
-    lower,
-    upper,
-    tau,
-    pw_n,
-    pw_w,
-    pw_full,
-    gain,
-    advance,
-    f,
-    split,
-    split_state,
-    fwork,
-    iwork,
-    lo2,
-    hi2,
-    f2,
-    split2,
-    state2,
-):
-    """Against an inflow, switch off the traces of thrust reweighting leaves when that makes the same wrench
-    for less power: a trace costs the command that holds its propeller against the inflow (the report does
-    the same, ``PowerLayout._least_power``). Returns 0, or the allocator's negative code."""
+def _cut_traces(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
+    """Against an inflow, switch off the traces of thrust reweighting leaves in the workspace's thrusts when
+    that makes the same wrench for less power: a trace costs the command that holds its propeller against
+    the inflow (the report does the same, ``PowerLayout._least_power``). Returns 0, or the allocator's
+    negative code."""
+    b, weights, tau, gain, advance = (
+        model.b_si,
+        alloc.wrench_weights,
+        ws.tau_si,
+        model.inflow_gain,
+        ws.advance_m_s,
+    )
+    f, split, split_state, iwork, power = ws.f_cmd_n, ws.split_n, ws.split_state, ws.power_iwork, ws.power
+    lo2, hi2, f2, split2, state2 = (
+        power.cut_lower_n,
+        power.cut_upper_n,
+        power.cut_f_n,
+        power.cut_split_n,
+        power.cut_state,
+    )
     n = f.shape[0]
     top = 0.0
     for j in range(n):
@@ -870,8 +827,8 @@ def _cut_traces(
     cut = False
     for j in range(n):
         trace = _is_trace(f, j, top, advance, gain)
-        lo2[j] = 0.0 if trace else lower[j]
-        hi2[j] = 0.0 if trace else upper[j]
+        lo2[j] = 0.0 if trace else ws.lower_n[j]
+        hi2[j] = 0.0 if trace else ws.upper_n[j]
         cut = cut or trace
     if not cut:
         return 0
@@ -889,13 +846,13 @@ def _cut_traces(
         lo2,
         hi2,
         tau,
-        pw_n,
-        pw_w,
-        pw_full,
+        model.power_command_n,
+        model.power_w,
+        model.power_full_n,
         f2,
         split2,
         state2,
-        fwork,
+        ws.power_fwork,
         iwork,
         DEFAULT_MAX_OUTER,
         DEFAULT_TOLERANCE,
@@ -916,9 +873,9 @@ def _cut_traces(
         miss2 = max(miss2, abs(s2) * w)
         scale = max(scale, abs(tau[i]) * w)
     # Only a clear saving switches the traces off, so that a near tie cannot flip from step to step.
-    if miss2 <= miss + 1e-9 * scale and _inflow_power(f2, pw_n, pw_w, gain, advance) < (
+    if miss2 <= miss + 1e-9 * scale and _inflow_power(model, f2, advance) < (
         1.0 - _CUT_MARGIN
-    ) * _inflow_power(f, pw_n, pw_w, gain, advance):
+    ) * _inflow_power(model, f, advance):
         for j in range(n):
             f[j] = f2[j]
         for k in range(2 * n):
@@ -984,7 +941,7 @@ class LoopRunner:
             "least-power" if allocation == "least-power" and model.has_power else "least-norm"
         )
         self.allocator = _allocator(model, ideal_thrust, self.allocation == "least-power")
-        self.workspace = new_workspace(model.n_thrusters)
+        self.workspace = new_workspace(model.n_thrusters, self.model.arrays.power_command_n.shape[2])
         self.x = initial_state(model.n_thrusters)
         self.t_s = 0.0
 
