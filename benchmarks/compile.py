@@ -28,15 +28,13 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks._common import load_average
+
 ROOT = Path(__file__).resolve().parent.parent
 #: The modules whose import loads (or, on a cold cache, compiles) kernels with eager signatures.
 IMPORTS = ("studio.vehicle.analysis", "studio.vehicle.performance", "studio.sim.closed_loop")
-
-
-def _load() -> str:
-    """The machine's load average (1, 5, 15 min) and its core count, in words."""
-    one, five, fifteen = os.getloadavg()
-    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 def _children_cpu_s() -> float:
@@ -101,7 +99,7 @@ def main() -> None:
         {"start": _child_start, "variants": _child_variants, "imports": _child_imports}[args.child]()
         return
     me = [sys.executable, str(Path(__file__).resolve())]
-    print(f"before: {_load()}")
+    print(f"before: {load_average()}")
     with (
         tempfile.TemporaryDirectory() as start_cache,
         tempfile.TemporaryDirectory() as warm_cache,
@@ -115,7 +113,7 @@ def main() -> None:
             f"simulator warm-up child (python -m studio.ui.warmup, fresh cache): {cpu:.1f} s CPU "
             f"({said} s by its own count), {wall:.1f} s wall"
         )
-        print(f"after the compiles: {_load()}")
+        print(f"after the compiles: {load_average()}")
         cpu, wall, out = _run([*me, "--child", "variants"], all_cache)
         variants: dict[str, list[str]] = json.loads(out.splitlines()[-1])
         print(
@@ -138,7 +136,7 @@ def main() -> None:
             f"import of {', '.join(IMPORTS)} on the warm cache: {min(timings) * 1000:.0f} ms "
             f"(least of {len(timings)}; median {sorted(timings)[len(timings) // 2] * 1000:.0f} ms)"
         )
-    print(f"after: {_load()}")
+    print(f"after: {load_average()}")
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from viser import _messages as messages
 
-from benchmarks.stress import load_average
+from benchmarks._common import load_average
 from studio.io.presets import preset_path
 from tests.served import ServedStudio
 from tests.viser_client import ViserClient, wait_for

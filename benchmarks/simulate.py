@@ -23,7 +23,9 @@ import argparse
 import dataclasses
 import functools
 import os
+import sys
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
@@ -31,6 +33,9 @@ os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from benchmarks._common import load_average
 from studio.io.presets import load_preset
 from studio.physics.power_allocation import Allocation
 from studio.sim.batch import preview_batch
@@ -54,12 +59,6 @@ def _best(fn, repeat: int) -> tuple[float, float]:
     return float(np.median(wall)), float(np.median(cpu))
 
 
-def _load() -> str:
-    """The machine's load average (1, 5, 15 min) and its core count, in words."""
-    one, five, fifteen = os.getloadavg()
-    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--repeat", type=int, default=20)
@@ -69,7 +68,7 @@ def main() -> None:
     model = SimModel.from_analysis(analysis)
     n = model.n_thrusters
 
-    print(f"before: {_load()}")
+    print(f"before: {load_average()}")
     allocations: tuple[Allocation, ...] = ("least-power", "least-norm")
     for allocation in allocations:
         live, live_cpu = _best(
@@ -162,7 +161,7 @@ def main() -> None:
             f"CPU ({args.layouts * 10.0 / batch:6.0f}× real time, CPU {args.layouts * 10.0 / batch_cpu:6.0f}×; "
             f"{int((result.steps_done == 1000).sum())} completed; target ≤ 0.5 s, ≥ 20000×)"
         )
-    print(f"after:  {_load()}")
+    print(f"after:  {load_average()}")
 
 
 if __name__ == "__main__":

@@ -60,6 +60,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from viser import _messages as messages
 
+from benchmarks._common import load_average
 from studio.io.design_yaml import load_design
 from studio.io.presets import preset_path
 from studio.ui.release_trace import TRACE_ENV, read_answers, read_trace
@@ -421,12 +422,6 @@ def children_cpu_s(pid: int) -> float:
         if int(child[1]) == pid:
             total += int(child[11]) + int(child[12])
     return total / os.sysconf("SC_CLK_TCK")
-
-
-def load_average() -> str:
-    """The machine's 1, 5 and 15 minute load averages and its core count, as ``uptime`` says them."""
-    one, five, fifteen = os.getloadavg()
-    return f"load average {one:.2f}, {five:.2f}, {fifteen:.2f} on {os.cpu_count()} cores"
 
 
 def tabs_consistent(tabs: Sequence[ViserClient], design_file: Path) -> bool:

@@ -46,7 +46,7 @@ from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.stress import load_average
+from benchmarks._common import load_average
 from studio.io.presets import load_preset
 from studio.ui.origin_guard import guarded_server
 from studio.ui.session import DesignSession
