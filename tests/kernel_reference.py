@@ -16,7 +16,8 @@ traces are cut past a threshold, the reweighting stops at a tolerance), so the r
 against another (fastmath lets LLVM reassociate, and the same source compiled for another signature does)
 moves its runs by percents within two seconds — measured: the unchanged code, compiled twice, 7 % apart.
 Its module (``studio.physics.power_allocation``) is another's to change, and ``tests/test_sim_power.py``
-holds its physics.
+holds its physics; ``tests/test_least_power_tuples.py`` holds the loop's least-power path, bit for bit, to
+the positional kernel it replaced, both compiled in one process.
 """
 
 from __future__ import annotations
