@@ -120,7 +120,7 @@ def main() -> None:
             f"  and the result assembly (simulate() less the loop, medians):   {(live - kernel) * 1e3:7.2f} ms per 10 s"
         )
     if args.closed_loop_only:
-        print(f"after:  {_load()}")
+        print(f"after:  {load_average()}")
         return
 
     from studio.ui.live import LiveSimulation
