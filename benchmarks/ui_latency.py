@@ -21,7 +21,14 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
   clock (the page's ``performance.timeOrigin + now`` and the server's ``time.time``, one machine), the page
   and the wire up to the gizmo update's arrival at the studio (viser's page sends gizmo moves through a
   50 ms throttle), the studio from arrival to the verdict sent (waiting for the drag worker, then
-  slide + analysis + verdict), and from the verdict sent to the page's text changing;
+  slide + analysis + verdict), and from the verdict sent to the page's text changing — split at the moment
+  the batch that carried it reached the page's main thread (viser's websocket worker decodes and paces the
+  windows; the main thread takes a batch only between its tasks, and a software-GL frame is one long task:
+  its ``ReadPixels`` waits for the GPU process to draw the canvas, so the compositor can show it) and the
+  time from there to the text's change;
+- what one frame costs the page, drawn back to back (wall and browser CPU ms: the CPU figure is the one the
+  machine's load moves least): the studio's page, the same page with its scene off the camera's layer, and
+  an empty viser scene of the same size — the floor chromium's software GL sets;
 - a fresh browser tab until its verdict shows, with the live run paused (issue 24: ≤ 1 s quiet; 1.9–2.4 s
   at filing), over ``--tabs`` fresh pages, and where the time went: the page's HTML and scripts, its
   websocket, the studio's build of the tab (verdict window, panels, first refresh), the windows of
@@ -31,6 +38,7 @@ picks ``v-top-front`` and drags its gizmo with the mouse, as a designer does, an
 from __future__ import annotations
 
 import argparse
+import os
 import resource
 import shutil
 import statistics
@@ -41,6 +49,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import viser
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import sync_playwright
 
@@ -68,6 +77,15 @@ WATCH = """() => { window.__moves = []; window.__changes = [];
   new MutationObserver(() => window.__changes.push(performance.now())).observe(
     box, {subtree: true, childList: true, characterData: true}); }"""
 COUNT_FRAMES = "() => { window.__frames = 0; const f = () => { window.__frames += 1; requestAnimationFrame(f); }; requestAnimationFrame(f); }"
+# Before the page's own scripts: when each batch of messages from viser's websocket worker (which decodes
+# and paces the server's windows) reaches the page's main thread, on the page's clock — the main thread
+# takes it only between two of its tasks, and a software-rendered frame is one task.
+BATCHES_PROBE = """(() => { const Original = window.Worker; window.__batches = [];
+  window.Worker = function (...args) { const w = new Original(...args);
+    w.addEventListener('message', (e) => { if (e.data && e.data.type === 'message_batch')
+      window.__batches.push(performance.now()); });
+    return w; };
+  window.Worker.prototype = Original.prototype; })()"""
 
 
 def _close_toast_if_shown(page) -> None:
@@ -111,6 +129,7 @@ def main() -> None:
             executable_path=shutil.which("chromium") or "/usr/bin/chromium", args=ARGS
         )
         page = browser.new_page(viewport={"width": 1280, "height": 800})
+        page.add_init_script(BATCHES_PROBE)
         page.goto(url)
         page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
         _close_toast_if_shown(page)
@@ -148,18 +167,18 @@ def main() -> None:
             fps = page.evaluate("() => window.__frames") / (time.perf_counter() - t_begin)
             page.mouse.up()
             # In the page: from each pointer event the page received to the next change of the verdict.
-            moves, changes, origin = page.evaluate(
-                "() => [window.__moves, window.__changes, performance.timeOrigin]"
+            moves, changes, origin, batches = page.evaluate(
+                "() => [window.__moves, window.__changes, performance.timeOrigin, window.__batches]"
             )
             in_page = []
             for t in moves[-args.moves :]:
                 later = [c for c in changes if c > t]
                 if later:
                     in_page.append(later[0] - t)
-            shares.append(_shares(moves[-args.moves :], changes, origin, shown.previews))
+            shares.append(_shares(moves[-args.moves :], changes, origin, shown.previews, batches))
             return sorted(latencies), sorted(in_page), fps, unchanged
 
-        shares: list[tuple[list[float], list[float], list[float], list[float]]] = []
+        shares: list[tuple[list[float], ...]] = []
 
         for label, pause in (("at a designer's pace (0.3 s apart)", 0.3), ("back to back", 0.0)):
             studio.drags.wait_idle()
@@ -187,14 +206,18 @@ def main() -> None:
                 )
             else:
                 print(f"mouse move → verdict text, {label}: NO MOVE CHANGED THE VERDICT ({unchanged} moves)")
-            to_server, waiting, computing, to_text = shares[-1]
+            to_server, waiting, computing, to_text, to_main, on_main = shares[-1]
             if to_text:
                 print(
                     f"  where it went, {label} (median over {len(to_text)} moves): the page and the wire to the "
                     f"studio {_median(to_server):.0f} ms, the studio {_median(waiting) + _median(computing):.0f} ms "
                     f"(waiting for the drag worker {_median(waiting):.0f} ms, slide + analysis + verdict "
-                    f"{_median(computing):.0f} ms), the verdict sent → the page's text {_median(to_text):.0f} ms"
+                    f"{_median(computing):.0f} ms), the verdict sent → the page's text {_median(to_text):.0f} ms "
+                    f"(to the page's main thread {_median(to_main):.0f} ms: the wire, viser's worker and the wait for "
+                    f"the frame being drawn; then applied to the text {_median(on_main):.0f} ms)"
                 )
+
+        frame_cost(browser, page)
 
         # The run starts once the simulator's kernels are compiled (a fresh cache: a minute or more): the
         # rate is measured from then, not while the page waits for a run that has not begun.
@@ -324,10 +347,11 @@ def _time_the_studio(studio: Studio) -> _Timings:
     return timings
 
 
-def _shares(moves: list[float], changes: list[float], origin_ms: float, previews):
+def _shares(moves: list[float], changes: list[float], origin_ms: float, previews, batches: list[float]):
     """Per pointer move that changed the verdict: (page → studio, waiting in the studio, computing in the
-    studio, verdict sent → text changed), in ms, from the preview whose verdict the change showed."""
-    to_server, waiting, computing, to_text = [], [], [], []
+    studio, verdict sent → text changed, verdict sent → its batch on the page's main thread, that batch →
+    text changed), in ms, from the preview whose verdict the change showed."""
+    to_server, waiting, computing, to_text, to_main, on_main = [], [], [], [], [], []
     for t in moves:
         later = [c for c in changes if c > t]
         if not later:
@@ -341,7 +365,12 @@ def _shares(moves: list[float], changes: list[float], origin_ms: float, previews
         waiting.append(1e3 * (started_s - arrived_s))
         computing.append(1e3 * (sent_s - started_s))
         to_text.append(1e3 * (change_s - sent_s))
-    return to_server, waiting, computing, to_text
+        # The last batch that reached the main thread before the text changed carried the verdict.
+        got = [b for b in batches if sent_s * 1e3 - origin_ms <= b <= later[0]]
+        if got:
+            to_main.append(got[-1] + origin_ms - 1e3 * sent_s)
+            on_main.append(later[0] - got[-1])
+    return to_server, waiting, computing, to_text, to_main, on_main
 
 
 # In a fresh page, before its own scripts: when the verdict first showed (page clock).
@@ -424,6 +453,75 @@ def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
         + f"; before the verdict showed the page had {_median(before_verdict):.0f} websocket windows "
         f"({_median(bytes_before) / 1e3:.0f} kB) of {_median(all_windows):.0f} ({_median(all_bytes) / 1e3:.0f} kB) "
         "in its first 1.5 s after it"
+    )
+
+
+# Draws frames back to back for ``ms`` (each frame asks viser's page for the next): ms per frame.
+DRAW_BACK_TO_BACK = """async (ms) => { const m = window.__viserMutable; let n = 0; const t0 = performance.now();
+  while (performance.now() - t0 < ms) { m.requestRender(); await new Promise((r) => requestAnimationFrame(r)); n++; }
+  return [(performance.now() - t0) / n, n]; }"""
+# Takes every scene node off (or back onto) the camera's layer: the page then draws an empty scene.
+SCENE_LAYER = """(layer) => { for (const o of Object.values(window.__viserMutable.nodeRefFromName))
+  if (o && o.traverse) o.traverse((c) => c.layers.set(layer)); }"""
+
+
+def _browser_cpu_s() -> float:
+    """CPU time (s) used so far by this process's descendants that are alive: the browser's processes."""
+    children: dict[int, list[int]] = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                ppid = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            children.setdefault(ppid, []).append(int(entry.name))
+    total, todo = 0, list(children.get(os.getpid(), []))
+    while todo:
+        pid = todo.pop()
+        todo += children.get(pid, [])
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+            total += int(fields[11]) + int(fields[12])  # utime, stime
+        except (OSError, IndexError, ValueError):
+            pass
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+def _frame_ms(page, repeats: int = 3) -> tuple[float, float]:
+    """(wall, browser CPU) ms per frame drawn back to back, the least of ``repeats`` 2-s runs: CPU time per
+    frame is the figure that load on the machine's other processes changes least."""
+    runs = []
+    for _ in range(repeats):
+        cpu0 = _browser_cpu_s()
+        wall_ms, frames = page.evaluate(DRAW_BACK_TO_BACK, 2000)
+        runs.append((wall_ms, 1e3 * (_browser_cpu_s() - cpu0) / frames))
+    return min(r[0] for r in runs), min(r[1] for r in runs)
+
+
+def frame_cost(browser, page) -> None:
+    """Print what one software-GL frame costs the page, drawn back to back: the studio's page as it is, the
+    same page with its scene taken off the camera's layer (its panels, canvas and compositing only), and an
+    empty viser scene (no GUI) in a page of the same size — the floor that chromium's software GL sets."""
+    studio_ms = _frame_ms(page)
+    page.evaluate(SCENE_LAYER, 31)
+    bare_ms = _frame_ms(page)
+    page.evaluate(SCENE_LAYER, 0)
+    empty = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    empty.scene.configure_default_lights(cast_shadow=False)
+    empty.scene.configure_environment_map(hdri=None)
+    other = browser.new_page(viewport=page.viewport_size)
+    other.goto(f"http://127.0.0.1:{empty.get_port()}")
+    other.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
+    _close_toast_if_shown(other)
+    empty_ms = _frame_ms(other)
+    other.close()
+    empty.stop()
+    canvas = page.evaluate("() => { const c = window.__viserMutable.canvas; return [c.width, c.height]; }")
+    print(
+        f"a frame drawn back to back (wall / browser CPU, ms): the studio's page {studio_ms[0]:.1f} / "
+        f"{studio_ms[1]:.1f} (canvas {canvas[0]}×{canvas[1]}); without its scene {bare_ms[0]:.1f} / "
+        f"{bare_ms[1]:.1f}; an empty viser scene, full width {empty_ms[0]:.1f} / {empty_ms[1]:.1f}; "
+        f"{load_average()}"
     )
 
 
