@@ -25,6 +25,7 @@ import trimesh
 import viser
 from trimesh.visual import ColorVisuals
 
+from studio.geometry.hulls import ellipsoid_mesh
 from studio.physics.allocation import DOF_NAMES
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design
@@ -37,6 +38,7 @@ __all__ = [
     "duct_rotation",
     "envelope_points_m",
     "frame_camera",
+    "hull_drawn_mesh",
     "vehicle_points_m",
 ]
 
@@ -57,6 +59,9 @@ JET_DRAWN_M = 0.2
 #: Envelope drawing scales (m per N, m per N·m) and where beside the vehicle they sit.
 ENVELOPE_M_PER_N = 0.002
 ENVELOPE_M_PER_NM = 0.02
+
+#: How finely an ellipsoidal hull is drawn (``hull_drawn_mesh``): 20·4³ = 1 280 triangles.
+HULL_DRAWN_SUBDIVISIONS = 3
 
 #: Screen scale of the CG/CB/CT/CD labels (1: viser's ~12 px text; 0.6 gave ~7 px).
 LABEL_SCALE = 1.0
@@ -170,6 +175,26 @@ def envelope_points_m(a: Analysis) -> np.ndarray:
     return np.vstack(out)
 
 
+def hull_drawn_mesh(a: Analysis) -> trimesh.Trimesh | None:
+    """Return the mesh the scene draws of an ellipsoidal hull (oval, sphere, saucer), placed as the analysed
+    one; None for another shape, which is drawn as analysed.
+
+    The analysis's ellipsoid has 5 120 triangles (``ellipsoid_mesh``'s subdivisions 4); the drawing has
+    1 280 (subdivisions 3), smooth-shaded, in the same colours, with the same box and at most 0.35 % of
+    the largest semi-axis inside it (0.9 mm on the paper oval's 0.26 m). On a software renderer the hull's
+    triangles are the largest share of a frame's cost: with 1 280 the page's frame, drawn back to back at 1280x800, took
+    55 ms of browser CPU instead of 67 (median of four alternating rounds at load 5-7; least wall time 93
+    ms instead of 119). ``benchmarks/ui_latency.py`` prints a frame's cost.
+    """
+    hull = a.design.hull
+    axes = hull.semi_axes_m
+    if axes is None:
+        return None
+    mesh = ellipsoid_mesh(axes, subdivisions=HULL_DRAWN_SUBDIVISIONS)
+    mesh.apply_translation(np.asarray(hull.centre_m, dtype=float))
+    return mesh
+
+
 def _duct_mesh() -> trimesh.Trimesh:
     inner, outer = DUCT_RADII_M
     return trimesh.creation.annulus(r_min=inner, r_max=outer, height=DUCT_LENGTH_M, sections=24)
@@ -267,9 +292,18 @@ class SceneView:
         design = a.design
         key = (design.hull, design.water.density_kg_m3, opaque_hull)
         if key != self._hull_key:
-            mesh = a.hull.mesh.copy()
+            drawn = hull_drawn_mesh(a)
+            mesh = a.hull.mesh.copy() if drawn is None else drawn
             rgba = (*HULL_RGBA[:3], 255) if opaque_hull else HULL_RGBA
-            mesh.visual = ColorVisuals(mesh, face_colors=np.tile(rgba, (len(mesh.faces), 1)))
+            # The analysed mesh keeps its flat facets (face colours); a drawn ellipsoid is smooth (its
+            # vertices shared, coloured per vertex).
+            mesh.visual = (
+                ColorVisuals(mesh, face_colors=np.tile(rgba, (len(mesh.faces), 1)))
+                if drawn is None
+                else ColorVisuals(mesh, vertex_colors=np.tile(rgba, (len(mesh.vertices), 1)))
+            )
+            if drawn is not None:
+                _ = mesh.vertex_normals  # computed now, so the export carries them: smooth shading
             self.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
             size = float(a.hull.extents_m.max())
             self.grid.position = (
