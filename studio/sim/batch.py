@@ -93,13 +93,12 @@ def _run_layout(x0, f_cmd, dt, n_steps, model, final, work):
     """Integrate one layout from ``x0`` with the step memory ``work``; write its last sane state into
     ``final``; return the steps done and the energy (J; 0 when ``work.power_point`` is empty).
 
-    It runs in a kernel of its own per layout (the two below), for three reasons, each measured. As a loop
+    It runs in a kernel of its own per layout (the two below), for two reasons, each measured. As a loop
     inside ``_run_batch``, where the layout's model is a local made per layout, numba counted references to
-    its arrays on every inlined step (atomic updates); as an argument they are taken once per layout. The
-    state and work arrays are allocated in that kernel, so LLVM knows that writing them changes no model
-    array and keeps the model's numbers out of memory across steps. And a motion-only kernel whose
-    ``power_point`` is empty by construction has the power lookups compiled out: with the emptiness known
-    only at run time (one kernel for both), a motion-only step took 0.66 µs instead of 0.30 µs.
+    its arrays on every inlined step (atomic updates); as an argument they are taken once per layout. And a
+    motion-only kernel whose ``power_point`` is empty by construction has the power lookups compiled out:
+    with the emptiness known only at run time (one kernel for both), a motion-only step took 0.66 µs
+    instead of 0.30 µs at 8 thrusters.
     """
     width = x0.shape[0]
     zero = np.zeros(6)
