@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from numpy.typing import ArrayLike
 
 from studio.io.presets import load_preset, preset_names
 from studio.sim.batch import _run_layout_motion, _run_layout_with_energy, _stack, preview_batch
@@ -27,7 +28,7 @@ CURRENT_NED_M_S = np.array([0.05, 0.3, 0.0])
 WRENCH = np.array([3.0, 0.4, 0.5, 0.1, -0.1, 0.4])
 
 
-def _readonly(value: np.ndarray) -> np.ndarray:
+def _readonly(value: ArrayLike) -> np.ndarray:
     out = np.ascontiguousarray(value, dtype=float)
     out.setflags(write=False)
     return out
@@ -96,7 +97,7 @@ def test_the_batch_makes_rk4_steps_trajectories_and_energy_bit_for_bit(models, e
     assert (batch.steps_done == STEPS).all()
     for i, name in enumerate(models):
         # Layout i as the batch integrates it: its row of the padded stacks.
-        row = ModelArrays(*(field[i] for field in stack))
+        row = ModelArrays(*(np.asarray(field)[i] for field in stack))
         x0 = initial_state(batch.final_states.shape[1] - STATE_BASE)
         states, used = _stepped(x0, batch.thrust_commands[i : i + 1], np.zeros((1, 6)), row, energy)
         assert np.array_equal(batch.final_states[i], states[-1]), name
