@@ -10,12 +10,14 @@ The thrust allocator (``studio.sim.allocator``) is built on it.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, types
 from numpy.typing import NDArray
 
 __all__ = [
+    "BORROWING",
     "F1",
     "F1_IN",
     "F2",
@@ -57,6 +59,12 @@ I1 = types.Array(types.int64, 1, "C")
 F1_IN = types.Array(types.float64, 1, "C", readonly=True)
 F2_IN = types.Array(types.float64, 2, "C", readonly=True)
 F3_IN = types.Array(types.float64, 3, "C", readonly=True)
+#: The compile options of a kernel that allocates nothing and returns no array: numba's ``_nrt=False``, no
+#: reference counts, its arrays borrowed from the caller, who keeps them alive (docs/development.md,
+#: "Reference counts": 30-45 % of the per-step kernels' time was numba's atomic counting of each array
+#: argument). numba then refuses to compile an allocation in it; ``tests/test_kernel_refcounts.py`` checks
+#: that none returns an array. A plain dict, as numba's type stubs do not list the option.
+BORROWING: dict[str, Any] = {"_nrt": False}
 
 
 def fwork_size(n_thrusters: int) -> int:
@@ -91,7 +99,7 @@ def new_workspace(n_thrusters: int) -> tuple[IntArray, FloatArray, IntArray]:
     )
 
 
-@njit(types.boolean(F2, types.int64), cache=True)
+@njit(types.boolean(F2, types.int64), cache=True, **BORROWING)
 def _cholesky_factor(L: np.ndarray, m: int) -> bool:
     """Factor the leading m×m lower triangle of L in place as L Lᵀ, storing 1/L_jj on the diagonal.
 
@@ -118,7 +126,7 @@ def _cholesky_factor(L: np.ndarray, m: int) -> bool:
     return True
 
 
-@njit(types.none(F2, F1, types.int64), cache=True)
+@njit(types.none(F2, F1, types.int64), cache=True, **BORROWING)
 def _cholesky_solve(L: np.ndarray, z: np.ndarray, m: int) -> None:
     """Overwrite z[:m] with (L Lᵀ)⁻¹ z[:m], L from ``_cholesky_factor`` (Golub & Van Loan 2013, §3.1)."""
     for i in range(m):
@@ -136,6 +144,7 @@ def _cholesky_solve(L: np.ndarray, z: np.ndarray, m: int) -> None:
 @njit(
     types.int64(F2_IN, F1_IN, F1_IN, F1_IN, F1, I1, F1, I1, types.int64, types.boolean, types.float64),
     cache=True,
+    **BORROWING,
 )
 def solve_box_qp_scaled(
     H: np.ndarray,
@@ -304,6 +313,7 @@ def solve_box_qp_scaled(
 @njit(
     types.int64(F2_IN, F1_IN, F1_IN, F1_IN, F1, I1, F1, I1, types.int64, types.boolean),
     cache=True,
+    **BORROWING,
 )
 def solve_box_qp(
     H: np.ndarray,

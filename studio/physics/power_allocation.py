@@ -77,6 +77,7 @@ import numpy as np
 from numba import njit, types
 
 from studio.physics.box_qp import (
+    BORROWING,
     F1,
     F1_IN,
     F2,
@@ -145,12 +146,16 @@ _MISS_SHARE = 1e-7
 _SWITCH_SHARE = 0.01
 #: The floor under the weights (a share of the largest thrust) of the on-search's reweighting.
 ON_FLOOR = 0.3
+#: Float scratch per split entry that ``_reweight`` keeps past the box QP's (its weights and their thrusts).
+_REWEIGHT_WORK = 2
 
 
 def least_power_fwork_size(n_thrusters: int) -> int:
     """Return the float work length ``allocate_least_power`` needs for N thrusters."""
     m = 2 * n_thrusters
-    return m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 12 * m + fwork_size(m)
+    return (
+        m * m + n_thrusters * n_thrusters + 6 * n_thrusters + 12 * m + fwork_size(m) + _REWEIGHT_WORK * m + 1
+    )
 
 
 def least_power_iwork_size(n_thrusters: int) -> int:
@@ -175,7 +180,7 @@ def on_search_slot(n_thrusters: int) -> int:
 # (issue 23; ``benchmarks/compile.py``). ``tests/test_kernel_variants.py`` keeps every kernel at one.
 
 
-@njit(F8(F3_IN, F3_IN, I8, I8, F8), cache=True)
+@njit(F8(F3_IN, F3_IN, I8, I8, F8), cache=True, **BORROWING)
 def branch_power(table_n, table_w, j, b, a):
     """Return the power (W) of thruster j's branch b at thrust magnitude a (N): linear between the points,
     full throttle's beyond the last."""
@@ -196,7 +201,7 @@ def branch_power(table_n, table_w, j, b, a):
     return w[lo] + (w[hi] - w[lo]) * (a - t[lo]) / (t[hi] - t[lo])
 
 
-@njit(F8(F3_IN, F3_IN, F1_IN), cache=True)
+@njit(F8(F3_IN, F3_IN, F1_IN), cache=True, **BORROWING)
 def table_power(table_n, table_w, f):
     """Return the summed power (W) of signed thrusts f (N,) on the tables."""
     total = 0.0
@@ -208,7 +213,7 @@ def table_power(table_n, table_w, f):
     return total
 
 
-@njit(F8(F8, F8, F8), cache=True)
+@njit(F8(F8, F8, F8), cache=True, **BORROWING)
 def _weight_thrust(full, a, least):
     """Return the thrust (N) a branch's weight is taken at (``_weight_at``): its thrust a, at least ``least``
     and the branch's smallest steady thrust, at most its full thrust ``full`` (> 0)."""
@@ -216,7 +221,7 @@ def _weight_thrust(full, a, least):
     return min(max(a, floor), full)
 
 
-@njit(F8(F3_IN, F3_IN, I8, I8, F8, F8), cache=True)
+@njit(F8(F3_IN, F3_IN, I8, I8, F8, F8), cache=True, **BORROWING)
 def _weight_at(table_n, table_w, j, b, a, full):
     """Return the majoriser's weight D = P'(a)/(2a) of branch b of thruster j (module doc) at the thrust a
     that ``_weight_thrust`` gave (a > 0; ``full`` the branch's full thrust, > 0): all it reads of the split."""
@@ -234,7 +239,7 @@ def _weight_at(table_n, table_w, j, b, a, full):
     return slope / (2.0 * a)
 
 
-@njit(F8(*TABLES, I8, I8), cache=True)
+@njit(F8(*TABLES, I8, I8), cache=True, **BORROWING)
 def start_power(table_n, table_w, full_n, j, b):
     """Return the power (W) branch b of thruster j takes to make any thrust at all: the step from 0 W that
     an inflow puts at the branch's start (``inflow_tables``; ``PowerLayout.power_tables``), 0 W without
@@ -247,7 +252,7 @@ def start_power(table_n, table_w, full_n, j, b):
     return 0.0
 
 
-@njit(NONE(*TABLES, F2_IN, F1_IN, F3, F3, F2), cache=True)
+@njit(NONE(*TABLES, F2_IN, F1_IN, F3, F3, F2), cache=True, **BORROWING)
 def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_full):
     """Write the power tables at the thrusters' inflow from those at rest (the simulator's, delivered thrust
     = command at rest): each point of command c makes c − g√c·V_a⁺ (``propeller.command_thrust_kernel``,
@@ -336,8 +341,8 @@ def new_reweight_memo(n_thrusters: int, slots: int = 512) -> ReweightMemo:
     )
 
 
-@njit(I8(F1, F1_IN, F8, I2, I1), cache=True)
-def _memo_find(split, hi, floor_share, keys, used):
+@njit(I8(F1, F1_IN, I8, I2, I1), cache=True, **BORROWING)
+def _memo_find(split, hi, bits_floor, keys, used):
     """Return the slot of the memo (``ReweightMemo``) that holds this start, bounds and floor (≥ 0), or
     −1 − the empty slot it would take (−1 − C when the memo is full or has no slots)."""
     slots = used.shape[0] - 1
@@ -346,7 +351,6 @@ def _memo_find(split, hi, floor_share, keys, used):
     m = split.shape[0]
     bits_split = split.view(np.int64)
     bits_hi = hi.view(np.int64)
-    bits_floor = np.array([floor_share]).view(np.int64)[0]
     h = np.int64(-3750763034362895579)  # FNV-1a's offset basis
     for k in range(m):
         h = (h ^ bits_split[k]) * np.int64(1099511628211)
@@ -371,6 +375,7 @@ def _memo_find(split, hi, floor_share, keys, used):
 @njit(
     I8(F2_IN, F1_IN, F8, F8, F1_IN, F1_IN, *TABLES, F1, I1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F8, *MEMO),
     cache=True,
+    **BORROWING,
 )
 def _reweight(
     A,
@@ -404,7 +409,15 @@ def _reweight(
     (``ReweightMemo``) give its answer without a pass; one it has room for is added."""
     n = A.shape[0]
     m = 2 * n
-    slot = _memo_find(split, hi, floor_share, memo_keys, memo_used)
+    # Its own scratch is the tail of ``qp``, past the box QP's (``least_power_fwork_size``): the thrust each
+    # branch's weight was taken at, the weight, and the floor's bits (a float seen as int64 for the memo).
+    tail = qp.shape[0] - _REWEIGHT_WORK * m - 1
+    at = qp[tail : tail + m]
+    weight = qp[tail + m : tail + 2 * m]
+    floor_box = qp[tail + 2 * m : tail + 2 * m + 1]
+    floor_box[0] = floor_share
+    bits_floor = floor_box.view(np.int64)[0]
+    slot = _memo_find(split, hi, bits_floor, memo_keys, memo_used)
     if slot >= 0:
         for k in range(m):
             split[k] = memo_splits[slot, k]
@@ -418,7 +431,7 @@ def _reweight(
         for k in range(m):
             memo_keys[slot, k] = bits[k]
             memo_keys[slot, m + k] = bits_hi[k]
-        memo_keys[slot, 2 * m] = np.array([floor_share]).view(np.int64)[0]
+        memo_keys[slot, 2 * m] = bits_floor
     # A thrust split both ways is brought to its net value (the cheaper state of the same wrench).
     for i in range(n):
         net = split[i] - split[n + i]
@@ -427,8 +440,7 @@ def _reweight(
     # Each branch's weight is a function of the thrust it is taken at alone (``_weight_at``): a branch
     # held at the same thrust as in the last pass (idle at its floor, saturated, or settled) keeps its
     # weight, the same number as computing it again, without its three table look-ups.
-    at = np.full(m, np.nan)
-    weight = np.empty(m)
+    at[:] = np.nan
     # H = B̃ᵀWB̃ + ε diag(D): ±A off the diagonal whatever the weights, so it is set once per call, with
     # its largest magnitude there (max|H| of a pass is that or a diagonal entry's: the box QP's scale,
     # found once per pass for the first solve and every proximal one; H is finite, so the order of the
@@ -512,7 +524,7 @@ def _reweight(
     return passes
 
 
-@njit(F8(F3_IN, F3_IN, F1_IN), cache=True)
+@njit(F8(F3_IN, F3_IN, F1_IN), cache=True, **BORROWING)
 def _split_power(table_n, table_w, split):
     """The summed table power (W) of a split [x⁺; x⁻], each part on its own branch."""
     n = split.shape[0] // 2
@@ -525,7 +537,7 @@ def _split_power(table_n, table_w, split):
     return total
 
 
-@njit(F8(*TABLES, F1_IN, F1_IN, B1), cache=True)
+@njit(F8(*TABLES, F1_IN, F1_IN, B1), cache=True, **BORROWING)
 def _switch_cost(table_n, table_w, full_n, split, was, warm):
     """The steps (W) of the stepped branches running in ``split`` that the warm start ``was`` had off (0 W
     from a cold start)."""
@@ -539,7 +551,7 @@ def _switch_cost(table_n, table_w, full_n, split, was, warm):
     return total
 
 
-@njit(F8(F2_IN, F1_IN, F1_IN, F1_IN), cache=True)
+@njit(F8(F2_IN, F1_IN, F1_IN, F1_IN), cache=True, **BORROWING)
 def _split_miss(B, wrench_weights, tau, split):
     """‖W^½(B f − τ)‖ of a split's net thrusts."""
     n = split.shape[0] // 2
@@ -585,6 +597,7 @@ def _split_miss(B, wrench_weights, tau, split):
         *MEMO,
     ),
     cache=True,
+    **BORROWING,
 )
 def _off_search(
     B,
@@ -730,6 +743,7 @@ def _off_search(
 @njit(
     I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, *MEMO),
     cache=True,
+    **BORROWING,
 )
 def _allocate_least_power(
     B,

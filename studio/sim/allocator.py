@@ -67,6 +67,7 @@ from numpy.typing import ArrayLike, NDArray
 from studio.errors import DesignError
 from studio.physics.allocation import DOF_NAMES
 from studio.physics.box_qp import (
+    BORROWING,
     F1,
     F1_IN,
     F2,
@@ -116,7 +117,7 @@ DEFAULT_MAX_REFINEMENTS = 30
 _REFINE_TOL = 1e-13
 
 
-@njit(types.float64(F2_IN, F1_IN, types.float64, F2, F2), cache=True)
+@njit(types.float64(F2_IN, F1_IN, types.float64, F2, F2), cache=True, **BORROWING)
 def prepare_allocation(
     B: np.ndarray, weights: np.ndarray, regularization: float, H_out: np.ndarray, BtW_out: np.ndarray
 ) -> float:
@@ -175,6 +176,7 @@ def prepare_allocation(
         types.boolean,
     ),
     cache=True,
+    **BORROWING,
 )
 def allocate_prepared(
     H: np.ndarray,
@@ -269,6 +271,7 @@ def allocate_prepared(
 @njit(
     types.int64(F2_IN, F1_IN, F1_IN, F1_IN, types.float64, F1_IN, F1, I1, F1, I1, types.int64, types.int64),
     cache=True,
+    **BORROWING,
 )
 def allocate_wrench(
     B: np.ndarray,

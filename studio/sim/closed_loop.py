@@ -37,6 +37,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.box_qp import BORROWING
 from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
@@ -544,7 +545,7 @@ def run_closed_loop(
     return n_steps, STATUS_OK
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _same_problem(asked_for, tau, lower, upper):
     """Whether τ and the bounds equal those recorded in ``asked_for``; if not, record them (and say False)."""
     n = lower.shape[0]
@@ -595,7 +596,7 @@ _HOLD_MOVE = 0.02
 _HOLD_MISS = 1e-7
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _hold_bounds(alloc: AllocatorArrays, ws: Workspace, max_held):
     """Whether the last search's choice may be held for the step's τ; if so, write the bounds that hold it
     (``PowerWork.hold_lower_n``, ``hold_upper_n``).
@@ -643,7 +644,7 @@ def _hold_bounds(alloc: AllocatorArrays, ws: Workspace, max_held):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """The reweighting alone from the last answer, within the bounds that hold the last search's choice
     (``_hold_bounds``) and with the floor it was found with; kept if the choice still holds
@@ -688,7 +689,7 @@ def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     return it, held
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _still_holds(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``) with the same stepped branches running
     as before (``PowerWork.hold_split_n``, the last step's split; ``Workspace.split_n`` now): a clamped
@@ -734,7 +735,7 @@ def _is_trace(f, j, top, advance, gain):
     return f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va * g > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """The least-power allocation of the step's τ within its bounds, with its searches on the step's inflow
     tables (``PowerWork``), warm-started from and written into the workspace's thrusts and split; then its
@@ -786,7 +787,7 @@ def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspac
     return it
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _inflow_power(model: ModelArrays, f, advance):
     """The thrusters' power (W) at thrusts f against their inflow: each command at its inflow, 0 W when off."""
     pw_n, pw_w, gain = model.power_command_n, model.power_w, model.inflow_gain
@@ -799,7 +800,7 @@ def _inflow_power(model: ModelArrays, f, advance):
     return total
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def _cut_traces(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Against an inflow, switch off the traces of thrust reweighting leaves in the workspace's thrusts when
     that makes the same wrench for less power: a trace costs the command that holds its propeller against

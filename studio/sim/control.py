@@ -63,6 +63,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.box_qp import BORROWING
 from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, LinearPlanes
 from studio.physics.quaternion import rotation_matrix_into
 from studio.sim.dynamics import restoring
@@ -405,7 +406,7 @@ def design_controller(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def scheduled_gains(
     ctrl: ControllerArrays,
     x: np.ndarray,
@@ -485,7 +486,7 @@ def scheduled_gains(
         feedback[6 + i] = s_i
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def pose_errors(
     x: np.ndarray, target_pos: np.ndarray, target_q: np.ndarray, rot: np.ndarray, out: np.ndarray
 ) -> None:
@@ -505,7 +506,7 @@ def pose_errors(
     out[5] = s * ez
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def control_wrench(
     mode: int,
     x: np.ndarray,
@@ -561,7 +562,7 @@ def control_wrench(
         out[i] = g[i] - kp[i] * e_b - kd[i] * x[7 + i] - ki[i] * i_b
 
 
-@njit(cache=True)
+@njit(cache=True, **BORROWING)
 def update_integral(
     mode: int,
     x: np.ndarray,

@@ -58,6 +58,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.box_qp import BORROWING
 from studio.physics.propeller import command_thrust_kernel
 
 __all__ = [
@@ -247,7 +248,7 @@ def lift_force(
     return alpha
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, fastmath=True, error_model="numpy", **BORROWING)
 def _point_power(f, j, model: ModelArrays):
     """Return (power (W), the curve point below, the command) of thruster j at signed command ``f``: its
     branch's curve, linear between the points, full throttle's beyond them. The point is found from the

@@ -21,6 +21,7 @@ import numpy as np
 from numba import njit
 
 from studio.errors import DesignError
+from studio.physics.box_qp import BORROWING
 from studio.sim.dynamics import STATE_BASE, ModelArrays, derivative_of, stage_powers
 
 __all__ = [
@@ -128,7 +129,7 @@ def rk4_step_inline(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWo
     return p1, sixth * (p1 + 2.0 * (p2 + p3) + p4)
 
 
-@njit(cache=True, fastmath=True, error_model="numpy")
+@njit(cache=True, fastmath=True, error_model="numpy", **BORROWING)
 def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
     """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
     thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) when
