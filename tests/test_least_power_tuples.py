@@ -17,9 +17,8 @@ import numpy as np
 import pytest
 
 from studio.io.presets import preset_names
-from studio.sim.closed_loop import LoopRunner, Trace, command
+from studio.sim.closed_loop import LoopRunner, Trace, command, new_trace
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_POSE, quaternion_from_rpy
-from studio.sim.dynamics import STATE_BASE
 from tests import frozen_closed_loop as old
 
 CURRENT_NED_M_S = np.array([0.0, 0.4, 0.0])
@@ -28,19 +27,6 @@ DT = 0.01
 SINGLE_STEPS = 250
 CHUNK_STEPS = 250
 CASES = ("pose", "hold")
-
-
-def _trace(steps: int, n: int) -> Trace:
-    return Trace(
-        np.empty((steps + 1, STATE_BASE + n)),
-        np.empty((steps, n)),
-        np.empty((steps, n)),
-        np.empty((steps, 6)),
-        np.empty((steps, 6)),
-        np.empty((steps + 1, n)),
-        np.empty(steps + 1),
-        np.empty(steps + 1),
-    )
 
 
 @pytest.fixture(scope="module")
@@ -100,7 +86,7 @@ def test_least_power_loop_runs_bit_for_bit_as_the_positional_kernel(runs, name, 
         # The wrench schedule from this step on, as the live studio hands each chunk its part.
         part = cmd._replace(wrench_si=np.ascontiguousarray(cmd.wrench_si[k0:])) if case == "hold" else cmd
         chunk = runner.run(steps, part)
-        trace = _trace(steps, n)
+        trace = new_trace(steps, n)
         done, status = old.run_closed_loop(
             x_old, DT, part, model.arrays, runner.controller, runner.allocator, old_ws, trace
         )

@@ -84,6 +84,7 @@ __all__ = [
     "LoopRunner",
     "Trace",
     "Workspace",
+    "new_trace",
     "run_closed_loop",
 ]
 
@@ -222,6 +223,21 @@ class Trace(NamedTuple):
     thrust_n: np.ndarray
     power_w: np.ndarray
     energy_j: np.ndarray
+
+
+def new_trace(steps: int, n_thrusters: int) -> Trace:
+    """Return the (unwritten) outputs of a run of ``steps`` steps for N thrusters."""
+    n = n_thrusters
+    return Trace(
+        np.empty((steps + 1, STATE_BASE + n)),
+        np.empty((steps, n)),
+        np.empty((steps, n)),
+        np.empty((steps, 6)),
+        np.empty((steps, 6)),
+        np.empty((steps + 1, n)),
+        np.empty(steps + 1),
+        np.empty(steps + 1),
+    )
 
 
 def new_workspace(n_thrusters: int, power_points: int) -> Workspace:
@@ -977,16 +993,7 @@ class LoopRunner:
     def run(self, steps: int, command: Command) -> Chunk:
         """Advance ``steps`` steps under ``command`` and return what happened (see ``Chunk``)."""
         n = self.n_thrusters
-        trace = Trace(
-            np.empty((steps + 1, STATE_BASE + n)),
-            np.empty((steps, n)),
-            np.empty((steps, n)),
-            np.empty((steps, 6)),
-            np.empty((steps, 6)),
-            np.empty((steps + 1, n)),
-            np.empty(steps + 1),
-            np.empty(steps + 1),
-        )
+        trace = new_trace(steps, n)
         done, status = run_closed_loop(
             self.x,
             self.dt,
