@@ -222,7 +222,9 @@ def test_a_rename_in_another_tab_keeps_this_tabs_selection_on_the_renamed_thrust
         "() => [...document.querySelectorAll('input')].some(i => i.value === 'v-top-rear')", timeout=30_000
     )
     assert tab_a.selected == "v-top-rear"
-    assert page.get_by_role("combobox", name="thruster").input_value() == "v-top-rear"
+    # The name box and the thruster picker are two messages: the picker's may land after the box's.
+    picker = page.get_by_role("combobox", name="thruster")
+    page.wait_for_function("(el) => el.value === 'v-top-rear'", arg=picker.element_handle(), timeout=30_000)
     _wait_box(page, "name", "v-top-rear")
 
 
