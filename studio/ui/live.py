@@ -41,6 +41,7 @@ from studio.sim.departure import (
     DepartureWatch,
     attitude_error,
     relative_velocity,
+    track,
 )
 from studio.sim.integrator import initial_state
 from studio.sim.model import SimModel
@@ -285,15 +286,25 @@ class LiveSimulation:
 
     def _observe(self, chunk) -> None:
         """Update the departure watch and the stability findings from a chunk."""
+        # One compiled pass gives the watch its attitude errors and this its peak speed through the water.
+        seen = track(
+            chunk.states, self.target_q, self.current_ned, self.model.f_min, self.model.f_max, with_rpy=False
+        )
         if self._watch is not None and self.departure is None:
             dep = self._watch.observe(
-                chunk.t0_s, chunk.states, self.target_q, chunk.f_cmd_n, chunk.residual_si, chunk.tau_cmd_si
+                chunk.t0_s,
+                chunk.states,
+                self.target_q,
+                chunk.f_cmd_n,
+                chunk.residual_si,
+                chunk.tau_cmd_si,
+                error=(seen.error_vector_rad, seen.error_rad),
             )
             if dep is not None:
                 self.departure = dep
                 self._findings[dep.code] = dep.finding()
         closed = self.mode != MODE_OPEN_LOOP
-        speed = float(np.linalg.norm(relative_velocity(chunk.states, self.current_ned), axis=1).max())
+        speed = seen.peak_speed_m_s
         if speed > self._peak_speed:
             self._peak_speed = speed
             for plane, upto in stable_speeds(self.model).items():
