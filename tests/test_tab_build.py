@@ -41,3 +41,39 @@ def test_the_verdict_goes_first_and_the_panels_in_one_batch(studio, monkeypatch)
         assert len(held) > 100, f"only {len(held)} of the panels' messages went as one batch"
     finally:
         client.close()
+
+
+def test_the_verdict_reaches_the_page_in_a_window_of_its_own_of_gui_messages_only(studio) -> None:
+    # The page applies a window of GUI messages at once, but one with a scene node or the theme in it at
+    # its next 3-D frame; and a window that also carries the panels is applied with all ~350 of them.
+    client = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}", decode=True, camera=False)
+    windows: dict[int, list[dict]] = {}
+    client.on_message = lambda m: windows.setdefault(client.received, []).append(m)
+    client.send(
+        messages.ViewerCameraMessage(
+            wxyz=(1.0, 0.0, 0.0, 0.0),
+            position=(1.0, 1.0, -1.0),
+            fov=1.0,
+            near=0.01,
+            far=100.0,
+            image_height=600,
+            image_width=960,
+            look_at=(0.0, 0.0, 0.0),
+            up_direction=(0.0, 0.0, -1.0),
+        )
+    )
+    try:
+        assert wait_for(lambda: len(studio.tabs) == 1, timeout_s=60.0), "the tab's view was not built"
+        view = next(iter(studio.tabs.values()))
+        verdict_uuid, tabs_uuid = view.verdict.text._impl.uuid, view.tabs._impl.uuid
+
+        def window_of(uuid: str) -> int | None:
+            return next((k for k, ms in windows.items() for m in ms if m.get("uuid") == uuid), None)
+
+        assert wait_for(lambda: window_of(tabs_uuid) is not None, timeout_s=60.0), "no panels came"
+        verdict_window, panels_window = window_of(verdict_uuid), window_of(tabs_uuid)
+        assert verdict_window is not None and verdict_window < panels_window  # type: ignore[operator]
+        kinds = {m["type"] for m in windows[verdict_window]}
+        assert all(k.startswith("Gui") and k != "Gui3DMessage" for k in kinds), sorted(kinds)
+    finally:
+        client.close()

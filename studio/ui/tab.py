@@ -24,6 +24,7 @@ from studio.ui.component_scene import ComponentsView
 from studio.ui.drag_queue import GizmoHold, submit_gizmo_drags
 from studio.ui.drag_said import fresh_answer
 from studio.ui.file_actions import FileActions
+from studio.ui.first_window import send_alone
 from studio.ui.host import StudioHost
 from studio.ui.hull_handles import HullHandlesView
 from studio.ui.panels.analysis import AnalysisPanel
@@ -86,22 +87,7 @@ class TabView:
         self._gizmo_hold: GizmoHold | None = None
         #: The last preview shown while the gizmo is held: (the session revision it was computed on, it).
         self._held_preview: tuple[int, Analysis] | None = None
-        self.highlight = client.scene.add_icosphere(
-            "/vehicle/selected",
-            radius=0.03,
-            color=SELECTED_RGB,
-            opacity=0.35,
-            cast_shadow=False,
-            visible=False,
-        )
-        # The name rides on the highlight (a child just above it): one pose message per move of the
-        # selection, not one for the marker and one for its name.
-        self.label = client.scene.add_label(
-            "/vehicle/selected/label", "", position=LABEL_ABOVE_M, font_screen_scale=0.8, visible=False
-        )
-
         gui = client.gui
-        gui.configure_theme(control_width="large", show_share_button=False, show_logo=False)
         main = gui.main_panel
         main.dock_right()
         main.set_width(440)
@@ -126,12 +112,25 @@ class TabView:
             following=lambda: bool(self.simulate.follow.value),
         )
         self.file_ops = FileActions(studio, client, self.say)
-        # The verdict goes out on its own, then the ~400 messages of the panels as one batch, not one
-        # websocket window at a time: the build took 156-185 ms instead of 250 (load 9-12) and the page got
-        # 6 windows, not 17. The page still shows the verdict ~2 s after the last window, its own work
-        # (benchmarks/ui_latency.py splits a fresh tab's time).
-        client.flush()
+        # The verdict goes out on its own window, GUI messages only (the page applies those at once, not
+        # at its next 3-D frame), then the ~350 messages of the panels as one batch; the theme and the
+        # selection's marker, which wait for a frame, come with them (benchmarks/fresh_tab.py).
+        send_alone(client)
         with client.atomic():
+            gui.configure_theme(control_width="large", show_share_button=False, show_logo=False)
+            self.highlight = client.scene.add_icosphere(
+                "/vehicle/selected",
+                radius=0.03,
+                color=SELECTED_RGB,
+                opacity=0.35,
+                cast_shadow=False,
+                visible=False,
+            )
+            # The name rides on the highlight (a child just above it): one pose message per move of the
+            # selection, not one for the marker and one for its name.
+            self.label = client.scene.add_label(
+                "/vehicle/selected/label", "", position=LABEL_ABOVE_M, font_screen_scale=0.8, visible=False
+            )
             self._build_panels(gui)
             self.file_ops.attach(self.files)
             self._built = True
