@@ -131,7 +131,12 @@ def _instrument(studio: Studio, stamps: _Stamps, *, parts: bool) -> None:
             mark(self, "first refresh")
 
     view.__init__, view._build_panels, view.refresh = timed_init, timed_build_panels, timed_refresh  # type: ignore[method-assign]
-    if parts:
+
+    def _queued_of(client_id: int) -> int:
+        client = studio.server.get_clients().get(client_id)
+        return _queued(client) if client is not None else -1
+
+    if parts:  # each panel's end, stamped on the build in progress (the tabs are opened one at a time)
         for name in (
             "ThrustersPanel",
             "HullPanel",
@@ -157,10 +162,6 @@ def _instrument(studio: Studio, stamps: _Stamps, *, parts: bool) -> None:
                 return made
 
             setattr(tab_module, name, timed)
-
-    def _queued_of(client_id: int) -> int:
-        client = studio.server.get_clients().get(client_id)
-        return _queued(client) if client is not None else -1
 
     producer = infra._message_producer
 
@@ -336,6 +337,9 @@ def main() -> None:
             if new:
                 cid = new[0]
                 rows["studio: connect callback"].append(at(stamps.connect[cid]))
+                rows["(span) connect callback → verdict in the DOM"].append(
+                    tab["verdict"] - at(stamps.connect[cid])
+                )
                 marks = stamps.build.get(cid, [])
                 start = marks[0][2] if marks else 0
                 for what, when, queued in marks:
