@@ -23,11 +23,18 @@ SEND_WAIT_S = 0.25
 def send_alone(client: viser.ClientHandle, *, timeout_s: float = SEND_WAIT_S) -> bool:
     """Flush ``client``'s messages and wait until viser's window loop has taken every one queued so far (True),
     so that an atomic block opened next cannot hold them back; False if the tab left or ``timeout_s`` passed."""
-    buffer = client._websock_connection._state.message_buffer  # pyright: ignore[reportAttributeAccessIssue]
-    last = buffer.message_counter - 1
+    # viser 1.1.1's message buffer, which has no public view: another viser (the project asks for >= 1.1.1)
+    # may keep it otherwise, and then the verdict goes out as flush() sends it, with the panels.
+    try:
+        buffer = client._websock_connection._state.message_buffer  # pyright: ignore[reportAttributeAccessIssue]
+        last = buffer.message_counter - 1
+        cursors, _ = buffer.generator_cursors, buffer.done
+    except AttributeError:
+        client.flush()
+        return False
     client.flush()
     end = time.monotonic() + timeout_s
-    while buffer.generator_cursors.get(client.client_id, -1) < last:
+    while cursors.get(client.client_id, -1) < last:
         if buffer.done or time.monotonic() > end:
             return False
         time.sleep(0.001)  # the builder's own thread; viser's loop runs meanwhile
