@@ -4,8 +4,8 @@ Every tab sees this one scene (``server.scene``); what belongs to one tab — it
 gizmo, highlight and label, its camera — is drawn by that tab in ``client.scene``. NED coordinates go in
 unchanged: the scene's up is −z.
 
-- the hull (semi-transparent by default), a grid under the vehicle as a reference plane, and the body
-  axes with their names at the tips;
+- the hull (see-through by default, so what lies inside it shows; solid on request), a grid under the
+  vehicle as a reference plane, and the body axes with their names at the tips;
 - each thruster as a thruster: a duct at its mount (one batched mesh, coloured by state: normal,
   saturated while running), an arrow from the duct in the direction it pushes (longer with thrust), and
   its jet drawn behind it — light where it runs free, red where it strikes the hull or a thruster;
@@ -23,7 +23,6 @@ from collections.abc import Callable
 import numpy as np
 import trimesh
 import viser
-from trimesh.visual import ColorVisuals
 
 from studio.geometry.hulls import ellipsoid_mesh
 from studio.physics.allocation import DOF_NAMES
@@ -32,6 +31,8 @@ from studio.vehicle.design import Design
 
 __all__ = [
     "DUCT_COLOURS",
+    "HULL_OPACITY",
+    "HULL_RGB",
     "VIEW_DIRECTIONS",
     "SceneView",
     "bounding_sphere",
@@ -42,7 +43,12 @@ __all__ = [
     "vehicle_points_m",
 ]
 
-HULL_RGBA = (80, 130, 210, 150)
+HULL_RGB = (80, 130, 210)
+#: The see-through hull's opacity (the "opaque hull" option draws it solid). Until stop 31 the hull went to
+#: the page as a GLB whose vertex colours carried an alpha of 150 that three.js's glTF material ignores: it
+#: was drawn solid either way. Blending it costs the page no more per frame than drawing it solid (measured
+#: alternately at 1280x800 on software GL; benchmarks/ui_latency.py prints a frame's cost).
+HULL_OPACITY = 150 / 255
 #: Duct colours by state.
 DUCT_COLOURS = {"normal": (235, 125, 35), "saturated": (215, 30, 30)}
 THRUST_RGB = np.array([235, 125, 35])
@@ -293,18 +299,20 @@ class SceneView:
         key = (design.hull, design.water.density_kg_m3, opaque_hull)
         if key != self._hull_key:
             drawn = hull_drawn_mesh(a)
-            mesh = a.hull.mesh.copy() if drawn is None else drawn
-            rgba = (*HULL_RGBA[:3], 255) if opaque_hull else HULL_RGBA
-            # The analysed mesh keeps its flat facets (face colours); a drawn ellipsoid is smooth (its
-            # vertices shared, coloured per vertex).
-            mesh.visual = (
-                ColorVisuals(mesh, face_colors=np.tile(rgba, (len(mesh.faces), 1)))
-                if drawn is None
-                else ColorVisuals(mesh, vertex_colors=np.tile(rgba, (len(mesh.vertices), 1)))
+            mesh = a.hull.mesh if drawn is None else drawn
+            # A mesh of one colour, see-through unless asked opaque (``HULL_OPACITY``). A drawn ellipsoid is
+            # smooth (its vertices are shared: the page computes their normals); the analysed mesh keeps
+            # its flat facets.
+            self.scene.add_mesh_simple(
+                "/vehicle/hull",
+                np.asarray(mesh.vertices, dtype=np.float32),
+                np.asarray(mesh.faces, dtype=np.uint32),
+                color=HULL_RGB,
+                opacity=None if opaque_hull else HULL_OPACITY,
+                flat_shading=drawn is None,
+                cast_shadow=False,
+                receive_shadow=False,
             )
-            if drawn is not None:
-                _ = mesh.vertex_normals  # computed now, so the export carries them: smooth shading
-            self.scene.add_mesh_trimesh("/vehicle/hull", mesh, cast_shadow=False, receive_shadow=False)
             size = float(a.hull.extents_m.max())
             self.grid.position = (
                 0.0,
