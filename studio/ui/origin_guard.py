@@ -27,6 +27,7 @@ import viser
 import websockets.asyncio.server
 
 from studio.ui.message_guard import MessageGuard
+from studio.ui.page_script import with_boot_script
 
 __all__ = ["OriginPolicy", "guarded_server"]
 
@@ -136,7 +137,8 @@ def _wrapping_serve(policy: OriginPolicy, installed: list[bool]) -> Iterator[Non
             reason = policy.refusal(request.headers, port, upgrade=upgrade)
             if reason is not None:
                 return connection.respond(http.HTTPStatus.FORBIDDEN, f"Refused: {reason}.\n")
-            return inner(connection, request) if inner is not None else None
+            response = inner(connection, request) if inner is not None else None
+            return with_boot_script(response)  # the page's HTML starts with the studio's boot script
 
         kwargs["process_request"] = process_request
         installed.append(True)

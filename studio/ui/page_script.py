@@ -20,13 +20,34 @@ studio then refuses. Its HTML element renders raw HTML (``dangerouslySetInnerHTM
 
 If a viser release stops rendering raw HTML this way, the studio still works; only these extras are gone
 (a browser test checks the title and the keys).
+
+That script arrives over the websocket, after the page has made its WebGL context. What must be decided
+before — the context's attributes — goes in ``BOOT_SCRIPT``, which the studio's server puts at the top of
+the page's HTML (``with_boot_script``, called on each response by ``origin_guard``): on a software renderer
+(SwiftShader, llvmpipe: viser's own test for its "Software WebGL rendering detected" notice) the canvas is
+made without multisampling. viser 1.1.1 has no setting for it (its ``<Canvas>`` passes only
+``preserveDrawingBuffer`` and ``reversedDepthBuffer``, so three.js asks for ``antialias: true``: 4 samples).
+On SwiftShader, at 1280x800, the studio's frame cost 100 ms of browser CPU with them and 73 without (least
+of three alternating rounds at load ~13; medians 113 and 76), and an empty viser scene 33 and 23; edges of
+meshes show steps of a pixel, lines and labels (drawn antialiased by their own shaders) do not change. With
+a GPU nothing changes.
 """
 
 from __future__ import annotations
 
+import gzip
 import html
 
-__all__ = ["PAGE_TITLE", "SETTLE_MS", "SHORTCUTS", "STYLE", "WIDE_CLASS", "page_script_html"]
+__all__ = [
+    "BOOT_SCRIPT",
+    "PAGE_TITLE",
+    "SETTLE_MS",
+    "SHORTCUTS",
+    "STYLE",
+    "WIDE_CLASS",
+    "page_script_html",
+    "with_boot_script",
+]
 
 PAGE_TITLE = "AUV Studio"
 #: Key → the label of the button it presses.
@@ -126,3 +147,66 @@ def page_script_html() -> str:
     }
     # An image that cannot load runs its onerror handler: the one place raw HTML here may run script.
     return f'<img alt="" style="display:none" src="data:image/gif;base64,AA==" onerror="{html.escape(code, quote=True)}">'
+
+
+#: Runs before the page's own scripts (see module doc): a WebGL context made on a software renderer gets no
+#: multisampling. The renderer is read once, from a throwaway context.
+BOOT_SCRIPT = """(() => {
+  const make = HTMLCanvasElement.prototype.getContext;
+  let software = null;
+  const isSoftware = () => {
+    if (software !== null) return software;
+    software = false;
+    try {
+      const gl = make.call(document.createElement('canvas'), 'webgl2') || make.call(document.createElement('canvas'), 'webgl');
+      const info = gl && gl.getExtension('WEBGL_debug_renderer_info');
+      const name = info ? String(gl.getParameter(info.UNMASKED_RENDERER_WEBGL)).toLowerCase() : '';
+      software = name.includes('swiftshader') || name.includes('llvmpipe') || name.includes('software');
+      const lose = gl && gl.getExtension('WEBGL_lose_context');
+      if (lose) lose.loseContext();
+    } catch (e) { software = false; }
+    return software;
+  };
+  HTMLCanvasElement.prototype.getContext = function (type, attributes) {
+    if ((type === 'webgl2' || type === 'webgl') && isSoftware())
+      attributes = Object.assign({}, attributes || {}, {antialias: false});
+    return make.call(this, type, attributes);
+  };
+  window.__auvSoftwareGl = isSoftware;
+})();"""
+
+_HEAD = b"<head>"
+#: viser serves the same bytes for every page (its own cache): each is rewritten once (``with_boot_script``).
+_REWRITTEN: dict[tuple[bytes, bool], bytes] = {}
+
+
+def with_boot_script(response: object) -> object:
+    """Put ``BOOT_SCRIPT`` first in the head of an HTML page viser's server answers with (a websockets
+    ``Response``); any other response is returned as it is."""
+    headers = getattr(response, "headers", None)
+    body = getattr(response, "body", None)
+    if headers is None or not isinstance(body, bytes) or getattr(response, "status_code", None) != 200:
+        return response
+    if not str(headers.get("Content-Type", "")).startswith("text/html"):
+        return response
+    gzipped = headers.get("Content-Encoding", "identity") == "gzip"
+    key = (body, gzipped)
+    if key not in _REWRITTEN:
+        _REWRITTEN[key] = _with_boot_script(body, gzipped=gzipped)
+    new = _REWRITTEN[key]
+    del headers["Content-Length"]
+    headers["Content-Length"] = str(len(new))
+    response.body = new  # type: ignore[attr-defined]
+    return response
+
+
+def _with_boot_script(body: bytes, *, gzipped: bool) -> bytes:
+    """The page's HTML ``body`` (gzip-compressed when ``gzipped``) with ``BOOT_SCRIPT`` first in its head; a
+    body without a head, or with the script already, unchanged."""
+    text = gzip.decompress(body) if gzipped else body
+    tag = b"<script>" + BOOT_SCRIPT.encode() + b"</script>"
+    at = text.find(_HEAD)
+    if at < 0 or tag in text:
+        return body
+    text = text[: at + len(_HEAD)] + tag + text[at + len(_HEAD) :]
+    return gzip.compress(text) if gzipped else text
