@@ -49,7 +49,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-import viser
 from playwright.sync_api import Error as PlaywrightError
 from playwright.sync_api import sync_playwright
 
@@ -501,12 +500,16 @@ def _frame_ms(page, repeats: int = 3) -> tuple[float, float]:
 def frame_cost(browser, page) -> None:
     """Print what one software-GL frame costs the page, drawn back to back: the studio's page as it is, the
     same page with its scene taken off the camera's layer (its panels, canvas and compositing only), and an
-    empty viser scene (no GUI) in a page of the same size — the floor that chromium's software GL sets."""
+    empty viser scene (no GUI) in a page of the same size, served as the studio's is — the floor that
+    chromium's software GL sets. The canvas's samples a pixel: 0 where the boot script turned viser's
+    multisampling off (a software renderer, ``studio.ui.page_script``), 4 otherwise."""
     studio_ms = _frame_ms(page)
     page.evaluate(SCENE_LAYER, 31)
     bare_ms = _frame_ms(page)
     page.evaluate(SCENE_LAYER, 0)
-    empty = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    # Served as the studio is (guarded_server: the same boot script, so the same canvas — no multisampling
+    # on a software renderer), so the two pages differ only in what they hold.
+    empty = guarded_server("127.0.0.1", 0)
     empty.scene.configure_default_lights(cast_shadow=False)
     empty.scene.configure_environment_map(hdri=None)
     other = browser.new_page(viewport=page.viewport_size)
@@ -516,10 +519,13 @@ def frame_cost(browser, page) -> None:
     empty_ms = _frame_ms(other)
     other.close()
     empty.stop()
-    canvas = page.evaluate("() => { const c = window.__viserMutable.canvas; return [c.width, c.height]; }")
+    canvas = page.evaluate(
+        "() => { const c = window.__viserMutable.canvas; const gl = c.getContext('webgl2') || c.getContext('webgl');"
+        " return [c.width, c.height, gl.getParameter(gl.SAMPLES)]; }"
+    )
     print(
         f"a frame drawn back to back (wall / browser CPU, ms): the studio's page {studio_ms[0]:.1f} / "
-        f"{studio_ms[1]:.1f} (canvas {canvas[0]}×{canvas[1]}); without its scene {bare_ms[0]:.1f} / "
+        f"{studio_ms[1]:.1f} (canvas {canvas[0]}×{canvas[1]}, {canvas[2]} samples a pixel); without its scene {bare_ms[0]:.1f} / "
         f"{bare_ms[1]:.1f}; an empty viser scene, full width {empty_ms[0]:.1f} / {empty_ms[1]:.1f}; "
         f"{load_average()}"
     )
