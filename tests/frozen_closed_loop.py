@@ -1,13 +1,15 @@
 """The closed loop's kernel as main had it at a38cba9, before its least-power stages took the model,
-allocator and workspace named tuples (issue 24 item 4): a frozen copy, for ``tests/test_least_power_tuples.py``.
+allocator and workspace named tuples (issue 24 item 4): a frozen copy, for ``tests/test_least_power_tuples.py``
+and ``tests/test_loop_tuples.py``.
 
 Verbatim from ``studio/sim/closed_loop.py`` at a38cba9 (``Workspace``, ``new_workspace``, ``run_closed_loop``
-and the least-power stages it calls positionally, ``_hold_bounds`` to ``_cut_traces``), except that nothing
-is cached (``cache=False``): numba keys a cached kernel on its own file only, and these inline
-``studio``'s kernels, which ``studio._numba_cache`` guards for ``studio``'s own caches but not for this
-file's. What the copy did not change it imports from ``studio``, so both loops run the same compiled
-allocators, controller and integrator. Delete this file and its test when the loop's least-power path is
-meant to behave differently.
+and the least-power stages it calls positionally, ``_hold_bounds`` to ``_cut_traces``), and at its end the
+controller's stages it calls positionally, verbatim from b7f3001 (``_thrust_at``, ``scheduled_gains``,
+``control_wrench``, ``update_integral``, before they too took the tuples), except that nothing is cached
+(``cache=False``): numba keys a cached kernel on its own file only, and these inline ``studio``'s kernels,
+which ``studio._numba_cache`` guards for ``studio``'s own caches but not for this file's. What the copy did
+not change it imports from ``studio``, so both loops run the same compiled allocators and integrator.
+Delete this file and its tests when the loop is meant to behave differently.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from studio.physics.box_qp import BORROWING
 from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
@@ -30,7 +33,8 @@ from studio.physics.power_allocation import (
     least_power_iwork_size,
     start_power,
 )
-from studio.physics.propeller import command_for_thrust_kernel
+from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
+from studio.physics.quaternion import rotation_matrix_into
 from studio.sim.allocator import allocate_prepared, fwork_size, iwork_size
 from studio.sim.closed_loop import (
     _CUT_MARGIN,
@@ -47,10 +51,18 @@ from studio.sim.closed_loop import (
     Command,
     Trace,
     _same_problem,
-    _thrust_at,
 )
-from studio.sim.control import ControllerArrays, control_wrench, scheduled_gains, update_integral
-from studio.sim.dynamics import STATE_BASE, ModelArrays, thruster_power
+from studio.sim.control import (
+    INTEGRATION_ZONE_M,
+    INTEGRATION_ZONE_RAD,
+    MODE_HOLD_ATTITUDE,
+    MODE_OPEN_LOOP,
+    STEADY_RATE_RAD_S,
+    STEADY_SPEED_M_S,
+    ControllerArrays,
+    pose_errors,
+)
+from studio.sim.dynamics import STATE_BASE, ModelArrays, restoring, thruster_power
 from studio.sim.integrator import StepWork, new_step_work, rk4_step, state_is_sane
 
 
@@ -759,3 +771,217 @@ def _cut_traces(
     else:
         iwork[slot] = flag
     return 0
+
+
+# The controller's stages and the advance speeds as main had them at b7f3001, before they took the command,
+# model, controller and workspace named tuples (issue 24 item 4, the rest): verbatim from
+# ``studio/sim/closed_loop.py`` (``_thrust_at``) and ``studio/sim/control.py`` (``scheduled_gains``,
+# ``control_wrench``, ``update_integral``), uncached as the rest of this file, for
+# ``tests/test_loop_tuples.py`` and ``tests/test_least_power_tuples.py``.
+
+
+@njit(cache=False, inline="always")
+def _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made):
+    """Write each thruster's advance speed b_jᵀν_r into ``advance`` and the thrust its command makes there
+    into ``made`` (ν_r = ν − [Rᵀv_c; 0], the thrust as ``dynamics.derivative_of`` applies it)."""
+    q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
+    ur = x[7] - (
+        (1.0 - 2.0 * (q2 * q2 + q3 * q3)) * cn0
+        + 2.0 * (q1 * q2 + q3 * q0) * cn1
+        + 2.0 * (q1 * q3 - q2 * q0) * cn2
+    )
+    vr = x[8] - (
+        2.0 * (q1 * q2 - q3 * q0) * cn0
+        + (1.0 - 2.0 * (q1 * q1 + q3 * q3)) * cn1
+        + 2.0 * (q2 * q3 + q1 * q0) * cn2
+    )
+    wr = x[9] - (
+        2.0 * (q1 * q3 + q2 * q0) * cn0
+        + 2.0 * (q2 * q3 - q1 * q0) * cn1
+        + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * cn2
+    )
+    for j in range(b.shape[1]):
+        va = b[0, j] * ur + b[1, j] * vr + b[2, j] * wr + b[3, j] * x[10] + b[4, j] * x[11] + b[5, j] * x[12]
+        advance[j] = va
+        f = x[STATE_BASE + j]
+        if f >= 0.0:
+            made[j] = command_thrust_kernel(f, va, gain[j, 0])
+        else:
+            made[j] = -command_thrust_kernel(f, -va, gain[j, 1])
+
+
+@njit(cache=False, **BORROWING)
+def scheduled_gains(
+    ctrl: ControllerArrays,
+    x: np.ndarray,
+    current_ned: np.ndarray,
+    b: np.ndarray,
+    thrust_n: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    kv: np.ndarray,
+    kt: np.ndarray,
+    ki: np.ndarray,
+    feedback: np.ndarray,
+) -> None:
+    """Write the gains of this step for state ``x``: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i (6,) each, and
+    ``feedback`` (12,): [0…2 whether roll, pitch, yaw are held (1) or run open loop (0), the coupled
+    through-water velocity of roll, pitch, yaw (0, w_r, v_r), 6…11 the thrusters' present wrench B·f,
+    f = ``thrust_n`` (N,) the thrust they make now]."""
+    q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
+    c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
+    # v_c^b = Rᵀ v_c^n, written out (Fossen 2021, Eq. 2.72).
+    vc0 = (
+        (1.0 - 2.0 * (q2 * q2 + q3 * q3)) * c0
+        + 2.0 * (q1 * q2 + q3 * q0) * c1
+        + 2.0 * (q1 * q3 - q2 * q0) * c2
+    )
+    vc1 = (
+        2.0 * (q1 * q2 - q3 * q0) * c0
+        + (1.0 - 2.0 * (q1 * q1 + q3 * q3)) * c1
+        + 2.0 * (q2 * q3 + q1 * q0) * c2
+    )
+    vc2 = (
+        2.0 * (q1 * q3 + q2 * q0) * c0
+        + 2.0 * (q2 * q3 - q1 * q0) * c1
+        + (1.0 - 2.0 * (q1 * q1 + q2 * q2)) * c2
+    )
+    ur, vr, wr = x[7] - vc0, x[8] - vc1, x[9] - vc2
+    kp_t, kd_t, bandwidth, u0, du, roll, pitch, yaw, _, held, _, _ = ctrl
+    # Linear interpolation in the speed grid, clamped at its ends.
+    pos = (ur - u0) / du
+    last = pitch.shape[0] - 1
+    if pos <= 0.0:
+        i0, s = 0, 0.0
+    elif pos >= last:
+        i0, s = last - 1, 1.0
+    else:
+        i0 = int(pos)
+        s = pos - i0
+    for i in range(3):
+        kp[i] = kp_t[i]
+        kd[i] = kd_t[i]
+        kv[i] = 0.0
+        kt[i] = 0.0
+    for j in range(4):
+        g_roll = roll[j]
+        g_pitch = pitch[i0, j] + s * (pitch[i0 + 1, j] - pitch[i0, j])
+        g_yaw = yaw[i0, j] + s * (yaw[i0 + 1, j] - yaw[i0, j])
+        if j == 0:
+            kp[3], kp[4], kp[5] = g_roll, g_pitch, g_yaw
+        elif j == 1:
+            kd[3], kd[4], kd[5] = g_roll, g_pitch, g_yaw
+        elif j == 2:
+            kv[3], kv[4], kv[5] = g_roll, g_pitch, g_yaw
+        else:
+            kt[3], kt[4], kt[5] = g_roll, g_pitch, g_yaw
+    for i in range(6):
+        ki[i] = kp[i] * bandwidth[i] / 10.0
+    for i in range(3):
+        feedback[i] = held[i]
+    feedback[3] = 0.0
+    feedback[4] = wr
+    feedback[5] = vr
+    n = b.shape[1]
+    for i in range(6):
+        s_i = 0.0
+        for j in range(n):
+            s_i += b[i, j] * thrust_n[j]
+        feedback[6 + i] = s_i
+
+
+@njit(cache=False, **BORROWING)
+def control_wrench(
+    mode: int,
+    x: np.ndarray,
+    wrench_cmd: np.ndarray,
+    target_pos: np.ndarray,
+    target_q: np.ndarray,
+    integral: np.ndarray,
+    kp: np.ndarray,
+    kd: np.ndarray,
+    kv: np.ndarray,
+    kt: np.ndarray,
+    ki: np.ndarray,
+    feedback: np.ndarray,
+    weight_n: float,
+    buoyancy_n: float,
+    r_g: np.ndarray,
+    r_b: np.ndarray,
+    out: np.ndarray,
+    scratch: np.ndarray,
+) -> None:
+    """Write the commanded body wrench for ``mode`` into ``out`` (6,) with this step's gains
+    (``scheduled_gains``).
+
+    ``integral`` (6,) holds ∫e_n dt (NED) and ∫ε dt; the caller updates it (see ``update_integral``).
+    ``scratch`` is (≥ 21,) caller-owned memory.
+    """
+    if mode == MODE_OPEN_LOOP:
+        for i in range(6):
+            out[i] = wrench_cmd[i]
+        return
+    rot = scratch[0:9].reshape((3, 3))
+    rotation_matrix_into(x[3:7], rot)
+    err = scratch[9:15]
+    pose_errors(x, target_pos, target_q, rot, err)
+    g = scratch[15:21]
+    restoring(rot, weight_n, buoyancy_n, r_g, r_b, g)
+    for i in range(3, 6):
+        if feedback[i - 3] == 0.0:
+            # A plane no thruster can turn runs open loop: only the commanded moment, nothing to hold.
+            out[i] = wrench_cmd[i] if mode == MODE_HOLD_ATTITUDE else 0.0
+            continue
+        # The feed-forward the feedback acts about, then the LQR state feedback (module doc).
+        ff = g[i] - ki[i] * integral[i] + (wrench_cmd[i] if mode == MODE_HOLD_ATTITUDE else 0.0)
+        out[i] = ff - kp[i] * err[i] - kd[i] * x[7 + i] - kv[i] * feedback[i] - kt[i] * (feedback[6 + i] - ff)
+    if mode == MODE_HOLD_ATTITUDE:
+        for i in range(3):
+            out[i] = wrench_cmd[i]
+        return
+    for i in range(3):
+        # Body-frame images of the NED error and of its integral: Rᵀ·e.
+        e_b = rot[0, i] * err[0] + rot[1, i] * err[1] + rot[2, i] * err[2]
+        i_b = rot[0, i] * integral[0] + rot[1, i] * integral[1] + rot[2, i] * integral[2]
+        out[i] = g[i] - kp[i] * e_b - kd[i] * x[7 + i] - ki[i] * i_b
+
+
+@njit(cache=False, **BORROWING)
+def update_integral(
+    mode: int,
+    x: np.ndarray,
+    target_pos: np.ndarray,
+    target_q: np.ndarray,
+    integral: np.ndarray,
+    dt: float,
+    saturated: bool,
+    ki: np.ndarray,
+    capacity: np.ndarray,
+    scratch: np.ndarray,
+) -> None:
+    """Advance the error integrals by one step (forward Euler), conditionally.
+
+    Conditional integration is the anti-windup: while the thrusters cannot deliver, or while a DoF is
+    both far from its target (beyond INTEGRATION_ZONE) and still moving (a step in transit, which P
+    and D handle), its integral stops growing; it is also clamped where K_i times it alone would ask for
+    the layout's full capacity in that DoF. So the integral cancels steady disturbances — a current
+    holding the vehicle off its target — without winding up during the transit and overshooting.
+    """
+    if mode == MODE_OPEN_LOOP or saturated:
+        return
+    rot = scratch[0:9].reshape((3, 3))
+    rotation_matrix_into(x[3:7], rot)
+    err = scratch[9:15]
+    pose_errors(x, target_pos, target_q, rot, err)
+    first = 3 if mode == MODE_HOLD_ATTITUDE else 0
+    for i in range(first, 6):
+        if i < 3:
+            rate = rot[i, 0] * x[7] + rot[i, 1] * x[8] + rot[i, 2] * x[9]  # NED velocity along axis i
+            far = abs(err[i]) > INTEGRATION_ZONE_M and abs(rate) > STEADY_SPEED_M_S
+        else:
+            far = abs(err[i]) > INTEGRATION_ZONE_RAD and abs(x[7 + i]) > STEADY_RATE_RAD_S
+        if far:
+            continue
+        limit = capacity[i] / ki[i] if ki[i] > 0.0 else 0.0
+        v = integral[i] + dt * err[i]
+        integral[i] = min(max(v, -limit), limit)

@@ -291,9 +291,13 @@ def new_workspace(n_thrusters: int, power_points: int) -> Workspace:
 
 
 @njit(cache=True, inline="always")
-def _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made):
-    """Write each thruster's advance speed b_jᵀν_r into ``advance`` and the thrust its command makes there
-    into ``made`` (ν_r = ν − [Rᵀv_c; 0], the thrust as ``dynamics.derivative_of`` applies it)."""
+def _thrust_at(x, model: ModelArrays, ws: Workspace):
+    """Write each thruster's advance speed b_jᵀν_r into ``ws.advance_m_s`` and the thrust its command makes
+    there into ``ws.thrust_n`` (ν_r = ν − [Rᵀv_c; 0] in the model's current, the thrust as
+    ``dynamics.derivative_of`` applies it)."""
+    b, gain, current = model.b_si, model.inflow_gain, model.current_ned_m_s
+    advance, made = ws.advance_m_s, ws.thrust_n
+    cn0, cn1, cn2 = current[0], current[1], current[2]
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     ur = x[7] - (
         (1.0 - 2.0 * (q2 * q2 + q3 * q3)) * cn0
@@ -338,40 +342,30 @@ def run_closed_loop(
     the outputs past the returned count are not meaningful. With ideal thrust the thrust state of the
     sample a step starts from is set to that step's thrusts.
     """
-    # The command, trace and allocator are unpacked once, here, into the names the loop uses, and so are
-    # the workspace's fields the loop itself reads; the model goes on whole to ``rk4_step`` and
-    # ``thruster_power``, which read each field where they use it (``dynamics.derivative_of`` says why),
-    # and the model, allocator and workspace to the least-power stages (``_hold_bounds``,
-    # ``_reweight_held``, ``_search_least_power``), which do the same.
-    mode, wrench, target_pos, target_q = command
+    # The trace, and the fields of the allocator and the workspace the loop itself reads, are unpacked
+    # once, here, into the names the loop uses; the stages get the tuples whole and read each field where
+    # they use it (``dynamics.derivative_of`` says why): the command, model, controller and workspace go
+    # to the controller's stages (``_thrust_at``, ``control.scheduled_gains``, ``control_wrench``,
+    # ``update_integral``), the model to ``rk4_step`` and ``thruster_power``, and the model, allocator
+    # and workspace to the allocators' stages (``_allocate_bounded``, ``_hold_bounds``,
+    # ``_reweight_held``, ``_search_least_power``).
+    wrench = command.wrench_si
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
-    h, btw, eps, alloc_min, alloc_max = (
-        alloc.hessian,
-        alloc.gradient_map,
-        alloc.epsilon,
-        alloc.f_min_n,
-        alloc.f_max_n,
-    )
-    max_iter, max_refine, ideal = alloc.max_iterations, alloc.max_refinements, alloc.ideal
+    alloc_min, alloc_max, ideal = alloc.f_min_n, alloc.f_max_n, alloc.ideal
     least_norm, full_rank, least_power = alloc.least_norm_si, alloc.full_rank, alloc.least_power
-    fwork, iwork, alloc_state, f_cmd = ws.fwork, ws.iwork, ws.alloc_state, ws.f_cmd_n
-    integral, energy_carried, cmd, advance, made = (
-        ws.integral,
+    alloc_state, f_cmd, energy_carried, cmd, advance, made = (
+        ws.alloc_state,
+        ws.f_cmd_n,
         ws.energy_j,
         ws.command_n,
         ws.advance_m_s,
         ws.thrust_n,
     )
     lower, upper, tau, tau_ext = ws.lower_n, ws.upper_n, ws.tau_si, ws.tau_ext_si
-    kp, kd, kv, kt, ki = ws.kp_si, ws.kd_si, ws.kv_si, ws.kt_si, ws.ki_si
-    feedback, scratch, step, asked_for = ws.feedback, ws.ctrl_scratch, ws.step, ws.asked_for
-    capacity = ctrl.capacity_si
+    step, asked_for = ws.step, ws.asked_for
     b = model.b_si
     gain = model.inflow_gain
     pw_n, pw_w, pw_full = model.power_command_n, model.power_w, model.power_full_n
-    current = model.current_ned_m_s
-    cn0, cn1, cn2 = current[0], current[1], current[2]
-    weight, buoyancy, r_g, r_b = model.weight_n, model.buoyancy_n, model.r_g_m, model.r_b_m
     n_steps = states.shape[0] - 1
     n = b.shape[1]
     states[0, :] = x0
@@ -396,28 +390,9 @@ def run_closed_loop(
         kw = k if wrench.shape[0] > 1 else 0
         # Each thruster's advance speed and the thrust its command makes there; below, the most it can make
         # either way: a full command's thrust at that inflow.
-        _thrust_at(x, cn0, cn1, cn2, b, gain, advance, made)
-        scheduled_gains(ctrl, x, current, b, made, kp, kd, kv, kt, ki, feedback)
-        control_wrench(
-            mode,
-            x,
-            wrench[kw],
-            target_pos,
-            target_q,
-            integral,
-            kp,
-            kd,
-            kv,
-            kt,
-            ki,
-            feedback,
-            weight,
-            buoyancy,
-            r_g,
-            r_b,
-            tau,
-            scratch,
-        )
+        _thrust_at(x, model, ws)
+        scheduled_gains(ctrl, model, x, ws)
+        control_wrench(command, model, x, wrench[kw], ws)
         shortfall = 0.0
         scale = 1.0
         if ideal:
@@ -492,21 +467,7 @@ def run_closed_loop(
                 if not held:
                     it = _search_least_power(model, alloc, ws)
             else:
-                it = allocate_prepared(
-                    h,
-                    btw,
-                    eps,
-                    lower,
-                    upper,
-                    tau,
-                    f_cmd,
-                    alloc_state,
-                    fwork,
-                    iwork,
-                    max_iter,
-                    max_refine,
-                    factored,
-                )
+                it = _allocate_bounded(alloc, ws, factored)
                 if it >= 0:
                     factored = True
                     free = full_rank
@@ -543,9 +504,7 @@ def run_closed_loop(
             f_cmd_out[k, j] = cmd[j]
             asked_out[k, j] = f_cmd[j]
             thrust_out[k, j] = made[j]
-        update_integral(
-            mode, x, target_pos, target_q, integral, dt, shortfall > 1e-6 * scale, ki, capacity, scratch
-        )
+        update_integral(command, ctrl, x, dt, shortfall > 1e-6 * scale, ws)
         power, used = rk4_step(x, cmd, tau_ext, dt, model, states[k + 1], step)
         power_out[k] = power
         energy += used
@@ -554,11 +513,34 @@ def run_closed_loop(
             energy_carried[0] = energy - used
             return k, STATUS_DIVERGED
     power_out[n_steps] = thruster_power(states[n_steps], model)
-    _thrust_at(states[n_steps], cn0, cn1, cn2, b, gain, advance, made)
+    _thrust_at(states[n_steps], model, ws)
     for j in range(n):
         thrust_out[n_steps, j] = made[j]
     energy_carried[0] = energy
     return n_steps, STATUS_OK
+
+
+@njit(cache=True, **BORROWING)
+def _allocate_bounded(alloc: AllocatorArrays, ws: Workspace, reuse_factor):
+    """The bounded least-norm allocation of the step's τ (``ws.tau_si``) within its bounds at the inflow
+    (``ws.lower_n``, ``ws.upper_n``), warm-started from and written into the workspace's thrusts and active
+    set (``allocator.allocate_prepared``; ``reuse_factor``: H's factor in ``ws.fwork`` is this layout's).
+    Returns the box QP's subspace solves (≥ 0) or its negative code."""
+    return allocate_prepared(
+        alloc.hessian,
+        alloc.gradient_map,
+        alloc.epsilon,
+        ws.lower_n,
+        ws.upper_n,
+        ws.tau_si,
+        ws.f_cmd_n,
+        ws.alloc_state,
+        ws.fwork,
+        ws.iwork,
+        alloc.max_iterations,
+        alloc.max_refinements,
+        reuse_factor,
+    )
 
 
 @njit(cache=True, **BORROWING)

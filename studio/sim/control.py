@@ -58,7 +58,7 @@ is kept per plane (``unreached_rate_1_s``) so a run can say when one grows (more
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -66,7 +66,10 @@ from numba import njit
 from studio.physics.box_qp import BORROWING
 from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, LinearPlanes
 from studio.physics.quaternion import rotation_matrix_into
-from studio.sim.dynamics import restoring
+from studio.sim.dynamics import ModelArrays, restoring
+
+if TYPE_CHECKING:  # the loop's tuples, which the kernels below read by name (``closed_loop`` imports this)
+    from studio.sim.closed_loop import Command, Workspace
 
 __all__ = [
     "MODE_HOLD_ATTITUDE",
@@ -407,23 +410,14 @@ def design_controller(
 
 
 @njit(cache=True, **BORROWING)
-def scheduled_gains(
-    ctrl: ControllerArrays,
-    x: np.ndarray,
-    current_ned: np.ndarray,
-    b: np.ndarray,
-    thrust_n: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    kv: np.ndarray,
-    kt: np.ndarray,
-    ki: np.ndarray,
-    feedback: np.ndarray,
-) -> None:
-    """Write the gains of this step for state ``x``: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i (6,) each, and
-    ``feedback`` (12,): [0…2 whether roll, pitch, yaw are held (1) or run open loop (0), the coupled
-    through-water velocity of roll, pitch, yaw (0, w_r, v_r), 6…11 the thrusters' present wrench B·f,
-    f = ``thrust_n`` (N,) the thrust they make now]."""
+def scheduled_gains(ctrl: ControllerArrays, model: ModelArrays, x: np.ndarray, ws: Workspace) -> None:
+    """Write the gains of this step for state ``x`` into the workspace: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i
+    (6,) each (``ws.kp_si`` … ``ws.ki_si``), and ``ws.feedback`` (12,): [0…2 whether roll, pitch, yaw
+    are held (1) or run open loop (0), the coupled through-water velocity of roll, pitch, yaw (0, w_r,
+    v_r) in the model's current, 6…11 the thrusters' present wrench B·f, f = ``ws.thrust_n`` (N,) the
+    thrust they make now]."""
+    current_ned, b, thrust_n = model.current_ned_m_s, model.b_si, ws.thrust_n
+    kp, kd, kv, kt, ki, feedback = ws.kp_si, ws.kd_si, ws.kv_si, ws.kt_si, ws.ki_si, ws.feedback
     q0, q1, q2, q3 = x[3], x[4], x[5], x[6]
     c0, c1, c2 = current_ned[0], current_ned[1], current_ned[2]
     # v_c^b = Rᵀ v_c^n, written out (Fossen 2021, Eq. 2.72).
@@ -508,31 +502,19 @@ def pose_errors(
 
 @njit(cache=True, **BORROWING)
 def control_wrench(
-    mode: int,
-    x: np.ndarray,
-    wrench_cmd: np.ndarray,
-    target_pos: np.ndarray,
-    target_q: np.ndarray,
-    integral: np.ndarray,
-    kp: np.ndarray,
-    kd: np.ndarray,
-    kv: np.ndarray,
-    kt: np.ndarray,
-    ki: np.ndarray,
-    feedback: np.ndarray,
-    weight_n: float,
-    buoyancy_n: float,
-    r_g: np.ndarray,
-    r_b: np.ndarray,
-    out: np.ndarray,
-    scratch: np.ndarray,
+    command: Command, model: ModelArrays, x: np.ndarray, wrench_cmd: np.ndarray, ws: Workspace
 ) -> None:
-    """Write the commanded body wrench for ``mode`` into ``out`` (6,) with this step's gains
-    (``scheduled_gains``).
+    """Write the commanded body wrench of ``command``'s mode and pose target into ``ws.tau_si`` (6,), with
+    this step's gains and feedback in the workspace (``scheduled_gains``) and the model's restoring
+    forces; ``wrench_cmd`` (6,) is the step's row of the wrench schedule.
 
-    ``integral`` (6,) holds ∫e_n dt (NED) and ∫ε dt; the caller updates it (see ``update_integral``).
-    ``scratch`` is (≥ 21,) caller-owned memory.
+    ``ws.integral`` (6,) holds ∫e_n dt (NED) and ∫ε dt; the caller updates it (see ``update_integral``).
+    ``ws.ctrl_scratch`` is (≥ 21,) caller-owned memory.
     """
+    mode, target_pos, target_q = command.mode, command.target_position_m, command.target_quaternion
+    weight_n, buoyancy_n, r_g, r_b = model.weight_n, model.buoyancy_n, model.r_g_m, model.r_b_m
+    integral, feedback, out, scratch = ws.integral, ws.feedback, ws.tau_si, ws.ctrl_scratch
+    kp, kd, kv, kt, ki = ws.kp_si, ws.kd_si, ws.kv_si, ws.kt_si, ws.ki_si
     if mode == MODE_OPEN_LOOP:
         for i in range(6):
             out[i] = wrench_cmd[i]
@@ -564,18 +546,10 @@ def control_wrench(
 
 @njit(cache=True, **BORROWING)
 def update_integral(
-    mode: int,
-    x: np.ndarray,
-    target_pos: np.ndarray,
-    target_q: np.ndarray,
-    integral: np.ndarray,
-    dt: float,
-    saturated: bool,
-    ki: np.ndarray,
-    capacity: np.ndarray,
-    scratch: np.ndarray,
+    command: Command, ctrl: ControllerArrays, x: np.ndarray, dt: float, saturated: bool, ws: Workspace
 ) -> None:
-    """Advance the error integrals by one step (forward Euler), conditionally.
+    """Advance the error integrals ``ws.integral`` by one step (forward Euler) of ``command``'s mode and
+    pose target, conditionally (K_i: ``ws.ki_si``, this step's; the clamp: ``ctrl.capacity_si``).
 
     Conditional integration is the anti-windup: while the thrusters cannot deliver, or while a DoF is
     both far from its target (beyond INTEGRATION_ZONE) and still moving (a step in transit, which P
@@ -583,6 +557,8 @@ def update_integral(
     the layout's full capacity in that DoF. So the integral cancels steady disturbances — a current
     holding the vehicle off its target — without winding up during the transit and overshooting.
     """
+    mode, target_pos, target_q = command.mode, command.target_position_m, command.target_quaternion
+    integral, ki, capacity, scratch = ws.integral, ws.ki_si, ctrl.capacity_si, ws.ctrl_scratch
     if mode == MODE_OPEN_LOOP or saturated:
         return
     rot = scratch[0:9].reshape((3, 3))
