@@ -1,6 +1,6 @@
 """Time the 6-DoF simulator: the live loop, open-loop previews, and a batch of layouts.
 
-Usage: python benchmarks/simulate.py [--repeat 20] [--allocation least-norm] [--closed-loop-only]
+Usage: python benchmarks/simulate.py [--repeat 20] [--allocation least-norm] [--closed-loop-only | --no-batch]
 
 Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time, each beside its target
 (issue 24), for
@@ -74,6 +74,11 @@ def main() -> None:
         action="store_true",
         help="skip the live loop, the open-loop preview and the batch",
     )
+    parser.add_argument(
+        "--no-batch",
+        action="store_true",
+        help="skip the open-loop preview and the batch (the closed loops and the live loop only)",
+    )
     args = parser.parse_args()
     analysis = analyze(load_preset())
     model = SimModel.from_analysis(analysis)
@@ -137,6 +142,9 @@ def main() -> None:
         f"live studio loop (LiveSimulation.advance, 1/30 s frames):     {chunked * 1e3:7.2f} ms per 10 s "
         f"= {10.0 / chunked:8.0f}× real time (CPU {10.0 / chunked_cpu:6.0f}×)"
     )
+    if args.no_batch:
+        print(f"after:  {load_average()}")
+        return
 
     from studio.sim.allocator import BoundedAllocator
 

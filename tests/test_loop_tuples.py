@@ -1,9 +1,8 @@
-"""The closed loop's controller stages and its bounded least-norm allocation, taking the command, model,
-controller, allocator and workspace named tuples, run every preset bit for bit as the positional kernels
-they replaced (issue 24 item 4).
+"""The closed loop's controller stages, taking the command, model, controller and workspace named tuples,
+run every preset bit for bit as the positional kernels they replaced (issue 24 item 4).
 
 The old kernels are main's at b7f3001 (``_thrust_at``, ``scheduled_gains``, ``control_wrench``,
-``update_integral`` and the loop's positional call of ``allocate_prepared``), frozen in
+``update_integral``), frozen in
 ``tests/frozen_closed_loop.py`` and compiled in this process beside the new ones, for the reason that
 file's test gives (``tests/test_least_power_tuples.py``: least power decides discretely, and one compile's
 round-off against another's moves its runs). That test covers least power in a current, tracking a pose

@@ -57,6 +57,7 @@ from studio.sim.control import (
     MODE_HOLD_ATTITUDE,
     MODE_OPEN_LOOP,
     MODE_POSE,
+    STAGE,
     ControllerArrays,
     control_wrench,
     design_controller,
@@ -347,8 +348,9 @@ def run_closed_loop(
     # they use it (``dynamics.derivative_of`` says why): the command, model, controller and workspace go
     # to the controller's stages (``_thrust_at``, ``control.scheduled_gains``, ``control_wrench``,
     # ``update_integral``), the model to ``rk4_step`` and ``thruster_power``, and the model, allocator
-    # and workspace to the allocators' stages (``_allocate_bounded``, ``_hold_bounds``,
-    # ``_reweight_held``, ``_search_least_power``).
+    # and workspace to the least-power stages (``_hold_bounds``, ``_reweight_held``,
+    # ``_search_least_power``). The stages are called from compiled code only, so they are compiled
+    # without the Python wrapper (``STAGE``).
     wrench = command.wrench_si
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     alloc_min, alloc_max, ideal = alloc.f_min_n, alloc.f_max_n, alloc.ideal
@@ -467,7 +469,25 @@ def run_closed_loop(
                 if not held:
                     it = _search_least_power(model, alloc, ws)
             else:
-                it = _allocate_bounded(alloc, ws, factored)
+                # The allocator's own array kernel (``allocator.allocate_prepared``, shared with
+                # ``BoundedAllocator`` and the batch), its arrays read by name here. Its explicit signature
+                # also takes ``factored`` as a plain bool: a stage of its own was compiled twice, once for
+                # the literal False of the first step (``tests/test_kernel_variants.py``).
+                it = allocate_prepared(
+                    alloc.hessian,
+                    alloc.gradient_map,
+                    alloc.epsilon,
+                    lower,
+                    upper,
+                    tau,
+                    f_cmd,
+                    alloc_state,
+                    ws.fwork,
+                    ws.iwork,
+                    alloc.max_iterations,
+                    alloc.max_refinements,
+                    factored,
+                )
                 if it >= 0:
                     factored = True
                     free = full_rank
@@ -521,29 +541,6 @@ def run_closed_loop(
 
 
 @njit(cache=True, **BORROWING)
-def _allocate_bounded(alloc: AllocatorArrays, ws: Workspace, reuse_factor):
-    """The bounded least-norm allocation of the step's τ (``ws.tau_si``) within its bounds at the inflow
-    (``ws.lower_n``, ``ws.upper_n``), warm-started from and written into the workspace's thrusts and active
-    set (``allocator.allocate_prepared``; ``reuse_factor``: H's factor in ``ws.fwork`` is this layout's).
-    Returns the box QP's subspace solves (≥ 0) or its negative code."""
-    return allocate_prepared(
-        alloc.hessian,
-        alloc.gradient_map,
-        alloc.epsilon,
-        ws.lower_n,
-        ws.upper_n,
-        ws.tau_si,
-        ws.f_cmd_n,
-        ws.alloc_state,
-        ws.fwork,
-        ws.iwork,
-        alloc.max_iterations,
-        alloc.max_refinements,
-        reuse_factor,
-    )
-
-
-@njit(cache=True, **BORROWING)
 def _same_problem(asked_for, tau, lower, upper):
     """Whether τ and the bounds equal those recorded in ``asked_for``; if not, record them (and say False)."""
     n = lower.shape[0]
@@ -594,7 +591,7 @@ _HOLD_MOVE = 0.02
 _HOLD_MISS = 1e-7
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _hold_bounds(alloc: AllocatorArrays, ws: Workspace, max_held):
     """Whether the last search's choice may be held for the step's τ; if so, write the bounds that hold it
     (``PowerWork.hold_lower_n``, ``hold_upper_n``).
@@ -642,7 +639,7 @@ def _hold_bounds(alloc: AllocatorArrays, ws: Workspace, max_held):
     return True
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """The reweighting alone from the last answer, within the bounds that hold the last search's choice
     (``_hold_bounds``) and with the floor it was found with; kept if the choice still holds
@@ -687,7 +684,7 @@ def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     return it, held
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _still_holds(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Whether a held choice's thrusts f make τ (to ``_HOLD_MISS``) with the same stepped branches running
     as before (``PowerWork.hold_split_n``, the last step's split; ``Workspace.split_n`` now): a clamped
@@ -733,7 +730,7 @@ def _is_trace(f, j, top, advance, gain):
     return f[j] != 0.0 and abs(f[j]) < _TRACE_SHARE * top and va * g > 0.0
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """The least-power allocation of the step's τ within its bounds, with its searches on the step's inflow
     tables (``PowerWork``), warm-started from and written into the workspace's thrusts and split; then its
@@ -785,7 +782,7 @@ def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspac
     return it
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _inflow_power(model: ModelArrays, f, advance):
     """The thrusters' power (W) at thrusts f against their inflow: each command at its inflow, 0 W when off."""
     pw_n, pw_w, gain = model.power_command_n, model.power_w, model.inflow_gain
@@ -798,7 +795,7 @@ def _inflow_power(model: ModelArrays, f, advance):
     return total
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def _cut_traces(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Against an inflow, switch off the traces of thrust reweighting leaves in the workspace's thrusts when
     that makes the same wrench for less power: a trace costs the command that holds its propeller against

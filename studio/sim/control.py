@@ -58,7 +58,7 @@ is kept per plane (``unreached_rate_1_s``) so a run can say when one grows (more
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numba import njit
@@ -68,6 +68,11 @@ from studio.physics.open_loop import MAX_SPEED_M_S, NEUTRAL_RATE_1_S, LinearPlan
 from studio.physics.quaternion import rotation_matrix_into
 from studio.sim.dynamics import ModelArrays, restoring
 
+#: numba's options for a kernel only other kernels call (the closed loop's stages, which take its named
+#: tuples): no Python wrapper, whose unboxing of every field of the model and the workspace (some 80 arrays)
+#: was compiled for each stage and never run. A plain dict, as numba's type stubs do not list the option.
+STAGE: dict[str, Any] = {"no_cpython_wrapper": True}
+
 if TYPE_CHECKING:  # the loop's tuples, which the kernels below read by name (``closed_loop`` imports this)
     from studio.sim.closed_loop import Command, Workspace
 
@@ -75,6 +80,7 @@ __all__ = [
     "MODE_HOLD_ATTITUDE",
     "MODE_OPEN_LOOP",
     "MODE_POSE",
+    "STAGE",
     "ControllerArrays",
     "care",
     "control_wrench",
@@ -409,7 +415,7 @@ def design_controller(
     )
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def scheduled_gains(ctrl: ControllerArrays, model: ModelArrays, x: np.ndarray, ws: Workspace) -> None:
     """Write the gains of this step for state ``x`` into the workspace: K_p/K_θ, K_d/K_ω, K_v, K_τ, K_i
     (6,) each (``ws.kp_si`` … ``ws.ki_si``), and ``ws.feedback`` (12,): [0…2 whether roll, pitch, yaw
@@ -500,7 +506,7 @@ def pose_errors(
     out[5] = s * ez
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def control_wrench(
     command: Command, model: ModelArrays, x: np.ndarray, wrench_cmd: np.ndarray, ws: Workspace
 ) -> None:
@@ -544,7 +550,7 @@ def control_wrench(
         out[i] = g[i] - kp[i] * e_b - kd[i] * x[7 + i] - ki[i] * i_b
 
 
-@njit(cache=True, **BORROWING)
+@njit(cache=True, **STAGE, **BORROWING)
 def update_integral(
     command: Command, ctrl: ControllerArrays, x: np.ndarray, dt: float, saturated: bool, ws: Workspace
 ) -> None:
