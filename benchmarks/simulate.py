@@ -1,6 +1,6 @@
 """Time the 6-DoF simulator: the live loop, open-loop previews, and a batch of layouts.
 
-Usage: python benchmarks/simulate.py [--repeat 20] [--allocation least-norm] [--closed-loop-only]
+Usage: python benchmarks/simulate.py [--repeat 20] [--allocation least-norm] [--closed-loop-only | --previews-only]
 
 Prints seconds per simulated 10 s (dt 0.01 s, 8 thrusters) and the × real time, each beside its target
 (issue 24), for
@@ -74,6 +74,11 @@ def main() -> None:
         action="store_true",
         help="skip the live loop, the open-loop preview and the batch",
     )
+    parser.add_argument(
+        "--previews-only",
+        action="store_true",
+        help="only the open-loop preview and the batch (no closed loop to compile on a fresh cache)",
+    )
     args = parser.parse_args()
     analysis = analyze(load_preset())
     model = SimModel.from_analysis(analysis)
@@ -83,6 +88,8 @@ def main() -> None:
     allocations: tuple[Allocation, ...] = ("least-power", "least-norm")
     if args.allocation != "both":
         allocations = (args.allocation,)
+    if args.previews_only:
+        allocations = ()
     for allocation in allocations:
         live, live_cpu = _best(
             functools.partial(
@@ -132,11 +139,12 @@ def main() -> None:
         for _ in range(300):
             sim.advance(1.0 / 30.0)
 
-    chunked, chunked_cpu = _best(studio_loop, max(3, args.repeat // 4))
-    print(
-        f"live studio loop (LiveSimulation.advance, 1/30 s frames):     {chunked * 1e3:7.2f} ms per 10 s "
-        f"= {10.0 / chunked:8.0f}× real time (CPU {10.0 / chunked_cpu:6.0f}×)"
-    )
+    if not args.previews_only:
+        chunked, chunked_cpu = _best(studio_loop, max(3, args.repeat // 4))
+        print(
+            f"live studio loop (LiveSimulation.advance, 1/30 s frames):     {chunked * 1e3:7.2f} ms per 10 s "
+            f"= {10.0 / chunked:8.0f}× real time (CPU {10.0 / chunked_cpu:6.0f}×)"
+        )
 
     from studio.sim.allocator import BoundedAllocator
 
