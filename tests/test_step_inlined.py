@@ -1,12 +1,11 @@
-"""The open loop and the batch preview inline the RK4 step (``integrator.rk4_step_inline``, issue 24): they
-must make, bit for bit, the trajectories of ``rk4_step``, the kernel the closed loop calls and the one they
-called before; and the inlined check of each step's result must still stop a run at a NaN, an infinity or a
-runaway (with all of ``fastmath`` in the calling kernel, LLVM folded that check away and a run from a NaN
-state went on for all its steps).
+"""The open loop and the batch preview step with ``integrator.rk4_step``, the kernel the closed loop calls
+(issue 24): their loops must make, bit for bit, the trajectories and the energy of ``rk4_step`` called once
+a step — the command rows, the held wrench and the energy's sum are the loops' own — and their check of
+each step's result must stop a run at a NaN, an infinity or a runaway. (Stop 30 inlined the step into
+these loops; with full ``fastmath`` in a calling kernel LLVM folded that check away and a run from a NaN
+state went on for all its steps, which the last test would catch again.)
 
-Exact equality, not a tolerance: the inlined step is compiled from the same code under the same fast-math
-licences that change arithmetic (``FINITE_FASTMATH``), and every case below reproduced bit for bit when
-measured; a difference means the compiled arithmetic changed.
+Exact equality, not a tolerance: the same compiled kernel makes every step.
 """
 
 from __future__ import annotations
@@ -16,7 +15,7 @@ import pytest
 from numpy.typing import ArrayLike
 
 from studio.io.presets import load_preset, preset_names
-from studio.sim.batch import _run_layout_motion, _run_layout_with_energy, _stack, preview_batch
+from studio.sim.batch import _run_batch, _stack, preview_batch
 from studio.sim.dynamics import STATE_BASE, ModelArrays
 from studio.sim.integrator import initial_state, new_step_work, rk4_step, run_open_loop
 from studio.sim.model import SimModel
@@ -62,13 +61,18 @@ def _cases(models: dict[str, SimModel]):
 
 def _stepped(x0, f_cmd, tau, arrays, with_energy: bool):
     """``rk4_step`` called once a step: the states (STEPS + 1, 13 + N) and the energy summed step by step."""
+    return _stepped_for(STEPS, x0, f_cmd, tau, arrays, with_energy)
+
+
+def _stepped_for(steps: int, x0, f_cmd, tau, arrays, with_energy: bool = False):
+    """``_stepped`` for ``steps`` steps."""
     work = new_step_work(x0.shape[0])
     if not with_energy:
         work = work._replace(power_point=np.zeros(0, dtype=np.int64))
-    states = np.empty((STEPS + 1, x0.shape[0]))
+    states = np.empty((steps + 1, x0.shape[0]))
     states[0] = x0
     used = 0.0
-    for k in range(STEPS):
+    for k in range(steps):
         row_f = f_cmd[k if f_cmd.shape[0] > 1 else 0]
         row_t = tau[k if tau.shape[0] > 1 else 0]
         used += rk4_step(states[k], row_f, row_t, DT, arrays, states[k + 1], work)[1]
@@ -107,6 +111,37 @@ def test_the_batch_makes_rk4_steps_trajectories_and_energy_bit_for_bit(models, e
             assert np.isnan(batch.energy_wh[i])
 
 
+def test_every_loop_steps_through_one_compiled_variant_of_rk4_step(models) -> None:
+    """Whatever arrays the open loop is given — a read-only command, as the allocator returns it, or a
+    strided one — it and the batch call the one variant of ``rk4_step`` the closed loop calls: each other
+    variant was a compile of the whole step (80 s of CPU when the loops inlined it), and a read-only
+    command from a test's allocation compiled one in every suite run."""
+    from tests.kernel_variants import _type_again  # pyright: ignore[reportPrivateUsage]
+
+    model = models[preset_names()[0]]
+    n = model.n_thrusters
+    plain = np.full((3, n), 0.5)
+    readonly = plain.copy()
+    readonly.setflags(write=False)
+    strided = np.full((3, 2 * n), 0.5)[:, ::2]
+    tau_readonly = np.zeros((1, 6))
+    tau_readonly.setflags(write=False)
+    for f_cmd, tau in ((plain, np.zeros((1, 6))), (readonly, tau_readonly), (strided, np.zeros((3, 6)))):
+        states = np.empty((4, STATE_BASE + n))
+        assert run_open_loop(initial_state(n), f_cmd, tau, DT, model.arrays, states) == 3
+        # Stepped from here with writable copies, the variant the loops call.
+        want, _ = _stepped_for(3, initial_state(n), np.array(f_cmd), np.array(tau), model.arrays)
+        assert np.array_equal(states, want)
+    for energy in (False, True):
+        preview_batch(list(models.values())[:2], WRENCH, duration_s=3 * DT, dt=DT, energy=energy)
+    # Loaded from the cache, a kernel does not show the variants of the kernels it calls: type each again.
+    for dispatcher in (run_open_loop, _run_batch):
+        assert dispatcher.signatures
+        for signature in dispatcher.signatures:
+            _type_again(dispatcher, tuple(signature))
+    assert len(rk4_step.signatures) == 1, "\n".join(map(str, rk4_step.signatures))
+
+
 @pytest.mark.parametrize("bad", [np.nan, np.inf, 2.0e3], ids=["nan", "inf", "runaway"])
 def test_a_run_from_a_state_that_is_not_sane_stops_at_its_first_step(models, bad: float) -> None:
     model = models[preset_names()[0]]
@@ -116,9 +151,9 @@ def test_a_run_from_a_state_that_is_not_sane_stops_at_its_first_step(models, bad
     f_cmd = np.full((1, n), 1.0)
     states = np.empty((STEPS + 1, STATE_BASE + n))
     assert run_open_loop(x0, f_cmd, np.zeros((1, 6)), DT, model.arrays, states) == 0
-    final = np.empty(STATE_BASE + n)
-    assert _run_layout_motion(x0, f_cmd[0], DT, STEPS, model.arrays, final) == 0
-    done, used = _run_layout_with_energy(x0, f_cmd[0], DT, STEPS, model.arrays, final)
-    assert done == 0 and used == 0.0
-    # The run reports the last sane state: here the start.
-    assert np.array_equal(final, x0, equal_nan=True)
+    for with_energy in (False, True):
+        final, done, used = np.empty((1, STATE_BASE + n)), np.full(1, -1), np.full(1, np.nan)
+        _run_batch(x0[None], f_cmd, DT, STEPS, _stack([model]), final, done, used, with_energy)
+        assert done[0] == 0 and used[0] == 0.0
+        # The run reports the last sane state: here the start.
+        assert np.array_equal(final[0], x0, equal_nan=True)

@@ -16,7 +16,7 @@ from numba import njit
 
 from studio.sim.allocator import DEFAULT_MAX_REFINEMENTS, allocate_wrench, default_max_iterations
 from studio.sim.dynamics import ModelArrays
-from studio.sim.integrator import FINITE_FASTMATH, StepWork, initial_state, rk4_step_inline, state_is_sane
+from studio.sim.integrator import StepWork, initial_state, rk4_step, state_is_sane
 from studio.sim.model import SimModel
 
 __all__ = ["BatchResult", "preview_batch"]
@@ -42,11 +42,24 @@ class BatchResult:
         return self.steps_done < self.n_steps
 
 
-@njit(cache=True, fastmath=FINITE_FASTMATH, error_model="numpy")
+@njit(cache=True)
 def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, with_energy):
     """Integrate each layout i of ``stack`` (``ModelArrays`` whose every field has a leading layout axis);
     without ``with_energy`` the power lookups are left out (``rk4_step``) and ``energy`` stays 0."""
     n_layouts = x0s.shape[0]
+    width = x0s.shape[1]
+    work = StepWork(
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.empty(width),
+        np.zeros(width if with_energy else 0, dtype=np.int64),
+    )
+    zero = np.zeros(6)
+    x = np.empty(width)
+    y = np.empty(width)
     for i in range(n_layouts):
         model = ModelArrays(
             stack.m_rb_si[i],
@@ -82,71 +95,20 @@ def _run_batch(x0s, f_cmds, dt, n_steps, stack, final, done, energy, with_energy
             stack.power_cells_per_n[i],
             stack.power_full_n[i],
         )
-        if with_energy:
-            done[i], energy[i] = _run_layout_with_energy(x0s[i], f_cmds[i], dt, n_steps, model, final[i])
-        else:
-            done[i] = _run_layout_motion(x0s[i], f_cmds[i], dt, n_steps, model, final[i])
-
-
-@njit(cache=True, fastmath=FINITE_FASTMATH, error_model="numpy", inline="always")
-def _run_layout(x0, f_cmd, dt, n_steps, model, final, work):
-    """Integrate one layout from ``x0`` with the step memory ``work``; write its last sane state into
-    ``final``; return the steps done and the energy (J; 0 when ``work.power_point`` is empty).
-
-    It runs in a kernel of its own per layout (the two below), for two reasons, each measured. As a loop
-    inside ``_run_batch``, where the layout's model is a local made per layout, numba counted references to
-    its arrays on every inlined step (atomic updates); as an argument they are taken once per layout. And a
-    motion-only kernel whose ``power_point`` is empty by construction has the power lookups compiled out:
-    with the emptiness known only at run time (one kernel for both), a motion-only step took 0.66 µs
-    instead of 0.30 µs at 8 thrusters.
-    """
-    width = x0.shape[0]
-    zero = np.zeros(6)
-    x = x0.copy()
-    y = np.empty(width)
-    k = 0
-    used = 0.0
-    while k < n_steps:
-        de = rk4_step_inline(x, f_cmd, zero, dt, model, y, work)[1]
-        if not state_is_sane(y):
-            break
-        used += de
-        x[:] = y
-        k += 1
-    final[:] = x
-    return k, used
-
-
-@njit(cache=True, fastmath=FINITE_FASTMATH, error_model="numpy")
-def _run_layout_motion(x0, f_cmd, dt, n_steps, model, final):
-    """``_run_layout`` without the thrusters' energy; return the steps done."""
-    width = x0.shape[0]
-    work = StepWork(
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.zeros(0, dtype=np.int64),
-    )
-    return _run_layout(x0, f_cmd, dt, n_steps, model, final, work)[0]
-
-
-@njit(cache=True, fastmath=FINITE_FASTMATH, error_model="numpy")
-def _run_layout_with_energy(x0, f_cmd, dt, n_steps, model, final):
-    """``_run_layout`` with the thrusters' energy; return the steps done and the energy (J)."""
-    width = x0.shape[0]
-    work = StepWork(
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.empty(width),
-        np.zeros(width, dtype=np.int64),
-    )
-    return _run_layout(x0, f_cmd, dt, n_steps, model, final, work)
+        x[:] = x0s[i]
+        f_cmd = f_cmds[i]
+        k = 0
+        used = 0.0
+        while k < n_steps:
+            de = rk4_step(x, f_cmd, zero, dt, model, y, work)[1]
+            if not state_is_sane(y):
+                break
+            used += de
+            x[:] = y
+            k += 1
+        final[i] = x
+        done[i] = k
+        energy[i] = used
 
 
 _PADDED = {

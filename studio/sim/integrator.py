@@ -26,14 +26,12 @@ from studio.sim.dynamics import STATE_BASE, ModelArrays, derivative_of, stage_po
 
 __all__ = [
     "BLOW_UP_SPEED",
-    "FINITE_FASTMATH",
     "RK4_LAG_LIMIT",
     "StepWork",
     "check_time_step",
     "initial_state",
     "new_step_work",
     "rk4_step",
-    "rk4_step_inline",
     "run_open_loop",
     "state_is_sane",
 ]
@@ -43,11 +41,6 @@ BLOW_UP_SPEED = 1.0e3
 #: dt/T above which RK4 is unstable on ẏ = −y/T (the real-axis edge of its stability region is
 #: λ·dt = −2.785). Refused with a margin: at dt/T = 2.5 a step still damps an error to 0.65 of itself.
 RK4_LAG_LIMIT = 2.5
-#: ``fastmath`` for a kernel that inlines ``rk4_step_inline``: every fast-math licence but ``nnan`` and
-#: ``ninf``. Those two let LLVM assume no value is NaN or infinite, and once the step is inlined into the
-#: loop that checks its result (``state_is_sane``) it folds the check away: a run from a NaN state went on
-#: for all its steps (measured). Without them the arithmetic is ``rk4_step``'s, bit for bit (a test).
-FINITE_FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 
 
 class StepWork(NamedTuple):
@@ -86,35 +79,48 @@ def check_time_step(dt: float, time_constants_s: np.ndarray, names: tuple[str, .
             )
 
 
-@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
-def rk4_step_inline(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
-    """``rk4_step`` for a loop that takes a step every iteration: numba inlines it into the caller, whose
-    flags then compile it. Call it only from a kernel compiled like this one, ``fastmath=True,
-    error_model="numpy"``; there it is ``rk4_step``'s arithmetic bit for bit (``tests/test_step_inlined.py``)
-    without ``rk4_step``'s call.
+@njit(cache=True, fastmath=True, error_model="numpy", **BORROWING)
+def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
+    """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
+    thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) when
+    ``work.power_point`` is empty, for a caller that reads neither (``run_open_loop``, a motion-only batch):
+    the lookups are about a fifth of a step. The choice rides in the work's shape rather than in a flag
+    argument so that every caller compiles the same single variant (a constant flag from compiled code is
+    typed as a literal, one more compilation of this kernel per value).
 
-    The call is what it saves. A compiled call takes a reference to each array it is passed (the model's 28
-    and the work's) and drops it on return: some 70 atomic counter updates a step, 0.4 µs of a 0.75 µs
-    open-loop step at 8 thrusters (measured with ``perf``). Inlined, the calling kernel holds them once
-    for the whole run. Under numba's default ``error_model="python"`` a division may raise, and those
-    raising exits keep numba from pairing up the inlined code's references: inlined into such a kernel
-    the step took 1.6 µs (measured), hence the flags.
+    The energy is one more state, Ė = P, integrated by the same four stages (P of each stage's state):
+    RK4 on the augmented state [x, E]. E feeds nothing back, so it is returned rather than stored in x.
+
+    Every loop steps through this one kernel: the closed loop, the open loop and the batch. It borrows
+    its arrays (``BORROWING``: no reference counts, which were 43 % of an open-loop step when it took
+    them), so a call costs what passing the model's fields costs. The four stages run through one
+    inlined ``derivative_of``, not four: numba's inlining and typing of each copy, not LLVM, was most of
+    the compile (four copies in this kernel and in each loop that inlined the step took 80 s of CPU for
+    the open loop alone, measured with ``benchmarks/compile.py --groups``).
     """
     n = x.shape[0]
     half = 0.5 * dt
     # The command is held over the step, so it is saturated once, here, for all four stages.
     for j in range(f_cmd.shape[0]):
         work.held[j] = min(max(f_cmd[j], model.f_min_n[j]), model.f_max_n[j])
-    derivative_of(x, work.held, tau_ext, model, work.k1)
+    # Stage s evaluates the equations at work.stage (x itself first, copied) into k_{s+1}, then sets the
+    # next stage's state x + h/2·k₁, x + h/2·k₂, x + h·k₃.
     for i in range(n):
-        work.stage[i] = x[i] + half * work.k1[i]
-    derivative_of(work.stage, work.held, tau_ext, model, work.k2)
-    for i in range(n):
-        work.stage[i] = x[i] + half * work.k2[i]
-    derivative_of(work.stage, work.held, tau_ext, model, work.k3)
-    for i in range(n):
-        work.stage[i] = x[i] + dt * work.k3[i]
-    derivative_of(work.stage, work.held, tau_ext, model, work.k4)
+        work.stage[i] = x[i]
+    for s in range(4):
+        if s == 0:
+            k = work.k1
+        elif s == 1:
+            k = work.k2
+        elif s == 2:
+            k = work.k3
+        else:
+            k = work.k4
+        derivative_of(work.stage, work.held, tau_ext, model, k)
+        if s < 3:
+            h = dt if s == 2 else half
+            for i in range(n):
+                work.stage[i] = x[i] + h * k[i]
     p1 = p2 = p3 = p4 = 0.0
     if work.power_point.shape[0] > 0:
         p1, p2, p3, p4 = stage_powers(x, work.k1, work.k2, work.k3, half, dt, work.power_point, model)
@@ -129,21 +135,6 @@ def rk4_step_inline(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWo
     return p1, sixth * (p1 + 2.0 * (p2 + p3) + p4)
 
 
-@njit(cache=True, fastmath=True, error_model="numpy", **BORROWING)
-def rk4_step(x, f_cmd, tau_ext, dt, model: ModelArrays, out, work: StepWork):
-    """Write the state after one RK4 step of ``dt`` from ``x`` into ``out`` (x is not modified); return the
-    thrusters' power at ``x`` (W) and the energy they use over the step (J) — or (0, 0) when
-    ``work.power_point`` is empty, for a caller that reads neither (``run_open_loop``, a motion-only batch):
-    the lookups are about a fifth of a step. The choice rides in the work's shape rather than in a flag
-    argument so that every caller compiles the same single variant (a constant flag from compiled code is
-    typed as a literal, one more compilation of this kernel per value).
-
-    The energy is one more state, Ė = P, integrated by the same four stages (P of each stage's state):
-    RK4 on the augmented state [x, E]. E feeds nothing back, so it is returned rather than stored in x.
-    """
-    return rk4_step_inline(x, f_cmd, tau_ext, dt, model, out, work)
-
-
 @njit(cache=True)
 def state_is_sane(x) -> bool:
     """False when the state holds NaN/inf or body speeds beyond BLOW_UP_SPEED."""
@@ -156,7 +147,7 @@ def state_is_sane(x) -> bool:
     return True
 
 
-@njit(cache=True, fastmath=FINITE_FASTMATH, error_model="numpy")
+@njit(cache=True)
 def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states):
     """Integrate from ``x0`` with per-step commands; write states[k] at t = k·dt; return steps done.
 
@@ -176,10 +167,15 @@ def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states
         np.empty(m),
         np.zeros(0, dtype=np.int64),  # no power lookups: nothing here reads them
     )
+    # Each step's inputs are copied into arrays of this kernel's own, so that ``rk4_step`` is called with
+    # the same types whatever the caller passed (a read-only command, as the allocator returns it, or a
+    # strided one would each compile another variant of it, which is most of a cold compile).
+    f_cmd = np.empty(f_cmd_steps.shape[1])
+    tau_ext = np.empty(6)
     for k in range(n_steps):
-        kf = k if f_cmd_steps.shape[0] > 1 else 0
-        kt = k if tau_ext_steps.shape[0] > 1 else 0
-        rk4_step_inline(states[k], f_cmd_steps[kf], tau_ext_steps[kt], dt, model, states[k + 1], work)
+        f_cmd[:] = f_cmd_steps[k if f_cmd_steps.shape[0] > 1 else 0]
+        tau_ext[:] = tau_ext_steps[k if tau_ext_steps.shape[0] > 1 else 0]
+        rk4_step(states[k], f_cmd, tau_ext, dt, model, states[k + 1], work)
         if not state_is_sane(states[k + 1]):
             return k
     return n_steps
