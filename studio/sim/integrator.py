@@ -173,8 +173,13 @@ def run_open_loop(x0, f_cmd_steps, tau_ext_steps, dt, model: ModelArrays, states
     f_cmd = np.empty(f_cmd_steps.shape[1])
     tau_ext = np.empty(6)
     for k in range(n_steps):
-        f_cmd[:] = f_cmd_steps[k if f_cmd_steps.shape[0] > 1 else 0]
-        tau_ext[:] = tau_ext_steps[k if tau_ext_steps.shape[0] > 1 else 0]
+        # Element by element: a slice assignment makes views, and their reference counts, every step.
+        kf = k if f_cmd_steps.shape[0] > 1 else 0
+        kt = k if tau_ext_steps.shape[0] > 1 else 0
+        for j in range(f_cmd.shape[0]):
+            f_cmd[j] = f_cmd_steps[kf, j]
+        for j in range(6):
+            tau_ext[j] = tau_ext_steps[kt, j]
         rk4_step(states[k], f_cmd, tau_ext, dt, model, states[k + 1], work)
         if not state_is_sane(states[k + 1]):
             return k
