@@ -47,3 +47,17 @@ def test_a_missing_file_is_answered_as_before(url) -> None:
         _get(url + "/no-such-file.js", "identity")
     refused.value.close()
     assert refused.value.code == 404
+
+
+def test_a_page_sent_without_content_length_gets_one() -> None:
+    import websockets.datastructures
+    from websockets.http11 import Response
+
+    from studio.ui.page_script import BOOT_SCRIPT, with_boot_script
+
+    page = b"<html><head><title>t</title></head><body></body></html>"
+    headers = websockets.datastructures.Headers({"Content-Type": "text/html"})
+    answer = with_boot_script(Response(200, "OK", headers, page))
+    assert isinstance(answer, Response)
+    assert BOOT_SCRIPT.encode() in answer.body
+    assert answer.headers["Content-Length"] == str(len(answer.body))

@@ -194,7 +194,8 @@ def with_boot_script(response: object) -> object:
     if key not in _REWRITTEN:
         _REWRITTEN[key] = _with_boot_script(body, gzipped=gzipped)
     new = _REWRITTEN[key]
-    del headers["Content-Length"]
+    if "Content-Length" in headers:  # viser 1.1.1 always sets it; websockets raises on a missing one
+        del headers["Content-Length"]
     headers["Content-Length"] = str(len(new))
     response.body = new  # type: ignore[attr-defined]
     return response
