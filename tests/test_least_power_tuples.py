@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 
 from studio.io.presets import preset_names
-from studio.sim.closed_loop import LoopRunner, Trace, command, new_trace
+from studio.sim.closed_loop import LoopRunner, command
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_POSE, quaternion_from_rpy
-from tests import frozen_closed_loop as old
+from tests.frozen_loop_compare import run_beside_frozen
 
 CURRENT_NED_M_S = np.array([0.0, 0.4, 0.0])
 DT = 0.01
@@ -60,14 +60,6 @@ def _command(case: str, max_wrench: np.ndarray):
     return command(MODE_HOLD_ATTITUDE, wrench, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
 
 
-def _same_carried(new_ws, old_ws, where: str) -> None:
-    for field in old.Workspace._fields:
-        if field == "step":
-            continue
-        got, want = getattr(new_ws, field), getattr(old_ws, field)
-        assert np.array_equal(got, want, equal_nan=True), f"{where}: workspace.{field} differs"
-
-
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("name", preset_names())
 def test_least_power_loop_runs_bit_for_bit_as_the_positional_kernel(runs, name, case):
@@ -76,36 +68,26 @@ def test_least_power_loop_runs_bit_for_bit_as_the_positional_kernel(runs, name, 
     analysis, model = runs[name]
     runner = LoopRunner(model, analysis.max_wrench, dt=DT, allocation="least-power")
     assert runner.allocation == "least-power"
-    n = model.n_thrusters
-    old_ws = old.new_workspace(n)
-    cmd = _command(case, analysis.max_wrench)
-    x_old = runner.x.copy()
     held = searched = made = 0
-    k0 = 0
-    for steps in [1] * SINGLE_STEPS + [CHUNK_STEPS]:
-        # The wrench schedule from this step on, as the live studio hands each chunk its part.
-        part = cmd._replace(wrench_si=np.ascontiguousarray(cmd.wrench_si[k0:])) if case == "hold" else cmd
-        chunk = runner.run(steps, part)
-        trace = new_trace(steps, n)
-        done, status = old.run_closed_loop(
-            x_old, DT, part, model.arrays, runner.controller, runner.allocator, old_ws, trace
-        )
-        where = f"{name}/{case} steps {k0}-{k0 + steps}"
-        assert (chunk.done, chunk.status) == (done, status), where
-        assert chunk.status == 0, where
-        for field in Trace._fields:
-            got = getattr(chunk, field)
-            want = getattr(trace, field)[: got.shape[0]]
-            assert np.array_equal(got, want), f"{where}: {field} differs"
-        _same_carried(runner.workspace, old_ws, where)
-        x_old = trace.states[done].copy()
+
+    def count(chunk, steps: int, at: str) -> None:
+        nonlocal held, searched, made
+        assert chunk.status == 0, at
         if steps == 1:
             # The steps the last search's choice has been held (NaN: no search yet).
-            count = runner.workspace.searched_for[-1]
-            held += count > 0.0
-            searched += count == 0.0
+            counter = runner.workspace.searched_for[-1]
+            held += counter > 0.0
+            searched += counter == 0.0
             made += np.abs(chunk.residual_si).max() <= 1e-6 * np.abs(chunk.tau_cmd_si).max()
-        k0 += steps
+
+    run_beside_frozen(
+        runner,
+        _command(case, analysis.max_wrench),
+        [1] * SINGLE_STEPS + [CHUNK_STEPS],
+        scheduled=case == "hold",
+        where=f"{name}/{case}",
+        after=count,
+    )
     # The search ran, and so did the held choice's reweighting where it can: the pose settles, and a
     # settled wrench is held unless the layout cannot make it (simple-3-rov's three thrusters, every DoF
     # asked for), whereas the stepped forces keep the vehicle's inflow moving past ``_HOLD_INFLOW``.

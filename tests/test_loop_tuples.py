@@ -18,9 +18,9 @@ import pytest
 
 from studio.io.presets import preset_names
 from studio.physics.power_allocation import Allocation
-from studio.sim.closed_loop import LoopRunner, Trace, command, new_trace
+from studio.sim.closed_loop import LoopRunner, command
 from studio.sim.control import MODE_HOLD_ATTITUDE, MODE_OPEN_LOOP, MODE_POSE, quaternion_from_rpy
-from tests import frozen_closed_loop as old
+from tests.frozen_loop_compare import run_beside_frozen
 
 DT = 0.01
 #: Steps run one at a time, then steps run as one chunk.
@@ -28,6 +28,7 @@ SINGLE_STEPS = 20
 CHUNK_STEPS = 300
 CURRENT_NED_M_S = np.array([0.3, -0.2, 0.05])
 CASES = ("pose", "hold", "open")
+PARTS = [1] * SINGLE_STEPS + [CHUNK_STEPS]
 
 
 @pytest.fixture(scope="module")
@@ -58,41 +59,6 @@ def _command(case: str, max_wrench: np.ndarray):
     return command(MODE_OPEN_LOOP, wrench, np.zeros(3), np.array([1.0, 0.0, 0.0, 0.0]))
 
 
-def _same_carried(new_ws, old_ws, where: str) -> None:
-    for field in old.Workspace._fields:
-        if field == "step":
-            continue
-        got, want = getattr(new_ws, field), getattr(old_ws, field)
-        assert np.array_equal(got, want, equal_nan=True), f"{where}: workspace.{field} differs"
-
-
-def _run_both(runner: LoopRunner, cmd, case: str, where: str) -> int:
-    """Run ``runner`` and the frozen kernel side by side; return the steps done."""
-    n = runner.n_thrusters
-    old_ws = old.new_workspace(n)
-    x_old = runner.x.copy()
-    k0 = 0
-    for steps in [1] * SINGLE_STEPS + [CHUNK_STEPS]:
-        part = cmd._replace(wrench_si=np.ascontiguousarray(cmd.wrench_si[k0:])) if case != "pose" else cmd
-        chunk = runner.run(steps, part)
-        trace = new_trace(steps, n)
-        done, status = old.run_closed_loop(
-            x_old, DT, part, runner.model.arrays, runner.controller, runner.allocator, old_ws, trace
-        )
-        at = f"{where} steps {k0}-{k0 + steps}"
-        assert (chunk.done, chunk.status) == (done, status), at
-        for field in Trace._fields:
-            got = getattr(chunk, field)
-            want = getattr(trace, field)[: got.shape[0]]
-            assert np.array_equal(got, want), f"{at}: {field} differs"
-        _same_carried(runner.workspace, old_ws, at)
-        x_old = trace.states[done].copy()
-        k0 += done
-        if done < steps:
-            break
-    return k0
-
-
 @pytest.mark.parametrize("allocation", ["least-norm", "least-power"])
 @pytest.mark.parametrize("case", CASES)
 @pytest.mark.parametrize("name", preset_names())
@@ -102,7 +68,13 @@ def test_the_loop_runs_bit_for_bit_as_the_positional_kernels(analyses, name, cas
     # norm in a current (the inflow moves its bounds).
     water = model if allocation == "least-power" else model.with_current(CURRENT_NED_M_S)
     runner = LoopRunner(water, analysis.max_wrench, dt=DT, allocation=allocation)
-    done = _run_both(runner, _command(case, analysis.max_wrench), case, f"{name}/{case}/{allocation}")
+    done = run_beside_frozen(
+        runner,
+        _command(case, analysis.max_wrench),
+        PARTS,
+        scheduled=case != "pose",
+        where=f"{name}/{case}/{allocation}",
+    )
     # The runs went somewhere: the vehicle moved, and only a diverging run may stop early.
     states = runner.x
     assert done > SINGLE_STEPS, done
@@ -114,5 +86,11 @@ def test_the_loop_runs_bit_for_bit_as_the_positional_kernels(analyses, name, cas
 def test_the_ideal_actuator_runs_bit_for_bit_as_the_positional_kernels(analyses, name, case):
     analysis, model = analyses[name]
     runner = LoopRunner(model.with_current(CURRENT_NED_M_S), analysis.max_wrench, dt=DT, ideal_thrust=True)
-    done = _run_both(runner, _command(case, analysis.max_wrench), case, f"{name}/{case}/ideal")
+    done = run_beside_frozen(
+        runner,
+        _command(case, analysis.max_wrench),
+        PARTS,
+        scheduled=case != "pose",
+        where=f"{name}/{case}/ideal",
+    )
     assert done > SINGLE_STEPS, done

@@ -49,19 +49,7 @@ def test_the_verdict_reaches_the_page_in_a_window_of_its_own_of_gui_messages_onl
     client = ViserClient(f"ws://127.0.0.1:{studio.server.get_port()}", decode=True, camera=False)
     windows: dict[int, list[dict]] = {}
     client.on_message = lambda m: windows.setdefault(client.received, []).append(m)
-    client.send(
-        messages.ViewerCameraMessage(
-            wxyz=(1.0, 0.0, 0.0, 0.0),
-            position=(1.0, 1.0, -1.0),
-            fov=1.0,
-            near=0.01,
-            far=100.0,
-            image_height=600,
-            image_width=960,
-            look_at=(0.0, 0.0, 0.0),
-            up_direction=(0.0, 0.0, -1.0),
-        )
-    )
+    client.send_camera()
     try:
         assert wait_for(lambda: len(studio.tabs) == 1, timeout_s=60.0), "the tab's view was not built"
         view = next(iter(studio.tabs.values()))

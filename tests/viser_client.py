@@ -74,8 +74,11 @@ class ViserClient:
         self._drain.start()
         # viser counts a tab as connected (and dispatches its events) once it has reported its camera;
         # ``camera=False`` leaves the first message to the test.
-        if not camera:
-            return
+        if camera:
+            self.send_camera()
+
+    def send_camera(self) -> None:
+        """Report a camera, as a page does once it has drawn: viser then counts the tab as connected."""
         self.send(
             messages.ViewerCameraMessage(
                 wxyz=(1.0, 0.0, 0.0, 0.0),
