@@ -25,9 +25,7 @@ import collections
 import functools
 import itertools
 import shutil
-import statistics
 import sys
-import tempfile
 import time
 from pathlib import Path
 from typing import Any, cast
@@ -36,10 +34,8 @@ from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks._common import load_average
-from studio.io.presets import load_preset
-from studio.ui.origin_guard import guarded_server
-from studio.ui.session import DesignSession
+from benchmarks._common import load_average, median_measured, serve_default_studio
+from benchmarks.ui_latency import FRESH_TAB_READ
 from studio.ui.studio import Studio
 from tests.browser.conftest import CHROMIUM_ARGS
 
@@ -73,8 +69,6 @@ PROBE = """(() => {
       requestAnimationFrame(() => setTimeout(() => { t.painted = performance.now(); }, 0)); }
   }).observe(document, {subtree: true, childList: true, characterData: true});
 })()"""
-READ = """() => { const n = performance.getEntriesByType('navigation')[0];
-  return {t: window.__tab, html: n.responseEnd, dom: n.domContentLoadedEventEnd, origin: performance.timeOrigin}; }"""
 
 
 class _Stamps:
@@ -257,11 +251,6 @@ def _timeline(tab, stamps: _Stamps, cid: int | None, at) -> None:
         print(f"    {when:8.1f}  {what}")
 
 
-def _median(values: list[float]) -> float:
-    values = [v for v in values if v == v]
-    return statistics.median(values) if values else float("nan")
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     parser.add_argument("--tabs", type=int, default=6, help="fresh tabs, opened one after another")
@@ -270,14 +259,9 @@ def main() -> None:
     parser.add_argument("--profile", action="store_true", help="the last tab's CPU profile until its verdict")
     args = parser.parse_args()
     print(f"machine: {load_average()}")
-    work = Path(tempfile.mkdtemp())
-    server = guarded_server("127.0.0.1", 0)
-    studio = Studio(
-        server, DesignSession(load_preset(), working_file=work / "w.yaml"), user_presets_dir=work / "u"
-    )
+    studio, server, url = serve_default_studio()
     stamps = _Stamps()
     _instrument(studio, stamps, parts=args.parts)
-    url = f"http://127.0.0.1:{server.get_port()}"
     if not studio.sim_ready.wait(timeout=900.0):
         print("the simulator was not ready within 15 min")
     studio.sim_pause()
@@ -323,7 +307,7 @@ def main() -> None:
                 and time.time() < deadline
             ):
                 page.wait_for_timeout(20)
-            seen = page.evaluate(READ)
+            seen = page.evaluate(FRESH_TAB_READ)
             origin = seen["origin"]
             tab = seen["t"]
 
@@ -386,9 +370,10 @@ def main() -> None:
         f"{args.tabs} fresh tabs (median; ms from the navigation's start unless a count), {load_average()}:"
     )
     for what, values in sorted(
-        rows.items(), key=lambda kv: _median(kv[1]) if "(" not in kv[0] and "before" not in kv[0] else 1e9
+        rows.items(),
+        key=lambda kv: median_measured(kv[1]) if "(" not in kv[0] and "before" not in kv[0] else 1e9,
     ):
-        print(f"  {what:60s} {_median(values):8.1f}   (min {min(values):.1f}, max {max(values):.1f})")
+        print(f"  {what:60s} {median_measured(values):8.1f}   (min {min(values):.1f}, max {max(values):.1f})")
     studio.close()
     server.stop()
 

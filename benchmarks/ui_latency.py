@@ -43,7 +43,6 @@ import resource
 import shutil
 import statistics
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -54,10 +53,8 @@ from playwright.sync_api import sync_playwright
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks._common import load_average
-from studio.io.presets import load_preset
+from benchmarks._common import load_average, median_measured, serve_default_studio
 from studio.ui.origin_guard import guarded_server
-from studio.ui.session import DesignSession
 from studio.ui.studio import Studio
 from tests.browser.conftest import CHROMIUM_ARGS as ARGS
 from tests.browser.page_js import FRAMES, PROJECT, pick_thruster
@@ -115,12 +112,7 @@ def main() -> None:
     parser.add_argument("--tabs", type=int, default=5, help="fresh tabs timed until their verdict shows")
     args = parser.parse_args()
     print(f"machine: {load_average()}")
-    work = Path(tempfile.mkdtemp())
-    server = guarded_server("127.0.0.1", 0)
-    studio = Studio(
-        server, DesignSession(load_preset(), working_file=work / "w.yaml"), user_presets_dir=work / "u"
-    )
-    url = f"http://127.0.0.1:{server.get_port()}"
+    studio, server, url = serve_default_studio()
     name = "v-top-front"
     shown = _time_the_studio(studio)
     with sync_playwright() as pw:
@@ -209,11 +201,11 @@ def main() -> None:
             if to_text:
                 print(
                     f"  where it went, {label} (median over {len(to_text)} moves): the page and the wire to the "
-                    f"studio {_median(to_server):.0f} ms, the studio {_median(waiting) + _median(computing):.0f} ms "
-                    f"(waiting for the drag worker {_median(waiting):.0f} ms, slide + analysis + verdict "
-                    f"{_median(computing):.0f} ms), the verdict sent → the page's text {_median(to_text):.0f} ms "
-                    f"(to the page's main thread {_median(to_main):.0f} ms: the wire, viser's worker and the wait for "
-                    f"the frame being drawn; then applied to the text {_median(on_main):.0f} ms)"
+                    f"studio {median_measured(to_server):.0f} ms, the studio {median_measured(waiting) + median_measured(computing):.0f} ms "
+                    f"(waiting for the drag worker {median_measured(waiting):.0f} ms, slide + analysis + verdict "
+                    f"{median_measured(computing):.0f} ms), the verdict sent → the page's text {median_measured(to_text):.0f} ms "
+                    f"(to the page's main thread {median_measured(to_main):.0f} ms: the wire, viser's worker and the wait for "
+                    f"the frame being drawn; then applied to the text {median_measured(on_main):.0f} ms)"
                 )
 
         frame_cost(browser, page)
@@ -440,17 +432,17 @@ def fresh_tab(browser, url: str, timings: _Timings, tabs: int) -> None:
             stages["build end"].append(1e3 * done - seen["origin"])
         context.close()
     print(
-        f"a fresh tab until its verdict shows: median {_median(totals):.0f} ms, max {max(totals):.0f} ms "
-        f"over {tabs} tabs (issue 24: ≤ {TARGET_FRESH_TAB_MS:.0f} ms quiet; {_met(_median(totals) <= TARGET_FRESH_TAB_MS)}"
+        f"a fresh tab until its verdict shows: median {median_measured(totals):.0f} ms, max {max(totals):.0f} ms "
+        f"over {tabs} tabs (issue 24: ≤ {TARGET_FRESH_TAB_MS:.0f} ms quiet; {_met(median_measured(totals) <= TARGET_FRESH_TAB_MS)}"
         f" at {load_average()}); the studio's build of a tab median "
-        f"{_median(builds):.0f} ms (verdict window {_median(windows):.0f} ms, panels {_median(panels):.0f} ms, "
-        f"camera and first refresh {_median(refreshes):.0f} ms)"
+        f"{median_measured(builds):.0f} ms (verdict window {median_measured(windows):.0f} ms, panels {median_measured(panels):.0f} ms, "
+        f"camera and first refresh {median_measured(refreshes):.0f} ms)"
     )
     print(
         "  where it went (median ms from the navigation's start, page clock): "
-        + ", ".join(f"{k} {_median(v):.0f}" for k, v in stages.items())
-        + f"; before the verdict showed the page had {_median(before_verdict):.0f} websocket windows "
-        f"({_median(bytes_before) / 1e3:.0f} kB) of {_median(all_windows):.0f} ({_median(all_bytes) / 1e3:.0f} kB) "
+        + ", ".join(f"{k} {median_measured(v):.0f}" for k, v in stages.items())
+        + f"; before the verdict showed the page had {median_measured(before_verdict):.0f} websocket windows "
+        f"({median_measured(bytes_before) / 1e3:.0f} kB) of {median_measured(all_windows):.0f} ({median_measured(all_bytes) / 1e3:.0f} kB) "
         "in its first 1.5 s after it"
     )
 
@@ -533,12 +525,6 @@ def frame_cost(browser, page) -> None:
 
 def _met(ok: bool) -> str:
     return "met" if ok else "NOT met"
-
-
-def _median(values: list[float]) -> float:
-    """The median of the values that were measured (nan when none was)."""
-    known = [v for v in values if v is not None and v == v]
-    return statistics.median(known) if known else float("nan")
 
 
 if __name__ == "__main__":
