@@ -243,7 +243,8 @@ def test_unfinished_uploads_are_capped_per_tab_and_overall_and_freed(studio) -> 
     assert wait_for(lambda: guard.pending_upload_bytes == 2 * size and _held_by_viser(studio) == 2)
     guard.upload_idle_s = 0.5
     assert wait_for(lambda: guard.pending_upload_bytes == 0 and _held_by_viser(studio) == 0, timeout_s=30)
-    assert any("stalled" in text for text in guard.refused)
+    # Both stalled uploads (a1 and b2) are told, each before its bytes are freed.
+    assert sum("stalled" in text for text in guard.refused) == 2
     # Room again: the same tab may upload once more.
     count = len(guard.refused)
     _start_upload(tabs[0].ws, tabs[0].files.upload_mesh, "a3", size, part=part)

@@ -206,12 +206,14 @@ class MessageGuard:
         now = time.monotonic()
         for uuid, transfer in list(self._transfers.items()):
             if now - transfer.last_s > self.upload_idle_s:
-                self._drop(uuid)
+                # Told before its bytes are freed: whoever sees the room come back (a tab, a test) finds
+                # the refusal that made it already in ``refused``.
                 self._report(
                     transfer.client_id,
                     "FileTransferPart",
                     f"the upload of {transfer.name} stalled for {self.upload_idle_s:.0f} s and was dropped",
                 )
+                self._drop(uuid)
         self._sweep_later()
 
     def _gui_update_refusal(self, client_id: int, message: messages.GuiUpdateMessage) -> str | None:
