@@ -115,6 +115,15 @@ def warm_stamp() -> Path:
     return Path(folder) / "auv-studio-simulator-warm.txt"
 
 
+def _machine() -> str:
+    """The machine numba compiles for, as its cache tells machines apart: the target triple, the CPU's name
+    and its features (numba keys each cached kernel on this ``magic_tuple``; another CPU, or NUMBA_CPU_NAME
+    set otherwise, finds no kernel there and compiles afresh)."""
+    from numba.core.registry import cpu_target
+
+    return " ".join(map(str, cpu_target.target_context.codegen().magic_tuple()))
+
+
 def _warm_key() -> str:
     from importlib.metadata import PackageNotFoundError, version
 
@@ -122,7 +131,12 @@ def _warm_key() -> str:
         numba_version = version("numba")
     except PackageNotFoundError:
         numba_version = "unknown"
-    return f"{_sources_digest()} numba {numba_version} python {platform.python_version()}"
+    # The machine too: a cache copied to another CPU (a home folder moved, a CI cache restored) holds no
+    # kernel numba would load there, and a stamp saying "warm" would make the studio skip its warm-up and
+    # compile in the middle of a designer's first simulation.
+    return (
+        f"{_sources_digest()} numba {numba_version} python {platform.python_version()} machine {_machine()}"
+    )
 
 
 def is_warm() -> bool:

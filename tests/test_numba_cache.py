@@ -103,3 +103,18 @@ def test_an_empty_numba_cache_dir_means_unset_as_numba_reads_it(package, monkeyp
     monkeypatch.setenv("NUMBA_CACHE_DIR", "")
     assert cache._cache_folders()[0] == package / "sim" / "__pycache__"
     assert cache._stamp() == package / "__pycache__" / "numba-sources.sha1"
+
+
+def test_the_warm_stamp_names_the_machine_numba_compiles_for(tmp_path, monkeypatch) -> None:
+    """A cache warmed on one CPU is not warm on another: numba keys its cached kernels on the CPU's name
+    and features (its codegen's ``magic_tuple``), so there it would compile everything afresh."""
+    from numba.core.registry import cpu_target
+
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    triple, cpu_name, features = cpu_target.target_context.codegen().magic_tuple()
+    cache.mark_warm()
+    stamp = cache.warm_stamp().read_text()
+    assert cpu_name in stamp and features in stamp and triple in stamp
+    assert cache.is_warm()
+    monkeypatch.setattr(cache, "_machine", lambda: f"{triple} another-cpu {features}")
+    assert not cache.is_warm()
