@@ -57,28 +57,58 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
 
 
-def _right_inverse(matrix: np.ndarray, rel_tol: float) -> np.ndarray:
+#: A matrix whose condition number is known to be below this takes the normal equations without
+#: ``eigvalsh`` asking: its Gram matrix's eigenvalue ratio is then above 1e-10, a hundred times the 1e-12
+#: ``_right_inverse`` asks for, far beyond the ~1e-15·λ_max error of the eigenvalues it would compute.
+WELL_CONDITIONED = 1e5
+
+
+def _right_inverse(matrix: np.ndarray, rel_tol: float, *, condition_bound: float = math.inf) -> np.ndarray:
     """Return the minimum-norm right inverse M⁺ (so M·M⁺·t = t for every t in M's range).
 
     A well-conditioned full-row-rank M (the common case) has M⁺ = Mᵀ(M·Mᵀ)⁻¹, a small solve; the
     normal equations square the condition number, so below σ_min/σ_max = 1e-6 (or rank-deficient)
     fall back to the SVD-based pseudo-inverse, singular values below rel_tol·σ_max treated as zero.
+
+    ``condition_bound``, an upper bound on σ_max/σ_min of M that the caller knows, skips the eigenvalues
+    when it is below ``WELL_CONDITIONED``: they would choose the solve then (the same solve, so the same
+    bits). A 3-row M is tested in closed form too: λ_min/λ_max of its 3 x 3 Gram matrix G is at least
+    4·det G/(tr G)³ (λ₁ = det/(λ₂λ₃) ≥ det/(tr/2)² and λ₃ ≤ tr), which, computed to ~1e-13, decides for the
+    solve above 1e-9 and leaves the eigenvalues to decide below.
     """
     gram = matrix @ matrix.T
+    if condition_bound < WELL_CONDITIONED or (matrix.shape[0] == 3 and _gram3_well_conditioned(gram)):
+        return np.linalg.solve(gram, matrix).T
     eig = np.linalg.eigvalsh(gram)
     if eig[-1] > 0.0 and eig[0] > 1e-12 * eig[-1]:
         return np.linalg.solve(gram, matrix).T
     return np.linalg.pinv(matrix, rtol=rel_tol)
 
 
+def _gram3_well_conditioned(gram: np.ndarray) -> bool:
+    """Whether the symmetric positive semi-definite 3 x 3 ``gram`` surely has λ_min/λ_max > 1e-9."""
+    (a, b, c), (_, e, f), (_, _, i) = gram.tolist()
+    trace = a + e + i
+    if not trace > 0.0:
+        return False
+    det = a * (e * i - f * f) - b * (b * i - f * c) + c * (b * f - e * c)
+    return 4.0 * det > 1e-9 * trace * trace * trace
+
+
 def thrust_drag_alignment(
-    allocation: np.ndarray, drag_centres_m: np.ndarray, *, rel_tol: float = 1e-9
+    allocation: np.ndarray,
+    drag_centres_m: np.ndarray,
+    *,
+    rel_tol: float = 1e-9,
+    condition_bound: float = math.inf,
 ) -> tuple[AxisAlignment, AxisAlignment, AxisAlignment]:
     """Return the alignment of thrust and drag for surge, sway and heave.
 
     ``allocation`` is the (6, N) matrix B; ``drag_centres_m`` (3, 3) has the drag centre for flow
     along x, y, z in its rows. The three axes are solved together: one right inverse of the force
-    rows and one of B serve all three.
+    rows and one of B serve all three. ``condition_bound``, an upper bound on B's σ_max/σ_min that the
+    caller knows (the analysis: the moment-scaled B's condition number times max(L, 1/L)), spares the
+    eigenvalues that would only confirm B is well conditioned (``_right_inverse``); the numbers are the same.
     """
     b = np.asarray(allocation, dtype=float)
     c_d = np.asarray(drag_centres_m, dtype=float)
@@ -108,7 +138,8 @@ def thrust_drag_alignment(
         ]
     )
     drag_moments = balance[3:]
-    f_bal = _right_inverse(b, rel_tol) @ balance  # thrust acting exactly along each drag line
+    # thrust acting exactly along each drag line
+    f_bal = _right_inverse(b, rel_tol, condition_bound=condition_bound) @ balance
     balanced = (np.abs(b @ f_bal - balance).max(axis=0) < 1e-7).tolist()
     norm_free = np.sqrt(np.einsum("ik,ik->k", free, free)).tolist()
     norm_bal = np.sqrt(np.einsum("ik,ik->k", f_bal, f_bal)).tolist()

@@ -28,6 +28,7 @@ from studio.findings import Finding
 from studio.physics.capacity_kernels import capacity_ratios_kernel
 from studio.physics.envelope import (
     AXIS_TOL,
+    ScaledB,
     WrenchEnvelope,
     capacity_zero_scale,
     check_allocation_matrix,
@@ -36,8 +37,7 @@ from studio.physics.envelope import (
     check_thrust_bounds,
     envelope_unchecked,
     moment_weights,
-    numerical_rank,
-    scaled_svd,
+    scaled_b,
 )
 from studio.physics.redundancy import capacities_without_each
 
@@ -258,9 +258,29 @@ def analyze_allocation(
     B = check_allocation_matrix(B)
     length_m = check_reference_length(reference_length_m)
     tol = check_rel_tol(rel_tol)
-    weights = moment_weights(length_m)
-    U, sv, rank = _scaled_svd(weights[:, None] * B, tol)
-    in_span = _axes_in_span(U, rank)
+    if B.shape[1] == 0:
+        return allocation_unchecked(B, length_m, None)
+    return allocation_unchecked(B, length_m, scaled_b(B, length_m, tol))
+
+
+def allocation_unchecked(
+    B: FloatArray, reference_length_m: float, scaled: ScaledB | None
+) -> AllocationReport:
+    """Build the AllocationReport of an already validated B (see ``analyze_allocation``) from its
+    ``scaled_b`` (None for a B without columns)."""
+    length_m = reference_length_m
+    if scaled is None:
+        weights = moment_weights(length_m)
+        U, sv, rank = np.eye(6), np.zeros(0), 0
+        in_span = _axes_in_span(U, rank)
+    else:
+        weights, U, sv, rank, in_span = (
+            scaled.weights,
+            scaled.U,
+            scaled.sv.copy(),
+            scaled.rank,
+            scaled.axis_in_span,
+        )
     condition = float(sv[0] / sv[5]) if rank == 6 else math.inf
     lost = _lost_directions(U[:, rank:] * weights[:, None])
     for arr in (sv, lost):
@@ -332,12 +352,54 @@ def n_minus_one(
         )
     if n == 0:
         return ()
+    table = losses_unchecked(B, lo, hi, tol, length_m, envelope, scaled_b(B, length_m, tol))
+    return tuple(
+        ThrusterLoss(
+            thruster_index=i,
+            rank=rank_i,
+            lost_dofs=lost_i,
+            sigma_min=sigma_i,
+            max_wrench=table.max_wrench[i],
+            capacity_ratio=table.capacity_ratio[i],
+            worst_capacity_ratio=worst_i,
+        )
+        for i, (rank_i, lost_i, sigma_i, worst_i) in enumerate(
+            zip(table.ranks, table.lost_dofs, table.sigma_min, table.worst_capacity_ratio)
+        )
+    )
 
-    weights = moment_weights(length_m)
-    Bs = weights[:, None] * B
-    U, sv_full, Vt = scaled_svd(Bs)
-    rank_full = numerical_rank(sv_full, tol)
-    controllable = _axes_in_span(U, rank_full)
+
+@dataclass(frozen=True, eq=False)
+class LossTable:
+    """The N−1 check of every thruster as columns (``n_minus_one`` makes its ``ThrusterLoss`` rows of them;
+    the analysis names them without that step). Entry i is the layout without thruster i: ``ranks``,
+    ``lost_dofs``, ``sigma_min`` and ``worst_capacity_ratio`` as Python values, ``max_wrench`` (N, 6, 2) and
+    ``capacity_ratio`` (N, 6, 2) read-only arrays."""
+
+    ranks: tuple[int, ...]
+    lost_dofs: tuple[tuple[str, ...], ...]
+    sigma_min: tuple[float, ...]
+    max_wrench: FloatArray
+    capacity_ratio: FloatArray
+    worst_capacity_ratio: tuple[float, ...]
+
+
+def losses_unchecked(
+    B: FloatArray,
+    lo: FloatArray,
+    hi: FloatArray,
+    tol: float,
+    length_m: float,
+    envelope: WrenchEnvelope,
+    scaled: ScaledB,
+    zero_below: float | None = None,
+) -> LossTable:
+    """Return the N−1 check (see ``n_minus_one``) of an already validated B with N >= 1 columns, from its
+    ``envelope`` and ``scaled_b``; ``zero_below`` is ``capacity_zero_scale(B, lo, hi)`` when given."""
+    n = B.shape[1]
+    Bs, U, sv_full, Vt = scaled.Bs, scaled.U, scaled.sv, scaled.Vt
+    rank_full = scaled.rank
+    controllable = scaled.axis_in_span
 
     # All N reduced matrices at once: zeroing column i leaves the same nonzero singular values as
     # deleting it, and keeps the stack rectangular for one batched SVD.
@@ -357,7 +419,8 @@ def n_minus_one(
         off_plane = np.abs(w) > AXIS_TOL * np.linalg.norm(w, axis=1, keepdims=True)
         still[drops] &= ~off_plane
 
-    zero_below = capacity_zero_scale(B, lo, hi)
+    if zero_below is None:
+        zero_below = capacity_zero_scale(B, lo, hi)
     active = hi > lo
     if active.all():
         # The envelope's rank and span are the geometric ones, so every removal reuses its facets.
@@ -378,32 +441,17 @@ def n_minus_one(
     ratios.setflags(write=False)
 
     lost = controllable & ~still
-    losses = [
-        ThrusterLoss(
-            thruster_index=i,
-            rank=rank_i,
-            lost_dofs=tuple(itertools.compress(DOF_NAMES, lost_i)),
-            sigma_min=sigma_i,
-            max_wrench=reduced[i],
-            capacity_ratio=ratios[i],
-            worst_capacity_ratio=worst_i,
-        )
-        for i, (rank_i, lost_i, sigma_i, worst_i) in enumerate(
-            zip(ranks.tolist(), lost.tolist(), sigma_min.tolist(), worst.tolist())
-        )
-    ]
-    return tuple(losses)
+    return LossTable(
+        ranks=tuple(ranks.tolist()),
+        lost_dofs=tuple(tuple(itertools.compress(DOF_NAMES, lost_i)) for lost_i in lost.tolist()),
+        sigma_min=tuple(sigma_min.tolist()),
+        max_wrench=reduced,
+        capacity_ratio=ratios,
+        worst_capacity_ratio=tuple(worst.tolist()),
+    )
 
 
 # ----------------------------------------------------------------------------------------------------
-
-
-def _scaled_svd(Bs: FloatArray, rel_tol: float) -> tuple[FloatArray, FloatArray, int]:
-    """Return (U (6, 6), singular values (min(6, N),), rank) of an already scaled matrix."""
-    if Bs.shape[1] == 0:
-        return np.eye(6), np.zeros(0), 0
-    U, sv, _ = scaled_svd(Bs)
-    return U, sv.copy(), numerical_rank(sv, rel_tol)
 
 
 def _batched_rank(sv: FloatArray, rel_tol: float) -> NDArray[np.intp]:

@@ -29,7 +29,9 @@ from studio.physics.capacity_kernels import axis_capacities_kernel
 from studio.physics.memo import ContentMemo, array_key
 
 __all__ = [
+    "ScaledB",
     "WrenchEnvelope",
+    "scaled_b",
     "wrench_envelope",
 ]
 
@@ -241,6 +243,38 @@ def clear_svd_memo() -> None:
     _SVD_MEMO.clear()
 
 
+@dataclass(frozen=True, eq=False)
+class ScaledB:
+    """The moment-scaled B of one layout with its SVD and what follows from it, worked out once per analysis
+    and shared by the allocation report, the envelope and the N−1 check (each used to redo it).
+
+    ``weights`` (6,) [1, 1, 1, 1/L, 1/L, 1/L]; ``Bs`` (6, N) = ``weights[:, None] * B`` (every column);
+    ``U`` (6, 6), ``sv`` (min(6, N),) and ``Vt`` (N, N) its full SVD (``scaled_svd``, read-only); ``rank`` its
+    numerical rank; ``axis_in_span`` (6,) whether e_k lies in its column space.
+    """
+
+    weights: FloatArray
+    Bs: FloatArray
+    U: FloatArray
+    sv: FloatArray
+    Vt: FloatArray
+    rank: int
+    axis_in_span: BoolArray
+
+
+def scaled_b(B: FloatArray, reference_length_m: float, rel_tol: float) -> ScaledB:
+    """Return the ``ScaledB`` of an already validated B (N >= 1), the same arrays and bits each user computed
+    on its own before: the scaling, the memoised SVD, the rank and the axes in the span."""
+    weights = moment_weights(reference_length_m)
+    Bs = weights[:, None] * B
+    U, sv, Vt = scaled_svd(Bs)
+    rank = numerical_rank(sv, rel_tol)
+    null = U[:, rank:]
+    in_span = np.sqrt(np.einsum("kc,kc->k", null, null)) <= AXIS_TOL
+    in_span.setflags(write=False)
+    return ScaledB(weights, Bs, U, sv, Vt, rank, in_span)
+
+
 def numerical_rank(singular_values: FloatArray, rel_tol: float) -> int:
     """Count singular values above rel_tol times the largest; an all-zero matrix has rank 0."""
     if singular_values.size == 0 or not singular_values[0] > 0.0:
@@ -274,6 +308,8 @@ class _SubsetPlan:
     levels: tuple[_WedgeLevel, ...]
     subsets: IntArray  # (K, dim-1) final generator subsets, lexicographic
     members_t: BoolArray  # (n_cols, K) True where column j is in subset k
+    members_both_t: BoolArray  # (n_cols, 2K) ``members_t`` twice: the mask of both signs of every facet
+    cofactor_signs: FloatArray  # (dim,) (-1)^(j+dim-1), the sign of row j's cofactor in the last column
 
 
 @functools.lru_cache(maxsize=256)
@@ -307,9 +343,17 @@ def _subset_plan(n_cols: int, dim: int) -> _SubsetPlan:
     subset_array = np.array(subsets, dtype=np.intp).reshape(len(subsets), size)
     members_t = np.zeros((n_cols, len(subsets)), dtype=bool)
     members_t[subset_array.ravel(), np.repeat(np.arange(len(subsets)), size)] = True
-    subset_array.setflags(write=False)
-    members_t.setflags(write=False)
-    return _SubsetPlan(levels=tuple(levels), subsets=subset_array, members_t=members_t)
+    members_both_t = np.concatenate([members_t, members_t], axis=1)
+    cofactor_signs = np.array([(-1.0) ** (j + dim - 1) for j in range(dim)])
+    for arr in (subset_array, members_t, members_both_t, cofactor_signs):
+        arr.setflags(write=False)
+    return _SubsetPlan(
+        levels=tuple(levels),
+        subsets=subset_array,
+        members_t=members_t,
+        members_both_t=members_both_t,
+        cofactor_signs=cofactor_signs,
+    )
 
 
 def _generalised_cross_products(C: FloatArray, plan: _SubsetPlan) -> FloatArray:
@@ -322,33 +366,53 @@ def _generalised_cross_products(C: FloatArray, plan: _SubsetPlan) -> FloatArray:
     dim = C.shape[0]
     Ct = C.T
     W = np.ones((1, 1))
-    for lv in plan.levels:
-        # Row sets not containing t have sign 0, so whatever they gather contributes an exact 0.
-        L = W.T[lv.gather] * lv.signs  # (dim, n_row_sets, n_prev)
+    for level, lv in enumerate(plan.levels):
+        # Row sets not containing t have sign 0, so whatever they gather contributes an exact 0. On the
+        # first level W is the 1 x 1 one, so what it gathers times the signs is the signs themselves (1.0
+        # times a sign is that sign, bit for bit, signed zeros included).
+        L = lv.signs if level == 0 else W.T[lv.gather] * lv.signs  # (dim, n_row_sets, n_prev)
         W = np.take(Ct @ L.reshape(dim, -1), lv.take)  # (n_subsets, n_row_sets)
     # W is indexed by the (dim-1)-row subsets in combinations order; subset dim-1-j omits row j, and
     # the cofactor of row j in the last column carries sign (-1)^(j+dim-1).
-    signs = np.array([(-1.0) ** (j + dim - 1) for j in range(dim)])
-    return W[:, ::-1] * signs
+    return W[:, ::-1] * plan.cofactor_signs
 
 
 def envelope_unchecked(
-    B: FloatArray, f_min: FloatArray, f_max: FloatArray, rel_tol: float, reference_length_m: float
+    B: FloatArray,
+    f_min: FloatArray,
+    f_max: FloatArray,
+    rel_tol: float,
+    reference_length_m: float,
+    *,
+    scaled: ScaledB | None = None,
+    zero_below: float | None = None,
 ) -> WrenchEnvelope:
-    """Build the WrenchEnvelope from already validated inputs (see ``wrench_envelope``)."""
+    """Build the WrenchEnvelope from already validated inputs (see ``wrench_envelope``).
+
+    ``scaled`` (``scaled_b(B, reference_length_m, rel_tol)``) and ``zero_below``
+    (``capacity_zero_scale(B, f_min, f_max)``), when the caller has them, are used instead of working them
+    out again: the same arrays, so the same bits.
+    """
     n_thrusters = B.shape[1]
-    weights = moment_weights(reference_length_m)
     # A thruster with f_min = f_max = 0 contributes nothing; leaving it out keeps the rank honest.
-    active = np.flatnonzero(f_max > f_min)
-    Bs = weights[:, None] * B[:, active]
-    if active.size:
-        U, sv, _ = scaled_svd(Bs)
-        rank = numerical_rank(sv, rel_tol)
+    all_active = bool((f_max > f_min).all())
+    if scaled is not None and all_active:
+        weights, Bs, U, rank = scaled.weights, scaled.Bs, scaled.U, scaled.rank
+        active = None
+        axis_in_span = scaled.axis_in_span
     else:
-        U, rank = np.eye(6), 0
-    # Row norms of the left null basis are the distances of each e_k from the column space; the
-    # diagonal scaling maps the column space to itself axis by axis, so the zero pattern is scale free.
-    axis_in_span = np.sqrt(np.einsum("kc,kc->k", U[:, rank:], U[:, rank:])) <= AXIS_TOL
+        weights = moment_weights(reference_length_m)
+        active = np.flatnonzero(f_max > f_min)
+        Bs = weights[:, None] * B[:, active]
+        if active.size:
+            U, sv, _ = scaled_svd(Bs)
+            rank = numerical_rank(sv, rel_tol)
+        else:
+            U, rank = np.eye(6), 0
+        # Row norms of the left null basis are the distances of each e_k from the column space; the
+        # diagonal scaling maps the column space to itself axis by axis, so the zero pattern is scale free.
+        axis_in_span = np.sqrt(np.einsum("kc,kc->k", U[:, rank:], U[:, rank:])) <= AXIS_TOL
+    n_active = n_thrusters if active is None else int(active.size)
 
     # Facet data is built "facets last" ((6, K), (N, K)): numpy reduces far faster along the
     # contiguous axis, and the public (K, 6), (K, N) fields are transposed views of these.
@@ -357,14 +421,17 @@ def envelope_unchecked(
         mask_t = np.zeros((n_thrusters, 0), dtype=bool)
     else:
         Ur = U[:, :rank]
-        plan = _subset_plan(int(active.size), rank)
+        plan = _subset_plan(n_active, rank)
         cross = _generalised_cross_products(Ur.T @ Bs, plan)  # (K, rank) in span coordinates
         norms = np.sqrt(np.einsum("kr,kr->k", cross, cross))
         # Dependent subsets give (rounding-sized) zero vectors; any direction is a valid supporting
         # half-space, so dropping only the unnormalisable ones keeps the description exact.
         keep = norms > 1e-12 * norms.max()
+        # The common case keeps every facet: ``cross`` and the plan's masks are then what the selections
+        # would copy (``cross`` is C-contiguous, as its selection is, so the product below is the same call).
+        kept_all = bool(keep.all())
         # Back to unscaled wrench coordinates: n_s.(S tau) = (S n_s).tau with S = diag(weights).
-        n6 = (weights[:, None] * Ur) @ cross[keep].T  # (6, K)
+        n6 = (weights[:, None] * Ur) @ (cross if kept_all else cross[keep]).T  # (6, K)
         if rank < 6:
             # Project onto the unscaled span so the stored normals lie in it; for tau in the span the
             # inequalities are unchanged.
@@ -372,12 +439,16 @@ def envelope_unchecked(
             n6 = Q @ (Q.T @ n6)
         n6 /= np.sqrt(np.einsum("ck,ck->k", n6, n6))
         normals_t = np.concatenate([n6, -n6], axis=1)
-        members_t = plan.members_t[:, keep]
-        if active.size == n_thrusters:
-            mask_t = np.concatenate([members_t, members_t], axis=1)
+        if kept_all:
+            both_t = plan.members_both_t
+        else:
+            members_t = plan.members_t[:, keep]
+            both_t = np.concatenate([members_t, members_t], axis=1)
+        if active is None or active.size == n_thrusters:
+            mask_t = both_t  # read-only, as the envelope's fields are
         else:
             mask_t = np.zeros((n_thrusters, normals_t.shape[1]), dtype=bool)
-            mask_t[active] = np.concatenate([members_t, members_t], axis=1)
+            mask_t[active] = both_t
 
     # In place: at N = 12 these are ~150 kB each, and a third live temporary of that size costs more
     # (fresh pages from the allocator) than the arithmetic.
@@ -386,7 +457,9 @@ def envelope_unchecked(
     np.multiply(projections_t, f_max[:, None], out=projections_t)
     np.maximum(terms_t, projections_t, out=terms_t)
     offsets = terms_t.sum(axis=0)
-    max_wrench = axis_capacities(normals_t, offsets, axis_in_span, capacity_zero_scale(B, f_min, f_max))
+    if zero_below is None:
+        zero_below = capacity_zero_scale(B, f_min, f_max)
+    max_wrench = axis_capacities(normals_t, offsets, axis_in_span, zero_below)
     normals, terms, mask = normals_t.T, terms_t.T, mask_t.T
     for arr in (normals_t, terms_t, mask_t, normals, offsets, terms, mask, max_wrench, axis_in_span):
         arr.setflags(write=False)

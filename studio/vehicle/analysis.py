@@ -33,11 +33,21 @@ from studio.physics.alignment import AxisAlignment, thrust_drag_alignment
 from studio.physics.allocation import (
     DOF_NAMES,
     AllocationReport,
+    LossTable,
     allocation_matrix,
-    analyze_allocation,
-    n_minus_one,
+    allocation_unchecked,
+    losses_unchecked,
 )
-from studio.physics.envelope import WrenchEnvelope, clear_svd_memo, wrench_envelope
+from studio.physics.envelope import (
+    WrenchEnvelope,
+    capacity_zero_scale,
+    check_allocation_matrix,
+    check_reference_length,
+    check_thrust_bounds,
+    clear_svd_memo,
+    envelope_unchecked,
+    scaled_b,
+)
 from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydrostatics, volumetric_reynolds
 from studio.physics.memo import ContentMemo, array_key
 from studio.physics.open_loop import PLANES, LinearPlanes, PlaneReport, plane_report
@@ -67,6 +77,8 @@ NEUTRAL_TOLERANCE = 0.01
 #: A thrust line farther than this from the drag line is flagged (m).
 OFFSET_WARNING_M = 0.005
 CONDITION_WARNING = 100.0
+#: The rank tolerance of the allocation report, the envelope and the N−1 check (their default rel_tol).
+RANK_TOL = 1e-9
 #: A catalog thruster whose limits differ from its curve at the design's voltage by more than this is flagged.
 CURVE_LIMIT_TOLERANCE = 0.005
 #: Aspect ratio of the tail fin the open-loop report sizes when the design has none in that plane.
@@ -489,21 +501,41 @@ def _open_loop(a: Analysis) -> OpenLoopStability:
 #: What depends on B and the thrust limits only (the allocation report, the envelope, the N−1 check, the
 #: thrust–drag alignment), by content: a drag's release analyses the layout its last preview did, an undo
 #: or a redo one seen before, a new tab the current one.
-_THRUST_MEMO: ContentMemo[tuple[AllocationReport, WrenchEnvelope, tuple, tuple]] = ContentMemo(maxsize=16)
+_THRUST_MEMO: ContentMemo[tuple[AllocationReport, WrenchEnvelope, LossTable | None, tuple]] = ContentMemo(
+    maxsize=16
+)
 
 
 def _thrust_block(
     b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray, ref_len: float, drag_centres_m: np.ndarray
-) -> tuple[AllocationReport, WrenchEnvelope, tuple, tuple[AxisAlignment, AxisAlignment, AxisAlignment]]:
-    """Return (allocation report, envelope, N−1 losses, alignment) of B within limits [f_min, f_max],
-    computed once per content (every input byte is in the key, so a hit is what a fresh call returns)."""
+) -> tuple[
+    AllocationReport, WrenchEnvelope, LossTable | None, tuple[AxisAlignment, AxisAlignment, AxisAlignment]
+]:
+    """Return (allocation report, envelope, N−1 check (None without thrusters), alignment) of B within
+    limits [f_min, f_max], computed once per content (every input byte is in the key, so a hit is what a
+    fresh call returns)."""
     centres = np.asarray(drag_centres_m, dtype=float)
 
     def compute():
-        alloc = analyze_allocation(b, reference_length_m=ref_len)
-        env = wrench_envelope(b, f_min, f_max, reference_length_m=ref_len)
-        losses = n_minus_one(b, f_min, f_max, reference_length_m=ref_len, envelope=env)
-        alignment = thrust_drag_alignment(b, centres)
+        # What analyze_allocation, wrench_envelope, n_minus_one and thrust_drag_alignment compute, each
+        # input checked once and the moment-scaled B's SVD, rank, span and the capacities' zero scale
+        # worked out once for all of them (each used to redo them): the same calls on the same arrays.
+        B = check_allocation_matrix(b)
+        lo, hi = check_thrust_bounds(f_min, f_max, B.shape[1])
+        length_m = check_reference_length(ref_len)
+        tol = RANK_TOL
+        scaled = scaled_b(B, length_m, tol) if B.shape[1] else None
+        alloc = allocation_unchecked(B, length_m, scaled)
+        zero_below = capacity_zero_scale(B, lo, hi)
+        env = envelope_unchecked(B, lo, hi, tol, length_m, scaled=scaled, zero_below=zero_below)
+        losses = (
+            losses_unchecked(B, lo, hi, tol, length_m, env, scaled, zero_below)
+            if scaled is not None
+            else None
+        )
+        # B = S⁻¹·(S B) with S = diag(1, 1, 1, 1/L, 1/L, 1/L): cond(B) <= cond(S B)·max(L, 1/L).
+        bound = alloc.condition_number * max(length_m, 1.0 / length_m)
+        alignment = thrust_drag_alignment(B, centres, condition_bound=bound)
         for al in alignment:  # shared between analyses from now on: nobody may write into them
             for arr in (al.centre_of_thrust_m, al.offset_m, al.parasitic_moment_nm_per_n):
                 if arr is not None:
@@ -582,8 +614,8 @@ def analyze(design: Design) -> Analysis:
 
     ref_len = design.analysis.reference_length_m or 0.5 * float(hull.extents_m.max())
     b = allocation_matrix(positions, directions)
-    alloc, env, raw_losses, alignment = _thrust_block(b, f_min, f_max, ref_len, hull.drag_centres_m)
-    losses = tuple(_named(loss, t.name) for loss, t in zip(raw_losses, thrusters))
+    alloc, env, loss_table, alignment = _thrust_block(b, f_min, f_max, ref_len, hull.drag_centres_m)
+    losses = _named_losses(loss_table, design.thruster_names)
 
     return Analysis(
         design=design,
@@ -647,14 +679,20 @@ class NamedLoss:
     worst_capacity_ratio: float
 
 
-def _named(loss: Any, name: str) -> NamedLoss:
-    return NamedLoss(
-        name,
-        loss.rank,
-        tuple(loss.lost_dofs),
-        float(loss.sigma_min),
-        np.asarray(loss.capacity_ratio),
-        float(loss.worst_capacity_ratio),
+def _named_losses(table: LossTable | None, names: tuple[str, ...]) -> tuple[NamedLoss, ...]:
+    """The N−1 check's rows, each with its thruster's name."""
+    if table is None:
+        return ()
+    return tuple(
+        NamedLoss(name, rank, lost, sigma, ratio, worst)
+        for name, rank, lost, sigma, ratio, worst in zip(
+            names,
+            table.ranks,
+            table.lost_dofs,
+            table.sigma_min,
+            table.capacity_ratio,
+            table.worst_capacity_ratio,
+        )
     )
 
 
