@@ -98,16 +98,19 @@ def allocation_matrix(positions_m: ArrayLike, directions: ArrayLike) -> FloatArr
     if not np.isfinite(d).all():
         raise DesignError("directions", "must be finite, got NaN or inf entries")
     lengths = np.sqrt(np.einsum("nc,nc->n", d, d))
-    bad = np.flatnonzero(np.abs(lengths - 1.0) > _UNIT_TOL)
-    if bad.size:
-        i = int(bad[0])
+    off_unit = np.abs(lengths - 1.0)
+    if off_unit.max(initial=0.0) > _UNIT_TOL:
+        i = int(np.flatnonzero(off_unit > _UNIT_TOL)[0])
         raise DesignError(f"directions[{i}]", f"must be a unit vector, got length {lengths[i]!r}")
     B = np.empty((6, r.shape[0]))
     B[:3] = d.T
-    # The cross product is written out: np.cross costs tens of microseconds on small arrays in numpy 2.
-    B[3] = r[:, 1] * d[:, 2] - r[:, 2] * d[:, 1]
-    B[4] = r[:, 2] * d[:, 0] - r[:, 0] * d[:, 2]
-    B[5] = r[:, 0] * d[:, 1] - r[:, 1] * d[:, 0]
+    # The cross product is written out (np.cross costs tens of microseconds on small arrays in numpy 2),
+    # its three rows at once: row 3 + k is r[k+1]·d[k+2] − r[k+2]·d[k+1] (indices mod 3), each element the
+    # same two products and one difference as row by row. The rows k+1 and k+2 (mod 3) are slices of the
+    # coordinates written twice over.
+    r2 = np.concatenate((r.T, r.T))
+    d2 = np.concatenate((d.T, d.T))
+    np.subtract(r2[1:4] * d2[2:5], r2[2:5] * d2[1:4], out=B[3:])
     return B
 
 

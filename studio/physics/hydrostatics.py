@@ -73,7 +73,7 @@ def hydrostatics(
     bg = cg - cb
     bg_z = float(bg[2])
     d = weight * cg - buoyancy * cb
-    norm = float(np.linalg.norm(d))
+    norm = math.sqrt(float(d.dot(d)))  # np.linalg.norm's own arithmetic for a vector, without its checks
     if norm > 1e-12 * max(weight, buoyancy, 1.0):
         trim_pitch = -math.asin(max(-1.0, min(1.0, d[0] / norm)))
         trim_roll = math.atan2(d[1], d[2])

@@ -7,9 +7,15 @@ import numpy as np
 __all__ = ["inertia_about_origin", "rigid_body_mass_matrix", "skew"]
 
 
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
+
+
 def skew(v: np.ndarray) -> np.ndarray:
     """Return the (3, 3) skew-symmetric matrix S(v) with S(v)·w = v × w (Fossen 2021, Eq. 2.10)."""
-    x, y, z = v
+    # As Python floats: numpy makes the matrix of nine of them several times faster than of numpy scalars,
+    # and negating either is the same exact sign flip.
+    x, y, z = np.asarray(v, dtype=float).tolist()
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
@@ -27,8 +33,10 @@ def rigid_body_mass_matrix(mass_kg: float, cg_m: np.ndarray, inertia_cg_kg_m2: n
     """
     s = skew(cg_m)
     m = np.empty((6, 6))
-    m[:3, :3] = mass_kg * np.eye(3)
-    m[:3, 3:] = -mass_kg * s
-    m[3:, :3] = mass_kg * s
-    m[3:, 3:] = inertia_about_origin(mass_kg, cg_m, inertia_cg_kg_m2)
+    m[:3, :3] = mass_kg * _EYE3
+    m_s = mass_kg * s
+    m[:3, 3:] = -m_s  # (−m)·s and −(m·s) are the same numbers: negation is exact
+    m[3:, :3] = m_s
+    # I_b = I_g − m·S(r_g)², as inertia_about_origin, with the one S(r_g).
+    m[3:, 3:] = np.asarray(inertia_cg_kg_m2, dtype=float) - mass_kg * (s @ s)
     return m

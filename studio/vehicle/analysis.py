@@ -51,7 +51,7 @@ from studio.physics.envelope import (
 from studio.physics.hydrostatics import Hydrostatics, absolute_pressure_pa, hydrostatics, volumetric_reynolds
 from studio.physics.memo import ContentMemo, array_key
 from studio.physics.open_loop import PLANES, LinearPlanes, PlaneReport, plane_report
-from studio.physics.rigid_body import inertia_about_origin, rigid_body_mass_matrix
+from studio.physics.rigid_body import rigid_body_mass_matrix
 from studio.physics.zonotope3 import Polytope3, force_torque_hulls
 from studio.vehicle import catalog, components
 from studio.vehicle.design import Design, LiftDragTable, helmbold_lift_slope
@@ -81,6 +81,8 @@ CONDITION_WARNING = 100.0
 RANK_TOL = 1e-9
 #: A catalog thruster whose limits differ from its curve at the design's voltage by more than this is flagged.
 CURVE_LIMIT_TOLERANCE = 0.005
+_EYE3 = np.eye(3)
+_EYE3.setflags(write=False)
 #: Aspect ratio of the tail fin the open-loop report sizes when the design has none in that plane.
 SIZING_FIN_ASPECT_RATIO = 2.0
 
@@ -210,11 +212,12 @@ def _mass(design: Design, hull: HullModel) -> MassAnalysis:
     if spec.inertia_kg_m2 is None:
         # Uniform solid hull plus point masses, each moved to the CG by the parallel-axis theorem.
         d_hull = hull.centroid_m - cg
+        # np.outer(a, b) is a[:, None] * b[None, :]: written out, without its call.
         inertia = hull_mass * hull.unit_inertia_m2 + hull_mass * (
-            d_hull @ d_hull * np.eye(3) - np.outer(d_hull, d_hull)
+            (d_hull @ d_hull) * _EYE3 - d_hull[:, None] * d_hull
         )
         d = r_pts - cg
-        inertia = inertia + float(m_pts @ np.einsum("ki,ki->k", d, d)) * np.eye(3) - (d.T * m_pts) @ d
+        inertia = inertia + float(m_pts @ np.einsum("ki,ki->k", d, d)) * _EYE3 - (d.T * m_pts) @ d
         inertia = inertia + points.own_inertia_kg_m2  # box and cylinder components about their centres
     else:
         inertia = np.asarray(spec.inertia_kg_m2, dtype=float)
@@ -291,48 +294,22 @@ def _warnings(
     losses: tuple,
     added_source: tuple[AddedMassSource, ...],
 ) -> tuple[Finding, ...]:
+    # Each finding is made by a builder kept by its values (``functools.lru_cache``, typed so that 1 and 1.0
+    # stay apart): a finding is immutable, and during a drag most of them repeat value for value.
     out: list[Finding] = _added_mass_findings(added_source)
     if abs(hs.net_buoyancy_n) > NEUTRAL_TOLERANCE * hs.weight_n:
-        word = "floats up" if hs.net_buoyancy_n > 0 else "sinks"
-        fix = (
-            f"add {hs.ballast_for_neutral_kg:.3g} kg of ballast"
-            if hs.net_buoyancy_n > 0
-            else f"add {hs.volume_change_for_neutral_m3 * 1e3:.3g} L of foam"
-        )
         out.append(
-            Finding(
-                "not-neutral",
-                "warning",
-                f"not neutrally buoyant: net buoyancy {hs.net_buoyancy_n:+.3g} N, the vehicle {word}; {fix}",
-                {
-                    "net_buoyancy_n": hs.net_buoyancy_n,
-                    "ballast_for_neutral_kg": hs.ballast_for_neutral_kg,
-                    "volume_change_for_neutral_m3": hs.volume_change_for_neutral_m3,
-                },
+            _not_neutral_finding(
+                hs.net_buoyancy_n, hs.ballast_for_neutral_kg, hs.volume_change_for_neutral_m3
             )
         )
     if not hs.statically_stable:
-        out.append(
-            Finding(
-                "cg-not-below-cb",
-                "warning",
-                f"CG is not below CB (BG = {hs.metacentric_height_m * 1e3:.3g} mm): roll and pitch have no "
-                "restoring moment",
-                {"bg_m": hs.metacentric_height_m},
-            )
-        )
-    out.extend(alloc.findings())
+        out.append(_cg_not_below_cb_finding(hs.metacentric_height_m))
+    if alloc.rank < 6:  # a full-rank layout loses no direction (``lost_directions`` is empty)
+        out.extend(alloc.findings())
     if alloc.rank == 6 and alloc.condition_number > CONDITION_WARNING:
-        out.append(
-            Finding(
-                "ill-conditioned",
-                "warning",
-                f"allocation is ill-conditioned (condition number {alloc.condition_number:.3g})",
-                {"condition_number": alloc.condition_number},
-            )
-        )
+        out.append(_ill_conditioned_finding(alloc.condition_number))
     for al in alignment:
-        name = TRANSLATION_NAMES[al.axis]
         if not al.attainable:
             continue
         parasitic = al.parasitic_moment_nm_per_n
@@ -341,38 +318,102 @@ def _warnings(
             and parasitic is not None
             and al.offset_distance_m > OFFSET_WARNING_M
         ):
-            moment = float(np.linalg.norm(parasitic))
-            out.append(
-                Finding(
-                    "thrust-off-drag-line",
-                    "warning",
-                    f"{name} thrust acts {al.offset_distance_m * 1e3:.3g} mm off the centre of drag: "
-                    f"{moment:.3g} N·m of parasitic moment per N of drag",
-                    {"offset_m": al.offset_distance_m, "parasitic_moment_nm_per_n": moment},
-                    subject=name,
-                )
-            )
+            # np.linalg.norm's own arithmetic for a vector, without its checks.
+            moment = math.sqrt(float(parasitic.dot(parasitic)))
+            out.append(_off_drag_line_finding(TRANSLATION_NAMES[al.axis], al.offset_distance_m, moment))
     for loss in losses:
         if loss.lost_dofs:
-            out.append(
-                Finding(
-                    "single-point-of-failure",
-                    "warning",
-                    f"losing thruster {loss.name!r} loses {', '.join(loss.lost_dofs)}",
-                    subject=loss.name,
-                )
-            )
+            out.append(_single_point_finding(loss.name, loss.lost_dofs))
         elif loss.worst_capacity_ratio == 1.0:
-            out.append(
-                Finding(
-                    "thruster-adds-nothing",
-                    "info",
-                    f"thruster {loss.name!r} adds nothing: removing it loses no capacity",
-                    {"worst_capacity_ratio": 1.0},
-                    subject=loss.name,
-                )
-            )
+            out.append(_adds_nothing_finding(loss.name))
     return tuple(out)
+
+
+#: Findings kept per builder (by their values).
+_FINDING_CACHE = 256
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _not_neutral_finding(net_buoyancy_n: float, ballast_kg: float, volume_change_m3: float) -> Finding:
+    word = "floats up" if net_buoyancy_n > 0 else "sinks"
+    fix = (
+        f"add {ballast_kg:.3g} kg of ballast"
+        if net_buoyancy_n > 0
+        else f"add {volume_change_m3 * 1e3:.3g} L of foam"
+    )
+    return Finding(
+        "not-neutral",
+        "warning",
+        f"not neutrally buoyant: net buoyancy {net_buoyancy_n:+.3g} N, the vehicle {word}; {fix}",
+        {
+            "net_buoyancy_n": net_buoyancy_n,
+            "ballast_for_neutral_kg": ballast_kg,
+            "volume_change_for_neutral_m3": volume_change_m3,
+        },
+    )
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _cg_not_below_cb_finding(bg_m: float) -> Finding:
+    return Finding(
+        "cg-not-below-cb",
+        "warning",
+        f"CG is not below CB (BG = {bg_m * 1e3:.3g} mm): roll and pitch have no restoring moment",
+        {"bg_m": bg_m},
+    )
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _ill_conditioned_finding(condition_number: float) -> Finding:
+    return Finding(
+        "ill-conditioned",
+        "warning",
+        f"allocation is ill-conditioned (condition number {condition_number:.3g})",
+        {"condition_number": condition_number},
+    )
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _off_drag_line_finding(name: str, offset_m: float, moment: float) -> Finding:
+    return Finding(
+        "thrust-off-drag-line",
+        "warning",
+        f"{name} thrust acts {offset_m * 1e3:.3g} mm off the centre of drag: "
+        f"{moment:.3g} N·m of parasitic moment per N of drag",
+        {"offset_m": offset_m, "parasitic_moment_nm_per_n": moment},
+        subject=name,
+    )
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _single_point_finding(name: str, lost_dofs: tuple[str, ...]) -> Finding:
+    return Finding(
+        "single-point-of-failure",
+        "warning",
+        f"losing thruster {name!r} loses {', '.join(lost_dofs)}",
+        subject=name,
+    )
+
+
+@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _adds_nothing_finding(name: str) -> Finding:
+    return Finding(
+        "thruster-adds-nothing",
+        "info",
+        f"thruster {name!r} adds nothing: removing it loses no capacity",
+        {"worst_capacity_ratio": 1.0},
+        subject=name,
+    )
+
+
+_FINDING_BUILDERS = (
+    _not_neutral_finding,
+    _cg_not_below_cb_finding,
+    _ill_conditioned_finding,
+    _off_drag_line_finding,
+    _single_point_finding,
+    _adds_nothing_finding,
+)
 
 
 def _voltage_findings(design: Design) -> list[Finding]:
@@ -564,12 +605,15 @@ def _drawn_hulls(b: np.ndarray, f_min: np.ndarray, f_max: np.ndarray) -> tuple[P
 def clear_caches() -> None:
     """Forget every result the analysis keeps by content (the SVDs of B, the allocation report, envelope,
     N−1 check, alignment and drawn force/torque hulls of each B, the jet casts of each thruster pose, the
-    default lift/drag tables, the power report's tables, QP matrices and held cases); the hull models stay. The
+    default lift/drag tables, the findings by their values, the power report's tables, QP matrices and held
+    cases); the hull models stay. The
     next :func:`analyze` then computes everything that depends on the thrusters afresh."""
     from studio.vehicle import performance  # performance imports this module's Analysis for its types
 
     _THRUST_MEMO.clear()
     _HULLS_MEMO.clear()
+    for builder in _FINDING_BUILDERS:
+        builder.cache_clear()
     clear_lift_drag_memo()
     clear_svd_memo()
     clear_jet_cache()
@@ -596,7 +640,8 @@ def analyze(design: Design) -> Analysis:
     displaced = hull.volume_m3 + float(volumes.sum())
     cb = (hull.volume_m3 * hull.centroid_m + volumes @ volume_at) / displaced
     added, added_source = _added_mass(design, hull)
-    inertia_o = inertia_about_origin(a_mass.mass_kg, a_mass.centre_of_gravity_m, a_mass.inertia_cg_kg_m2)
+    # The inertia about the origin is M_RB's lower right block (``inertia_about_origin``, the same numbers).
+    inertia_o = a_mass.rigid_body_mass_matrix[3:, 3:]
     hs = hydrostatics(
         mass_kg=a_mass.mass_kg,
         displaced_volume_m3=displaced,
