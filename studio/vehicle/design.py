@@ -685,8 +685,13 @@ class LiftDragTable:
             if len(getattr(self, name)) != n:
                 raise DesignError(name, f"needs one value per angle ({n}), got {len(getattr(self, name))}")
         for name in ("alpha_deg", "lift_coefficient", "drag_coefficient"):
+            unit = "deg" if name == "alpha_deg" else "(dimensionless)"
+            limit = _MAGNITUDE.get(unit, math.inf)
             for i, v in enumerate(getattr(self, name)):
-                _finite(f"{name}[{i}]", v, "deg" if name == "alpha_deg" else "(dimensionless)")
+                # What _finite accepts, asked of a plain float first: the analysis builds a default table
+                # of 57 values on every new hull damping, and naming each value cost more than checking it.
+                if not (type(v) is float and math.isfinite(v) and abs(v) <= limit):
+                    _finite(f"{name}[{i}]", v, unit)
         for i in range(1, n):
             if self.alpha_deg[i] <= self.alpha_deg[i - 1]:
                 raise DesignError(
