@@ -407,7 +407,8 @@ def losses_unchecked(
     # All N reduced matrices at once: zeroing column i leaves the same nonzero singular values as
     # deleting it, and keeps the stack rectangular for one batched SVD.
     stack = np.repeat(Bs[None], n, axis=0)
-    stack[np.arange(n), :, np.arange(n)] = 0.0
+    columns = np.arange(n)
+    stack[columns, :, columns] = 0.0
     sv = np.asarray(np.linalg.svd(stack, compute_uv=False), dtype=float)  # (n, min(6, n))
     ranks = _batched_rank(sv, tol)
     sigma_min = sv[:, 5] if n - 1 >= 6 else np.zeros(n)
@@ -415,11 +416,14 @@ def losses_unchecked(
     # When column i is outside the span V' of the others, V' = V ∩ w_i^⊥ with w_i row i of the
     # pseudo-inverse (it is orthogonal to every other column); e_k in V stays in V' iff w_ik = 0.
     drops = ranks < rank_full
-    still = np.tile(controllable, (n, 1))
+    still = np.empty((n, 6), dtype=bool)
+    still[:] = controllable
     if drops.any():
         r = rank_full
         w = (Vt[:r, drops] / sv_full[:r, None]).T @ U[:, :r].T  # (n_drops, 6)
-        off_plane = np.abs(w) > AXIS_TOL * np.linalg.norm(w, axis=1, keepdims=True)
+        # np.linalg.norm(w, axis=1, keepdims=True) is this sum of squares' root, without its dispatch.
+        row_norms = np.sqrt(np.add.reduce(w * w, axis=1, keepdims=True))
+        off_plane = np.abs(w) > AXIS_TOL * row_norms
         still[drops] &= ~off_plane
 
     if zero_below is None:

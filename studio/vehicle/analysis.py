@@ -63,7 +63,7 @@ from studio.vehicle.hull_model import (
     hull_model,
     transform_to_origin,
 )
-from studio.vehicle.jets import JetReport, jet_report
+from studio.vehicle.jets import JetReport, jets_of_layout, propeller_diameters
 from studio.vehicle.jets import clear_cache as clear_jet_cache
 
 if TYPE_CHECKING:
@@ -629,7 +629,16 @@ def analyze(design: Design) -> Analysis:
     directions = np.array([t.direction for t in thrusters], dtype=float)
     bollard_max = np.array([t.max_forward_n for t in thrusters], dtype=float)
     bollard_min = -np.array([t.max_reverse_n for t in thrusters], dtype=float)
-    jets = jet_report(design, hull)
+    # jet_report(design, hull), with the arrays made above.
+    jets = jets_of_layout(
+        hull,
+        positions,
+        directions,
+        propeller_diameters(design),
+        np.array([t.mount == "external" for t in thrusters]),
+        design.thruster_names,
+        poses=[(t.position_m, t.direction) for t in thrusters],
+    )
     f_max = bollard_max * jets.forward_ratio
     f_min = bollard_min * jets.reverse_ratio
     # Thruster bodies, an external battery housing and external components displace water where they sit.
@@ -652,7 +661,7 @@ def analyze(design: Design) -> Analysis:
         roll_inertia_kg_m2=float(inertia_o[0, 0] + added[3, 3]),
         pitch_inertia_kg_m2=float(inertia_o[1, 1] + added[4, 4]),
     )
-    total_diag = np.diag(a_mass.rigid_body_mass_matrix) + np.diag(added)
+    total_diag = a_mass.rigid_body_mass_matrix.diagonal() + added.diagonal()
     linear, quadratic, damping_source = _damping(design, hull, total_diag)
     table = design.hydrodynamics.lift_drag
     lift_drag = table if table is not None else hull.default_lift_drag(-quadratic[0], -quadratic[2])
