@@ -56,6 +56,9 @@ FindingCode = Literal[
 ]
 CODES: tuple[str, ...] = get_args(FindingCode)
 _SEVERITIES: tuple[str, ...] = get_args(Severity)
+# Looked up on every finding made (a drag's analysis makes a dozen): a set, not a scan of the tuple.
+_CODE_SET = frozenset(CODES)
+_SEVERITY_SET = frozenset(_SEVERITIES)
 
 
 @dataclass(frozen=True)
@@ -83,9 +86,9 @@ class Finding:
     subject: str | None = None
 
     def __post_init__(self) -> None:
-        if self.code not in CODES:
+        if not isinstance(self.code, str) or self.code not in _CODE_SET:
             raise ValueError(f"finding code must be one of {', '.join(CODES)}, got {self.code!r}")
-        if self.severity not in _SEVERITIES:
+        if not isinstance(self.severity, str) or self.severity not in _SEVERITY_SET:
             raise ValueError(
                 f"finding severity must be one of {', '.join(_SEVERITIES)}, got {self.severity!r}"
             )

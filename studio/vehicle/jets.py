@@ -209,12 +209,16 @@ def _cached_hull_hits(
         return out
     p = np.array([poses[i][0] for i in missing], dtype=float)
     d = np.array([poses[i][1] for i in missing], dtype=float)
-    x, c = cast_hull(hull, np.vstack([p, p]), np.vstack([-d, d]))
+    x_arr, c_arr = cast_hull(hull, np.vstack([p, p]), np.vstack([-d, d]))
+    x, c = (
+        np.asarray(x_arr).tolist(),
+        np.asarray(c_arr).tolist(),
+    )  # Python floats, the same values, without a numpy scalar each
     k = len(missing)
     with _cache_lock:
         cache = _caches.setdefault(hull.hull, OrderedDict())
         for m, i in enumerate(missing):
-            cast = (float(x[m]), float(c[m]), float(x[k + m]), float(c[k + m]))
+            cast = (x[m], c[m], x[k + m], c[k + m])
             out[i] = cache[keys[i]] = (cast[0], cast[2], _hull_hits(labels[i], float(dia[i]), cast))
         while len(cache) > _CACHE_SIZE:
             cache.popitem(last=False)
@@ -257,10 +261,11 @@ def jets_of_layout(
         if poses is not None:
             found_hull = _cached_hull_hits(hull, poses, idx, label, dia)
         else:
-            x, c = cast_hull(hull, np.vstack([p[idx], p[idx]]), np.vstack([-d[idx], d[idx]]))
+            x_arr, c_arr = cast_hull(hull, np.vstack([p[idx], p[idx]]), np.vstack([-d[idx], d[idx]]))
+            x, c = np.asarray(x_arr).tolist(), np.asarray(c_arr).tolist()
             k = len(idx)
             for m, i in enumerate(idx):
-                cast = (float(x[m]), float(c[m]), float(x[k + m]), float(c[k + m]))
+                cast = (x[m], c[m], x[k + m], c[k + m])
                 found_hull[i] = (cast[0], cast[2], _hull_hits(label[i], float(dia[i]), cast))
     xs = np.full((n, 2), np.inf)
     for i in sorted(found_hull):  # thruster order, however the cache answered
