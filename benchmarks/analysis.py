@@ -65,8 +65,9 @@ from studio.vehicle.design import Design, Thruster
 clear_caches = getattr(analysis_module, "clear_caches", lambda: None)
 
 
-#: The fastest thread-CPU times of ``reference_work`` seen on this machine (ms: Python, numpy), 2026-12-24.
-FASTEST_REFERENCE_MS = (10.8, 41.6)
+#: The fastest thread-CPU times of ``reference_work`` seen on this machine (ms: Python, numpy), 2026-12-24
+#: (stop 32: 6.8 / 28.5 at load 4-5, below the 10.8 / 41.6 seen before it).
+FASTEST_REFERENCE_MS = (6.8, 28.5)
 
 
 def reference_work() -> tuple[float, float]:

@@ -14,6 +14,12 @@ per B and thrust limits, the allocation report, envelope, N−1 check, alignment
 release, an undo, a redo, a new tab or a moved component (B unchanged) therefore costs a fraction of a
 full analysis, with the same numbers (``tests/test_incremental_analysis.py``); ``clear_caches`` forgets
 all of it.
+
+What a drag does compute is computed once: the thrust block checks its inputs once and shares the scaled B's
+SVD, rank and span (``studio.physics.envelope.scaled_b``) and the capacities' zero scale between the
+allocation report, the envelope and the N−1 check, and a bound on B's condition number spares the
+alignment's eigenvalues; findings are kept by their values. Each shortcut keeps the arithmetic of what it
+replaces, so the numbers are the same bits (``tests/test_analysis_bits.py``).
 """
 
 from __future__ import annotations
