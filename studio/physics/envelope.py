@@ -343,7 +343,9 @@ def _subset_plan(n_cols: int, dim: int) -> _SubsetPlan:
     subset_array = np.array(subsets, dtype=np.intp).reshape(len(subsets), size)
     members_t = np.zeros((n_cols, len(subsets)), dtype=bool)
     members_t[subset_array.ravel(), np.repeat(np.arange(len(subsets)), size)] = True
-    members_both_t = np.concatenate([members_t, members_t], axis=1)
+    # Column-major, as the mask the envelope builds when it drops facets (``members_t[:, keep]`` twice): the
+    # compiled N−1 kernel then gets the same contiguous, writable copy of either and keeps one signature.
+    members_both_t = np.asfortranarray(np.concatenate([members_t, members_t], axis=1))
     cofactor_signs = np.array([(-1.0) ** (j + dim - 1) for j in range(dim)])
     for arr in (subset_array, members_t, members_both_t, cofactor_signs):
         arr.setflags(write=False)
@@ -399,7 +401,9 @@ def envelope_unchecked(
     if scaled is not None and all_active:
         weights, Bs, U, rank = scaled.weights, scaled.Bs, scaled.U, scaled.rank
         active = None
-        axis_in_span = scaled.axis_in_span
+        # A writable copy, as the array computed here is until the end: the compiled capacities kernel is
+        # specialised on its arguments' writability, and one signature keeps one compilation.
+        axis_in_span = scaled.axis_in_span.copy()
     else:
         weights = moment_weights(reference_length_m)
         active = np.flatnonzero(f_max > f_min)
@@ -445,7 +449,7 @@ def envelope_unchecked(
             members_t = plan.members_t[:, keep]
             both_t = np.concatenate([members_t, members_t], axis=1)
         if active is None or active.size == n_thrusters:
-            mask_t = both_t  # read-only, as the envelope's fields are
+            mask_t = both_t  # the plan's when every facet is kept: read-only, as the envelope's fields are
         else:
             mask_t = np.zeros((n_thrusters, normals_t.shape[1]), dtype=bool)
             mask_t[active] = both_t
