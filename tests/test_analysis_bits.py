@@ -280,3 +280,19 @@ def test_a_lift_drag_table_takes_what_it_took() -> None:
     """Plain floats, ints and numpy floats within the limits are accepted, as before."""
     table = LiftDragTable((0.0, 5.0, 10.0), (0.0, 1, np.float64(0.4)), (0.1, 0.2, 999.0))
     assert table.lift_coefficient[1] == 1
+
+
+def test_the_compiled_kernels_see_the_array_kinds_they_were_compiled_for() -> None:
+    """The shared span table and the plan's facet mask reach the compiled capacity kernels as the writable,
+    contiguous arrays the envelope made before (numba compiles a kernel anew for a read-only array: a second
+    compilation on every cold start), whether the envelope kept every facet or dropped some."""
+    from numba import typeof, types
+
+    kinds = set()
+    for name in preset_names():
+        clear_caches()
+        env = analyze(load_preset(name)).envelope
+        plan = envelope_module._subset_plan(env.n_thrusters, env.rank) if env.rank else None
+        kinds.add(plan is not None and env.normals.shape[0] == plan.members_both_t.shape[1])
+        assert typeof(np.ascontiguousarray(env.generator_mask.T)) == types.Array(types.bool_, 2, "C")
+    assert kinds == {True, False}  # both ways of building the mask were met
