@@ -5,10 +5,14 @@ and ``tests/test_loop_tuples.py``.
 Verbatim from ``studio/sim/closed_loop.py`` at a38cba9 (``Workspace``, ``new_workspace``, ``run_closed_loop``
 and the least-power stages it calls positionally, ``_hold_bounds`` to ``_cut_traces``), and at its end the
 controller's stages it calls positionally, verbatim from b7f3001 (``_thrust_at``, ``scheduled_gains``,
-``control_wrench``, ``update_integral``, before they too took the tuples), except that nothing is cached
-(``cache=False``): numba keys a cached kernel on its own file only, and these inline ``studio``'s kernels,
-which ``studio._numba_cache`` guards for ``studio``'s own caches but not for this file's. What the copy did
-not change it imports from ``studio``, so both loops run the same compiled allocators and integrator.
+``control_wrench``, ``update_integral``, before they too took the tuples), and the bounded allocator's
+kernel it calls positionally, ``allocate_prepared``, verbatim from ``studio/sim/allocator.py`` at fdafa33
+(before it took the prepared layout and its work as tuples), except that nothing is cached (``cache=False``):
+numba keys a cached kernel on its own file only, and these inline ``studio``'s kernels, which
+``studio._numba_cache`` guards for ``studio``'s own caches but not for this file's. The one line not verbatim
+unpacks ``AllocatorArrays``, whose prepared layout is now a tuple of its own (``allocator.PreparedAllocation``).
+What the copy did not change it imports from ``studio``, so both loops run the same compiled least-power
+allocator, box QP and integrator.
 Delete this file and its tests when the loop is meant to behave differently.
 """
 
@@ -18,9 +22,9 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
-from studio.physics.box_qp import BORROWING
+from studio.physics.box_qp import BORROWING, F1, F1_IN, F2_IN, I1, solve_box_qp
 from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
@@ -35,7 +39,7 @@ from studio.physics.power_allocation import (
 )
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
 from studio.physics.quaternion import rotation_matrix_into
-from studio.sim.allocator import allocate_prepared, fwork_size, iwork_size
+from studio.sim.allocator import _REFINE_TOL, fwork_size, iwork_size
 from studio.sim.closed_loop import (
     _CUT_MARGIN,
     _HOLD_INFLOW,
@@ -173,19 +177,16 @@ def run_closed_loop(
     mode, wrench, target_pos, target_q = command
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     (
-        h,
-        btw,
-        eps,
+        prepared,
         alloc_min,
         alloc_max,
-        max_iter,
-        max_refine,
         ideal,
         least_norm,
         full_rank,
         least_power,
         wrench_weights,
     ) = alloc
+    h, btw, eps, max_iter, max_refine = prepared
     (
         fwork,
         iwork,
@@ -985,3 +986,112 @@ def update_integral(
         limit = capacity[i] / ki[i] if ki[i] > 0.0 else 0.0
         v = integral[i] + dt * err[i]
         integral[i] = min(max(v, -limit), limit)
+
+
+@njit(
+    types.int64(
+        F2_IN,
+        F2_IN,
+        types.float64,
+        F1_IN,
+        F1_IN,
+        F1_IN,
+        F1,
+        I1,
+        F1,
+        I1,
+        types.int64,
+        types.int64,
+        types.boolean,
+    ),
+    cache=False,
+    **BORROWING,
+)
+def allocate_prepared(
+    H: np.ndarray,
+    BtW: np.ndarray,
+    eps: float,
+    f_min: np.ndarray,
+    f_max: np.ndarray,
+    tau: np.ndarray,
+    f_out: np.ndarray,
+    state: np.ndarray,
+    fwork: np.ndarray,
+    iwork: np.ndarray,
+    max_iter: int,
+    max_refine: int,
+    reuse_factor: bool,
+) -> int:
+    """Allocate τ with a precomputed layout (``prepare_allocation``), warm-started from ``f_out``.
+
+    Stage 0 solves the regularised problem (c = −BᵀWτ, centre 0), whose solution is unique, so the
+    answer does not depend on the warm start. Up to ``max_refine`` proximal passes follow (c = −BᵀWτ −
+    ε f_k, same H; Rockafellar 1976) to remove the regulariser's bias; they stop once ε‖f_k − f_{k−1}‖∞,
+    the unregularised gradient still left on the free thrusters, is below rounding.
+
+    Parameters
+    ----------
+    H, BtW, eps
+        From ``prepare_allocation``: (N, N) float, (N, 6) float, float.
+    f_min, f_max : (N,) float
+        Thrust bounds in N.
+    tau : (6,) float
+        Commanded wrench [X Y Z K M N] in N and N·m.
+    f_out : (N,) float
+        In: warm start (e.g. the previous step's thrusts; zeros for a cold start). Out: thrusts in N.
+    state : (N,) int64
+        Out: −1 at f_min, +1 at f_max, 0 strictly between.
+    fwork : (≥ N² + 4N,) float
+        Scratch (``fwork_size(N)`` is always enough).
+    iwork : (≥ 2N + 1,) int64
+        Scratch.
+    max_iter : int
+        Bound on subspace solves per box-QP solve.
+    max_refine : int
+        Bound on refinement passes; 0 solves the literal regularised problem.
+    reuse_factor : bool
+        True promises that H is the one of the previous call with this fwork and iwork (the usual case
+        in a simulation loop), which lets a warm call skip the Cholesky factorisation; see
+        ``solve_box_qp``. The refinement passes always reuse the factor within a call.
+
+    Returns
+    -------
+    int
+        Total subspace solves over all passes, or the negative code of ``solve_box_qp`` on failure.
+    """
+    n = f_out.shape[0]
+    c0 = fwork[:n]
+    c = fwork[n : 2 * n]
+    f_prev = fwork[2 * n : 3 * n]
+    qp_work = fwork[3 * n :]
+    cmax = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(6):
+            s -= BtW[i, k] * tau[k]
+        c0[i] = s
+        cmax = max(cmax, abs(s))
+    total = solve_box_qp(H, c0, f_min, f_max, f_out, state, qp_work, iwork, max_iter, reuse_factor)
+    if total < 0 or eps == 0.0:
+        return total
+    hmax = 0.0
+    for i in range(n):
+        for j in range(n):
+            hmax = max(hmax, abs(H[i, j]))
+    for _ in range(max_refine):
+        for i in range(n):
+            f_prev[i] = f_out[i]
+            c[i] = c0[i] - eps * f_out[i]
+        it = solve_box_qp(H, c, f_min, f_max, f_out, state, qp_work, iwork, max_iter, True)
+        if it < 0:
+            return it
+        total += it
+        dmax = 0.0
+        fmax = 0.0
+        for i in range(n):
+            d = abs(f_out[i] - f_prev[i])
+            dmax = max(dmax, d)
+            fmax = max(fmax, abs(f_out[i]))
+        if eps * dmax <= _REFINE_TOL * (cmax + hmax * fmax):
+            break
+    return total

@@ -14,13 +14,20 @@ import numpy as np
 from studio.sim.closed_loop import Chunk, LoopRunner, Trace, new_trace
 from tests import frozen_closed_loop as old
 
+#: The frozen workspace's fields that the new one keeps in its ``allocation`` tuple, by their names there.
+_ALLOCATION = {"alloc_state": "state", "fwork": "fwork", "iwork": "iwork"}
+
 
 def same_carried(new_ws, old_ws, where: str) -> None:
     """Every field of the frozen kernel's workspace but ``step`` equals the new one's, NaNs included."""
     for field in old.Workspace._fields:
         if field == "step":
             continue
-        got, want = getattr(new_ws, field), getattr(old_ws, field)
+        # The bounded allocator's work is one tuple of the new workspace (``Workspace.allocation``).
+        got = (
+            getattr(new_ws.allocation, _ALLOCATION[field]) if field in _ALLOCATION else getattr(new_ws, field)
+        )
+        want = getattr(old_ws, field)
         assert np.array_equal(got, want, equal_nan=True), f"{where}: workspace.{field} differs"
 
 

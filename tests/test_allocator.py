@@ -18,10 +18,12 @@ from scipy.optimize import lsq_linear
 from studio.errors import DesignError
 from studio.sim.allocator import (
     REACH_REL_TOL,
+    AllocationWork,
     BoundedAllocator,
     allocate_prepared,
     allocate_wrench,
     default_max_iterations,
+    new_allocation_work,
     new_workspace,
     pseudo_inverse_clip,
     solve_box_qp,
@@ -419,28 +421,23 @@ def test_box_qp_reports_failures() -> None:
 
 
 @njit(cache=True)
-def _allocate_sequence(H, BtW, eps, f_min, f_max, taus, max_iter, thrusts, iterations):
+def _allocate_sequence(prepared, f_min, f_max, taus, work, thrusts, iterations):
     n = f_min.shape[0]
-    state = np.zeros(n, dtype=np.int64)
-    fwork = np.zeros(2 * n * n + 10 * n)
-    iwork = np.full(2 * n + 1, -1, dtype=np.int64)
     f = np.zeros(n)
     for k in range(taus.shape[0]):
         # Warm start from the previous step and reuse the factor, as the simulation loop does.
-        iterations[k] = allocate_prepared(
-            H, BtW, eps, f_min, f_max, taus[k], f, state, fwork, iwork, max_iter, 30, True
-        )
+        iterations[k] = allocate_prepared(prepared, f_min, f_max, taus[k], f, work, True)
         thrusts[k] = f
 
 
 @njit(cache=True)
 def _allocate_once(B, f_min, f_max, weights, regularization, tau, max_iter):
     n = f_min.shape[0]
-    state = np.zeros(n, dtype=np.int64)
-    fwork = np.zeros(2 * n * n + 10 * n)
-    iwork = np.zeros(2 * n + 1, dtype=np.int64)
+    work = AllocationWork(
+        np.zeros(n, dtype=np.int64), np.zeros(2 * n * n + 10 * n), np.zeros(2 * n + 1, dtype=np.int64)
+    )
     f = np.zeros(n)
-    it = allocate_wrench(B, f_min, f_max, weights, regularization, tau, f, state, fwork, iwork, max_iter, 30)
+    it = allocate_wrench(B, f_min, f_max, weights, regularization, tau, f, work, max_iter, 30)
     return f, it
 
 
@@ -458,7 +455,8 @@ def test_warm_started_numba_loop_matches_fresh_python_calls() -> None:
     thrusts = np.empty((len(t), 8))
     iterations = np.empty(len(t), dtype=np.int64)
 
-    _allocate_sequence(*alloc.kernel_arrays(), taus, alloc.max_iterations, thrusts, iterations)
+    work = new_allocation_work(8)
+    _allocate_sequence(alloc.prepared, alloc.f_min_n, alloc.f_max_n, taus, work, thrusts, iterations)
 
     saturated_steps = 0
     for k in range(len(t)):

@@ -14,6 +14,8 @@ from typing import Any
 
 import numpy as np
 from numba import njit, types
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import intrinsic
 from numpy.typing import NDArray
 
 __all__ = [
@@ -29,6 +31,7 @@ __all__ = [
     "fwork_size",
     "iwork_size",
     "new_workspace",
+    "read_only",
     "solve_box_qp",
     "solve_box_qp_scaled",
 ]
@@ -65,6 +68,27 @@ F3_IN = types.Array(types.float64, 3, "C", readonly=True)
 #: argument). numba then refuses to compile an allocation in it; ``tests/test_kernel_refcounts.py`` checks
 #: that none returns an array. A plain dict, as numba's type stubs do not list the option.
 BORROWING: dict[str, Any] = {"_nrt": False}
+
+
+@intrinsic
+def read_only(typingctx, arr):
+    """Return ``arr`` typed as read-only, in compiled code: the same array, for a named tuple's field.
+
+    numba converts a writable array argument to a read-only parameter implicitly, but not a named tuple's
+    fields: a tuple whose types differ from a kernel's declared ones in a read-only flag does not match it
+    (numba 0.68: "No matching definition"). A kernel that builds an input in its own scratch (the batch's
+    one-off allocation, ``allocator.allocate_wrench``) marks it read-only with this to pass it in the tuple
+    the simulator and the Python API pass their frozen arrays in. The array is borrowed, not copied (a
+    reference counted as an argument returned, where counts are kept).
+    """
+    if not isinstance(arr, types.Array):
+        return None
+    sig = arr.copy(readonly=True)(arr)
+
+    def codegen(context, builder, signature, args):
+        return impl_ret_borrowed(context, builder, signature.return_type, args[0])
+
+    return sig, codegen
 
 
 def fwork_size(n_thrusters: int) -> int:

@@ -38,14 +38,14 @@ saturates). ``max_refinements = 0`` gives the literal regularised problem instea
 Two layers:
 
 * numba kernels (``solve_box_qp``, ``prepare_allocation``, ``allocate_prepared``, ``allocate_wrench``)
-  that take only arrays and scalars, allocate nothing and can be called from other ``@njit`` code, e.g.
+  that take arrays, scalars and the named tuples of the prepared layout (``PreparedAllocation``) and the
+  work (``AllocationWork``), allocate nothing and can be called from other ``@njit`` code, e.g.
   the simulator's RK4 loop::
 
       alloc = BoundedAllocator.from_layout(B, f_min, f_max, reference_length_m=0.3)
-      H, BtW, eps, lo, hi = alloc.kernel_arrays()
-      state, fwork, iwork = new_workspace(alloc.n_thrusters)
+      prepared, work = alloc.prepared, new_allocation_work(alloc.n_thrusters)
       # inside @njit code, per control step (f holds the previous thrusts as the warm start):
-      it = allocate_prepared(H, BtW, eps, lo, hi, tau, f, state, fwork, iwork, max_iter, max_refine, True)
+      it = allocate_prepared(prepared, alloc.f_min_n, alloc.f_max_n, tau, f, work, True)
 
 * a Python API (``BoundedAllocator``, ``AllocationResult``) that validates its inputs once and reports
   the residual wrench and the DoFs that could not be followed.
@@ -57,8 +57,10 @@ Conventions: body x forward, y starboard, z down; τ = [X Y Z K M N]; DoFs named
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit, types
@@ -77,19 +79,25 @@ from studio.physics.box_qp import (
     fwork_size,
     iwork_size,
     new_workspace,
+    read_only,
     solve_box_qp,
 )
 
 __all__ = [
     "DEFAULT_MAX_REFINEMENTS",
+    "PREPARED",
     "REACH_REL_TOL",
+    "WORK",
     "AllocationResult",
+    "AllocationWork",
     "BoundedAllocator",
+    "PreparedAllocation",
     "allocate_prepared",
     "allocate_wrench",
     "default_max_iterations",
     "fwork_size",
     "iwork_size",
+    "new_allocation_work",
     "new_workspace",
     "prepare_allocation",
     "pseudo_inverse_clip",
@@ -159,77 +167,87 @@ def prepare_allocation(
     return eps
 
 
-@njit(
-    types.int64(
-        F2_IN,
-        F2_IN,
-        types.float64,
-        F1_IN,
-        F1_IN,
-        F1_IN,
-        F1,
-        I1,
-        F1,
-        I1,
-        types.int64,
-        types.int64,
-        types.boolean,
-    ),
-    cache=True,
-    **BORROWING,
-)
+class PreparedAllocation(NamedTuple):
+    """A layout prepared for ``allocate_prepared`` (``prepare_allocation``; ``BoundedAllocator.prepared``):
+    everything of the problem but the bounds, which a simulator moves with each thruster's inflow, and τ."""
+
+    hessian: np.ndarray
+    """(N, N) H = BᵀWB + εI, read-only."""
+    gradient_map: np.ndarray
+    """(N, 6) BᵀW, read-only."""
+    epsilon: float
+    """ε, the absolute regulariser."""
+    max_iterations: int
+    """Bound on subspace solves per box-QP solve."""
+    max_refinements: int
+    """Bound on proximal refinement passes; 0 solves the literal regularised problem."""
+
+
+class AllocationWork(NamedTuple):
+    """The caller-owned memory of ``allocate_prepared`` (``new_allocation_work``): the active set, carried
+    from one call to the next with the thrusts it warm-starts from, and the scratch."""
+
+    state: np.ndarray
+    """(N,) int64: −1 at f_min, +1 at f_max, 0 strictly between."""
+    fwork: np.ndarray
+    """(≥ N² + 4N,) float scratch (``fwork_size(N)`` is always enough)."""
+    iwork: np.ndarray
+    """(≥ 2N + 1,) int64 scratch, which keeps the Cholesky factor's description between calls."""
+
+
+#: numba's types of the two tuples, declared as the kernels' parameters (one compiled variant each): a
+#: named tuple's fields must match exactly, read-only flags included (``box_qp.read_only``).
+PREPARED = types.NamedTuple((F2_IN, F2_IN, types.float64, types.int64, types.int64), PreparedAllocation)
+WORK = types.NamedTuple((I1, F1, I1), AllocationWork)
+
+
+def new_allocation_work(n_thrusters: int) -> AllocationWork:
+    """Return fresh work for N thrusters (``box_qp.new_workspace``: no active set, no stored factor)."""
+    return AllocationWork(*new_workspace(n_thrusters))
+
+
+@njit(types.int64(PREPARED, F1_IN, F1_IN, F1_IN, F1, WORK, types.boolean), cache=True, **BORROWING)
 def allocate_prepared(
-    H: np.ndarray,
-    BtW: np.ndarray,
-    eps: float,
+    prepared: PreparedAllocation,
     f_min: np.ndarray,
     f_max: np.ndarray,
     tau: np.ndarray,
     f_out: np.ndarray,
-    state: np.ndarray,
-    fwork: np.ndarray,
-    iwork: np.ndarray,
-    max_iter: int,
-    max_refine: int,
+    work: AllocationWork,
     reuse_factor: bool,
 ) -> int:
-    """Allocate τ with a precomputed layout (``prepare_allocation``), warm-started from ``f_out``.
+    """Allocate τ with a prepared layout (``PreparedAllocation``), warm-started from ``f_out``.
 
     Stage 0 solves the regularised problem (c = −BᵀWτ, centre 0), whose solution is unique, so the
-    answer does not depend on the warm start. Up to ``max_refine`` proximal passes follow (c = −BᵀWτ −
-    ε f_k, same H; Rockafellar 1976) to remove the regulariser's bias; they stop once ε‖f_k − f_{k−1}‖∞,
-    the unregularised gradient still left on the free thrusters, is below rounding.
+    answer does not depend on the warm start. Up to ``prepared.max_refinements`` proximal passes follow
+    (c = −BᵀWτ − ε f_k, same H; Rockafellar 1976) to remove the regulariser's bias; they stop once
+    ε‖f_k − f_{k−1}‖∞, the unregularised gradient still left on the free thrusters, is below rounding.
 
     Parameters
     ----------
-    H, BtW, eps
-        From ``prepare_allocation``: (N, N) float, (N, 6) float, float.
+    prepared : PreparedAllocation
+        H, BᵀW and ε (``prepare_allocation``) and the bounds on solves and passes.
     f_min, f_max : (N,) float
         Thrust bounds in N.
     tau : (6,) float
         Commanded wrench [X Y Z K M N] in N and N·m.
     f_out : (N,) float
         In: warm start (e.g. the previous step's thrusts; zeros for a cold start). Out: thrusts in N.
-    state : (N,) int64
-        Out: −1 at f_min, +1 at f_max, 0 strictly between.
-    fwork : (≥ N² + 4N,) float
-        Scratch (``fwork_size(N)`` is always enough).
-    iwork : (≥ 2N + 1,) int64
-        Scratch.
-    max_iter : int
-        Bound on subspace solves per box-QP solve.
-    max_refine : int
-        Bound on refinement passes; 0 solves the literal regularised problem.
+    work : AllocationWork
+        The active set (out: −1 at f_min, +1 at f_max, 0 strictly between) and the scratch.
     reuse_factor : bool
-        True promises that H is the one of the previous call with this fwork and iwork (the usual case
-        in a simulation loop), which lets a warm call skip the Cholesky factorisation; see
-        ``solve_box_qp``. The refinement passes always reuse the factor within a call.
+        True promises that H is the one of the previous call with this work (the usual case in a
+        simulation loop), which lets a warm call skip the Cholesky factorisation; see ``solve_box_qp``.
+        The refinement passes always reuse the factor within a call.
 
     Returns
     -------
     int
         Total subspace solves over all passes, or the negative code of ``solve_box_qp`` on failure.
     """
+    H, BtW, eps = prepared.hessian, prepared.gradient_map, prepared.epsilon
+    max_iter = prepared.max_iterations
+    state, fwork, iwork = work.state, work.fwork, work.iwork
     n = f_out.shape[0]
     c0 = fwork[:n]
     c = fwork[n : 2 * n]
@@ -249,7 +267,7 @@ def allocate_prepared(
     for i in range(n):
         for j in range(n):
             hmax = max(hmax, abs(H[i, j]))
-    for _ in range(max_refine):
+    for _ in range(prepared.max_refinements):
         for i in range(n):
             f_prev[i] = f_out[i]
             c[i] = c0[i] - eps * f_out[i]
@@ -269,7 +287,7 @@ def allocate_prepared(
 
 
 @njit(
-    types.int64(F2_IN, F1_IN, F1_IN, F1_IN, types.float64, F1_IN, F1, I1, F1, I1, types.int64, types.int64),
+    types.int64(F2_IN, F1_IN, F1_IN, F1_IN, types.float64, F1_IN, F1, WORK, types.int64, types.int64),
     cache=True,
     **BORROWING,
 )
@@ -281,15 +299,13 @@ def allocate_wrench(
     regularization: float,
     tau: np.ndarray,
     f_out: np.ndarray,
-    state: np.ndarray,
-    fwork: np.ndarray,
-    iwork: np.ndarray,
+    work: AllocationWork,
     max_iter: int,
     max_refine: int,
 ) -> int:
-    """Build H and BᵀW in ``fwork`` and allocate τ; for one-off calls (a fixed layout should prepare once).
+    """Build H and BᵀW in ``work.fwork`` and allocate τ; for one-off calls (a fixed layout should prepare once).
 
-    Parameters as ``prepare_allocation`` and ``allocate_prepared``; ``fwork`` must hold
+    Parameters as ``prepare_allocation`` and ``allocate_prepared``; ``work.fwork`` must hold
     ``fwork_size(N)`` = 2N² + 10N floats. H is rebuilt on every call, so no factor is reused across calls.
 
     Returns
@@ -298,24 +314,15 @@ def allocate_wrench(
         As ``allocate_prepared``.
     """
     n = B.shape[1]
+    fwork = work.fwork
     H = fwork[: n * n].reshape((n, n))
     BtW = fwork[n * n : n * n + 6 * n].reshape((n, 6))
     eps = prepare_allocation(B, weights, regularization, H, BtW)
-    return allocate_prepared(
-        H,
-        BtW,
-        eps,
-        f_min,
-        f_max,
-        tau,
-        f_out,
-        state,
-        fwork[n * n + 6 * n :],
-        iwork,
-        max_iter,
-        max_refine,
-        False,
-    )
+    # An intrinsic: compiled code calls it with the array alone (its typing context is numba's).
+    ro_h, ro_btw = read_only(H), read_only(BtW)  # pyright: ignore[reportCallIssue]
+    prepared = PreparedAllocation(ro_h, ro_btw, eps, max_iter, max_refine)
+    rest = AllocationWork(work.state, fwork[n * n + 6 * n :], work.iwork)
+    return allocate_prepared(prepared, f_min, f_max, tau, f_out, rest, False)
 
 
 # ----------------------------------------------------------------------------------------------------
@@ -488,8 +495,15 @@ class BoundedAllocator:
         return self.allocation_matrix.shape[1]
 
     def kernel_arrays(self) -> tuple[FloatArray, FloatArray, float, FloatArray, FloatArray]:
-        """Return (H, BᵀW, ε, f_min, f_max), the first five arguments of ``allocate_prepared``."""
+        """Return (H, BᵀW, ε, f_min, f_max): the prepared problem's arrays and the bounds."""
         return self.hessian, self.gradient_map, self.epsilon, self.f_min_n, self.f_max_n
+
+    @functools.cached_property
+    def prepared(self) -> PreparedAllocation:
+        """The layout as ``allocate_prepared`` takes it (its arrays this allocator's, read-only)."""
+        return PreparedAllocation(
+            self.hessian, self.gradient_map, self.epsilon, self.max_iterations, self.max_refinements
+        )
 
     def allocate(self, tau: ArrayLike, *, warm_start: ArrayLike | None = None) -> AllocationResult:
         """Return the bounded least-squares thrusts for the commanded wrench τ.
@@ -527,24 +541,8 @@ class BoundedAllocator:
                 raise DesignError("warm_start", f"must have shape ({n},), got {f.shape}")
             if not np.isfinite(f).all():
                 raise DesignError("warm_start", "must be finite, got NaN or inf entries")
-        state, fwork, iwork = new_workspace(n)
-        iterations = int(
-            allocate_prepared(
-                self.hessian,
-                self.gradient_map,
-                self.epsilon,
-                self.f_min_n,
-                self.f_max_n,
-                t,
-                f,
-                state,
-                fwork,
-                iwork,
-                self.max_iterations,
-                self.max_refinements,
-                False,
-            )
-        )
+        work = new_allocation_work(n)
+        iterations = int(allocate_prepared(self.prepared, self.f_min_n, self.f_max_n, t, f, work, False))
         if iterations < 0:
             raise RuntimeError(
                 f"box QP failed with code {iterations} for tau={t.tolist()}; H is SPD by construction,"

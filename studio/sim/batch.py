@@ -14,7 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from studio.sim.allocator import DEFAULT_MAX_REFINEMENTS, allocate_wrench, default_max_iterations
+from studio.sim.allocator import (
+    DEFAULT_MAX_REFINEMENTS,
+    AllocationWork,
+    allocate_wrench,
+    default_max_iterations,
+)
 from studio.sim.dynamics import ModelArrays
 from studio.sim.integrator import StepWork, initial_state, rk4_step, state_is_sane
 from studio.sim.model import SimModel
@@ -212,9 +217,9 @@ def _allocate_all(b, f_min, f_max, n_thrusters, inv_length2, wrench, max_iter, m
         for k in range(3, 6):
             weights[k] = inv_length2[i]
         f = np.zeros(n)
-        state = np.zeros(n, dtype=np.int64)
-        fwork = np.zeros(2 * n * n + 10 * n)
-        iwork = np.full(2 * n + 1, -1, dtype=np.int64)
+        work = AllocationWork(
+            np.zeros(n, dtype=np.int64), np.zeros(2 * n * n + 10 * n), np.full(2 * n + 1, -1, dtype=np.int64)
+        )
         it = allocate_wrench(
             np.ascontiguousarray(b[i, :, :n]),
             np.ascontiguousarray(f_min[i, :n]),
@@ -223,9 +228,7 @@ def _allocate_all(b, f_min, f_max, n_thrusters, inv_length2, wrench, max_iter, m
             1e-6,
             wrench,
             f,
-            state,
-            fwork,
-            iwork,
+            work,
             max_iter[i],
             max_refine,
         )

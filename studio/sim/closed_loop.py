@@ -52,7 +52,14 @@ from studio.physics.power_allocation import (
     start_power,
 )
 from studio.physics.propeller import command_for_thrust_kernel, command_thrust_kernel
-from studio.sim.allocator import BoundedAllocator, allocate_prepared, fwork_size, iwork_size
+from studio.sim.allocator import (
+    AllocationWork,
+    BoundedAllocator,
+    PreparedAllocation,
+    allocate_prepared,
+    fwork_size,
+    iwork_size,
+)
 from studio.sim.control import (
     MODE_HOLD_ATTITUDE,
     MODE_OPEN_LOOP,
@@ -95,18 +102,13 @@ STATUS_ALLOCATOR_FAILED = 2
 
 
 class AllocatorArrays(NamedTuple):
-    """The bounded allocator's precomputed layout (``BoundedAllocator.kernel_arrays``) and the ideal
+    """The bounded allocator's precomputed layout (``BoundedAllocator.prepared``) and bounds, and the ideal
     actuator's least-norm map."""
 
-    hessian: np.ndarray
-    """(N, N) H = BᵀWB + εI."""
-    gradient_map: np.ndarray
-    """(N, 6) BᵀW."""
-    epsilon: float
+    prepared: PreparedAllocation
+    """H = BᵀWB + εI, BᵀW, ε and the solver's bounds, as ``allocator.allocate_prepared`` takes them."""
     f_min_n: np.ndarray
     f_max_n: np.ndarray
-    max_iterations: int
-    max_refinements: int
     ideal: bool
     """Skip the bounded allocation: thrusts f = B⁺τ (weighted least norm) with no bounds, no lag."""
     least_norm_si: np.ndarray
@@ -155,10 +157,8 @@ class Workspace(NamedTuple):
     the last thrust command — the allocator's warm start — and its active set), so a live run in
     chunks is the one-piece run."""
 
-    fwork: np.ndarray
-    iwork: np.ndarray
-    alloc_state: np.ndarray
-    """(N,) int64, carried."""
+    allocation: AllocationWork
+    """The bounded allocator's active set (carried) and scratch (``allocator.allocate_prepared``)."""
     f_cmd_n: np.ndarray
     """(N,) the allocator's last thrusts (N), carried: its warm start."""
     integral: np.ndarray
@@ -246,9 +246,10 @@ def new_workspace(n_thrusters: int, power_points: int) -> Workspace:
     ``power_points`` points (M, ``ModelArrays.power_command_n``'s last axis)."""
     n = n_thrusters
     return Workspace(
-        fwork=np.zeros(fwork_size(n)),
-        iwork=np.zeros(iwork_size(n), dtype=np.int64),
-        alloc_state=np.zeros(n, dtype=np.int64),
+        # Zeros, as the loop's work always began (its first call factors H whatever iwork holds).
+        allocation=AllocationWork(
+            np.zeros(n, dtype=np.int64), np.zeros(fwork_size(n)), np.zeros(iwork_size(n), dtype=np.int64)
+        ),
         f_cmd_n=np.zeros(n),
         integral=np.zeros(6),
         energy_j=np.zeros(1),
@@ -349,14 +350,15 @@ def run_closed_loop(
     # to the controller's stages (``_thrust_at``, ``control.scheduled_gains``, ``control_wrench``,
     # ``update_integral``), the model to ``rk4_step`` and ``thruster_power``, and the model, allocator
     # and workspace to the least-power stages (``_hold_bounds``, ``_reweight_held``,
-    # ``_search_least_power``). The stages are called from compiled code only, so they are compiled
-    # without the Python wrapper (``STAGE``).
+    # ``_search_least_power``), and the allocator's prepared layout and work (``alloc.prepared``,
+    # ``ws.allocation``) to the bounded allocator (``allocator.allocate_prepared``). The stages are called
+    # from compiled code only, so they are compiled without the Python wrapper (``STAGE``).
     wrench = command.wrench_si
     states, f_cmd_out, asked_out, tau_cmd_out, residual_out, thrust_out, power_out, energy_out = trace
     alloc_min, alloc_max, ideal = alloc.f_min_n, alloc.f_max_n, alloc.ideal
     least_norm, full_rank, least_power = alloc.least_norm_si, alloc.full_rank, alloc.least_power
     alloc_state, f_cmd, energy_carried, cmd, advance, made = (
-        ws.alloc_state,
+        ws.allocation.state,
         ws.f_cmd_n,
         ws.energy_j,
         ws.command_n,
@@ -469,25 +471,11 @@ def run_closed_loop(
                 if not held:
                     it = _search_least_power(model, alloc, ws)
             else:
-                # The allocator's own array kernel (``allocator.allocate_prepared``, shared with
-                # ``BoundedAllocator`` and the batch), its arrays read by name here. Its explicit signature
-                # also takes ``factored`` as a plain bool: a stage of its own was compiled twice, once for
-                # the literal False of the first step (``tests/test_kernel_variants.py``).
-                it = allocate_prepared(
-                    alloc.hessian,
-                    alloc.gradient_map,
-                    alloc.epsilon,
-                    lower,
-                    upper,
-                    tau,
-                    f_cmd,
-                    alloc_state,
-                    ws.fwork,
-                    ws.iwork,
-                    alloc.max_iterations,
-                    alloc.max_refinements,
-                    factored,
-                )
+                # The allocator's own kernel (``allocator.allocate_prepared``, shared with
+                # ``BoundedAllocator`` and the batch), given the prepared layout and its work whole. Its
+                # explicit signature also takes ``factored`` as a plain bool: a stage of its own was compiled
+                # twice, once for the literal False of the first step (``tests/test_kernel_variants.py``).
+                it = allocate_prepared(alloc.prepared, lower, upper, tau, f_cmd, ws.allocation, factored)
                 if it >= 0:
                     factored = True
                     free = full_rank
@@ -1080,7 +1068,6 @@ def _build_allocator(model: SimModel, ideal_thrust: bool, least_power: bool) -> 
     alloc = BoundedAllocator.from_layout(
         model.b, model.f_min, model.f_max, reference_length_m=model.reference_length_m
     )
-    h, btw, eps, lo, hi = alloc.kernel_arrays()
     # Weighted least norm: scale the moment rows by 1/L (as the allocator weighs them) before the
     # pseudo-inverse, so a rank-deficient layout's best fit treats N and N·m alike.
     sqrt_w = np.sqrt(alloc.wrench_weights)
@@ -1089,13 +1076,9 @@ def _build_allocator(model: SimModel, ideal_thrust: bool, least_power: bool) -> 
     least_norm.setflags(write=False)
     full_rank = bool(np.linalg.matrix_rank(sqrt_w[:, None] * np.asarray(model.b)) == 6)
     return AllocatorArrays(
-        h,
-        btw,
-        float(eps),
-        lo,
-        hi,
-        int(alloc.max_iterations),
-        int(alloc.max_refinements),
+        alloc.prepared,
+        alloc.f_min_n,
+        alloc.f_max_n,
         bool(ideal_thrust),
         least_norm,
         full_rank,
