@@ -372,41 +372,98 @@ def _memo_find(split, hi, bits_floor, keys, used):
     return -1 - slot
 
 
-@njit(
-    I8(F2_IN, F1_IN, F8, F8, F1_IN, F1_IN, *TABLES, F1, I1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F8, *MEMO),
-    cache=True,
-    **BORROWING,
+class SplitProblem(NamedTuple):
+    """The split problem one ``allocate_least_power`` call sets up (module doc), as its reweightings and
+    searches (``_reweight``, ``_off_search``) read it: the wrench and its weights, the box QP's matrices,
+    gradient and bounds on the split [x⁺; x⁻] (2N entries), their scratch in the call's work arrays, and the
+    warm start the call began from."""
+
+    B: np.ndarray
+    """(6, N) the allocation matrix."""
+    wrench_weights: np.ndarray
+    """(6,) the diagonal of W."""
+    tau: np.ndarray
+    """(6,) the wrench to make (N, N·m)."""
+    A: np.ndarray
+    """(N, N) BᵀWB."""
+    c0: np.ndarray
+    """(2N,) the gradient −B̃ᵀWτ."""
+    eps: float
+    """ε, the absolute regulariser."""
+    cmax: float
+    """max|BᵀWτ|, the gradient's scale."""
+    lo: np.ndarray
+    """(2N,) the split's lower bounds (0)."""
+    hi: np.ndarray
+    """(2N,) its upper bounds [f_max; −f_min]; the off-search clamps entries to 0 in turn."""
+    H: np.ndarray
+    """(2N, 2N) scratch: B̃ᵀWB̃ + ε diag(D)."""
+    c: np.ndarray
+    """(2N,) scratch: a proximal pass's gradient."""
+    d: np.ndarray
+    """(2N,) scratch: the weights D."""
+    prev: np.ndarray
+    """(2N,) scratch: the split before a reweighting pass."""
+    last: np.ndarray
+    """(2N,) scratch: the split before a proximal pass."""
+    qp: np.ndarray
+    """The box QP's float scratch, and ``_reweight``'s past it (``least_power_fwork_size``)."""
+    qi: np.ndarray
+    """The box QP's integer scratch."""
+    max_outer: int
+    """Reweighting passes allowed."""
+    tolerance: float
+    """A reweighting stops when no thrust moved by more than this share of the largest."""
+    was: np.ndarray
+    """(2N,) the split the call was warm-started from."""
+    warm: bool
+    """Whether it was warm (any entry of ``was`` non-zero)."""
+
+
+class PowerTables(NamedTuple):
+    """The power tables a call prices thrust on (module doc: ``table_n``, ``table_w``, ``full_n``)."""
+
+    table_n: np.ndarray
+    """(N, 2, m) delivered thrust magnitudes (N)."""
+    table_w: np.ndarray
+    """(N, 2, m) their power (W)."""
+    full_n: np.ndarray
+    """(N, 2) the last real point of each branch (N)."""
+
+
+class OffSearchWork(NamedTuple):
+    """The off-search's memory within a call (``_off_search``)."""
+
+    base: np.ndarray
+    """(2N,) the split it switches branches off from."""
+    best: np.ndarray
+    """(2N,) the cheapest split found."""
+    hi0: np.ndarray
+    """(2N,) the bounds before any branch was clamped off."""
+    states: np.ndarray
+    """(4N,) int64: the base's active set (2N), then the stepped branches searched (``_MAX_STEPPED`` at most)."""
+
+
+#: numba's types of the tuples the least-power kernels pass, declared as their parameters (one compiled
+#: variant each; a named tuple's fields must match exactly, read-only flags included).
+SPLIT = types.NamedTuple(
+    (F2_IN, F1_IN, F1_IN, F2, F1, F8, F8, F1, F1, F2, F1, F1, F1, F1, F1, I1, I8, F8, F1, B1), SplitProblem
 )
-def _reweight(
-    A,
-    c0,
-    eps,
-    cmax,
-    lo,
-    hi,
-    table_n,
-    table_w,
-    full_n,
-    split,
-    split_state,
-    H,
-    c,
-    d,
-    prev,
-    last,
-    qp,
-    iwork,
-    max_outer,
-    tolerance,
-    floor_share,
-    memo_keys,
-    memo_splits,
-    memo_states,
-    memo_used,
-):
-    """The reweighting passes (module doc) on the split problem set up by ``allocate_least_power``; return
-    the passes done, or the box QP's negative code. A start, bounds and floor the memo holds
-    (``ReweightMemo``) give its answer without a pass; one it has room for is added."""
+POWER_TABLES = types.NamedTuple(TABLES, PowerTables)
+OFF_SEARCH_WORK = types.NamedTuple((F1, F1, F1, I1), OffSearchWork)
+REWEIGHT_MEMO = types.NamedTuple(MEMO, ReweightMemo)
+
+
+@njit(I8(SPLIT, POWER_TABLES, F1, I1, F8, REWEIGHT_MEMO), cache=True, **BORROWING)
+def _reweight(problem, tables, split, split_state, floor_share, memo):
+    """The reweighting passes (module doc) on the split problem set up by ``allocate_least_power``
+    (``SplitProblem``); return the passes done, or the box QP's negative code. A start, bounds and floor
+    the memo holds (``ReweightMemo``) give its answer without a pass; one it has room for is added."""
+    A, c0, eps, cmax, lo, hi = problem.A, problem.c0, problem.eps, problem.cmax, problem.lo, problem.hi
+    H, c, d, prev, last = problem.H, problem.c, problem.d, problem.prev, problem.last
+    qp, iwork, max_outer, tolerance = problem.qp, problem.qi, problem.max_outer, problem.tolerance
+    table_n, table_w, full_n = tables
+    memo_keys, memo_splits, memo_states, memo_used = memo
     n = A.shape[0]
     m = 2 * n
     # Its own scratch is the tail of ``qp``, past the box QP's (``least_power_fwork_size``): the thrust each
@@ -564,81 +621,16 @@ def _split_miss(B, wrench_weights, tau, split):
     return np.sqrt(s2)
 
 
-@njit(
-    I8(
-        F2_IN,
-        F1_IN,
-        F1_IN,
-        F2_IN,
-        F1_IN,
-        F8,
-        F8,
-        F1_IN,
-        F1,
-        *TABLES,
-        F1,
-        I1,
-        F2,
-        F1,
-        F1,
-        F1,
-        F1,
-        F1,
-        F1,
-        F1,
-        F1_IN,
-        B1,
-        F1,
-        I1,
-        I1,
-        I8,
-        F8,
-        F8,
-        *MEMO,
-    ),
-    cache=True,
-    **BORROWING,
-)
-def _off_search(
-    B,
-    wrench_weights,
-    tau,
-    A,
-    c0,
-    eps,
-    cmax,
-    lo,
-    hi,
-    table_n,
-    table_w,
-    full_n,
-    split,
-    split_state,
-    H,
-    c,
-    d,
-    prev,
-    last,
-    base,
-    best,
-    hi0,
-    was,
-    warm,
-    qp,
-    qi,
-    states,
-    max_outer,
-    tolerance,
-    floor_share,
-    memo_keys,
-    memo_splits,
-    memo_states,
-    memo_used,
-):
+@njit(I8(SPLIT, POWER_TABLES, F1, I1, OFF_SEARCH_WORK, F8, REWEIGHT_MEMO), cache=True, **BORROWING)
+def _off_search(problem, tables, split, split_state, work, floor_share, memo):
     """Switch off every subset of the stepped branches the reweighting left running in ``split`` and keep
     the cheapest that makes the wrench as closely (``allocate_least_power``); return 0, or the box QP's
     negative code."""
-    n = A.shape[0]
+    B, wrench_weights, tau, hi = problem.B, problem.wrench_weights, problem.tau, problem.hi
+    was, warm = problem.was, problem.warm
+    table_n, table_w, full_n = tables
+    base, best, hi0, states = work
+    n = problem.A.shape[0]
     m = 2 * n
     # The steps where a branch starts (an inflow meeting its jet) make the power a step function of which
     # branches run; the smooth reweighting cannot see them. Of the stepped branches it leaves running (at
@@ -689,33 +681,7 @@ def _off_search(
                     hi[k] = 0.0
                     split[k] = 0.0
                     split_state[k] = 0
-            it = _reweight(
-                A,
-                c0,
-                eps,
-                cmax,
-                lo,
-                hi,
-                table_n,
-                table_w,
-                full_n,
-                split,
-                split_state,
-                H,
-                c,
-                d,
-                prev,
-                last,
-                qp,
-                qi,
-                max_outer,
-                tolerance,
-                floor_share,
-                memo_keys,
-                memo_splits,
-                memo_states,
-                memo_used,
-            )
+            it = _reweight(problem, tables, split, split_state, floor_share, memo)
             if it < 0:
                 return it
             watts = _split_power(table_n, table_w, split) + _switch_cost(
@@ -844,40 +810,7 @@ def _allocate_least_power(
     incumbent = warm and iwork[4 * m] == 1
     if search:
         iwork[4 * m] = 0
-    passes = _reweight(
-        A,
-        c0,
-        eps,
-        cmax,
-        lo,
-        hi,
-        table_n,
-        table_w,
-        full_n,
-        split,
-        split_state,
-        H,
-        c,
-        d,
-        prev,
-        last,
-        qp,
-        qi,
-        max_outer,
-        tolerance,
-        floor_share,
-        memo_keys,
-        memo_splits,
-        memo_states,
-        memo_used,
-    )
-    if passes < 0:
-        return passes
-    if not search:
-        for i in range(n):
-            f_out[i] = split[i] - split[n + i]
-        return passes
-    code = _off_search(
+    problem = SplitProblem(
         B,
         wrench_weights,
         tau,
@@ -887,32 +820,29 @@ def _allocate_least_power(
         cmax,
         lo,
         hi,
-        table_n,
-        table_w,
-        full_n,
-        split,
-        split_state,
         H,
         c,
         d,
         prev,
         last,
-        base,
-        best,
-        hi0,
-        was,
-        warm,
         qp,
         qi,
-        states,
         max_outer,
         tolerance,
-        floor_share,
-        memo_keys,
-        memo_splits,
-        memo_states,
-        memo_used,
+        was,
+        warm,
     )
+    tables = PowerTables(table_n, table_w, full_n)
+    search_work = OffSearchWork(base, best, hi0, states)
+    memo = ReweightMemo(memo_keys, memo_splits, memo_states, memo_used)
+    passes = _reweight(problem, tables, split, split_state, floor_share, memo)
+    if passes < 0:
+        return passes
+    if not search:
+        for i in range(n):
+            f_out[i] = split[i] - split[n + i]
+        return passes
+    code = _off_search(problem, tables, split, split_state, search_work, floor_share, memo)
     if code < 0:
         return code
     # The on-search (module doc): a helpful stepped branch the reweighting left off may still pay its way
@@ -943,71 +873,10 @@ def _allocate_least_power(
                 keep_state[k] = split_state[k]
                 split[k] = was[k]
                 split_state[k] = was_state[k]
-            it = _reweight(
-                A,
-                c0,
-                eps,
-                cmax,
-                lo,
-                hi,
-                table_n,
-                table_w,
-                full_n,
-                split,
-                split_state,
-                H,
-                c,
-                d,
-                prev,
-                last,
-                qp,
-                qi,
-                max_outer,
-                tolerance,
-                ON_FLOOR,
-                memo_keys,
-                memo_splits,
-                memo_states,
-                memo_used,
-            )
+            it = _reweight(problem, tables, split, split_state, ON_FLOOR, memo)
             if it < 0:
                 return it
-            code = _off_search(
-                B,
-                wrench_weights,
-                tau,
-                A,
-                c0,
-                eps,
-                cmax,
-                lo,
-                hi,
-                table_n,
-                table_w,
-                full_n,
-                split,
-                split_state,
-                H,
-                c,
-                d,
-                prev,
-                last,
-                base,
-                best,
-                hi0,
-                was,
-                warm,
-                qp,
-                qi,
-                states,
-                max_outer,
-                tolerance,
-                ON_FLOOR,
-                memo_keys,
-                memo_splits,
-                memo_states,
-                memo_used,
-            )
+            code = _off_search(problem, tables, split, split_state, search_work, ON_FLOOR, memo)
             if code < 0:
                 return code
             on_w = _split_power(table_n, table_w, split) + _switch_cost(
@@ -1047,6 +916,13 @@ def allocate_least_power(
     search,
 ):
     """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
+
+    Its arguments stay positional, where its stages take named tuples (``SplitProblem``, ``PowerTables``,
+    ``OffSearchWork``, ``ReweightMemo``, built once per call in ``_allocate_least_power``): numba converts a
+    writable array argument to a read-only parameter, but not a named tuple's field, so tuples built by
+    its callers would have to match the declared types exactly (the report passes its memoised read-only
+    tables, the simulator writable inflow tables and read-only rest ones), and its positional form is the
+    one ``tests/least_power_reference.py`` records and replays (``ARGS``) and the frozen closed loop calls.
 
     Parameters
     ----------
