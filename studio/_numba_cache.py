@@ -16,6 +16,7 @@ import hashlib
 import os
 import platform
 from pathlib import Path
+from typing import Any
 
 __all__ = ["drop_stale_numba_cache", "is_warm", "mark_warm", "warm_stamp"]
 
@@ -121,7 +122,8 @@ def _machine() -> str:
     set otherwise, finds no kernel there and compiles afresh)."""
     from numba.core.registry import cpu_target
 
-    return " ".join(map(str, cpu_target.target_context.codegen().magic_tuple()))
+    context: Any = cpu_target.target_context  # a cached property numba's types do not see through
+    return " ".join(map(str, context.codegen().magic_tuple()))
 
 
 def _warm_key() -> str:

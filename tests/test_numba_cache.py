@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -111,7 +112,8 @@ def test_the_warm_stamp_names_the_machine_numba_compiles_for(tmp_path, monkeypat
     from numba.core.registry import cpu_target
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    triple, cpu_name, features = cpu_target.target_context.codegen().magic_tuple()
+    context: Any = cpu_target.target_context  # a cached property numba's types do not see through
+    triple, cpu_name, features = context.codegen().magic_tuple()
     cache.mark_warm()
     stamp = cache.warm_stamp().read_text()
     assert cpu_name in stamp and features in stamp and triple in stamp
