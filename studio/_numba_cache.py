@@ -36,6 +36,7 @@ _COMPILED = (
     "physics/box_qp.py",
     "physics/capacity_kernels.py",
     "physics/power_allocation.py",
+    "physics/report_kernels.py",
     "physics/interaction.py",
     "physics/propeller.py",
     "geometry/rays.py",

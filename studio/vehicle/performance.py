@@ -61,6 +61,7 @@ from studio.physics.envelope import wrench_envelope
 from studio.physics.memo import ContentMemo, array_key
 from studio.physics.power_allocation import Allocation, least_power, new_reweight_memo
 from studio.physics.propeller import advance_speeds, bollard_equivalent, delivered_thrust, thrust_left
+from studio.physics.report_kernels import hold_verdict, price_thrusts
 from studio.physics.thruster_curve import VoltageCurve
 from studio.vehicle import catalog
 from studio.vehicle.jets import propeller_diameters
@@ -340,13 +341,15 @@ def _wrench_miss(
     tau: FloatArray,
     reference_length_m: float,
     qp: tuple[FloatArray, FloatArray, float],
+    abs_b: FloatArray | None = None,
 ) -> tuple[bool, float]:
     """Return (``makes_wrench``'s answer, by how much the thrusts it decided on miss the hold test).
 
     The miss is max_k |τ − Bf|_k·√W_k − HOLD_REL_TOL·scale with ``_holds``'s scale, at the thrusts the answer
     was decided from (the first QP solve's, or the full allocation's near the edge): positive where the
     wrench is not made, growing with the distance past the edge. Only the top-speed search reads it, to
-    place its next step; the answer is always the first element.
+    place its next step; the answer is always the first element. ``abs_b`` is |B| when the caller keeps it
+    (a top-speed search asks a dozen speeds of one layout).
     """
     btw, H, eps = qp
     B = np.ascontiguousarray(B, dtype=float)
@@ -362,11 +365,12 @@ def _wrench_miss(
         sw = _root_weights(reference_length_m)
         weighted = (tau - B @ f) * sw
         residual_sq = float(weighted @ weighted)
-        tau_scale = max(float(np.max(np.abs(tau) * sw)), 1e-12)
+        tau_scale = max(float((_abs(tau) * sw).max()), 1e-12)
         if math.sqrt(residual_sq) <= 0.5 * HOLD_REL_TOL * tau_scale:
             return True, -math.inf
         reach = np.maximum(-lo, hi)
-        box_scale = max(tau_scale, float(((np.abs(B) @ reach) * sw).max(initial=0.0)))
+        box = (_abs(B) if abs_b is None else abs_b) @ reach
+        box_scale = max(tau_scale, float((box * sw).max(initial=0.0)))
         floor_sq = residual_sq - eps * float(reach @ reach)
         if floor_sq > 0.0 and math.sqrt(floor_sq / 6.0) > 2.0 * HOLD_REL_TOL * box_scale:
             return False, _miss(B, f, tau, reference_length_m)
@@ -387,20 +391,32 @@ def _root_weights(reference_length_m: float) -> FloatArray:
 def _miss(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> float:
     """``_holds``'s test as a number: max_k |τ − Bf|_k·√W_k − HOLD_REL_TOL·scale (positive: not made)."""
     sw = _root_weights(reference_length_m)
-    scale = max(
-        float(np.max(np.abs(tau) * sw)), float((np.abs(B * f[None, :]).sum(axis=1) * sw).max(initial=0.0))
-    )
-    return float(np.max(np.abs(tau - B @ f) * sw)) - HOLD_REL_TOL * max(scale, 1e-12)
+    scale = max(float((_abs(tau) * sw).max()), float((_add_rows(_abs(B * f), axis=1) * sw).max(initial=0.0)))
+    return float((_abs(tau - B @ f) * sw).max()) - HOLD_REL_TOL * max(scale, 1e-12)
 
 
 def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> bool:
-    """Whether B f makes τ within HOLD_REL_TOL of the weighted wrench scale."""
+    """Whether B f makes τ within HOLD_REL_TOL of the weighted wrench scale.
+
+    Asked about 100 times per report: a compiled loop answers where its rounding cannot decide otherwise
+    (``report_kernels.hold_verdict``), numpy's arithmetic (``_holds_numpy``, the definition) elsewhere.
+    """
     sw = _root_weights(reference_length_m)
-    tau = np.asarray(tau, dtype=float)
-    scale = max(
-        float(np.max(np.abs(tau) * sw)), float((np.abs(B * f[None, :]).sum(axis=1) * sw).max(initial=0.0))
-    )
-    return bool(np.all(np.abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)))
+    B = np.ascontiguousarray(B, dtype=float)
+    f = np.ascontiguousarray(f, dtype=float)
+    tau = np.ascontiguousarray(tau, dtype=float)
+    verdict = hold_verdict(B, f, tau, sw)
+    return verdict == 1 if verdict >= 0 else _holds_numpy(B, f, tau, sw)
+
+
+def _holds_numpy(B: FloatArray, f: FloatArray, tau: FloatArray, sw: FloatArray) -> bool:
+    """``_holds`` in numpy's arithmetic, with W^½ given."""
+    scale = max(float((_abs(tau) * sw).max()), float((_add_rows(_abs(B * f), axis=1) * sw).max(initial=0.0)))
+    return bool((_abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)).all())
+
+
+_abs = np.abs
+_add_rows = np.add.reduce
 
 
 def _lift_coefficient(alpha: float, table_alpha: FloatArray, table_cl: FloatArray) -> float:
@@ -544,11 +560,21 @@ _TABLES_MEMO: ContentMemo[tuple[FloatArray, FloatArray, FloatArray]] = ContentMe
 _QP_MEMO: ContentMemo[tuple[FloatArray, FloatArray, float]] = ContentMemo(maxsize=32)
 #: How a layout holds one steady state, per layout, wrench, inflow and allocation (``PowerLayout.hold``).
 _HELD_MEMO: ContentMemo[Held] = ContentMemo(maxsize=128)
+#: A layout's power tables per inflow (``PowerLayout.power_tables``).
+_LAYOUT_TABLES_MEMO: ContentMemo[tuple[FloatArray, FloatArray, FloatArray]] = ContentMemo(maxsize=64)
 
 
 def clear_caches() -> None:
     """Forget the power tables, QP matrices, held cases, top speeds and surge capacities kept by content (``studio.vehicle.analysis.clear_caches``)."""
-    for memo in (_BRANCH_MEMO, _TABLES_MEMO, _QP_MEMO, _HELD_MEMO, _TOP_SPEED_MEMO, _SURGE_CAPACITY_MEMO):
+    for memo in (
+        _BRANCH_MEMO,
+        _TABLES_MEMO,
+        _LAYOUT_TABLES_MEMO,
+        _QP_MEMO,
+        _HELD_MEMO,
+        _TOP_SPEED_MEMO,
+        _SURGE_CAPACITY_MEMO,
+    ):
         memo.clear()
 
 
@@ -651,12 +677,29 @@ class PowerLayout:
         return _QP_MEMO.get((array_key(np.asarray(B, dtype=float)), L), lambda: _qp_matrices(B, L))
 
     def limits_at(self, nu_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-        """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r."""
-        va_f, va_r = advance_speeds(nu_r, self.positions, self.directions)
-        no_f, no_r, nf, nr = self._curve_speeds
-        keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
-        keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
-        return self.f_min * keep_r, self.f_max * keep_f, va_f, va_r
+        """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r, read-only (kept per
+        layout and ν_r: a report asks each current's twice, for its case and for the thrust left)."""
+        nu_r = np.asarray(nu_r, dtype=float)
+        key = nu_r.tobytes()
+        kept = self._limits
+        got = kept.get(key)
+        if got is None:
+            va_f, va_r = advance_speeds(nu_r, self.positions, self.directions)
+            no_f, no_r, nf, nr = self._curve_speeds
+            keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
+            keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
+            got = (self.f_min * keep_r, self.f_max * keep_f, va_f, va_r)
+            for arr in got:
+                arr.setflags(write=False)
+            if len(kept) >= 16:
+                kept.clear()
+            kept[key] = got
+        return got
+
+    @functools.cached_property
+    def _limits(self) -> dict[bytes, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+        # ``limits_at``'s answers per ν_r (its bytes) for this layout.
+        return {}
 
     @functools.cached_property
     def _axis_loading(self) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray]:
@@ -703,74 +746,136 @@ class PowerLayout:
         """
         if not self.has_power:
             raise ValueError("power tables need a curve for every thruster")
-        nf, nr, tf, tr = self.full_speeds()
+        va_f = np.asarray(va_f, dtype=float)
+        va_r = np.asarray(va_r, dtype=float)
+        # A layout's tables at one inflow, kept by content: the report asks the tables at rest once per
+        # current, and the keys of their branches cost more to build than the lookup of the whole.
+        key = (self.content_key, va_f.tobytes(), va_r.tobytes())
+        return _LAYOUT_TABLES_MEMO.get(key, functools.partial(self._power_tables, va_f, va_r))
+
+    def _power_tables(self, va_f: FloatArray, va_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``power_tables`` from the branches (each kept by content)."""
         keys: list[tuple] = []
         branches: list[tuple[FloatArray, FloatArray]] = []
+        for (c, sign, share, t_max, n_max, diameter, j0, head, tail), va in zip(
+            self._branch_specs, np.stack([va_f, va_r], axis=1).reshape(-1)
+        ):
+            # Every input of the branch is in its key (the curve by its numbers): during a drag only the
+            # moved thruster's branches (and those whose jets it blocks) are built again.
+            key = (*head, float(va), *tail)
+            keys.append(key)
+            branches.append(
+                _BRANCH_MEMO.get(
+                    key, functools.partial(_power_branch, c, sign, share, va, t_max, n_max, diameter, j0)
+                )
+            )
+        return _TABLES_MEMO.get(tuple(keys), functools.partial(_assemble_tables, branches))
+
+    @functools.cached_property
+    def _branch_specs(self) -> tuple[tuple, ...]:
+        # Per thruster, forward then reverse: (curve, sign, jet share, full thrust, full speed, diameter,
+        # J₀, and the parts of the branch's key before and after the inflow), once per layout.
+        nf, nr, tf, tr = self.full_speeds()
+        specs = []
         for j, c in enumerate(self.curves):
             assert c is not None
-            for sign, share, va, t_max, n_max in (
-                (1.0, self.jet_forward[j], va_f[j], tf[j], nf[j]),
-                (-1.0, self.jet_reverse[j], va_r[j], tr[j], nr[j]),
+            for sign, share, t_max, n_max in (
+                (1.0, self.jet_forward[j], tf[j], nf[j]),
+                (-1.0, self.jet_reverse[j], tr[j], nr[j]),
             ):
-                # Every input of the branch is in its key (the curve by its numbers): during a drag only the
-                # moved thruster's branches (and those whose jets it blocks) are built again.
-                key = (
-                    c.content_key,
-                    sign,
-                    float(share),
-                    float(va),
-                    float(t_max),
-                    float(n_max),
-                    float(self.diameters[j]),
-                    float(self.j0[j]),
-                )
-                keys.append(key)
-                branches.append(
-                    _BRANCH_MEMO.get(
-                        key,
-                        functools.partial(
-                            _power_branch, c, sign, share, va, t_max, n_max, self.diameters[j], self.j0[j]
-                        ),
-                    )
-                )
-        return _TABLES_MEMO.get(tuple(keys), functools.partial(_assemble_tables, branches))
+                d, j0 = self.diameters[j], self.j0[j]
+                head = (c.content_key, sign, float(share))
+                tail = (float(t_max), float(n_max), float(d), float(j0))
+                specs.append((c, sign, share, t_max, n_max, d, j0, head, tail))
+        return tuple(specs)
 
     def price(self, f: FloatArray, va_f: FloatArray, va_r: FloatArray) -> FloatArray:
         """Return each thruster's power (W) at thrusts f (N) and advance speeds V_a: undo the jet share, then
         the inflow (``bollard_equivalent``), and read the curve. Every curve must be there."""
-        nf, nr, tf, tr = self.full_speeds()
-        forward = f >= 0.0
-        prop = np.abs(f) / np.maximum(np.where(forward, self.jet_forward, self.jet_reverse), 1e-12)
-        bollard = bollard_equivalent(
-            prop,
-            np.where(forward, va_f, va_r),
-            np.where(forward, tf, tr),
-            np.where(forward, nf, nr),
-            self.diameters,
-            self.j0,
-        )
-        out = np.zeros(f.size)
-        running = f != 0.0
-        # One interpolation per curve and direction (a layout's thrusters mostly share one model): np.interp
-        # reads each point on its own, so the bits are those of one call per thruster.
-        for c, members in self._curve_members:
-            for way, table_n, table_w in (
-                (forward, c.forward_thrust_n, c.forward_power_w),
-                (~forward, c.reverse_thrust_n, c.reverse_power_w),
-            ):
-                at = members[running[members] & way[members]]
-                if at.size:
-                    out[at] = np.interp(bollard[at], table_n, table_w)
-        return out
+        return self.pricer(va_f, va_r).powers(f)[0]
+
+    def pricer(self, va_f: FloatArray, va_r: FloatArray) -> _Pricer:
+        """Return ``price`` at these advance speeds as a function of the thrusts alone (``_Pricer``), kept per
+        layout and inflow: what depends on them only is taken once, not once per price (a case prices some
+        20 candidates)."""
+        va_f = np.asarray(va_f, dtype=float)
+        va_r = np.asarray(va_r, dtype=float)
+        key = (va_f.tobytes(), va_r.tobytes())
+        pricers = self._pricers
+        got = pricers.get(key)
+        if got is None:
+            if len(pricers) >= 16:
+                pricers.clear()
+            got = pricers[key] = _Pricer(self, va_f, va_r)
+        return got
 
     @functools.cached_property
-    def _curve_members(self) -> tuple[tuple[VoltageCurve, NDArray[np.intp]], ...]:
-        # The thrusters of each curve (the same object: one catalog model at one voltage), for ``price``.
-        groups: dict[int, tuple[VoltageCurve, list[int]]] = {}
-        for j, c in enumerate(self.curves):
-            if c is not None:
-                groups.setdefault(id(c), (c, []))[1].append(j)
-        return tuple((c, np.array(js, dtype=np.intp)) for c, js in groups.values())
+    def _pricers(self) -> dict[tuple[bytes, bytes], _Pricer]:
+        # The pricers of this layout per inflow (a report asks four inflows; the top speeds none).
+        return {}
+
+    @functools.cached_property
+    def _price_layout(self) -> tuple[np.ndarray, ...]:
+        # Per thruster and direction (forward, reverse): the jet share floored at 1e-12, the bollard full
+        # thrust, n_max·D·J₀ (``bollard_equivalent``'s product, in its order), and the curve's bollard
+        # thrusts and powers padded to one length, with the number of each's points: once per layout.
+        if not self.has_power:
+            raise ValueError("a price needs a curve for every thruster")
+        nf, nr, tf, tr = self.full_speeds()
+        n = len(self.curves)
+        tables = [
+            (np.asarray(t_n, dtype=float), np.asarray(t_w, dtype=float))
+            for c in self.curves
+            if c is not None
+            for t_n, t_w in ((c.forward_thrust_n, c.forward_power_w), (c.reverse_thrust_n, c.reverse_power_w))
+        ]
+        k = max(t.size for t, _ in tables)
+        curve_n, curve_w = np.zeros((n, 2, k)), np.zeros((n, 2, k))
+        curve_m = np.zeros((n, 2), dtype=np.int64)
+        for i, (t_n, t_w) in enumerate(tables):
+            j, b = divmod(i, 2)
+            curve_n[j, b, : t_n.size], curve_w[j, b, : t_w.size], curve_m[j, b] = t_n, t_w, t_n.size
+        out = (
+            np.stack([np.maximum(self.jet_forward, 1e-12), np.maximum(self.jet_reverse, 1e-12)], axis=1),
+            np.stack([np.asarray(tf, dtype=float), np.asarray(tr, dtype=float)], axis=1),
+            np.asarray(nf, dtype=float) * self.diameters * self.j0,
+            np.asarray(nr, dtype=float) * self.diameters * self.j0,
+            curve_n,
+            curve_w,
+            curve_m,
+        )
+        for arr in out:
+            arr.setflags(write=False)
+        return out
+
+    def _off_starts(
+        self, tau: FloatArray, f_min: FloatArray, f_max: FloatArray, held: bool
+    ) -> list[FloatArray]:
+        """The least-norm splits with each thruster off in turn that make τ (all of them when τ is not held):
+        ``bounded_allocation`` with that thruster's limits zero, bit for bit, its linear term −BᵀWτ and
+        clipped box made once (they are the same for every thruster off) and the hold test asked only
+        where it is read."""
+        btw, H, eps = self.qp
+        B = np.ascontiguousarray(self.B, dtype=float)
+        n = B.shape[1]
+        tau = np.asarray(tau, dtype=float)
+        c0 = -btw @ tau
+        lo0 = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
+        hi0 = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+        steps = default_max_iterations(n)
+        L = self.reference_length_m
+        out = []
+        for j in range(n):
+            # (``bounded_allocation`` clips the zeroed limit to min(0, 0) = max(0, 0) = 0.0.)
+            lo, hi = lo0.copy(), hi0.copy()
+            lo[j] = hi[j] = 0.0
+            f = np.zeros(n)
+            state, fwork, iwork = new_workspace(n)
+            it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, steps, False)
+            _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+            if not held or _holds(B, f, tau, L):
+                out.append(f)
+        return out
 
     def _least_power(
         self,
@@ -810,15 +915,12 @@ class PowerLayout:
                     self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1, memo=memo
                 )
             )
-            for j in range(f_ln.size):
-                lo, hi = f_min.copy(), f_max.copy()
-                lo[j] = hi[j] = 0.0
-                g, made = bounded_allocation(self.B, lo, hi, tau, L, _qp=self.qp)
-                if made or not held:
-                    starts.append(g)
+            starts += self._off_starts(tau, f_min, f_max, held)
 
         def ok(c: FloatArray) -> bool:
             return not held or _holds(self.B, c, tau, L)
+
+        pricer = self.pricer(va_f, va_r)
 
         # The starts and the switching-off below ask the same question (bounds and start, bit for bit) again
         # and again: about 60 % of the solves of a preset's report are repeats. The kernel is deterministic,
@@ -832,10 +934,10 @@ class PowerLayout:
                 c = least_power(
                     self.B, lo, hi, tau, *tables, reference_length_m=L, warm_start=start, memo=memo
                 )
-                got = solved[key] = c, (float(self.price(c, va_f, va_r).sum()) if ok(c) else math.inf)
+                got = solved[key] = c, (pricer.total(c) if ok(c) else math.inf)
             return got
 
-        best, best_w = f_ln, float(self.price(f_ln, va_f, va_r).sum())
+        best, best_w = f_ln, pricer.total(f_ln)
         # Half of the starts lead to thrusts another start led to, bit for bit, and the switching-off below
         # is a deterministic function of them (each of its solves is one of ``solved``): its answer was
         # weighed when it was first walked, so it is walked once per distinct first answer.
@@ -937,13 +1039,42 @@ class PowerLayout:
         power = total = ln_power = None
         if self.has_power:
             # A thruster at zero thrust is off and draws nothing, inflow or not.
-            power = self.price(f, va_f, va_r)
-            total = float(power.sum())
-            ln_power = self.price(f_ln, va_f, va_r)
+            pricer = self.pricer(va_f, va_r)
+            power, total = pricer.powers(f)
+            ln_power = pricer.powers(f_ln)[0]
         for arr in (f, f_min, f_max, bollard, f_ln, power, ln_power):
             if arr is not None:
                 arr.setflags(write=False)
         return Held(f, held, shortfall, f_min, f_max, bollard, power, total, used, f_ln, ln_power)
+
+
+class _Pricer:
+    """``PowerLayout.price`` at one inflow as a function of the thrusts alone, bit for bit.
+
+    The loadings a = V_a⁺/(n_max·D·J₀) and a² per thruster and direction are taken once per inflow; each
+    price is then one compiled loop (``report_kernels.price_thrusts``: ``bollard_equivalent``'s operations
+    and numpy's ``interp``, element by element), which also sums the powers in numpy's order.
+    """
+
+    __slots__ = ("_args",)
+
+    def __init__(self, lay: PowerLayout, va_f: FloatArray, va_r: FloatArray) -> None:
+        jet, full_thrust, den_f, den_r, curve_n, curve_w, curve_m = lay._price_layout
+        loading = np.stack([np.maximum(va_f, 0.0) / den_f, np.maximum(va_r, 0.0) / den_r], axis=1)
+        loading_sq = loading * loading
+        for arr in (loading, loading_sq):
+            arr.setflags(write=False)
+        self._args = (jet, loading, loading_sq, full_thrust, curve_n, curve_w, curve_m)
+
+    def powers(self, f: FloatArray) -> tuple[FloatArray, float]:
+        """Each thruster's power (W) at thrusts f (N), and their sum as numpy's ``sum`` makes it."""
+        out = np.empty(np.shape(f)[0])
+        total = price_thrusts(np.ascontiguousarray(f, dtype=float), *self._args, out)
+        return out, total
+
+    def total(self, f: FloatArray) -> float:
+        """``float(powers(f)[0].sum())``."""
+        return self.powers(f)[1]
 
 
 def _load(names: tuple[str, ...], h: Held, lay: PowerLayout) -> str:
@@ -1079,7 +1210,10 @@ def _search_top_speed(analysis: Analysis, lay: PowerLayout, axis: int) -> float:
         nu[axis] = u
         f_min, f_max = lay.axis_limits(axis, u)
         tau = steady_wrench(analysis, nu)
-        return _wrench_miss(lay.B, f_min, f_max, tau, lay.reference_length_m, lay.qp)
+        return _wrench_miss(B, f_min, f_max, tau, L, qp, abs_b)
+
+    B, L, qp = np.ascontiguousarray(lay.B, dtype=float), lay.reference_length_m, lay.qp
+    abs_b = np.abs(B)
 
     return edge_top_speed(test)
 
