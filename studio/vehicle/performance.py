@@ -39,7 +39,10 @@ power-table branch per curve, jet share and inflow, the QP matrices per B, each 
 and inflow, the top speeds per layout and steady-wrench inputs, and within a case each distinct least-power
 solve. A drag rebuilds only the moved thruster's branches; a layout seen before (a release, an undo, a new
 tab) has its whole report from the memos; the numbers are those computed afresh
-(``tests/test_incremental_analysis.py``). The top-speed searches step by secants on how far the wrench is
+(``tests/test_incremental_analysis.py``). Each candidate of the least-power search is priced and tested in a
+small compiled loop (``studio.physics.report_kernels``) that gives numpy's bits, or asks numpy where its
+rounding could decide otherwise; the report's numbers are those of the numpy computation
+(``tests/test_report_bits.py``). The top-speed searches step by secants on how far the wrench is
 missed and end on the 40-step bisection's speed (``edge_top_speed``), each step settled from the first
 box-QP solve where that decides it (``makes_wrench``), with the answer the full computation gives.
 """
@@ -99,6 +102,10 @@ _IDLE_SHARE = 0.02
 _REFINEMENTS = 6
 #: The key of a cold start (no warm start) in ``PowerLayout._least_power``'s solve memo.
 _NO_START = np.zeros(0)
+#: numpy's ufuncs, called through their methods (``_abs(x).max()``, ``_add_rows(x, axis=1)``) where the hold
+#: tests ask them: the same reductions as ``np.max``/``np.sum``, without the wrappers' cost.
+_abs = np.abs
+_add_rows = np.add.reduce
 
 
 @dataclass(frozen=True, eq=False)
@@ -415,10 +422,6 @@ def _holds_numpy(B: FloatArray, f: FloatArray, tau: FloatArray, sw: FloatArray) 
     return bool((_abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)).all())
 
 
-_abs = np.abs
-_add_rows = np.add.reduce
-
-
 def _lift_coefficient(alpha: float, table_alpha: FloatArray, table_cl: FloatArray) -> float:
     """C_L at α (rad), as the simulator takes it: odd in α, tapering to 0 at 90° beyond the table."""
     a = abs(alpha)
@@ -441,24 +444,28 @@ def steady_wrench(analysis: Analysis, relative_velocity_body: ArrayLike) -> Floa
     water ``relative_velocity_body`` (translation only; ω = 0). See the module docstring for the terms."""
     nu = np.asarray(relative_velocity_body, dtype=float)
     ur, vr, wr = float(nu[0]), float(nu[1]), float(nu[2])
-    t = np.zeros(6)
+    # The sums on Python's floats (the report asks about 40 wrenches; numpy's scalars cost more): each is
+    # the same IEEE operation, in the same order, from zero, as on an array of zeros.
+    t0 = t1 = t2 = t3 = t4 = t5 = 0.0
     # Added-mass Coriolis with ω = 0: C_A(ν_r)ν_r = [0; v_r × a], a = (M_A ν_r)[0:3].
-    a = analysis.added_mass[:3, :3] @ nu[:3]
+    a0, a1, a2 = (analysis.added_mass[:3, :3] @ nu[:3]).tolist()
     # v_r × a written out (np.cross costs ~25 µs on two 3-vectors; the same products and differences).
-    t[3] -= nu[1] * a[2] - nu[2] * a[1]
-    t[4] -= nu[2] * a[0] - nu[0] * a[2]
-    t[5] -= nu[0] * a[1] - nu[1] * a[0]
+    t3 -= vr * a2 - wr * a1
+    t4 -= wr * a0 - ur * a2
+    t5 -= ur * a1 - vr * a0
     # Damping at the drag centres.
-    d_lin = -analysis.linear_damping
-    d_quad = -analysis.quadratic_damping
-    c = analysis.hull.drag_centres_m
+    d_lin = (-analysis.linear_damping).tolist()
+    d_quad = (-analysis.quadratic_damping).tolist()
+    c = np.asarray(analysis.hull.drag_centres_m, dtype=float).tolist()
     fx = -(d_lin[0] + d_quad[0] * abs(ur)) * ur
     fy = -(d_lin[1] + d_quad[1] * abs(vr)) * vr
     fz = -(d_lin[2] + d_quad[2] * abs(wr)) * wr
-    t[:3] += (fx, fy, fz)
-    t[3] += -c[1, 2] * fy + c[2, 1] * fz
-    t[4] += c[0, 2] * fx - c[2, 0] * fz
-    t[5] += -c[0, 1] * fx + c[1, 0] * fy
+    t0 += fx
+    t1 += fy
+    t2 += fz
+    t3 += -c[1][2] * fy + c[2][1] * fz
+    t4 += c[0][2] * fx - c[2][0] * fz
+    t5 += -c[0][1] * fx + c[1][0] * fy
     # Lift from a given table, the excess over D's normal component, at the surge drag centre.
     if analysis.lift_drag_given:
         table = analysis.lift_drag
@@ -473,19 +480,20 @@ def steady_wrench(analysis: Analysis, relative_velocity_body: ArrayLike) -> Floa
             nx, nz = s * wr / speed, -abs(ur) / speed
             along = fx * nx + fz * nz
             lx, lz = lift_x - along * nx, lift_z - along * nz
-            t[0] += lx
-            t[2] += lz
-            t[3] += c[0, 1] * lz
-            t[4] += c[0, 2] * lx - c[0, 0] * lz
-            t[5] -= c[0, 1] * lx
+            t0 += lx
+            t2 += lz
+            t3 += c[0][1] * lz
+            t4 += c[0][2] * lx - c[0][0] * lz
+            t5 -= c[0][1] * lx
     # Restoring at level attitude: net weight down, and the moments of W at the CG and B at the CB.
     hs = analysis.hydrostatics
-    w_n, b_n = hs.weight_n, hs.buoyancy_n
-    rg, rb = analysis.mass.centre_of_gravity_m, analysis.centre_of_buoyancy_m
-    t[2] += w_n - b_n
-    t[3] += rg[1] * w_n - rb[1] * b_n
-    t[4] += -rg[0] * w_n + rb[0] * b_n
-    return -t
+    w_n, b_n = float(hs.weight_n), float(hs.buoyancy_n)
+    rg = np.asarray(analysis.mass.centre_of_gravity_m, dtype=float).tolist()
+    rb = np.asarray(analysis.centre_of_buoyancy_m, dtype=float).tolist()
+    t2 += w_n - b_n
+    t3 += rg[1] * w_n - rb[1] * b_n
+    t4 += -rg[0] * w_n + rb[0] * b_n
+    return np.array([-t0, -t1, -t2, -t3, -t4, -t5])
 
 
 def thruster_curve(design: Design, thruster: Thruster) -> tuple[VoltageCurve | None, float | None]:
@@ -541,10 +549,11 @@ def _assemble_tables(
     m = max(t.size for t, _ in branches) + 1
     n = len(branches) // 2
     tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+    steps = 1e-9 * np.arange(1, m + 1)  # (elementwise: each branch's padding steps are its first ones)
     for i, (t, w) in enumerate(branches):
         j, k = divmod(i, 2)
         tn[j, k, : t.size], tw[j, k, : t.size] = t, w
-        tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+        tn[j, k, t.size :] = t[-1] + steps[: m - t.size]
         tw[j, k, t.size :] = w[-1]
         full[j, k] = t[-1]
     for arr in (tn, tw, full):
@@ -955,9 +964,12 @@ class PowerLayout:
             changed = True
             while changed:
                 changed = False
-                top = float(np.max(np.abs(f), initial=0.0))
-                for j in np.argsort(np.abs(f)):
-                    if off[j] or f[j] == 0.0 or abs(f[j]) >= _IDLE_SHARE * top:
+                size = np.abs(f)
+                cut = _IDLE_SHARE * float(size.max(initial=0.0))
+                # (The tests on Python's floats of the same numbers: a numpy scalar per test cost more.)
+                values, sizes, offs = f.tolist(), size.tolist(), off.tolist()
+                for j in np.argsort(size).tolist():
+                    if offs[j] or values[j] == 0.0 or sizes[j] >= cut:
                         continue
                     trial = off.copy()
                     trial[j] = True
