@@ -733,12 +733,24 @@ class PowerLayout:
         nonzero product of ``advance_speeds``'s dot product (the others are exact zeros; a zero advance
         speed gives full thrust whatever its sign), so the loading ``propeller.thrust_left`` takes
         (max(V_a, 0)/(n_max·D·J₀), the product in its order) and its clip to [0, 1] are the same numbers.
+        The clip is min(max(x, 0), 1): numpy's ``clip`` and the pair differ only on x = −0.0, which 1 − y
+        never is (round to nearest gives x − x = +0), and both keep a NaN; where every thruster has a curve
+        the choice of 1 for those without is no choice.
         """
         d_t, no_f, no_r, loading = self._axis_loading
         along = speed_m_s * d_t[axis]
-        keep_f = np.where(no_f, 1.0, np.clip(1.0 - np.maximum(along, 0.0) / loading[0], 0.0, 1.0))
-        keep_r = np.where(no_r, 1.0, np.clip(1.0 - np.maximum(-along, 0.0) / loading[1], 0.0, 1.0))
+        maximum, minimum = np.maximum, np.minimum
+        keep_f = minimum(maximum(1.0 - maximum(along, 0.0) / loading[0], 0.0), 1.0)
+        keep_r = minimum(maximum(1.0 - maximum(-along, 0.0) / loading[1], 0.0), 1.0)
+        if self._some_without_curve:
+            keep_f, keep_r = np.where(no_f, 1.0, keep_f), np.where(no_r, 1.0, keep_r)
         return self.f_min * keep_r, self.f_max * keep_f
+
+    @functools.cached_property
+    def _some_without_curve(self) -> bool:
+        # Whether a thruster has no curve in some direction (``axis_limits`` then keeps its full thrust).
+        no_f, no_r, _, _ = self._curve_speeds
+        return bool(no_f.any() or no_r.any())
 
     @property
     def has_power(self) -> bool:
