@@ -136,3 +136,27 @@ def test_the_hold_verdict_agrees_with_numpy_and_leaves_it_the_close_calls() -> N
         length = float(rng.uniform(0.2, 2.0))
         assert pm._holds(B, f, tau, length) == pm._holds_numpy(B, f, tau, pm._root_weights(length))
     assert sure > 1500 and unsure > 0
+
+
+def test_the_tables_are_assembled_as_filled_branch_by_branch() -> None:
+    """``_assemble_tables`` (all rows at once) gives the bits of filling zeros branch by branch: each
+    branch, then its last thrust plus 1e-9·k and its last power up to one past the longest."""
+    rng = np.random.default_rng(9)
+    for _ in range(500):
+        n = int(rng.integers(1, 13))
+        branches = []
+        for _ in range(2 * n):
+            size = int(rng.integers(1, 30))
+            branches.append((np.sort(rng.uniform(0.0, 50.0, size)), rng.uniform(0.0, 300.0, size)))
+        m = max(t.size for t, _ in branches) + 1
+        tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
+        for i, (t, w) in enumerate(branches):
+            j, k = divmod(i, 2)
+            tn[j, k, : t.size], tw[j, k, : t.size] = t, w
+            tn[j, k, t.size :] = t[-1] + 1e-9 * np.arange(1, m - t.size + 1)
+            tw[j, k, t.size :] = w[-1]
+            full[j, k] = t[-1]
+        got = pm._assemble_tables(branches)
+        for a, b in zip(got, (tn, tw, full)):
+            assert a.shape == b.shape and a.flags.c_contiguous and not a.flags.writeable
+            assert a.tobytes() == b.tobytes()

@@ -548,14 +548,22 @@ def _assemble_tables(
     """Pad the branches (two per thruster) into the (N, 2, m) tables of ``studio.physics.power_allocation``."""
     m = max(t.size for t, _ in branches) + 1
     n = len(branches) // 2
-    tn, tw, full = np.zeros((n, 2, m)), np.zeros((n, 2, m)), np.zeros((n, 2))
-    steps = 1e-9 * np.arange(1, m + 1)  # (elementwise: each branch's padding steps are its first ones)
-    for i, (t, w) in enumerate(branches):
-        j, k = divmod(i, 2)
-        tn[j, k, : t.size], tw[j, k, : t.size] = t, w
-        tn[j, k, t.size :] = t[-1] + steps[: m - t.size]
-        tw[j, k, t.size :] = w[-1]
-        full[j, k] = t[-1]
+    # All rows at once (one concatenation, masks in row order): the same numbers as filled into zeros
+    # branch by branch, each padding step t[-1] + 1e-9·k an elementwise sum.
+    sizes = np.array([t.size for t, _ in branches])
+    ends = np.cumsum(sizes) - 1
+    flat_n = np.concatenate([t for t, _ in branches])
+    flat_w = np.concatenate([w for _, w in branches])
+    past = np.arange(m)[None, :] - sizes[:, None]  # ≥ 0 on the padding: its step's index
+    real = past < 0
+    steps = 1e-9 * np.arange(1, m + 1)
+    tn, tw = np.empty((2 * n, m)), np.empty((2 * n, m))
+    tn[real], tw[real] = flat_n, flat_w
+    pad = ~real
+    tn[pad] = (flat_n[ends][:, None] + steps[np.maximum(past, 0)])[pad]
+    tw[pad] = np.broadcast_to(flat_w[ends][:, None], (2 * n, m))[pad]
+    tn, tw = tn.reshape(n, 2, m), tw.reshape(n, 2, m)
+    full = flat_n[ends].reshape(n, 2)
     for arr in (tn, tw, full):
         arr.setflags(write=False)
     return tn, tw, full
