@@ -287,24 +287,18 @@ def _proximal_passes(
 ) -> None:
     """Run ``bounded_allocation``'s proximal passes on f in place, after the first solve returned ``it``
     into these work arrays; raise when a solve failed."""
-    n = f.size
+    steps = default_max_iterations(f.size)
+    after: tuple[bytes, ...] | None = None
     for _ in range(_REFINEMENTS):
         if it < 0:
             break
-        before = _snapshot(f, state, fwork, iwork)
-        it = solve_box_qp(
-            H,
-            np.ascontiguousarray(c0 - eps * f),
-            lo,
-            hi,
-            f,
-            state,
-            fwork,
-            iwork,
-            default_max_iterations(n),
-            True,
-        )
-        if it >= 0 and _snapshot(f, state, fwork, iwork) == before:
+        # (What a pass starts from is what the last one left: nothing touches the arrays in between.)
+        before = _snapshot(f, state, fwork, iwork) if after is None else after
+        it = solve_box_qp(H, np.ascontiguousarray(c0 - eps * f), lo, hi, f, state, fwork, iwork, steps, True)
+        if it < 0:
+            break
+        after = _snapshot(f, state, fwork, iwork)
+        if after == before:
             # A fixed point, byte for byte: the next pass would take exactly these inputs (the thrusts, the
             # linear term made from them, the work arrays) into the deterministic kernel and give exactly
             # this again, so every remaining pass is this one (most solves get there after one or two).
@@ -315,7 +309,7 @@ def _proximal_passes(
 
 def _snapshot(*arrays: np.ndarray) -> tuple[bytes, ...]:
     """Every byte of the kernel's inputs and work arrays (signed zeros and NaN payloads included)."""
-    return tuple(a.tobytes() for a in arrays)
+    return tuple([a.tobytes() for a in arrays])
 
 
 def makes_wrench(
