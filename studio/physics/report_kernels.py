@@ -8,8 +8,8 @@ each is a dozen small array operations (about 20 µs), in a loop here about 1 µ
   bilinear model's bollard equivalent, ``studio.physics.propeller``, and numpy's ``interp`` on the
   thruster's curve, its branches and formula), element by element, so the same bits (IEEE arithmetic and
   sqrt are exactly rounded; numba contracts nothing into fused multiply-adds without ``fastmath``), and
-  returns their sum in numpy's order (``add.reduce`` takes the first element, then the pairwise sum of the
-  rest: eight accumulators from eight terms).
+  returns their sum in numpy's order (its pairwise sum: a plain loop below eight terms, eight
+  accumulators from eight on).
 - ``hold_verdict`` answers ``performance._holds`` (whether B f makes τ within ``HOLD_REL_TOL`` of the
   weighted wrench scale) where a rounding bound settles it: numpy's B f is BLAS's dot product, whose order
   and fused multiply-adds a loop cannot match, so the loop's residual is trusted only farther than
