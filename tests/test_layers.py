@@ -72,7 +72,8 @@ LIBRARIES: dict[str, set[str]] = {
     "shapely": {"studio.geometry"},
     "dask": {"studio.parallel"},
     "distributed": {"studio.parallel"},
-    "numba": {"studio.physics", "studio.geometry", "studio.vehicle", "studio.sim"},
+    # studio._numba_cache keeps numba's on-disk cache honest and asks numba which machine it compiles for.
+    "numba": {"studio.physics", "studio.geometry", "studio.vehicle", "studio.sim", "studio._numba_cache"},
     "capytaine": {"studio.geometry", "studio.physics"},
 }
 #: Files written out for other programs (an export's companion module), not part of the import graph.
