@@ -32,6 +32,7 @@ from studio.physics.power_allocation import (
     inflow_tables,
     least_power_fwork_size,
     least_power_iwork_size,
+    power_tables,
 )
 from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
@@ -73,6 +74,8 @@ def _time(a, nu: np.ndarray, repeat: int, warm: bool) -> tuple[float, int]:
     f, split, state = np.zeros(n), np.zeros(2 * n), np.zeros(2 * n, dtype=np.int64)
     fwork = np.zeros(least_power_fwork_size(n))
     iwork = np.full(least_power_iwork_size(n), -1, dtype=np.int64)
+    # The tables as the kernel takes them: read-only views of the arrays ``inflow_tables`` writes.
+    tables = power_tables(tn, tw, full)
     times = []
     passes = 0
     for k in range(repeat + 1):
@@ -87,9 +90,7 @@ def _time(a, nu: np.ndarray, repeat: int, warm: bool) -> tuple[float, int]:
             f_min,
             f_max,
             tau,
-            tn,
-            tw,
-            full,
+            tables,
             f,
             split,
             state,

@@ -97,13 +97,21 @@ def _simulator_like(call: dict) -> list[dict]:
     return out
 
 
-def run(call: dict) -> dict:
-    """Call the kernel on fresh copies of ``call``'s inputs; return what it wrote and its code."""
+def arguments(call: dict) -> list:
+    """``allocate_least_power``'s arguments for ``call`` (its recorded ``ARGS``), on fresh copies: the three
+    tables as one ``PowerTables`` (``power_allocation.power_tables``), the scalars as Python's."""
     args = [np.array(call[name], copy=True) for name in ARGS]
     for k in (2, 14, 15, 16, 17):
         args[k] = args[k].item()
+    return [*args[:6], power_allocation.power_tables(*args[6:9]), *args[9:]]
+
+
+def run(call: dict) -> dict:
+    """Call the kernel on fresh copies of ``call``'s inputs; return what it wrote and its code."""
+    args = arguments(call)
     code = power_allocation.allocate_least_power(*args)
-    got = {f"out_{name}": args[ARGS.index(name)] for name in OUTPUTS}
+    # The tables' three arguments are one in the call: the outputs sit two places earlier.
+    got = {f"out_{name}": args[ARGS.index(name) - 2] for name in OUTPUTS}
     got["out_flag"] = got["out_iwork"][on_search_slot(call["B"].shape[1])]
     got["code"] = np.array(code)
     return got

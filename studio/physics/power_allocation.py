@@ -104,6 +104,7 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "ON_FLOOR",
     "Allocation",
+    "PowerTables",
     "ReweightMemo",
     "allocate_least_power",
     "branch_power",
@@ -113,6 +114,7 @@ __all__ = [
     "least_power_iwork_size",
     "new_reweight_memo",
     "on_search_slot",
+    "power_tables",
     "start_power",
     "table_power",
 ]
@@ -707,7 +709,9 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
 
 
 @njit(
-    I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, *MEMO),
+    I8(
+        F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, POWER_TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, REWEIGHT_MEMO
+    ),
     cache=True,
     **BORROWING,
 )
@@ -718,9 +722,7 @@ def _allocate_least_power(
     f_min,
     f_max,
     tau,
-    table_n,
-    table_w,
-    full_n,
+    tables,
     f_out,
     split,
     split_state,
@@ -730,13 +732,11 @@ def _allocate_least_power(
     tolerance,
     floor_share,
     search,
-    memo_keys,
-    memo_splits,
-    memo_states,
-    memo_used,
+    memo,
 ):
     """``allocate_least_power`` with a memo of the reweightings of its problem (``ReweightMemo``), which it
     reads and fills: the same answer, bit for bit, as without one."""
+    table_n, table_w, full_n = tables.table_n, tables.table_w, tables.full_n
     n = B.shape[1]
     m = 2 * n
     o = 0
@@ -832,9 +832,7 @@ def _allocate_least_power(
         was,
         warm,
     )
-    tables = PowerTables(table_n, table_w, full_n)
     search_work = OffSearchWork(base, best, hi0, states)
-    memo = ReweightMemo(memo_keys, memo_splits, memo_states, memo_used)
     passes = _reweight(problem, tables, split, split_state, floor_share, memo)
     if passes < 0:
         return passes
@@ -894,7 +892,7 @@ def _allocate_least_power(
     return passes
 
 
-@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
+@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, POWER_TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
 def allocate_least_power(
     B,
     wrench_weights,
@@ -902,9 +900,7 @@ def allocate_least_power(
     f_min,
     f_max,
     tau,
-    table_n,
-    table_w,
-    full_n,
+    tables,
     f_out,
     split,
     split_state,
@@ -917,12 +913,13 @@ def allocate_least_power(
 ):
     """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
 
-    Its arguments stay positional, where its stages take named tuples (``SplitProblem``, ``PowerTables``,
-    ``OffSearchWork``, ``ReweightMemo``, built once per call in ``_allocate_least_power``): numba converts a
-    writable array argument to a read-only parameter, but not a named tuple's field, so tuples built by
-    its callers would have to match the declared types exactly (the report passes its memoised read-only
-    tables, the simulator writable inflow tables and read-only rest ones), and its positional form is the
-    one ``tests/least_power_reference.py`` records and replays (``ARGS``) and the frozen closed loop calls.
+    Its power tables come as one ``PowerTables`` of read-only arrays whatever the caller (a named tuple's
+    fields are not converted like array arguments, so one layout keeps one compiled variant): the Python
+    face builds read-only views (``power_tables``), the simulator marks its writable inflow tables
+    read-only in compiled code (``box_qp.read_only``). Its stages take the split problem, the off-search's
+    work and the memo as tuples too (``SplitProblem``, ``OffSearchWork``, ``ReweightMemo``, built once per
+    call in ``_allocate_least_power``); the rest stays positional, as the simulator passes each call a
+    different mix of its workspace's arrays (``studio.sim.closed_loop``).
 
     Parameters
     ----------
@@ -937,8 +934,8 @@ def allocate_least_power(
         Limits (N), f_min ≤ 0 ≤ f_max.
     tau : (6,) float
         Wrench to make.
-    table_n, table_w, full_n :
-        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
+    tables : PowerTables
+        The power tables (module docstring), at the inflow where it matters (``inflow_tables``), read-only.
     f_out : (N,) float
         Out: the thrusts.
     split : (2N,) float
@@ -979,9 +976,7 @@ def allocate_least_power(
         f_min,
         f_max,
         tau,
-        table_n,
-        table_w,
-        full_n,
+        tables,
         f_out,
         split,
         split_state,
@@ -991,11 +986,41 @@ def allocate_least_power(
         tolerance,
         floor_share,
         search,
-        np.zeros((0, 2 * m + 1), dtype=np.int64),
-        np.zeros((0, m)),
-        np.zeros((0, m), dtype=np.int64),
-        np.zeros(1, dtype=np.int64),
+        ReweightMemo(
+            np.zeros((0, 2 * m + 1), dtype=np.int64),
+            np.zeros((0, m)),
+            np.zeros((0, m), dtype=np.int64),
+            np.zeros(1, dtype=np.int64),
+        ),
     )
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array that cannot be written: ``a`` itself if it is one (the report's
+    memoised tables), else a view, so the caller's keeps its flag."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and not a.flags.writeable:
+        return a
+    view = np.ascontiguousarray(a, dtype=np.float64).view()
+    view.flags.writeable = False
+    return view
+
+
+#: The arrays ``power_tables`` was last given and the tables it made of them, as one tuple (read and
+#: replaced whole, so threads cannot pair one call's arrays with another's tables). The entry holds the
+#: arrays, so their identities stay theirs; the report asks one set of tables a dozen times in a row.
+_LAST_TABLES: tuple[tuple[np.ndarray, ...], PowerTables] | None = None
+
+
+def power_tables(table_n: np.ndarray, table_w: np.ndarray, full_n: np.ndarray) -> PowerTables:
+    """The power tables as the kernels take them (``PowerTables``: C-contiguous float64, read-only views),
+    the last call's again when given the same arrays (the views cost more than a report's call saves)."""
+    global _LAST_TABLES
+    last = _LAST_TABLES
+    if last is not None and last[0][0] is table_n and last[0][1] is table_w and last[0][2] is full_n:
+        return last[1]
+    tables = PowerTables(_read_only(table_n), _read_only(table_w), _read_only(full_n))
+    _LAST_TABLES = ((table_n, table_w, full_n), tables)
+    return tables
 
 
 #: An empty memo per thruster count (no slots: nothing kept), for calls without one.
@@ -1045,9 +1070,7 @@ def least_power(
         np.ascontiguousarray(f_min, dtype=np.float64),
         np.ascontiguousarray(f_max, dtype=np.float64),
         np.ascontiguousarray(tau, dtype=np.float64),
-        np.ascontiguousarray(table_n, dtype=np.float64),
-        np.ascontiguousarray(table_w, dtype=np.float64),
-        np.ascontiguousarray(full_n, dtype=np.float64),
+        power_tables(table_n, table_w, full_n),
         f,
         split,
         state,
@@ -1057,7 +1080,7 @@ def least_power(
         DEFAULT_TOLERANCE,
         float(floor_share),
         True,
-        *memo,
+        memo,
     )
     if code < 0:
         raise RuntimeError(f"box QP failed with code {code}; every weighted problem is strictly convex")

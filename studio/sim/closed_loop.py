@@ -31,19 +31,21 @@ from __future__ import annotations
 
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, cast
 
 import numpy as np
 from numba import njit
 
-from studio.physics.box_qp import BORROWING
+from studio.physics.box_qp import BORROWING, read_only
 from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
     DEFAULT_TOLERANCE,
     ON_FLOOR,
     Allocation,
+    PowerTables,
     allocate_least_power,
     branch_power,
     inflow_tables,
@@ -95,6 +97,10 @@ __all__ = [
     "new_trace",
     "run_closed_loop",
 ]
+
+#: ``box_qp.read_only`` as the type checker sees a call of it (an intrinsic, whose typing context numba
+#: passes): the least-power allocator takes its tables read-only (``power_allocation.PowerTables``).
+_read_only = cast("Callable[[np.ndarray], np.ndarray]", read_only)
 
 STATUS_OK = 0
 STATUS_DIVERGED = 1
@@ -647,9 +653,11 @@ def _reweight_held(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
         power.hold_lower_n,
         power.hold_upper_n,
         ws.tau_si,
-        power.inflow_command_n,
-        power.inflow_power_w,
-        power.inflow_full_n,
+        PowerTables(
+            _read_only(power.inflow_command_n),
+            _read_only(power.inflow_power_w),
+            _read_only(power.inflow_full_n),
+        ),
         ws.f_cmd_n,
         ws.split_n,
         ws.split_state,
@@ -734,9 +742,11 @@ def _search_least_power(model: ModelArrays, alloc: AllocatorArrays, ws: Workspac
         ws.lower_n,
         ws.upper_n,
         ws.tau_si,
-        power.inflow_command_n,
-        power.inflow_power_w,
-        power.inflow_full_n,
+        PowerTables(
+            _read_only(power.inflow_command_n),
+            _read_only(power.inflow_power_w),
+            _read_only(power.inflow_full_n),
+        ),
         f,
         ws.split_n,
         ws.split_state,
@@ -830,9 +840,9 @@ def _cut_traces(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
         lo2,
         hi2,
         tau,
-        model.power_command_n,
-        model.power_w,
-        model.power_full_n,
+        PowerTables(
+            _read_only(model.power_command_n), _read_only(model.power_w), _read_only(model.power_full_n)
+        ),
         f2,
         split2,
         state2,
