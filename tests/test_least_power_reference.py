@@ -92,12 +92,14 @@ def test_a_memo_shared_by_the_calls_on_one_problem_gives_the_same_bits(calls) ->
         for slots in (512, 4):  # a memo that fills up keeps answering what it holds
             memo = new_reweight_memo(n, slots)
             for call in group:
-                args = reference.arguments(call)
-                code = _allocate_least_power(*args, memo)  # pyright: ignore[reportCallIssue]
+                args = [np.array(call[name], copy=True) for name in reference.ARGS]
+                for k in (2, 14, 15, 16, 17):
+                    args[k] = args[k].item()
+                code = _allocate_least_power(*args, *memo)  # pyright: ignore[reportCallIssue]
                 assert code == int(call["code"])
-                assert args[7].tobytes() == call["out_f_out"].tobytes()
-                assert args[8].tobytes() == call["out_split"].tobytes()
-                assert args[9].tobytes() == call["out_split_state"].tobytes()
+                assert args[9].tobytes() == call["out_f_out"].tobytes()
+                assert args[10].tobytes() == call["out_split"].tobytes()
+                assert args[11].tobytes() == call["out_split_state"].tobytes()
             if slots == 512:
                 answered += int(memo.used[-1])
     # The memo was filled (the later calls found answers in it: the report's own test of the bits is

@@ -207,7 +207,8 @@ def test_the_simulators_tables_at_an_inflow_are_the_reports(preset) -> None:
 
 def test_the_tables_go_to_the_kernels_as_read_only_views_and_the_callers_stay_writable() -> None:
     # ``allocate_least_power`` takes one ``PowerTables`` layout whatever the caller (read-only, C-contiguous
-    # float64): the Python face views the caller's arrays without changing their flags or copying them.
+    # float64): from Python, ``power_tables`` views the caller's arrays without changing their flags or
+    # copying them.
     tn, tw = np.arange(24.0).reshape(2, 2, 6), np.arange(24.0).reshape(2, 2, 6) * 0.5
     full = np.array([[5.0, 4.0], [5.0, 4.0]])
     tables = power_tables(tn, tw, full)
@@ -215,11 +216,7 @@ def test_the_tables_go_to_the_kernels_as_read_only_views_and_the_callers_stay_wr
         assert not got.flags.writeable and got.flags.c_contiguous and got.dtype == np.float64
         assert given.flags.writeable
         assert np.shares_memory(got, given) and np.array_equal(got, given)
-    # The same arrays again (the report asks one set of tables many times): the same tables.
-    assert power_tables(tn, tw, full) is tables
-    # Other arrays, or arrays to be converted: their own tables.
-    other = power_tables(tn.copy(), tw, full)
-    assert other is not tables and not np.shares_memory(other.table_n, tn)
+    # Arrays to be converted: converted copies.
     strided = power_tables(np.asfortranarray(tn), tw, full.astype(np.float32))
     assert strided.table_n.flags.c_contiguous and strided.full_n.dtype == np.float64
     assert np.array_equal(strided.table_n, tn) and np.array_equal(strided.full_n, full)

@@ -709,9 +709,7 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
 
 
 @njit(
-    I8(
-        F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, POWER_TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, REWEIGHT_MEMO
-    ),
+    I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1, *MEMO),
     cache=True,
     **BORROWING,
 )
@@ -722,7 +720,9 @@ def _allocate_least_power(
     f_min,
     f_max,
     tau,
-    tables,
+    table_n,
+    table_w,
+    full_n,
     f_out,
     split,
     split_state,
@@ -732,11 +732,18 @@ def _allocate_least_power(
     tolerance,
     floor_share,
     search,
-    memo,
+    memo_keys,
+    memo_splits,
+    memo_states,
+    memo_used,
 ):
     """``allocate_least_power`` with a memo of the reweightings of its problem (``ReweightMemo``), which it
-    reads and fills: the same answer, bit for bit, as without one."""
-    table_n, table_w, full_n = tables.table_n, tables.table_w, tables.full_n
+    reads and fills: the same answer, bit for bit, as without one.
+
+    It stays positional, where ``allocate_least_power`` takes its tables as a ``PowerTables``: the power
+    report calls it from Python (``least_power``, 64-174 calls a report), and numba's dispatcher unboxes a
+    named tuple slower than arrays (two tuples 1.24 µs a call, their seven arrays 0.48 µs, measured), where
+    a call from compiled code, the simulator's, passes either for nothing."""
     n = B.shape[1]
     m = 2 * n
     o = 0
@@ -832,7 +839,9 @@ def _allocate_least_power(
         was,
         warm,
     )
+    tables = PowerTables(table_n, table_w, full_n)
     search_work = OffSearchWork(base, best, hi0, states)
+    memo = ReweightMemo(memo_keys, memo_splits, memo_states, memo_used)
     passes = _reweight(problem, tables, split, split_state, floor_share, memo)
     if passes < 0:
         return passes
@@ -914,12 +923,13 @@ def allocate_least_power(
     """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
 
     Its power tables come as one ``PowerTables`` of read-only arrays whatever the caller (a named tuple's
-    fields are not converted like array arguments, so one layout keeps one compiled variant): the Python
-    face builds read-only views (``power_tables``), the simulator marks its writable inflow tables
-    read-only in compiled code (``box_qp.read_only``). Its stages take the split problem, the off-search's
-    work and the memo as tuples too (``SplitProblem``, ``OffSearchWork``, ``ReweightMemo``, built once per
-    call in ``_allocate_least_power``); the rest stays positional, as the simulator passes each call a
-    different mix of its workspace's arrays (``studio.sim.closed_loop``).
+    fields are not converted like array arguments, so one layout keeps one compiled variant): the
+    simulator marks its writable inflow tables read-only in compiled code (``box_qp.read_only``), a
+    Python caller builds read-only views (``power_tables``). Its stages take the split problem, the
+    off-search's work and the memo as tuples too (``SplitProblem``, ``OffSearchWork``, ``ReweightMemo``,
+    built once per call in ``_allocate_least_power``, which stays positional for the report's calls from
+    Python, its doc says why); the rest stays positional, as the simulator passes each call a different
+    mix of its workspace's arrays (``studio.sim.closed_loop``).
 
     Parameters
     ----------
@@ -976,7 +986,9 @@ def allocate_least_power(
         f_min,
         f_max,
         tau,
-        tables,
+        tables.table_n,
+        tables.table_w,
+        tables.full_n,
         f_out,
         split,
         split_state,
@@ -986,41 +998,24 @@ def allocate_least_power(
         tolerance,
         floor_share,
         search,
-        ReweightMemo(
-            np.zeros((0, 2 * m + 1), dtype=np.int64),
-            np.zeros((0, m)),
-            np.zeros((0, m), dtype=np.int64),
-            np.zeros(1, dtype=np.int64),
-        ),
+        np.zeros((0, 2 * m + 1), dtype=np.int64),
+        np.zeros((0, m)),
+        np.zeros((0, m), dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
     )
 
 
 def _read_only(a: np.ndarray) -> np.ndarray:
-    """``a`` as a C-contiguous float64 array that cannot be written: ``a`` itself if it is one (the report's
-    memoised tables), else a view, so the caller's keeps its flag."""
-    if a.dtype == np.float64 and a.flags.c_contiguous and not a.flags.writeable:
-        return a
+    """``a`` as a C-contiguous float64 array that cannot be written: a view, so the caller's keeps its flag."""
     view = np.ascontiguousarray(a, dtype=np.float64).view()
     view.flags.writeable = False
     return view
 
 
-#: The arrays ``power_tables`` was last given and the tables it made of them, as one tuple (read and
-#: replaced whole, so threads cannot pair one call's arrays with another's tables). The entry holds the
-#: arrays, so their identities stay theirs; the report asks one set of tables a dozen times in a row.
-_LAST_TABLES: tuple[tuple[np.ndarray, ...], PowerTables] | None = None
-
-
 def power_tables(table_n: np.ndarray, table_w: np.ndarray, full_n: np.ndarray) -> PowerTables:
-    """The power tables as the kernels take them (``PowerTables``: C-contiguous float64, read-only views),
-    the last call's again when given the same arrays (the views cost more than a report's call saves)."""
-    global _LAST_TABLES
-    last = _LAST_TABLES
-    if last is not None and last[0][0] is table_n and last[0][1] is table_w and last[0][2] is full_n:
-        return last[1]
-    tables = PowerTables(_read_only(table_n), _read_only(table_w), _read_only(full_n))
-    _LAST_TABLES = ((table_n, table_w, full_n), tables)
-    return tables
+    """The power tables as ``allocate_least_power`` takes them from Python (``PowerTables``: C-contiguous
+    float64, read-only views of the arrays given)."""
+    return PowerTables(_read_only(table_n), _read_only(table_w), _read_only(full_n))
 
 
 #: An empty memo per thruster count (no slots: nothing kept), for calls without one.
@@ -1070,7 +1065,9 @@ def least_power(
         np.ascontiguousarray(f_min, dtype=np.float64),
         np.ascontiguousarray(f_max, dtype=np.float64),
         np.ascontiguousarray(tau, dtype=np.float64),
-        power_tables(table_n, table_w, full_n),
+        np.ascontiguousarray(table_n, dtype=np.float64),
+        np.ascontiguousarray(table_w, dtype=np.float64),
+        np.ascontiguousarray(full_n, dtype=np.float64),
         f,
         split,
         state,
@@ -1080,7 +1077,7 @@ def least_power(
         DEFAULT_TOLERANCE,
         float(floor_share),
         True,
-        memo,
+        *memo,
     )
     if code < 0:
         raise RuntimeError(f"box QP failed with code {code}; every weighted problem is strictly convex")
