@@ -19,17 +19,19 @@ Delete this file and its tests when the loop is meant to behave differently.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple, cast
 
 import numpy as np
 from numba import njit, types
 
-from studio.physics.box_qp import BORROWING, F1, F1_IN, F2_IN, I1, solve_box_qp
+from studio.physics.box_qp import BORROWING, F1, F1_IN, F2_IN, I1, read_only, solve_box_qp
 from studio.physics.power_allocation import (
     DEFAULT_MAX_OUTER,
     DEFAULT_REGULARIZATION,
     DEFAULT_TOLERANCE,
     ON_FLOOR,
+    PowerTables,
     allocate_least_power,
     branch_power,
     inflow_tables,
@@ -68,6 +70,10 @@ from studio.sim.control import (
 )
 from studio.sim.dynamics import STATE_BASE, ModelArrays, restoring, thruster_power
 from studio.sim.integrator import StepWork, new_step_work, rk4_step, state_is_sane
+
+#: ``box_qp.read_only`` as the type checker sees it. The frozen kernels call today's least-power allocator,
+#: which takes its tables as one read-only ``PowerTables`` since oracle32: only those three calls changed.
+_read_only = cast("Callable[[np.ndarray], np.ndarray]", read_only)
 
 
 class Workspace(NamedTuple):
@@ -365,9 +371,7 @@ def run_closed_loop(
                         hold_lower,
                         hold_upper,
                         tau,
-                        in_n,
-                        in_w,
-                        in_full,
+                        PowerTables(_read_only(in_n), _read_only(in_w), _read_only(in_full)),
                         f_cmd,
                         split,
                         split_state,
@@ -618,9 +622,7 @@ def _search_least_power(
         lower,
         upper,
         tau,
-        in_n,
-        in_w,
-        in_full,
+        PowerTables(_read_only(in_n), _read_only(in_w), _read_only(in_full)),
         f,
         split,
         split_state,
@@ -734,9 +736,7 @@ def _cut_traces(
         lo2,
         hi2,
         tau,
-        pw_n,
-        pw_w,
-        pw_full,
+        PowerTables(_read_only(pw_n), _read_only(pw_w), _read_only(pw_full)),
         f2,
         split2,
         state2,
