@@ -104,6 +104,7 @@ __all__ = [
     "DEFAULT_TOLERANCE",
     "ON_FLOOR",
     "Allocation",
+    "PowerTables",
     "ReweightMemo",
     "allocate_least_power",
     "branch_power",
@@ -113,6 +114,7 @@ __all__ = [
     "least_power_iwork_size",
     "new_reweight_memo",
     "on_search_slot",
+    "power_tables",
     "start_power",
     "table_power",
 ]
@@ -736,7 +738,12 @@ def _allocate_least_power(
     memo_used,
 ):
     """``allocate_least_power`` with a memo of the reweightings of its problem (``ReweightMemo``), which it
-    reads and fills: the same answer, bit for bit, as without one."""
+    reads and fills: the same answer, bit for bit, as without one.
+
+    It stays positional, where ``allocate_least_power`` takes its tables as a ``PowerTables``: the power
+    report calls it from Python (``least_power``, 64-174 calls a report), and numba's dispatcher unboxes a
+    named tuple slower than arrays (two tuples 1.24 µs a call, their seven arrays 0.48 µs, measured), where
+    a call from compiled code, the simulator's, passes either for nothing."""
     n = B.shape[1]
     m = 2 * n
     o = 0
@@ -894,7 +901,7 @@ def _allocate_least_power(
     return passes
 
 
-@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, *TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
+@njit(I8(F2_IN, F1_IN, F8, F1_IN, F1_IN, F1_IN, POWER_TABLES, F1, F1, I1, F1, I1, I8, F8, F8, B1), cache=True)
 def allocate_least_power(
     B,
     wrench_weights,
@@ -902,9 +909,7 @@ def allocate_least_power(
     f_min,
     f_max,
     tau,
-    table_n,
-    table_w,
-    full_n,
+    tables,
     f_out,
     split,
     split_state,
@@ -917,12 +922,14 @@ def allocate_least_power(
 ):
     """Allocate τ for least power (module docstring), warm-started from ``split``; write f into ``f_out``.
 
-    Its arguments stay positional, where its stages take named tuples (``SplitProblem``, ``PowerTables``,
-    ``OffSearchWork``, ``ReweightMemo``, built once per call in ``_allocate_least_power``): numba converts a
-    writable array argument to a read-only parameter, but not a named tuple's field, so tuples built by
-    its callers would have to match the declared types exactly (the report passes its memoised read-only
-    tables, the simulator writable inflow tables and read-only rest ones), and its positional form is the
-    one ``tests/least_power_reference.py`` records and replays (``ARGS``) and the frozen closed loop calls.
+    Its power tables come as one ``PowerTables`` of read-only arrays whatever the caller (a named tuple's
+    fields are not converted like array arguments, so one layout keeps one compiled variant): the
+    simulator marks its writable inflow tables read-only in compiled code (``box_qp.read_only``), a
+    Python caller builds read-only views (``power_tables``). Its stages take the split problem, the
+    off-search's work and the memo as tuples too (``SplitProblem``, ``OffSearchWork``, ``ReweightMemo``,
+    built once per call in ``_allocate_least_power``, which stays positional for the report's calls from
+    Python, its doc says why); the rest stays positional, as the simulator passes each call a different
+    mix of its workspace's arrays (``studio.sim.closed_loop``).
 
     Parameters
     ----------
@@ -937,8 +944,8 @@ def allocate_least_power(
         Limits (N), f_min ≤ 0 ≤ f_max.
     tau : (6,) float
         Wrench to make.
-    table_n, table_w, full_n :
-        The power tables (module docstring), at the inflow where it matters (``inflow_tables``).
+    tables : PowerTables
+        The power tables (module docstring), at the inflow where it matters (``inflow_tables``), read-only.
     f_out : (N,) float
         Out: the thrusts.
     split : (2N,) float
@@ -979,9 +986,9 @@ def allocate_least_power(
         f_min,
         f_max,
         tau,
-        table_n,
-        table_w,
-        full_n,
+        tables.table_n,
+        tables.table_w,
+        tables.full_n,
         f_out,
         split,
         split_state,
@@ -996,6 +1003,19 @@ def allocate_least_power(
         np.zeros((0, m), dtype=np.int64),
         np.zeros(1, dtype=np.int64),
     )
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a`` as a C-contiguous float64 array that cannot be written: a view, so the caller's keeps its flag."""
+    view = np.ascontiguousarray(a, dtype=np.float64).view()
+    view.flags.writeable = False
+    return view
+
+
+def power_tables(table_n: np.ndarray, table_w: np.ndarray, full_n: np.ndarray) -> PowerTables:
+    """The power tables as ``allocate_least_power`` takes them from Python (``PowerTables``: C-contiguous
+    float64, read-only views of the arrays given)."""
+    return PowerTables(_read_only(table_n), _read_only(table_w), _read_only(full_n))
 
 
 #: An empty memo per thruster count (no slots: nothing kept), for calls without one.
