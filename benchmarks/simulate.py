@@ -128,9 +128,20 @@ def main() -> None:
             f"  of which the compiled loop (LoopRunner.run):                  {kernel * 1e3:7.2f} ms per 10 s "
             f"= {10.0 / kernel:6.0f}× real time (CPU {10.0 / kernel_cpu:6.0f}×)"
         )
-        print(
-            f"  and the result assembly (simulate() less the loop, medians):   {(live - kernel) * 1e3:7.2f} ms per 10 s"
-        )
+        share = live - kernel
+        if share >= 0.0:
+            print(
+                f"  and the result assembly (simulate() less the loop, medians):   {share * 1e3:7.2f} ms per 10 s"
+            )
+        else:
+            # The loop alone ran slower than simulate(): its runner carries the allocator's warm start (the
+            # last split, the on-search flag) from one run's end into the next run's start, where simulate()
+            # starts each run afresh; the least-power search then works harder, and the two medians cannot
+            # split the time. Said in words rather than printed as a negative share.
+            print(
+                "  and the result assembly (simulate() less the loop, medians):   not resolved here: the loop "
+                f"alone took {-share * 1e3:.2f} ms longer than simulate()"
+            )
     if args.closed_loop_only:
         print(f"after:  {load_average()}")
         return
