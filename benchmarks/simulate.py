@@ -136,7 +136,7 @@ def main() -> None:
         else:
             # The loop alone ran slower than simulate(): its runner carries the allocator's warm start (the
             # last split, the on-search flag) from one run's end into the next run's start, where simulate()
-            # starts each run afresh; the least-power search then works harder, and the two medians cannot
+            # starts each run afresh (a likely cause, not measured), so the two medians cannot
             # split the time. Said in words rather than printed as a negative share.
             print(
                 "  and the result assembly (simulate() less the loop, medians):   not resolved here: the loop "
