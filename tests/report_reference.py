@@ -26,9 +26,20 @@ from studio.vehicle.design import Design
 from studio.vehicle.performance import Performance, performance
 
 PATH = Path(__file__).parent / "data" / "report_reference.json"
+#: The machine the digests were recorded on (``machine``): the report's numbers pass through numpy's BLAS
+#: (B f, the SVDs), whose kernels OpenBLAS picks by CPU, so another CPU may round them otherwise.
+MACHINE_PATH = PATH.with_suffix(".machine")
 #: Random layouts recorded (seeded: ``random_designs``).
 LAYOUTS = 200
 SEED = 32
+
+
+def machine() -> str:
+    """The CPU the digests hold for, as numba names it (triple, CPU name, features): OpenBLAS picks its
+    kernels by CPU, so the same CPU gives the same bits."""
+    from studio._numba_cache import _machine
+
+    return _machine()
 
 
 def report_digest(p: Performance) -> str:
@@ -93,4 +104,5 @@ def digests(fresh: bool = False) -> dict[str, str]:
 if __name__ == "__main__":
     path = Path(sys.argv[1]) if len(sys.argv) > 1 else PATH
     path.write_text(json.dumps(digests(), indent=0, sort_keys=True) + "\n")
+    path.with_suffix(".machine").write_text(machine() + "\n")
     print(f"wrote {path}")

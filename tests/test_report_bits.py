@@ -24,13 +24,35 @@ from studio.vehicle.analysis import analyze
 from tests import report_reference
 
 
-@pytest.mark.parametrize("fresh", [True, False], ids=["memos-emptied", "memos-carried"])
-def test_every_report_keeps_the_recorded_digest(fresh: bool) -> None:
+@pytest.fixture(scope="module")
+def recorded() -> dict[str, str] | None:
+    """The recorded digests, or None on a CPU other than the one they were recorded on: the report's
+    numbers pass through numpy's BLAS, whose kernels OpenBLAS picks by CPU, so another CPU may round them
+    otherwise (``report_reference.MACHINE_PATH``)."""
     want = json.loads(report_reference.PATH.read_text())
-    got = report_reference.digests(fresh=fresh)
     assert len(want) == 2 * (len(preset_names()) + report_reference.LAYOUTS)
-    assert sorted(got) == sorted(want)
-    assert [k for k in want if got[k] != want[k]] == []
+    if report_reference.MACHINE_PATH.read_text().strip() != report_reference.machine():
+        return None
+    return want
+
+
+@pytest.mark.parametrize("fresh", [True, False], ids=["memos-emptied", "memos-carried"])
+def test_every_report_keeps_the_recorded_digest(fresh: bool, recorded: dict[str, str] | None) -> None:
+    got = report_reference.digests(fresh=fresh)
+    if recorded is None:
+        # Another CPU: the recording cannot speak for it, but the report must still give one answer
+        # whether its memos were emptied or carried from layout to layout.
+        other = report_reference.digests(fresh=not fresh)
+        assert [k for k in got if got[k] != other[k]] == []
+        return
+    assert sorted(got) == sorted(recorded)
+    assert [k for k in recorded if got[k] != recorded[k]] == []
+
+
+def test_the_recording_names_the_machine_it_holds_for() -> None:
+    recorded_on = report_reference.MACHINE_PATH.read_text().strip()
+    triple, cpu, features = recorded_on.split(" ")
+    assert triple and cpu and features.startswith(("+", "-"))
 
 
 def _plain_price(lay: pm.PowerLayout, f: np.ndarray, va_f: np.ndarray, va_r: np.ndarray) -> np.ndarray:
