@@ -261,16 +261,23 @@ def bounded_allocation(
     repeat it), so the result is that of all ``_REFINEMENTS`` passes.
     """
     B = np.ascontiguousarray(B, dtype=float)
-    n = B.shape[1]
     btw, H, eps = _qp_matrices(B, reference_length_m) if _qp is None else _qp
     c0 = -btw @ np.asarray(tau, dtype=float)
     lo = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
     hi = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
+    f = _bounded_solve(H, c0, eps, lo, hi)
+    return f, _holds(B, f, tau, reference_length_m)
+
+
+def _bounded_solve(H: FloatArray, c0: FloatArray, eps: float, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """``bounded_allocation``'s thrusts from its QP (H, linear term c0, regulariser eps) and clipped box: a
+    cold box-QP solve, then the proximal passes."""
+    n = c0.size
     f = np.zeros(n)
     state, fwork, iwork = new_workspace(n)
     it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, default_max_iterations(n), False)
     _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
-    return f, _holds(B, f, tau, reference_length_m)
+    return f
 
 
 def _proximal_passes(
@@ -392,8 +399,7 @@ def _root_weights(reference_length_m: float) -> FloatArray:
 def _miss(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> float:
     """``_holds``'s test as a number: max_k |τ − Bf|_k·√W_k − HOLD_REL_TOL·scale (positive: not made)."""
     sw = _root_weights(reference_length_m)
-    scale = max(float((_abs(tau) * sw).max()), float((_add_rows(_abs(B * f), axis=1) * sw).max(initial=0.0)))
-    return float((_abs(tau - B @ f) * sw).max()) - HOLD_REL_TOL * max(scale, 1e-12)
+    return float((_abs(tau - B @ f) * sw).max()) - HOLD_REL_TOL * _hold_scale(B, f, tau, sw)
 
 
 def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: float) -> bool:
@@ -412,8 +418,14 @@ def _holds(B: FloatArray, f: FloatArray, tau: FloatArray, reference_length_m: fl
 
 def _holds_numpy(B: FloatArray, f: FloatArray, tau: FloatArray, sw: FloatArray) -> bool:
     """``_holds`` in numpy's arithmetic, with W^½ given."""
+    return bool((_abs(tau - B @ f) * sw <= HOLD_REL_TOL * _hold_scale(B, f, tau, sw)).all())
+
+
+def _hold_scale(B: FloatArray, f: FloatArray, tau: FloatArray, sw: FloatArray) -> float:
+    """The weighted wrench scale the hold test measures its residual against: the larger of τ and of the
+    thrusts' summed contributions to each axis, weighted by W^½, at least 1e-12."""
     scale = max(float((_abs(tau) * sw).max()), float((_add_rows(_abs(B * f), axis=1) * sw).max(initial=0.0)))
-    return bool((_abs(tau - B @ f) * sw <= HOLD_REL_TOL * max(scale, 1e-12)).all())
+    return max(scale, 1e-12)
 
 
 def _lift_coefficient(alpha: float, table_alpha: FloatArray, table_cl: FloatArray) -> float:
@@ -691,26 +703,23 @@ class PowerLayout:
         """Return (f_min, f_max, V_a forward, V_a reverse) at relative velocity ν_r, read-only (kept per
         layout and ν_r: a report asks each current's twice, for its case and for the thrust left)."""
         nu_r = np.asarray(nu_r, dtype=float)
-        key = nu_r.tobytes()
-        kept = self._limits
-        got = kept.get(key)
-        if got is None:
-            va_f, va_r = advance_speeds(nu_r, self.positions, self.directions)
-            no_f, no_r, nf, nr = self._curve_speeds
-            keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
-            keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
-            got = (self.f_min * keep_r, self.f_max * keep_f, va_f, va_r)
-            for arr in got:
-                arr.setflags(write=False)
-            if len(kept) >= 16:
-                kept.clear()
-            kept[key] = got
+        return self._limits.get(nu_r.tobytes(), functools.partial(self._limits_at, nu_r))
+
+    def _limits_at(self, nu_r: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``limits_at`` computed afresh."""
+        va_f, va_r = advance_speeds(nu_r, self.positions, self.directions)
+        no_f, no_r, nf, nr = self._curve_speeds
+        keep_f = np.where(no_f, 1.0, thrust_left(va_f, nf, self.diameters, self.j0))
+        keep_r = np.where(no_r, 1.0, thrust_left(va_r, nr, self.diameters, self.j0))
+        got = (self.f_min * keep_r, self.f_max * keep_f, va_f, va_r)
+        for arr in got:
+            arr.setflags(write=False)
         return got
 
     @functools.cached_property
-    def _limits(self) -> dict[bytes, tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+    def _limits(self) -> ContentMemo[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
         # ``limits_at``'s answers per ν_r (its bytes) for this layout.
-        return {}
+        return ContentMemo(maxsize=16)
 
     @functools.cached_property
     def _axis_loading(self) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray]:
@@ -823,19 +832,12 @@ class PowerLayout:
         20 candidates)."""
         va_f = np.asarray(va_f, dtype=float)
         va_r = np.asarray(va_r, dtype=float)
-        key = (va_f.tobytes(), va_r.tobytes())
-        pricers = self._pricers
-        got = pricers.get(key)
-        if got is None:
-            if len(pricers) >= 16:
-                pricers.clear()
-            got = pricers[key] = _Pricer(self, va_f, va_r)
-        return got
+        return self._pricers.get((va_f.tobytes(), va_r.tobytes()), lambda: _Pricer(self, va_f, va_r))
 
     @functools.cached_property
-    def _pricers(self) -> dict[tuple[bytes, bytes], _Pricer]:
+    def _pricers(self) -> ContentMemo[_Pricer]:
         # The pricers of this layout per inflow (a report asks four inflows; the top speeds none).
-        return {}
+        return ContentMemo(maxsize=16)
 
     @functools.cached_property
     def _price_layout(self) -> tuple[np.ndarray, ...]:
@@ -885,17 +887,13 @@ class PowerLayout:
         c0 = -btw @ tau
         lo0 = np.ascontiguousarray(np.minimum(f_min, 0.0), dtype=float)
         hi0 = np.ascontiguousarray(np.maximum(f_max, 0.0), dtype=float)
-        steps = default_max_iterations(n)
         L = self.reference_length_m
         out = []
         for j in range(n):
             # (``bounded_allocation`` clips the zeroed limit to min(0, 0) = max(0, 0) = 0.0.)
             lo, hi = lo0.copy(), hi0.copy()
             lo[j] = hi[j] = 0.0
-            f = np.zeros(n)
-            state, fwork, iwork = new_workspace(n)
-            it = solve_box_qp(H, c0, lo, hi, f, state, fwork, iwork, steps, False)
-            _proximal_passes(H, c0, eps, lo, hi, f, state, fwork, iwork, it)
+            f = _bounded_solve(H, c0, eps, lo, hi)
             if not held or _holds(B, f, tau, L):
                 out.append(f)
         return out
