@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from studio.io.presets import load_preset, preset_names
-from studio.physics.propeller import bollard_equivalent
 from studio.physics.report_kernels import hold_verdict, price_thrusts
 from studio.vehicle import performance as pm
 from studio.vehicle.analysis import analyze
 from tests import report_reference
+from tests.test_power_report_work import _plain_price
 
 
 @pytest.fixture(scope="module")
@@ -55,32 +55,6 @@ def test_the_recording_names_the_machine_it_holds_for() -> None:
     assert triple and cpu and features.startswith(("+", "-"))
 
 
-def _plain_price(lay: pm.PowerLayout, f: np.ndarray, va_f: np.ndarray, va_r: np.ndarray) -> np.ndarray:
-    """Each thruster's power read on its own curve: ``bollard_equivalent`` and one ``np.interp`` each."""
-    nf, nr, tf, tr = lay.full_speeds()
-    forward = f >= 0.0
-    prop = np.abs(f) / np.maximum(np.where(forward, lay.jet_forward, lay.jet_reverse), 1e-12)
-    bollard = bollard_equivalent(
-        prop,
-        np.where(forward, va_f, va_r),
-        np.where(forward, tf, tr),
-        np.where(forward, nf, nr),
-        lay.diameters,
-        lay.j0,
-    )
-    out = np.zeros(f.size)
-    for j, c in enumerate(lay.curves):
-        assert c is not None
-        if f[j] != 0.0:
-            table = (
-                (c.forward_thrust_n, c.forward_power_w)
-                if forward[j]
-                else (c.reverse_thrust_n, c.reverse_power_w)
-            )
-            out[j] = np.interp(bollard[j], *table)
-    return out
-
-
 @pytest.mark.parametrize("name", preset_names())
 def test_the_compiled_price_is_numpys_per_thruster_and_in_sum(name: str) -> None:
     """On random thrusts (either direction, some off, signed zeros, beyond full throttle) and on thrusts
@@ -89,6 +63,7 @@ def test_the_compiled_price_is_numpys_per_thruster_and_in_sum(name: str) -> None
     lay = pm.PowerLayout.of(a)
     if not lay.has_power:
         pytest.skip(f"{name} has a thruster without a curve: no price")
+    assert all(c is not None for c in lay.curves)  # so the plain price reads every thruster's curve
     rng = np.random.default_rng(32)
     checked = 0
     for u in (0.0, *a.design.analysis.currents_m_s):
