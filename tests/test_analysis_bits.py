@@ -296,3 +296,16 @@ def test_the_compiled_kernels_see_the_array_kinds_they_were_compiled_for() -> No
         kinds.add(plan is not None and env.normals.shape[0] == plan.members_both_t.shape[1])
         assert typeof(np.ascontiguousarray(env.generator_mask.T)) == types.Array(types.bool_, 2, "C")
     assert kinds == {True, False}  # both ways of building the mask were met
+
+
+def test_a_finding_kept_by_value_tells_a_negative_zero_from_zero() -> None:
+    """0.0 and -0.0 are equal and hash alike, but their texts differ ("BG = 0 mm" and "BG = -0 mm"): a
+    finding kept by its values must be the one made afresh for each, whichever came first."""
+    kept = analysis_module._cg_not_below_cb_finding
+    fresh = kept.__wrapped__
+    for first, second in ((0.0, -0.0), (-0.0, 0.0)):
+        analysis_module.clear_caches()
+        assert kept(first).text == fresh(first).text
+        assert kept(second).text == fresh(second).text
+        assert math.copysign(1.0, kept(second).numbers["bg_m"]) == math.copysign(1.0, second)
+    assert fresh(-0.0).text != fresh(0.0).text

@@ -27,6 +27,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -300,8 +301,8 @@ def _warnings(
     losses: tuple,
     added_source: tuple[AddedMassSource, ...],
 ) -> tuple[Finding, ...]:
-    # Each finding is made by a builder kept by its values (``functools.lru_cache``, typed so that 1 and 1.0
-    # stay apart): a finding is immutable, and during a drag most of them repeat value for value.
+    # Each finding is made by a builder kept by its values (``_kept_by_value``, which keeps 1 and 1.0, and 0.0
+    # and -0.0, apart): a finding is immutable, and during a drag most of them repeat value for value.
     out: list[Finding] = _added_mass_findings(added_source)
     if abs(hs.net_buoyancy_n) > NEUTRAL_TOLERANCE * hs.weight_n:
         out.append(
@@ -339,7 +340,36 @@ def _warnings(
 _FINDING_CACHE = 256
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+def _value_key(value: object) -> tuple:
+    """A key that tells apart the values whose text may differ: a float by its bits (``float.hex``: 0.0 and
+    −0.0, equal and hashing alike, print as "0" and "-0"), anything else by its type and value (1 and 1.0)."""
+    if isinstance(value, float):
+        return ("float", float(value).hex())
+    return ("value", type(value), value)
+
+
+def _key_value(key: tuple) -> object:
+    return float.fromhex(key[1]) if key[0] == "float" else key[2]
+
+
+def _kept_by_value(build: Callable[..., Finding]) -> Callable[..., Finding]:
+    """``build`` kept by the values of its arguments (``_value_key``), at most ``_FINDING_CACHE`` of them: a
+    finding is immutable, and during a drag most findings repeat value for value. The result has
+    ``cache_clear`` and ``__wrapped__`` (the builder itself), as ``functools.lru_cache``'s does."""
+
+    @functools.lru_cache(maxsize=_FINDING_CACHE)
+    def from_key(key: tuple) -> Finding:
+        return build(*map(_key_value, key))
+
+    @functools.wraps(build)
+    def kept(*args: object) -> Finding:
+        return from_key(tuple(map(_value_key, args)))
+
+    kept.cache_clear = from_key.cache_clear  # type: ignore[attr-defined]
+    return kept
+
+
+@_kept_by_value
 def _not_neutral_finding(net_buoyancy_n: float, ballast_kg: float, volume_change_m3: float) -> Finding:
     word = "floats up" if net_buoyancy_n > 0 else "sinks"
     fix = (
@@ -359,7 +389,7 @@ def _not_neutral_finding(net_buoyancy_n: float, ballast_kg: float, volume_change
     )
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+@_kept_by_value
 def _cg_not_below_cb_finding(bg_m: float) -> Finding:
     return Finding(
         "cg-not-below-cb",
@@ -369,7 +399,7 @@ def _cg_not_below_cb_finding(bg_m: float) -> Finding:
     )
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+@_kept_by_value
 def _ill_conditioned_finding(condition_number: float) -> Finding:
     return Finding(
         "ill-conditioned",
@@ -379,7 +409,7 @@ def _ill_conditioned_finding(condition_number: float) -> Finding:
     )
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+@_kept_by_value
 def _off_drag_line_finding(name: str, offset_m: float, moment: float) -> Finding:
     return Finding(
         "thrust-off-drag-line",
@@ -391,7 +421,7 @@ def _off_drag_line_finding(name: str, offset_m: float, moment: float) -> Finding
     )
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+@_kept_by_value
 def _single_point_finding(name: str, lost_dofs: tuple[str, ...]) -> Finding:
     return Finding(
         "single-point-of-failure",
@@ -401,7 +431,7 @@ def _single_point_finding(name: str, lost_dofs: tuple[str, ...]) -> Finding:
     )
 
 
-@functools.lru_cache(maxsize=_FINDING_CACHE, typed=True)
+@_kept_by_value
 def _adds_nothing_finding(name: str) -> Finding:
     return Finding(
         "thruster-adds-nothing",
