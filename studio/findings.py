@@ -39,6 +39,7 @@ FindingCode = Literal[
     "components-overlap",
     # Power and endurance (studio.vehicle.performance).
     "cannot-hold-station",
+    "cannot-stay-level",
     # A simulated run.
     "run-diverged",
     "allocation-failed",

@@ -43,7 +43,7 @@ from studio.sim.model import SimModel
 from studio.sim.simulate import simulate
 from studio.vehicle.analysis import Analysis, analyze
 from studio.vehicle.design import Design
-from studio.vehicle.performance import power_case, steady_wrench, thruster_curves
+from studio.vehicle.performance import PowerCase, power_case, steady_wrench, thruster_curves
 from studio.vehicle.report import POWER_RESOLUTION_W, resolved
 
 __all__ = [
@@ -418,6 +418,17 @@ def compare(designs: list[Design], *, simulate_rows: bool = True) -> Comparison:
     return Comparison(tuple(names), tuple(rows), np.array([a.max_wrench for a in analyses]), tuple(traces))
 
 
+def _held_or_why(case: PowerCase, value: float | None) -> float | str | None:
+    """A station-keeping figure, or why there is none: the thrusters cannot make the wrench ("cannot
+    hold"), or the vehicle cannot stay level at that current (``PowerCase.level``), where the steady
+    figure is for an attitude it does not keep."""
+    if not case.held:
+        return "cannot hold"
+    if case.level:
+        return "cannot stay level"
+    return value
+
+
 def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
     """Append the power and endurance rows (``studio.vehicle.performance``: steady states, from the
     analysis and the thrusters' curves, not from the simulator): hover and station-keeping power against
@@ -444,7 +455,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
                 "power",
                 f"station-keeping power in {u:g} m/s current",
                 "W",
-                [c[k].total_power_w if c[k].held else "cannot hold" for c in cases],
+                [_held_or_why(c[k], c[k].total_power_w) for c in cases],
                 "lower",
                 resolution=POWER_RESOLUTION_W,
                 missing=[power_needs(a) for a in analyses],
@@ -466,7 +477,7 @@ def _power_rows(analyses: list[Analysis], rows: list[Row]) -> None:
                 "power",
                 f"endurance in {u:g} m/s current",
                 "h",
-                [c[k].endurance_h if c[k].held else "cannot hold" for c in cases],
+                [_held_or_why(c[k], c[k].endurance_h) for c in cases],
                 "higher",
                 missing=[endurance_needs(a, c[k].endurance_h) for a, c in zip(analyses, cases)],
             )

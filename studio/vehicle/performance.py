@@ -34,6 +34,12 @@ power. A thruster without a curve has no power figure, and neither has any case 
 Endurance is the battery's usable energy over the thrusters' power plus the hotel load (and, for
 comparison, over the thrusters' power alone).
 
+A level attitude the vehicle cannot keep is said: where the thrusters make no pure pitch (or yaw) moment,
+only the vehicle's own stability holds it level, and above the speed where straight motion turns open-loop
+unstable in that plane (``Analysis.open_loop``) nothing does. Each case above it carries why
+(``PowerCase.level``), the report a ``cannot-stay-level`` finding, and ``Performance.level_limit`` the speed
+(``level_limit``); the figures stay those of the level attitude, which is what they are said to be.
+
 What a case is computed from is kept by content (``studio.physics.memo``), never by identity: each thruster's
 power-table branch per curve, jet share and inflow, the QP matrices per B, each held case per layout, wrench
 and inflow, the top speeds per layout and steady-wrench inputs, and within a case each distinct least-power
@@ -75,11 +81,13 @@ if TYPE_CHECKING:
 
 __all__ = [
     "Held",
+    "LevelLimit",
     "Performance",
     "PowerCase",
     "PowerLayout",
     "ThrustLeft",
     "bounded_allocation",
+    "level_limit",
     "makes_wrench",
     "performance",
     "power_case",
@@ -106,6 +114,42 @@ _NO_START = np.zeros(0)
 #: tests ask them: the same reductions as ``np.max``/``np.sum``, without the wrappers' cost.
 _abs = np.abs
 _add_rows = np.add.reduce
+
+
+@dataclass(frozen=True)
+class LevelLimit:
+    """The speed ahead above which the vehicle cannot stay level: ``plane`` (pitch or yaw) is a moment the
+    thrusters cannot make on its own (``AllocationReport.uncontrollable_dofs``), and its straight motion is
+    open-loop unstable above ``stable_up_to_m_s`` (``Analysis.open_loop``: the Munk moment outgrows the
+    restoring moment and the fins), so nothing holds the vehicle level there: it pitches (or yaws) away,
+    as the simulator's departure watch finds (``studio.sim.departure``)."""
+
+    plane: str
+    stable_up_to_m_s: float
+
+    def text(self, speed_m_s: float) -> str:
+        """Say why the vehicle cannot stay level at ``speed_m_s`` (above the limit), with the numbers."""
+        p = self.plane
+        return (
+            f"cannot stay level at {speed_m_s:g} m/s: {p} is open-loop unstable above "
+            f"{self.stable_up_to_m_s:.3g} m/s and the thrusters make no pure {p} moment, so these figures are "
+            "for a level attitude it does not keep"
+        )
+
+
+def level_limit(analysis: Analysis) -> LevelLimit | None:
+    """The lowest speed ahead at which a plane the thrusters cannot control turns open-loop unstable, or
+    None (every such plane stable at every speed, or pitch and yaw both controllable). A layout that
+    controls pitch and yaw never asks for the open-loop analysis here."""
+    lost = analysis.allocation.uncontrollable_dofs
+    if "pitch" not in lost and "yaw" not in lost:
+        return None
+    found: LevelLimit | None = None
+    for plane in (analysis.open_loop.pitch, analysis.open_loop.yaw):
+        limit = plane.stable_up_to_m_s
+        if plane.plane in lost and math.isfinite(limit) and (found is None or limit < found.stable_up_to_m_s):
+            found = LevelLimit(plane.plane, float(limit))
+    return found
 
 
 @dataclass(frozen=True, eq=False)
@@ -139,6 +183,9 @@ class PowerCase:
     """How the thrusts were chosen among those that make the wrench."""
     load: str = ""
     """Which thrusters carry the load and why the others do not, in words."""
+    level: str = ""
+    """Empty, or why the vehicle cannot stay level at this speed (``level_limit``): the figures are then
+    for a level attitude it does not keep."""
 
     def to_dict(self) -> dict[str, Any]:
         """Return the case as JSON-ready data (an endless endurance, at zero load, as None)."""
@@ -155,6 +202,7 @@ class PowerCase:
             "endurance_thrusters_only_h": _finite(self.endurance_thrusters_only_h),
             "allocation": self.allocation,
             "load": self.load,
+            "level": self.level or None,
         }
 
 
@@ -191,6 +239,9 @@ class Performance:
     battery_energy_wh: float | None
     hotel_load_w: float
     findings: tuple[Finding, ...]
+    level_limit: LevelLimit | None = None
+    """The speed ahead above which the vehicle cannot stay level, and why; None when it can at any speed
+    its thrusters make (``level_limit``)."""
 
     @property
     def cases(self) -> tuple[PowerCase, ...]:
@@ -222,6 +273,14 @@ class Performance:
             ],
             "top_speeds_m_s": dict(zip(("surge", "sway", "heave"), map(_finite, self.top_speeds_m_s))),
             "findings": [f.to_dict() for f in self.findings],
+            "level_limit": (
+                None
+                if self.level_limit is None
+                else {
+                    "plane": self.level_limit.plane,
+                    "stable_up_to_m_s": _finite(self.level_limit.stable_up_to_m_s),
+                }
+            ),
         }
 
 
@@ -1171,6 +1230,7 @@ def power_case(
         thrusters_only = e.battery.energy_wh / total if total > 0.0 else math.inf
     for arr in (tau, f, f_max, f_min, bollard) + ((power,) if power is not None else ()):
         arr.setflags(write=False)
+    limit = level_limit(analysis) if speed_m_s > 0.0 else None
     return PowerCase(
         name=name,
         kind=kind,
@@ -1187,6 +1247,7 @@ def power_case(
         endurance_thrusters_only_h=thrusters_only,
         allocation=h.allocation,
         load=_load(tuple(t.name for t in analysis.design.thrusters), h, lay),
+        level=limit.text(speed_m_s) if limit is not None and speed_m_s > limit.stable_up_to_m_s else "",
     )
 
 
@@ -1386,6 +1447,24 @@ def performance(analysis: Analysis, allocation: Allocation = "least-power") -> P
                     {"speed_m_s": case.speed_m_s, "needed_n": float(np.linalg.norm(case.wrench[:3]))},
                 )
             )
+    limit = level_limit(analysis)
+    if limit is not None:
+        beyond = sorted({c.speed_m_s for c in (*station, *transit) if c.level})
+        top = tops[0]
+        said = [f"the cases at {', '.join(f'{u:g}' for u in beyond)} m/s"] if beyond else []
+        if top > limit.stable_up_to_m_s:
+            said.append(f"the surge top speed {top:.3g} m/s")
+        findings.append(
+            Finding(
+                "cannot-stay-level",
+                "warning",
+                f"above {limit.stable_up_to_m_s:.3g} m/s ahead the vehicle cannot stay level: {limit.plane} is "
+                f"open-loop unstable there and the thrusters make no pure {limit.plane} moment"
+                + (f"; {' and '.join(said)} assume a level attitude it does not keep" if said else ""),
+                {"stable_up_to_m_s": limit.stable_up_to_m_s},
+                subject=limit.plane,
+            )
+        )
     _, volts = thruster_curves(analysis)
     return Performance(
         voltages_v=volts,
@@ -1397,4 +1476,5 @@ def performance(analysis: Analysis, allocation: Allocation = "least-power") -> P
         battery_energy_wh=None if e.battery is None else e.battery.energy_wh,
         hotel_load_w=e.hotel_load_w,
         findings=tuple(findings),
+        level_limit=limit,
     )
