@@ -105,6 +105,18 @@ def open_studio(page, studio) -> None:
     page.wait_for_function("() => !document.body.innerText.includes('Connecting')", timeout=60_000)
 
 
+def open_preset(page, name: str) -> None:
+    """Open the shipped preset ``name`` as a designer does (Files tab, the preset list, Open preset) and wait
+    until the studio says it opened it."""
+    page.get_by_role("tab", name="Files").click()
+    page.get_by_role("combobox", name="preset").click()
+    page.get_by_role("option", name=name, exact=True).click()
+    page.get_by_role("button", name="Open preset").click()
+    page.wait_for_function(
+        "(text) => document.body.innerText.includes(text)", arg=f"opened preset {name}", timeout=60_000
+    )
+
+
 def newest_tab(studio, known: tuple = ()):
     """The studio's view of the browser tab that connected last (not one of ``known``), once it is built."""
     from tests.viser_client import wait_for

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 import re
 
-from .conftest import open_studio
+from .conftest import open_preset, open_studio
 from .page_js import SHOWS, press_and_move
 
 #: The handles' scene nodes and the Hull tab's box that shows them (spelled out: the test ran before they existed).
@@ -113,11 +113,7 @@ def test_dragging_a_myring_hulls_length_handle_moves_volume_and_buoyancy_before_
 def test_dragging_a_cylinders_diameter_handle_sideways(page, fresh) -> None:
     open_studio(page, fresh)
     page.wait_for_function(SHOWS, arg="thrust–drag", timeout=60_000)
-    page.get_by_role("tab", name="Files").click()
-    page.get_by_role("combobox", name="preset").click()
-    page.get_by_role("option", name="paper-cylinder-hover", exact=True).click()
-    page.get_by_role("button", name="Open preset").click()
-    page.wait_for_function(SHOWS, arg="opened preset paper-cylinder-hover", timeout=60_000)
+    open_preset(page, "paper-cylinder-hover")
     page.get_by_role("tab", name="Hull").click()
     page.get_by_role("checkbox", name=ON).check()
     page.wait_for_function(ROW, arg="volume", timeout=60_000)

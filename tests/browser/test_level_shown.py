@@ -4,17 +4,13 @@ tab, has pitch uncontrolled and open-loop stable only up to 0.622 m/s."""
 
 from __future__ import annotations
 
-from .conftest import open_studio
+from .conftest import open_preset, open_studio
 from .page_js import SHOWS
 
 
 def test_the_report_says_the_rov_cannot_stay_level_in_a_fast_current(page, fresh) -> None:
     open_studio(page, fresh)
-    page.get_by_role("tab", name="Files").click()
-    page.get_by_role("combobox", name="preset").click()
-    page.get_by_role("option", name="vectored-6-rov", exact=True).click()
-    page.get_by_role("button", name="Open preset").click()
-    page.wait_for_function(SHOWS, arg="opened preset vectored-6-rov", timeout=60_000)
+    open_preset(page, "vectored-6-rov")
     page.get_by_role("tab", name="Analysis").click()
     # The report's power part is computed off the drag path and follows the verdict.
     page.wait_for_function(

@@ -14,7 +14,7 @@ import io
 import numpy as np
 import pytest
 
-from .conftest import open_studio
+from .conftest import open_preset, open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, pick_thruster
 
 NODE_POS = """(name) => {
@@ -54,11 +54,7 @@ def test_the_panel_acts_on_the_thruster_it_shows_after_a_preset_is_opened(page, 
         timeout=30_000,
     )
     _pick(page, "v-top-front")
-    page.get_by_role("tab", name="Files").click()
-    page.get_by_role("combobox", name="preset").click()
-    page.get_by_role("option", name="paper-oval-hover", exact=True).click()
-    page.get_by_role("button", name="Open preset").click()
-    _wait(page, "opened preset paper-oval-hover")
+    open_preset(page, "paper-oval-hover")
     page.get_by_role("tab", name="Thrusters").click()
     shown = page.get_by_role("combobox", name="thruster").input_value()
     page.get_by_role("button", name="Delete thruster").click()
