@@ -11,6 +11,9 @@ kernel it calls positionally, ``allocate_prepared``, verbatim from ``studio/sim/
 numba keys a cached kernel on its own file only, and these inline ``studio``'s kernels, which
 ``studio._numba_cache`` guards for ``studio``'s own caches but not for this file's. The one line not verbatim
 unpacks ``AllocatorArrays``, whose prepared layout is now a tuple of its own (``allocator.PreparedAllocation``).
+One change since is made here as in ``studio`` so that the comparison stays meaningful: the least-power
+stages price an advance speed within ``_STILL_WATER_M_S`` of still water as still (``priced``, passed to
+``inflow_tables`` and ``_cut_traces``; the hold still compares the true speeds).
 What the copy did not change it imports from ``studio``, so both loops run the same compiled least-power
 allocator, box QP and integrator.
 Delete this file and its tests when the loop is meant to behave differently.
@@ -49,6 +52,7 @@ from studio.sim.closed_loop import (
     _HOLD_MOVE,
     _HOLD_S,
     _HOLD_SHARE,
+    _STILL_WATER_M_S,
     _TRACE_SHARE,
     STATUS_ALLOCATOR_FAILED,
     STATUS_DIVERGED,
@@ -235,6 +239,7 @@ def run_closed_loop(
     energy = energy_carried[0]
     energy_out[0] = energy
     trial = np.empty(n)
+    priced = np.empty(n)
     # The power tables at each step's inflow, as the report prices a steady case (one truth).
     in_n, in_w, in_full = (
         np.empty((n, 2, pw_n.shape[2] + 1)),
@@ -339,7 +344,9 @@ def run_closed_loop(
                 # from its own answer would creep on, slowly, towards idling a thruster.)
                 pass
             elif least_power:
-                inflow_tables(pw_n, pw_w, pw_full, gain, advance, in_n, in_w, in_full)
+                for j in range(n):
+                    priced[j] = advance[j] if abs(advance[j]) >= _STILL_WATER_M_S else 0.0
+                inflow_tables(pw_n, pw_w, pw_full, gain, priced, in_n, in_w, in_full)
                 # The last search's choice of branches held while the wrench stays within _HOLD_SHARE of
                 # the one it searched for (``_hold_bounds``): the reweighting alone, from the last answer,
                 # with the branches that answer had off clamped and the floor it was found with.
@@ -405,6 +412,7 @@ def run_closed_loop(
                         pw_full,
                         gain,
                         advance,
+                        priced,
                         in_n,
                         in_w,
                         in_full,
@@ -596,6 +604,7 @@ def _search_least_power(
     pw_full,
     gain,
     advance,
+    priced,
     in_n,
     in_w,
     in_full,
@@ -646,7 +655,7 @@ def _search_least_power(
         pw_w,
         pw_full,
         gain,
-        advance,
+        priced,
         f,
         split,
         split_state,

@@ -131,9 +131,12 @@ class PowerWork(NamedTuple):
     """The least-power allocation's memory within one step (``_search_least_power``, ``_cut_traces``,
     ``_hold_bounds``, ``_reweight_held``); nothing in it is carried from one step to the next."""
 
+    priced_m_s: np.ndarray
+    """(N,) each thruster's advance speed as the allocation prices it (m/s): this step's, or 0 within
+    ``_STILL_WATER_M_S`` of still water."""
     inflow_command_n: np.ndarray
-    """(N, 2, M + 1) the power tables' commands at this step's inflow (``power_allocation.inflow_tables``;
-    M: the points of ``ModelArrays.power_command_n``)."""
+    """(N, 2, M + 1) the power tables' commands at this step's priced inflow (``priced_m_s``;
+    ``power_allocation.inflow_tables``; M: the points of ``ModelArrays.power_command_n``)."""
     inflow_power_w: np.ndarray
     """(N, 2, M + 1) their power (W)."""
     inflow_full_n: np.ndarray
@@ -281,6 +284,7 @@ def new_workspace(n_thrusters: int, power_points: int) -> Workspace:
         asked_for=np.full(6 + 2 * n, np.nan),
         searched_for=np.full(7 + 4 * n, np.nan),
         power=PowerWork(
+            priced_m_s=np.zeros(n),
             inflow_command_n=np.empty((n, 2, power_points + 1)),
             inflow_power_w=np.empty((n, 2, power_points + 1)),
             inflow_full_n=np.empty((n, 2)),
@@ -457,13 +461,17 @@ def run_closed_loop(
                 # from its own answer would creep on, slowly, towards idling a thruster.)
                 pass
             elif least_power:
-                # The power tables at the step's inflow, as the report prices a steady case (one truth).
+                # The power tables at the step's inflow, as the report prices a steady case (one truth),
+                # with the speeds of still water priced as still (``_STILL_WATER_M_S``).
+                priced = ws.power.priced_m_s
+                for j in range(n):
+                    priced[j] = advance[j] if abs(advance[j]) >= _STILL_WATER_M_S else 0.0
                 inflow_tables(
                     pw_n,
                     pw_w,
                     pw_full,
                     gain,
-                    advance,
+                    priced,
                     ws.power.inflow_command_n,
                     ws.power.inflow_power_w,
                     ws.power.inflow_full_n,
@@ -552,6 +560,20 @@ def _same_problem(asked_for, tau, lower, upper):
     return same
 
 
+#: An advance speed below this (m/s) is priced as still water by the least-power allocation (its tables, its
+#: stepped branches and its traces). Against an inflow V_a that meets its jet a branch starts with the step
+#: of the command that holds the propeller, (g·V_a)² (``power_allocation.inflow_tables``), and each stepped
+#: branch is an on/off choice the search weighs and the hold keeps (``_hold_bounds``). A vehicle at station
+#: is still only to rounding: its verticals meet ±1e-7 m/s, whose sign flips from step to step, and each
+#: flip made a branch stepped that was not, for a step of 5e-14 W on a T200 (about 4.7·V_a² W). The choice
+#: then never held, the off-search spent its stepped slots on those, and the on-search, seeing one locked
+#: out, reweighted afresh: against 0.4 m/s the paper's saucer ran a 3.08-4.88 W sawtooth, 25 % over the
+#: report's 3.34 W (now 3.34 W flat), and the sphere swapped its horizontals' fore/aft split (a near tie,
+#: the sphere being fore/aft symmetric) 400 times in 10 s (``tests/test_sim_power.py``). At 1 mm/s the step
+#: costs a T200 5 µW and shifts its smallest table point by 0.3 % of its thrust: too little to pay for any
+#: choice, and far above the rounding of a still vehicle. The thrusts are still commanded, and their limits
+#: set, at the true inflow.
+_STILL_WATER_M_S = 1e-3
 #: A least-power thrust below this share of the largest is a trace the reweighting left (as the report's).
 _TRACE_SHARE = 0.02
 #: The share of power switching the traces off must save.
@@ -797,14 +819,14 @@ def _inflow_power(model: ModelArrays, f, advance):
 def _cut_traces(model: ModelArrays, alloc: AllocatorArrays, ws: Workspace):
     """Against an inflow, switch off the traces of thrust reweighting leaves in the workspace's thrusts when
     that makes the same wrench for less power: a trace costs the command that holds its propeller against
-    the inflow (the report does the same, ``PowerLayout._least_power``). Returns 0, or the allocator's
-    negative code."""
+    the inflow (the report does the same, ``PowerLayout._least_power``), as priced (``PowerWork.priced_m_s``).
+    Returns 0, or the allocator's negative code."""
     b, weights, tau, gain, advance = (
         model.b_si,
         alloc.wrench_weights,
         ws.tau_si,
         model.inflow_gain,
-        ws.advance_m_s,
+        ws.power.priced_m_s,
     )
     f, split, split_state, iwork, power = ws.f_cmd_n, ws.split_n, ws.split_state, ws.power_iwork, ws.power
     lo2, hi2, f2, split2, state2 = (
