@@ -16,7 +16,7 @@ import pytest
 
 from studio.cli import main
 from studio.io.design_yaml import save_design
-from studio.io.presets import load_preset
+from studio.io.presets import load_preset, preset_names
 from studio.physics.power_allocation import inflow_tables, least_power, table_power
 from studio.physics.propeller import (
     command_for_thrust,
@@ -184,14 +184,40 @@ def test_a_steady_straight_run_ends_at_the_power_reports_top_speed() -> None:
     assert max_surge_speed(a, m)[0] == top  # the heavy ROV holds: the very figure of the power report
 
 
-@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
+#: Every preset whose report holds station against 0.4 m/s on thrusters that all have curves (the test after
+#: the next keeps the list whole). The paper's sphere settles flat since the allocation prices still water as
+#: still (``closed_loop._STILL_WATER_M_S``; it ran a 7.32-9.56 W sawtooth, mean 8.99 W), but on another of
+#: the stair-stepped tables' local minima than the report's: its horizontals split 0.32/1.82 N fore/aft
+#: (8.79 W) where the report's starts found 1.23/0.91 N (7.52 W). Which minimum a warm-started search keeps
+#: hangs on the run's transient (the report tries a dozen starts), and the reweighting's fixed point along
+#: that fore/aft tie jumps with the least change of its start: with a current 1e-9 m/s off, the choice
+#: holds on few steps, the searches land on another split 614 times in 10 s, and the sphere still runs a
+#: 7.70-9.57 W sawtooth (mean 9.13 W).
+STATION_KEEPING_PRESETS = [
+    "paper-cylinder-hover",
+    "paper-oval-hover",
+    "paper-saucer-hover",
+    pytest.param(
+        "paper-sphere-hover",
+        marks=pytest.mark.xfail(
+            strict=True, reason="flat at 8.79 W, 17 % above the report's 7.52 W: another local minimum"
+        ),
+    ),
+    "torpedo-auv",
+    "vectored-6-rov",
+    "vectored-8-heavy-rov",
+]
+
+
+@pytest.mark.parametrize("preset", STATION_KEEPING_PRESETS)
 def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None:
     a = analyze(load_preset(preset))
     case = a.performance.station_keeping[0]
     assert case.speed_m_s == 0.4 and case.held
     # Holding the origin heading into a 0.4 m/s current: the water meets the hull at 0.4 m/s from ahead.
     run = simulate(a, duration_s=60.0, target=(0, 0, 0, 0, 0, 0), current_ned_m_s=OPPOSING)
-    assert not run.warnings
+    # Only what the layout cannot hold (the torpedo and the 6-thruster ROV turn no roll moment).
+    assert {w.code for w in run.warnings} <= {"plane-not-held"}
     assert run.power_w is not None and case.total_power_w is not None
     steady = run.t_s > 50.0
     # Steady: each step allocates on the power tables at its own inflow (``inflow_tables``), the report's,
@@ -204,9 +230,10 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     assert least_norm.total_power_w is not None
     # The simulator draws what the report finds, both from ``allocate_least_power`` on the same tables
     # (2.40 W on the paper's oval; 6.40 W on the heavy ROV, its front pair alone, against 7.20 W for the
-    # least-norm split's four).
+    # least-norm split's four); never more than the least-norm split (the same where one split is all
+    # there is, as the torpedo's one stern thruster).
     drawn = float(np.mean(run.power_w[steady]))
-    assert drawn < least_norm.total_power_w
+    assert drawn < 1.001 * least_norm.total_power_w
     assert drawn == pytest.approx(case.total_power_w, rel=0.02)
     # The wrench the last step asks for is the steady one (to 0.2 %).
     np.testing.assert_allclose(
@@ -214,13 +241,25 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     )
 
 
-@pytest.mark.parametrize("preset", ["paper-oval-hover", "vectored-8-heavy-rov"])
+def test_station_keeping_presets_are_every_one_the_report_holds() -> None:
+    holding = []
+    for name in preset_names():
+        a = analyze(load_preset(name))
+        cases = a.performance.station_keeping
+        if cases and cases[0].speed_m_s == 0.4 and cases[0].held and PowerLayout.of(a).has_power:
+            holding.append(name)
+    listed = [p if isinstance(p, str) else p.values[0] for p in STATION_KEEPING_PRESETS]
+    assert sorted(listed) == sorted(holding)
+
+
+@pytest.mark.parametrize("preset", ["paper-oval-hover", "paper-saucer-hover", "vectored-8-heavy-rov"])
 def test_station_keeping_power_is_steady_whatever_the_rounding(preset) -> None:
     # The steady state may not hang on the last bit: a current off by 1e-9 m/s, a start 1e-12 m deep, all
     # settle on the report's allocation, flat. (Before the on-search kept its own answer, the heavy ROV ran
     # a 4.80-6.40 W sawtooth for most of these: the reweighting crept from the on-search's answer, the
     # front pair in reverse, a little per step, until one step's creep passed its tolerance and the choice
-    # flipped to the aft pair alone and back; the unperturbed run did so or not by how the kernels compiled.)
+    # flipped to the aft pair alone and back; the unperturbed run did so or not by how the kernels compiled.
+    # The saucer's verticals meet ±1e-7 m/s there, priced as still water: ``closed_loop._STILL_WATER_M_S``.)
     a = analyze(load_preset(preset))
     case = a.performance.station_keeping[0]
     assert case.total_power_w is not None
