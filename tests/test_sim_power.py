@@ -199,8 +199,10 @@ STATION_KEEPING_PRESETS = [
     "paper-saucer-hover",
     pytest.param(
         "paper-sphere-hover",
+        # Not strict: which minimum the run keeps hangs on its transient, so another CPU's rounding
+        # (the loop's kernels use fastmath) may land it elsewhere, the report's included.
         marks=pytest.mark.xfail(
-            strict=True, reason="flat at 8.79 W, 17 % above the report's 7.52 W: another local minimum"
+            strict=False, reason="flat at 8.79 W, 17 % above the report's 7.52 W: another local minimum"
         ),
     ),
     "torpedo-auv",
