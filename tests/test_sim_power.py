@@ -218,7 +218,7 @@ def test_station_keeping_power_in_a_current_is_the_power_reports(preset) -> None
     assert case.speed_m_s == 0.4 and case.held
     # Holding the origin heading into a 0.4 m/s current: the water meets the hull at 0.4 m/s from ahead.
     run = simulate(a, duration_s=60.0, target=(0, 0, 0, 0, 0, 0), current_ned_m_s=OPPOSING)
-    # Only what the layout cannot hold (the torpedo and the 6-thruster ROV turn no roll moment).
+    # Only what the layout cannot hold (the torpedo makes no roll moment, the 6-thruster ROV no pitch moment).
     assert {w.code for w in run.warnings} <= {"plane-not-held"}
     assert run.power_w is not None and case.total_power_w is not None
     steady = run.t_s > 50.0
