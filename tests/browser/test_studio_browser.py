@@ -10,12 +10,13 @@ the vehicle filled ~4 % of the view, and a refused upload showed a green "upload
 from __future__ import annotations
 
 import io
+import time
 
 import numpy as np
 import pytest
 
 from .conftest import open_preset, open_studio
-from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, pick_thruster
+from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast, pick_thruster
 
 NODE_POS = """(name) => {
   const obj = window.__viserMutable.nodeRefFromName[name];
@@ -170,9 +171,7 @@ def test_the_verdict_is_in_view_on_every_tab_and_the_vehicle_fills_the_view(page
         page.get_by_role("tab", name=tab).click()
         text = page.inner_text("body")
         assert "rank 6" in text and "neutral" in text and "thrust–drag offset" in text, tab
-    toast = page.locator("#webgl-software-rendering button")
-    if toast.count():
-        toast.first.click()
+    close_toast(page)
     canvas = page.evaluate(
         "() => { const c = [...document.querySelectorAll('canvas')].reduce((a, c) => (c.clientWidth * c.clientHeight > a.clientWidth * a.clientHeight ? c : a));"
         " const r = c.getBoundingClientRect(); return {x: r.x, y: r.y, width: r.width, height: r.height}; }"
@@ -193,10 +192,13 @@ def test_the_verdict_is_in_view_on_every_tab_and_the_vehicle_fills_the_view(page
         coloured[max(top, 0) :, : max(right, 0)] = False
         return float(coloured.mean())
 
-    share = 0.0
-    for _ in range(40):  # frames arrive as the software renderer draws them
+    # Frames arrive as the software renderer draws them: wait on the share, for a time rather than a count
+    # of screenshots (a loaded machine takes each one slowly; the suite saw 9.4 % once at its cold start
+    # after 40 screenshots, 11.7 % when quiet).
+    deadline = time.monotonic() + 60.0
+    while True:
         share = vehicle_share()
-        if share > 0.10:
+        if share > 0.10 or time.monotonic() > deadline:
             break
     assert share > 0.10, f"the vehicle covers {share:.1%} of the view"
 
