@@ -127,6 +127,11 @@ class LevelLimit:
     plane: str
     stable_up_to_m_s: float
 
+    def exceeded_by(self, speed_m_s: float) -> bool:
+        """Whether the vehicle cannot stay level at ``speed_m_s`` ahead: the one test every case, the surge
+        top speed and the report's line ask."""
+        return speed_m_s > self.stable_up_to_m_s
+
     def text(self, speed_m_s: float) -> str:
         """Say why the vehicle cannot stay level at ``speed_m_s`` (above the limit), with the numbers."""
         p = self.plane
@@ -1247,7 +1252,7 @@ def power_case(
         endurance_thrusters_only_h=thrusters_only,
         allocation=h.allocation,
         load=_load(tuple(t.name for t in analysis.design.thrusters), h, lay),
-        level=limit.text(speed_m_s) if limit is not None and speed_m_s > limit.stable_up_to_m_s else "",
+        level=limit.text(speed_m_s) if limit is not None and limit.exceeded_by(speed_m_s) else "",
     )
 
 
@@ -1452,7 +1457,7 @@ def performance(analysis: Analysis, allocation: Allocation = "least-power") -> P
         beyond = sorted({c.speed_m_s for c in (*station, *transit) if c.level})
         top = tops[0]
         said = [f"the cases at {', '.join(f'{u:g}' for u in beyond)} m/s"] if beyond else []
-        if top > limit.stable_up_to_m_s:
+        if limit.exceeded_by(top):
             said.append(f"the surge top speed {top:.3g} m/s")
         findings.append(
             Finding(

@@ -169,14 +169,13 @@ def _power_lines(a: Analysis) -> list[str]:
             out.append(f"  {'':<26} ! {c.level}")
     out.append(f"  endurance: {endurance_figure(a).text()}")
     limit = p.level_limit
-    beyond = limit is not None and p.top_speeds_m_s[0] > limit.stable_up_to_m_s
     out.append(
         "  steady top speed (thrust falling with inflow): "
         + ", ".join(f"{n} {_opt(v, '.2f', ' m/s')}" for n, v in zip(TRANSLATION_NAMES, p.top_speeds_m_s))
         + (
             f" (surge held level, which the vehicle keeps only up to {limit.stable_up_to_m_s:.3g} m/s: "
             f"{limit.plane} is open-loop unstable above it and not controllable)"
-            if limit is not None and beyond
+            if limit is not None and limit.exceeded_by(p.top_speeds_m_s[0])
             else ""
         )
     )
