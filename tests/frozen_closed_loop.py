@@ -12,8 +12,9 @@ numba keys a cached kernel on its own file only, and these inline ``studio``'s k
 ``studio._numba_cache`` guards for ``studio``'s own caches but not for this file's. The one line not verbatim
 unpacks ``AllocatorArrays``, whose prepared layout is now a tuple of its own (``allocator.PreparedAllocation``).
 One change since is made here as in ``studio`` so that the comparison stays meaningful: the least-power
-stages price an advance speed within ``_STILL_WATER_M_S`` of still water as still (``priced``, passed to
-``inflow_tables`` and ``_cut_traces``; the hold still compares the true speeds).
+stages price an advance speed within ``_STILL_WATER_M_S`` of still water as still (``priced``, written by
+``studio``'s own ``_price_still_water`` and passed to ``inflow_tables`` and ``_cut_traces``; the hold still
+compares the true speeds).
 What the copy did not change it imports from ``studio``, so both loops run the same compiled least-power
 allocator, box QP and integrator.
 Delete this file and its tests when the loop is meant to behave differently.
@@ -52,7 +53,6 @@ from studio.sim.closed_loop import (
     _HOLD_MOVE,
     _HOLD_S,
     _HOLD_SHARE,
-    _STILL_WATER_M_S,
     _TRACE_SHARE,
     STATUS_ALLOCATOR_FAILED,
     STATUS_DIVERGED,
@@ -60,6 +60,7 @@ from studio.sim.closed_loop import (
     AllocatorArrays,
     Command,
     Trace,
+    _price_still_water,
     _same_problem,
 )
 from studio.sim.control import (
@@ -344,8 +345,7 @@ def run_closed_loop(
                 # from its own answer would creep on, slowly, towards idling a thruster.)
                 pass
             elif least_power:
-                for j in range(n):
-                    priced[j] = advance[j] if abs(advance[j]) >= _STILL_WATER_M_S else 0.0
+                _price_still_water(advance, priced)
                 inflow_tables(pw_n, pw_w, pw_full, gain, priced, in_n, in_w, in_full)
                 # The last search's choice of branches held while the wrench stays within _HOLD_SHARE of
                 # the one it searched for (``_hold_bounds``): the reweighting alone, from the last answer,

@@ -464,8 +464,7 @@ def run_closed_loop(
                 # The power tables at the step's inflow, as the report prices a steady case (one truth),
                 # with the speeds of still water priced as still (``_STILL_WATER_M_S``).
                 priced = ws.power.priced_m_s
-                for j in range(n):
-                    priced[j] = advance[j] if abs(advance[j]) >= _STILL_WATER_M_S else 0.0
+                _price_still_water(advance, priced)
                 inflow_tables(
                     pw_n,
                     pw_w,
@@ -574,6 +573,16 @@ def _same_problem(asked_for, tau, lower, upper):
 #: choice, and far above the rounding of a still vehicle. The thrusts are still commanded, and their limits
 #: set, at the true inflow.
 _STILL_WATER_M_S = 1e-3
+
+
+@njit(cache=True, inline="always")
+def _price_still_water(advance, priced):
+    """Write each advance speed (m/s) as the least-power allocation prices it into ``priced``: the speed
+    itself, or 0 within ``_STILL_WATER_M_S`` of still water."""
+    for j in range(advance.shape[0]):
+        priced[j] = advance[j] if abs(advance[j]) >= _STILL_WATER_M_S else 0.0
+
+
 #: A least-power thrust below this share of the largest is a trace the reweighting left (as the report's).
 _TRACE_SHARE = 0.02
 #: The share of power switching the traces off must save.
