@@ -144,6 +144,11 @@ _MAX_STEPPED = 4
 #: A choice of branches to switch off may miss the wrench by this share of its size more than the
 #: reweighting's (the regularisation's bias, far below any thruster's resolution).
 _MISS_SHARE = 1e-7
+#: A choice of branches to switch off that misses the wrench by this share of its size beyond the allowance
+#: cannot make it: the least miss with those branches off is then above the allowance, as each weighted
+#: problem's proximal passes find that least miss to far less (``_REFINE_TOL``); switching off more
+#: branches cannot miss less, so the off-search skips those choices (their answers would be refused).
+_RULED_SHARE = 1e-6
 #: The share of power a choice of branches to switch off must save over the reweighting's own answer.
 _SWITCH_SHARE = 0.01
 #: The floor under the weights (a share of the largest thrust) of the on-search's reweighting.
@@ -672,7 +677,13 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
             scale = max(scale, abs(tau[k]) * np.sqrt(wrench_weights[k]))
         allowed = max(miss0, 0.0) + _MISS_SHARE * scale
         won = 0
+        # A choice that misses the wrench by more than the allowance (beyond the proximal passes' rounding,
+        # ``_RULED_SHARE``) rules out every choice that switches off those branches and more: fewer branches
+        # cannot make the wrench more closely, so those would be refused below. One bit per mask.
+        ruled = 0
         for mask in range(1, 1 << n_stepped):
+            if (ruled >> mask) & 1:
+                continue
             for k in range(m):
                 split[k] = base[k]
                 split_state[k] = states[k]
@@ -689,11 +700,16 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
             watts = _split_power(table_n, table_w, split) + _switch_cost(
                 table_n, table_w, full_n, split, was, warm
             )
-            if watts < best_w and _split_miss(B, wrench_weights, tau, split) <= allowed:
+            miss = _split_miss(B, wrench_weights, tau, split)
+            if watts < best_w and miss <= allowed:
                 best_w = watts
                 won = mask
                 for k in range(m):
                     best[k] = split[k]
+            if miss > allowed + _RULED_SHARE * scale:
+                for more in range(mask + 1, 1 << n_stepped):
+                    if more & mask == mask:
+                        ruled |= 1 << more
         for k in range(m):
             hi[k] = hi0[k]
             split[k] = best[k]
