@@ -33,7 +33,13 @@ PER_STEP = {
     "studio.sim.allocator": ("prepare_allocation", "allocate_prepared"),
     "studio.sim.closed_loop": ("_search_least_power", "_cut_traces", "_reweight_held", "_still_holds"),
     "studio.physics.box_qp": ("solve_box_qp", "solve_box_qp_scaled"),
-    "studio.physics.power_allocation": ("_reweight", "_off_search", "_allocate_least_power", "_memo_find"),
+    "studio.physics.power_allocation": (
+        "_reweight",
+        "_off_search",
+        "_refused_before",
+        "_allocate_least_power",
+        "_memo_find",
+    ),
 }
 
 

@@ -13,7 +13,12 @@ import numpy as np
 import pytest
 
 from studio.physics.box_qp import new_workspace, solve_box_qp, solve_box_qp_scaled
-from studio.physics.power_allocation import _allocate_least_power, new_reweight_memo, on_search_slot
+from studio.physics.power_allocation import (
+    _allocate_least_power,
+    _refused_before,
+    new_reweight_memo,
+    on_search_slot,
+)
 from tests import least_power_reference as reference
 
 
@@ -87,6 +92,7 @@ def test_a_memo_shared_by_the_calls_on_one_problem_gives_the_same_bits(calls) ->
             problems.setdefault(key, []).append(call)
     assert len(problems) >= 10
     answered = 0
+    refused = 0
     for group in problems.values():
         n = group[0]["B"].shape[1]
         for slots in (512, 4):  # a memo that fills up keeps answering what it holds
@@ -102,6 +108,23 @@ def test_a_memo_shared_by_the_calls_on_one_problem_gives_the_same_bits(calls) ->
                 assert args[11].tobytes() == call["out_split_state"].tobytes()
             if slots == 512:
                 answered += int(memo.used[-1])
+                refused += int(memo.refused_count[0])
     # The memo was filled (the later calls found answers in it: the report's own test of the bits is
-    # ``tests/test_power_report_work.py``, every preset against the search without a memo).
+    # ``tests/test_power_report_work.py``, every preset against the search without a memo), and it kept
+    # bounds under which the wrench cannot be made, which the later calls' off-searches skipped (the
+    # reference was recorded before they skipped anything).
     assert answered > 100
+    assert refused > 10
+
+
+def test_refused_bounds_rule_out_only_narrower_bounds_whose_answer_would_miss_more() -> None:
+    refused = np.zeros((4, 5))
+    refused[0] = [1.0, 2.0, 0.0, 3.0, 0.5]  # bounds on a 4-entry split, then the miss its answer had
+    count = np.zeros(1, dtype=np.int64)
+    hi = np.array([1.0, 1.5, 0.0, 3.0])
+    assert not _refused_before(hi, 0.1, refused, count)  # nothing kept yet
+    count[0] = 1
+    assert _refused_before(hi, 0.1, refused, count)  # narrower everywhere, missed by more than asked
+    assert not _refused_before(hi, 0.5, refused, count)  # the kept miss is not beyond what is allowed now
+    assert not _refused_before(np.array([1.0, 1.5, 0.1, 3.0]), 0.1, refused, count)  # wider in one entry
+    assert _refused_before(np.array([0.0, 0.0, 0.0, 0.0]), 0.1, refused, count)

@@ -42,7 +42,10 @@ its front pair alone holds the wrench on 6.4 W). After the reweighting, every su
 branches it leaves running (the ``_MAX_STEPPED`` smallest) is switched off in turn and the rest solved
 again; the cheapest on the tables that makes the wrench as closely wins: an exhaustive search of those
 on/off choices (the fixed-charge problem, Wolsey 1998, *Integer Programming*, §1.6), each choice a convex
-problem solved as above. A stepped branch the reweighting leaves off is not necessarily one that would not
+problem solved as above. A choice that cannot make the wrench rules out, without a reweighting, every
+choice under bounds as narrow or narrower (fewer branches cannot make it more closely): the choices that
+switch off more, and through the report's memo (``ReweightMemo.refused``) those of its later calls on the
+problem; the same answers, bit for bit, in about half the reweightings. A stepped branch the reweighting leaves off is not necessarily one that would not
 pay its way: near zero its weight carries its step, and on stair-stepped tables the slope falls to zero
 and back, so the reweighting drives it off and locks it out (the re-mounted heavy ROV against 0.4 m/s:
 its aft pair alone, 5.53 W, where all four, the front pair in reverse, take 4.80 W). When a stepped branch
@@ -309,9 +312,11 @@ def inflow_tables(rest_n, rest_w, rest_full, gain, advance, out_n, out_w, out_fu
 
 #: numba's types of a reweighting memo's arrays (``ReweightMemo``).
 I2 = types.Array(types.int64, 2, "C")
-MEMO = (I2, F2, I2, I1)
+MEMO = (I2, F2, I2, I1, F2, I1)
 #: A memo is not filled beyond this share of its slots (its probes then always reach an empty one).
 _MEMO_FILL = 0.75
+#: Bounds a memo keeps under which the wrench cannot be made (``ReweightMemo.refused``).
+_MEMO_REFUSED = 64
 
 
 class ReweightMemo(NamedTuple):
@@ -327,12 +332,19 @@ class ReweightMemo(NamedTuple):
     ``keys`` (C, 2·2N + 1) hold the bits of each start split, upper bounds and floor; ``splits`` and
     ``states`` (C, 2N) the answers and active sets; ``used`` (C + 1,) the passes of each slot (0: empty),
     its last entry the slots filled. C is a power of two. Only calls on one problem may share a memo.
+
+    It also keeps the bounds under which an off-search's choice could not make the wrench (``_off_search``):
+    under those bounds or tighter ones no split makes it, whatever the start, so every later call's
+    choices under them are refused without a reweighting. ``refused`` (R, 2N + 1) holds each such upper
+    bound on the split and, last, the miss its answer had; ``refused_count`` (1,) how many rows are filled.
     """
 
     keys: np.ndarray
     splits: np.ndarray
     states: np.ndarray
     used: np.ndarray
+    refused: np.ndarray
+    refused_count: np.ndarray
 
 
 def new_reweight_memo(n_thrusters: int, slots: int = 512) -> ReweightMemo:
@@ -345,6 +357,8 @@ def new_reweight_memo(n_thrusters: int, slots: int = 512) -> ReweightMemo:
         splits=np.zeros((slots, m)),
         states=np.zeros((slots, m), dtype=np.int64),
         used=np.zeros(slots + 1, dtype=np.int64),
+        refused=np.zeros((min(slots, _MEMO_REFUSED), m + 1)),
+        refused_count=np.zeros(1, dtype=np.int64),
     )
 
 
@@ -470,7 +484,7 @@ def _reweight(problem, tables, split, split_state, floor_share, memo):
     H, c, d, prev, last = problem.H, problem.c, problem.d, problem.prev, problem.last
     qp, iwork, max_outer, tolerance = problem.qp, problem.qi, problem.max_outer, problem.tolerance
     table_n, table_w, full_n = tables
-    memo_keys, memo_splits, memo_states, memo_used = memo
+    memo_keys, memo_splits, memo_states, memo_used = memo.keys, memo.splits, memo.states, memo.used
     n = A.shape[0]
     m = 2 * n
     # Its own scratch is the tail of ``qp``, past the box QP's (``least_power_fwork_size``): the thrust each
@@ -628,6 +642,24 @@ def _split_miss(B, wrench_weights, tau, split):
     return np.sqrt(s2)
 
 
+@njit(B1(F1, F8, F2, I1), cache=True, **BORROWING)
+def _refused_before(hi, beyond, refused, refused_count):
+    """Whether the memo's refused bounds (``ReweightMemo.refused``) hold one at least as wide as ``hi``
+    everywhere whose answer missed the wrench by more than ``beyond``: the least miss under ``hi`` is then
+    no smaller (a smaller box cannot make the wrench more closely), so a choice under ``hi`` is refused."""
+    m = hi.shape[0]
+    for r in range(refused_count[0]):
+        if refused[r, m] > beyond:
+            wider = True
+            k = 0
+            while wider and k < m:
+                wider = hi[k] <= refused[r, k]
+                k += 1
+            if wider:
+                return True
+    return False
+
+
 @njit(I8(SPLIT, POWER_TABLES, F1, I1, OFF_SEARCH_WORK, F8, REWEIGHT_MEMO), cache=True, **BORROWING)
 def _off_search(problem, tables, split, split_state, work, floor_share, memo):
     """Switch off every subset of the stepped branches the reweighting left running in ``split`` and keep
@@ -694,6 +726,8 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
                     hi[k] = 0.0
                     split[k] = 0.0
                     split_state[k] = 0
+            if _refused_before(hi, allowed + _RULED_SHARE * scale, memo.refused, memo.refused_count):
+                continue
             it = _reweight(problem, tables, split, split_state, floor_share, memo)
             if it < 0:
                 return it
@@ -710,6 +744,12 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
                 for more in range(mask + 1, 1 << n_stepped):
                     if more & mask == mask:
                         ruled |= 1 << more
+                filled = memo.refused_count[0]
+                if filled < memo.refused.shape[0]:
+                    for k in range(m):
+                        memo.refused[filled, k] = hi[k]
+                    memo.refused[filled, m] = miss
+                    memo.refused_count[0] = filled + 1
         for k in range(m):
             hi[k] = hi0[k]
             split[k] = best[k]
@@ -752,6 +792,8 @@ def _allocate_least_power(
     memo_splits,
     memo_states,
     memo_used,
+    memo_refused,
+    memo_refused_count,
 ):
     """``allocate_least_power`` with a memo of the reweightings of its problem (``ReweightMemo``), which it
     reads and fills: the same answer, bit for bit, as without one.
@@ -857,7 +899,7 @@ def _allocate_least_power(
     )
     tables = PowerTables(table_n, table_w, full_n)
     search_work = OffSearchWork(base, best, hi0, states)
-    memo = ReweightMemo(memo_keys, memo_splits, memo_states, memo_used)
+    memo = ReweightMemo(memo_keys, memo_splits, memo_states, memo_used, memo_refused, memo_refused_count)
     passes = _reweight(problem, tables, split, split_state, floor_share, memo)
     if passes < 0:
         return passes
@@ -1017,6 +1059,8 @@ def allocate_least_power(
         np.zeros((0, 2 * m + 1), dtype=np.int64),
         np.zeros((0, m)),
         np.zeros((0, m), dtype=np.int64),
+        np.zeros(1, dtype=np.int64),
+        np.zeros((0, m + 1)),
         np.zeros(1, dtype=np.int64),
     )
 
