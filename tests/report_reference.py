@@ -5,7 +5,9 @@ tests/data/report_reference.json, or the path given as the first argument)
 
 First run on main at fdafa33 (issue 24, report32: the report's Python around the least-power kernel made
 cheaper, every number kept); recorded again when the report gained its level fields (``PowerCase.level``,
-``Performance.level_limit``), whose old digests the new report gave with those fields left out. For every
+``Performance.level_limit``), whose old digests the new report gave with those fields left out. Recorded
+again when the report took its further least-power starts at rest too (stop 34): the hover case of 92
+of the random layouts fell (by up to 18 %), none rose, and every other digest was the same. For every
 preset and for ``LAYOUTS`` random layouts (the presets' thrusters moved by up to 3 cm, some turned by ~10°,
 copied or dropped to N = 6..12, ``random_design``) it records a SHA-256 of the report (``report_digest``: its JSON, every float by its shortest exact repr, and the bytes of
 every array) with the least-power allocation and with least-norm. The JSON holds the digests only.

@@ -31,6 +31,7 @@ from studio.sim.simulate import simulate
 from studio.vehicle.analysis import analyze
 from studio.vehicle.design import Battery, Electrical
 from studio.vehicle.performance import PowerLayout, performance, steady_wrench
+from tests import report_reference
 
 
 def _heavy_oval_at_14_8_v():
@@ -125,6 +126,23 @@ def test_hover_power_is_the_dense_minimum_and_least_norm_is_the_issues_96_8_w(he
     # Endurance follows the power: the battery over the thrusters' draw.
     assert report.hover.total_power_w is not None
     assert report.hover.endurance_thrusters_only_h == pytest.approx(200.0 / report.hover.total_power_w)
+
+
+@pytest.mark.parametrize("name", ["random-109", "random-191"])
+def test_hover_on_stair_stepped_curves_is_the_dense_minimum(name: str) -> None:
+    # Two of the report-reference's random 8-thruster layouts (presets moved, turned and copied), hovering on
+    # T200s at a few watts, where the measured curves' steps at low thrust (current read in 0.05 A) give
+    # the power local minima at rest: the cold and least-norm starts alone stopped in one 5.1 % and 12.1 %
+    # above the dense search (2.22 against 2.11 W, 4.28 against 3.82 W); the floor and the
+    # each-thruster-off starts, which the report takes against a current, find the minimum at rest too.
+    design = next(d for d in report_reference.designs() if d.name == name)
+    a = analyze(design)
+    lay = PowerLayout.of(a)
+    assert scipy.linalg.null_space(lay.B).shape[1] == 2
+    watts, _ = _dense_minimum(lay, steady_wrench(a, np.zeros(6)), np.zeros(6))
+    hover = performance(a).hover
+    assert hover.held and hover.allocation == "least-power" and hover.total_power_w is not None
+    assert watts * (1.0 - 0.01) <= hover.total_power_w <= watts * 1.02
 
 
 def test_the_report_says_which_thrusters_carry_hover_and_why(heavy) -> None:

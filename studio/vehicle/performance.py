@@ -975,12 +975,13 @@ class PowerLayout:
     ) -> FloatArray:
         """The least-power thrusts, best of several starts (the report can afford what a control step cannot).
 
-        At rest every branch's power is convex-ish in the thrust and one start finds the minimum; against an
-        inflow a thruster costs a step of power to start (``power_tables``), the problem has a local minimum
-        per set of idle thrusters, and reweighting finds the one its start leads to. The starts: cold, the
-        least-norm split, and (against an inflow) the least-norm split with each thruster off in turn; from
-        each, the traces of thrust reweighting leaves are switched off one by one while that saves power;
-        the cheapest on the curves (``price``) wins, the least-norm split itself included.
+        Against an inflow a thruster costs a step of power to start (``power_tables``), the problem has a
+        local minimum per set of idle thrusters, and reweighting finds the one its start leads to; at rest
+        the measured curves' stair steps at low thrust make local minima too. The starts: cold, the
+        least-norm split, a floor under the weights, the least-norm split with each thruster off in turn,
+        and (against an inflow) the answer on the curves at rest; from each, the traces of thrust
+        reweighting leaves are switched off one by one while that saves power; the cheapest on the curves
+        (``price``) wins, the least-norm split itself included.
         """
         L = self.reference_length_m
         # Every solve below but the one at rest asks this problem (τ, these tables), from other starts and
@@ -993,14 +994,14 @@ class PowerLayout:
             starts.append(
                 least_power(self.B, f_min, f_max, tau, *self.power_tables(zero, zero), reference_length_m=L)
             )
-            # Reweighting can lock out a thruster that would pay its way; with a floor under the weights
-            # none is (``allocate_least_power``), and the traces it leaves are switched off below.
-            starts.append(
-                least_power(
-                    self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1, memo=memo
-                )
-            )
-            starts += self._off_starts(tau, f_min, f_max, held)
+        # Reweighting can lock out a thruster that would pay its way; with a floor under the weights none
+        # is (``allocate_least_power``), and the traces it leaves are switched off below. At rest too: the
+        # measured curves are stair-stepped at low thrust, so the power has local minima without an inflow
+        # (cold and least-norm starts alone hovered up to 18 % above these starts' best on random layouts).
+        starts.append(
+            least_power(self.B, f_min, f_max, tau, *tables, reference_length_m=L, floor_share=0.1, memo=memo)
+        )
+        starts += self._off_starts(tau, f_min, f_max, held)
 
         def ok(c: FloatArray) -> bool:
             return not held or _holds(self.B, c, tau, L)
