@@ -45,8 +45,8 @@ on/off choices (the fixed-charge problem, Wolsey 1998, *Integer Programming*, §
 problem solved as above. A choice that cannot make the wrench rules out, without a reweighting, every
 choice under bounds as narrow or narrower (fewer branches cannot make it more closely): the choices that
 switch off more, and through the report's memo (``ReweightMemo.refused``) those of its later calls on the
-problem; the same answers, bit for bit, in about half the reweightings. A stepped branch the reweighting leaves off is not necessarily one that would not
-pay its way: near zero its weight carries its step, and on stair-stepped tables the slope falls to zero
+problem; the same answers, bit for bit, in about half the reweightings. A stepped branch the reweighting
+leaves off is not necessarily one that would not pay its way: near zero its weight carries its step, and on stair-stepped tables the slope falls to zero
 and back, so the reweighting drives it off and locks it out (the re-mounted heavy ROV against 0.4 m/s:
 its aft pair alone, 5.53 W, where all four, the front pair in reverse, take 4.80 W). When a stepped branch
 that would help the wrench is left off, the on-search reweights again from the same start with a floor
@@ -711,7 +711,10 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
         won = 0
         # A choice that misses the wrench by more than the allowance (beyond the proximal passes' rounding,
         # ``_RULED_SHARE``) rules out every choice that switches off those branches and more: fewer branches
-        # cannot make the wrench more closely, so those would be refused below. One bit per mask.
+        # cannot make the wrench more closely, so those would be refused below. One bit per mask, within
+        # this search (all there is without a memo, as in the simulator); the memo's refused bounds carry
+        # the same test to the later searches on the problem.
+        beyond = allowed + _RULED_SHARE * scale
         ruled = 0
         for mask in range(1, 1 << n_stepped):
             if (ruled >> mask) & 1:
@@ -726,7 +729,7 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
                     hi[k] = 0.0
                     split[k] = 0.0
                     split_state[k] = 0
-            if _refused_before(hi, allowed + _RULED_SHARE * scale, memo.refused, memo.refused_count):
+            if _refused_before(hi, beyond, memo.refused, memo.refused_count):
                 continue
             it = _reweight(problem, tables, split, split_state, floor_share, memo)
             if it < 0:
@@ -740,7 +743,7 @@ def _off_search(problem, tables, split, split_state, work, floor_share, memo):
                 won = mask
                 for k in range(m):
                     best[k] = split[k]
-            if miss > allowed + _RULED_SHARE * scale:
+            if miss > beyond:
                 for more in range(mask + 1, 1 << n_stepped):
                     if more & mask == mask:
                         ruled |= 1 << more
