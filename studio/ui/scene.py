@@ -26,6 +26,7 @@ import viser
 
 from studio.geometry.hulls import ellipsoid_mesh
 from studio.physics.allocation import DOF_NAMES
+from studio.ui.grid import add_grid_lines
 from studio.vehicle.analysis import Analysis
 from studio.vehicle.design import Design
 
@@ -225,15 +226,7 @@ class SceneView:
             )
             for k, (name, text) in enumerate((("x", "x fwd"), ("y", "y stbd"), ("z", "z down")))
         ]
-        self.grid = scene.add_grid(
-            "/grid",
-            width=4.0,
-            height=4.0,
-            plane="xy",
-            cell_size=0.1,
-            section_size=0.5,
-            position=(0.0, 0.0, 0.4),
-        )
+        self.grid = add_grid_lines(scene, "/grid", position=(0.0, 0.0, 0.4))  # studio.ui.grid says why lines
         self._duct = _duct_mesh()
         self.ducts: viser.BatchedMeshHandle | None = None
         self.thrust_arrows = scene.add_arrows(
