@@ -46,21 +46,21 @@ problem solved as above. A choice that cannot make the wrench rules out, without
 choice under bounds as narrow or narrower (fewer branches cannot make it more closely): the choices that
 switch off more, and through the report's memo (``ReweightMemo.refused``) those of its later calls on the
 problem; the same answers, bit for bit, in about half the reweightings. A stepped branch the reweighting
-leaves off is not necessarily one that would not pay its way: near zero its weight carries its step, and on stair-stepped tables the slope falls to zero
-and back, so the reweighting drives it off and locks it out (the re-mounted heavy ROV against 0.4 m/s:
-its aft pair alone, 5.53 W, where all four, the front pair in reverse, take 4.80 W). When a stepped branch
-that would help the wrench is left off, the on-search reweights again from the same start with a floor
-under the weights (``ON_FLOOR`` of the largest thrust, which keeps every thruster in play), sends its
-traces through the same off-search, and takes its answer on a clear saving (``_SWITCH_SHARE``) that makes
-the wrench as closely. From a warm start (the last control step's answer) a
-choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm start had off is charged
-its step once more: two choices in a near tie (the paper's oval against a current, its front pair or its
-aft pair) would otherwise swap from step to step, each swap spinning propellers up and down through their
-lags, and the run would draw 10-30 % more than either. The on-search's answer, carried to the next call
-(a flag in iwork, ``on_search_slot``), is searched again from itself and kept unless the plain reweighting
-saves ``_SWITCH_SHARE``: it is no fixed point of that reweighting, which would creep from it towards the
-lock-out a little per call and flip where rounding put the crossing (a 4.80-6.40 W sawtooth on the heavy
-ROV). A cold start (the report's first) is not biased.
+leaves off is not necessarily one that would not pay its way: near zero its weight carries its step, and
+on stair-stepped tables the slope falls to zero and back, so the reweighting drives it off and locks it
+out (the re-mounted heavy ROV against 0.4 m/s: its aft pair alone, 5.53 W, where all four, the front pair
+in reverse, take 4.80 W). When a stepped branch that would help the wrench is left off, the on-search
+reweights again from the same start with a floor under the weights (``ON_FLOOR`` of the largest thrust,
+which keeps every thruster in play), sends its traces through the same off-search, and takes its answer
+on a clear saving (``_SWITCH_SHARE``) that makes the wrench as closely. From a warm start (the last
+control step's answer) a choice must save ``_SWITCH_SHARE`` of the power, and starting a branch the warm
+start had off is charged its step once more: two choices in a near tie (the paper's oval against a
+current, its front pair or its aft pair) would otherwise swap from step to step, each swap spinning
+propellers up and down through their lags, and the run would draw 10-30 % more than either. The
+on-search's answer, carried to the next call (a flag in iwork, ``on_search_slot``), is searched again from
+itself and kept unless the plain reweighting saves ``_SWITCH_SHARE``: it is no fixed point of that
+reweighting, which would creep from it towards the lock-out a little per call and flip where rounding put
+the crossing (a 4.80-6.40 W sawtooth on the heavy ROV). A cold start (the report's first) is not biased.
 
 Accuracy: the fixed point is the minimum of the smoothed curve; tests check it against a dense search of the
 null space of B on the tables themselves (``tests/test_power_allocation.py``), within 2 %, at rest and

@@ -36,7 +36,8 @@ def grid_segments(size_m: float, cell_m: float, section_m: float) -> tuple[np.nd
     if per_section < 1 or not math.isclose(per_section * cell_m, section_m):
         raise ValueError(f"section_m must be a whole number of cells, got {section_m} with cells of {cell_m}")
     half = 0.5 * size_m
-    k = np.arange(-math.floor(half / cell_m + 1e-9), math.floor(half / cell_m + 1e-9) + 1)
+    last = math.floor(half / cell_m + 1e-9)  # the cells from the centre to an edge (rounding kept off)
+    k = np.arange(-last, last + 1)
     offsets = k * cell_m
     on_section = k % per_section == 0
 
