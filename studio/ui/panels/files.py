@@ -93,7 +93,9 @@ class FilesPanel:
 
     def show_open(self, design_name: str) -> None:
         """Select the open design's preset in the list, when it is one, once the open design's name changed
-        (a preset the designer chose and has not opened yet stays chosen until then)."""
+        (a preset the designer chose and has not opened yet stays chosen until then); the download line
+        names the file after it too."""
+        self.export.follow(design_name)
         if design_name == self._shown_open:
             return
         self._shown_open = design_name
