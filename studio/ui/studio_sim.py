@@ -237,6 +237,12 @@ class StudioSimulation:
                     self.trail.points = np.stack([trail[:-1], trail[1:]], axis=1)
             if self._frames % FOLLOW_EVERY_FRAMES == 0:
                 self._draw_current()
+        # Every frame, as the vehicle moves (every third lagged 15 cm behind a 15 N surge, far enough to carry
+        # a framed vehicle off the canvas's edge), and at once: the page applies the pose and each tab's camera
+        # as they come (two messages), so between them it holds the vehicle moved and the camera not yet; the
+        # status and the plots were computed and sent in that gap. A camera that moved less than 1 cm is not
+        # sent.
+        self._each_tab("the camera's follow", lambda tab: tab.follow())
         self._report_findings(frame)
         rpy = np.degrees(frame.attitude_rpy_rad)
         saturated = [
@@ -265,9 +271,6 @@ class StudioSimulation:
             tab.simulate.status.content = status
             if plots is not None:
                 tab.simulate.show_history(*plots, a.design.thruster_names)
-            # Every frame, as the vehicle moves (every third lagged 15 cm behind a 15 N surge, far enough
-            # to carry a framed vehicle off the canvas's edge); a camera that moved less than 1 cm is not sent.
-            tab.follow()
 
         self._each_tab("the live run's frame", show)
 

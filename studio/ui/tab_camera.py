@@ -8,7 +8,9 @@ object is not (``verdict_corner``, a pure function of where the selection is on 
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 import viser
@@ -26,7 +28,9 @@ __all__ = [
     "VERDICT_COLLAPSED_PX",
     "VERDICT_GAP_PX",
     "VERDICT_SIZE_PX",
+    "CameraReport",
     "TabCamera",
+    "camera_report",
     "verdict_corner",
 ]
 
@@ -51,6 +55,53 @@ COVER_MARGIN_PX = 30
 ASPECT_TOLERANCE = 0.02
 #: The corners the verdict window tries, in order: bottom left first (x: +1 left, y: -1 bottom).
 CORNERS = ((1, -1), (-1, -1), (-1, 1), (1, 1))
+
+
+@dataclass(frozen=True)
+class CameraReport:
+    """One of the page's camera reports: where the camera is and looks (m, world), its orientation (wxyz,
+    OpenCV axes), its vertical field of view (rad) and its canvas (px)."""
+
+    position: np.ndarray
+    look_at: np.ndarray
+    wxyz: np.ndarray
+    fov_rad: float
+    width_px: int
+    height_px: int
+
+
+#: Reads of a camera that a report keeps interrupting before ``camera_report`` gives up.
+REPORT_READS = 100
+#: How many of the follow's own camera moves (and the designer's views it took up) it recognises in a report.
+FOLLOW_KNOWN = 32
+#: Two camera points this close (m) are the same point come back through the page.
+SAME_POINT_M = 1e-5
+#: How near (m) a reported camera is to a view to be that view.
+SAME_VIEW_M = 1e-4
+
+
+def camera_report(cam: viser.CameraHandle) -> CameraReport | None:
+    """The camera as one report of the page left it (None before the page's first).
+
+    viser replaces a camera's state whole on each of the page's reports, on its own thread: properties read
+    one after another can come from two reports (the position of one and the look-at point of the next). A
+    read counts when the report's time stamp is the same before and after it."""
+    for _ in range(REPORT_READS):
+        try:
+            stamp = cam.update_timestamp
+            report = CameraReport(
+                position=np.array(cam.position, dtype=float),
+                look_at=np.array(cam.look_at, dtype=float),
+                wxyz=np.array(cam.wxyz, dtype=float),
+                fov_rad=float(cam.fov),
+                width_px=int(cam.image_width),
+                height_px=int(cam.image_height),
+            )
+        except AssertionError:  # viser asserts until the browser reports its camera
+            return None
+        if cam.update_timestamp == stamp:
+            return report
+    return None
 
 
 def verdict_corner(
@@ -94,13 +145,23 @@ class TabCamera:
         self._verdict_corner: tuple[int, int] | None = None
         #: The canvas shape (width / height) the view was last framed for on a camera report (None: none yet).
         self._framed_aspect: float | None = None
+        #: The camera's offset from the vehicle the follow keeps (m, world; None: take it from the next
+        #: report), the look-at point it last sent, and the camera points it sent or took up (``_known``).
+        self._follow_offset: np.ndarray | None = None
+        self._followed_to: np.ndarray | None = None
+        self._known_positions: deque[np.ndarray] = deque(maxlen=FOLLOW_KNOWN)
+        self._known_looks: deque[np.ndarray] = deque(maxlen=FOLLOW_KNOWN)
         #: The verdict window's size (px): shrunk to one line when collapsed.
         self.verdict_size_px = VERDICT_SIZE_PX
         self.dock_verdict(CORNERS[0])
 
     def start(self) -> None:
-        """Listen to the browser's camera (once every panel exists)."""
+        """Listen to the browser's camera (once every panel exists), and frame for the report it may have
+        sent before (it reports again only when its camera moves: a tab built after its first report kept
+        the initial view, framed for a canvas of DEFAULT_ASPECT)."""
         self.client.camera.on_update(self._camera_moved)
+        if camera_report(self.client.camera) is not None:
+            self._camera_moved(self.client.camera)
 
     def framed(self, *, envelopes: bool | None = None) -> tuple[np.ndarray, float]:
         """The sphere (centre, radius, m) this tab's camera frames: the vehicle where the run has it, and the
@@ -114,11 +175,10 @@ class TabCamera:
 
     def _lens(self) -> tuple[float, float]:
         """This tab's vertical field of view (rad) and canvas aspect (width / height)."""
-        cam = self.client.camera
-        try:
-            return float(cam.fov) or DEFAULT_FOV_RAD, float(cam.aspect)
-        except (AssertionError, ZeroDivisionError):  # viser asserts until the browser reports its camera
+        report = camera_report(self.client.camera)
+        if report is None or report.width_px <= 0 or report.height_px <= 0:
             return DEFAULT_FOV_RAD, DEFAULT_ASPECT
+        return report.fov_rad or DEFAULT_FOV_RAD, report.width_px / report.height_px
 
     def view(self, which: str) -> None:
         """Frame the vehicle (and the envelopes when shown) from ``which``: a named view, or "Fit view",
@@ -128,10 +188,8 @@ class TabCamera:
         fov, aspect = self._lens()
         direction: str | np.ndarray = "iso" if which == "Fit view" else which
         if which == "Fit view":
-            try:
-                present = np.asarray(cam.position, dtype=float) - np.asarray(cam.look_at, dtype=float)
-            except AssertionError:
-                present = None
+            report = camera_report(cam)
+            present = None if report is None else report.position - report.look_at
             if present is not None and np.linalg.norm(present) > 1e-6:
                 direction = present
         position, up = frame_camera(centre, FRAME_MARGIN * radius, direction, fov, aspect=aspect)
@@ -141,19 +199,38 @@ class TabCamera:
             # viser's position setter carries look_at along with it: set look_at after it.
             cam.position = tuple(position)
             cam.look_at = tuple(centre)
+        self._took_up(np.asarray(position, dtype=float), np.asarray(centre, dtype=float))
 
     def _camera_moved(self, camera: viser.CameraHandle) -> None:
-        width, height = int(camera.image_width), int(camera.image_height)
+        report = camera_report(camera)
+        width, height = (report.width_px, report.height_px) if report is not None else (0, 0)
         aspect = width / height if width > 0 and height > 0 else None
         framed = self._framed_aspect
-        if aspect is not None and (framed is None or abs(aspect / framed - 1.0) > ASPECT_TOLERANCE):
+        untouched = report is not None and self._untouched(report)
+        if aspect is not None and (
+            untouched or framed is None or abs(aspect / framed - 1.0) > ASPECT_TOLERANCE
+        ):
             # A canvas of a new shape (the first report, a resized window, the panel docked after the first
             # report: the browser may report the full window first): frame for it (the initial camera
             # assumed DEFAULT_ASPECT). Not a new pixel size of the same shape (a new pixel ratio): framing
             # then took back whatever view the designer had made (the CI run whose zoom-out was framed).
+            # The first framing, and the page's camera on the studio's initial view, are from the studio's own
+            # view, not the present direction: a page's first report can come before it has the initial view,
+            # with viser's default camera, (3, 3, 3) looking at the origin, below the vehicle in the studio's
+            # NED world (one new tab in five looked up at the hull).
             self._framed_aspect = aspect
-            self.view("Fit view")
+            self.view("iso" if untouched or framed is None else "Fit view")
         self.keep_selection_clear()
+
+    def _untouched(self, report: CameraReport) -> bool:
+        """Whether the page's camera is the studio's initial view, framed for a canvas of DEFAULT_ASPECT:
+        the page takes it up by itself once it has it, which can be after the view this tab framed for its
+        own canvas (and the designer's is then lost to nobody)."""
+        initial = self.studio.server.initial_camera
+        return bool(
+            np.linalg.norm(report.position - np.asarray(initial.position, dtype=float)) < SAME_VIEW_M
+            and np.linalg.norm(report.look_at - np.asarray(initial.look_at, dtype=float)) < SAME_VIEW_M
+        )
 
     def keep_selection_clear(self) -> None:
         """Float the verdict window in a corner of the canvas where the selected object is not."""
@@ -184,12 +261,11 @@ class TabCamera:
         body = self._selected_point()
         if body is None:
             return None
-        cam = self.client.camera
-        try:
-            position, wxyz, fov = np.asarray(cam.position), np.asarray(cam.wxyz), float(cam.fov)
-            width, height = int(cam.image_width), int(cam.image_height)
-        except AssertionError:
+        report = camera_report(self.client.camera)
+        if report is None:
             return None
+        position, wxyz, fov = report.position, report.wxyz, report.fov_rad
+        width, height = report.width_px, report.height_px
         x = np.asarray(self.studio.live.x, dtype=float)
         world = rotation_matrix(x[3:7]) @ np.asarray(body, dtype=float) + x[0:3]
         # viser's camera pose: R_world_camera from wxyz, OpenCV axes (x right, y down, z ahead).
@@ -206,16 +282,45 @@ class TabCamera:
             return
         target, _ = self.framed(envelopes=False)
         cam = self.client.camera
-        try:
-            look = np.asarray(cam.look_at, dtype=float)
-            offset = np.asarray(cam.position, dtype=float) - look
-        except AssertionError:
+        report = camera_report(cam)
+        if report is None:
             return
+        if self._follow_offset is None or not self._known(report):
+            # The designer's view (an orbit, a zoom, a pan): its offset is the one to keep from now on.
+            self._took_up(report.position, report.look_at)
+        offset, look = self._follow_offset, self._followed_to
+        assert offset is not None and look is not None
         if np.linalg.norm(target - look) < 0.01:
             return
+        position = target + offset
         with self.client.atomic():
             # viser's position setter moves look_at by as much as the position: setting look_at first (as
             # this did) moved the look-at point twice over, and the camera drifted off the vehicle.
-            cam.position = tuple(target + offset)
+            cam.position = tuple(position)
             cam.look_at = tuple(target)
+        self._known_positions.append(position)
+        self._known_looks.append(np.asarray(target, dtype=float))
+        self._followed_to = np.asarray(target, dtype=float)
         self.keep_selection_clear()
+
+    def _took_up(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        """Keep the view ``position`` looking at ``look_at`` as the follow's offset from the vehicle."""
+        self._follow_offset = position - look_at
+        self._followed_to = look_at
+        self._known_positions.append(position)
+        self._known_looks.append(look_at)
+
+    def _known(self, report: CameraReport) -> bool:
+        """Whether ``report`` is made of camera points the follow sent or took up.
+
+        The page reports the look-at point it was just sent with the camera where an earlier move left it
+        (viser's client reads the controls' target at once and the camera as last drawn): taking such a
+        report's offset made the followed camera a few centimetres nearer or farther at each one, until the
+        vehicle filled the canvas and ran off its edge (a CI run). A report with a point not among these is
+        the designer's."""
+
+        def among(point: np.ndarray, known: deque[np.ndarray]) -> bool:
+            # A copy: the follow's thread and the tab's callbacks both add to these.
+            return any(np.linalg.norm(point - k) < SAME_POINT_M for k in list(known))
+
+        return among(report.position, self._known_positions) and among(report.look_at, self._known_looks)

@@ -14,6 +14,8 @@ import numpy as np
 import pytest
 from playwright.sync_api import TimeoutError as PlaywrightTimeoutError
 
+from studio.ui.tab_camera import camera_report
+
 from .conftest import open_studio
 from .page_js import FRAMES, HAS_NODE, PROJECT, SHOWS, close_toast
 
@@ -56,7 +58,11 @@ FRAMED_AT_LEAST = 0.3
 
 def framing(page, names=("/vehicle/hull",)) -> dict:
     """The projected box of ``names`` and how it sits in the canvas."""
-    box = page.evaluate(BOX, list(names))
+    return _placed(page.evaluate(BOX, list(names)), names)
+
+
+def _placed(box: dict, names) -> dict:
+    """How the projected ``box`` of ``names`` sits in the canvas."""
     assert box["any"], f"none of {names} is in the page"
     inside = (
         not box["behind"]
@@ -103,12 +109,54 @@ def _ready(page, studio, size=(1024, 700)) -> None:
 
 VEHICLE_AT = "() => { const o = window.__viserMutable.nodeRefFromName['/vehicle']; return [o.position.x, o.position.y, o.position.z]; }"
 
+#: The page's camera in the studio's world (NED, m): where it is and the point it looks at (viser's root
+#: node carries the up-direction rotation from the world to three.js's).
+PAGE_CAMERA = """() => {
+  const m = window.__viserMutable;
+  const root = m.nodeRefFromName[''];
+  root.updateWorldMatrix(true, false);
+  const toWorld = root.matrixWorld.clone().invert();
+  const V = root.position.constructor;
+  const p = m.camera.position.clone().applyMatrix4(toWorld);
+  const t = m.cameraControl.getTarget(new V()).applyMatrix4(toWorld);
+  return [[p.x, p.y, p.z], [t.x, t.y, t.z]];
+}"""
+#: Where the page's camera looks, less where the vehicle is (NED, m).
+LOOK_FROM_VEHICLE = f"""() => {{
+  const [, t] = ({PAGE_CAMERA})();
+  const o = window.__viserMutable.nodeRefFromName['/vehicle'].position;
+  return [t[0] - o.x, t[1] - o.y, t[2] - o.z];
+}}"""
+#: The projected box (``BOX``) once the page's camera has caught up with the vehicle's pose (null before).
+CAUGHT_UP_BOX = f"""([names, looked, tol]) => {{
+  const d = ({LOOK_FROM_VEHICLE})();
+  if (Math.hypot(d[0] - looked[0], d[1] - looked[1], d[2] - looked[2]) > tol) return null;
+  return ({BOX})(names);
+}}"""
+#: The camera has caught up with the vehicle when it looks within this much (m) of where it looked at rest:
+#: the follow does not send a move under 1 cm.
+CAUGHT_UP_M = 0.015
 
-def _run_until(page, done, *, samples: list, limit: int = 2000) -> None:
-    """Sample the framing while the vehicle runs, until ``done(position)``."""
+
+def _run_until(page, done, *, looked: list, samples: list, limit: int = 2000) -> None:
+    """Sample the framing while the vehicle runs, until ``done(position)``; ``looked`` is where the camera
+    looked from the vehicle at rest (``LOOK_FROM_VEHICLE``).
+
+    Each sample is taken once the page has the camera for the vehicle's pose: the page gets the pose (shared
+    by every tab) and each tab's camera as two messages, a millisecond or so apart, and in between it holds
+    the vehicle one frame's motion (5 cm at the 15 N surge's 1.4 m/s) ahead of its camera. viser 1.1.1
+    sends what all tabs share and what one tab gets on separate streams, so no message carries both."""
+    names = ["/vehicle/hull"]
     for _ in range(limit):
         page.evaluate(FRAMES, 5)
-        samples.append(framing(page))
+        try:
+            box = page.wait_for_function(CAUGHT_UP_BOX, arg=[names, looked, CAUGHT_UP_M], timeout=30_000)
+        except PlaywrightTimeoutError:
+            raise AssertionError(
+                f"the camera never caught up with the vehicle: it looks {page.evaluate(LOOK_FROM_VEHICLE)}"
+                f" from it, {looked} at rest"
+            ) from None
+        samples.append(_placed(box.json_value(), names))
         if done(np.array(page.evaluate(VEHICLE_AT))):
             return
     raise AssertionError("the vehicle never got there")
@@ -121,13 +169,14 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
 
     _ready(page, fresh)
     start = wait_framed(page)
+    looked = page.evaluate(LOOK_FROM_VEHICLE)
     page.get_by_role("tab", name="Simulate").click()
     # Heave step, then Pause and Reset (issue 22 item 3's recipe).
     page.get_by_role("combobox", name="step manoeuvre").click()
     page.get_by_role("option", name="heave", exact=True).click()
     page.get_by_role("button", name="Step (1 m / 20° / 45° from here)").click()
     samples: list[dict] = []
-    _run_until(page, lambda p: p[2] > 0.3, samples=samples)
+    _run_until(page, lambda p: p[2] > 0.3, looked=looked, samples=samples)
     page.get_by_role("button", name="Pause").click()
     page.get_by_role("button", name="Reset").click()
     page.wait_for_function(
@@ -139,12 +188,12 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
     # A pose target of (1, 0, 0.5), then Play.
     fresh.sim_set(drive="pose target", target_pos=[1.0, 0.0, 0.5])
     page.get_by_role("button", name="Play").click()
-    _run_until(page, lambda p: np.linalg.norm(p - [1.0, 0.0, 0.5]) < 0.4, samples=samples)
+    _run_until(page, lambda p: np.linalg.norm(p - [1.0, 0.0, 0.5]) < 0.4, looked=looked, samples=samples)
     page.get_by_role("button", name="Pause").click()
     # A 15 N surge run, attitude held.
     fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     page.get_by_role("button", name="Play").click()
-    _run_until(page, lambda p: p[0] > 2.0, samples=samples)
+    _run_until(page, lambda p: p[0] > 2.0, looked=looked, samples=samples)
     page.get_by_role("button", name="Pause").click()
     lost = [s for s in samples if not is_framed(s)]
     assert is_framed(after_reset), described(after_reset)
@@ -153,6 +202,102 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
         f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[len(lost) // 2])}"
         f" (frames {[samples.index(s) for s in lost]})"
     )
+
+
+def _settled_distance(tab) -> float:
+    """How far this tab's camera is from the point it looks at (m), once the page's reports have settled on
+    the vehicle (nothing is moving; two reports in a row agree)."""
+    from tests.viser_client import wait_for
+
+    cam = tab.client.camera
+    seen: list[tuple[np.ndarray, np.ndarray]] = []
+    target = tab.camera.framed(envelopes=False)[0]
+
+    def settled() -> bool:
+        seen.append((np.array(cam.position), np.array(cam.look_at)))
+        return (
+            len(seen) >= 2
+            and all(np.allclose(a, b, atol=1e-6) for a, b in zip(seen[-1], seen[-2]))
+            and bool(np.linalg.norm(seen[-1][1] - target) < 0.011)
+        )
+
+    assert wait_for(settled, timeout_s=30.0), f"the page's camera never settled on the vehicle: {seen[-1]}"
+    return float(np.linalg.norm(seen[-1][0] - seen[-1][1]))
+
+
+def test_a_long_fast_run_keeps_the_distance_the_camera_framed_the_vehicle_at(page, fresh) -> None:
+    """The follow keeps the tab's view offset: 5 m at 15 N (some 200 camera moves while the page reports its
+    camera back) ends with the camera as far from the vehicle as it started. A pair of camera readings taken
+    across one of the page's reports (the position of one report, the look-at point of the next) changed
+    that distance a little at a time, until the vehicle filled the canvas and ran off its edge (CI)."""
+    from studio.ui.panels.simulate import DRIVES
+
+    _ready(page, fresh)
+    wait_framed(page)
+    tab = next(iter(fresh.tabs.values()))
+    page.get_by_role("tab", name="Simulate").click()
+    start = _settled_distance(tab)
+    looked = page.evaluate(LOOK_FROM_VEHICLE)
+    fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    page.get_by_role("button", name="Play").click()
+    samples: list[dict] = []
+    _run_until(page, lambda p: p[0] > 5.0, looked=looked, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    end = _settled_distance(tab)
+    assert abs(end - start) < 1e-3, f"the camera started {start:.4f} m from the vehicle and ended {end:.4f} m"
+    lost = [s for s in samples if not is_framed(s)]
+    assert not lost, f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[0])}"
+
+
+#: Fresh tabs the first view is checked on: the page's first camera report raced the studio's initial view,
+#: and about one tab in five lost.
+FRESH_TABS = 8
+
+
+def _page_view_settled(page, tab, *, rounds: int = 200) -> np.ndarray:
+    """The page's camera offset from its look-at point (m, NED) once it holds still over three looks five
+    frames apart and the studio has had the page's report of it (so has framed it if it was going to)."""
+    seen: list[np.ndarray] = []
+    for _ in range(rounds):
+        page.evaluate(FRAMES, 5)
+        position, look = (np.array(v) for v in page.evaluate(PAGE_CAMERA))
+        report = camera_report(tab.client.camera)
+        reported = (
+            report is not None
+            and np.linalg.norm(report.position - position) < 1e-4
+            and np.linalg.norm(report.look_at - look) < 1e-4
+        )
+        seen.append(position - look)
+        if reported and len(seen) >= 3 and np.allclose(seen[-1], seen[-3], atol=1e-6):
+            return seen[-1]
+    raise AssertionError(f"the page's camera never held still: last offsets {seen[-3:]}")
+
+
+def test_every_fresh_tab_frames_the_vehicle_from_above_and_alike(browser, studio) -> None:
+    """A new tab opens on the studio's iso view framed for its canvas: from above and in front (NED: the
+    camera higher than the point it looks at), the same in every tab of one size. One in five opened from
+    below: the view framed for the canvas kept the direction of the page's first camera report, which could
+    still be viser's default camera, (3, 3, 3) looking at the origin, under the vehicle; and a tab built
+    after its page's first report kept the initial view framed for another canvas."""
+    from .conftest import newest_tab
+
+    tabs = []
+    for n in range(FRESH_TABS):
+        context = browser.new_context(viewport={"width": 1024, "height": 700})
+        try:
+            page = context.new_page()
+            known = tuple(studio.tabs.values())
+            open_studio(page, studio)
+            page.wait_for_function(HAS_NODE, arg="/vehicle/hull", timeout=60_000)
+            tabs.append((n, _page_view_settled(page, newest_tab(studio, known))))
+        finally:
+            context.close()
+    below = [(n, np.round(d, 3)) for n, d in tabs if d[2] >= 0.0]
+    assert not below, (
+        f"{len(below)} of {len(tabs)} fresh tabs looked from below (tab, camera - look-at): {below}"
+    )
+    unlike = [(n, np.round(d, 4)) for n, d in tabs if np.linalg.norm(d - tabs[0][1]) > 1e-3]
+    assert not unlike, f"fresh tabs framed unlike the first's {np.round(tabs[0][1], 4)}: {unlike}"
 
 
 def _torpedo(tmp_path, length_m: float = 0.8, radius_m: float = 0.08):
