@@ -320,7 +320,9 @@ class TabCamera:
         the designer's."""
 
         def among(point: np.ndarray, known: deque[np.ndarray]) -> bool:
-            # A copy: the follow's thread and the tab's callbacks both add to these.
-            return any(np.linalg.norm(point - k) < SAME_POINT_M for k in list(known))
+            points = list(known)  # a copy: the follow's thread and the tab's callbacks both add to these
+            return bool(points) and bool(
+                (np.linalg.norm(np.array(points) - point, axis=1) < SAME_POINT_M).any()
+            )
 
         return among(report.position, self._known_positions) and among(report.look_at, self._known_looks)
