@@ -204,56 +204,6 @@ def test_the_camera_keeps_the_vehicle_framed_after_a_step_a_reset_and_in_every_d
     )
 
 
-def _settled_distance(tab) -> float:
-    """How far this tab's camera is from the point it looks at (m), once the page's reports have settled on
-    the vehicle (nothing is moving; two reports in a row agree)."""
-    from tests.viser_client import wait_for
-
-    cam = tab.client.camera
-    seen: list[tuple[np.ndarray, np.ndarray]] = []
-    target = tab.camera.framed(envelopes=False)[0]
-
-    def settled() -> bool:
-        seen.append((np.array(cam.position), np.array(cam.look_at)))
-        return (
-            len(seen) >= 2
-            and all(np.allclose(a, b, atol=1e-6) for a, b in zip(seen[-1], seen[-2]))
-            and bool(np.linalg.norm(seen[-1][1] - target) < 0.011)
-        )
-
-    assert wait_for(settled, timeout_s=30.0), f"the page's camera never settled on the vehicle: {seen[-1]}"
-    return float(np.linalg.norm(seen[-1][0] - seen[-1][1]))
-
-
-def test_a_long_fast_run_keeps_the_distance_the_camera_framed_the_vehicle_at(page, fresh) -> None:
-    """The follow keeps the tab's view offset: 5 m at 15 N (some 200 camera moves while the page reports its
-    camera back) ends with the camera as far from the vehicle as it started. A pair of camera readings taken
-    across one of the page's reports (the position of one report, the look-at point of the next) changed
-    that distance a little at a time, until the vehicle filled the canvas and ran off its edge (CI)."""
-    from studio.ui.panels.simulate import DRIVES
-
-    _ready(page, fresh)
-    wait_framed(page)
-    tab = next(iter(fresh.tabs.values()))
-    page.get_by_role("tab", name="Simulate").click()
-    start = _settled_distance(tab)
-    looked = page.evaluate(LOOK_FROM_VEHICLE)
-    fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    page.get_by_role("button", name="Play").click()
-    samples: list[dict] = []
-    _run_until(page, lambda p: p[0] > 5.0, looked=looked, samples=samples)
-    page.get_by_role("button", name="Pause").click()
-    end = _settled_distance(tab)
-    assert abs(end - start) < 1e-3, f"the camera started {start:.4f} m from the vehicle and ended {end:.4f} m"
-    lost = [s for s in samples if not is_framed(s)]
-    assert not lost, f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[0])}"
-
-
-#: Fresh tabs the first view is checked on: the page's first camera report raced the studio's initial view,
-#: and about one tab in five lost.
-FRESH_TABS = 8
-
-
 def _page_view_settled(page, tab, *, rounds: int = 200) -> np.ndarray:
     """The page's camera offset from its look-at point (m, NED) once it holds still over three looks five
     frames apart and the studio has had the page's report of it (so has framed it if it was going to)."""
@@ -271,6 +221,35 @@ def _page_view_settled(page, tab, *, rounds: int = 200) -> np.ndarray:
         if reported and len(seen) >= 3 and np.allclose(seen[-1], seen[-3], atol=1e-6):
             return seen[-1]
     raise AssertionError(f"the page's camera never held still: last offsets {seen[-3:]}")
+
+
+def test_a_long_fast_run_keeps_the_distance_the_camera_framed_the_vehicle_at(page, fresh) -> None:
+    """The follow keeps the tab's view offset: 5 m at 15 N (some 200 camera moves while the page reports its
+    camera back) ends with the camera as far from the vehicle as it started. A pair of camera readings taken
+    across one of the page's reports (the position of one report, the look-at point of the next) changed
+    that distance a little at a time, until the vehicle filled the canvas and ran off its edge (CI)."""
+    from studio.ui.panels.simulate import DRIVES
+
+    _ready(page, fresh)
+    wait_framed(page)
+    tab = next(iter(fresh.tabs.values()))
+    page.get_by_role("tab", name="Simulate").click()
+    start = float(np.linalg.norm(_page_view_settled(page, tab)))
+    looked = page.evaluate(LOOK_FROM_VEHICLE)
+    fresh.sim_set(drive=DRIVES[0], wrench=[15.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    page.get_by_role("button", name="Play").click()
+    samples: list[dict] = []
+    _run_until(page, lambda p: p[0] > 5.0, looked=looked, samples=samples)
+    page.get_by_role("button", name="Pause").click()
+    end = float(np.linalg.norm(_page_view_settled(page, tab)))
+    assert abs(end - start) < 1e-3, f"the camera started {start:.4f} m from the vehicle and ended {end:.4f} m"
+    lost = [s for s in samples if not is_framed(s)]
+    assert not lost, f"{len(lost)} of {len(samples)} frames lost the vehicle, e.g. {described(lost[0])}"
+
+
+#: Fresh tabs the first view is checked on: the page's first camera report raced the studio's initial view,
+#: and about one tab in five lost.
+FRESH_TABS = 8
 
 
 def test_every_fresh_tab_frames_the_vehicle_from_above_and_alike(browser, studio) -> None:
