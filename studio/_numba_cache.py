@@ -137,8 +137,13 @@ def _warm_key() -> str:
     # The machine too: a cache copied to another CPU (a home folder moved, a CI cache restored) holds no
     # kernel numba would load there, and a stamp saying "warm" would make the studio skip its warm-up and
     # compile in the middle of a designer's first simulation.
+    # And the package's folder: with NUMBA_CACHE_DIR set, numba files a kernel under its source folder's
+    # absolute path, so a second checkout (a moved one, a git worktree) of the same sources finds no kernel
+    # in a cache another checkout warmed; a stamp saying "warm" made its studio skip the warm-up and compile
+    # in the middle of its first tab, whose panels then came 30 s late.
     return (
         f"{_sources_digest()} numba {numba_version} python {platform.python_version()} machine {_machine()}"
+        f" package {_ROOT}"
     )
 
 

@@ -120,3 +120,31 @@ def test_the_warm_stamp_names_the_machine_numba_compiles_for(tmp_path, monkeypat
     assert cache.is_warm()
     monkeypatch.setattr(cache, "_machine", lambda: f"{triple} another-cpu {features}")
     assert not cache.is_warm()
+
+
+def test_a_cache_warmed_for_one_checkout_is_not_warm_for_another_of_the_same_sources(
+    package, tmp_path, monkeypatch
+) -> None:
+    """numba files a kernel under its source folder's absolute path: the same sources in another folder (a
+    moved checkout, a git worktree) find no kernel in the cache the first one warmed, so the stamp must not
+    say warm there (its studio skipped the warm-up and compiled under its first tab)."""
+    import shutil
+
+    cache_dir = tmp_path / "numba-cache"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(cache_dir))
+    cache.drop_stale_numba_cache()
+    _compile(package, cache_dir)
+    cache.mark_warm()
+    assert cache.is_warm()
+    assert any(_kernels(folder) for folder in cache._cache_folders() if folder.exists())
+    other = tmp_path / "elsewhere" / "pkg"
+    shutil.copytree(package, other)
+    monkeypatch.setattr(cache, "_ROOT", other)
+    assert not any(_kernels(folder) for folder in cache._cache_folders() if folder.exists()), (
+        "numba found the first checkout's kernels for the second: the stamp could then stay"
+    )
+    assert not cache.is_warm()
+    _compile(other, cache_dir)  # what the studio's warm-up does there, then says so
+    cache.mark_warm()
+    assert cache.is_warm()
+    assert any(_kernels(folder) for folder in cache._cache_folders() if folder.exists())
