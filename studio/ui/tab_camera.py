@@ -298,14 +298,16 @@ class TabCamera:
             # this did) moved the look-at point twice over, and the camera drifted off the vehicle.
             cam.position = tuple(position)
             cam.look_at = tuple(target)
-        self._known_positions.append(position)
-        self._known_looks.append(np.asarray(target, dtype=float))
-        self._followed_to = np.asarray(target, dtype=float)
+        self._sent(position, np.asarray(target, dtype=float))
         self.keep_selection_clear()
 
     def _took_up(self, position: np.ndarray, look_at: np.ndarray) -> None:
         """Keep the view ``position`` looking at ``look_at`` as the follow's offset from the vehicle."""
         self._follow_offset = position - look_at
+        self._sent(position, look_at)
+
+    def _sent(self, position: np.ndarray, look_at: np.ndarray) -> None:
+        """Remember that the camera was put at ``position`` looking at ``look_at`` (``_known``)."""
         self._followed_to = look_at
         self._known_positions.append(position)
         self._known_looks.append(look_at)
