@@ -225,9 +225,10 @@ def _page_view_settled(page, tab, *, rounds: int = 200) -> np.ndarray:
 
 def test_a_long_fast_run_keeps_the_distance_the_camera_framed_the_vehicle_at(page, fresh) -> None:
     """The follow keeps the tab's view offset: 5 m at 15 N (some 200 camera moves while the page reports its
-    camera back) ends with the camera as far from the vehicle as it started. A pair of camera readings taken
-    across one of the page's reports (the position of one report, the look-at point of the next) changed
-    that distance a little at a time, until the vehicle filled the canvas and ran off its edge (CI)."""
+    camera back) ends with the camera as far from the vehicle as it started. The page's own reports pair the
+    controls' new look-at point with the camera's position as last drawn; a follow that took its offset from
+    such a report shortened that distance a little at a time (0.63 to 0.50 m), until the vehicle filled the
+    canvas and ran off its edge (CI)."""
     from studio.ui.panels.simulate import DRIVES
 
     _ready(page, fresh)
