@@ -58,20 +58,31 @@ def simulator_compiled() -> None:
     mark_warm()
 
 
-@pytest.fixture
-def studio(tmp_path, simulator_compiled):
-    """A Studio on the default preset with a real viser server on a free loopback port (no browser)."""
+def studio_in(folder: Path):
+    """A Studio on the default preset with a real viser server on a free loopback port (no browser), its
+    working design and user presets in ``folder``; the caller closes it (``close_studio``)."""
     from studio.io.presets import PRESETS_DIR, load_preset
     from studio.ui.origin_guard import guarded_server
     from studio.ui.session import DesignSession
     from studio.ui.studio import Studio
 
     server = guarded_server("127.0.0.1", 0)
-    session = DesignSession(load_preset(), working_file=tmp_path / "work.yaml")
-    st = Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=tmp_path / "user", fps=50.0)
-    yield st
+    session = DesignSession(load_preset(), working_file=folder / "work.yaml")
+    return Studio(server, session, presets_dir=PRESETS_DIR, user_presets_dir=folder / "user", fps=50.0)
+
+
+def close_studio(st) -> None:
+    """Close a studio from ``studio_in`` and stop its server."""
     st.close()
-    server.stop()
+    st.server.stop()
+
+
+@pytest.fixture
+def studio(tmp_path, simulator_compiled):
+    """A Studio on the default preset with a real viser server on a free loopback port (no browser)."""
+    st = studio_in(tmp_path)
+    yield st
+    close_studio(st)
 
 
 @pytest.fixture

@@ -283,10 +283,48 @@ def test_add_thruster_puts_it_on_top_of_the_hull(studio, tab) -> None:
 def test_the_pose_target_follows_its_numbers(studio, tab) -> None:
     studio.sim_set(drive="pose target", target_pos=[0.5, 0.2, 0.1])
     assert studio.target.visible and np.allclose(studio.target.position, (0.5, 0.2, 0.1))
+    # The run takes the setting once its kernels are loaded (a second or two even on a warm cache; CI
+    # once asserted this before, on a loaded machine).
+    assert studio.sim_ready.wait(timeout=900.0)
     assert studio.live.mode == 2 and np.allclose(studio.live.target_pos, (0.5, 0.2, 0.1))
     assert tab.simulate.drive.value == "pose target"  # every tab's panel shows the shared setting
     studio.sim_set(drive="wrench, attitude held")
     assert not studio.target.visible
+
+
+def test_the_pose_targets_marker_shows_while_the_simulator_is_prepared(
+    tmp_path, simulator_compiled, monkeypatch
+) -> None:
+    """Choosing the pose target while the simulator's kernels still load shows its marker at once, where the
+    numbers say; the run takes the setting when it is ready. The real warm-up, held until the check is done
+    (before, the marker stayed hidden until the kernels were loaded)."""
+    from studio.ui import warmup
+
+    from .conftest import close_studio, studio_in
+
+    release = threading.Event()
+    real = warmup.exercise
+
+    def held(analysis, on_part=None) -> None:
+        assert release.wait(timeout=60.0)
+        real(analysis, on_part)
+
+    monkeypatch.setattr(warmup, "exercise", held)
+    st = studio_in(tmp_path)
+    try:
+        st.sim_set(drive="pose target", target_pos=[0.4, -0.1, 0.2])
+        assert not st.sim_ready.is_set()
+        assert st.target.visible and np.allclose(st.target.position, (0.4, -0.1, 0.2))
+        st.sim_set(target_pos=[0.3, 0.0, 0.1])
+        assert np.allclose(st.target.position, (0.3, 0.0, 0.1))
+        release.set()
+        assert st.sim_ready.wait(timeout=900.0)
+        assert st.live.mode == 2 and np.allclose(st.live.target_pos, (0.3, 0.0, 0.1))
+        st.sim_set(drive="wrench, attitude held")
+        assert not st.target.visible and st.live.mode != 2
+    finally:
+        release.set()
+        close_studio(st)
 
 
 def test_open_the_default_vehicle(tab) -> None:

@@ -86,17 +86,26 @@ class StudioSimulation:
                 if "ideal" in changes:
                     self.live.set_ideal_thrust(bool(changes["ideal"]))
                 self._drive()
+            else:  # the marker is the scene's, not the run's: it shows the setting at once
+                self._show_target()
         if "current" in changes:
             self._scene_wanted.set()
         self._each_tab("the run's settings", lambda tab: tab.simulate.show_settings(self.sim_settings))
 
-    def _drive(self) -> None:
+    def _show_target(self) -> bool:
+        """Show the pose target's marker at the settings' target while the drive is the pose target, hide
+        it otherwise; return whether it is the pose target."""
         s = self.sim_settings
         pose = s["drive"] == "pose target"
         self.target.visible = pose
-        if pose:
-            if not np.allclose(self.target.position, s["target_pos"]):
-                self.target.position = np.array(s["target_pos"], dtype=float)
+        if pose and not np.allclose(self.target.position, s["target_pos"]):
+            self.target.position = np.array(s["target_pos"], dtype=float)
+        return pose
+
+    def _drive(self) -> None:
+        """Give the run the settings' drive (the simulator is ready)."""
+        s = self.sim_settings
+        if self._show_target():
             self.live.track(
                 np.array(s["target_pos"], dtype=float), np.radians(np.array(s["target_rpy"], dtype=float))
             )
