@@ -11,6 +11,7 @@ numpy's hold test, and must hand the cases within its rounding bound to numpy.
 
 from __future__ import annotations
 
+import functools
 import json
 
 import numpy as np
@@ -36,13 +37,20 @@ def recorded() -> dict[str, str] | None:
     return want
 
 
+@functools.cache
+def _digests(fresh: bool) -> dict[str, str]:
+    """``report_reference.digests`` once per way of running it in this module (each is a minute on a
+    2-core machine; on another CPU both tests compare both ways)."""
+    return report_reference.digests(fresh=fresh)
+
+
 @pytest.mark.parametrize("fresh", [True, False], ids=["memos-emptied", "memos-carried"])
 def test_every_report_keeps_the_recorded_digest(fresh: bool, recorded: dict[str, str] | None) -> None:
-    got = report_reference.digests(fresh=fresh)
+    got = _digests(fresh)
     if recorded is None:
         # Another CPU: the recording cannot speak for it, but the report must still give one answer
         # whether its memos were emptied or carried from layout to layout.
-        other = report_reference.digests(fresh=not fresh)
+        other = _digests(not fresh)
         assert [k for k in got if got[k] != other[k]] == []
         return
     assert sorted(got) == sorted(recorded)
