@@ -45,6 +45,11 @@ def _kernels(folder: Path) -> set[Path]:
     return {p for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc")}
 
 
+def _kernels_for_root() -> set[Path]:
+    """The kernels in the cache folders numba reads for the package folder ``cache._ROOT`` names."""
+    return set().union(*(_kernels(folder) for folder in cache._cache_folders() if folder.exists()))
+
+
 @pytest.fixture
 def package(tmp_path, monkeypatch) -> Path:
     """A package folder with one compiled module (``sim/dynamics.py``) and one plain module."""
@@ -136,15 +141,15 @@ def test_a_cache_warmed_for_one_checkout_is_not_warm_for_another_of_the_same_sou
     _compile(package, cache_dir)
     cache.mark_warm()
     assert cache.is_warm()
-    assert any(_kernels(folder) for folder in cache._cache_folders() if folder.exists())
+    assert _kernels_for_root()
     other = tmp_path / "elsewhere" / "pkg"
     shutil.copytree(package, other)
     monkeypatch.setattr(cache, "_ROOT", other)
-    assert not any(_kernels(folder) for folder in cache._cache_folders() if folder.exists()), (
+    assert not _kernels_for_root(), (
         "numba found the first checkout's kernels for the second: the stamp could then stay"
     )
     assert not cache.is_warm()
     _compile(other, cache_dir)  # what the studio's warm-up does there, then says so
     cache.mark_warm()
     assert cache.is_warm()
-    assert any(_kernels(folder) for folder in cache._cache_folders() if folder.exists())
+    assert _kernels_for_root()
